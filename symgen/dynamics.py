@@ -1,0 +1,137 @@
+"""Lagrangian dynamics: M (Eq. 1), Vm from Christoffel symbols (Property 2), G and F_d q̇.
+
+Third stage of the flow.  Every link is described by its *standard parameters* in its
+own frame: mass m, first moment h = m·c and inertia I_o about the frame origin.  The
+kinetic and potential energies are linear in them, so the same code derives the model
+with numbers (the robot file's values) or with symbols (for the regressor of the
+parameterization stage): :func:`link_parameters` chooses which.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import symengine as se
+
+from .description import Link, Robot
+from .kinematics import Frames, axes_seen_from_link
+
+PARAMETER_KINDS = ("M", "MX", "MY", "MZ", "XX", "XY", "XZ", "YY", "YZ", "ZZ")
+
+
+@dataclass(frozen=True)
+class LinkParameters:
+    """Standard parameters of one link in its frame (numbers or symbols)."""
+
+    mass: se.Basic
+    first_moment: se.DenseMatrix  # h = m c, 3x1
+    inertia: se.DenseMatrix  # about the frame origin, 3x3
+    viscous: se.Basic | None
+
+
+def standard_parameter_names(robot: Robot) -> list[str]:
+    """Names of the standard parameters, link by link: M1, MX1, ..., ZZ1, FV1, M2, ..."""
+    names = []
+    for i, link in enumerate(robot.links, start=1):
+        names += [f"{kind}{i}" for kind in PARAMETER_KINDS]
+        if link.viscous is not None:
+            names.append(f"FV{i}")
+    return names
+
+
+def nominal_parameters(link: Link) -> LinkParameters:
+    """Standard parameters from the robot file: inertia moved from the COM to the origin."""
+    c = se.DenseMatrix(list(link.com))
+    xx, yy, zz, xy, xz, yz = link.inertia
+    inertia_com = se.DenseMatrix([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+    # parallel-axis theorem: I_o = I_c + m (cᵀc E − c cᵀ)
+    shift = (c.T * c)[0, 0] * se.eye(3) - c * c.T
+    return LinkParameters(link.mass, link.mass * c, inertia_com + link.mass * shift, link.viscous)
+
+
+def symbolic_parameters(link: Link, index: int) -> LinkParameters:
+    """Standard parameters of link ``index`` (1-based) as SymEngine symbols."""
+    m, mx, my, mz, xx, xy, xz, yy, yz, zz = (se.Symbol(f"{kind}{index}") for kind in PARAMETER_KINDS)
+    inertia = se.DenseMatrix([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+    viscous = se.Symbol(f"FV{index}") if link.viscous is not None else None
+    return LinkParameters(m, se.DenseMatrix([mx, my, mz]), inertia, viscous)
+
+
+def link_parameters(robot: Robot, symbolic: bool) -> list[LinkParameters]:
+    if symbolic:
+        return [symbolic_parameters(link, i) for i, link in enumerate(robot.links, start=1)]
+    return [nominal_parameters(link) for link in robot.links]
+
+
+def _skew(v: se.DenseMatrix) -> se.DenseMatrix:
+    return se.DenseMatrix([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+
+
+def link_jacobians(robot: Robot, local: list, i: int) -> tuple[se.DenseMatrix, se.DenseMatrix]:
+    """Jacobians of frame i's origin velocity and angular velocity, both in frame i."""
+    n = robot.n
+    jv, jw = se.zeros(3, n), se.zeros(3, n)
+    for j, (rot, pos) in enumerate(axes_seen_from_link(robot, local, i)):
+        axis = rot.T[:, 2]  # joint j's axis z, in frame i
+        if robot.joints[j].type == "revolute":
+            # v = z × (o_i − o_axis), rotated into frame i
+            jv[:, j] = rot.T * se.DenseMatrix([-pos[1], pos[0], 0])
+            jw[:, j] = axis
+        else:
+            jv[:, j] = axis
+    return jv, jw
+
+
+def mass_matrix(robot: Robot, local: list, params: list[LinkParameters]) -> se.DenseMatrix:
+    """M(q) from the kinetic energy T = ½ q̇ᵀ M q̇, link by link."""
+    n = robot.n
+    mass = se.zeros(n, n)
+    for i, p in enumerate(params):
+        jv, jw = link_jacobians(robot, local, i)
+        # T_i = ½ (m|v_o|² + 2 ω·(h × v_o) + ωᵀ I_o ω), all in link frame i
+        cross = jw.T * _skew(p.first_moment) * jv
+        mass = mass + p.mass * (jv.T * jv) + cross + cross.T + jw.T * p.inertia * jw
+    return mass
+
+
+def potential_energy(robot: Robot, frames: Frames, params: list[LinkParameters]) -> se.Basic:
+    """U(q) = −Σ gᵀ (m o_i + R_i h_i)."""
+    g = se.DenseMatrix(list(robot.gravity))
+    energy = se.Integer(0)
+    for rot, origin, p in zip(frames.rotations, frames.origins, params, strict=True):
+        energy = energy - (g.T * (p.mass * origin + rot * p.first_moment))[0, 0]
+    return energy
+
+
+def gravity_vector(robot: Robot, frames: Frames, params: list[LinkParameters],
+                   q: list[se.Symbol]) -> se.DenseMatrix:
+    """G(q) = ∂U/∂q."""
+    energy = potential_energy(robot, frames, params)
+    return se.DenseMatrix([se.diff(energy, qi) for qi in q])
+
+
+def coriolis_matrix(mass: se.DenseMatrix, q: list[se.Symbol], qd: list[se.Symbol]) -> se.DenseMatrix:
+    """Vm from the Christoffel symbols of the first kind of M, so Ṁ − 2Vm is skew (Property 2).
+
+    Vm_kj = Σ_i ½ (∂M_kj/∂q_i + ∂M_ki/∂q_j − ∂M_ij/∂q_k) q̇_i
+    """
+    n = len(q)
+    # ∂M/∂q_i, computed once per upper-triangle entry (M is symmetric)
+    dm = [[[None] * n for _ in range(n)] for _ in range(n)]
+    for i in range(n):
+        for r in range(n):
+            for c in range(r, n):
+                dm[i][r][c] = dm[i][c][r] = se.diff(mass[r, c], q[i])
+    half = se.Rational(1, 2)
+    entries = []
+    for k in range(n):
+        for j in range(n):
+            entries.append(half * sum(((dm[i][k][j] + dm[j][k][i] - dm[k][i][j]) * qd[i] for i in range(n)),
+                                      se.Integer(0)))
+    return se.DenseMatrix(n, n, entries)
+
+
+def friction_vector(params: list[LinkParameters], qd: list[se.Symbol]) -> se.DenseMatrix:
+    """F_d q̇ for the joints whose friction is modelled (Eq. 1)."""
+    return se.DenseMatrix([p.viscous * qdi if p.viscous is not None else se.Integer(0)
+                           for p, qdi in zip(params, qd, strict=True)])

@@ -1,0 +1,146 @@
+"""Whitelist parser for the expressions of a robot file.
+
+A robot file is untrusted input, so its expressions are never evaluated by Python.
+The text is tokenised by :func:`ast.parse` (which only builds a syntax tree) and the
+tree is walked here: any node type outside the whitelist is refused by name.  The
+result is built directly as a SymEngine expression, with every number exact
+(``0.127`` becomes 127/1000) so that ``cos(pi/2)`` is exactly 0.
+"""
+
+from __future__ import annotations
+
+import ast
+from collections.abc import Mapping
+from fractions import Fraction
+
+import symengine as se
+
+MAX_LENGTH = 2000  # characters in one expression
+MAX_DEPTH = 60  # nesting depth of the syntax tree
+MAX_EXPONENT = 64  # |n| for a numeric power, so 9**9**9 cannot hang the parser
+
+FUNCTIONS = {
+    "sin": se.sin,
+    "cos": se.cos,
+    "tan": se.tan,
+    "asin": se.asin,
+    "acos": se.acos,
+    "atan": se.atan,
+    "atan2": se.atan2,
+    "exp": se.exp,
+    "log": se.log,
+    "sqrt": se.sqrt,
+    "abs": se.Abs,
+}
+ARITY = {name: 1 for name in FUNCTIONS} | {"atan2": 2}
+BUILTIN_NAMES = {"pi": se.pi}
+
+
+class ExpressionError(ValueError):
+    """The text is not an expression of the robot-file language."""
+
+
+def exact_number(value: float | int) -> se.Basic:
+    """An exact SymEngine number from a YAML number: 0.127 -> 127/1000."""
+    if isinstance(value, bool):
+        raise ExpressionError("expected a number, got a boolean")
+    if isinstance(value, int):
+        return se.Integer(value)
+    if value != value or value in (float("inf"), float("-inf")):
+        raise ExpressionError(f"expected a finite number, got {value}")
+    frac = Fraction(repr(value))
+    return se.Integer(frac.numerator) / se.Integer(frac.denominator)
+
+
+def parse(text: str, names: Mapping[str, se.Basic]) -> se.Basic:
+    """Parse ``text`` into a SymEngine expression; ``names`` maps allowed names to values."""
+    if not isinstance(text, str):
+        raise ExpressionError(f"expected an expression string, got {type(text).__name__}")
+    if len(text) > MAX_LENGTH:
+        raise ExpressionError(f"expression longer than {MAX_LENGTH} characters")
+    if not text.strip():
+        raise ExpressionError("empty expression")
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+    except (SyntaxError, ValueError, MemoryError, RecursionError):
+        raise ExpressionError(f"not a valid expression: {text!r}") from None
+    return _Builder(names).build(tree.body)
+
+
+class _Builder:
+    def __init__(self, names: Mapping[str, se.Basic]) -> None:
+        self.names = names
+
+    def build(self, node: ast.AST, depth: int = 0) -> se.Basic:
+        if depth > MAX_DEPTH:
+            raise ExpressionError("expression nested too deeply")
+        method = getattr(self, "_" + type(node).__name__, None)
+        if method is None:
+            raise ExpressionError(f"{_describe(node)} is not allowed in an expression")
+        return method(node, depth + 1)
+
+    def _Constant(self, node: ast.Constant, depth: int) -> se.Basic:
+        if isinstance(node.value, bool) or not isinstance(node.value, int | float):
+            raise ExpressionError(f"constant {node.value!r} is not a number")
+        return exact_number(node.value)
+
+    def _Name(self, node: ast.Name, depth: int) -> se.Basic:
+        if node.id.startswith("_"):
+            raise ExpressionError(f"name {node.id!r} is not allowed")
+        if node.id in self.names:
+            return self.names[node.id]
+        if node.id in BUILTIN_NAMES:
+            return BUILTIN_NAMES[node.id]
+        raise ExpressionError(f"unknown name {node.id!r}")
+
+    def _UnaryOp(self, node: ast.UnaryOp, depth: int) -> se.Basic:
+        operand = self.build(node.operand, depth)
+        if isinstance(node.op, ast.USub):
+            return -operand
+        if isinstance(node.op, ast.UAdd):
+            return operand
+        raise ExpressionError(f"operator {type(node.op).__name__} is not allowed")
+
+    def _BinOp(self, node: ast.BinOp, depth: int) -> se.Basic:
+        left = self.build(node.left, depth)
+        right = self.build(node.right, depth)
+        op = type(node.op)
+        if op is ast.Add:
+            return left + right
+        if op is ast.Sub:
+            return left - right
+        if op is ast.Mult:
+            return left * right
+        if op is ast.Div:
+            if right == 0:
+                raise ExpressionError("division by zero")
+            return left / right
+        if op is ast.Pow:
+            if right.is_Number and abs(float(right)) > MAX_EXPONENT:
+                raise ExpressionError(f"exponent larger than {MAX_EXPONENT}")
+            if left == 0 and right.is_Number and float(right) < 0:
+                raise ExpressionError("division by zero")
+            return left**right
+        raise ExpressionError(f"operator {op.__name__} is not allowed")
+
+    def _Call(self, node: ast.Call, depth: int) -> se.Basic:
+        if not isinstance(node.func, ast.Name) or node.func.id not in FUNCTIONS:
+            raise ExpressionError(f"call of {_describe(node.func)} is not allowed")
+        if node.keywords:
+            raise ExpressionError("keyword arguments are not allowed")
+        name = node.func.id
+        if len(node.args) != ARITY[name]:
+            raise ExpressionError(f"{name} takes {ARITY[name]} argument(s)")
+        args = [self.build(arg, depth) for arg in node.args]
+        value = FUNCTIONS[name](*args)
+        if value.has(se.zoo) or value.has(se.nan) or value.has(se.oo):
+            raise ExpressionError(f"{name} of that argument is not finite")
+        return value
+
+
+def _describe(node: ast.AST) -> str:
+    if isinstance(node, ast.Name):
+        return f"name {node.id!r}"
+    if isinstance(node, ast.Attribute):
+        return f"attribute access .{node.attr}"
+    return f"syntax {type(node).__name__}"

@@ -1,0 +1,92 @@
+"""`derive`: the symbolic model of a robot, assembled from the kinematics and dynamics stages."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import symengine as se
+import sympy
+
+from .description import Robot, joint_symbols
+from .dynamics import (
+    coriolis_matrix,
+    friction_vector,
+    gravity_vector,
+    link_parameters,
+    mass_matrix,
+)
+from .kinematics import link_frames, local_transforms, task_kinematics
+from .symbolic import readable
+
+QUANTITIES = ("x", "ys", "xbar", "J", "Js", "Jbar", "Jbar_dot", "M", "Vm", "G", "F")
+SIMPLIFY_MAX_N = 4  # symbolic forms of arms up to this size are simplified for reading
+
+
+@dataclass
+class Model:
+    """Symbolic model in q1..qn, qd1..qdn; matrices are SymEngine, `sympy()` converts.
+
+    With ``symbolic_inertia`` the standard parameters M1, MX1, ... ZZ1, FV1 ... stay symbols.
+    """
+
+    robot: Robot
+    q: list[se.Symbol]
+    qd: list[se.Symbol]
+    x: se.DenseMatrix
+    ys: se.DenseMatrix
+    xbar: se.DenseMatrix
+    J: se.DenseMatrix
+    Js: se.DenseMatrix
+    Jbar: se.DenseMatrix
+    Jbar_dot: se.DenseMatrix
+    M: se.DenseMatrix
+    Vm: se.DenseMatrix
+    G: se.DenseMatrix
+    F: se.DenseMatrix
+    symbolic_inertia: bool = False
+    seconds: float = 0.0
+    _sympy_cache: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def n(self) -> int:
+        return len(self.q)
+
+    def sympy(self, name: str) -> sympy.Matrix:
+        """Quantity ``name`` as a SymPy matrix (simplified where cheap: n ≤ 4)."""
+        if name not in self._sympy_cache:
+            rows = getattr(self, name).tolist()
+            matrix = sympy.Matrix([[entry._sympy_() for entry in row] for row in rows])
+            if self.n <= SIMPLIFY_MAX_N:
+                q = [sympy.Symbol(s.name) for s in self.q]
+                matrix = matrix.applyfunc(lambda e: readable(e, q))
+            self._sympy_cache[name] = matrix
+        return self._sympy_cache[name]
+
+    def function(self, name: str, *extra: list[se.Symbol]):  # noqa: ANN201 - numeric callable
+        """Fast numeric evaluation of one quantity: f(q, qd, *extra) -> ndarray."""
+        matrix = getattr(self, name)
+        args = list(self.q) + list(self.qd) + [s for group in extra for s in group]
+        lam = se.Lambdify(args, matrix, cse=True, backend="lambda")
+
+        def evaluate(*arrays: np.ndarray) -> np.ndarray:
+            return np.asarray(lam(np.concatenate([np.ravel(a) for a in arrays]))).reshape(matrix.rows, matrix.cols)
+
+        return evaluate
+
+
+def derive(robot: Robot, symbolic_inertia: bool = False) -> Model:
+    """Derive x̄, J̄, J̄̇, M, Vm, G and F of ``robot`` (links required)."""
+    start = time.perf_counter()
+    q, qd = joint_symbols(robot.n)
+    frames = link_frames(robot, q)
+    kin = task_kinematics(robot, frames, q, qd)
+    params = link_parameters(robot, symbolic_inertia)
+    mass = mass_matrix(robot, local_transforms(robot, q), params)
+    return Model(
+        robot=robot, q=q, qd=qd, x=kin.x, ys=kin.ys, xbar=kin.xbar, J=kin.J, Js=kin.Js,
+        Jbar=kin.Jbar, Jbar_dot=kin.Jbar_dot, M=mass, Vm=coriolis_matrix(mass, q, qd),
+        G=gravity_vector(robot, frames, params, q), F=friction_vector(params, qd),
+        symbolic_inertia=symbolic_inertia, seconds=time.perf_counter() - start,
+    )
