@@ -84,6 +84,7 @@ class Robot:
     model: HandModel | None
     controller: dict[str, Any] = field(default_factory=dict)
     simulation: dict[str, Any] = field(default_factory=dict)
+    simulation_q0: tuple[se.Basic, ...] | None = None  # initial joint positions, if given
 
     @property
     def n(self) -> int:
@@ -216,12 +217,18 @@ class _Parser:
         sub_names, subtasks = self.parse_subtasks(data.get("subtasks", []), n - len(task), kin_names)
         gravity = self.vector3(data.get("gravity", [0, 0, 0]), "gravity")
         tool = self.vector3(data.get("tool", [0, 0, 0]), "tool")
+        simulation = self.mapping(data.get("simulation", {}), "simulation")
+        q0 = None
+        if "q0" in simulation:
+            items = self.sequence(simulation["q0"], "simulation.q0", n)
+            q0 = tuple(self.constant_value(v, f"simulation.q0[{i}]") for i, v in enumerate(items))
         return Robot(
             path=self.path, name=name, convention=convention, gravity=gravity,
             constants=dict(self.constants), joints=joints, links=links, tool=tool,
             task=task, subtask_names=sub_names, subtasks=subtasks, model=model,
             controller=self.mapping(data.get("controller", {}), "controller"),
-            simulation=self.mapping(data.get("simulation", {}), "simulation"),
+            simulation=simulation,
+            simulation_q0=q0,
         )
 
     def parse_constants(self, value: Any) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -18,6 +19,7 @@ from .dynamics import (
     mass_matrix,
 )
 from .kinematics import link_frames, local_transforms, task_kinematics
+from .numeric import lambdify
 from .symbolic import readable
 
 QUANTITIES = ("x", "ys", "xbar", "J", "Js", "Jbar", "Jbar_dot", "M", "Vm", "G", "F")
@@ -64,16 +66,10 @@ class Model:
             self._sympy_cache[name] = matrix
         return self._sympy_cache[name]
 
-    def function(self, name: str, *extra: list[se.Symbol]):  # noqa: ANN201 - numeric callable
+    def function(self, name: str, *extra: list[se.Symbol]) -> Callable[..., np.ndarray]:
         """Fast numeric evaluation of one quantity: f(q, qd, *extra) -> ndarray."""
-        matrix = getattr(self, name)
         args = list(self.q) + list(self.qd) + [s for group in extra for s in group]
-        lam = se.Lambdify(args, matrix, cse=True, backend="lambda")
-
-        def evaluate(*arrays: np.ndarray) -> np.ndarray:
-            return np.asarray(lam(np.concatenate([np.ravel(a) for a in arrays]))).reshape(matrix.rows, matrix.cols)
-
-        return evaluate
+        return lambdify(args, getattr(self, name))
 
 
 def derive(robot: Robot, symbolic_inertia: bool = False) -> Model:

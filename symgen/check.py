@@ -1,0 +1,200 @@
+"""`symgen check`: automatic property checks of a robot description and its model.
+
+Consumes the description, kinematics and dynamics stages; reports results as data
+(:class:`Finding`), so the CLI prints them and tests read them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+import symengine as se
+import sympy
+
+from .description import Robot, joint_symbols
+from .dynamics import coriolis_matrix
+from .kinematics import time_derivative
+from .model import Model, derive
+from .numeric import lambdify, random_configurations
+from .symbolic import trig_normal_form
+
+SYMBOLIC_MAX_N = 4  # exact proofs where they are cheap
+SINGULAR_RATIO = 1e-9  # σ_min/σ_max below this: numerically singular
+ILL_CONDITIONED_RATIO = 1e-3
+PROPERTY2_TOLERANCE = 1e-9  # relative residual of a numeric Property-2 check
+
+
+@dataclass
+class Finding:
+    check: str
+    status: str  # "pass", "fail", "warn" or "info"
+    message: str
+    data: dict = field(default_factory=dict)
+
+
+def check_robot(robot: Robot, samples: int = 1000, seed: int = 0) -> list[Finding]:
+    """Every check that applies to ``robot``; deterministic for a given seed."""
+    rng = np.random.default_rng(seed)
+    findings = [_dimensions(robot)]
+    model = derive(robot) if robot.links is not None else None
+    q, qd = joint_symbols(robot.n)
+    kin_model = model if model is not None else derive_kinematics_only(robot)
+    findings.append(jbar_rank(robot, kin_model, samples, rng))
+    if model is not None:
+        findings.append(property2(model.M, model.Vm, q, qd, rng, "property2"))
+    if robot.model is not None:
+        findings += hand_model_checks(robot, model, rng)
+    return findings
+
+
+def derive_kinematics_only(robot: Robot) -> Model:
+    """A model for the kinematic checks of a file that has a hand-written model but no links."""
+    from .kinematics import link_frames, task_kinematics
+
+    q, qd = joint_symbols(robot.n)
+    kin = task_kinematics(robot, link_frames(robot, q), q, qd)
+    empty = se.zeros(robot.n, robot.n)
+    return Model(robot=robot, q=q, qd=qd, x=kin.x, ys=kin.ys, xbar=kin.xbar, J=kin.J, Js=kin.Js,
+                 Jbar=kin.Jbar, Jbar_dot=kin.Jbar_dot, M=empty, Vm=empty,
+                 G=se.zeros(robot.n, 1), F=se.zeros(robot.n, 1))
+
+
+def _dimensions(robot: Robot) -> Finding:
+    names = ", ".join(robot.subtask_names) or "none"
+    return Finding("dimensions", "info", f"n = {robot.n}, m = {robot.m}, subtasks ({robot.n - robot.m}): {names}",
+                   {"n": robot.n, "m": robot.m, "subtasks": list(robot.subtask_names)})
+
+
+def jbar_rank(robot: Robot, model: Model, samples: int, rng: np.random.Generator) -> Finding:
+    """Rank of J̄ at the initial state and over random configurations (Remark 3)."""
+    jbar = model.function("Jbar")
+    zeros = np.zeros(robot.n)
+    configurations = random_configurations([j.type for j in robot.joints], samples, rng)
+    ratios, smallest = [], []
+    for q in configurations:
+        sigma = np.linalg.svd(jbar(q, zeros), compute_uv=False)
+        smallest.append(sigma[-1])
+        ratios.append(sigma[-1] / max(sigma[0], 1e-300))
+    ratios = np.array(ratios)
+    data = {
+        "samples": samples,
+        "fraction_singular": float(np.mean(ratios < SINGULAR_RATIO)),
+        "fraction_ill_conditioned": float(np.mean(ratios < ILL_CONDITIONED_RATIO)),
+        "smallest_singular_value": float(min(smallest)),
+        "median_smallest_singular_value": float(np.median(smallest)),
+    }
+    q0 = robot.simulation_q0
+    if q0 is not None:
+        sigma0 = np.linalg.svd(jbar(np.array(q0, dtype=float), zeros), compute_uv=False)
+        data["initial_smallest_singular_value"] = float(sigma0[-1])
+        data["initial_singular"] = bool(sigma0[-1] / max(sigma0[0], 1e-300) < SINGULAR_RATIO)
+    text = (f"J̄ over {samples} random configurations: smallest σ {data['smallest_singular_value']:.3g}, "
+            f"{100 * data['fraction_singular']:.1f} % singular, "
+            f"{100 * data['fraction_ill_conditioned']:.1f} % with σ_min/σ_max < {ILL_CONDITIONED_RATIO:g}")
+    if q0 is not None:
+        text += f"; at the initial state σ_min = {data['initial_smallest_singular_value']:.3g}"
+    if data["fraction_singular"] == 1.0:
+        return Finding("jbar_rank", "fail", "J̄ is singular everywhere (a subtask duplicates the task?); " + text, data)
+    if data["fraction_singular"] > 0 or data["fraction_ill_conditioned"] > 0 or data.get("initial_singular"):
+        return Finding("jbar_rank", "warn", "J̄ loses rank in part of the range (Remark 3); " + text, data)
+    return Finding("jbar_rank", "pass", text, data)
+
+
+def property2(mass: se.DenseMatrix, coriolis: se.DenseMatrix, q: list, qd: list,
+              rng: np.random.Generator, name: str, samples: int = 100) -> Finding:
+    """Property 2 (Eq. 3): Ṁ − 2Vm skew, i.e. its symmetric part vanishes."""
+    skew_test = time_derivative(mass, q, qd) - 2 * coriolis
+    symmetric = skew_test + skew_test.T
+    data: dict = {}
+    nonzero: list[str] = []
+    if len(q) <= SYMBOLIC_MAX_N:
+        nonzero = nonzero_entries(symmetric, q)
+        data["symbolic"] = "holds exactly" if not nonzero else "fails"
+        data["nonzero_entries"] = nonzero
+    mdot = lambdify(list(q) + list(qd), time_derivative(mass, q, qd))
+    sym_num = lambdify(list(q) + list(qd), symmetric)
+    worst = 0.0
+    for _ in range(samples):
+        qv, qdv = rng.uniform(-np.pi, np.pi, len(q)), rng.uniform(-2, 2, len(q))
+        scale = max(np.abs(mdot(qv, qdv)).max(), 1e-12)
+        worst = max(worst, float(np.abs(sym_num(qv, qdv)).max() / scale))
+    data["numeric_max_relative_residual"] = worst
+    data["numeric_samples"] = samples
+    ok = worst <= PROPERTY2_TOLERANCE and not nonzero
+    text = f"Ṁ − 2Vm skew-symmetric: numeric max residual {worst:.2g} (relative, {samples} states)"
+    if "symbolic" in data:
+        text += f"; symbolic: {data['symbolic']}"
+    if nonzero:
+        text += "; nonzero entries of (Ṁ − 2Vm) + (Ṁ − 2Vm)ᵀ: " + "; ".join(nonzero)
+    return Finding(name, "pass" if ok else "fail", text, data)
+
+
+def nonzero_entries(matrix: se.DenseMatrix, q: list, upper_only: bool = True) -> list[str]:
+    """Entries that are not identically zero, as 'ij: expression' (1-based indices)."""
+    qs = [sympy.Symbol(s.name) for s in q]
+    found = []
+    for r in range(matrix.rows):
+        for c in range(r if upper_only else 0, matrix.cols):
+            value = trig_normal_form(se.expand(matrix[r, c])._sympy_(), qs)
+            if value != 0:
+                found.append(f"{r + 1}{c + 1}: {sympy.factor_terms(value)}")
+    return found
+
+
+def hand_model_checks(robot: Robot, derived: Model | None, rng: np.random.Generator) -> list[Finding]:
+    """Property 2 and the Christoffel test on a hand-written model; compare it with the derived one."""
+    hand = robot.model
+    q, qd = joint_symbols(robot.n)
+    values = {se.Symbol(k): v for k, v in hand.parameters.items()}
+    mass = se.DenseMatrix([list(row) for row in hand.M]).subs(values)
+    coriolis = se.DenseMatrix([list(row) for row in hand.Vm]).subs(values)
+    findings = [property2(mass, coriolis, q, qd, rng, "hand_property2"),
+                christoffel(mass, coriolis, q, qd, rng)]
+    if derived is not None:
+        findings.append(compare_mass(mass, derived, rng))
+    return findings
+
+
+def christoffel(mass: se.DenseMatrix, coriolis: se.DenseMatrix, q: list, qd: list,
+                rng: np.random.Generator, samples: int = 100) -> Finding:
+    """Is the hand-written Vm the Christoffel form of the hand-written M?"""
+    reference = coriolis_matrix(mass, q, qd)
+    difference = coriolis - reference
+    data: dict = {}
+    if len(q) <= SYMBOLIC_MAX_N:
+        data["differing_entries"] = nonzero_entries(difference, q, upper_only=False)
+    diff_num = lambdify(list(q) + list(qd), difference)
+    ref_num = lambdify(list(q) + list(qd), reference)
+    worst = 0.0
+    for _ in range(samples):
+        qv, qdv = rng.uniform(-np.pi, np.pi, len(q)), rng.uniform(-2, 2, len(q))
+        worst = max(worst, float(np.abs(diff_num(qv, qdv)).max() / max(np.abs(ref_num(qv, qdv)).max(), 1e-12)))
+    data["numeric_max_relative_difference"] = worst
+    ok = worst <= PROPERTY2_TOLERANCE and not data.get("differing_entries")
+    text = f"Vm vs the Christoffel form of M: max relative difference {worst:.3g}"
+    if data.get("differing_entries"):
+        text += "; entries Vm − Vm_christoffel ≠ 0: " + "; ".join(data["differing_entries"])
+    return Finding("hand_christoffel", "pass" if ok else "fail", text, data)
+
+
+def compare_mass(mass: se.DenseMatrix, derived: Model, rng: np.random.Generator, samples: int = 200) -> Finding:
+    """Largest difference between the hand-written M and the one derived from `links`."""
+    hand_num = lambdify(derived.q, mass)
+    derived_num = lambdify(derived.q, derived.M)
+    worst_abs = worst_rel = 0.0
+    for _ in range(samples):
+        qv = rng.uniform(-np.pi, np.pi, derived.n)
+        reference = derived_num(qv)
+        diff = float(np.abs(hand_num(qv) - reference).max())
+        worst_abs = max(worst_abs, diff)
+        worst_rel = max(worst_rel, diff / max(np.abs(reference).max(), 1e-300))
+    data = {"max_abs_difference": worst_abs, "max_relative_difference": worst_rel, "samples": samples}
+    text = (f"hand-written M vs M derived from links: max difference {worst_abs:.3g} "
+            f"({100 * worst_rel:.2f} % of max |M|) over {samples} configurations")
+    return Finding("hand_vs_derived_M", "info", text, data)
+
+
+def findings_as_data(robot: Robot, findings: list[Finding]) -> dict:
+    return {"robot": robot.name, "file": robot.path, "passed": all(f.status != "fail" for f in findings),
+            "checks": [asdict(f) for f in findings]}

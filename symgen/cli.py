@@ -1,0 +1,66 @@
+"""Command line: `symgen check|params|generate ROBOT.yaml`.
+
+Exit status: 0 all good, 1 a check failed, 2 invalid input (one line on stderr, nothing written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable
+
+from .description import load_robot
+from .errors import RobotFileError
+
+EXIT_OK, EXIT_CHECK_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+STATUS_MARK = {"pass": "PASS", "fail": "FAIL", "warn": "WARN", "info": "    "}
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    from .check import check_robot, findings_as_data
+
+    robot = load_robot(args.robot)
+    findings = check_robot(robot, samples=args.samples)
+    report = findings_as_data(robot, findings)
+    if args.json:
+        print(json.dumps(report, indent=2, ensure_ascii=False))
+    else:
+        print(f"symgen check {robot.path}  ({robot.name}, {robot.convention} DH)")
+        for finding in findings:
+            print(f"  {STATUS_MARK[finding.status]}  {finding.check:<18} {finding.message}")
+        print("all checks passed" if report["passed"] else "some checks FAILED")
+    return EXIT_OK if report["passed"] else EXIT_CHECK_FAILED
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="symgen", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    check = sub.add_parser("check", help="validate a robot file and check the model's properties")
+    check.add_argument("robot", help="robot description (YAML)")
+    check.add_argument("--json", action="store_true", help="print the report as JSON")
+    check.add_argument("--samples", type=int, default=1000, help="random configurations for the J̄ rank check")
+    check.set_defaults(func=cmd_check)
+    for register in EXTRA_COMMANDS:
+        register(sub)
+    return parser
+
+
+EXTRA_COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = []
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except RobotFileError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

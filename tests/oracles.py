@@ -1,0 +1,297 @@
+"""Independent numerical oracles for the kinematics and dynamics that symgen derives.
+
+Nothing here uses symgen's kinematics or dynamics code: only the validated
+:class:`symgen.Robot` (the input) is read.
+
+* :func:`dh_fk` multiplies plain NumPy DH matrices, in either convention.
+* :func:`pinocchio_model` builds a Pinocchio model joint by joint from the DH table,
+  so that ``pin.crba``, ``pin.rnea`` and friends give reference dynamics.
+* :func:`task_oracle` evaluates the task and subtask expressions of the robot file
+  (through SymPy, not SymEngine) at the end-effector point of :func:`end_effector`.
+* :func:`random_arm` writes a random robot file and loads it with ``symgen.load_robot``.
+
+Every DH row is split as ``T_i(q_i) = H_i · J(q_i) · L_i`` with constant ``H_i`` (the
+*head*, before the joint motion), the joint motion ``J`` (``Rz(q)`` or ``Tz(q)``) and a
+constant *tail* ``L_i``:
+
+============  ==========  ==========================  =======================
+convention    joint type  head H_i                    tail L_i
+============  ==========  ==========================  =======================
+standard      revolute    Rz(θ₀)                      Tz(d) Tx(a) Rx(α)
+standard      prismatic   Rz(θ) Tz(d₀)                Tx(a) Rx(α)
+modified      revolute    Rx(α) Tx(a) Rz(θ₀) Tz(d)    I
+modified      prismatic   Rx(α) Tx(a) Rz(θ) Tz(d₀)    I
+============  ==========  ==========================  =======================
+
+(``Rz(q)`` commutes with ``Rz(θ₀)`` and ``Tz(d)``; ``Tz(q)`` commutes with ``Tz(d₀)``.)
+Pinocchio's joint i then sits at ``L_{i-1} H_i`` in joint i−1's frame and the body of
+link i (expressed in link frame i) at ``L_i`` in joint i's frame.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import sympy
+import yaml
+
+import symgen
+
+EE_NAMES = ("ee_x", "ee_y", "ee_z")
+
+
+# -- homogeneous transforms ------------------------------------------------------------
+def rot_z(t: float) -> np.ndarray:
+    c, s = np.cos(t), np.sin(t)
+    out = np.eye(4)
+    out[:2, :2] = [[c, -s], [s, c]]
+    return out
+
+
+def rot_x(t: float) -> np.ndarray:
+    c, s = np.cos(t), np.sin(t)
+    out = np.eye(4)
+    out[1:3, 1:3] = [[c, -s], [s, c]]
+    return out
+
+
+def trans(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> np.ndarray:
+    out = np.eye(4)
+    out[:3, 3] = [x, y, z]
+    return out
+
+
+def dh_row(joint: symgen.description.Joint) -> tuple[float, float, float, float]:
+    """(a, alpha, d, theta) of one DH row as floats."""
+    return float(joint.a), float(joint.alpha), float(joint.d), float(joint.theta)
+
+
+def dh_matrix(joint: symgen.description.Joint, qi: float, convention: str) -> np.ndarray:
+    """The 4x4 DH transform of one row at joint value ``qi``, straight from the definition."""
+    a, alpha, d, theta = dh_row(joint)
+    if joint.type == "revolute":
+        theta = theta + qi
+    else:
+        d = d + qi
+    if convention == "standard":
+        return rot_z(theta) @ trans(z=d) @ trans(x=a) @ rot_x(alpha)
+    if convention == "modified":
+        return rot_x(alpha) @ trans(x=a) @ rot_z(theta) @ trans(z=d)
+    raise ValueError(convention)
+
+
+def dh_fk(robot: symgen.Robot, q: np.ndarray) -> list[np.ndarray]:
+    """Base-frame poses of link frames 1..n (4x4 each)."""
+    pose = np.eye(4)
+    poses = []
+    for joint, qi in zip(robot.joints, np.asarray(q, dtype=float), strict=True):
+        pose = pose @ dh_matrix(joint, qi, robot.convention)
+        poses.append(pose)
+    return poses
+
+
+def tool_vector(robot: symgen.Robot) -> np.ndarray:
+    return np.array([float(v) for v in robot.tool])
+
+
+def end_effector(robot: symgen.Robot, q: np.ndarray) -> np.ndarray:
+    """End-effector point: origin of the last frame plus R_n · tool."""
+    last = dh_fk(robot, q)[-1]
+    return last[:3, 3] + last[:3, :3] @ tool_vector(robot)
+
+
+# -- task expressions ------------------------------------------------------------------
+class TaskOracle:
+    """x̄(q) = [task; subtasks] evaluated with SymPy/NumPy at the oracle's end-effector point."""
+
+    def __init__(self, robot: symgen.Robot) -> None:
+        self.robot = robot
+        names = [sympy.Symbol(f"q{i + 1}") for i in range(robot.n)] + [sympy.Symbol(s) for s in EE_NAMES]
+        exprs = [sympy.sympify(e._sympy_()) for e in (*robot.task, *robot.subtasks)]
+        self.rows = len(exprs)
+        self._f = sympy.lambdify(names, exprs, modules="numpy")
+
+    def __call__(self, q: np.ndarray) -> np.ndarray:
+        q = np.asarray(q, dtype=float)
+        values = self._f(*q, *end_effector(self.robot, q))
+        return np.array([float(v) for v in values])
+
+
+def central_difference(f, x: np.ndarray, direction: np.ndarray, h: float = 1e-3) -> np.ndarray:  # noqa: ANN001
+    """d/dε f(x + ε·direction) at ε = 0, fourth-order central stencil (error O(h⁴))."""
+    return (-f(x + 2 * h * direction) + 8 * f(x + h * direction)
+            - 8 * f(x - h * direction) + f(x - 2 * h * direction)) / (12 * h)
+
+
+def numeric_jacobian(f, x: np.ndarray, h: float = 1e-3) -> np.ndarray:  # noqa: ANN001
+    """∂f/∂x column by column with :func:`central_difference`."""
+    x = np.asarray(x, dtype=float)
+    cols = [central_difference(f, x, np.eye(len(x))[k], h) for k in range(len(x))]
+    return np.stack(cols, axis=-1)
+
+
+# -- Pinocchio -------------------------------------------------------------------------
+def head_tail(joint: symgen.description.Joint, convention: str) -> tuple[np.ndarray, np.ndarray]:
+    """Constant parts of a DH row: T(q) = head · motion(q) · tail (see the module docstring)."""
+    a, alpha, d, theta = dh_row(joint)
+    revolute = joint.type == "revolute"
+    if convention == "standard":
+        if revolute:
+            return rot_z(theta), trans(z=d) @ trans(x=a) @ rot_x(alpha)
+        return rot_z(theta) @ trans(z=d), trans(x=a) @ rot_x(alpha)
+    if convention == "modified":
+        return rot_x(alpha) @ trans(x=a) @ rot_z(theta) @ trans(z=d), np.eye(4)
+    raise ValueError(convention)
+
+
+def se3(matrix: np.ndarray) -> pin.SE3:
+    return pin.SE3(np.array(matrix[:3, :3]), np.array(matrix[:3, 3]))
+
+
+def inertia_matrix(link: symgen.description.Link) -> np.ndarray:
+    xx, yy, zz, xy, xz, yz = (float(v) for v in link.inertia)
+    return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+
+
+def viscous_vector(robot: symgen.Robot) -> np.ndarray:
+    """Diagonal of F_d (0 where the friction is not modelled)."""
+    return np.array([0.0 if link.viscous is None else float(link.viscous) for link in robot.links])
+
+
+def pinocchio_model(robot: symgen.Robot) -> tuple[pin.Model, pin.Data]:
+    """A Pinocchio model of ``robot``, with frames ``link<i>`` (link frame i) and ``ee``."""
+    model = pin.Model()
+    model.name = robot.name
+    model.gravity = pin.Motion(np.array([float(g) for g in robot.gravity]), np.zeros(3))
+    parent, previous_tail = 0, np.eye(4)
+    for i, (joint, link) in enumerate(zip(robot.joints, robot.links, strict=True), start=1):
+        head, tail = head_tail(joint, robot.convention)
+        jmodel = pin.JointModelRZ() if joint.type == "revolute" else pin.JointModelPZ()
+        joint_id = model.addJoint(parent, jmodel, se3(previous_tail @ head), f"joint{i}")
+        body = pin.Inertia(float(link.mass), np.array([float(c) for c in link.com]), inertia_matrix(link))
+        model.appendBodyToJoint(joint_id, body, se3(tail))
+        model.addFrame(pin.Frame(f"link{i}", joint_id, se3(tail), pin.FrameType.OP_FRAME))
+        parent, previous_tail = joint_id, tail
+    model.addFrame(pin.Frame("ee", parent, se3(previous_tail @ trans(*tool_vector(robot))), pin.FrameType.OP_FRAME))
+    return model, model.createData()
+
+
+def inverse_dynamics(model: pin.Model, data: pin.Data, robot: symgen.Robot,
+                     q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+    """τ = rnea(q, q̇, q̈) + F_d q̇ (Pinocchio's rnea ignores model.damping)."""
+    return pin.rnea(model, data, q, qd, qdd) + viscous_vector(robot) * qd
+
+
+def mass_matrix(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:
+    """pin.crba fills only the upper triangle: mirror it."""
+    upper = np.triu(pin.crba(model, data, q))
+    return upper + np.triu(upper, 1).T
+
+
+# -- random robot files ----------------------------------------------------------------
+def random_rotation(rng: np.random.Generator) -> np.ndarray:
+    qmat, rmat = np.linalg.qr(rng.normal(size=(3, 3)))
+    qmat = qmat * np.sign(np.diag(rmat))
+    return qmat if np.linalg.det(qmat) > 0 else -qmat
+
+
+def random_inertia(rng: np.random.Generator, mass: float) -> dict[str, float]:
+    """Inertia about the COM of a solid box with random sides, randomly rotated.
+
+    A box's principal moments are positive and satisfy the triangle inequality strictly.
+    """
+    x, y, z = rng.uniform(0.05, 0.5, size=3)
+    principal = mass / 12 * np.array([y * y + z * z, x * x + z * z, x * x + y * y])
+    rot = random_rotation(rng)
+    inertia = rot @ np.diag(principal) @ rot.T
+    return {"xx": float(inertia[0, 0]), "yy": float(inertia[1, 1]), "zz": float(inertia[2, 2]),
+            "xy": float(inertia[0, 1]), "xz": float(inertia[0, 2]), "yz": float(inertia[1, 2])}
+
+
+def _angle(rng: np.random.Generator) -> float | str | int:
+    """A DH angle: a multiple of pi/2 written as an expression, or a random number."""
+    if rng.random() < 0.6:
+        return str(rng.choice(["pi/2", "-pi/2", "pi", "0", "-pi"])) if rng.random() < 0.8 else 0
+    return float(rng.uniform(-np.pi, np.pi))
+
+
+def _joint_types(rng: np.random.Generator, n: int) -> list[str]:
+    types = ["prismatic" if rng.random() < 0.3 else "revolute" for _ in range(n)]
+    if n >= 3 and "prismatic" not in types:
+        types[int(rng.integers(1, n))] = "prismatic"
+    if "revolute" not in types:
+        types[0] = "revolute"
+    return types
+
+
+def _subtask(rng: np.random.Generator, n: int, k: int) -> str:
+    i, j = (int(v) for v in rng.integers(1, n + 1, size=2))
+    forms = [
+        f"q{i}",
+        f"{rng.uniform(-1, 1):.3f}*q{i} + {rng.uniform(-1, 1):.3f}*q{j}",
+        f"sin(q{i})*cos(q{j}) + 0.5*ee_z",
+        f"ee_x*ee_y + q{i}**2/4",
+        f"atan2(ee_y, ee_x + 3) - q{j}",
+    ]
+    return forms[k % len(forms)]
+
+
+def random_arm_data(rng: np.random.Generator, n: int, convention: str,
+                    zero_gravity: bool = False) -> dict:
+    """The YAML mapping of a random serial arm (see :func:`random_arm`)."""
+    types = _joint_types(rng, n)
+    joints = []
+    for jtype in types:
+        row: dict = {"type": jtype,
+                     "a": float(rng.uniform(-0.5, 0.5)) if rng.random() < 0.8 else "L0",
+                     "alpha": _angle(rng),
+                     "d": float(rng.uniform(-0.5, 0.5))}
+        if rng.random() < 0.7:
+            row["theta"] = _angle(rng)
+        joints.append(row)
+    viscous = rng.random(n) < 0.5
+    viscous[0], viscous[-1] = True, n == 1
+    links = []
+    for i in range(n):
+        mass = float(rng.uniform(0.5, 5.0))
+        link = {"mass": mass, "com": [float(c) for c in rng.uniform(-0.3, 0.3, size=3)],
+                "inertia": random_inertia(rng, mass)}
+        if viscous[i]:
+            link["viscous"] = float(rng.uniform(0.05, 2.0))
+        links.append(link)
+    if zero_gravity:
+        gravity = [0, 0, 0]
+    else:
+        direction = rng.normal(size=3)
+        gravity = [float(g) for g in 9.81 * direction / np.linalg.norm(direction)]
+    task = ["ee_x", "ee_y", "ee_z"] if n >= 3 else ["ee_x", "ee_z + 0.2*sin(q1)"]
+    return {
+        "name": f"random_{convention}_{n}",
+        "convention": convention,
+        "constants": {"L0": float(rng.uniform(-0.5, 0.5))},
+        "gravity": gravity,
+        "joints": joints,
+        "links": links,
+        "tool": [float(t) for t in rng.uniform(-0.2, 0.2, size=3)],
+        "task": task,
+        "subtasks": [{"name": f"s{k + 1}", "expr": _subtask(rng, n, k)} for k in range(n - len(task))],
+    }
+
+
+def random_arm(rng: np.random.Generator, n: int, convention: str, directory: str | Path | None = None,
+               zero_gravity: bool = False) -> symgen.Robot:
+    """Write a random robot file into ``directory`` (a fresh temporary one by default) and load it.
+
+    Random DH a, d in [-0.5, 0.5], alpha and theta offsets among multiples of pi/2 (as
+    expressions) and random values, some prismatic joints, random masses, COMs, inertias
+    (positive definite, triangle inequality), viscous friction on some joints, random gravity.
+    """
+    if directory is None:
+        import tempfile
+
+        directory = tempfile.mkdtemp(prefix="symgen_arm_")
+    path = Path(directory) / f"random_{convention}_{n}.yaml"
+    path.write_text(yaml.safe_dump(random_arm_data(rng, n, convention, zero_gravity), sort_keys=False))
+    return symgen.load_robot(path)

@@ -1,0 +1,74 @@
+"""`symgen check` on hand-written models: a Christoffel Vm passes, a non-skew one is flagged."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from symgen import load_robot
+from symgen.check import check_robot
+from symgen.cli import main
+
+# Two-link planar arm, textbook form (Spong, Hutchinson, Vidyasagar, Robot Modeling and
+# Control, Sec. 7.4): M = [[a + 2b c2, d + b c2], [d + b c2, d]]; its Christoffel Vm is
+# [[-b s2 qd2, -b s2 (qd1 + qd2)], [b s2 qd1, 0]].  The "wrong" Vm gives the same
+# Coriolis vector Vm q̇ but Ṁ − 2Vm is not skew-symmetric.
+TEMPLATE = """
+name: two_link
+convention: standard
+constants: {{l1: 0.5, l2: 0.4}}
+joints:
+  - {{type: revolute, a: l1}}
+  - {{type: revolute, a: l2}}
+task: [ee_x]
+subtasks:
+  - {{name: elbow, expr: q2}}
+model:
+  parameters: {{a: 0.8, b: 0.12, d: 0.2}}
+  M: [["a + 2*b*cos(q2)", "d + b*cos(q2)"], ["d + b*cos(q2)", "d"]]
+  Vm: {vm}
+  G: [0, 0]
+"""
+CHRISTOFFEL = '[["-b*sin(q2)*qd2", "-b*sin(q2)*(qd1 + qd2)"], ["b*sin(q2)*qd1", 0]]'
+NOT_SKEW = '[["-2*b*sin(q2)*qd2", "-b*sin(q2)*qd2"], ["b*sin(q2)*qd1", 0]]'
+
+
+def write(tmp_path: Path, vm: str) -> Path:
+    path = tmp_path / "two_link.yaml"
+    path.write_text(TEMPLATE.format(vm=vm))
+    return path
+
+
+def by_name(findings):
+    return {f.check: f for f in findings}
+
+
+def test_christoffel_hand_model_passes(tmp_path: Path):
+    findings = by_name(check_robot(load_robot(write(tmp_path, CHRISTOFFEL)), samples=200))
+    assert findings["hand_property2"].status == "pass"
+    assert findings["hand_property2"].data["symbolic"] == "holds exactly"
+    assert findings["hand_christoffel"].status == "pass"
+
+
+def test_non_skew_hand_model_is_flagged(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    findings = by_name(check_robot(load_robot(write(tmp_path, NOT_SKEW)), samples=200))
+    p2 = findings["hand_property2"]
+    assert p2.status == "fail"
+    # (Ṁ − 2Vm) + (Ṁ − 2Vm)ᵀ: entry 11 is 4 b s2 qd2 − 2 b s2 qd2 ... names entries 11 and 12
+    assert [entry.split(":")[0] for entry in p2.data["nonzero_entries"]] == ["11", "12"]
+    assert p2.data["numeric_max_relative_residual"] > 0.1
+    assert findings["hand_christoffel"].status == "fail"
+    assert main(["check", str(write(tmp_path, NOT_SKEW)), "--json", "--samples", "50"]) == 1
+    report = json.loads(capsys.readouterr().out)
+    assert report["passed"] is False
+
+
+def test_singular_everywhere_is_a_failure(tmp_path: Path):
+    path = tmp_path / "dup.yaml"
+    text = TEMPLATE.format(vm=CHRISTOFFEL).replace("expr: q2", "expr: ee_x")
+    path.write_text(text)
+    findings = by_name(check_robot(load_robot(path), samples=100))
+    assert findings["jbar_rank"].status == "fail"
+    assert findings["jbar_rank"].data["fraction_singular"] == 1.0
