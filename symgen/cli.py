@@ -33,6 +33,26 @@ def cmd_check(args: argparse.Namespace) -> int:
     return EXIT_OK if report["passed"] else EXIT_CHECK_FAILED
 
 
+def cmd_params(args: argparse.Namespace) -> int:
+    from .parameters import parameterize, report
+
+    robot = load_robot(args.robot)
+    if robot.links is None:
+        raise RobotFileError(robot.path, "links", "missing required key (the parameterization needs link data)")
+    data = report(parameterize(robot))
+    if args.json:
+        print(json.dumps(data, indent=2, ensure_ascii=False))
+        return EXIT_OK
+    print(f"symgen params {robot.path}  ({robot.name}): {data['standard_count']} standard parameters, "
+          f"{data['base_count']} base parameters ({'exact' if data['exact'] else 'floating-point'} groupings)")
+    print(f"  {'#':>3}  {'name':<8} {'nominal':>14}  {'est.':<4} expression in the standard parameters")
+    for row in data["base"]:
+        mark = "yes" if row["estimated"] else "no"
+        print(f"  {row['index']:>3}  {row['name']:<8} {row['nominal']:>14.8g}  {mark:<4} {row['expression']}")
+    print(f"  no effect on the dynamics: {', '.join(data['no_effect']) or 'none'}")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="symgen", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -41,6 +61,10 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--json", action="store_true", help="print the report as JSON")
     check.add_argument("--samples", type=int, default=1000, help="random configurations for the J̄ rank check")
     check.set_defaults(func=cmd_check)
+    params = sub.add_parser("params", help="base (minimal) parameters of the dynamics")
+    params.add_argument("robot", help="robot description (YAML)")
+    params.add_argument("--json", action="store_true", help="print the table as JSON")
+    params.set_defaults(func=cmd_params)
     for register in EXTRA_COMMANDS:
         register(sub)
     return parser
@@ -57,6 +81,8 @@ def main(argv: list[str] | None = None) -> int:
     except RobotFileError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except BrokenPipeError:  # output piped into `head`
+        return EXIT_OK
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         return 130

@@ -1,0 +1,337 @@
+"""Linear parameterization (Property 3, Eq. 4): standard and base parameters, Y and Ȳ (Eq. 19).
+
+Fourth stage of the flow.  The dynamics derived with symbolic standard parameters are
+linear in them, so each column of the regressor is a derivative.  The base (minimal)
+parameters are found numerically and made exact:
+
+1. columns of Y_std are sampled at random states and kept greedily in a preference order
+   (inertia before first moments before masses, base link first), so a kept parameter
+   absorbs the ones it cannot be told apart from, as in ZZ2R = ZZ2 + m3·l2²;
+2. the dependency K with Y_D = Y_B·K is solved *exactly* from rational samples: each q_i
+   is chosen with rational sin/cos (2t/(1+t²), (1−t²)/(1+t²)), so every entry evaluates
+   to an exact number, and the solution is checked exactly on further rows;
+3. φ_b = φ_B + K·φ_D, Y = Y_std[:, B], and the same K serves Ȳ (it is linear in M, Vm, G).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+import numpy as np
+import symengine as se
+import sympy
+from sympy.polys.matrices import DomainMatrix
+
+from .description import Robot
+from .dynamics import PARAMETER_KINDS, link_parameters, standard_parameter_names
+from .errors import RobotFileError
+from .model import derive
+from .numeric import lambdify
+
+# Preference within a link: a parameter earlier in this list is kept, later ones are grouped into it.
+PREFERENCE = ("ZZ", "XX", "XY", "XZ", "YZ", "MX", "MY", "FV", "YY", "MZ", "M")
+INDEPENDENCE_TOLERANCE = 1e-8  # residual norm of a normalised column that still counts as new
+
+
+def regressor_symbols(n: int) -> dict[str, list[se.Symbol]]:
+    """Symbols of the regressors' arguments: q̈ for Y; q̇_r, q̈_r for Ȳ."""
+    return {name: [se.Symbol(f"{name}{i + 1}") for i in range(n)] for name in ("qdd", "qr_d", "qr_dd")}
+
+
+@dataclass
+class BaseParameter:
+    name: str
+    expression: sympy.Expr  # exact, in the standard parameters
+    nominal: sympy.Expr  # exact value from the robot file
+    kept: str  # the standard parameter that carries it
+
+
+@dataclass
+class Parameterization:
+    """Standard and base parameters with their regressors (n × p, row-major)."""
+
+    robot: Robot
+    standard_names: list[str]
+    standard_nominal: list[sympy.Expr]
+    no_effect: list[str]  # standard parameters that do not affect the dynamics at all
+    base: list[BaseParameter]
+    Y_std: se.DenseMatrix  # (q, qd, qdd)
+    Y: se.DenseMatrix  # (q, qd, qdd)
+    Ybar: se.DenseMatrix  # (q, qd, qr_d, qr_dd), Eq. (19)
+    known: dict[str, sympy.Expr] = field(default_factory=dict)  # base name -> value
+    exact: bool = True  # False: dependency coefficients are floating point (irrational DH trig)
+    seconds: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def p(self) -> int:
+        return len(self.base)
+
+    @property
+    def names(self) -> list[str]:
+        return [b.name for b in self.base]
+
+    @property
+    def nominal(self) -> np.ndarray:
+        return np.array([float(b.nominal) for b in self.base])
+
+    @property
+    def estimated(self) -> list[int]:
+        """Indices of the base parameters the adaptive law estimates."""
+        return [i for i, b in enumerate(self.base) if b.name not in self.known]
+
+    def known_term(self) -> se.DenseMatrix:
+        """Ȳ_known·φ_known: the part of Eq. (19) with declared known parameters, n × 1."""
+        term = se.zeros(self.Ybar.rows, 1)
+        for i, b in enumerate(self.base):
+            if b.name in self.known:
+                term = term + self.Ybar[:, i] * _to_symengine(self.known[b.name])
+        return term
+
+    def Ybar_estimated(self) -> se.DenseMatrix:
+        cols = self.estimated
+        return se.DenseMatrix(self.Ybar.rows, len(cols),
+                              [self.Ybar[r, c] for r in range(self.Ybar.rows) for c in cols])
+
+
+def _to_symengine(value: sympy.Expr) -> se.Basic:
+    fraction = Fraction(str(sympy.Rational(value)))
+    return se.Integer(fraction.numerator) / se.Integer(fraction.denominator)
+
+
+def parameterize(robot: Robot, seed: int = 0) -> Parameterization:
+    """Base parameters, Y and Ȳ of ``robot`` (which must have `links`)."""
+    start = time.perf_counter()
+    names = standard_parameter_names(robot)
+    ybar_std, y_std, args = standard_regressors(robot, names)
+    seconds = {"regressor": time.perf_counter() - start}
+    t1 = time.perf_counter()
+    rng = np.random.default_rng(seed)
+    order = preference_order(names)
+    float_rows = sample_float(y_std, args, robot, rng, rows_needed=2 * len(names))
+    scale = np.linalg.norm(float_rows, axis=0)
+    no_effect = [names[k] for k in range(len(names)) if scale[k] <= 1e-12 * max(scale.max(), 1e-300)]
+    kept = independent_columns(float_rows, [k for k in order if names[k] not in no_effect])
+    kept.sort()
+    dependent = [k for k in range(len(names)) if k not in kept and names[k] not in no_effect]
+    coefficients, exact = dependencies(y_std, args, robot, kept, dependent, rng)
+    seconds["base_parameters"] = time.perf_counter() - t1
+    nominal_std = standard_nominal_values(robot)
+    base = build_base_parameters(names, kept, dependent, coefficients, nominal_std)
+    columns = list(kept)
+    result = Parameterization(
+        robot=robot, standard_names=names, standard_nominal=nominal_std, no_effect=no_effect,
+        base=base, Y_std=y_std, Y=_columns(y_std, columns), Ybar=_columns(ybar_std, columns), seconds=seconds,
+        exact=exact,
+    )
+    result.known = known_parameters(robot, result)
+    result.seconds["total"] = time.perf_counter() - start
+    return result
+
+
+def standard_regressors(robot: Robot, names: list[str]) -> tuple[se.DenseMatrix, se.DenseMatrix, list]:
+    """Ȳ_std(q, qd, qr_d, qr_dd) by differentiation, and Y_std = Ȳ_std at qr_d = qd, qr_dd = qdd."""
+    model = derive(robot, symbolic_inertia=True)
+    sym = regressor_symbols(robot.n)
+    # Eq. (19): M q̈_r + Vm(q, q̇) q̇_r + G + F_d q̇, linear in the standard parameters
+    torque = model.M * se.DenseMatrix(sym["qr_dd"]) + model.Vm * se.DenseMatrix(sym["qr_d"]) + model.G + model.F
+    params = [se.Symbol(name) for name in names]
+    ybar = se.DenseMatrix(robot.n, len(params), [se.diff(torque[i], p) for i in range(robot.n) for p in params])
+    to_plain = {a: b for a, b in zip(sym["qr_d"] + sym["qr_dd"], list(model.qd) + sym["qdd"], strict=True)}
+    y_std = ybar.xreplace(to_plain)
+    return ybar, y_std, list(model.q) + list(model.qd) + sym["qdd"]
+
+
+def preference_order(names: list[str]) -> list[int]:
+    """Column order for the greedy choice: link by link from the base, PREFERENCE within a link."""
+    def key(k: int) -> tuple[int, int]:
+        name = names[k]
+        kind = name.rstrip("0123456789")
+        return int(name[len(kind):]), PREFERENCE.index(kind)
+    return sorted(range(len(names)), key=key)
+
+
+def independent_columns(matrix: np.ndarray, order: list[int]) -> list[int]:
+    """Greedy: walk ``order`` and keep each column not in the span of those kept before."""
+    basis: list[np.ndarray] = []
+    kept = []
+    for k in order:
+        v = matrix[:, k] / np.linalg.norm(matrix[:, k])
+        for _ in range(2):  # Gram–Schmidt, twice for numerical orthogonality
+            for b in basis:
+                v = v - (b @ v) * b
+        norm = np.linalg.norm(v)
+        if norm > INDEPENDENCE_TOLERANCE:
+            basis.append(v / norm)
+            kept.append(k)
+    return kept
+
+
+def _state_count(robot: Robot, rows_needed: int) -> int:
+    return -(-rows_needed // robot.n) + 4
+
+
+def sample_float(y_std: se.DenseMatrix, args: list, robot: Robot, rng: np.random.Generator,
+                 rows_needed: int) -> np.ndarray:
+    """Y_std stacked over random states (floats)."""
+    evaluate = lambdify(args, y_std)
+    n = robot.n
+    blocks = [evaluate(rng.uniform(-np.pi, np.pi, n), rng.uniform(-2, 2, n), rng.uniform(-2, 2, n))
+              for _ in range(_state_count(robot, rows_needed))]
+    return np.vstack(blocks)
+
+
+def exact_state(robot: Robot, q: list, rng: np.random.Generator) -> dict:
+    """A random state with exact rational sin/cos of every revolute joint angle."""
+    values = {}
+    for joint, qi in zip(robot.joints, q, strict=True):
+        t = Fraction(int(rng.integers(1, 12)), int(rng.integers(1, 12)))
+        if joint.type == "revolute":
+            values[se.sin(qi)] = _rational(2 * t / (1 + t * t))
+            values[se.cos(qi)] = _rational((1 - t * t) / (1 + t * t))
+        else:
+            values[qi] = _rational(t - 1)
+    return values
+
+
+def _rational(value: Fraction) -> se.Basic:
+    return se.Integer(value.numerator) / se.Integer(value.denominator)
+
+
+def sample_exact(y_std: se.DenseMatrix, args: list, robot: Robot, rng: np.random.Generator,
+                 states: int) -> sympy.Matrix:
+    """Y_std stacked over exact states (SymPy matrix of exact numbers)."""
+    n = robot.n
+    q, rest = args[:n], args[n:]
+    rows = []
+    for _ in range(states):
+        values = exact_state(robot, q, rng)
+        values.update({s: se.Integer(int(rng.integers(-9, 10))) / int(rng.integers(1, 10)) for s in rest})
+        block = y_std.xreplace(values)
+        rows += [[block[r, c]._sympy_() for c in range(block.cols)] for r in range(block.rows)]
+    matrix = sympy.Matrix(rows)
+    if not all(entry.is_Rational for entry in matrix):
+        raise IrrationalTrigError
+    return matrix
+
+
+class IrrationalTrigError(Exception):
+    """A DH constant has irrational sine or cosine: exact rational sampling does not apply."""
+
+
+def dependencies(y_std: se.DenseMatrix, args: list, robot: Robot, kept: list[int],
+                 dependent: list[int], rng: np.random.Generator) -> tuple[sympy.Matrix, bool]:
+    """K with Y_D = Y_B K, and whether it is exact.
+
+    Exact (rational arithmetic) when every DH angle has rational sine and cosine (multiples
+    of π/2 among them); otherwise a least-squares fit in floating point, checked to 1e-9.
+    """
+    if not dependent:
+        return sympy.zeros(len(kept), 0), True
+    try:
+        return exact_dependencies(y_std, args, robot, kept, dependent, rng), True
+    except IrrationalTrigError:
+        return float_dependencies(y_std, args, robot, kept, dependent, rng), False
+
+
+def float_dependencies(y_std: se.DenseMatrix, args: list, robot: Robot, kept: list[int],
+                       dependent: list[int], rng: np.random.Generator) -> sympy.Matrix:
+    samples = sample_float(y_std, args, robot, rng, rows_needed=4 * len(kept))
+    solution, *_ = np.linalg.lstsq(samples[:, kept], samples[:, dependent], rcond=None)
+    residual = np.abs(samples[:, kept] @ solution - samples[:, dependent]).max()
+    if residual > 1e-9 * max(np.abs(samples).max(), 1.0):
+        raise RuntimeError(f"base-parameter dependencies do not hold (residual {residual:.3g})")
+    solution[np.abs(solution) < 1e-12 * max(np.abs(solution).max(), 1.0)] = 0.0
+    return sympy.Matrix(solution.tolist()).applyfunc(sympy.Float)
+
+
+def exact_dependencies(y_std: se.DenseMatrix, args: list, robot: Robot, kept: list[int],
+                       dependent: list[int], rng: np.random.Generator) -> sympy.Matrix:
+    """K (len(kept) × len(dependent)) with Y_D = Y_B K, solved and checked exactly."""
+    exact = sample_exact(y_std, args, robot, rng, _state_count(robot, 2 * len(kept)))
+    w_b, w_d = exact[:, kept], exact[:, dependent]
+    rows = independent_columns(np.array(w_b.T.evalf(), dtype=float), list(range(w_b.rows)))
+    if len(rows) < len(kept):
+        raise RuntimeError("exact samples do not determine the base parameters; try another seed")
+    square = DomainMatrix.from_Matrix(w_b[rows, :])
+    rhs = DomainMatrix.from_Matrix(w_d[rows, :]).convert_to(square.domain)
+    solution = square.lu_solve(rhs).to_Matrix()
+    if (w_b * solution - w_d).applyfunc(sympy.expand) != sympy.zeros(*w_d.shape):
+        raise RuntimeError("base-parameter dependencies do not hold exactly on the check rows")
+    return solution
+
+
+def standard_nominal_values(robot: Robot) -> list[sympy.Expr]:
+    values = []
+    for p in link_parameters(robot, symbolic=False):
+        h, inertia = p.first_moment, p.inertia
+        values += [p.mass, h[0], h[1], h[2], inertia[0, 0], inertia[0, 1], inertia[0, 2],
+                   inertia[1, 1], inertia[1, 2], inertia[2, 2]]
+        if p.viscous is not None:
+            values.append(p.viscous)
+    return [v._sympy_() if hasattr(v, "_sympy_") else sympy.Integer(v) for v in values]
+
+
+def build_base_parameters(names: list[str], kept: list[int], dependent: list[int],
+                          coefficients: sympy.Matrix, nominal: list[sympy.Expr]) -> list[BaseParameter]:
+    base = []
+    for row, k in enumerate(kept):
+        expression = sympy.Symbol(names[k])
+        value = nominal[k]
+        grouped = False
+        for col, d in enumerate(dependent):
+            coefficient = coefficients[row, col]
+            if coefficient != 0:
+                grouped = True
+                expression += coefficient * sympy.Symbol(names[d])
+                value += coefficient * nominal[d]
+        base.append(BaseParameter(names[k] + ("R" if grouped else ""), expression, sympy.expand(value), names[k]))
+    return base
+
+
+def known_parameters(robot: Robot, result: Parameterization) -> dict[str, sympy.Expr]:
+    """`controller.known_parameters`: base parameters that are not estimated (name: value, or a list)."""
+    raw = robot.controller.get("known_parameters", {})
+    nominal = {b.name: b.nominal for b in result.base}
+    key = "controller.known_parameters"
+    if isinstance(raw, list):
+        raw = {name: None for name in raw}
+    if not isinstance(raw, dict):
+        raise RobotFileError(robot.path, key, "expected a list of base-parameter names or a mapping name: value")
+    known = {}
+    for name, value in raw.items():
+        if name not in nominal:
+            raise RobotFileError(robot.path, f"{key}.{name}",
+                                 f"not a base parameter (base parameters: {', '.join(nominal)})")
+        if value is None:
+            known[name] = nominal[name]
+        elif isinstance(value, int | float) and not isinstance(value, bool) and np.isfinite(value):
+            known[name] = sympy.Rational(Fraction(repr(value)).numerator, Fraction(repr(value)).denominator)
+        else:
+            raise RobotFileError(robot.path, f"{key}.{name}", "expected a finite number (or a list of names)")
+    return known
+
+
+def report(result: Parameterization) -> dict:
+    """The base-parameter table as plain data (for `symgen params` and the metadata)."""
+    return {
+        "robot": result.robot.name,
+        "standard_count": len(result.standard_names),
+        "standard": [{"name": name, "nominal": float(value)}
+                     for name, value in zip(result.standard_names, result.standard_nominal, strict=True)],
+        "no_effect": result.no_effect,
+        "base_count": result.p,
+        "estimated_count": len(result.estimated),
+        "exact": result.exact,
+        "base": [{"index": i + 1, "name": b.name, "expression": str(b.expression), "nominal": float(b.nominal),
+                  "nominal_exact": str(b.nominal), "estimated": b.name not in result.known}
+                 for i, b in enumerate(result.base)],
+    }
+
+
+def _columns(matrix: se.DenseMatrix, columns: list[int]) -> se.DenseMatrix:
+    return se.DenseMatrix(matrix.rows, len(columns), [matrix[r, c] for r in range(matrix.rows) for c in columns])
+
+
+__all__ = ["PARAMETER_KINDS", "BaseParameter", "Parameterization", "parameterize", "regressor_symbols"]

@@ -1,0 +1,161 @@
+"""Linear parameterization: Y·φ_b and Y_std·φ_std against Pinocchio, base count against
+the rank of Pinocchio's stacked regressor, Ȳ against M q̈_r + Vm q̇_r + G + F q̇."""
+
+from __future__ import annotations
+
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import sympy
+from conftest import shipped_robot_paths
+from oracles import inverse_dynamics, mass_matrix, pinocchio_model, random_arm, random_state
+
+import symgen
+from symgen.numeric import lambdify
+from symgen.parameters import parameterize, regressor_symbols
+from symgen.symbolic import trig_normal_form
+
+SHIPPED = shipped_robot_paths()
+STATES = 50
+
+
+@cache
+def parameterization(path: str):
+    return parameterize(symgen.load_robot(path))
+
+
+def regressor_functions(result):
+    model = symgen.derive(result.robot)
+    sym = regressor_symbols(result.robot.n)
+    y = lambdify(list(model.q) + list(model.qd) + sym["qdd"], result.Y)
+    y_std = lambdify(list(model.q) + list(model.qd) + sym["qdd"], result.Y_std)
+    return y, y_std
+
+
+def relative(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.abs(a - b).max() / max(np.abs(b).max(), 1e-9))
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])
+def test_regressors_match_pinocchio_rnea(path: Path):
+    result = parameterization(str(path))
+    robot = result.robot
+    y, y_std = regressor_functions(result)
+    phi_std = np.array([float(v) for v in result.standard_nominal])
+    pmodel, pdata = pinocchio_model(robot)
+    rng = np.random.default_rng(7)
+    worst = 0.0
+    for _ in range(STATES):
+        q, qd, qdd = random_state(rng, robot)
+        reference = inverse_dynamics(pmodel, pdata, robot, q, qd, qdd)
+        worst = max(worst, relative(y(q, qd, qdd) @ result.nominal, reference),
+                    relative(y_std(q, qd, qdd) @ phi_std, reference))
+    assert worst <= 1e-10
+
+
+def pinocchio_rank(robot, samples: int = 40) -> int:
+    """Numerical rank of Pinocchio's joint-torque regressor stacked over random states."""
+    pmodel, pdata = pinocchio_model(robot)
+    rng = np.random.default_rng(3)
+    blocks = [pin.computeJointTorqueRegressor(pmodel, pdata, *random_state(rng, robot)) for _ in range(samples)]
+    stacked = np.vstack(blocks)
+    norms = np.linalg.norm(stacked, axis=0)
+    active = norms > 1e-12 * norms.max()  # columns of pure rounding noise are no parameters
+    sigma = np.linalg.svd(stacked[:, active] / norms[active], compute_uv=False)
+    return int(np.sum(sigma > 1e-9 * sigma[0]))
+
+
+def friction_count(robot) -> int:
+    return sum(link.viscous is not None for link in robot.links)
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])
+def test_base_count_is_pinocchio_rank_shipped(path: Path):
+    result = parameterization(str(path))
+    assert result.p == pinocchio_rank(result.robot) + friction_count(result.robot)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_base_count_is_pinocchio_rank_random(seed: int, tmp_path: Path):
+    rng = np.random.default_rng(1000 + seed)
+    n = int(rng.integers(2, 7))
+    robot = random_arm(rng, n, ("standard", "modified")[seed % 2], tmp_path)
+    result = parameterize(robot)
+    assert result.p == pinocchio_rank(robot) + friction_count(robot)
+    # and the regressor reproduces the dynamics on this arm too
+    y, _ = regressor_functions(result)
+    pmodel, pdata = pinocchio_model(robot)
+    q, qd, qdd = random_state(rng, robot)
+    assert relative(y(q, qd, qdd) @ result.nominal, inverse_dynamics(pmodel, pdata, robot, q, qd, qdd)) <= 1e-9
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])
+def test_ybar_is_slotine_li_torque(path: Path):
+    """Ȳ·φ_b = M q̈_r + Vm(q, q̇) q̇_r + G + F_d q̇ (Eq. 19), M from Pinocchio's crba."""
+    result = parameterization(str(path))
+    robot = result.robot
+    model = symgen.derive(robot)
+    sym = regressor_symbols(robot.n)
+    ybar = lambdify(list(model.q) + list(model.qd) + sym["qr_d"] + sym["qr_dd"], result.Ybar)
+    vm, f = model.function("Vm"), model.function("F")
+    pmodel, pdata = pinocchio_model(robot)
+    rng = np.random.default_rng(11)
+    for _ in range(STATES):
+        q, qd, qr_d = random_state(rng, robot)
+        qr_dd = rng.normal(size=robot.n)
+        reference = (mass_matrix(pmodel, pdata, q) @ qr_dd + vm(q, qd) @ qr_d
+                     + pin.computeGeneralizedGravity(pmodel, pdata, q) + f(q, qd).ravel())
+        assert relative(ybar(q, qd, qr_d, qr_dd) @ result.nominal, reference) <= 1e-10
+
+
+def test_planar3_regressor_is_exact_symbolically():
+    """For n ≤ 3 the identity Y·φ_b = M q̈ + Vm q̇ + G + F holds exactly (normal form 0)."""
+    path = Path(__file__).resolve().parents[1] / "robots" / "planar3.yaml"
+    result = parameterization(str(path))
+    assert result.exact
+    model = symgen.derive(result.robot)
+    qdd = regressor_symbols(3)["qdd"]
+    import symengine as se
+
+    phi = se.DenseMatrix([se.Integer(0) + se.Rational(*_fraction(b.nominal)) for b in result.base])
+    torque = model.M * se.DenseMatrix(qdd) + model.Vm * se.DenseMatrix(model.qd) + model.G + model.F
+    q = [sympy.Symbol(s.name) for s in model.q]
+    for i in range(3):
+        assert trig_normal_form((result.Y * phi - torque)[i]._sympy_(), q) == 0
+
+
+def _fraction(value: sympy.Expr) -> tuple[int, int]:
+    rational = sympy.Rational(value)
+    return int(rational.p), int(rational.q)
+
+
+def test_planar3_base_set_and_known_parameters():
+    """Issue text: 7 base parameters (ZZ for link 1; ZZ, MX, MY for links 2 and 3); with the
+    off-axis first moments known (zero), 5 remain to be estimated."""
+    path = Path(__file__).resolve().parents[1] / "robots" / "planar3.yaml"
+    result = parameterization(str(path))
+    kinds = sorted(name.rstrip("R").rstrip("0123456789") + name.rstrip("R")[-1] for name in result.names)
+    assert kinds == sorted(["ZZ1", "ZZ2", "MX2", "MY2", "ZZ3", "MX3", "MY3"])
+
+
+def test_known_parameters_split_ybar(tmp_path: Path):
+    """Declared known base parameters leave Ȳ_est·φ_est + known term = Ȳ·φ."""
+    source = Path(__file__).resolve().parents[1] / "robots" / "planar3.yaml"
+    text = source.read_text().replace("\ncontroller:", "\ncontroller_old:")
+    path = tmp_path / "planar3_known.yaml"
+    path.write_text(text + "\ncontroller:\n  known_parameters: [MY2, MY3]\n")
+    result = parameterize(symgen.load_robot(path))
+    assert len(result.estimated) == 5
+    assert [result.names[i] for i in result.estimated] == ["ZZ1R", "MX2R", "ZZ2R", "MX3R", "ZZ3R"]
+    model = symgen.derive(result.robot)
+    sym = regressor_symbols(3)
+    args = list(model.q) + list(model.qd) + sym["qr_d"] + sym["qr_dd"]
+    full, est, known = (lambdify(args, m) for m in (result.Ybar, result.Ybar_estimated(), result.known_term()))
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        x = [rng.normal(size=3) for _ in range(4)]
+        assert np.allclose(est(*x) @ result.nominal[result.estimated] + known(*x).ravel(),
+                           full(*x) @ result.nominal, rtol=1e-12, atol=1e-15)
