@@ -159,3 +159,26 @@ def test_known_parameters_split_ybar(tmp_path: Path):
         x = [rng.normal(size=3) for _ in range(4)]
         assert np.allclose(est(*x) @ result.nominal[result.estimated] + known(*x).ravel(),
                            full(*x) @ result.nominal, rtol=1e-12, atol=1e-15)
+
+
+def test_params_cli_json_and_paper_constants(capsys: pytest.CaptureFixture[str]):
+    """`symgen params --json` for planar3, and the paper's p3..p7 (Sec. 6) recovered from
+    symgen's nominal base parameters through the correspondence documented in the README."""
+    from symgen.cli import main
+
+    path = Path(__file__).resolve().parents[1] / "robots" / "planar3.yaml"
+    assert main(["params", str(path), "--json"]) == 0
+    import json
+
+    data = json.loads(capsys.readouterr().out)
+    assert data["standard_count"] == 30 and data["base_count"] == 7 and data["exact"]
+    value = {row["name"]: row["nominal"] for row in data["base"]}
+    length = 0.127
+    p6, p7 = length * value["MX2R"], length * value["MX3R"]
+    p5 = value["ZZ3R"] + 2 * length * value["MX3R"]
+    p4 = value["ZZ2R"] + value["ZZ3R"] + 2 * length * (value["MX2R"] + value["MX3R"])
+    p3 = value["ZZ1R"] + p4
+    printed = {"p3": 0.0433, "p4": 0.0177, "p5": 0.0017, "p6": 0.0106, "p7": 0.0015}
+    for name, got in {"p3": p3, "p4": p4, "p5": p5, "p6": p6, "p7": p7}.items():
+        assert abs(got - printed[name]) <= 0.02 * printed[name], name
+    assert value["MY2"] == 0 and value["MY3"] == 0
