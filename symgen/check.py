@@ -136,7 +136,7 @@ def nonzero_entries(matrix: se.DenseMatrix, q: list, upper_only: bool = True) ->
     found = []
     for r in range(matrix.rows):
         for c in range(r if upper_only else 0, matrix.cols):
-            value = trig_normal_form(se.expand(matrix[r, c])._sympy_(), qs)
+            value = trig_normal_form(matrix[r, c], qs)
             if value != 0:
                 found.append(f"{r + 1}{c + 1}: {sympy.factor_terms(value)}")
     return found

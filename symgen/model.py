@@ -59,10 +59,11 @@ class Model:
         """Quantity ``name`` as a SymPy matrix (simplified where cheap: n ≤ 4)."""
         if name not in self._sympy_cache:
             rows = getattr(self, name).tolist()
-            matrix = sympy.Matrix([[entry._sympy_() for entry in row] for row in rows])
             if self.n <= SIMPLIFY_MAX_N:
                 q = [sympy.Symbol(s.name) for s in self.q]
-                matrix = matrix.applyfunc(lambda e: readable(e, q))
+                matrix = sympy.Matrix([[readable(entry, q) for entry in row] for row in rows])
+            else:
+                matrix = sympy.Matrix([[entry._sympy_() for entry in row] for row in rows])
             self._sympy_cache[name] = matrix
         return self._sympy_cache[name]
 

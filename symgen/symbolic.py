@@ -8,28 +8,43 @@ identically zero exactly when its normal form is 0.  Used for the cheap symbolic
 
 from __future__ import annotations
 
+import symengine as se
 import sympy
 from sympy.simplify.fu import TR10i
 
 
-def _trig_atoms(q: list[sympy.Symbol]) -> tuple[dict, dict, list, list]:
-    sines = sympy.symbols(f"_s1:{len(q) + 1}")
-    cosines = sympy.symbols(f"_c1:{len(q) + 1}")
-    forward = {sympy.sin(qi): s for qi, s in zip(q, sines, strict=True)}
-    forward |= {sympy.cos(qi): c for qi, c in zip(q, cosines, strict=True)}
-    back = {v: k for k, v in forward.items()}
-    return forward, back, list(sines), list(cosines)
+def trig_normal_form(expr: sympy.Expr | se.Basic, q: list[sympy.Symbol]) -> sympy.Expr:
+    """Expanded remainder modulo sin²(q_i) + cos²(q_i) − 1 (degree ≤ 1 in each sine), in sin/cos.
+
+    Works in SymEngine (``expr`` may be SymEngine or SymPy): expand in the atoms s_i, c_i,
+    rewrite every s_i^k as s_i^(k mod 2)·(1 − c_i²)^(k div 2), expand again.
+    """
+    atoms = {}
+    for qi in q:
+        name = str(qi)
+        atoms[se.sin(se.Symbol(name))] = se.Symbol(f"_s_{name}")
+        atoms[se.cos(se.Symbol(name))] = se.Symbol(f"_c_{name}")
+    source = expr if isinstance(expr, se.Basic) else se.S(expr)  # SymPy object -> SymEngine
+    polynomial = se.expand(source.xreplace(atoms))
+    rewrite = {}
+    for qi in q:
+        sine, cosine = se.Symbol(f"_s_{qi}"), se.Symbol(f"_c_{qi}")
+        degree = _max_degree(polynomial, sine)
+        for k in range(2, degree + 1):
+            rewrite[sine**k] = sine ** (k % 2) * (1 - cosine**2) ** (k // 2)
+    if rewrite:
+        polynomial = se.expand(polynomial.xreplace(rewrite))
+    back = {v: k for k, v in atoms.items()}
+    return polynomial.xreplace(back)._sympy_()
 
 
-def trig_normal_form(expr: sympy.Expr, q: list[sympy.Symbol]) -> sympy.Expr:
-    """Expanded remainder modulo sin²(q_i) + cos²(q_i) − 1, back in sin/cos."""
-    forward, back, sines, cosines = _trig_atoms(q)
-    poly = sympy.expand(expr.xreplace(forward))
-    if poly.is_number:
-        return poly
-    ideal = [s**2 + c**2 - 1 for s, c in zip(sines, cosines, strict=True)]
-    _, remainder = sympy.reduced(poly, ideal, *sines, *cosines)
-    return sympy.expand(remainder.xreplace(back))
+def _max_degree(polynomial: se.Basic, symbol: se.Symbol) -> int:
+    degree = 0
+    for term in polynomial.args if isinstance(polynomial, se.Add) else [polynomial]:
+        for factor in term.args if isinstance(term, se.Mul) else [term]:
+            if isinstance(factor, se.Pow) and factor.args[0] == symbol and factor.args[1].is_Integer:
+                degree = max(degree, int(factor.args[1]))
+    return degree
 
 
 def is_identically_zero(expr: sympy.Expr, q: list[sympy.Symbol]) -> bool:
