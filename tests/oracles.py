@@ -30,6 +30,7 @@ link i (expressed in link frame i) at ``L_i`` in joint i's frame.
 
 from __future__ import annotations
 
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -218,24 +219,34 @@ def _angle(rng: np.random.Generator) -> float | str | int:
 
 
 def _joint_types(rng: np.random.Generator, n: int) -> list[str]:
-    types = ["prismatic" if rng.random() < 0.3 else "revolute" for _ in range(n)]
-    if n >= 3 and "prismatic" not in types:
-        types[int(rng.integers(1, n))] = "prismatic"
-    if "revolute" not in types:
-        types[0] = "revolute"
+    """Mostly revolute; for n ≥ 3 one to n // 3 prismatic joints at random places."""
+    types = ["revolute"] * n
+    if n >= 3:
+        count = int(rng.integers(1, n // 3 + 1))
+        for k in rng.choice(n, size=count, replace=False):
+            types[int(k)] = "prismatic"
+    elif rng.random() < 0.5:
+        types[1] = "prismatic"
     return types
 
 
-def _subtask(rng: np.random.Generator, n: int, k: int) -> str:
-    i, j = (int(v) for v in rng.integers(1, n + 1, size=2))
-    forms = [
-        f"q{i}",
-        f"{rng.uniform(-1, 1):.3f}*q{i} + {rng.uniform(-1, 1):.3f}*q{j}",
-        f"sin(q{i})*cos(q{j}) + 0.5*ee_z",
-        f"ee_x*ee_y + q{i}**2/4",
-        f"atan2(ee_y, ee_x + 3) - q{j}",
-    ]
-    return forms[k % len(forms)]
+SUBTASK_FORMS = (
+    "q{i}",
+    "{c1:.3f}*q{i} + {c2:.3f}*q{j}",
+    "sin(q{i})*cos(q{j}) + 0.5*ee_z",
+    "ee_x*ee_y + q{i}**2/4",
+    "atan2(ee_y + 20, ee_x + 20) - q{j}",  # both arguments stay positive: no branch cut
+)
+
+
+def _subtasks(rng: np.random.Generator, n: int, count: int) -> list[str]:
+    offset = int(rng.integers(len(SUBTASK_FORMS)))
+    out = []
+    for k in range(count):
+        i, j = (int(v) for v in rng.integers(1, n + 1, size=2))
+        c1, c2 = rng.uniform(-1, 1, size=2)
+        out.append(SUBTASK_FORMS[(k + offset) % len(SUBTASK_FORMS)].format(i=i, j=j, c1=c1, c2=c2))
+    return out
 
 
 def random_arm_data(rng: np.random.Generator, n: int, convention: str,
@@ -266,7 +277,12 @@ def random_arm_data(rng: np.random.Generator, n: int, convention: str,
     else:
         direction = rng.normal(size=3)
         gravity = [float(g) for g in 9.81 * direction / np.linalg.norm(direction)]
-    task = ["ee_x", "ee_y", "ee_z"] if n >= 3 else ["ee_x", "ee_z + 0.2*sin(q1)"]
+    if n < 3:
+        task = ["ee_x", "ee_z + 0.2*sin(q1)"]
+    elif rng.random() < 0.7:
+        task = list(EE_NAMES)
+    else:
+        task = ["ee_x", "ee_y", "ee_z + 0.1*ee_x*ee_y"]
     return {
         "name": f"random_{convention}_{n}",
         "convention": convention,
@@ -276,7 +292,7 @@ def random_arm_data(rng: np.random.Generator, n: int, convention: str,
         "links": links,
         "tool": [float(t) for t in rng.uniform(-0.2, 0.2, size=3)],
         "task": task,
-        "subtasks": [{"name": f"s{k + 1}", "expr": _subtask(rng, n, k)} for k in range(n - len(task))],
+        "subtasks": [{"name": f"s{k + 1}", "expr": e} for k, e in enumerate(_subtasks(rng, n, n - len(task)))],
     }
 
 
@@ -289,9 +305,14 @@ def random_arm(rng: np.random.Generator, n: int, convention: str, directory: str
     (positive definite, triangle inequality), viscous friction on some joints, random gravity.
     """
     if directory is None:
-        import tempfile
-
         directory = tempfile.mkdtemp(prefix="symgen_arm_")
     path = Path(directory) / f"random_{convention}_{n}.yaml"
     path.write_text(yaml.safe_dump(random_arm_data(rng, n, convention, zero_gravity), sort_keys=False))
     return symgen.load_robot(path)
+
+
+def random_state(rng: np.random.Generator, robot: symgen.Robot) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(q, q̇, q̈): revolute angles in [-π, π], prismatic strokes in [-0.5, 0.5], normal rates."""
+    revolute = np.array([j.type == "revolute" for j in robot.joints])
+    q = np.where(revolute, rng.uniform(-np.pi, np.pi, robot.n), rng.uniform(-0.5, 0.5, robot.n))
+    return q, rng.normal(size=robot.n), rng.normal(size=robot.n)
