@@ -14,7 +14,7 @@ import sympy
 
 from .description import Robot, joint_symbols
 from .dynamics import coriolis_matrix
-from .kinematics import time_derivative
+from .kinematics import link_frames, task_kinematics, time_derivative
 from .model import Model, derive
 from .numeric import lambdify, random_configurations
 from .symbolic import trig_normal_form
@@ -50,8 +50,6 @@ def check_robot(robot: Robot, samples: int = 1000, seed: int = 0) -> list[Findin
 
 def derive_kinematics_only(robot: Robot) -> Model:
     """A model for the kinematic checks of a file that has a hand-written model but no links."""
-    from .kinematics import link_frames, task_kinematics
-
     q, qd = joint_symbols(robot.n)
     kin = task_kinematics(robot, link_frames(robot, q), q, qd)
     empty = se.zeros(robot.n, robot.n)

@@ -18,6 +18,7 @@ import symengine as se
 MAX_LENGTH = 2000  # characters in one expression
 MAX_DEPTH = 60  # nesting depth of the syntax tree
 MAX_EXPONENT = 64  # |n| for a numeric power, so 9**9**9 cannot hang the parser
+MAX_MAGNITUDE = 1e300  # numeric results beyond this are refused ((2**64)**64 ...)
 
 FUNCTIONS = {
     "sin": se.sin,
@@ -120,7 +121,10 @@ class _Builder:
                 raise ExpressionError(f"exponent larger than {MAX_EXPONENT}")
             if left == 0 and right.is_Number and float(right) < 0:
                 raise ExpressionError("division by zero")
-            return left**right
+            value = left**right
+            if value.is_Number and not _within_magnitude(value):
+                raise ExpressionError(f"number larger than {MAX_MAGNITUDE:g}")
+            return value
         raise ExpressionError(f"operator {op.__name__} is not allowed")
 
     def _Call(self, node: ast.Call, depth: int) -> se.Basic:
@@ -136,6 +140,13 @@ class _Builder:
         if value.has(se.zoo) or value.has(se.nan) or value.has(se.oo):
             raise ExpressionError(f"{name} of that argument is not finite")
         return value
+
+
+def _within_magnitude(number: se.Basic) -> bool:
+    try:
+        return abs(float(number)) <= MAX_MAGNITUDE
+    except (OverflowError, ValueError, TypeError):
+        return False
 
 
 def _describe(node: ast.AST) -> str:

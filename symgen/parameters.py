@@ -27,6 +27,7 @@ from sympy.polys.matrices import DomainMatrix
 from .description import Robot
 from .dynamics import PARAMETER_KINDS, link_parameters, standard_parameter_names
 from .errors import RobotFileError
+from .expr import exact_number
 from .model import derive
 from .numeric import lambdify
 
@@ -307,7 +308,7 @@ def known_parameters(robot: Robot, result: Parameterization) -> dict[str, sympy.
         if value is None:
             known[name] = nominal[name]
         elif isinstance(value, int | float) and not isinstance(value, bool) and np.isfinite(value):
-            known[name] = sympy.Rational(Fraction(repr(value)).numerator, Fraction(repr(value)).denominator)
+            known[name] = exact_number(value)._sympy_()
         else:
             raise RobotFileError(robot.path, f"{key}.{name}", "expected a finite number (or a list of names)")
     return known
