@@ -1,15 +1,14 @@
 """The tree stays ruff-clean (part of the suite so CI enforces it)."""
 
-import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_ruff_clean():
-    ruff = shutil.which("ruff")
-    assert ruff is not None, "ruff is a test dependency (pip install '.[test]')"
-    result = subprocess.run([ruff, "check", "symgen", "tests", "benchmarks"], cwd=ROOT,
+    # `python -m ruff` finds the ruff installed with the test extras even when the venv is not on PATH
+    result = subprocess.run([sys.executable, "-m", "ruff", "check", "symgen", "tests", "benchmarks"], cwd=ROOT,
                             capture_output=True, text=True)
     assert result.returncode == 0, result.stdout + result.stderr
