@@ -122,9 +122,15 @@ def test_planar3_regressor_is_exact_symbolically():
 
     phi = se.DenseMatrix([se.Integer(0) + se.Rational(*_fraction(b.nominal)) for b in result.base])
     torque = model.M * se.DenseMatrix(qdd) + model.Vm * se.DenseMatrix(model.qd) + model.G + model.F
+    phi_std = se.DenseMatrix([se.Rational(*_fraction(v)) for v in result.standard_nominal])
     q = [sympy.Symbol(s.name) for s in model.q]
     for i in range(3):
-        assert trig_normal_form((result.Y * phi - torque)[i]._sympy_(), q) == 0
+        assert trig_normal_form((result.Y * phi - torque)[i], q) == 0
+        assert trig_normal_form((result.Y_std * phi_std - torque)[i], q) == 0
+    # and the identity is not vacuous: a perturbed parameter breaks it
+    wrong = se.DenseMatrix(phi)
+    wrong[0] = wrong[0] + se.Rational(1, 1000)
+    assert trig_normal_form((result.Y * wrong - torque)[0], q) != 0
 
 
 def _fraction(value: sympy.Expr) -> tuple[int, int]:
