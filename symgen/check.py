@@ -14,8 +14,8 @@ import sympy
 
 from .description import Robot, joint_symbols
 from .dynamics import coriolis_matrix
-from .kinematics import link_frames, task_kinematics, time_derivative
-from .model import Model, derive
+from .kinematics import time_derivative
+from .model import Model, derive, derive_kinematics
 from .numeric import lambdify, random_configurations
 from .symbolic import trig_normal_form
 
@@ -39,23 +39,13 @@ def check_robot(robot: Robot, samples: int = 1000, seed: int = 0) -> list[Findin
     findings = [_dimensions(robot)]
     model = derive(robot) if robot.links is not None else None
     q, qd = joint_symbols(robot.n)
-    kin_model = model if model is not None else derive_kinematics_only(robot)
+    kin_model = model if model is not None else derive_kinematics(robot)
     findings.append(jbar_rank(robot, kin_model, samples, rng))
     if model is not None:
         findings.append(property2(model.M, model.Vm, q, qd, rng, "property2"))
     if robot.model is not None:
         findings += hand_model_checks(robot, model, rng)
     return findings
-
-
-def derive_kinematics_only(robot: Robot) -> Model:
-    """A model for the kinematic checks of a file that has a hand-written model but no links."""
-    q, qd = joint_symbols(robot.n)
-    kin = task_kinematics(robot, link_frames(robot, q), q, qd)
-    empty = se.zeros(robot.n, robot.n)
-    return Model(robot=robot, q=q, qd=qd, x=kin.x, ys=kin.ys, xbar=kin.xbar, J=kin.J, Js=kin.Js,
-                 Jbar=kin.Jbar, Jbar_dot=kin.Jbar_dot, M=empty, Vm=empty,
-                 G=se.zeros(robot.n, 1), F=se.zeros(robot.n, 1))
 
 
 def _dimensions(robot: Robot) -> Finding:

@@ -87,3 +87,13 @@ def derive(robot: Robot, symbolic_inertia: bool = False) -> Model:
         G=gravity_vector(robot, frames, params, q), F=friction_vector(params, qd),
         symbolic_inertia=symbolic_inertia, seconds=time.perf_counter() - start,
     )
+
+
+def derive_kinematics(robot: Robot) -> Model:
+    """Kinematics only (dynamics left zero): for a file with a hand-written model and no links."""
+    q, qd = joint_symbols(robot.n)
+    kin = task_kinematics(robot, link_frames(robot, q), q, qd)
+    empty = se.zeros(robot.n, robot.n)
+    return Model(robot=robot, q=q, qd=qd, x=kin.x, ys=kin.ys, xbar=kin.xbar, J=kin.J, Js=kin.Js,
+                 Jbar=kin.Jbar, Jbar_dot=kin.Jbar_dot, M=empty, Vm=empty,
+                 G=se.zeros(robot.n, 1), F=se.zeros(robot.n, 1))

@@ -25,7 +25,7 @@ import sympy
 from sympy.polys.matrices import DomainMatrix
 
 from .description import Robot
-from .dynamics import PARAMETER_KINDS, link_parameters, standard_parameter_names
+from .dynamics import link_parameters, standard_parameter_names
 from .errors import RobotFileError
 from .expr import exact_number
 from .model import derive
@@ -335,4 +335,4 @@ def _columns(matrix: se.DenseMatrix, columns: list[int]) -> se.DenseMatrix:
     return se.DenseMatrix(matrix.rows, len(columns), [matrix[r, c] for r in range(matrix.rows) for c in columns])
 
 
-__all__ = ["PARAMETER_KINDS", "BaseParameter", "Parameterization", "parameterize", "regressor_symbols"]
+__all__ = ["BaseParameter", "Parameterization", "parameterize", "regressor_symbols"]
