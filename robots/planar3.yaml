@@ -74,3 +74,12 @@ task: [ee_x, ee_y]
 subtasks:
   - name: tracer
     expr: "l1/2 + l2*cos(q2) + l3*cos(q2 + q3)"
+# Controller of the paper's experiment (Sec. 6): alpha = 90 diag(1.2, 1.1, 1),
+# K_r = 45 diag(1.2, 1.1, 1), Gamma = 1e-4 I, 1 kHz.  The motors' rated torque,
+# 78.2 mN m, is NOT set as torque_limit here: the default arm runs unsaturated, and the
+# saturated case is studied with an explicit limit (see the simulation docs).
+controller:
+  dt: 0.001
+  alpha: [108, 99, 90]
+  Kr: [54, 49.5, 45]
+  Gamma: 1.0e-4

@@ -52,3 +52,9 @@ subtasks:
     expr: "l1/2 + l2*cos(q2) + l3*cos(q2 + q3) + l4*cos(q2 + q3 + q4)"
   - name: elbow
     expr: "q2 - pi/2"
+# Controller of the paper's simulation (Sec. 7): alpha = K_r = 2 I, Gamma = I, 1 kHz.
+controller:
+  dt: 0.001
+  alpha: 2
+  Kr: 2
+  Gamma: 1

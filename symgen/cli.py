@@ -1,6 +1,8 @@
 """Command line: `symgen check|params|generate ROBOT.yaml`.
 
-Exit status: 0 all good, 1 a check failed, 2 invalid input (one line on stderr, nothing written).
+Exit status: 0 all good, 1 a check or the verification of generated code failed,
+2 invalid input (one line on stderr, nothing written), 3 an environment problem
+(no C compiler, output folder not writable).
 """
 
 from __future__ import annotations
@@ -11,9 +13,9 @@ import sys
 from collections.abc import Callable
 
 from .description import load_robot
-from .errors import RobotFileError
+from .errors import EnvironmentProblem, GenerationError, RobotFileError
 
-EXIT_OK, EXIT_CHECK_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_OK, EXIT_CHECK_FAILED, EXIT_BAD_INPUT, EXIT_ENVIRONMENT = 0, 1, 2, 3
 STATUS_MARK = {"pass": "PASS", "fail": "FAIL", "warn": "WARN", "info": "    "}
 
 
@@ -53,6 +55,32 @@ def cmd_params(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_generate(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .codegen import GenerateOptions, generate, write_output
+    from .codegen.generate import LANGUAGES, default_output
+
+    languages = tuple(lang.strip() for lang in args.lang.split(",") if lang.strip())
+    unknown = [lang for lang in languages if lang not in LANGUAGES]
+    if unknown or not languages:
+        print(f"error: --lang: expected a comma-separated list of {', '.join(LANGUAGES)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    robot = load_robot(args.robot)
+    options = GenerateOptions(real=args.real, languages=languages)
+    code = generate(robot, options)
+    directory = Path(args.output) if args.output else default_output(robot, options)
+    write_output(code, directory)
+    tolerance = code.metadata["verification"]["tolerance"]
+    print(f"symgen generate {robot.path}  ({robot.name}: n = {robot.n}, p = {code.metadata['p']}, {args.real})")
+    print(f"  verified against the symbolic model at 50 random states per function (tolerance {tolerance:g}):")
+    for name, row in code.verification.errors.items():
+        cells = "  ".join(f"{lang} {error:.1e}" for lang, error in row.items())
+        print(f"    {name:<18} {cells}")
+    print(f"  wrote {', '.join(sorted(code.files))} to {directory}/  ({code.seconds['total']:.1f} s)")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="symgen", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -65,6 +93,12 @@ def build_parser() -> argparse.ArgumentParser:
     params.add_argument("robot", help="robot description (YAML)")
     params.add_argument("--json", action="store_true", help="print the table as JSON")
     params.set_defaults(func=cmd_params)
+    gen = sub.add_parser("generate", help="generate verified C and Python code for the controller")
+    gen.add_argument("robot", help="robot description (YAML)")
+    gen.add_argument("-o", "--output", help="output folder (default: generated/<name>/, generated/<name>_float/)")
+    gen.add_argument("--real", choices=("double", "float"), default="double", help="C floating-point type")
+    gen.add_argument("--lang", default="c,python", help="targets, comma-separated (default: c,python)")
+    gen.set_defaults(func=cmd_generate)
     for register in EXTRA_COMMANDS:
         register(sub)
     return parser
@@ -83,6 +117,12 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except BrokenPipeError:  # output piped into `head`
         return EXIT_OK
+    except GenerationError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_CHECK_FAILED
+    except EnvironmentProblem as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_ENVIRONMENT
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         return 130

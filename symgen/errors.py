@@ -12,3 +12,11 @@ class RobotFileError(Exception):
         self.message = message
         where = f"{self.path}: {key}: " if key else f"{self.path}: "
         super().__init__(where + message)
+
+
+class GenerationError(Exception):
+    """Generated code failed its verification against the symbolic model (exit status 1)."""
+
+
+class EnvironmentProblem(Exception):
+    """The machine lacks something symgen needs: a C compiler, a writable folder (exit status 3)."""

@@ -1,0 +1,59 @@
+"""C99 backend: a printer for `<math.h>`-only straight-line code and the templates/c files."""
+
+from __future__ import annotations
+
+import math
+
+from .collect import Kernel
+from .program import Printer, Program
+
+MATH_FUNCTIONS = ("sin", "cos", "tan", "asin", "acos", "atan", "atan2", "exp", "log", "sqrt", "pow", "fabs")
+
+
+class CPrinter(Printer):
+    """C for one real type: float gets sinf/cosf and `f` literals, so nothing is promoted to double."""
+
+    def __init__(self, real: str) -> None:
+        self.real = real
+        self.suffix = "f" if real == "float" else ""
+        fn = {name: name + self.suffix for name in MATH_FUNCTIONS}
+        self.templates = {
+            "assign": "{0}", "add": "{0} + {1}", "sub": "{0} - {1}", "mul": "{0}*{1}", "div": "{0}/{1}",
+            "neg": "-{0}", "sq": "{0}*{0}", "twice": "{0} + {0}", "inv": self.literal(1.0) + "/{0}",
+            "pow": fn["pow"] + "({0}, {1})", "constpow": fn["pow"] + "({0}, {1})", "atan2": fn["atan2"] + "({0}, {1})",
+            **{name: fn[name] + "({0})" for name in ("sin", "cos", "tan", "asin", "acos", "atan", "exp", "log",
+                                                     "sqrt", "fabs")},
+        }
+
+    def literal(self, value: float) -> str:
+        if not math.isfinite(value) or (self.real == "float" and abs(value) > 3.4e38):
+            raise ValueError(f"constant {value!r} is not representable as a finite {self.real}")
+        text = repr(float(value))
+        return text + self.suffix
+
+    def store(self, array: str, index: int, value: str) -> str:
+        return f"{array}[{index}] = {value};"
+
+    def assign(self, target: str, value: str) -> str:
+        return f"{target} = {value};"
+
+
+def c_declarations(program: Program, real: str, per_line: int = 12) -> list[str]:
+    """`real a0, a1, ...;` for the work registers, a dozen per line."""
+    names = [f"a{k}" for k in range(program.registers)]
+    return [f"{real} " + ", ".join(names[i:i + per_line]) + ";" for i in range(0, len(names), per_line)]
+
+
+def c_kernel(kernel: Kernel, program: Program, printer: CPrinter, kernel_prefix: str) -> dict:
+    """Everything the C template needs to print one kernel."""
+    inputs = [a.name for a in kernel.inputs]
+    outputs = [a.name for a in kernel.outputs]
+    return {
+        "name": kernel.name,
+        "doc": kernel.doc,
+        "inputs": kernel.inputs,
+        "outputs": kernel.outputs,
+        "unused": [a.name for k, a in enumerate(kernel.inputs) if k not in program.used_inputs],
+        "declarations": c_declarations(program, f"{kernel_prefix}_real"),
+        "body": printer.lines(program, inputs, outputs),
+    }

@@ -1,0 +1,120 @@
+"""Collection step: the symbolic model turned into CasADi functions, one per generated function.
+
+Kept apart from rendering (as acados does): everything a backend prints comes from the
+`Kernel` list built here, so the C and Python backends cannot disagree about what a
+function computes, its arguments or their layout (row-major, flattened).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import symengine as se
+
+from ..description import joint_symbols
+from ..model import derive_kinematics
+from ..parameters import Parameterization, regressor_symbols
+from .casadi_graph import to_casadi
+
+
+@dataclass(frozen=True)
+class Array:
+    """A function argument or result: a name, its shape and what it holds."""
+
+    name: str
+    rows: int
+    cols: int
+    doc: str
+
+    @property
+    def size(self) -> int:
+        return self.rows * self.cols
+
+
+@dataclass
+class Kernel:
+    """One generated function: its arrays, the symbolic outputs and their CasADi graph."""
+
+    name: str
+    doc: str
+    inputs: list[Array]
+    outputs: list[Array]
+    symbols: list[list[se.Symbol]]  # per input, its scalar symbols in order
+    expressions: list[se.DenseMatrix]  # per output, the symbolic value
+    function: ca.Function | None = None
+
+
+def phi_symbols(p: int) -> list[se.Symbol]:
+    return [se.Symbol(f"phi{i + 1}") for i in range(p)]
+
+
+def dynamics_in_phi(params: Parameterization, phi: list[se.Symbol]) -> tuple[se.DenseMatrix, ...]:
+    """M(q, φ), Vm(q, q̇, φ), G(q, φ) in the base parameters, read off Ȳ·φ (Eq. 19).
+
+    Ȳφ = M q̈_r + Vm q̇_r + G + F_d q̇ holds identically, so M and Vm are its Jacobians in
+    q̈_r and q̇_r and G is its value at q̇ = q̇_r = q̈_r = 0.
+    """
+    n = params.robot.n
+    sym = regressor_symbols(n)
+    _, qd = joint_symbols(n)
+    torque = params.Ybar * se.DenseMatrix(phi)
+    mass = torque.jacobian(se.DenseMatrix(sym["qr_dd"]))
+    coriolis = torque.jacobian(se.DenseMatrix(sym["qr_d"]))
+    at_rest = {s: se.Integer(0) for s in list(qd) + sym["qr_d"] + sym["qr_dd"]}
+    return mass, coriolis, torque.xreplace(at_rest)
+
+
+def collect_kernels(params: Parameterization) -> list[Kernel]:
+    """The generated functions of the C API, in the order they are printed."""
+    robot = params.robot
+    n, p = robot.n, params.p
+    q, qd = joint_symbols(n)
+    sym = regressor_symbols(n)
+    phi = phi_symbols(p)
+    kin = derive_kinematics(robot)
+    mass, coriolis, gravity = dynamics_in_phi(params, phi)
+
+    a_q = Array("q", n, 1, "joint positions")
+    a_qd = Array("qd", n, 1, "joint velocities")
+    a_phi = Array("phi", p, 1, "base parameters")
+    a_qdd = Array("qdd", n, 1, "joint accelerations")
+    a_qr_d = Array("qr_d", n, 1, "reference velocity q̇_r, Eq. (16)")
+    a_qr_dd = Array("qr_dd", n, 1, "reference acceleration q̈_r")
+
+    kernels = [
+        Kernel("M", "mass matrix M(q, φ)", [a_q, a_phi], [Array("M", n, n, "M")], [q, phi], [mass]),
+        Kernel("Vm", "Coriolis/centripetal matrix from Christoffel symbols (Ṁ − 2Vm skew)",
+               [a_q, a_qd, a_phi], [Array("Vm", n, n, "Vm")], [q, qd, phi], [coriolis]),
+        Kernel("G", "gravity vector G(q, φ)", [a_q, a_phi], [Array("G", n, 1, "G")], [q, phi], [gravity]),
+        Kernel("Y", "regressor: Y φ = M q̈ + Vm q̇ + G + F_d q̇", [a_q, a_qd, a_qdd],
+               [Array("Y", n, p, "Y")], [q, qd, sym["qdd"]], [params.Y]),
+        Kernel("Ybar", "regressor of Eq. (19): Ȳ φ = M q̈_r + Vm q̇_r + G + F_d q̇", [a_q, a_qd, a_qr_d, a_qr_dd],
+               [Array("Ybar", n, p, "Ybar")], [q, qd, sym["qr_d"], sym["qr_dd"]], [params.Ybar]),
+        Kernel("xbar", "extended task coordinates x̄ = [x; y_s]", [a_q], [Array("xbar", n, 1, "xbar")], [q],
+               [kin.xbar]),
+        Kernel("Jbar", "extended Jacobian J̄ = ∂x̄/∂q", [a_q], [Array("Jbar", n, n, "Jbar")], [q], [kin.Jbar]),
+        Kernel("Jbar_dot", "time derivative of J̄", [a_q, a_qd], [Array("Jbar_dot", n, n, "Jbar_dot")], [q, qd],
+               [kin.Jbar_dot]),
+        Kernel("kinematics", "x̄, J̄ and J̄̇ in one pass (sines and cosines shared)", [a_q, a_qd],
+               [Array("xbar", n, 1, "xbar"), Array("Jbar", n, n, "Jbar"), Array("Jbar_dot", n, n, "Jbar_dot")],
+               [q, qd], [kin.xbar, kin.Jbar, kin.Jbar_dot]),
+    ]
+    for kernel in kernels:
+        kernel.function = casadi_function(kernel)
+    return kernels
+
+
+def casadi_function(kernel: Kernel) -> ca.Function:
+    """The kernel as a CasADi SX function with dense, row-major flattened outputs."""
+    inputs = [ca.SX.sym(a.name, a.size) for a in kernel.inputs]
+    mapping = {s: inputs[k][i] for k, group in enumerate(kernel.symbols) for i, s in enumerate(group)}
+    flat = [m[r, c] for m in kernel.expressions for r in range(m.rows) for c in range(m.cols)]
+    values = to_casadi(flat, mapping)
+    outputs, start = [], 0
+    for a in kernel.outputs:
+        outputs.append(ca.densify(ca.vertcat(*values[start:start + a.size])))
+        start += a.size
+    names_in = [a.name for a in kernel.inputs]
+    names_out = [f"out_{a.name}" for a in kernel.outputs]
+    return ca.Function(kernel.name, inputs, outputs, names_in, names_out, {"cse": True})

@@ -1,0 +1,175 @@
+"""`symgen generate`: parameterize, collect, render, verify, and write the output folder atomically."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import shutil
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .. import __version__
+from ..controller import ControllerSettings, controller_settings
+from ..description import Robot
+from ..errors import EnvironmentProblem, RobotFileError
+from ..parameters import Parameterization, parameterize, report
+from .collect import collect_kernels
+from .program import read_program
+from .render import RenderInput, render_c, render_python
+from .verify import TOLERANCE, Verification, verify
+
+LANGUAGES = ("c", "python")
+# who calls whom inside <name>_step (for the worst-case stack, callees included)
+STEP_CALLS = {
+    "step": ("kinematics", "lu_factor", "lu_solve", "Ybar", "saturate", "hold", "all_finite"),
+    "hold": ("G", "saturate", "all_finite"),
+}
+
+
+@dataclass(frozen=True)
+class GenerateOptions:
+    real: str = "double"
+    languages: tuple[str, ...] = LANGUAGES
+
+    def command_line(self) -> str:
+        text = "" if self.real == "double" else f" --real {self.real}"
+        return text + ("" if self.languages == LANGUAGES else " --lang " + ",".join(self.languages))
+
+
+@dataclass
+class GeneratedCode:
+    files: dict[str, str]  # file name -> text, all in one output folder
+    metadata: dict
+    verification: Verification
+    seconds: dict[str, float] = field(default_factory=dict)
+
+
+def default_output(robot: Robot, options: GenerateOptions) -> Path:
+    return Path("generated") / (robot.name if options.real == "double" else f"{robot.name}_{options.real}")
+
+
+def source_label(path: str) -> str:
+    """The robot file as the preamble names it: relative to the working folder when inside it."""
+    relative = os.path.relpath(path)
+    return Path(relative).as_posix() if not relative.startswith("..") else Path(path).name
+
+
+def generate(robot: Robot, options: GenerateOptions, params: Parameterization | None = None) -> GeneratedCode:
+    """All files of one arm, verified; nothing is written (see `write_output`)."""
+    if robot.links is None:
+        raise RobotFileError(robot.path, "links", "missing required key (code generation needs link data)")
+    seconds = {}
+    start = time.perf_counter()
+    params = params or parameterize(robot)
+    seconds["parameterize"] = time.perf_counter() - start
+    settings = controller_settings(robot, params)
+    t = time.perf_counter()
+    kernels = collect_kernels(params)
+    programs = [read_program(k.function) for k in kernels]
+    seconds["collect"] = time.perf_counter() - t
+    t = time.perf_counter()
+    meta = {
+        "version": __version__, "source": source_label(robot.path),
+        "source_sha256": hashlib.sha256(Path(robot.path).read_bytes()).hexdigest(), "robot": robot.name,
+        "n": robot.n, "m": len(robot.task), "p": params.p, "real": options.real,
+        "options_text": options.command_line(),
+    }
+    job = RenderInput(params, settings, kernels, programs, options.real, meta)
+    files: dict[str, str] = {}
+    if "c" in options.languages:
+        files.update(render_c(job))
+    if "python" in options.languages:
+        files.update(render_python(job))
+    seconds["render"] = time.perf_counter() - t
+    t = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="symgen-verify-") as tmp:
+        for name, text in files.items():
+            (Path(tmp) / name).write_text(text)
+        c_source = Path(tmp) / f"{robot.name}.c" if "c" in options.languages else None
+        python_path = Path(tmp) / f"{robot.name}.py" if "python" in options.languages else None
+        verification = verify(kernels, params, settings, c_source, python_path, options.real, Path(tmp))
+    seconds["verify"] = time.perf_counter() - t
+    metadata = build_metadata(meta, params, settings, kernels, programs, verification, options)
+    files[f"{robot.name}.json"] = json.dumps(metadata, indent=2, ensure_ascii=False) + "\n"
+    seconds["total"] = time.perf_counter() - start
+    return GeneratedCode(files, metadata, verification, seconds)
+
+
+def decade_bound(error: float) -> float:
+    """The power of ten just above ``error``: what the metadata records, so that rounding-level
+    differences between machines do not change the file."""
+    if error <= 0:
+        return 0.0
+    return float(f"1e{math.ceil(math.log10(error) + 1e-12)}")
+
+
+def worst_stack(usage: dict[str, int], prefix: str) -> dict[str, int]:
+    """Stack bytes per public function; `step` with its callees (inlined callees count in the caller)."""
+    def frame(name: str) -> int:
+        own = usage.get(f"{prefix}_{name}", 0)
+        return own + max((frame(callee) for callee in STEP_CALLS.get(name, ())), default=0)
+    public = {name[len(prefix) + 1:]: size for name, size in usage.items() if name.startswith(prefix + "_")}
+    return {**dict(sorted(public.items())), "step_worst_case": frame("step")}
+
+
+def build_metadata(meta: dict, params: Parameterization, settings: ControllerSettings, kernels, programs,
+                   verification: Verification, options: GenerateOptions) -> dict:
+    robot = params.robot
+    parameters = report(params)
+    return {
+        "generator": f"symgen {meta['version']}",
+        "source": meta["source"],
+        "source_sha256": meta["source_sha256"],
+        "robot": robot.name,
+        "n": robot.n,
+        "m": meta["m"],
+        "p": params.p,
+        "task": [str(t) for t in robot.task],
+        "subtasks": list(robot.subtask_names),
+        "options": {"real": options.real, "languages": list(options.languages)},
+        "parameters": parameters["base"],
+        "parameters_exact": parameters["exact"],
+        "controller_defaults": settings.as_data(params.names),
+        "layout": {k.name: {"inputs": {a.name: [a.size] for a in k.inputs},
+                            "outputs": {a.name: [a.rows, a.cols] if a.cols > 1 else [a.rows] for a in k.outputs},
+                            "order": "row-major"}
+                   for k in kernels},
+        "operation_counts": {prog.name: prog.operation_counts() for prog in programs},
+        "verification": {
+            "samples_per_function": 50,
+            "tolerance": TOLERANCE[options.real],
+            "max_relative_error_bound": {name: {lang: decade_bound(e) for lang, e in row.items()}
+                                         for name, row in verification.errors.items()},
+            "compiler": verification.compiler,
+        },
+        "stack_bytes_gcc_O2": worst_stack(verification.stack_bytes, robot.name),
+    }
+
+
+def write_output(code: GeneratedCode, directory: Path) -> None:
+    """Write into a temporary sibling folder, then swap it in: the old output survives any failure."""
+    directory = Path(directory)
+    try:
+        directory.parent.mkdir(parents=True, exist_ok=True)
+        staging = Path(tempfile.mkdtemp(prefix=f".{directory.name}.", dir=directory.parent))
+    except OSError as exc:
+        raise EnvironmentProblem(f"{directory}: cannot write the output folder ({exc.strerror})") from None
+    backup = directory.with_name(f".{directory.name}.old-{os.getpid()}")
+    try:
+        for name, text in sorted(code.files.items()):
+            (staging / name).write_text(text)
+        if directory.exists():
+            directory.rename(backup)
+        staging.rename(directory)
+    except BaseException as exc:
+        if backup.exists() and not directory.exists():
+            backup.rename(directory)  # put the previous output back
+        shutil.rmtree(staging, ignore_errors=True)
+        if isinstance(exc, OSError):
+            raise EnvironmentProblem(f"{directory}: cannot write the output folder ({exc.strerror})") from None
+        raise
+    shutil.rmtree(backup, ignore_errors=True)

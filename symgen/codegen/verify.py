@@ -1,0 +1,267 @@
+"""Verification before anything is written: compile the C, load it, and compare.
+
+At random states, every generated function (C through ctypes, and the Python module)
+is compared with the symbolic model evaluated by SymEngine (an evaluation path that
+does not go through CasADi), M, Vm, G at the nominal φ also with the directly derived
+model, and `step` with the NumPy transcription `controller.reference_step`.
+Errors are relative to the largest magnitude the reference takes over the samples.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import importlib.util
+import os
+import shutil
+import subprocess
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import ModuleType
+
+import numpy as np
+
+from ..controller import KinematicsFunctions, reference_step
+from ..errors import EnvironmentProblem, GenerationError
+from ..model import derive
+from ..numeric import lambdify, random_configurations
+from .collect import Kernel
+
+TOLERANCE = {"double": 1e-10, "float": 1e-4}
+SAMPLES = 50
+WARNING_FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]
+FLOAT_FLAGS = ["-Wdouble-promotion", "-Wfloat-conversion"]
+MAX_CONDITION = 1e3  # states for the step comparison keep J̄ well conditioned
+
+
+class VerificationError(GenerationError):
+    """The generated code disagrees with the symbolic model, or does not compile cleanly."""
+
+
+class CompilerNotFoundError(EnvironmentProblem):
+    """No C compiler on PATH (set CC)."""
+
+
+@dataclass
+class Verification:
+    errors: dict[str, dict[str, float]] = field(default_factory=dict)  # function -> {"c": e, "python": e}
+    stack_bytes: dict[str, int] = field(default_factory=dict)
+    compiler: str = ""
+
+    def worst(self) -> float:
+        return max((e for row in self.errors.values() for e in row.values()), default=0.0)
+
+
+def find_compiler() -> str:
+    for candidate in (os.environ.get("CC"), "cc", "gcc", "clang"):
+        if candidate and shutil.which(candidate):
+            return candidate
+    raise CompilerNotFoundError("no C compiler found (install gcc or clang, or set CC)")
+
+
+def compile_shared(source: Path, real: str, workdir: Path) -> tuple[Path, dict[str, int], str]:
+    """Build a shared library with the firmware warning flags; also read -fstack-usage."""
+    compiler = find_compiler()
+    library = workdir / ("lib" + source.stem + ".so")
+    flags = WARNING_FLAGS + (FLOAT_FLAGS if real == "float" else [])
+    command = [compiler, *flags, "-O2", "-fPIC", "-shared", "-fstack-usage", "-o", str(library), str(source), "-lm"]
+    result = subprocess.run(command, cwd=workdir, capture_output=True, text=True, check=False)
+    if result.returncode != 0:
+        raise VerificationError(f"the generated C does not compile cleanly:\n{result.stderr.strip()}")
+    return library, read_stack_usage(workdir), Path(compiler).name
+
+
+def read_stack_usage(workdir: Path) -> dict[str, int]:
+    """Bytes of stack per function from gcc's .su files (clang writes none: empty)."""
+    usage = {}
+    for su in sorted(workdir.glob("*.su")):
+        for line in su.read_text().splitlines():
+            location, size, _kind = line.rsplit("\t", 2)
+            usage[location.rsplit(":", 1)[-1]] = int(size)
+    return usage
+
+
+def load_module(path: Path, name: str) -> ModuleType:
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules.pop(name, None)
+    spec.loader.exec_module(module)
+    return module
+
+
+class CFunctions:
+    """ctypes view of the generated library: call kernels with NumPy arrays."""
+
+    def __init__(self, library: Path, prefix: str, real: str, n: int, p: int) -> None:
+        self.lib = ctypes.CDLL(str(library))
+        self.prefix, self.n, self.p = prefix, n, p
+        self.ctype = ctypes.c_float if real == "float" else ctypes.c_double
+        self.dtype = np.float32 if real == "float" else np.float64
+        self.State = state_structure(self.ctype, n, p)
+
+    def _array(self, values: np.ndarray) -> ctypes.Array:
+        flat = np.ascontiguousarray(np.ravel(values), dtype=self.dtype)
+        return (self.ctype * flat.size)(*flat.tolist())
+
+    def call(self, kernel: Kernel, *arrays: np.ndarray) -> list[np.ndarray]:
+        args = [self._array(a) for a in arrays]
+        outs = [(self.ctype * a.size)() for a in kernel.outputs]
+        getattr(self.lib, f"{self.prefix}_{kernel.name}")(*args, *outs)
+        return [np.array(o[:], dtype=float).reshape(a.rows, a.cols) for o, a in zip(outs, kernel.outputs, strict=True)]
+
+    def init(self) -> ctypes.Structure:
+        state = self.State()
+        getattr(self.lib, f"{self.prefix}_init")(ctypes.byref(state))
+        return state
+
+    def step(self, state: ctypes.Structure, *arrays: np.ndarray) -> tuple[int, np.ndarray]:
+        tau = (self.ctype * self.n)()
+        status = getattr(self.lib, f"{self.prefix}_step")(ctypes.byref(state), *[self._array(a) for a in arrays], tau)
+        return status, np.array(tau[:], dtype=float)
+
+
+def state_structure(real: type, n: int, p: int) -> type[ctypes.Structure]:
+    """The layout of `<name>_state` (header template) as a ctypes structure."""
+    fields = [("phi", real * p), ("alpha", real * n), ("Kr", real * n), ("Gamma", real * p), ("dt", real),
+              ("tau_max", real * n), ("phi_min", real * p), ("phi_max", real * p), ("pivot_tolerance", real),
+              ("limit_torque", ctypes.c_int), ("project_parameters", ctypes.c_int), ("adapt", ctypes.c_int),
+              ("saturated", ctypes.c_ulong)]
+    return type("State", (ctypes.Structure,), {"_fields_": fields})
+
+
+def relative_error(values: list[np.ndarray], reference: list[np.ndarray]) -> float:
+    """max |v − r| over the samples, over max |r| (absolute where the reference is all zero)."""
+    if not all(np.isfinite(v).all() for v in values):
+        return float("inf")
+    scale = max(float(np.abs(r).max()) for r in reference)
+    diff = max(float(np.abs(v - r).max()) for v, r in zip(values, reference, strict=True))
+    return diff / scale if scale > 0 else diff
+
+
+def random_inputs(kernel: Kernel, joint_types: list[str], nominal: np.ndarray, rng: np.random.Generator) -> list:
+    arrays = []
+    for a in kernel.inputs:
+        if a.name == "q":
+            arrays.append(random_configurations(joint_types, 1, rng)[0])
+        elif a.name == "phi":
+            arrays.append(nominal * rng.uniform(0.5, 1.5, a.size) + rng.normal(0, 0.1, a.size))
+        else:
+            arrays.append(rng.uniform(-2, 2, a.size))
+    return arrays
+
+
+def verify(kernels: list[Kernel], params, settings, c_source: Path | None, python_path: Path | None,
+           real: str, workdir: Path, seed: int = 0) -> Verification:
+    """Compare C and Python with the symbolic model; raise VerificationError beyond the tolerance."""
+    robot = params.robot
+    result = Verification()
+    c = None
+    if c_source is not None:
+        library, result.stack_bytes, result.compiler = compile_shared(c_source, real, workdir)
+        c = CFunctions(library, robot.name, real, robot.n, params.p)
+    py = load_module(python_path, f"_symgen_verify_{robot.name}") if python_path is not None else None
+    rng = np.random.default_rng(seed)
+    joint_types = [j.type for j in robot.joints]
+    symbolic = {k.name: _symbolic(k) for k in kernels}
+    for kernel in kernels:
+        samples = [random_inputs(kernel, joint_types, params.nominal, rng) for _ in range(SAMPLES)]
+        reference = [symbolic[kernel.name](*s) for s in samples]
+        row = {}
+        if c is not None:
+            row["c"] = relative_error([np.concatenate([o.ravel() for o in c.call(kernel, *s)]) for s in samples],
+                                      reference)
+        if py is not None:
+            row["python"] = relative_error([_flat(getattr(py, kernel.name)(*s)) for s in samples], reference)
+        result.errors[kernel.name] = row
+    result.errors.update(_direct_model_errors(kernels, params, c, py, rng, joint_types))
+    result.errors.update(_step_errors(symbolic, params, settings, c, py, rng, joint_types))
+    worst = result.worst()
+    if worst > TOLERANCE[real]:
+        bad = {f: e for f, e in result.errors.items() if max(e.values(), default=0) > TOLERANCE[real]}
+        raise VerificationError(f"generated code differs from the symbolic model beyond {TOLERANCE[real]:g}: {bad}")
+    return result
+
+
+def _flat(result: np.ndarray | tuple) -> np.ndarray:
+    """One vector from a Python function's result (a tuple for several outputs)."""
+    parts = result if isinstance(result, tuple) else (result,)
+    return np.concatenate([np.ravel(p) for p in parts])
+
+
+def _symbolic(kernel: Kernel) -> Callable[..., np.ndarray]:
+    """SymEngine evaluation of the kernel's outputs, stacked (independent of CasADi)."""
+    args = [s for group in kernel.symbols for s in group]
+    functions = [lambdify(args, m) for m in kernel.expressions]
+    return lambda *arrays: np.concatenate([f(*arrays).ravel() for f in functions])
+
+
+def _direct_model_errors(kernels, params, c, py, rng, joint_types) -> dict[str, dict[str, float]]:
+    """M, Vm, G through the base parameters at φ = nominal against the model derived directly."""
+    model = derive(params.robot)
+    by_name = {k.name: k for k in kernels}
+    nominal = params.nominal
+    errors = {}
+    for name in ("M", "Vm", "G"):
+        direct = model.function(name)
+        values_c, values_py, reference = [], [], []
+        for _ in range(SAMPLES):
+            q = random_configurations(joint_types, 1, rng)[0]
+            qd = rng.uniform(-2, 2, params.robot.n)
+            args = [q, qd, nominal] if name == "Vm" else [q, nominal]
+            reference.append(direct(q, qd))
+            if c is not None:
+                values_c.append(c.call(by_name[name], *args)[0])
+            if py is not None:
+                values_py.append(np.reshape(getattr(py, name)(*args), reference[-1].shape))
+        row = {}
+        if values_c:
+            row["c"] = relative_error(values_c, reference)
+        if values_py:
+            row["python"] = relative_error(values_py, reference)
+        errors[f"{name}_vs_derived"] = row
+    return errors
+
+
+def _step_errors(symbolic, params, settings, c, py, rng, joint_types) -> dict[str, dict[str, float]]:
+    """τ and φ̂ after one step against `reference_step`, at well-conditioned random states."""
+    n, p = params.robot.n, params.p
+    f = KinematicsFunctions(
+        xbar=lambda q: symbolic["xbar"](q), Jbar=lambda q: symbolic["Jbar"](q).reshape(n, n),
+        Jbar_dot=lambda q, qd: symbolic["Jbar_dot"](q, qd).reshape(n, n),
+        Ybar=lambda q, qd, a, b: symbolic["Ybar"](q, qd, a, b).reshape(n, p))
+    values: dict[str, list] = {"c": [], "python": []}
+    reference = []
+    while len(reference) < SAMPLES:
+        q = random_configurations(joint_types, 1, rng)[0]
+        if np.linalg.cond(f.Jbar(q)) > MAX_CONDITION:
+            continue
+        qd, xd, xd_dot, xd_ddot = (rng.uniform(-1, 1, n) for _ in range(4))
+        xd = f.xbar(q).ravel() + 0.05 * xd
+        tau, phi = reference_step(f, settings, settings.phi0, q, qd, xd, xd_dot, xd_ddot)
+        reference.append((tau, phi - settings.phi0))
+        if c is not None:
+            state = c.init()
+            status, tau_c = c.step(state, q, qd, xd, xd_dot, xd_ddot)
+            values["c"].append(_outcome(status, tau_c, np.array(state.phi[:]) - settings.phi0))
+        if py is not None:
+            state = py.init()
+            status, tau_py = py.step(state, q, qd, xd, xd_dot, xd_ddot)
+            values["python"].append(_outcome(status, tau_py, state.phi - settings.phi0))
+    errors = {}
+    for part, name in ((0, "step_tau"), (1, "step_phi_update")):
+        ref = [r[part] for r in reference]
+        errors[name] = {lang: _nan_safe(relative_error([v[part] for v in got], ref))
+                        for lang, got in values.items() if got}
+    return errors
+
+
+def _outcome(status: int, tau: np.ndarray, dphi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A failed step counts as an infinite error."""
+    if status != 0:
+        return np.full_like(tau, np.nan), np.full_like(dphi, np.nan)
+    return tau, dphi
+
+
+def _nan_safe(error: float) -> float:
+    return float("inf") if not np.isfinite(error) else error
