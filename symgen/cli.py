@@ -13,7 +13,7 @@ import sys
 from collections.abc import Callable
 
 from .description import load_robot
-from .errors import EnvironmentProblem, GenerationError, RobotFileError
+from .errors import GenerationError, HostEnvironmentError, RobotFileError
 
 EXIT_OK, EXIT_CHECK_FAILED, EXIT_BAD_INPUT, EXIT_ENVIRONMENT = 0, 1, 2, 3
 STATUS_MARK = {"pass": "PASS", "fail": "FAIL", "warn": "WARN", "info": "    "}
@@ -120,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
     except GenerationError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_CHECK_FAILED
-    except EnvironmentProblem as exc:
+    except HostEnvironmentError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_ENVIRONMENT
     except KeyboardInterrupt:

@@ -18,5 +18,5 @@ class GenerationError(Exception):
     """Generated code failed its verification against the symbolic model (exit status 1)."""
 
 
-class EnvironmentProblem(Exception):
+class HostEnvironmentError(Exception):
     """The machine lacks something symgen needs: a C compiler, a writable folder (exit status 3)."""

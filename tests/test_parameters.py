@@ -150,7 +150,7 @@ def test_planar3_base_set_and_known_parameters():
 def test_known_parameters_split_ybar(tmp_path: Path):
     """Declared known base parameters leave Ȳ_est·φ_est + known term = Ȳ·φ."""
     source = Path(__file__).resolve().parents[1] / "robots" / "planar3.yaml"
-    text = source.read_text().replace("\ncontroller:", "\ncontroller_old:")
+    text = source.read_text().split("\ncontroller:")[0]  # drop the shipped section, add ours
     path = tmp_path / "planar3_known.yaml"
     path.write_text(text + "\ncontroller:\n  known_parameters: [MY2, MY3]\n")
     result = parameterize(symgen.load_robot(path))

@@ -11,6 +11,6 @@ Pipeline (one module per step):
   generate.py      the whole job, metadata, and the atomic write of the output folder
 """
 
-from .generate import GenerateOptions, GeneratedCode, generate, write_output
+from .generate import GeneratedCode, GenerateOptions, generate, write_output
 
 __all__ = ["GenerateOptions", "GeneratedCode", "generate", "write_output"]

@@ -16,7 +16,6 @@ from fractions import Fraction
 import casadi as ca
 import symengine as se
 
-
 _CONSTANT = type(se.pi).__mro__[1]  # SymEngine's Constant (π, e), not exported by name
 
 

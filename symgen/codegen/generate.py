@@ -15,7 +15,7 @@ from pathlib import Path
 from .. import __version__
 from ..controller import ControllerSettings, controller_settings
 from ..description import Robot
-from ..errors import EnvironmentProblem, RobotFileError
+from ..errors import HostEnvironmentError, RobotFileError
 from ..parameters import Parameterization, parameterize, report
 from .collect import collect_kernels
 from .program import read_program
@@ -157,7 +157,7 @@ def write_output(code: GeneratedCode, directory: Path) -> None:
         directory.parent.mkdir(parents=True, exist_ok=True)
         staging = Path(tempfile.mkdtemp(prefix=f".{directory.name}.", dir=directory.parent))
     except OSError as exc:
-        raise EnvironmentProblem(f"{directory}: cannot write the output folder ({exc.strerror})") from None
+        raise HostEnvironmentError(f"{directory}: cannot write the output folder ({exc.strerror})") from None
     backup = directory.with_name(f".{directory.name}.old-{os.getpid()}")
     try:
         for name, text in sorted(code.files.items()):
@@ -170,6 +170,6 @@ def write_output(code: GeneratedCode, directory: Path) -> None:
             backup.rename(directory)  # put the previous output back
         shutil.rmtree(staging, ignore_errors=True)
         if isinstance(exc, OSError):
-            raise EnvironmentProblem(f"{directory}: cannot write the output folder ({exc.strerror})") from None
+            raise HostEnvironmentError(f"{directory}: cannot write the output folder ({exc.strerror})") from None
         raise
     shutil.rmtree(backup, ignore_errors=True)

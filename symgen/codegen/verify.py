@@ -23,7 +23,7 @@ from types import ModuleType
 import numpy as np
 
 from ..controller import KinematicsFunctions, reference_step
-from ..errors import EnvironmentProblem, GenerationError
+from ..errors import GenerationError, HostEnvironmentError
 from ..model import derive
 from ..numeric import lambdify, random_configurations
 from .collect import Kernel
@@ -39,7 +39,7 @@ class VerificationError(GenerationError):
     """The generated code disagrees with the symbolic model, or does not compile cleanly."""
 
 
-class CompilerNotFoundError(EnvironmentProblem):
+class CompilerNotFoundError(HostEnvironmentError):
     """No C compiler on PATH (set CC)."""
 
 
