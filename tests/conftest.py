@@ -168,3 +168,8 @@ def pytest_terminal_summary(terminalreporter, exitstatus, config) -> None:  # no
         for a in arms:
             cells = "".join(f"{ERRORS[(a, q)]:9.0e}" if (a, q) in ERRORS else f"{'-':>9s}" for q in quantities)
             terminalreporter.write_line(f"{a:22s}{cells}")
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.addoption("--update", action="store_true",
+                     help="test_golden.py: rewrite generated/ from robots/ instead of comparing")

@@ -44,6 +44,11 @@ class Kernel:
     expressions: list[se.DenseMatrix]  # per output, the symbolic value
     function: ca.Function | None = None
 
+    @property
+    def python_name(self) -> str:
+        """The Python module's name for it: the C name without prefix, in snake_case."""
+        return self.name.lower()
+
 
 def phi_symbols(p: int) -> list[se.Symbol]:
     return [se.Symbol(f"phi{i + 1}") for i in range(p)]

@@ -88,7 +88,7 @@ def generate(robot: Robot, options: GenerateOptions, params: Parameterization | 
     t = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="symgen-verify-") as tmp:
         for name, text in files.items():
-            (Path(tmp) / name).write_text(text)
+            (Path(tmp) / name).write_text(text, encoding="utf-8")
         c_source = Path(tmp) / f"{robot.name}.c" if "c" in options.languages else None
         python_path = Path(tmp) / f"{robot.name}.py" if "python" in options.languages else None
         verification = verify(kernels, params, settings, c_source, python_path, options.real, Path(tmp))
@@ -161,7 +161,7 @@ def write_output(code: GeneratedCode, directory: Path) -> None:
     backup = directory.with_name(f".{directory.name}.old-{os.getpid()}")
     try:
         for name, text in sorted(code.files.items()):
-            (staging / name).write_text(text)
+            (staging / name).write_text(text, encoding="utf-8")
         if directory.exists():
             directory.rename(backup)
         staging.rename(directory)

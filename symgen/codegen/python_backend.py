@@ -35,7 +35,7 @@ def python_kernel(kernel: Kernel, program: Program, printer: PythonPrinter) -> d
     """Everything the Python template needs to print one kernel."""
     outputs = [f"out_{a.name}" for a in kernel.outputs]
     return {
-        "name": kernel.name,
+        "name": kernel.python_name,
         "doc": kernel.doc,
         "inputs": kernel.inputs,
         "outputs": kernel.outputs,

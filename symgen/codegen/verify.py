@@ -172,7 +172,7 @@ def verify(kernels: list[Kernel], params, settings, c_source: Path | None, pytho
             row["c"] = relative_error([np.concatenate([o.ravel() for o in c.call(kernel, *s)]) for s in samples],
                                       reference)
         if py is not None:
-            row["python"] = relative_error([_flat(getattr(py, kernel.name)(*s)) for s in samples], reference)
+            row["python"] = relative_error([_flat(getattr(py, kernel.python_name)(*s)) for s in samples], reference)
         result.errors[kernel.name] = row
     result.errors.update(_direct_model_errors(kernels, params, c, py, rng, joint_types))
     result.errors.update(_step_errors(symbolic, params, settings, c, py, rng, joint_types))
@@ -213,7 +213,7 @@ def _direct_model_errors(kernels, params, c, py, rng, joint_types) -> dict[str, 
             if c is not None:
                 values_c.append(c.call(by_name[name], *args)[0])
             if py is not None:
-                values_py.append(np.reshape(getattr(py, name)(*args), reference[-1].shape))
+                values_py.append(np.reshape(getattr(py, by_name[name].python_name)(*args), reference[-1].shape))
         row = {}
         if values_c:
             row["c"] = relative_error(values_c, reference)

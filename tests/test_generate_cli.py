@@ -1,0 +1,84 @@
+"""`symgen generate` from the command line: exit codes, messages, and the atomic write."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from ccode import REPO_ROOT
+
+from symgen.cli import main
+from symgen.codegen import verify
+
+PLANAR3 = str(REPO_ROOT / "robots" / "planar3.yaml")
+
+
+def snapshot(folder: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+def test_generate_writes_the_four_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    out = tmp_path / "out"
+    assert main(["generate", PLANAR3, "-o", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["planar3.c", "planar3.h", "planar3.json", "planar3.py"]
+    text = capsys.readouterr().out
+    assert "step_tau" in text and "wrote" in text
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")], "staging folders left behind"
+
+
+def test_lang_selects_targets(tmp_path: Path):
+    out = tmp_path / "c_only"
+    assert main(["generate", PLANAR3, "-o", str(out), "--lang", "c"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["planar3.c", "planar3.h", "planar3.json"]
+
+
+def test_bad_lang_is_a_usage_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    assert main(["generate", PLANAR3, "-o", str(tmp_path / "x"), "--lang", "c,rust"]) == 2
+    assert "--lang" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+
+
+def test_bad_robot_file_writes_nothing(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(Path(PLANAR3).read_text().replace("mass: 1.0", "mass: -1.0"))
+    assert main(["generate", str(bad), "-o", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "bad.yaml" in err and "links[0].mass" in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_verification_failure_keeps_previous_output(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                    capsys: pytest.CaptureFixture[str]):
+    """A forced verification failure (tolerance below any error) exits 1 and leaves DIR as it was."""
+    out = tmp_path / "out"
+    assert main(["generate", PLANAR3, "-o", str(out)]) == 0
+    (out / "note.txt").write_text("the rig's last good build")
+    before = snapshot(out)
+    monkeypatch.setitem(verify.TOLERANCE, "double", -1.0)
+    assert main(["generate", PLANAR3, "-o", str(out)]) == 1
+    assert "differs from the symbolic model" in capsys.readouterr().err
+    assert snapshot(out) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_missing_compiler_is_an_environment_error(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                  capsys: pytest.CaptureFixture[str]):
+    monkeypatch.setenv("PATH", str(tmp_path))  # no cc, gcc or clang here
+    monkeypatch.delenv("CC", raising=False)
+    assert main(["generate", PLANAR3, "-o", str(tmp_path / "out")]) == 3
+    assert "no C compiler" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
+def test_unwritable_output_is_an_environment_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    assert main(["generate", PLANAR3, "-o", str(blocker / "out")]) == 3
+    err = capsys.readouterr().err
+    assert "cannot write the output folder" in err and err.count("\n") == 1
+
+
+def test_python_only_needs_no_compiler(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
+    monkeypatch.setenv("PATH", str(tmp_path))
+    monkeypatch.delenv("CC", raising=False)
+    assert main(["generate", PLANAR3, "-o", str(tmp_path / "py"), "--lang", "python"]) == 0
