@@ -27,8 +27,8 @@ DRIVER = r"""
 #include <time.h>
 #include "{name}.h"
 #define R {name}_real
-#define N {name}_N
-#define P {name}_P
+#define N {upper}_N
+#define P {upper}_P
 #define K 64
 static double now(void) {{ struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }}
 static R q[K][N], qd[K][N], a[K][N], b[K][N], phi[P];
@@ -71,7 +71,7 @@ int main(int argc, char **argv) {{
 
 def measure(name: str, folder: Path, flags: list[str], workdir: Path) -> dict[str, float]:
     driver = workdir / f"bench_{name}.c"
-    driver.write_text(DRIVER.format(name=name))
+    driver.write_text(DRIVER.format(name=name, upper=name.upper()))
     exe = workdir / f"bench_{name}"
     command = ["gcc", "-std=c99", *flags, f"-I{folder}", "-o", str(exe), str(driver), str(folder / f"{name}.c"), "-lm"]
     subprocess.run(command, check=True)

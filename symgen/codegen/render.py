@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import jinja2
@@ -26,10 +25,9 @@ STATUS_DOC = {
 
 def template_folder() -> Path:
     """`templates/` of the source tree, or the package data `symgen.templates` of an installed wheel."""
-    source_tree = Path(__file__).resolve().parents[2] / "templates"
-    if source_tree.is_dir():
-        return source_tree
-    return Path(str(resources.files("symgen.templates")))
+    package = Path(__file__).resolve().parents[1]
+    source_tree = package.parent / "templates"
+    return source_tree if source_tree.is_dir() else package / "templates"  # installed: symgen/templates
 
 
 def environment() -> jinja2.Environment:

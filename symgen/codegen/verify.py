@@ -54,7 +54,7 @@ class Verification:
 
 
 def find_compiler() -> str:
-    for candidate in (os.environ.get("CC"), "cc", "gcc", "clang"):
+    for candidate in (os.environ.get("CC"), "gcc", "clang", "cc"):
         if candidate and shutil.which(candidate):
             return candidate
     raise CompilerNotFoundError("no C compiler found (install gcc or clang, or set CC)")
