@@ -14,6 +14,7 @@ import symengine as se
 
 from ..description import joint_symbols
 from ..model import derive_kinematics
+from ..newton_euler import regressor
 from ..parameters import Parameterization, regressor_symbols
 from .casadi_graph import to_casadi
 
@@ -54,16 +55,35 @@ def phi_symbols(p: int) -> list[se.Symbol]:
     return [se.Symbol(f"phi{i + 1}") for i in range(p)]
 
 
-def dynamics_in_phi(params: Parameterization, phi: list[se.Symbol]) -> tuple[se.DenseMatrix, ...]:
+def base_regressors(params: Parameterization) -> tuple[se.DenseMatrix, se.DenseMatrix]:
+    """Y(q, q̇, q̈) and Ȳ(q, q̇, q̇_r, q̈_r) in the base parameters, by Newton–Euler.
+
+    The base parameters keep one standard parameter each and fold the others into it, so
+    their regressor columns are the kept standard columns (as in `parameterize`).  These
+    equal `params.Y`, `params.Ybar` (verification checks it) with a far smaller graph.
+    """
+    n = params.robot.n
+    q, qd = joint_symbols(n)
+    sym = regressor_symbols(n)
+    kept = [params.standard_names.index(b.kept) for b in params.base]
+
+    def columns(matrix: se.DenseMatrix) -> se.DenseMatrix:
+        return se.DenseMatrix(n, len(kept), [matrix[r, c] for r in range(n) for c in kept])
+
+    y = columns(regressor(params.robot, q, qd, qd, sym["qdd"]))
+    ybar = columns(regressor(params.robot, q, qd, sym["qr_d"], sym["qr_dd"]))
+    return y, ybar
+
+
+def dynamics_in_phi(ybar: se.DenseMatrix, n: int, phi: list[se.Symbol]) -> tuple[se.DenseMatrix, ...]:
     """M(q, φ), Vm(q, q̇, φ), G(q, φ) in the base parameters, read off Ȳ·φ (Eq. 19).
 
     Ȳφ = M q̈_r + Vm q̇_r + G + F_d q̇ holds identically, so M and Vm are its Jacobians in
     q̈_r and q̇_r and G is its value at q̇ = q̇_r = q̈_r = 0.
     """
-    n = params.robot.n
     sym = regressor_symbols(n)
     _, qd = joint_symbols(n)
-    torque = params.Ybar * se.DenseMatrix(phi)
+    torque = ybar * se.DenseMatrix(phi)
     mass = torque.jacobian(se.DenseMatrix(sym["qr_dd"]))
     coriolis = torque.jacobian(se.DenseMatrix(sym["qr_d"]))
     at_rest = {s: se.Integer(0) for s in list(qd) + sym["qr_d"] + sym["qr_dd"]}
@@ -78,7 +98,11 @@ def collect_kernels(params: Parameterization) -> list[Kernel]:
     sym = regressor_symbols(n)
     phi = phi_symbols(p)
     kin = derive_kinematics(robot)
-    mass, coriolis, gravity = dynamics_in_phi(params, phi)
+    y, ybar = base_regressors(params)
+    # M and G read off the Lagrangian Ȳ print smaller (M is the kinetic energy's Hessian there);
+    # Vm reads off the Newton–Euler Ȳ, whose velocity terms are already Christoffel-symmetric.
+    mass, _, gravity = dynamics_in_phi(params.Ybar, n, phi)
+    _, coriolis, _ = dynamics_in_phi(ybar, n, phi)
 
     a_q = Array("q", n, 1, "joint positions")
     a_qd = Array("qd", n, 1, "joint velocities")
@@ -93,9 +117,9 @@ def collect_kernels(params: Parameterization) -> list[Kernel]:
                [a_q, a_qd, a_phi], [Array("Vm", n, n, "Vm")], [q, qd, phi], [coriolis]),
         Kernel("G", "gravity vector G(q, φ)", [a_q, a_phi], [Array("G", n, 1, "G")], [q, phi], [gravity]),
         Kernel("Y", "regressor: Y φ = M q̈ + Vm q̇ + G + F_d q̇", [a_q, a_qd, a_qdd],
-               [Array("Y", n, p, "Y")], [q, qd, sym["qdd"]], [params.Y]),
+               [Array("Y", n, p, "Y")], [q, qd, sym["qdd"]], [y]),
         Kernel("Ybar", "regressor of Eq. (19): Ȳ φ = M q̈_r + Vm q̇_r + G + F_d q̇", [a_q, a_qd, a_qr_d, a_qr_dd],
-               [Array("Ybar", n, p, "Ybar")], [q, qd, sym["qr_d"], sym["qr_dd"]], [params.Ybar]),
+               [Array("Ybar", n, p, "Ybar")], [q, qd, sym["qr_d"], sym["qr_dd"]], [ybar]),
         Kernel("xbar", "extended task coordinates x̄ = [x; y_s]", [a_q], [Array("xbar", n, 1, "xbar")], [q],
                [kin.xbar]),
         Kernel("Jbar", "extended Jacobian J̄ = ∂x̄/∂q", [a_q], [Array("Jbar", n, n, "Jbar")], [q], [kin.Jbar]),

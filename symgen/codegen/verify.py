@@ -175,6 +175,7 @@ def verify(kernels: list[Kernel], params, settings, c_source: Path | None, pytho
             row["python"] = relative_error([_flat(getattr(py, kernel.python_name)(*s)) for s in samples], reference)
         result.errors[kernel.name] = row
     result.errors.update(_direct_model_errors(kernels, params, c, py, rng, joint_types))
+    result.errors.update(_regressor_errors(kernels, params, c, py, rng, joint_types))
     result.errors.update(_step_errors(symbolic, params, settings, c, py, rng, joint_types))
     worst = result.worst()
     if worst > TOLERANCE[real]:
@@ -219,6 +220,24 @@ def _direct_model_errors(kernels, params, c, py, rng, joint_types) -> dict[str, 
             row["c"] = relative_error(values_c, reference)
         if values_py:
             row["python"] = relative_error(values_py, reference)
+        errors[f"{name}_vs_derived"] = row
+    return errors
+
+
+def _regressor_errors(kernels, params, c, py, rng, joint_types) -> dict[str, dict[str, float]]:
+    """Y and Ȳ (printed from the Newton–Euler graph) against the parameterization's Lagrangian ones."""
+    by_name = {k.name: k for k in kernels}
+    errors = {}
+    for name, matrix in (("Y", params.Y), ("Ybar", params.Ybar)):
+        kernel = by_name[name]
+        reference_fn = lambdify([s for group in kernel.symbols for s in group], matrix)
+        samples = [random_inputs(kernel, joint_types, params.nominal, rng) for _ in range(SAMPLES)]
+        reference = [reference_fn(*s).ravel() for s in samples]
+        row = {}
+        if c is not None:
+            row["c"] = relative_error([c.call(kernel, *s)[0].ravel() for s in samples], reference)
+        if py is not None:
+            row["python"] = relative_error([_flat(getattr(py, kernel.python_name)(*s)) for s in samples], reference)
         errors[f"{name}_vs_derived"] = row
     return errors
 

@@ -1,0 +1,160 @@
+"""Regressors by the recursive Newton–Euler equations, for the generated code.
+
+Third stage of the flow, beside `dynamics` (the Lagrangian derivation that defines the
+model): the same Y_std(q, q̇, q̈) and Ȳ_std(q, q̇, q̇_r, q̈_r) (Eq. 19) columns, in the
+standard parameters of `dynamics.standard_parameter_names`, built the way a numerical
+library computes inverse dynamics.  The expression graph is several times smaller than
+the differentiated Lagrangian (no ∂/∂q of M), which is what the printed C executes.
+
+Ȳ with the Christoffel Vm.  Vm(q, q̇)·q̇_r is the unique symmetric bilinear form B(q̇, q̇_r)
+with B(v, v) = the velocity terms of the inverse dynamics at velocity v (Christoffel
+symbols are symmetric in their two velocity indices).  The recursion below is quadratic in
+the velocities only through products of two angular-velocity-like factors; replacing
+every such product x(v)·y(v) by ½[x(v)·y(v_r) + x(v_r)·y(v)] makes the result symmetric
+bilinear in (q̇, q̇_r) and leaves its diagonal unchanged, hence equal to M q̈_r + Vm q̇_r + G.
+(A one-sided product, as in the Slotine–Li recursion, would give another, non-Christoffel C.)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import symengine as se
+
+from .description import Robot
+from .dynamics import link_jacobians
+from .kinematics import local_transforms
+
+Vector = se.DenseMatrix
+E_Z = se.DenseMatrix([0, 0, 1])
+
+
+def _cross(a: Vector, b: Vector) -> Vector:
+    return se.DenseMatrix([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+class Pair:
+    """A velocity-like vector from q̇ and its twin from q̇_r; one object when they coincide (Y)."""
+
+    def __init__(self, v: Vector, v_r: Vector | None = None) -> None:
+        self.v = v
+        self.v_r = v if v_r is None else v_r
+
+    @property
+    def same(self) -> bool:
+        return self.v is self.v_r
+
+    def map(self, f: Callable[[Vector], Vector]) -> Pair:
+        """f applied to both (a linear map: rotation, cross product with a constant)."""
+        return Pair(f(self.v)) if self.same else Pair(f(self.v), f(self.v_r))
+
+    def plus(self, dv: Vector, dv_r: Vector) -> Pair:
+        return Pair(self.v + dv) if self.same and dv is dv_r else Pair(self.v + dv, self.v_r + dv_r)
+
+
+def product(x: Pair, y: Pair, op: Callable[[Vector, Vector], Vector]) -> Vector:
+    """The symmetrised bilinear term ½[op(x, y_r) + op(x_r, y)]; op(x, y) when both pairs coincide."""
+    if x.same and y.same:
+        return op(x.v, y.v)
+    return (op(x.v, y.v_r) + op(x.v_r, y.v)) / 2
+
+
+@dataclass(frozen=True)
+class LinkMotion:
+    """Of link frame i, in frame i: ω (pair), ω̇ and the origin's acceleration (gravity as −g)."""
+
+    w: Pair
+    w_dot: Vector
+    a: Vector
+
+
+def link_motions(robot: Robot, q: list, qd: list, qd_r: list, qdd_r: list) -> list[LinkMotion]:
+    """Forward recursion, base to tip (pass qd_r is qd for the plain regressor Y)."""
+    same = qd_r is qd
+    w, w_dot, a = Pair(se.zeros(3, 1)), se.zeros(3, 1), -se.DenseMatrix(list(robot.gravity))
+    step = _standard_step if robot.convention == "standard" else _modified_step
+    motions = []
+    for joint, (rot, pos), qdi, qdri, qddi in zip(robot.joints, local_transforms(robot, q), qd, qd_r, qdd_r,
+                                                  strict=True):
+        z = Pair(E_Z * qdi) if same else Pair(E_Z * qdi, E_Z * qdri)
+        w, w_dot, a = step(joint.type == "revolute", rot, pos, w, w_dot, a, z, E_Z * qddi)
+        motions.append(LinkMotion(w, w_dot, a))
+    return motions
+
+
+def _standard_step(revolute: bool, rot: se.DenseMatrix, pos: Vector, w: Pair, w_dot: Vector, a: Vector,
+                   z: Pair, z_dd: Vector) -> tuple[Pair, Vector, Vector]:
+    """Standard DH: joint i turns about (slides along) z of frame i−1 through o_{i−1}; o_i moves
+    with link i.  Everything in frame i−1 first, then rotated into frame i."""
+    if revolute:
+        w_body = w.plus(z.v, z.v_r)
+        w_dot_body = w_dot + z_dd + product(w, z, _cross)
+        a_new = a + _cross(w_dot_body, pos) + product(w_body, w_body.map(lambda v: _cross(v, pos)), _cross)
+    else:
+        w_body, w_dot_body = w, w_dot
+        a_new = (a + _cross(w_dot, pos) + product(w, w.map(lambda v: _cross(v, pos)), _cross)
+                 + 2 * product(w, z, _cross) + z_dd)
+    rt = rot.T
+    return w_body.map(lambda v: rt * v), rt * w_dot_body, rt * a_new
+
+
+def _modified_step(revolute: bool, rot: se.DenseMatrix, pos: Vector, w: Pair, w_dot: Vector, a: Vector,
+                   z: Pair, z_dd: Vector) -> tuple[Pair, Vector, Vector]:
+    """Modified DH: o_i is fixed in link i−1; joint i turns about (slides along) z of frame i."""
+    rt = rot.T
+    a_origin = rt * (a + _cross(w_dot, pos) + product(w, w.map(lambda v: _cross(v, pos)), _cross))
+    w_in, w_dot_in = w.map(lambda v: rt * v), rt * w_dot
+    coriolis = product(w_in, z, _cross)
+    if revolute:
+        return w_in.plus(z.v, z.v_r), w_dot_in + z_dd + coriolis, a_origin
+    return w_in, w_dot_in, a_origin + 2 * coriolis + z_dd
+
+
+def _inertia_columns(w: Vector) -> se.DenseMatrix:
+    """L(ω) with I_o ω = L(ω)·(XX, XY, XZ, YY, YZ, ZZ)."""
+    return se.DenseMatrix([[w[0], w[1], w[2], 0, 0, 0], [0, w[0], 0, w[1], w[2], 0], [0, 0, w[0], 0, w[1], w[2]]])
+
+
+def link_wrench_columns(motion: LinkMotion) -> list[tuple[Vector, Vector]]:
+    """Force and moment about o_i (frame i) per unit standard parameter, in the order of dynamics.PARAMETER_KINDS.
+
+    f = m a + ω̇ × h + ω × (ω × h),   n = I_o ω̇ + ω × (I_o ω) + h × a.
+    """
+    zero = se.zeros(3, 1)
+    columns = [(motion.a, zero)]  # mass
+    for k in range(3):  # first moments h = e_k
+        e = se.zeros(3, 1)
+        e[k] = 1
+        force = _cross(motion.w_dot, e) + product(motion.w, motion.w.map(lambda v, e=e: _cross(v, e)), _cross)
+        columns.append((force, _cross(e, motion.a)))
+    inertia_dot = _inertia_columns(motion.w_dot)
+    gyro = product(motion.w, motion.w.map(_inertia_columns), _cross_columns)
+    for k in range(6):  # XX, XY, XZ, YY, YZ, ZZ
+        columns.append((zero, inertia_dot[:, k] + gyro[:, k]))
+    return columns
+
+
+def _cross_columns(w: Vector, matrix: se.DenseMatrix) -> se.DenseMatrix:
+    """ω × (each column of matrix)."""
+    crossed = [_cross(w, matrix[:, k]) for k in range(matrix.cols)]
+    return se.DenseMatrix(3, matrix.cols, [crossed[k][r] for r in range(3) for k in range(matrix.cols)])
+
+
+def regressor(robot: Robot, q: list, qd: list, qd_r: list, qdd_r: list) -> se.DenseMatrix:
+    """Ȳ_std(q, q̇, q̇_r, q̈_r), n × (standard parameters); Y_std when qd_r is qd and qdd_r is q̈.
+
+    τ_i = Σ_{k ≥ i} J_v,k[:, i]·f_k + J_ω,k[:, i]·n_k (virtual work; Jacobians in frame k),
+    plus F_V,i q̇_i for the joints whose friction is modelled.
+    """
+    n = robot.n
+    local = local_transforms(robot, q)
+    columns: list[list[se.Basic]] = []
+    for k, (motion, link) in enumerate(zip(link_motions(robot, q, qd, qd_r, qdd_r), robot.links, strict=True)):
+        jv, jw = link_jacobians(robot, local, k)
+        for force, moment in link_wrench_columns(motion):
+            columns.append([(jv[:, i].T * force)[0, 0] + (jw[:, i].T * moment)[0, 0] if i <= k else se.Integer(0)
+                            for i in range(n)])
+        if link.viscous is not None:
+            columns.append([qd[k] if i == k else se.Integer(0) for i in range(n)])
+    return se.DenseMatrix(n, len(columns), [columns[c][r] for r in range(n) for c in range(len(columns))])

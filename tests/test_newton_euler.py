@@ -1,0 +1,66 @@
+"""The Newton–Euler regressors that the generated code prints, against Pinocchio and the Lagrangian.
+
+Y_std(q, q̇, q̈)·φ_std must be Pinocchio's rnea + F_d q̇.  For Ȳ_std(q, q̇, q̇_r, q̈_r) the
+oracle uses polarization: the Christoffel Vm(q, q̇)·q̇_r is the symmetric bilinear form of
+h(v) = rnea(q, v, 0) − G, so Vm(q, q̇)q̇_r = ¼[h(q̇ + q̇_r) − h(q̇ − q̇_r)] from Pinocchio alone.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import symengine as se
+from conftest import ROBOTS_DIR, Arm
+from oracles import mass_matrix, random_state, viscous_vector
+
+from symgen.description import joint_symbols
+from symgen.dynamics import standard_parameter_names
+from symgen.newton_euler import regressor
+from symgen.numeric import lambdify
+from symgen.parameters import regressor_symbols, standard_nominal_values, standard_regressors
+from symgen.symbolic import is_identically_zero
+
+
+def _functions(arm: Arm):  # noqa: ANN202
+    n = arm.n
+    q, qd = joint_symbols(n)
+    sym = regressor_symbols(n)
+    ybar = regressor(arm.robot, q, qd, sym["qr_d"], sym["qr_dd"])
+    y = regressor(arm.robot, q, qd, qd, sym["qdd"])
+    phi = np.array([float(v) for v in standard_nominal_values(arm.robot)])
+    return (lambdify(list(q) + list(qd) + sym["qdd"], y), lambdify(list(q) + list(qd) + sym["qr_d"] + sym["qr_dd"],
+                                                                    ybar), phi)
+
+
+def test_regressors_match_pinocchio(arm: Arm, rng: np.random.Generator, check):  # noqa: ANN001
+    y_fn, ybar_fn, phi = _functions(arm)
+    model, data = arm.pin
+    friction = viscous_vector(arm.robot)
+    for _ in range(10):
+        q, qd, qdd = random_state(rng, arm.robot)
+        qr_d, qr_dd = rng.normal(size=arm.n), rng.normal(size=arm.n)
+        check("NE Y phi", y_fn(q, qd, qdd) @ phi, pin.rnea(model, data, q, qd, qdd) + friction * qd, 1e-10, 1e-12)
+        gravity = pin.computeGeneralizedGravity(model, data, q)
+        plus, minus = (pin.rnea(model, data, q, v, np.zeros(arm.n)) for v in (qd + qr_d, qd - qr_d))
+        coriolis = (plus - minus) / 4  # polarization of h(v) = rnea(q, v, 0) − G
+        expected = mass_matrix(model, data, q) @ qr_dd + coriolis + gravity + friction * qd
+        check("NE Ybar phi", ybar_fn(q, qd, qr_d, qr_dd) @ phi, expected, 1e-10, 1e-12)
+
+
+@pytest.mark.parametrize("name", ["planar3", "scara"])
+def test_newton_euler_equals_lagrangian_exactly(name: str):
+    """Ȳ_std by Newton–Euler minus Ȳ_std by differentiating the Lagrangian is identically zero."""
+    import symgen
+
+    robot = symgen.load_robot(ROBOTS_DIR / f"{name}.yaml")
+    n = robot.n
+    q, qd = joint_symbols(n)
+    sym = regressor_symbols(n)
+    lagrangian, _, _ = standard_regressors(robot, standard_parameter_names(robot))
+    newton_euler = regressor(robot, q, qd, sym["qr_d"], sym["qr_dd"])
+    q_sympy = [s._sympy_() for s in q]
+    for r in range(n):
+        for c in range(lagrangian.cols):
+            difference = se.expand(lagrangian[r, c] - newton_euler[r, c])
+            assert is_identically_zero(difference._sympy_(), q_sympy), (r, c)
