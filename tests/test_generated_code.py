@@ -55,7 +55,11 @@ def python_module(name: str, folder: Path | None = None):  # noqa: ANN201
     path = (folder or GENERATED / name) / f"{name}.py"
     spec = importlib.util.spec_from_file_location(f"generated_{name}_{abs(hash(str(path)))}", path)
     module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    writes_bytecode, sys.dont_write_bytecode = sys.dont_write_bytecode, True  # no __pycache__ in generated/
+    try:
+        spec.loader.exec_module(module)
+    finally:
+        sys.dont_write_bytecode = writes_bytecode
     return module
 
 

@@ -35,7 +35,8 @@ def test_generated_output_is_current(name: str, tmp_path: Path, request: pytest.
         return
     fresh = tmp_path / name
     regenerate(name, fresh, str(1 + len(name)))  # a different hash seed per arm, none the default
-    expected = sorted(p.name for p in committed.iterdir()) if committed.is_dir() else []
+    # what git tracks: __pycache__ (from importing the module elsewhere) is ignored
+    expected = sorted(p.name for p in committed.iterdir() if p.name != "__pycache__") if committed.is_dir() else []
     assert sorted(p.name for p in fresh.iterdir()) == expected, f"generated/{name}/ is missing or has other files"
     for path in sorted(fresh.iterdir()):
         assert path.read_bytes() == (committed / path.name).read_bytes(), (
