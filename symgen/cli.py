@@ -1,4 +1,4 @@
-"""Command line: `symgen check|params|generate ROBOT.yaml`.
+"""Command line: `symgen check|params|generate|simulate ROBOT.yaml`.
 
 Exit status: 0 all good, 1 a check or the verification of generated code failed,
 2 invalid input (one line on stderr, nothing written), 3 an environment problem
@@ -104,7 +104,13 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-EXTRA_COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = []
+def _register_simulate(sub: argparse._SubParsersAction) -> None:
+    from .simulation import register
+
+    register(sub)
+
+
+EXTRA_COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [_register_simulate]
 
 
 def main(argv: list[str] | None = None) -> int:
