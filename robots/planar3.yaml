@@ -83,3 +83,20 @@ controller:
   alpha: [108, 99, 90]
   Kr: [54, 49.5, 45]
   Gamma: 1.0e-4
+  # The paper's model has no off-axis first moments (MY2 = MY3 = 0 known), and its
+  # phi-hat(0) = 1e-3 [20, 2, 40, 10, 1, 10, 1] maps onto the other five base parameters
+  # through p6 = l MX2R, p7 = l MX3R, p5 = ZZ3R + 2 l MX3R, p4 = ZZ2R + p5 + 2 p6,
+  # p3 = ZZ1R + p4 (README); it satisfies p1 = 2 p6 and p2 = 2 p7 exactly.
+  known_parameters: [MY2, MY3]
+  phi0: {ZZ1R: 0.030, MX2R: "0.010/l2", ZZ2R: -0.011, MX3R: "0.001/l3", ZZ3R: -0.001}
+# Experiment of the paper's Sec. 6: theta(0) = [0, pi/2, pi/3], at rest; x_d of
+# Eq. (37); y_d = 0 for the tracer (Eq. 38).
+simulation:
+  q0: [0, "pi/2", "pi/3"]
+  qd0: [0, 0, 0]
+  duration: 60
+  task:
+    - "0.017 + 0.02*sin(0.1*t)*(1 - exp(-0.1*t))"
+    - "0.1905 - 0.02*cos(0.1*t)*(1 - exp(-0.1*t))"
+  subtasks: [0]
+  settle_time: 10

@@ -58,3 +58,20 @@ controller:
   alpha: 2
   Kr: 2
   Gamma: 1
+  # The paper's phi-hat(0) = [0.05, 2, 0.5, 0.2, 2, 1, 0.1] belongs to the 7 constants of
+  # its Refs. [33, 34], which are not printed and do not line up with symgen's base set.
+  # Choice: the COMs lie on the link axes (MY2 = MY3 = MY4 = 0 known, as for planar3),
+  # which leaves 7 estimated parameters, as in the paper, all started from zero (no prior).
+  known_parameters: [MY2, MY3, MY4]
+  phi0: {ZZ1R: 0, MX2R: 0, ZZ2R: 0, MX3R: 0, ZZ3R: 0, MX4R: 0, ZZ4R: 0}
+# Simulation of the paper's Sec. 7: theta(0) = [pi/10, 2 pi/5, pi/10, pi/4], at rest;
+# x_d of Eq. (40); y_d1 = y_d2 = 0 (tracer, Eq. 41, and elbow, Eq. 42); 60 s at 1 kHz.
+simulation:
+  q0: ["pi/10", "2*pi/5", "pi/10", "pi/4"]
+  qd0: [0, 0, 0, 0]
+  duration: 60
+  task:
+    - "0.1 + 0.05*cos(0.1*t)*(1 - exp(-0.1*t))"
+    - "1.0 + 0.05*sin(0.1*t)*(1 - exp(-0.1*t))"
+  subtasks: [0, 0]
+  settle_time: 20
