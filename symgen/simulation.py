@@ -19,23 +19,21 @@ from __future__ import annotations
 import argparse
 import ctypes
 import hashlib
-import importlib.util
 import json
 import math
 import os
-import shutil
 import subprocess
 import sys
 import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import ModuleType
 from typing import Any
 
 import numpy as np
 import symengine as se
 
+from .codegen.verify import find_compiler, load_module, state_structure
 from .description import Robot, _Parser
 from .errors import HostEnvironmentError, RobotFileError
 
@@ -156,17 +154,10 @@ def generated_folder(robot: Robot, folder: str | Path | None = None, log: Any = 
     return target
 
 
-def _compiler() -> str:
-    for name in (os.environ.get("CC"), "gcc", "cc", "clang"):
-        if name and shutil.which(name):
-            return name
-    raise HostEnvironmentError("no C compiler found (set CC), or use --controller python")
-
-
 def compile_library(folder: Path, name: str, optimisation: str = "-O2") -> Path:
     """Compile <name>.c into a shared library (cached by the source's hash and the flags)."""
     source = folder / f"{name}.c"
-    compiler = _compiler()
+    compiler = find_compiler()
     key = hashlib.sha256((source.read_text() + compiler + optimisation).encode()).hexdigest()[:16]
     library = cache_root() / "lib" / f"lib{name}-{key}.so"
     if library.is_file():
@@ -203,25 +194,13 @@ class Controller:
         raise NotImplementedError
 
 
-def _state_struct(n: int, p: int) -> type[ctypes.Structure]:
-    """The <name>_state struct of the generated header (README, "C API"), field by field."""
-    real = ctypes.c_double
-    fields = [
-        ("phi", real * p), ("alpha", real * n), ("Kr", real * n), ("Gamma", real * p), ("dt", real),
-        ("tau_max", real * n), ("phi_min", real * p), ("phi_max", real * p), ("pivot_tolerance", real),
-        ("limit_torque", ctypes.c_int), ("project_parameters", ctypes.c_int), ("adapt", ctypes.c_int),
-        ("saturated", ctypes.c_ulong),
-    ]
-    return type("State", (ctypes.Structure,), {"_fields_": fields})
-
-
 class CController(Controller):
     """The generated C, compiled and loaded with ctypes; preallocated buffers, no per-step allocation."""
 
     def __init__(self, folder: Path, name: str, n: int, p: int, optimisation: str = "-O2") -> None:
         self.n, self.p, self.name = n, p, name
         self.lib = ctypes.CDLL(str(compile_library(folder, name, optimisation)))
-        self.state = _state_struct(n, p)()
+        self.state = state_structure(ctypes.c_double, n, p)()
         getattr(self.lib, f"{name}_init")(ctypes.byref(self.state))
         pointer = ctypes.POINTER(ctypes.c_double)
         self._buffers = [np.zeros(n) for _ in range(6)]  # q, qd, xd, xd_dot, xd_ddot, tau
@@ -266,9 +245,7 @@ class PythonController(Controller):
 
     def __init__(self, folder: Path, name: str, n: int, p: int) -> None:
         self.n, self.p = n, p
-        spec = importlib.util.spec_from_file_location(f"_symgen_sim_{name}", folder / f"{name}.py")
-        module: ModuleType = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
+        module = load_module(folder / f"{name}.py", f"_symgen_sim_{name}")
         self.module, self.state = module, module.init()
 
     def step(self, q: np.ndarray, qd: np.ndarray, xd: np.ndarray, xd_dot: np.ndarray,
