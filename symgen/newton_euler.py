@@ -69,10 +69,12 @@ class LinkMotion:
     a: Vector
 
 
-def link_motions(robot: Robot, q: list, qd: list, qd_r: list, qdd_r: list) -> list[LinkMotion]:
+def link_motions(robot: Robot, q: list, qd: list, qd_r: list, qdd_r: list,
+                 gravity: bool = True) -> list[LinkMotion]:
     """Forward recursion, base to tip (pass qd_r is qd for the plain regressor Y)."""
     same = qd_r is qd
-    w, w_dot, a = Pair(se.zeros(3, 1)), se.zeros(3, 1), -se.DenseMatrix(list(robot.gravity))
+    base_acceleration = -se.DenseMatrix(list(robot.gravity)) if gravity else se.zeros(3, 1)
+    w, w_dot, a = Pair(se.zeros(3, 1)), se.zeros(3, 1), base_acceleration
     step = _standard_step if robot.convention == "standard" else _modified_step
     motions = []
     for joint, (rot, pos), qdi, qdri, qddi in zip(robot.joints, local_transforms(robot, q), qd, qd_r, qdd_r,
@@ -158,3 +160,45 @@ def regressor(robot: Robot, q: list, qd: list, qd_r: list, qdd_r: list) -> se.De
         if link.viscous is not None:
             columns.append([qd[k] if i == k else se.Integer(0) for i in range(n)])
     return se.DenseMatrix(n, len(columns), [columns[c][r] for r in range(n) for c in range(len(columns))])
+
+
+def joint_torques(robot: Robot, phi_std: list, q: list, qd: list, qd_r: list, qdd_r: list,
+                  gravity: bool = True) -> se.DenseMatrix:
+    """Ȳ_std(q, q̇, q̇_r, q̈_r)·φ_std without friction, with the parameters folded into each link's
+    wrench before it is projected (what an inverse-dynamics routine does): far fewer operations
+    than the regressor times φ when several such evaluations are needed (M, Vm column by column)."""
+    n = robot.n
+    local = local_transforms(robot, q)
+    torque = [se.Integer(0)] * n
+    offset = 0
+    for k, (motion, link) in enumerate(zip(link_motions(robot, q, qd, qd_r, qdd_r, gravity), robot.links,
+                                           strict=True)):
+        force, moment = se.zeros(3, 1), se.zeros(3, 1)
+        for value, (f, m) in zip(phi_std[offset:offset + 10], link_wrench_columns(motion), strict=True):
+            if value != 0:
+                force, moment = force + f * value, moment + m * value
+        offset += 10 + (link.viscous is not None)
+        jv, jw = link_jacobians(robot, local, k)
+        for i in range(k + 1):
+            torque[i] = torque[i] + (jv[:, i].T * force)[0, 0] + (jw[:, i].T * moment)[0, 0]
+    return se.DenseMatrix(torque)
+
+
+def coriolis_matrix(robot: Robot, phi_std: list, q: list, qd: list) -> se.DenseMatrix:
+    """Vm(q, q̇) column by column: Vm e_j = B(q̇, e_j), the symmetrised velocity terms alone."""
+    n = robot.n
+    zero = [se.Integer(0)] * n
+    columns = []
+    for j in range(n):
+        unit = [se.Integer(int(i == j)) for i in range(n)]
+        columns.append(joint_torques(robot, phi_std, q, qd, unit, zero, gravity=False))
+    return se.DenseMatrix(n, n, [columns[c][r] for r in range(n) for c in range(n)])
+
+
+def mass_matrix(robot: Robot, phi_std: list, q: list) -> se.DenseMatrix:
+    """M(q) column by column: M e_j = the torques at rest for q̈ = e_j, without gravity."""
+    n = robot.n
+    zero = [se.Integer(0)] * n
+    columns = [joint_torques(robot, phi_std, q, zero, zero, [se.Integer(int(i == j)) for i in range(n)],
+                             gravity=False) for j in range(n)]
+    return se.DenseMatrix(n, n, [columns[c][r] for r in range(n) for c in range(n)])

@@ -12,7 +12,8 @@ import pinocchio as pin
 import pytest
 import symengine as se
 from conftest import ROBOTS_DIR, Arm
-from oracles import mass_matrix, random_state, viscous_vector
+from oracles import mass_matrix as mass_matrix_oracle
+from oracles import random_state, viscous_vector
 
 from symgen.description import joint_symbols
 from symgen.dynamics import standard_parameter_names
@@ -44,7 +45,7 @@ def test_regressors_match_pinocchio(arm: Arm, rng: np.random.Generator, check): 
         gravity = pin.computeGeneralizedGravity(model, data, q)
         plus, minus = (pin.rnea(model, data, q, v, np.zeros(arm.n)) for v in (qd + qr_d, qd - qr_d))
         coriolis = (plus - minus) / 4  # polarization of h(v) = rnea(q, v, 0) − G
-        expected = mass_matrix(model, data, q) @ qr_dd + coriolis + gravity + friction * qd
+        expected = mass_matrix_oracle(model, data, q) @ qr_dd + coriolis + gravity + friction * qd
         check("NE Ybar phi", ybar_fn(q, qd, qr_d, qr_dd) @ phi, expected, 1e-10, 1e-12)
 
 
@@ -64,3 +65,28 @@ def test_newton_euler_equals_lagrangian_exactly(name: str):
         for c in range(lagrangian.cols):
             difference = se.expand(lagrangian[r, c] - newton_euler[r, c])
             assert is_identically_zero(difference._sympy_(), q_sympy), (r, c)
+
+
+def test_folded_parameters_match_pinocchio_and_christoffel(arm: Arm, rng: np.random.Generator, check):  # noqa: ANN001
+    """M, Vm, G of `newton_euler` (φ folded into the wrenches) with the nominal standard
+    parameters: M = crba, Vm q̇ = rnea(q, q̇, 0) − G, G = computeGeneralizedGravity, and Vm equal
+    to the Christoffel Vm of the Lagrangian derivation (so Property 2 holds for it)."""
+    from symgen.newton_euler import coriolis_matrix, joint_torques, mass_matrix
+
+    n = arm.n
+    q, qd = joint_symbols(n)
+    phi = [se.sympify(v) for v in standard_nominal_values(arm.robot)]
+    zero = [se.Integer(0)] * n
+    args = list(q) + list(qd)
+    m_fn = lambdify(args, mass_matrix(arm.robot, phi, q))
+    vm_fn = lambdify(args, coriolis_matrix(arm.robot, phi, q, qd))
+    g_fn = lambdify(args, joint_torques(arm.robot, phi, q, zero, zero, zero))
+    model, data = arm.pin
+    for _ in range(5):
+        qv, qdv, _ = random_state(rng, arm.robot)
+        gravity = pin.computeGeneralizedGravity(model, data, qv)
+        vm = vm_fn(qv, qdv)
+        check("NE M", m_fn(qv, qdv), mass_matrix_oracle(model, data, qv), 1e-10, 1e-12)
+        check("NE G", g_fn(qv, qdv).ravel(), gravity, 1e-10, 1e-12)
+        check("NE Vm qd", vm @ qdv, pin.rnea(model, data, qv, qdv, np.zeros(n)) - gravity, 1e-10, 1e-12)
+        check("NE Vm", vm, arm.fn("Vm")(qv, qdv), 1e-10, 1e-12)

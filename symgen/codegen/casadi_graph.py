@@ -42,18 +42,22 @@ def _number(node: se.Basic) -> float:
     return float(node)
 
 
+def _balanced(items: Sequence[ca.SX], combine: Callable[[ca.SX, ca.SX], ca.SX]) -> ca.SX:
+    """Pairwise reduction: a sum of k terms has depth log2(k), not k.  Long sums (Σ_j Ȳ_ij φ_j
+    in Vm, M) are otherwise one chain of dependent additions, bound by the adder's latency."""
+    level = list(items)
+    while len(level) > 1:
+        paired = [combine(level[i], level[i + 1]) for i in range(0, len(level) - 1, 2)]
+        level = paired + ([level[-1]] if len(level) % 2 else [])
+    return level[0]
+
+
 def _sum(terms: Sequence[ca.SX]) -> ca.SX:
-    total = terms[0]
-    for term in terms[1:]:
-        total = total + term
-    return total
+    return _balanced(terms, lambda a, b: a + b)
 
 
 def _product(factors: Sequence[ca.SX]) -> ca.SX:
-    total = factors[0]
-    for factor in factors[1:]:
-        total = total * factor
-    return total
+    return _balanced(factors, lambda a, b: a * b)
 
 
 _FUNCTIONS: dict[str, Callable[..., ca.SX]] = {

@@ -14,7 +14,7 @@ import symengine as se
 
 from ..description import joint_symbols
 from ..model import derive_kinematics
-from ..newton_euler import regressor
+from ..newton_euler import coriolis_matrix, joint_torques, mass_matrix, regressor
 from ..parameters import Parameterization, regressor_symbols
 from .casadi_graph import to_casadi
 
@@ -75,19 +75,21 @@ def base_regressors(params: Parameterization) -> tuple[se.DenseMatrix, se.DenseM
     return y, ybar
 
 
-def dynamics_in_phi(ybar: se.DenseMatrix, n: int, phi: list[se.Symbol]) -> tuple[se.DenseMatrix, ...]:
-    """M(q, φ), Vm(q, q̇, φ), G(q, φ) in the base parameters, read off Ȳ·φ (Eq. 19).
+def standard_in_base(params: Parameterization, phi: list[se.Symbol]) -> list[se.Basic]:
+    """φ_std with each kept standard parameter set to its base parameter and the others 0:
+    then Ȳ_std φ_std = Ȳ φ, since Ȳ's columns are the kept columns of Ȳ_std."""
+    by_kept = {b.kept: symbol for b, symbol in zip(params.base, phi, strict=True)}
+    return [by_kept.get(name, se.Integer(0)) for name in params.standard_names]
 
-    Ȳφ = M q̈_r + Vm q̇_r + G + F_d q̇ holds identically, so M and Vm are its Jacobians in
-    q̈_r and q̇_r and G is its value at q̇ = q̇_r = q̈_r = 0.
-    """
-    sym = regressor_symbols(n)
-    _, qd = joint_symbols(n)
-    torque = ybar * se.DenseMatrix(phi)
-    mass = torque.jacobian(se.DenseMatrix(sym["qr_dd"]))
-    coriolis = torque.jacobian(se.DenseMatrix(sym["qr_d"]))
-    at_rest = {s: se.Integer(0) for s in list(qd) + sym["qr_d"] + sym["qr_dd"]}
-    return mass, coriolis, torque.xreplace(at_rest)
+
+def dynamics_newton_euler(params: Parameterization, phi: list[se.Symbol]) -> tuple[se.DenseMatrix, ...]:
+    """M(q, φ), Vm(q, q̇, φ), G(q, φ) by Newton–Euler with φ folded into the link wrenches."""
+    robot, n = params.robot, params.robot.n
+    q, qd = joint_symbols(n)
+    phi_std = standard_in_base(params, phi)
+    zero = [se.Integer(0)] * n
+    gravity = joint_torques(robot, phi_std, q, zero, zero, zero, gravity=True)
+    return mass_matrix(robot, phi_std, q), coriolis_matrix(robot, phi_std, q, qd), gravity
 
 
 def collect_kernels(params: Parameterization) -> list[Kernel]:
@@ -99,10 +101,7 @@ def collect_kernels(params: Parameterization) -> list[Kernel]:
     phi = phi_symbols(p)
     kin = derive_kinematics(robot)
     y, ybar = base_regressors(params)
-    # M and G read off the Lagrangian Ȳ print smaller (M is the kinetic energy's Hessian there);
-    # Vm reads off the Newton–Euler Ȳ, whose velocity terms are already Christoffel-symmetric.
-    mass, _, gravity = dynamics_in_phi(params.Ybar, n, phi)
-    _, coriolis, _ = dynamics_in_phi(ybar, n, phi)
+    mass, coriolis, gravity = dynamics_newton_euler(params, phi)
 
     a_q = Array("q", n, 1, "joint positions")
     a_qd = Array("qd", n, 1, "joint velocities")
