@@ -1,0 +1,177 @@
+"""Flash, RAM, stack and instructions per step of the generated controller on Cortex-M.
+
+    python benchmarks/firmware_footprint.py [--arms planar3,panda] [--count planar3,panda] [--json out.json]
+
+For every arm in generated/ and both variants (float: Cortex-M4F, -mfloat-abi=hard
+-mfpu=fpv4-sp-d16, the C of `symgen generate --real float`; double: Cortex-M3, soft float, the
+committed generated/<arm>/<arm>.c) the object is built by examples/firmware/config.mk with the
+firmware flags (-Os, -ffunction-sections) and measured:
+
+* .text / .rodata / .data / .bss of the generated code alone (arm-none-eabi-size -A on its
+  object, all functions; the sections of each kind summed);
+* the worst-case stack of `<name>_step` from gcc's -fstack-usage, callees included along
+  symgen's call graph (`STEP_CALLS`; inlined helpers are part of their caller's frame; gcc's
+  clones such as `saturate.part.0` count as the function).  libm and libgcc (soft-float
+  double) are not in that number; for the arms of --count the stack the steps really used
+  under QEMU (stack painting in examples/firmware/main.c) is given as well;
+* for the arms of --count: the demo image (examples/firmware) run under QEMU with one guest
+  instruction per translation block (-singlestep) and `-d exec,nochain`, streamed through a
+  FIFO; the instructions executed between fw_probe_begin and fw_probe_end (one step in steady
+  state, ~10 instructions of call overhead included) are the count, and the cycle proxy at
+  1 kHz on a 168 MHz part is that count against 168 000 cycles per period.
+
+Measurements only (run by hand; the numbers go to docs/firmware.md and README.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import threading
+from collections import Counter
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+FIRMWARE = ROOT / "examples" / "firmware"
+VARIANTS = ("float", "double")
+MACHINE = {"float": "mps2-an386", "double": "mps2-an385"}
+CPU_HZ, LOOP_HZ = 168_000_000, 1000
+CLONE = re.compile(r"\.(part|constprop|isra|cold|lto_priv)(\.\d+)?")
+
+
+def make(config: str, goal: str, build: Path) -> None:
+    command = ["make", "--no-print-directory", "-s", "-C", str(FIRMWARE), "-f", "config.mk", f"CONFIG={config}",
+               f"BUILD={build}", f"PYTHON={sys.executable}", goal]
+    result = subprocess.run(command, capture_output=True, text=True, check=False)
+    if result.returncode != 0:
+        raise SystemExit(f"{' '.join(command)} failed:\n{result.stdout}\n{result.stderr}")
+
+
+def section_sizes(obj: Path) -> dict[str, int]:
+    out = subprocess.run(["arm-none-eabi-size", "-A", str(obj)], capture_output=True, text=True, check=True).stdout
+    sizes = dict.fromkeys((".text", ".rodata", ".data", ".bss"), 0)
+    for line in out.splitlines():
+        words = line.split()
+        if len(words) >= 2 and words[1].isdigit():
+            for kind in sizes:
+                if words[0] == kind or words[0].startswith(kind + "."):
+                    sizes[kind] += int(words[1])
+    return sizes
+
+
+def stack_usage(su: Path, prefix: str) -> tuple[dict[str, int], bool]:
+    """Bytes per function (clones folded into their function); whether every frame is static."""
+    usage: dict[str, int] = {}
+    bounded = True
+    for line in su.read_text().splitlines():
+        location, size, kind = line.rsplit("\t", 2)
+        name = CLONE.sub("", location.rsplit(":", 1)[1])
+        if name.startswith(prefix + "_"):
+            usage[name[len(prefix) + 1:]] = max(usage.get(name[len(prefix) + 1:], 0), int(size))
+            bounded &= kind.strip() == "static"
+    return usage, bounded
+
+
+def worst_case(usage: dict[str, int], calls: dict[str, tuple[str, ...]], name: str = "step") -> int:
+    return usage.get(name, 0) + max((worst_case(usage, calls, c) for c in calls.get(name, ())), default=0)
+
+
+def count_step(elf: Path, machine: str, workdir: Path) -> tuple[int, Counter, str]:
+    """Instructions between fw_probe_begin and fw_probe_end, per function; and the demo's output."""
+    fifo = workdir / f"exec-{os.getpid()}.fifo"
+    output = workdir / "semihosting.out"
+    os.mkfifo(fifo)
+    command = ["qemu-system-arm", "-M", machine, "-display", "none", "-monitor", "none", "-serial", "none",
+               "-chardev", f"file,id=semihosting,path={output}",
+               "-semihosting-config", "enable=on,target=native,chardev=semihosting",
+               "-singlestep", "-d", "exec,nochain", "-D", str(fifo), "-kernel", str(elf)]
+    qemu = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    timer = threading.Timer(900, qemu.kill)
+    timer.start()
+    functions: Counter = Counter()
+    inside = False
+    try:
+        with open(fifo, encoding="ascii", errors="replace") as log:
+            for line in log:
+                if not line.startswith("Trace"):
+                    continue
+                symbol = line.rsplit("] ", 1)[-1].strip()
+                if symbol == "fw_probe_end":
+                    inside = False
+                    # keep reading: QEMU must not block on a full FIFO
+                elif inside:
+                    functions[symbol] += 1
+                elif symbol == "fw_probe_begin" and not functions:
+                    inside = True
+        _, err = qemu.communicate()
+    finally:
+        timer.cancel()
+        fifo.unlink()
+    if qemu.returncode != 0:
+        raise SystemExit(f"{' '.join(command)} exited with {qemu.returncode}: {err}")
+    functions["fw_probe_begin"] -= 1  # its own return
+    return sum(functions.values()), functions, output.read_text()
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--arms", default="", help="comma-separated (default: every arm in generated/)")
+    parser.add_argument("--count", default="planar3,panda", help="arms whose step is counted under QEMU")
+    parser.add_argument("--build", type=Path, default=FIRMWARE / "build")
+    parser.add_argument("--json")
+    args = parser.parse_args()
+    sys.path.insert(0, str(ROOT))
+    from symgen.codegen.generate import STEP_CALLS
+
+    arms = sorted(p.name for p in (ROOT / "generated").iterdir() if (p / f"{p.name}.c").exists())
+    if args.arms:
+        arms = [a for a in arms if a in args.arms.split(",")]
+    counted = [a for a in args.count.split(",") if a]
+    build = args.build.resolve()
+    results: dict[str, dict] = {}
+    print("| arm | variant | .text | .rodata | .data | .bss | stack of step (static, callees) "
+          "| stack used under QEMU | instructions per step |")
+    print("| --- | --- | --: | --: | --: | --: | --: | --: | --: |")
+    for arm in arms:
+        for variant in VARIANTS:
+            config = f"{arm}-{variant}"
+            make(config, f"{build}/{config}/{arm}.o", build)
+            row = section_sizes(build / config / f"{arm}.o")
+            usage, bounded = stack_usage(build / config / f"{arm}.su", arm)
+            row["stack_step"] = worst_case(usage, STEP_CALLS)
+            row["stack_bounded"] = bounded
+            if arm in counted:
+                make(config, "image", build)
+                with tempfile.TemporaryDirectory() as tmp:
+                    count, functions, text = count_step(build / config / "fw.elf", MACHINE[variant], Path(tmp))
+                row["instructions_step"] = count
+                row["instructions_by_function"] = dict(functions.most_common(8))
+                row["stack_measured"] = int(re.search(r"^stack (\d+) bytes", text, re.M).group(1))
+                row["image"] = section_sizes(build / config / "fw.elf")
+            results[config] = row
+            measured = f"{row['stack_measured']} B" if "stack_measured" in row else "-"
+            count_text = f"{row['instructions_step']:,}" if "instructions_step" in row else "-"
+            print(f"| {arm} | {variant} | {row['.text']:,} | {row['.rodata']:,} | {row['.data']} | {row['.bss']} "
+                  f"| {row['stack_step']:,} B{'' if bounded else ' (dynamic!)'} | {measured} | {count_text} |",
+                  flush=True)
+    budget = CPU_HZ // LOOP_HZ
+    for config, row in results.items():
+        if "instructions_step" in row:
+            count = row["instructions_step"]
+            top = ", ".join(f"{name} {n:,}" for name, n in row["instructions_by_function"].items())
+            print(f"\n{config}: {count:,} instructions per step = {100 * count / budget:.1f} % of the {budget:,} "
+                  f"cycles of a 1 kHz period at 168 MHz (if 1 cycle per instruction), {budget - count:,} left\n"
+                  f"  by function: {top}\n  demo image: {row['image']}")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"cpu_hz": CPU_HZ, "loop_hz": LOOP_HZ, "results": results},
+                                              indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
