@@ -59,11 +59,20 @@ def jbar_rank(robot: Robot, model: Model, samples: int, rng: np.random.Generator
     jbar = model.function("Jbar")
     zeros = np.zeros(robot.n)
     configurations = random_configurations([j.type for j in robot.joints], samples, rng)
-    ratios, smallest = [], []
-    for q in configurations:
-        sigma = np.linalg.svd(jbar(q, zeros), compute_uv=False)
-        smallest.append(sigma[-1])
-        ratios.append(sigma[-1] / max(sigma[0], 1e-300))
+    ratios, smallest, nonfinite = [], [], 0
+    with np.errstate(all="ignore"):  # a NaN or Inf here is reported, not warned about
+        for q in configurations:
+            value = jbar(q, zeros)
+            if not np.isfinite(value).all():
+                nonfinite += 1
+                continue
+            sigma = np.linalg.svd(value, compute_uv=False)
+            smallest.append(sigma[-1])
+            ratios.append(sigma[-1] / max(sigma[0], 1e-300))
+    if nonfinite:
+        message = (f"J̄ is not finite (NaN or ±Inf) at {nonfinite} of {samples} random configurations: a task or "
+                   "subtask leaves its real domain (sqrt, log, acos of out-of-range values) or overflows")
+        return Finding("jbar_rank", "fail", message, {"samples": samples, "nonfinite": nonfinite})
     ratios = np.array(ratios)
     data = {
         "samples": samples,
@@ -74,7 +83,10 @@ def jbar_rank(robot: Robot, model: Model, samples: int, rng: np.random.Generator
     }
     q0 = robot.simulation_q0
     if q0 is not None:
-        sigma0 = np.linalg.svd(jbar(np.array(q0, dtype=float), zeros), compute_uv=False)
+        value0 = jbar(np.array(q0, dtype=float), zeros)
+        if not np.isfinite(value0).all():
+            return Finding("jbar_rank", "fail", "J̄ is not finite (NaN or ±Inf) at simulation.q0", {"samples": samples})
+        sigma0 = np.linalg.svd(value0, compute_uv=False)
         data["initial_smallest_singular_value"] = float(sigma0[-1])
         data["initial_singular"] = bool(sigma0[-1] / max(sigma0[0], 1e-300) < SINGULAR_RATIO)
     text = (f"J̄ over {samples} random configurations: smallest σ {data['smallest_singular_value']:.3g}, "

@@ -290,7 +290,17 @@ class _Parser:
         items = self.sequence(value, "task")
         if not 1 <= len(items) <= n:
             raise self.fail("task", f"expected between 1 and n = {n} expressions, got {len(items)}")
-        return tuple(self.value(v, f"task[{i}]", names) for i, v in enumerate(items))
+        return tuple(self.smooth(self.value(v, f"task[{i}]", names), f"task[{i}]") for i, v in enumerate(items))
+
+    def smooth(self, expr: se.Basic, key: str) -> se.Basic:
+        """A task or subtask must have a first and second derivative symgen can print (J̄, J̄̇):
+        abs(), or atan2 with two equal arguments (SymEngine turns it into sign()), has none."""
+        for symbol in sorted(expr.free_symbols, key=str):
+            first = se.diff(expr, symbol)
+            if _has_derivative(first) or any(_has_derivative(se.diff(first, s)) for s in first.free_symbols):
+                raise self.fail(key, f"not differentiable in {symbol} (abs() or sign() inside); "
+                                     "use a smooth expression")
+        return expr
 
     def parse_subtasks(self, value: Any, count: int, names: dict[str, se.Basic]) -> tuple[tuple, tuple]:
         items = self.sequence(value, "subtasks")
@@ -306,7 +316,8 @@ class _Parser:
             if sname in sub_names:
                 raise self.fail(f"{key}.name", f"duplicate subtask name {sname!r}")
             sub_names.append(sname)
-            exprs.append(self.value(self.required(item, "expr", key), f"{key}.expr", names))
+            expr = self.value(self.required(item, "expr", key), f"{key}.expr", names)
+            exprs.append(self.smooth(expr, f"{key}.expr"))
         return tuple(sub_names), tuple(exprs)
 
     def parse_model(self, value: Any, n: int) -> HandModel:
@@ -349,3 +360,17 @@ def _join(key: str, name: str) -> str:
 def _kind(value: Any) -> str:
     return {dict: "a mapping", list: "a list", str: "a string", bool: "a boolean",
             type(None): "nothing"}.get(type(value), type(value).__name__)
+
+
+def _has_derivative(expr: se.Basic) -> bool:
+    """Whether SymEngine left an unevaluated Derivative node in ``expr`` (iterative walk)."""
+    stack, seen = [expr], set()
+    while stack:
+        node = stack.pop()
+        if type(node).__name__ in ("Derivative", "Subs"):
+            return True
+        for arg in node.args:
+            if arg not in seen:
+                seen.add(arg)
+                stack.append(arg)
+    return False

@@ -3,6 +3,13 @@
 from __future__ import annotations
 
 
+def printable(text: str) -> str:
+    """``text`` with line breaks and control characters escaped (``\\n``, ``\\x1b``): a key
+    or value from an untrusted file can neither break the one-line message nor reach the
+    terminal as an escape sequence."""
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in text)
+
+
 class RobotFileError(Exception):
     """A robot description is invalid: names the file, the key path and what was expected."""
 
@@ -11,7 +18,7 @@ class RobotFileError(Exception):
         self.key = key
         self.message = message
         where = f"{self.path}: {key}: " if key else f"{self.path}: "
-        super().__init__(where + message)
+        super().__init__(printable(where + message))
 
 
 class GenerationError(Exception):

@@ -116,11 +116,9 @@ def test_fault_harness_under_valgrind(tmp_path: Path):
     check_counts(counts, "planar3")
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "bug: with limit_torque = 1 an overflowed tau (K_r r = -Inf) is clipped to -tau_max and step returns "
-    "OK; the README says NONFINITE_RESULT when tau overflowed (without limiting it does return 3). "
-    "Reproducer: tests/c/fault_harness.c probe-overflow"))
 def test_saturation_does_not_hide_overflow(tmp_path: Path):
+    """Regression (found by this harness, fixed): with limit_torque = 1 an overflowed τ
+    (K_r r = −Inf) was clipped to −τ_max and reported OK; it must be NONFINITE_RESULT."""
     binary = build(GENERATED / "planar3", "planar3", tmp_path / "probe_planar3", SANITIZE)
     result = subprocess.run([str(binary), "probe-overflow"], capture_output=True, text=True, check=False,
                             timeout=60, env={**os.environ, **SANITIZER_ENV})

@@ -7,7 +7,7 @@ attempts (`__import__('os')`, attribute access, lambda, f-strings, dunder names)
 case must end in acceptance or in a RobotFileError / exit status 2 with one line naming the
 file, within a time bound (SIGALRM turns a hang into a failure), and never in any other
 exception.  Expression functions that currently crash later stages on some inputs are kept
-out of the random tokens and pinned by the strict xfail tests at the end of this file.
+out of the random tokens and pinned by the regression tests at the end of this file.
 """
 
 from __future__ import annotations
@@ -20,7 +20,6 @@ import signal
 import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
@@ -55,7 +54,7 @@ BASES = {
 }
 
 # tokens spliced into expression strings; abs, sqrt, acos, asin and log are left out on
-# purpose (known crashes, see the xfail tests below)
+# purpose (the crashes they caused are pinned by the regression tests below)
 SAFE_TOKENS = [
     "q1", "q2", "q3", "q4", "q9", "qd1", "ee_x", "ee_y", "ee_z", "l1", "l2", "pi", "t", "x", "0", "1", "0.5",
     "-2", "1e308", "1e-320", "1e400", "10**64", "2**65", "(2**64)**64", "9**9**9", "+", "-", "*", "/", "**",
@@ -70,7 +69,7 @@ HOSTILE_TOKENS = [
 ]
 TOKENS = SAFE_TOKENS + HOSTILE_TOKENS
 
-# keys and text without control or line-break characters (those are pinned by an xfail test below)
+# keys and text without control or line-break characters (those have their own regression test below)
 printable = st.text(st.characters(blacklist_categories=("Cc", "Cs", "Zl", "Zp")), max_size=8)
 token_soup = st.lists(st.sampled_from(TOKENS), min_size=1, max_size=8).map(" ".join)
 # well-formed expressions of the robot-file language (mostly accepted), optionally with a
@@ -258,13 +257,7 @@ def test_mutated_robot_cli_check(case: tuple[str, object], tmp_path_factory: pyt
     out, err = io.StringIO(), io.StringIO()
     start = time.perf_counter()
     with time_bound(CASE_SECONDS), contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            status = main(["check", str(path), "--samples", "50"])
-        except (RuntimeError, np.linalg.LinAlgError) as exc:
-            if not _known_bug(exc):
-                raise
-            _count(f"check_known_bug_{type(exc).__name__}")
-            return
+        status = main(["check", str(path), "--samples", "50"])
     assert time.perf_counter() - start < CASE_SECONDS
     assert "Traceback" not in err.getvalue()
     if status == 2:
@@ -274,13 +267,6 @@ def test_mutated_robot_cli_check(case: tuple[str, object], tmp_path_factory: pyt
     else:
         assert status in (0, 1), status
         _count(f"check_exit{status}")
-
-
-def _known_bug(exc: BaseException) -> bool:
-    """The two crashes pinned by the xfail tests at the end (counted, not hidden: see the report)."""
-    if isinstance(exc, np.linalg.LinAlgError):
-        return "SVD did not converge" in str(exc)  # test_non_real_subtask
-    return type(exc) is RuntimeError and str(exc) == "Not Implemented"  # test_unevaluated_derivative_in_jbar
 
 
 # -- enormous files and deep nesting (generated here rather than committed) --------------------
@@ -326,37 +312,32 @@ def _subtask_case(tmp_path: Path, expr: str) -> Path:
     return _write(tmp_path, doc)
 
 
-@pytest.mark.xfail(strict=True, raises=RuntimeError, reason=(
-    "bug: `symgen check` crashes with RuntimeError: Not Implemented (SymEngine Lambdify) when J-bar holds an "
-    "unevaluated Derivative: a subtask abs(q2) (d|q|/dq) or atan2(q2, q2) (SymEngine rewrites it with sign(q2))"))
+# Regressions: crashes and a false PASS that this fuzz found in `symgen check` (now fixed).
 @pytest.mark.parametrize("expr", ["abs(q2)", "atan2(q2, q2)"])
 def test_unevaluated_derivative_in_jbar(expr: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]):
-    status = main(["check", str(_subtask_case(tmp_path, expr)), "--samples", "50"])
-    assert status in (0, 1, 2)
+    """abs() (and atan2(q, q), which SymEngine rewrites with sign()) has no derivative symgen can
+    print: refused at load time, exit 2 and one line naming the key (was: RuntimeError)."""
+    assert main(["check", str(_subtask_case(tmp_path, expr)), "--samples", "50"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "subtasks[0].expr: not differentiable" in err
 
 
-@pytest.mark.xfail(strict=True, raises=np.linalg.LinAlgError, reason=(
-    "bug: a subtask that is not real on part of the range (acos(q2 + 5), sqrt(q2 - 100)) makes "
-    "`symgen check` crash with numpy.linalg.LinAlgError: SVD did not converge (NaN in J-bar)"))
 @pytest.mark.parametrize("expr", ["acos(q2 + 5)", "sqrt(q2 - 100)"])
 def test_non_real_subtask(expr: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]):
-    status = main(["check", str(_subtask_case(tmp_path, expr)), "--samples", "50"])
-    assert status in (0, 1, 2)
+    """A subtask that is not real on the range makes J̄ NaN: the rank check fails (exit 1)
+    instead of crashing in the SVD."""
+    assert main(["check", str(_subtask_case(tmp_path, expr)), "--samples", "50"]) == 1
+    assert "J̄ is not finite" in capsys.readouterr().out
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "bug: a task whose J-bar overflows (subtask q2*1e308*10, i.e. 10**309 q2) passes `symgen check` "
-    "with 'smallest sigma nan' reported as PASS; NaN should fail the rank check (exit 1) or be refused"))
 def test_overflowing_jbar_is_not_a_pass(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
-    status = main(["check", str(_subtask_case(tmp_path, "q2*1e308*10")), "--samples", "50"])
-    out, _ = capsys.readouterr()
-    assert status != 0 or "nan" not in out
+    """10**309 q2 overflows J̄ to Inf: a failure, not 'smallest σ nan' reported as PASS."""
+    assert main(["check", str(_subtask_case(tmp_path, "q2*1e308*10")), "--samples", "50"]) == 1
+    assert "J̄ is not finite" in capsys.readouterr().out
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "bug: key names are echoed verbatim, so a key with a line break (YAML '\"\\n\": 1') gives a two-line "
-    "message ('error: f.yaml: ' / ': unknown key ...'); control characters (ANSI escapes) reach the terminal"))
 def test_key_with_line_break_gives_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    """A key with a line break or an escape sequence is echoed escaped: still one line."""
     doc = {**copy.deepcopy(TWO_LINK), "\n": 1}
     path = _write(tmp_path, doc)
     assert main(["check", str(path)]) == 2

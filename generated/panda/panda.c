@@ -12938,13 +12938,13 @@ static int panda_hold(panda_state *s, const panda_real q[7], const panda_real qd
     for (i = 0; i < 7; ++i) {
         tau[i] -= s->Kr[i] * qd[i];
     }
-    panda_saturate(s, tau);
-    if (!panda_all_finite(tau, 7)) {
+    if (!panda_all_finite(tau, 7)) {            /* before saturation, which would hide it */
         for (i = 0; i < 7; ++i) {
             tau[i] = 0.0;
         }
         return PANDA_NONFINITE_RESULT;
     }
+    panda_saturate(s, tau);
     return PANDA_SINGULAR;
 }
 
@@ -12997,7 +12997,6 @@ int panda_step(panda_state *s, const panda_real q[7], const panda_real qd[7],
             tau[i] += Jbar[j * 7 + i] * e[j];
         }
     }
-    panda_saturate(s, tau);
     for (j = 0; j < 50; ++j) {                     /* Eq. (21), explicit Euler over dt */
         panda_real g = 0.0;
         phi_next[j] = s->phi[j];
@@ -13008,18 +13007,20 @@ int panda_step(panda_state *s, const panda_real q[7], const panda_real qd[7],
             g += Ybar[i * 50 + j] * r[i];
         }
         phi_next[j] += s->dt * s->Gamma[j] * g;
-        if (s->project_parameters) {
-            phi_next[j] = phi_next[j] < s->phi_min[j] ? s->phi_min[j] : phi_next[j];
-            phi_next[j] = phi_next[j] > s->phi_max[j] ? s->phi_max[j] : phi_next[j];
-        }
     }
+    /* overflow is tested before saturation and projection, which would clip an Inf */
     if (!panda_all_finite(tau, 7) || !panda_all_finite(phi_next, 50)) {
         for (i = 0; i < 7; ++i) {
             tau[i] = 0.0;
         }
         return PANDA_NONFINITE_RESULT;
     }
+    panda_saturate(s, tau);
     for (j = 0; j < 50; ++j) {
+        if (s->adapt && s->project_parameters) {
+            phi_next[j] = phi_next[j] < s->phi_min[j] ? s->phi_min[j] : phi_next[j];
+            phi_next[j] = phi_next[j] > s->phi_max[j] ? s->phi_max[j] : phi_next[j];
+        }
         s->phi[j] = phi_next[j];
     }
     return PANDA_OK;

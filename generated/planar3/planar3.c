@@ -1277,13 +1277,13 @@ static int planar3_hold(planar3_state *s, const planar3_real q[3], const planar3
     for (i = 0; i < 3; ++i) {
         tau[i] -= s->Kr[i] * qd[i];
     }
-    planar3_saturate(s, tau);
-    if (!planar3_all_finite(tau, 3)) {
+    if (!planar3_all_finite(tau, 3)) {            /* before saturation, which would hide it */
         for (i = 0; i < 3; ++i) {
             tau[i] = 0.0;
         }
         return PLANAR3_NONFINITE_RESULT;
     }
+    planar3_saturate(s, tau);
     return PLANAR3_SINGULAR;
 }
 
@@ -1336,7 +1336,6 @@ int planar3_step(planar3_state *s, const planar3_real q[3], const planar3_real q
             tau[i] += Jbar[j * 3 + i] * e[j];
         }
     }
-    planar3_saturate(s, tau);
     for (j = 0; j < 7; ++j) {                     /* Eq. (21), explicit Euler over dt */
         planar3_real g = 0.0;
         phi_next[j] = s->phi[j];
@@ -1347,18 +1346,20 @@ int planar3_step(planar3_state *s, const planar3_real q[3], const planar3_real q
             g += Ybar[i * 7 + j] * r[i];
         }
         phi_next[j] += s->dt * s->Gamma[j] * g;
-        if (s->project_parameters) {
-            phi_next[j] = phi_next[j] < s->phi_min[j] ? s->phi_min[j] : phi_next[j];
-            phi_next[j] = phi_next[j] > s->phi_max[j] ? s->phi_max[j] : phi_next[j];
-        }
     }
+    /* overflow is tested before saturation and projection, which would clip an Inf */
     if (!planar3_all_finite(tau, 3) || !planar3_all_finite(phi_next, 7)) {
         for (i = 0; i < 3; ++i) {
             tau[i] = 0.0;
         }
         return PLANAR3_NONFINITE_RESULT;
     }
+    planar3_saturate(s, tau);
     for (j = 0; j < 7; ++j) {
+        if (s->adapt && s->project_parameters) {
+            phi_next[j] = phi_next[j] < s->phi_min[j] ? s->phi_min[j] : phi_next[j];
+            phi_next[j] = phi_next[j] > s->phi_max[j] ? s->phi_max[j] : phi_next[j];
+        }
         s->phi[j] = phi_next[j];
     }
     return PLANAR3_OK;

@@ -1242,11 +1242,11 @@ def _saturate(s, tau):
 
 def _hold(s, q, qd, tau):
     """Fallback when J-bar is singular: gravity compensation with phi-hat plus damping."""
-    tau[:] = [g - k * v for g, k, v in zip(g(q, s.phi).tolist(), s.Kr.tolist(), qd)]
-    _saturate(s, tau)
-    if not _all_finite(tau):
+    tau[:] = [gi - k * v for gi, k, v in zip(g(q, s.phi).tolist(), s.Kr.tolist(), qd)]
+    if not _all_finite(tau):  # before saturation, which would hide it
         tau[:] = [0.0] * N
         return NONFINITE_RESULT
+    _saturate(s, tau)
     return SINGULAR
 
 
@@ -1279,15 +1279,16 @@ def step(s, q, qd, xbar_d, xbar_d_dot, xbar_d_ddot):
     for i in range(N):  # Eq. (20)
         tau[i] = kr[i] * r[i] + sum(regressor[i * P + j] * phi[j] for j in range(P)) \
             + sum(jbar[j * N + i] * e[j] for j in range(N))
-    _saturate(s, tau)
     phi_next = list(phi)
     if s.adapt:  # Eq. (21), explicit Euler over dt
         for j in range(P):
             ybar_t_r = sum(regressor[i * P + j] * r[i] for i in range(N))
             phi_next[j] += s.dt * float(s.Gamma[j]) * ybar_t_r
-            if s.project_parameters:
-                phi_next[j] = min(max(phi_next[j], float(s.phi_min[j])), float(s.phi_max[j]))
+    # overflow is tested before saturation and projection, which would clip an Inf
     if not (_all_finite(tau) and _all_finite(phi_next)):
         return NONFINITE_RESULT, np.zeros(N)
+    _saturate(s, tau)
+    if s.adapt and s.project_parameters:
+        phi_next = [min(max(v, float(lo)), float(hi)) for v, lo, hi in zip(phi_next, s.phi_min, s.phi_max)]
     s.phi = np.array(phi_next)
     return OK, np.array(tau)

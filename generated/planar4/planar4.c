@@ -2217,13 +2217,13 @@ static int planar4_hold(planar4_state *s, const planar4_real q[4], const planar4
     for (i = 0; i < 4; ++i) {
         tau[i] -= s->Kr[i] * qd[i];
     }
-    planar4_saturate(s, tau);
-    if (!planar4_all_finite(tau, 4)) {
+    if (!planar4_all_finite(tau, 4)) {            /* before saturation, which would hide it */
         for (i = 0; i < 4; ++i) {
             tau[i] = 0.0;
         }
         return PLANAR4_NONFINITE_RESULT;
     }
+    planar4_saturate(s, tau);
     return PLANAR4_SINGULAR;
 }
 
@@ -2276,7 +2276,6 @@ int planar4_step(planar4_state *s, const planar4_real q[4], const planar4_real q
             tau[i] += Jbar[j * 4 + i] * e[j];
         }
     }
-    planar4_saturate(s, tau);
     for (j = 0; j < 10; ++j) {                     /* Eq. (21), explicit Euler over dt */
         planar4_real g = 0.0;
         phi_next[j] = s->phi[j];
@@ -2287,18 +2286,20 @@ int planar4_step(planar4_state *s, const planar4_real q[4], const planar4_real q
             g += Ybar[i * 10 + j] * r[i];
         }
         phi_next[j] += s->dt * s->Gamma[j] * g;
-        if (s->project_parameters) {
-            phi_next[j] = phi_next[j] < s->phi_min[j] ? s->phi_min[j] : phi_next[j];
-            phi_next[j] = phi_next[j] > s->phi_max[j] ? s->phi_max[j] : phi_next[j];
-        }
     }
+    /* overflow is tested before saturation and projection, which would clip an Inf */
     if (!planar4_all_finite(tau, 4) || !planar4_all_finite(phi_next, 10)) {
         for (i = 0; i < 4; ++i) {
             tau[i] = 0.0;
         }
         return PLANAR4_NONFINITE_RESULT;
     }
+    planar4_saturate(s, tau);
     for (j = 0; j < 10; ++j) {
+        if (s->adapt && s->project_parameters) {
+            phi_next[j] = phi_next[j] < s->phi_min[j] ? s->phi_min[j] : phi_next[j];
+            phi_next[j] = phi_next[j] > s->phi_max[j] ? s->phi_max[j] : phi_next[j];
+        }
         s->phi[j] = phi_next[j];
     }
     return PLANAR4_OK;

@@ -7533,13 +7533,13 @@ static int puma560_hold(puma560_state *s, const puma560_real q[6], const puma560
     for (i = 0; i < 6; ++i) {
         tau[i] -= s->Kr[i] * qd[i];
     }
-    puma560_saturate(s, tau);
-    if (!puma560_all_finite(tau, 6)) {
+    if (!puma560_all_finite(tau, 6)) {            /* before saturation, which would hide it */
         for (i = 0; i < 6; ++i) {
             tau[i] = 0.0;
         }
         return PUMA560_NONFINITE_RESULT;
     }
+    puma560_saturate(s, tau);
     return PUMA560_SINGULAR;
 }
 
@@ -7592,7 +7592,6 @@ int puma560_step(puma560_state *s, const puma560_real q[6], const puma560_real q
             tau[i] += Jbar[j * 6 + i] * e[j];
         }
     }
-    puma560_saturate(s, tau);
     for (j = 0; j < 42; ++j) {                     /* Eq. (21), explicit Euler over dt */
         puma560_real g = 0.0;
         phi_next[j] = s->phi[j];
@@ -7603,18 +7602,20 @@ int puma560_step(puma560_state *s, const puma560_real q[6], const puma560_real q
             g += Ybar[i * 42 + j] * r[i];
         }
         phi_next[j] += s->dt * s->Gamma[j] * g;
-        if (s->project_parameters) {
-            phi_next[j] = phi_next[j] < s->phi_min[j] ? s->phi_min[j] : phi_next[j];
-            phi_next[j] = phi_next[j] > s->phi_max[j] ? s->phi_max[j] : phi_next[j];
-        }
     }
+    /* overflow is tested before saturation and projection, which would clip an Inf */
     if (!puma560_all_finite(tau, 6) || !puma560_all_finite(phi_next, 42)) {
         for (i = 0; i < 6; ++i) {
             tau[i] = 0.0;
         }
         return PUMA560_NONFINITE_RESULT;
     }
+    puma560_saturate(s, tau);
     for (j = 0; j < 42; ++j) {
+        if (s->adapt && s->project_parameters) {
+            phi_next[j] = phi_next[j] < s->phi_min[j] ? s->phi_min[j] : phi_next[j];
+            phi_next[j] = phi_next[j] > s->phi_max[j] ? s->phi_max[j] : phi_next[j];
+        }
         s->phi[j] = phi_next[j];
     }
     return PUMA560_OK;

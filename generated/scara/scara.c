@@ -1181,13 +1181,13 @@ static int scara_hold(scara_state *s, const scara_real q[4], const scara_real qd
     for (i = 0; i < 4; ++i) {
         tau[i] -= s->Kr[i] * qd[i];
     }
-    scara_saturate(s, tau);
-    if (!scara_all_finite(tau, 4)) {
+    if (!scara_all_finite(tau, 4)) {            /* before saturation, which would hide it */
         for (i = 0; i < 4; ++i) {
             tau[i] = 0.0;
         }
         return SCARA_NONFINITE_RESULT;
     }
+    scara_saturate(s, tau);
     return SCARA_SINGULAR;
 }
 
@@ -1240,7 +1240,6 @@ int scara_step(scara_state *s, const scara_real q[4], const scara_real qd[4],
             tau[i] += Jbar[j * 4 + i] * e[j];
         }
     }
-    scara_saturate(s, tau);
     for (j = 0; j < 12; ++j) {                     /* Eq. (21), explicit Euler over dt */
         scara_real g = 0.0;
         phi_next[j] = s->phi[j];
@@ -1251,18 +1250,20 @@ int scara_step(scara_state *s, const scara_real q[4], const scara_real qd[4],
             g += Ybar[i * 12 + j] * r[i];
         }
         phi_next[j] += s->dt * s->Gamma[j] * g;
-        if (s->project_parameters) {
-            phi_next[j] = phi_next[j] < s->phi_min[j] ? s->phi_min[j] : phi_next[j];
-            phi_next[j] = phi_next[j] > s->phi_max[j] ? s->phi_max[j] : phi_next[j];
-        }
     }
+    /* overflow is tested before saturation and projection, which would clip an Inf */
     if (!scara_all_finite(tau, 4) || !scara_all_finite(phi_next, 12)) {
         for (i = 0; i < 4; ++i) {
             tau[i] = 0.0;
         }
         return SCARA_NONFINITE_RESULT;
     }
+    scara_saturate(s, tau);
     for (j = 0; j < 12; ++j) {
+        if (s->adapt && s->project_parameters) {
+            phi_next[j] = phi_next[j] < s->phi_min[j] ? s->phi_min[j] : phi_next[j];
+            phi_next[j] = phi_next[j] > s->phi_max[j] ? s->phi_max[j] : phi_next[j];
+        }
         s->phi[j] = phi_next[j];
     }
     return SCARA_OK;
