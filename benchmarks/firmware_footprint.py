@@ -14,11 +14,13 @@ firmware flags (-Os, -ffunction-sections) and measured:
   clones such as `saturate.part.0` count as the function).  libm and libgcc (soft-float
   double) are not in that number; for the arms of --count the stack the steps really used
   under QEMU (stack painting in examples/firmware/main.c) is given as well;
-* for the arms of --count: the demo image (examples/firmware) run under QEMU with one guest
-  instruction per translation block (-singlestep) and `-d exec,nochain`, streamed through a
-  FIFO; the instructions executed between fw_probe_begin and fw_probe_end (one step in steady
-  state, ~10 instructions of call overhead included) are the count, and the cycle proxy at
-  1 kHz on a 168 MHz part is that count against 168 000 cycles per period.
+* for the arms of --count: the demo image's sections and how much of the generated code the
+  linker kept (--gc-sections: only step and its callees); and the image (examples/firmware)
+  run under QEMU with one guest instruction per translation block (-singlestep) and
+  `-d exec,nochain`, streamed through a FIFO: the instructions executed between
+  fw_probe_begin and fw_probe_end (one step in steady state, ~10 instructions of call
+  overhead included) are the count, and the cycle proxy at 1 kHz on a 168 MHz part is that
+  count against 168 000 cycles per period.
 
 Measurements only (run by hand; the numbers go to docs/firmware.md and README.md).
 """
@@ -62,6 +64,13 @@ def section_sizes(obj: Path) -> dict[str, int]:
                 if words[0] == kind or words[0].startswith(kind + "."):
                     sizes[kind] += int(words[1])
     return sizes
+
+
+def linked_sizes(map_file: Path, obj: Path) -> int:
+    """Bytes of ``obj`` that the linker kept in the image (--gc-sections drops what step does not call)."""
+    text = map_file.read_text().split("Linker script and memory map", 1)[1]
+    entry = re.compile(r"^ (\.[\w.]+)\s+0x[0-9a-f]+\s+0x([0-9a-f]+)\s+(\S+\.o)$", re.M)
+    return sum(int(size, 16) for _, size, name in entry.findall(text) if Path(name).resolve() == obj.resolve())
 
 
 def stack_usage(su: Path, prefix: str) -> tuple[dict[str, int], bool]:
@@ -153,6 +162,7 @@ def main() -> int:
                 row["instructions_by_function"] = dict(functions.most_common(8))
                 row["stack_measured"] = int(re.search(r"^stack (\d+) bytes", text, re.M).group(1))
                 row["image"] = section_sizes(build / config / "fw.elf")
+                row["linked_generated_bytes"] = linked_sizes(build / config / "fw.map", build / config / f"{arm}.o")
             results[config] = row
             measured = f"{row['stack_measured']} B" if "stack_measured" in row else "-"
             count_text = f"{row['instructions_step']:,}" if "instructions_step" in row else "-"
@@ -166,7 +176,8 @@ def main() -> int:
             top = ", ".join(f"{name} {n:,}" for name, n in row["instructions_by_function"].items())
             print(f"\n{config}: {count:,} instructions per step = {100 * count / budget:.1f} % of the {budget:,} "
                   f"cycles of a 1 kHz period at 168 MHz (if 1 cycle per instruction), {budget - count:,} left\n"
-                  f"  by function: {top}\n  demo image: {row['image']}")
+                  f"  by function: {top}\n  demo image: {row['image']} (stack not included), of which "
+                  f"{row['linked_generated_bytes']:,} bytes are generated code (step and its callees)")
     if args.json:
         Path(args.json).write_text(json.dumps({"cpu_hz": CPU_HZ, "loop_hz": LOOP_HZ, "results": results},
                                               indent=2) + "\n")
