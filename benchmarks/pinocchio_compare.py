@@ -1,0 +1,312 @@
+"""Generated C against header-only Pinocchio (C++), side by side, for every arm in generated/.
+
+    python benchmarks/pinocchio_compare.py [--arms planar3,panda] [--flags "-O2" --flags "-O3 -march=native"]
+                                           [--reps 41] [--batch-ms 4] [--callgrind panda] [--json PATH]
+
+For every flag set, header-only Pinocchio (``benchmarks/cpp/pin_kernels.cpp``, no Pinocchio
+library linked) is compiled once and cached under ``benchmarks/build/`` (several minutes per
+flag set the first time).  For every arm, a C driver written from
+``benchmarks/cpp/bench_arm.c.template`` builds the Pinocchio model joint by joint with the
+numbers of the robot file (the head/tail DH split of ``tests/oracles.py``), checks it against
+the generated code, and times both sides in the same process: per pair, repetitions that
+each run one batch of the generated function and one batch of the Pinocchio counterpart over
+64 pre-drawn random inputs; the figure is the median over repetitions of ns per call.  The
+generated code is read from ``generated/`` when the script runs (a snapshot is copied into
+the build folder, its SHA-256 goes into the JSON).  Both sides get the same flags, plus
+``-DNDEBUG``.  See docs/performance.md.  A measurement, never a test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import os
+import platform
+import re
+import shutil
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+CPP = ROOT / "benchmarks" / "cpp"
+BUILD = ROOT / "benchmarks" / "build"
+RESULTS = ROOT / "benchmarks" / "results"
+sys.path.insert(0, str(ROOT / "tests"))
+
+FLAG_SETS = ("-O2", "-O3 -march=native")
+COMMON = ["-DNDEBUG"]
+# what Pinocchio's CMake export adds for its 25-alternative joint variant
+PINOCCHIO_DEFINES = ["-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
+                     "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12"]
+# (label in the driver, quantity, generated side, Pinocchio side)
+ROWS = (
+    ("M", "mass matrix", "<name>_M", "crba"),
+    ("Vm", "Coriolis matrix", "<name>_Vm", "computeCoriolisMatrix"),
+    ("G", "gravity", "<name>_G", "computeGeneralizedGravity"),
+    ("ID_Yphi", "inverse dynamics", "<name>_Y, then Y·φ", "rnea + F_d q̇"),
+    ("ID_MVG", "inverse dynamics", "M, Vm, G, then M q̈ + Vm q̇ + G + F_d q̇", "rnea + F_d q̇"),
+    ("Y", "regressor", "<name>_Y", "computeJointTorqueRegressor"),
+    ("step", "controller step", "<name>_step", "assembled step (docs/performance.md)"),
+    ("Ybar", "regressor Ȳ (no counterpart)", "<name>_Ybar", ""),
+    ("kinematics", "x̄, J̄, J̄̇ (shared by both steps)", "<name>_kinematics", ""),
+)
+TARGET = 0.5
+
+
+# -- toolchain ------------------------------------------------------------------------
+def command_output(command: list[str]) -> str:
+    try:
+        return subprocess.run(command, check=True, capture_output=True, text=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return ""
+
+
+def include_dirs() -> list[str]:
+    import pinocchio
+
+    prefix = next(p for p in Path(pinocchio.__file__).resolve().parents if p.name == "cmeel.prefix")
+    eigen = Path("/usr/include/eigen3")
+    if not (eigen / "Eigen" / "Core").exists():
+        import casadi
+
+        found = sorted(Path(casadi.__file__).parent.rglob("Eigen/Core"))
+        if not found:
+            raise SystemExit("no Eigen headers: apt-get install libeigen3-dev")
+        eigen = found[0].parents[1]
+    return [f"-I{eigen}", "-isystem", str(prefix / "include")]
+
+
+def flag_tag(flags: str) -> str:
+    return re.sub(r"[^A-Za-z0-9]+", "_", flags).strip("_")
+
+
+def pinocchio_object(flags: str, includes: list[str]) -> Path:
+    """pin_kernels.o for ``flags``, cached by the hash of its sources, flags, compiler, Pinocchio."""
+    import pinocchio
+
+    key = hashlib.sha256()
+    for path in (CPP / "pin_kernels.cpp", CPP / "pin_kernels.h"):
+        key.update(path.read_bytes())
+    key.update(" ".join([flags, *includes, pinocchio.__version__, command_output(["g++", "--version"])]).encode())
+    obj = BUILD / f"pin_kernels-{flag_tag(flags)}-{key.hexdigest()[:12]}.o"
+    if obj.exists():
+        return obj
+    BUILD.mkdir(parents=True, exist_ok=True)
+    print(f"building header-only Pinocchio with {flags} (a few minutes) ...", flush=True)
+    started = time.perf_counter()
+    tmp = obj.with_suffix(f".{os.getpid()}.tmp")
+    build = subprocess.run(["g++", "-std=c++17", *flags.split(), *COMMON, *PINOCCHIO_DEFINES, *includes, f"-I{CPP}",
+                            "-c", str(CPP / "pin_kernels.cpp"), "-o", str(tmp)], capture_output=True, text=True)
+    if build.returncode:  # warnings (e.g. -Wstringop-overread inside Eigen under AVX-512) are shown only on failure
+        sys.stderr.write(build.stderr)
+        raise SystemExit(f"building {CPP / 'pin_kernels.cpp'} failed")
+    tmp.rename(obj)
+    print(f"  {obj.name}: {time.perf_counter() - started:.0f} s", flush=True)
+    return obj
+
+
+# -- per-arm driver ---------------------------------------------------------------------
+def c_array(values) -> str:  # noqa: ANN001
+    return ", ".join(repr(float(v)) for v in values)
+
+
+def model_code(robot) -> tuple[str, list[float]]:  # noqa: ANN001
+    """C calls building the Pinocchio model exactly as tests/oracles.py ``pinocchio_model``."""
+    import oracles
+
+    lines, previous_tail = [], np.eye(4)
+    for i, (joint, link) in enumerate(zip(robot.joints, robot.links, strict=True), start=1):
+        head, tail = oracles.head_tail(joint, robot.convention)
+        place = previous_tail @ head
+        prismatic = int(joint.type != "revolute")
+        joint_rot, joint_pos = c_array(place[:3, :3].ravel()), c_array(place[:3, 3])
+        lines.append(f"    j = pk_add_joint(pk, {i - 1}, {prismatic}, (const double[9]){{{joint_rot}}},"
+                     f" (const double[3]){{{joint_pos}}});")
+        inertia = c_array(float(v) for v in link.inertia)  # about the COM: xx, yy, zz, xy, xz, yz
+        body_rot, body_pos = c_array(tail[:3, :3].ravel()), c_array(tail[:3, 3])
+        lines.append(f"    pk_append_body(pk, j, {float(link.mass)!r}, (const double[3]){{{c_array(link.com)}}},"
+                     f" (const double[6]){{{inertia}}}, (const double[9]){{{body_rot}}},"
+                     f" (const double[3]){{{body_pos}}});")
+        previous_tail = tail
+    return "\n".join(lines), [float(v) for v in oracles.viscous_vector(robot)]
+
+
+def driver_source(meta: dict) -> str:
+    import symgen
+
+    robot = symgen.load_robot(ROOT / meta["source"])
+    code, viscous = model_code(robot)
+    names = [p["name"] for p in meta["parameters"]]
+    fv = [names.index(f"FV{i + 1}") if f"FV{i + 1}" in names else -1 for i in range(meta["n"])]
+    name = meta["robot"]
+    replacements = {
+        "@NAME@": name, "@UPPER@": name.upper(), "@MODEL@": code,
+        "@PHI@": c_array(p["nominal"] for p in meta["parameters"]),
+        "@GRAVITY@": c_array(float(g) for g in robot.gravity), "@VISCOUS@": c_array(viscous),
+        "@FV_INDEX@": ", ".join(str(i) for i in fv),
+    }
+    text = (CPP / "bench_arm.c.template").read_text()
+    for key, value in replacements.items():
+        text = text.replace(key, value)
+    return text
+
+
+def build_arm(folder: Path, flags: str, pin_obj: Path, includes: list[str]) -> tuple[Path, dict, str]:
+    """Snapshot generated/<arm>/ into the build folder, compile it with the driver, link with Pinocchio."""
+    arm = folder.name
+    work = BUILD / flag_tag(flags) / arm
+    if work.exists():
+        shutil.rmtree(work)
+    work.mkdir(parents=True)
+    for suffix in (".c", ".h", ".json"):
+        shutil.copy2(folder / f"{arm}{suffix}", work / f"{arm}{suffix}")
+    meta = json.loads((work / f"{arm}.json").read_text())
+    sha = hashlib.sha256((work / f"{arm}.c").read_bytes()).hexdigest()
+    (work / f"bench_{arm}.c").write_text(driver_source(meta))
+    cflags = ["-std=c99", *flags.split(), *COMMON]
+    subprocess.run(["gcc", *cflags, "-c", str(work / f"{arm}.c"), "-o", str(work / f"{arm}.o")], check=True)
+    subprocess.run(["gcc", *cflags, f"-I{work}", f"-I{CPP}", "-c", str(work / f"bench_{arm}.c"),
+                    "-o", str(work / f"bench_{arm}.o")], check=True)
+    exe = work / f"bench_{arm}"
+    subprocess.run(["g++", *flags.split(), "-o", str(exe), str(work / f"bench_{arm}.o"), str(work / f"{arm}.o"),
+                    str(pin_obj), "-lm"], check=True)
+    return exe, meta, sha
+
+
+def run_arm(exe: Path, reps: int, batch_ms: float) -> dict:
+    checks = {}
+    for line in command_output([str(exe), "check"]).splitlines():
+        _, label, value = line.split()
+        checks[label] = float(value)
+    timing = {}
+    out = subprocess.run([str(exe), "time", str(reps), str(batch_ms)], check=True, capture_output=True, text=True)
+    for line in out.stdout.splitlines():
+        _, label, gen, pin, gen_min, pin_min = line.split()
+        row = {"generated_ns": float(gen), "generated_min_ns": float(gen_min)}
+        if pin != "nan":
+            row |= {"pinocchio_ns": float(pin), "pinocchio_min_ns": float(pin_min), "ratio": float(gen) / float(pin)}
+        timing[label] = row
+    return {"checks": checks, "ns_per_call": timing}
+
+
+def callgrind(exe: Path, calls: int) -> dict:
+    """Per call of every cg_* kernel (inclusive, one callgrind run with the cache simulation):
+    instructions (Ir), L1 instruction-cache misses (I1mr), L1 data-cache read misses (D1mr)."""
+    out_file = exe.with_suffix(".callgrind")
+    run = subprocess.run(["valgrind", "--tool=callgrind", "--cache-sim=yes", f"--callgrind-out-file={out_file}",
+                          str(exe), "count", str(calls)], capture_output=True, text=True)
+    if run.returncode:  # e.g. SIGILL: valgrind does not decode AVX-512, so -march=native builds may not run
+        return {"error": f"valgrind exit status {run.returncode}: {run.stderr.strip().splitlines()[-1:]}"}
+    text = command_output(["callgrind_annotate", "--inclusive=yes", "--threshold=100", str(out_file)])
+    events: list[str] = []
+    counts: dict[str, dict[str, float]] = {}
+    for line in text.splitlines():
+        if line.startswith("Events shown:"):
+            events = line.split(":", 1)[1].split()
+        match = re.search(r"\bcg_(gen|pin)_(\w+)", line)
+        if match and events and f"{match[1]}_{match[2]}" not in counts:
+            numbers = re.sub(r"\(\s*[\d.]+%\)", "", line.split("???:")[0]).split()
+            values = dict(zip(events, (0 if v == "." else int(v.replace(",", "")) for v in numbers), strict=False))
+            counts[f"{match[1]}_{match[2]}"] = {e: values.get(e, 0) / calls for e in ("Ir", "I1mr", "D1mr")}
+    return counts
+
+
+# -- machine, table -----------------------------------------------------------------------
+def machine() -> dict:
+    model = next((line.split(":", 1)[1].strip() for line in command_output(["lscpu"]).splitlines()
+                  if line.startswith("Model name")), platform.processor())
+    return {"cpu": model, "cores": os.cpu_count(), "gcc": command_output(["gcc", "--version"]).splitlines()[0],
+            "platform": platform.platform()}
+
+
+def uptime() -> str:
+    return command_output(["uptime"]).strip()
+
+
+def print_table(flags: str, arms: dict) -> None:
+    print(f"\n{flags} (+ -DNDEBUG): ns per call, median of interleaved batches; ratio = generated / Pinocchio")
+    print(f"{'arm':<14}{'quantity':<11}{'generated':>11}{'Pinocchio':>11}{'ratio':>8}")
+    for arm, result in arms.items():
+        for label, *_ in ROWS:
+            row = result["ns_per_call"].get(label)
+            if row is None:
+                continue
+            pin = f"{row['pinocchio_ns']:11.0f}{row['ratio']:8.2f}" if "ratio" in row else f"{'-':>11}{'':>8}"
+            print(f"{arm:<14}{label:<11}{row['generated_ns']:11.0f}{pin}")
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--arms", default="", help="comma-separated folder names in generated/ (default all)")
+    parser.add_argument("--flags", action="append", help=f"flag set, repeatable (default {' and '.join(FLAG_SETS)})")
+    parser.add_argument("--reps", type=int, default=41, help="interleaved repetitions per pair (median)")
+    parser.add_argument("--batch-ms", type=float, default=4.0, help="target duration of one batch")
+    parser.add_argument("--callgrind", default="", help="arms (comma-separated) for callgrind counts, every flag set")
+    parser.add_argument("--callgrind-calls", type=int, default=500)
+    parser.add_argument("--json", default=str(RESULTS / "pinocchio_compare.json"))
+    args = parser.parse_args()
+    flag_sets = args.flags or list(FLAG_SETS)
+    folders = sorted(p for p in (ROOT / "generated").iterdir() if (p / f"{p.name}.json").exists())
+    if args.arms:
+        folders = [f for f in folders if f.name in args.arms.split(",")]
+    includes = include_dirs()
+    with ThreadPoolExecutor(max_workers=2) as pool:  # the two slow C++ builds side by side
+        objects = dict(zip(flag_sets, pool.map(lambda f: pinocchio_object(f, includes), flag_sets), strict=True))
+    result = {"machine": machine(), "uptime_before": uptime(), "common_flags": COMMON, "reps": args.reps,
+              "batch_ms": args.batch_ms, "inputs": 64, "rows": {r[0]: dict(zip(("quantity", "generated", "pinocchio"),
+                                                                               r[1:], strict=True)) for r in ROWS},
+              "runs": {}}
+    import pinocchio
+
+    result["pinocchio"] = pinocchio.__version__
+    for flags in flag_sets:
+        arms = {}
+        for folder in folders:
+            exe, meta, sha = build_arm(folder, flags, objects[flags], includes)
+            arms[folder.name] = run_arm(exe, args.reps, args.batch_ms) | {
+                "generated_c_sha256": sha, "n": meta["n"], "p": meta["p"],
+                "operation_counts": {k: v["total"] for k, v in meta["operation_counts"].items()},
+                "uptime": uptime()}
+            if folder.name in args.callgrind.split(","):
+                arms[folder.name]["callgrind_per_call"] = callgrind(exe, args.callgrind_calls)
+            print(f"{flags:<20}{folder.name:<14}done ({arms[folder.name]['uptime'].split('load')[-1].strip()})",
+                  flush=True)
+        result["runs"][flags] = arms
+        print_table(flags, arms)
+    result["uptime_after"] = uptime()
+    misses = []
+    first = flag_sets[0]
+    for arm, res in result["runs"][first].items():
+        for label, row in res["ns_per_call"].items():
+            if "ratio" in row and row["ratio"] > TARGET:
+                misses.append(f"{arm} {label}: {row['ratio']:.2f}x ({row['generated_ns']:.0f} vs "
+                              f"{row['pinocchio_ns']:.0f} ns)")
+    result["misses_at_" + flag_tag(first)] = misses
+    print(f"\ntarget <= {TARGET}x Pinocchio at {first}: {len(misses)} misses")
+    for miss in misses:
+        print("  " + miss)
+    for flags in flag_sets:
+        for arm, res in result["runs"][flags].items():
+            if "callgrind_per_call" in res:
+                print(f"\ncallgrind ({flags}, {arm}), per call: instructions, L1i misses, L1d read misses")
+                for key, value in res["callgrind_per_call"].items():
+                    if key == "error":
+                        print(f"  {value}")
+                        continue
+                    print(f"  {key:<18}{value['Ir']:12.0f}{value['I1mr']:10.1f}{value['D1mr']:10.1f}")
+    print(f"\n{result['uptime_after']}")
+    out = Path(args.json)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=2, ensure_ascii=False) + "\n")
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
