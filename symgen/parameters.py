@@ -210,11 +210,26 @@ def sample_exact(y_std: se.DenseMatrix, args: list, robot: Robot, rng: np.random
         values = exact_state(robot, q, rng)
         values.update({s: se.Integer(int(rng.integers(-9, 10))) / int(rng.integers(1, 10)) for s in rest})
         block = y_std.xreplace(values)
+        if not all(_is_rational(entry) for entry in block):
+            raise IrrationalTrigError
         rows += [[block[r, c]._sympy_() for c in range(block.cols)] for r in range(block.rows)]
     matrix = sympy.Matrix(rows)
     if not all(entry.is_Rational for entry in matrix):
         raise IrrationalTrigError
     return matrix
+
+
+def rational_dh_trig(robot: Robot) -> bool:
+    """Whether every constant DH angle (α, and θ offsets) has rational sine and cosine."""
+    for joint in robot.joints:
+        for angle in (joint.alpha, joint.theta):
+            if not all(_is_rational(f(angle)) for f in (se.sin, se.cos)):
+                return False
+    return True
+
+
+def _is_rational(value: se.Basic) -> bool:
+    return isinstance(value, se.Integer | se.Rational)
 
 
 class IrrationalTrigError(Exception):
@@ -230,6 +245,8 @@ def dependencies(y_std: se.DenseMatrix, args: list, robot: Robot, kept: list[int
     """
     if not dependent:
         return sympy.zeros(len(kept), 0), True
+    if not rational_dh_trig(robot):  # known before sampling: skip the exact attempt
+        return float_dependencies(y_std, args, robot, kept, dependent, rng), False
     try:
         return exact_dependencies(y_std, args, robot, kept, dependent, rng), True
     except IrrationalTrigError:
