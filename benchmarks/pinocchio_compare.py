@@ -190,7 +190,8 @@ def run_arm(exe: Path, reps: int, batch_ms: float) -> dict:
         _, label, gen, pin, gen_min, pin_min = line.split()
         row = {"generated_ns": float(gen), "generated_min_ns": float(gen_min)}
         if pin != "nan":
-            row |= {"pinocchio_ns": float(pin), "pinocchio_min_ns": float(pin_min), "ratio": float(gen) / float(pin)}
+            row |= {"pinocchio_ns": float(pin), "pinocchio_min_ns": float(pin_min), "ratio": float(gen) / float(pin),
+                    "min_ratio": float(gen_min) / float(pin_min)}
         timing[label] = row
     return {"checks": checks, "ns_per_call": timing}
 
@@ -230,14 +231,16 @@ def uptime() -> str:
 
 
 def print_table(flags: str, arms: dict) -> None:
-    print(f"\n{flags} (+ -DNDEBUG): ns per call, median of interleaved batches; ratio = generated / Pinocchio")
-    print(f"{'arm':<14}{'quantity':<11}{'generated':>11}{'Pinocchio':>11}{'ratio':>8}")
+    print(f"\n{flags} (+ -DNDEBUG): ns per call, median of interleaved batches; ratio = generated / Pinocchio;"
+          " min ratio = ratio of the fastest batches")
+    print(f"{'arm':<14}{'quantity':<11}{'generated':>11}{'Pinocchio':>11}{'ratio':>8}{'min ratio':>11}")
     for arm, result in arms.items():
         for label, *_ in ROWS:
             row = result["ns_per_call"].get(label)
             if row is None:
                 continue
-            pin = f"{row['pinocchio_ns']:11.0f}{row['ratio']:8.2f}" if "ratio" in row else f"{'-':>11}{'':>8}"
+            pin = (f"{row['pinocchio_ns']:11.0f}{row['ratio']:8.2f}{row['min_ratio']:11.2f}" if "ratio" in row
+                   else f"{'-':>11}")
             print(f"{arm:<14}{label:<11}{row['generated_ns']:11.0f}{pin}")
 
 
@@ -286,7 +289,7 @@ def main() -> int:
         for label, row in res["ns_per_call"].items():
             if "ratio" in row and row["ratio"] > TARGET:
                 misses.append(f"{arm} {label}: {row['ratio']:.2f}x ({row['generated_ns']:.0f} vs "
-                              f"{row['pinocchio_ns']:.0f} ns)")
+                              f"{row['pinocchio_ns']:.0f} ns; ratio of the minima {row['min_ratio']:.2f})")
     result["misses_at_" + flag_tag(first)] = misses
     print(f"\ntarget <= {TARGET}x Pinocchio at {first}: {len(misses)} misses")
     for miss in misses:
