@@ -60,25 +60,40 @@ def cmd_generate(args: argparse.Namespace) -> int:
 
     from .codegen import GenerateOptions, generate, write_output
     from .codegen.generate import LANGUAGES, default_output
+    from .codegen.targets import TARGETS
 
     languages = tuple(lang.strip() for lang in args.lang.split(",") if lang.strip())
     unknown = [lang for lang in languages if lang not in LANGUAGES]
     if unknown or not languages:
         print(f"error: --lang: expected a comma-separated list of {', '.join(LANGUAGES)}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    if args.target is not None and args.real not in (None, TARGETS[args.target].real):
+        print(f"error: --real {args.real}: target {args.target} uses {TARGETS[args.target].real}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     robot = load_robot(args.robot)
-    options = GenerateOptions(real=args.real, languages=languages)
+    options = GenerateOptions(real=args.real or "double", languages=languages, target=args.target)
     code = generate(robot, options)
     directory = Path(args.output) if args.output else default_output(robot, options)
     write_output(code, directory)
     tolerance = code.metadata["verification"]["tolerance"]
-    print(f"symgen generate {robot.path}  ({robot.name}: n = {robot.n}, p = {code.metadata['p']}, {args.real})")
+    print(f"symgen generate {robot.path}  ({robot.name}: n = {robot.n}, p = {code.metadata['p']}, {options.real})")
     print(f"  verified against the symbolic model at 50 random states per function (tolerance {tolerance:g}):")
     for name, row in code.verification.errors.items():
         cells = "  ".join(f"{lang} {error:.1e}" for lang, error in row.items())
         print(f"    {name:<18} {cells}")
+    if "target" in code.metadata:
+        print_footprint(code.metadata["target"])
     print(f"  wrote {', '.join(sorted(code.files))} to {directory}/  ({code.seconds['total']:.1f} s)")
     return EXIT_OK
+
+
+def print_footprint(target: dict) -> None:
+    found = target["footprint"]
+    if not found["measured"]:
+        print(f"  {target['name']}: footprint not measured: {found['reason']}")
+        return
+    sizes = ", ".join(f"{section} {size} B" for section, size in found["bytes"].items())
+    print(f"  {target['name']} ({found['compiler']}): {sizes}; stack of step {found['stack_step_worst_case']} B")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -96,7 +111,10 @@ def build_parser() -> argparse.ArgumentParser:
     gen = sub.add_parser("generate", help="generate verified C and Python code for the controller")
     gen.add_argument("robot", help="robot description (YAML)")
     gen.add_argument("-o", "--output", help="output folder (default: generated/<name>/, generated/<name>_float/)")
-    gen.add_argument("--real", choices=("double", "float"), default="double", help="C floating-point type")
+    gen.add_argument("--real", choices=("double", "float"), help="C floating-point type (default double)")
+    gen.add_argument("--target", choices=("cortex-m4f",),
+                     help="embedded target: sets the real type, records its flags and the footprint measured "
+                          "with its cross compiler in the metadata")
     gen.add_argument("--lang", default="c,python", help="targets, comma-separated (default: c,python)")
     gen.set_defaults(func=cmd_generate)
     for register in EXTRA_COMMANDS:

@@ -82,3 +82,36 @@ def test_python_only_needs_no_compiler(tmp_path: Path, monkeypatch: pytest.Monke
     monkeypatch.setenv("PATH", str(tmp_path))
     monkeypatch.delenv("CC", raising=False)
     assert main(["generate", PLANAR3, "-o", str(tmp_path / "py"), "--lang", "python"]) == 0
+
+
+def test_target_cortex_m4f_records_flags_and_footprint(tmp_path: Path):
+    """--target cortex-m4f: float code, the target's flags and, with the cross toolchain, the
+    footprint of the object (its undefined symbols are libm only, no memcpy/memset)."""
+    import json
+    import subprocess
+
+    from ccode import LIBM, have
+
+    out = tmp_path / "m4f"
+    assert main(["generate", PLANAR3, "-o", str(out), "--target", "cortex-m4f", "--lang", "c"]) == 0
+    meta = json.loads((out / "planar3.json").read_text())
+    assert meta["options"]["real"] == "float" and "-mfpu=fpv4-sp-d16" in meta["target"]["compiler_flags"]
+    assert "sinf(" in (out / "planar3.c").read_text()
+    found = meta["target"]["footprint"]
+    if not have("arm-none-eabi-gcc"):
+        assert not found["measured"] and "not installed" in found["reason"]
+        pytest.skip("arm-none-eabi-gcc is not installed (.ci/run installs gcc-arm-none-eabi)")
+    assert found["measured"] and found["bytes"][".text"] > 0 and found["bytes"][".data"] == 0
+    assert found["bytes"][".bss"] == 0 and found["stack_step_worst_case"] > 0
+    obj = tmp_path / "planar3.o"
+    subprocess.run(["arm-none-eabi-gcc", *meta["target"]["compiler_flags"], "-c", str(out / "planar3.c"), "-o",
+                    str(obj)], check=True)
+    undefined = set(subprocess.run(["arm-none-eabi-nm", "-u", str(obj)], capture_output=True, text=True,
+                                   check=True).stdout.split()) - {"U"}
+    assert undefined <= LIBM, undefined
+
+
+def test_target_and_conflicting_real_is_a_usage_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    assert main(["generate", PLANAR3, "-o", str(tmp_path / "x"), "--target", "cortex-m4f", "--real", "double"]) == 2
+    assert "uses float" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()

@@ -6,7 +6,7 @@
 #
 # One configuration is ARM-VARIANT: the float variant runs on a Cortex-M4F with hardware single
 # precision (QEMU mps2-an386), the double variant on a Cortex-M3 with soft float (mps2-an385).
-# The float C is generated into $(BUILD)/src/ by `symgen generate --real float`; the double C is
+# The float C is generated into $(BUILD)/src/ by `symgen generate --target cortex-m4f`; the double C is
 # the committed generated/<arm>/.  Everything this Makefile writes is under $(BUILD)/ (default build/).
 #
 # Variables: ARMS, VARIANTS, PYTHON (the Python that has symgen installed), BUILD (output folder,

@@ -66,7 +66,7 @@ $(B) $(B)/host:
 
 ifeq ($(VARIANT),float)
 $(SRC)/$(ARM).c $(SRC)/$(ARM).h &: $(ROOT)/robots/$(ARM).yaml $(SYMGEN_DEPS)
-	$(SYMGEN) generate $< --real float --lang c -o $(SRC)
+	$(SYMGEN) generate $< --target cortex-m4f --lang c -o $(SRC)
 endif
 
 $(B)/inputs.h: make_inputs.py $(ROOT)/generated/$(ARM)/$(ARM).py | $(B)

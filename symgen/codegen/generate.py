@@ -20,6 +20,7 @@ from ..parameters import Parameterization, parameterize, report
 from .collect import collect_kernels
 from .program import read_program
 from .render import RenderInput, render_c, render_python
+from .targets import TARGETS, footprint
 from .verify import TOLERANCE, Verification, verify
 
 LANGUAGES = ("c", "python")
@@ -34,9 +35,17 @@ STEP_CALLS = {
 class GenerateOptions:
     real: str = "double"
     languages: tuple[str, ...] = LANGUAGES
+    target: str | None = None  # a key of targets.TARGETS; fixes `real`
+
+    def __post_init__(self) -> None:
+        if self.target is not None:
+            object.__setattr__(self, "real", TARGETS[self.target].real)
 
     def command_line(self) -> str:
-        text = "" if self.real == "double" else f" --real {self.real}"
+        if self.target is not None:
+            text = f" --target {self.target}"
+        else:
+            text = "" if self.real == "double" else f" --real {self.real}"
         return text + ("" if self.languages == LANGUAGES else " --lang " + ",".join(self.languages))
 
 
@@ -49,6 +58,9 @@ class GeneratedCode:
 
 
 def default_output(robot: Robot, options: GenerateOptions) -> Path:
+    """generated/<name>/, generated/<name>_float/ or generated/<name>_<target>/."""
+    if options.target is not None:
+        return Path("generated") / f"{robot.name}_{options.target.replace('-', '_')}"
     return Path("generated") / (robot.name if options.real == "double" else f"{robot.name}_{options.real}")
 
 
@@ -92,11 +104,25 @@ def generate(robot: Robot, options: GenerateOptions, params: Parameterization | 
         c_source = Path(tmp) / f"{robot.name}.c" if "c" in options.languages else None
         python_path = Path(tmp) / f"{robot.name}.py" if "python" in options.languages else None
         verification = verify(kernels, params, settings, c_source, python_path, options.real, Path(tmp))
-    seconds["verify"] = time.perf_counter() - t
+        seconds["verify"] = time.perf_counter() - t
+        target = target_metadata(options, c_source, robot.name)
     metadata = build_metadata(meta, params, settings, kernels, programs, verification, options)
+    if target is not None:
+        metadata["target"] = target
     files[f"{robot.name}.json"] = json.dumps(metadata, indent=2, ensure_ascii=False) + "\n"
     seconds["total"] = time.perf_counter() - start
     return GeneratedCode(files, metadata, verification, seconds)
+
+
+def target_metadata(options: GenerateOptions, c_source: Path | None, prefix: str) -> dict | None:
+    """The target's flags and the footprint its cross compiler measures (None: no target)."""
+    if options.target is None:
+        return None
+    target = TARGETS[options.target]
+    measured = footprint(target, c_source, lambda usage: worst_stack(usage, prefix)) if c_source else {
+        "measured": False, "reason": "no C generated (--lang)"}
+    return {"name": target.name, "description": target.description, "compiler_flags": list(target.flags),
+            "footprint": measured}
 
 
 def decade_bound(error: float) -> float:
@@ -130,7 +156,7 @@ def build_metadata(meta: dict, params: Parameterization, settings: ControllerSet
         "p": params.p,
         "task": [str(t) for t in robot.task],
         "subtasks": list(robot.subtask_names),
-        "options": {"real": options.real, "languages": list(options.languages)},
+        "options": {"real": options.real, "languages": list(options.languages), "target": options.target},
         "parameters": parameters["base"],
         "parameters_exact": parameters["exact"],
         "controller_defaults": settings.as_data(params.names),
