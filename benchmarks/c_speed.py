@@ -18,7 +18,7 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-FUNCTIONS = ("M", "Vm", "G", "Y", "Ybar", "xbar", "Jbar", "Jbar_dot", "kinematics", "step")
+FUNCTIONS = ("M", "Vm", "G", "tau", "Y", "Ybar", "xbar", "Jbar", "Jbar_dot", "kinematics", "step")
 
 DRIVER = r"""
 #define _POSIX_C_SOURCE 199309L
@@ -56,6 +56,7 @@ int main(int argc, char **argv) {{
     BENCH("M", {name}_M(q[k], phi, out));
     BENCH("Vm", {name}_Vm(q[k], qd[k], phi, out));
     BENCH("G", {name}_G(q[k], phi, out));
+    BENCH("tau", {name}_tau(q[k], qd[k], a[k], phi, out));
     BENCH("Y", {name}_Y(q[k], qd[k], a[k], out));
     BENCH("Ybar", {name}_Ybar(q[k], qd[k], a[k], b[k], out));
     BENCH("xbar", {name}_xbar(q[k], out));

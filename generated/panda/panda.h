@@ -104,6 +104,9 @@ void panda_Vm(const panda_real q[7], const panda_real qd[7], const panda_real ph
 /* gravity vector G(q, φ) */
 void panda_G(const panda_real q[7], const panda_real phi[50], panda_real G[7]);
 
+/* inverse dynamics τ = M q̈ + Vm q̇ + G + F_d q̇ (recursive Newton–Euler) */
+void panda_tau(const panda_real q[7], const panda_real qd[7], const panda_real qdd[7], const panda_real phi[50], panda_real tau[7]);
+
 /* regressor: Y φ = M q̈ + Vm q̇ + G + F_d q̇ */
 void panda_Y(const panda_real q[7], const panda_real qd[7], const panda_real qdd[7], panda_real Y[350]);
 

@@ -61,6 +61,9 @@ void planar3_Vm(const planar3_real q[3], const planar3_real qd[3], const planar3
 /* gravity vector G(q, φ) */
 void planar3_G(const planar3_real q[3], const planar3_real phi[7], planar3_real G[3]);
 
+/* inverse dynamics τ = M q̈ + Vm q̇ + G + F_d q̇ (recursive Newton–Euler) */
+void planar3_tau(const planar3_real q[3], const planar3_real qd[3], const planar3_real qdd[3], const planar3_real phi[7], planar3_real tau[3]);
+
 /* regressor: Y φ = M q̈ + Vm q̇ + G + F_d q̇ */
 void planar3_Y(const planar3_real q[3], const planar3_real qd[3], const planar3_real qdd[3], planar3_real Y[21]);
 

@@ -64,6 +64,9 @@ void planar4_Vm(const planar4_real q[4], const planar4_real qd[4], const planar4
 /* gravity vector G(q, φ) */
 void planar4_G(const planar4_real q[4], const planar4_real phi[10], planar4_real G[4]);
 
+/* inverse dynamics τ = M q̈ + Vm q̇ + G + F_d q̇ (recursive Newton–Euler) */
+void planar4_tau(const planar4_real q[4], const planar4_real qd[4], const planar4_real qdd[4], const planar4_real phi[10], planar4_real tau[4]);
+
 /* regressor: Y φ = M q̈ + Vm q̇ + G + F_d q̇ */
 void planar4_Y(const planar4_real q[4], const planar4_real qd[4], const planar4_real qdd[4], planar4_real Y[40]);
 

@@ -96,6 +96,9 @@ void puma560_Vm(const puma560_real q[6], const puma560_real qd[6], const puma560
 /* gravity vector G(q, φ) */
 void puma560_G(const puma560_real q[6], const puma560_real phi[42], puma560_real G[6]);
 
+/* inverse dynamics τ = M q̈ + Vm q̇ + G + F_d q̇ (recursive Newton–Euler) */
+void puma560_tau(const puma560_real q[6], const puma560_real qd[6], const puma560_real qdd[6], const puma560_real phi[42], puma560_real tau[6]);
+
 /* regressor: Y φ = M q̈ + Vm q̇ + G + F_d q̇ */
 void puma560_Y(const puma560_real q[6], const puma560_real qd[6], const puma560_real qdd[6], puma560_real Y[252]);
 

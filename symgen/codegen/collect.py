@@ -83,13 +83,20 @@ def standard_in_base(params: Parameterization, phi: list[se.Symbol]) -> list[se.
 
 
 def dynamics_newton_euler(params: Parameterization, phi: list[se.Symbol]) -> tuple[se.DenseMatrix, ...]:
-    """M(q, φ), Vm(q, q̇, φ), G(q, φ) by Newton–Euler with φ folded into the link wrenches."""
+    """M(q, φ), Vm(q, q̇, φ), G(q, φ) and the inverse dynamics τ(q, q̇, q̈, φ) by Newton–Euler
+    with φ folded into the link wrenches."""
     robot, n = params.robot, params.robot.n
     q, qd = joint_symbols(n)
+    qdd = regressor_symbols(n)["qdd"]
     phi_std = standard_in_base(params, phi)
     zero = [se.Integer(0)] * n
     gravity = joint_torques(robot, phi_std, q, zero, zero, zero, gravity=True)
-    return mass_matrix(robot, phi_std, q), coriolis_matrix(robot, phi_std, q, qd), gravity
+    # F_d q̇: the viscous coefficients FV_i kept in φ
+    rates = {int(name[2:]) - 1: value for name, value in zip(params.standard_names, phi_std, strict=True)
+             if name.startswith("FV")}
+    torque = joint_torques(robot, phi_std, q, qd, qd, qdd, gravity=True)
+    torque = se.DenseMatrix([torque[i] + rates.get(i, 0) * qd[i] for i in range(n)])
+    return mass_matrix(robot, phi_std, q), coriolis_matrix(robot, phi_std, q, qd), gravity, torque
 
 
 def collect_kernels(params: Parameterization) -> list[Kernel]:
@@ -101,7 +108,7 @@ def collect_kernels(params: Parameterization) -> list[Kernel]:
     phi = phi_symbols(p)
     kin = derive_kinematics(robot)
     y, ybar = base_regressors(params)
-    mass, coriolis, gravity = dynamics_newton_euler(params, phi)
+    mass, coriolis, gravity, torque = dynamics_newton_euler(params, phi)
 
     a_q = Array("q", n, 1, "joint positions")
     a_qd = Array("qd", n, 1, "joint velocities")
@@ -115,6 +122,8 @@ def collect_kernels(params: Parameterization) -> list[Kernel]:
         Kernel("Vm", "Coriolis/centripetal matrix from Christoffel symbols (Ṁ − 2Vm skew)",
                [a_q, a_qd, a_phi], [Array("Vm", n, n, "Vm")], [q, qd, phi], [coriolis]),
         Kernel("G", "gravity vector G(q, φ)", [a_q, a_phi], [Array("G", n, 1, "G")], [q, phi], [gravity]),
+        Kernel("tau", "inverse dynamics τ = M q̈ + Vm q̇ + G + F_d q̇ (recursive Newton–Euler)",
+               [a_q, a_qd, a_qdd, a_phi], [Array("tau", n, 1, "tau")], [q, qd, sym["qdd"], phi], [torque]),
         Kernel("Y", "regressor: Y φ = M q̈ + Vm q̇ + G + F_d q̇", [a_q, a_qd, a_qdd],
                [Array("Y", n, p, "Y")], [q, qd, sym["qdd"]], [y]),
         Kernel("Ybar", "regressor of Eq. (19): Ȳ φ = M q̈_r + Vm q̇_r + G + F_d q̇", [a_q, a_qd, a_qr_d, a_qr_dd],

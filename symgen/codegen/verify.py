@@ -21,12 +21,13 @@ from pathlib import Path
 from types import ModuleType
 
 import numpy as np
+import symengine as se
 
 from ..controller import KinematicsFunctions, reference_step
 from ..errors import GenerationError, HostEnvironmentError
 from ..model import derive
 from ..numeric import lambdify, random_configurations
-from .collect import Kernel
+from .collect import Kernel, phi_symbols
 
 TOLERANCE = {"double": 1e-10, "float": 1e-4}
 SAMPLES = 50
@@ -225,10 +226,12 @@ def _direct_model_errors(kernels, params, c, py, rng, joint_types) -> dict[str, 
 
 
 def _regressor_errors(kernels, params, c, py, rng, joint_types) -> dict[str, dict[str, float]]:
-    """Y and Ȳ (printed from the Newton–Euler graph) against the parameterization's Lagrangian ones."""
+    """Y, Ȳ and τ (printed from the Newton–Euler graph) against the parameterization's Lagrangian
+    Y, Ȳ and Y·φ."""
     by_name = {k.name: k for k in kernels}
     errors = {}
-    for name, matrix in (("Y", params.Y), ("Ybar", params.Ybar)):
+    phi = phi_symbols(params.p)
+    for name, matrix in (("Y", params.Y), ("Ybar", params.Ybar), ("tau", params.Y * se.DenseMatrix(phi))):
         kernel = by_name[name]
         reference_fn = lambdify([s for group in kernel.symbols for s in group], matrix)
         samples = [random_inputs(kernel, joint_types, params.nominal, rng) for _ in range(SAMPLES)]

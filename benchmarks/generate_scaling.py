@@ -1,0 +1,192 @@
+"""Generator scaling: wall time per stage and peak memory of `symgen generate`, against n.
+
+    python benchmarks/generate_scaling.py [--sizes 2-7] [--json benchmarks/results/scaling.json]
+                                          [--plot docs/img/generate_scaling.png] [--no-peer]
+
+Each case runs in a fresh process (so the peak resident memory is its own): random spatial
+arms with n = 2 … 7 in both DH conventions (random DH rows, prismatic joints, friction,
+gravity; `tests/oracles.py` writes them) and every shipped arm.  Stages: derive (x̄, J̄, J̄̇,
+M, Vm, G with the file's numbers), parameterize (Y_std, base parameters, Ȳ), collect
+(kernels → CasADi), render (templates), verify (compile, load, compare).  The growth
+exponent is the least-squares slope of log(total time) over log(n) for n ≥ 3.
+
+Peer, in the same run: SymPy's KanesMethod deriving the PUMA 560's M and forcing vector
+(C q̇ + G) from the same DH table and inertias (numbers substituted, no simplification),
+against symgen's `derive` of the same arm.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+STAGES = ("derive", "parameterize", "collect", "render", "verify")
+
+CASE = r"""
+import json, resource, sys, time
+import symgen
+from symgen.codegen import GenerateOptions, generate
+t = time.perf_counter()
+robot = symgen.load_robot(sys.argv[1])
+symgen.derive(robot)
+derive = time.perf_counter() - t
+code = generate(robot, GenerateOptions())
+seconds = dict(code.seconds, derive=derive)
+seconds["total"] = seconds["total"] + derive
+ops = sum(v["total"] for v in code.metadata["operation_counts"].values())
+print(json.dumps({"n": robot.n, "p": code.metadata["p"], "seconds": seconds, "operations": ops,
+                  "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+"""
+
+PEER = r"""
+import sys, time
+import sympy as sp
+from sympy.physics.mechanics import KanesMethod, Point, ReferenceFrame, RigidBody, dynamicsymbols, inertia
+import symgen
+robot = symgen.load_robot(sys.argv[1])
+t0 = time.perf_counter()
+n = robot.n
+q, u = dynamicsymbols(f"q1:{n + 1}"), dynamicsymbols(f"u1:{n + 1}")
+frame, origin = ReferenceFrame("N"), Point("O")
+origin.set_vel(frame, 0)
+parent, point, bodies, loads = frame, origin, [], []
+g = [float(v) for v in robot.gravity]
+for i, (joint, link) in enumerate(zip(robot.joints, robot.links, strict=True)):
+    a, alpha, d, theta = (se_value._sympy_() for se_value in (joint.a, joint.alpha, joint.d, joint.theta))
+    # standard DH: Rz(theta + q) Tz(d) Tx(a) Rx(alpha)
+    turned = parent.orientnew(f"Z{i}", "Axis", (q[i] + theta, parent.z))
+    body_frame = turned.orientnew(f"B{i}", "Axis", (alpha, turned.x))
+    body_frame.set_ang_vel(parent, u[i] * parent.z)
+    point = point.locatenew(f"P{i}", d * parent.z + a * turned.x)
+    to_u = {qq.diff(): uu for qq, uu in zip(q, u)}
+    point.set_vel(frame, point.pos_from(origin).dt(frame).subs(to_u))
+    com = point.locatenew(f"C{i}", sum((float(c) * e for c, e in zip(link.com, (body_frame.x, body_frame.y,
+                                                                                 body_frame.z))), 0 * body_frame.x))
+    com.set_vel(frame, com.pos_from(origin).dt(frame).subs(to_u))
+    xx, yy, zz, xy, xz, yz = (float(v) for v in link.inertia)
+    body = RigidBody(f"L{i}", com, body_frame, float(link.mass), (inertia(body_frame, xx, yy, zz, xy, yz, xz), com))
+    bodies.append(body)
+    loads.append((com, float(link.mass) * (g[0] * frame.x + g[1] * frame.y + g[2] * frame.z)))
+    parent = body_frame
+kane = KanesMethod(frame, q_ind=q, u_ind=u, kd_eqs=[qq.diff() - uu for qq, uu in zip(q, u)])
+kane.kanes_equations(bodies, loads)
+mass, forcing = kane.mass_matrix, kane.forcing
+print(time.perf_counter() - t0)
+"""
+
+
+def run_case(path: Path) -> dict:
+    output = subprocess.run([sys.executable, "-c", CASE, str(path)], capture_output=True, text=True, check=True,
+                            cwd=ROOT)
+    return json.loads(output.stdout.strip().splitlines()[-1])
+
+
+def random_cases(sizes: range, folder: Path) -> list[tuple[str, Path]]:
+    sys.path.insert(0, str(ROOT / "tests"))
+    from oracles import random_arm_data
+
+    cases = []
+    for convention in ("standard", "modified"):
+        for n in sizes:
+            data = random_arm_data(np.random.default_rng([7, n, len(convention)]), n, convention)
+            path = folder / f"random_{convention}_{n}.yaml"
+            path.write_text(yaml.safe_dump(data, sort_keys=False))
+            cases.append((f"random {convention} {n}", path))
+    return cases
+
+
+def peer_seconds(path: Path) -> float:
+    result = subprocess.run([sys.executable, "-c", PEER, str(path)], capture_output=True, text=True, check=True)
+    return float(result.stdout.strip().splitlines()[-1])
+
+
+def symgen_derive_seconds(path: Path, repeats: int = 5) -> float:
+    import symgen
+
+    best = math.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        symgen.derive(symgen.load_robot(path))
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def growth_exponent(rows: list[dict]) -> float:
+    points = [(math.log(r["n"]), math.log(r["seconds"]["total"])) for r in rows if r["n"] >= 3]
+    x, y = np.array(points).T
+    return float(np.polyfit(x, y, 1)[0])
+
+
+def plot(rows: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for convention, marker in (("standard", "o"), ("modified", "s")):
+        sel = sorted((r for r in rows if r["case"].startswith(f"random {convention}")), key=lambda r: r["n"])
+        ax.plot([r["n"] for r in sel], [r["seconds"]["total"] for r in sel], marker=marker,
+                label=f"random arms, {convention} DH")
+    for r in rows:
+        if not r["case"].startswith("random"):
+            ax.plot(r["n"], r["seconds"]["total"], "k^")
+            ax.annotate(r["case"], (r["n"], r["seconds"]["total"]), fontsize=7, xytext=(3, 3),
+                        textcoords="offset points")
+    ax.set_xlabel("n (joints)")
+    ax.set_ylabel("symgen generate, all stages [s]")
+    ax.set_yscale("log")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sizes", default="2-7")
+    parser.add_argument("--json", default=str(ROOT / "benchmarks" / "results" / "scaling.json"))
+    parser.add_argument("--plot", default=str(ROOT / "docs" / "img" / "generate_scaling.png"))
+    parser.add_argument("--no-peer", action="store_true")
+    args = parser.parse_args()
+    low, high = (int(v) for v in args.sizes.split("-"))
+    rows = []
+    print(f"{'case':<22} {'n':>2} {'p':>3} " + " ".join(f"{s:>12}" for s in STAGES) + "  total [s]  peak MB  ops")
+    with tempfile.TemporaryDirectory() as tmp:
+        cases = random_cases(range(low, high + 1), Path(tmp))
+        cases += [(p.stem, p) for p in sorted((ROOT / "robots").glob("*.yaml")) if "links:" in p.read_text()]
+        for label, path in cases:
+            row = {"case": label, **run_case(path)}
+            rows.append(row)
+            s = row["seconds"]
+            print(f"{label:<22} {row['n']:>2} {row['p']:>3} " + " ".join(f"{s[k]:12.2f}" for k in STAGES)
+                  + f"  {s['total']:9.2f}  {row['peak_rss_mb']:7.0f}  {row['operations']}", flush=True)
+    exponent = growth_exponent([r for r in rows if r["case"].startswith("random")])
+    print(f"growth of the total time with n (random arms, n >= 3): ~ n^{exponent:.2f}")
+    result = {"machine_load": Path("/proc/loadavg").read_text().split()[:3], "rows": rows,
+              "growth_exponent": exponent}
+    if not args.no_peer:
+        puma = ROOT / "robots" / "puma560.yaml"
+        peer, ours = peer_seconds(puma), symgen_derive_seconds(puma)
+        print(f"PUMA 560, M + C q̇ + G: SymPy KanesMethod {peer:.2f} s, symgen derive {ours * 1000:.1f} ms "
+              f"(M, Christoffel Vm, G, x̄, J̄, J̄̇)")
+        result["peer"] = {"robot": "puma560", "sympy_kanes_seconds": peer, "symgen_derive_seconds": ours}
+    Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
+    plot(rows, Path(args.plot))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
