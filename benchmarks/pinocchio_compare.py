@@ -49,6 +49,7 @@ ROWS = (
     ("M", "mass matrix", "<name>_M", "crba"),
     ("Vm", "Coriolis matrix", "<name>_Vm", "computeCoriolisMatrix"),
     ("G", "gravity", "<name>_G", "computeGeneralizedGravity"),
+    ("ID_tau", "inverse dynamics", "<name>_tau (one function)", "rnea + F_d q̇"),
     ("ID_Yphi", "inverse dynamics", "<name>_Y, then Y·φ", "rnea + F_d q̇"),
     ("ID_MVG", "inverse dynamics", "M, Vm, G, then M q̈ + Vm q̇ + G + F_d q̇", "rnea + F_d q̇"),
     ("Y", "regressor", "<name>_Y", "computeJointTorqueRegressor"),
