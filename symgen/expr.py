@@ -10,6 +10,7 @@ result is built directly as a SymEngine expression, with every number exact
 from __future__ import annotations
 
 import ast
+import warnings
 from collections.abc import Mapping
 from fractions import Fraction
 
@@ -62,8 +63,10 @@ def parse(text: str, names: Mapping[str, se.Basic]) -> se.Basic:
     if not text.strip():
         raise ExpressionError("empty expression")
     try:
-        tree = ast.parse(text.strip(), mode="eval")
-    except (SyntaxError, ValueError, MemoryError, RecursionError):
+        with warnings.catch_warnings():  # "1e6q1" only warns in Python; here it is an error, on one line
+            warnings.simplefilter("error", SyntaxWarning)
+            tree = ast.parse(text.strip(), mode="eval")
+    except (SyntaxError, SyntaxWarning, ValueError, MemoryError, RecursionError):
         raise ExpressionError(f"not a valid expression: {text!r}") from None
     return _Builder(names).build(tree.body)
 
