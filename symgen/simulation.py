@@ -109,7 +109,7 @@ class DesiredTrajectory:
         self.derivatives = [[e, se.diff(e, TIME), se.diff(se.diff(e, TIME), TIME)] for e in exprs]
         t = sympy.Symbol("t")
         # SymPy's NumPy printer over the parsed (already whitelisted) tree; no text is evaluated
-        self._functions = [[sympy.lambdify(t, sympy.sympify(d._sympy_()), modules="numpy") for d in row]
+        self._functions = [[sympy.lambdify(t, d._sympy_(), modules="numpy") for d in row]
                            for row in self.derivatives]
 
     def __call__(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -411,7 +411,7 @@ def task_values(robot: Robot, plant: Any, q: np.ndarray) -> np.ndarray:
     import sympy
 
     names = [sympy.Symbol(f"q{i + 1}") for i in range(robot.n)] + [sympy.Symbol(s) for s in ("ee_x", "ee_y", "ee_z")]
-    rows = [sympy.lambdify(names, sympy.sympify(e._sympy_()), modules="numpy") for e in (*robot.task, *robot.subtasks)]
+    rows = [sympy.lambdify(names, e._sympy_(), modules="numpy") for e in (*robot.task, *robot.subtasks)]
     ee = np.array([plant.end_effector(qk) for qk in q])
     columns = [*q.T, *ee.T]
     return np.stack([np.broadcast_to(np.asarray(f(*columns), dtype=float), (len(q),)) for f in rows], axis=1)
