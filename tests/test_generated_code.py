@@ -27,13 +27,6 @@ import symgen
 from symgen.codegen import GenerateOptions, generate, write_output
 
 SHIPPED = [p.stem for p in shipped_robot_paths()]
-SMALL = [name for name in SHIPPED if metadata(name)["n"] <= 4]
-
-
-def _optimisation(name: str) -> str:
-    # gcc -O2 on the 6- and 7-DOF kernels takes minutes; -O0 checks the same arithmetic
-    # (ISO C, no FP contraction), and `symgen generate` itself compiled them at -O2.
-    return "-O2" if metadata(name)["n"] <= 4 else "-O0"
 
 
 @pytest.fixture(scope="module")
@@ -46,7 +39,7 @@ def library(cache: dict, name: str, folder: Path | None = None, tag: str = "doub
     if key not in cache:
         folder = folder or GENERATED / name
         output = cache["dir"] / f"lib{name}_{tag}.so"
-        compile_shared(folder / f"{name}.c", output, _optimisation(name))
+        compile_shared(folder / f"{name}.c", output, "-O2")
         cache[key] = GeneratedLibrary(output, metadata(name, folder))
     return cache[key]
 
@@ -201,7 +194,7 @@ COMPILERS = ["gcc", "clang"]
 def float_sources(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     folder = tmp_path_factory.mktemp("float")
     out = {}
-    for name in SMALL:
+    for name in SHIPPED:
         robot = symgen.load_robot(GENERATED.parent / "robots" / f"{name}.yaml")
         write_output(generate(robot, GenerateOptions(real="float", languages=("c",))), folder / name)
         out[name] = folder / name / f"{name}.c"
@@ -214,7 +207,7 @@ def test_firmware_flags_and_symbols(compiler: str, tmp_path: Path, float_sources
     -Wfloat-conversion) at -O2; the object leaves only libm undefined and has no writable data."""
     if not have(compiler):
         pytest.skip(f"{compiler} is not installed (.ci/run installs it with apt-get)")
-    sources = [GENERATED / n / f"{n}.c" for n in SMALL] + list(float_sources.values())
+    sources = [GENERATED / n / f"{n}.c" for n in SHIPPED] + list(float_sources.values())
     for source in sources:
         is_float = source.parent.parent != GENERATED
         obj = tmp_path / f"{source.stem}_{'f' if is_float else 'd'}.o"
