@@ -25,7 +25,7 @@ CALLS = 100_000
 SEED = 20240611
 DOUBLE_ARMS = ["planar3", "planar3_paper", "planar4", "scara", "puma560", "panda"]
 SMALL = ["planar3", "planar3_paper", "planar4", "scara"]
-FLOAT_ARMS = [*SMALL, "puma560"]  # panda's float generation compiles for ~100 s: left out
+FLOAT_ARMS = [*SMALL, "puma560", "panda"]
 SANITIZE = ["-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer"]
 SANITIZER_ENV = {"ASAN_OPTIONS": "detect_leaks=1:abort_on_error=0:halt_on_error=1",
                  "UBSAN_OPTIONS": "print_stacktrace=1:halt_on_error=1"}
@@ -127,9 +127,9 @@ def test_saturation_does_not_hide_overflow(tmp_path: Path):
     assert result.returncode == 0, result.stdout
 
 
-@pytest.mark.parametrize("name", SMALL)
+@pytest.mark.parametrize("name", DOUBLE_ARMS)
 def test_gcc_analyzer_clean(name: str):
-    """gcc -fanalyzer on the generated C (double) reports nothing.  puma560 and panda: docs/hardening.md."""
+    """gcc -fanalyzer on the generated C (double) reports nothing."""
     source = GENERATED / name / f"{name}.c"
     command = ["gcc", "-std=c99", "-fanalyzer", "-Wall", "-Wextra", "-O0", "-c", str(source), "-o", os.devnull]
     result = subprocess.run(command, capture_output=True, text=True, check=False, timeout=600)
