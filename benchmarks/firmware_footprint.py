@@ -3,7 +3,7 @@
     python benchmarks/firmware_footprint.py [--arms planar3,panda] [--count planar3,panda] [--json out.json]
 
 For every arm in generated/ and both variants (float: Cortex-M4F, -mfloat-abi=hard
--mfpu=fpv4-sp-d16, the C of `symgen generate --real float`; double: Cortex-M3, soft float, the
+-mfpu=fpv4-sp-d16, the C of `symgen generate --target cortex-m4f`; double: Cortex-M3, soft float, the
 committed generated/<arm>/<arm>.c) the object is built by examples/firmware/config.mk with the
 firmware flags (-Os, -ffunction-sections) and measured:
 

@@ -1,7 +1,7 @@
 """The generated controller on an emulated Cortex-M, equal to the host (examples/firmware, issue 8).
 
 For each arm, examples/firmware/Makefile builds (once per session, in a temporary folder) the
-bare-metal demo twice: the float variant (`symgen generate --real float`) for a Cortex-M4F with
+bare-metal demo twice: the float variant (`symgen generate --target cortex-m4f`) for a Cortex-M4F with
 hardware single precision, run on QEMU's mps2-an386, and the committed double variant for a
 Cortex-M3 with soft float, run on mps2-an385; plus a host build of the same program with gcc.
 Every torque of every step, every status and the final φ̂ printed by the target (as exact bit

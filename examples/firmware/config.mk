@@ -16,7 +16,7 @@ QEMU ?= qemu-system-arm
 TIMEOUT ?= 120
 STEPS ?= 20
 OPT ?= -Os
-# the host build only provides reference numbers: -O0 compiles the 1.5 MB panda.c in seconds, and
+# the host build only provides reference numbers: -O0 compiles the largest generated file (panda.c) in about a second, and
 # without -ffast-math (and with -std=c99, i.e. -ffp-contract=off) gcc gives the same IEEE results at any -O
 HOST_OPT ?= -O0
 
