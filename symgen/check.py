@@ -12,11 +12,13 @@ import numpy as np
 import symengine as se
 import sympy
 
+from .controller import controller_settings
 from .description import Robot, joint_symbols
 from .dynamics import coriolis_matrix
 from .kinematics import time_derivative
 from .model import Model, derive, derive_kinematics
 from .numeric import lambdify, random_configurations
+from .parameters import parameterize
 from .symbolic import trig_normal_form
 
 SYMBOLIC_MAX_N = 4  # exact proofs where they are cheap
@@ -45,7 +47,21 @@ def check_robot(robot: Robot, samples: int = 1000, seed: int = 0) -> list[Findin
         findings.append(property2(model.M, model.Vm, q, qd, rng, "property2"))
     if robot.model is not None:
         findings += hand_model_checks(robot, model, rng)
+    if model is not None and robot.controller:
+        findings.append(controller_section(robot))
     return findings
+
+
+def controller_section(robot: Robot) -> Finding:
+    """The `controller:` section read against the base parameters, as `generate` reads it: a
+    wrong length or an unknown parameter name is bad input (exit 2) here too."""
+    params = parameterize(robot)
+    settings = controller_settings(robot, params)
+    text = (f"controller: dt = {settings.dt:g} s, {len(params.estimated)} of {params.p} base parameters "
+            f"estimated, torque limit {'on' if settings.limit_torque else 'off'}, "
+            f"projection {'on' if settings.project else 'off'}")
+    return Finding("controller", "info", text, {"dt": settings.dt, "p": params.p,
+                                                "estimated": [params.names[i] for i in params.estimated]})
 
 
 def _dimensions(robot: Robot) -> Finding:

@@ -8,6 +8,7 @@ whitelist parser of :mod:`symgen.expr`.  Each problem is reported as one
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,6 +29,7 @@ TOP_KEYS = {
     "task", "subtasks", "model", "controller", "simulation", "description",
 }
 REQUIRED_TOP = ("name", "convention", "joints", "task")
+GRAVITY_RANGE = (1e-3, 1e3)  # m/s²: from a tilted bench to a centrifuge
 JOINT_KEYS = {"type", "a", "alpha", "d", "theta"}
 LINK_KEYS = {"mass", "com", "inertia", "viscous"}
 INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
@@ -215,7 +217,7 @@ class _Parser:
         kin_names = {s.name: s for s in q} | {p: se.Symbol(p) for p in TASK_POINT}
         task = self.parse_task(data["task"], n, kin_names)
         sub_names, subtasks = self.parse_subtasks(data.get("subtasks", []), n - len(task), kin_names)
-        gravity = self.vector3(data.get("gravity", [0, 0, 0]), "gravity")
+        gravity = self.gravity(data.get("gravity", [0, 0, 0]))
         tool = self.vector3(data.get("tool", [0, 0, 0]), "tool")
         simulation = self.mapping(data.get("simulation", {}), "simulation")
         q0 = None
@@ -285,6 +287,16 @@ class _Parser:
         slack = 1e-9 * scale
         if moments[0] + moments[1] < moments[2] - slack:
             raise self.fail(key, "principal moments violate the triangle inequality")
+
+    def gravity(self, value: Any) -> tuple[se.Basic, se.Basic, se.Basic]:
+        """Zero, or a physical magnitude: the base-parameter analysis tells gravity columns from
+        round-off by their size, so 1e-259 m/s² would be neither zero nor usable."""
+        g = self.vector3(value, "gravity")
+        magnitude = math.hypot(*(float(v) for v in g))  # no underflow for tiny components
+        if magnitude != 0 and not GRAVITY_RANGE[0] <= magnitude <= GRAVITY_RANGE[1]:
+            raise self.fail("gravity", f"|g| = {magnitude:.3g} m/s²: expected 0 or between "
+                                       f"{GRAVITY_RANGE[0]:g} and {GRAVITY_RANGE[1]:g}")
+        return g
 
     def parse_task(self, value: Any, n: int, names: dict[str, se.Basic]) -> tuple[se.Basic, ...]:
         items = self.sequence(value, "task")

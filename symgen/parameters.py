@@ -26,7 +26,7 @@ from sympy.polys.matrices import DomainMatrix
 
 from .description import Robot
 from .dynamics import link_parameters, standard_parameter_names
-from .errors import RobotFileError
+from .errors import GenerationError, RobotFileError
 from .expr import exact_number
 from .model import derive
 from .numeric import lambdify
@@ -232,6 +232,10 @@ def _is_rational(value: se.Basic) -> bool:
     return isinstance(value, se.Integer | se.Rational)
 
 
+class ParameterizationError(GenerationError):
+    """The numeric and exact analyses of the regressor disagree (badly scaled robot data)."""
+
+
 class IrrationalTrigError(Exception):
     """A DH constant has irrational sine or cosine: exact rational sampling does not apply."""
 
@@ -259,7 +263,7 @@ def float_dependencies(y_std: se.DenseMatrix, args: list, robot: Robot, kept: li
     solution, *_ = np.linalg.lstsq(samples[:, kept], samples[:, dependent], rcond=None)
     residual = np.abs(samples[:, kept] @ solution - samples[:, dependent]).max()
     if residual > 1e-9 * max(np.abs(samples).max(), 1.0):
-        raise RuntimeError(f"base-parameter dependencies do not hold (residual {residual:.3g})")
+        raise ParameterizationError(f"{robot.path}: base-parameter dependencies do not hold (residual {residual:.3g})")
     solution[np.abs(solution) < 1e-12 * max(np.abs(solution).max(), 1.0)] = 0.0
     return sympy.Matrix(solution.tolist()).applyfunc(sympy.Float)
 
@@ -271,12 +275,12 @@ def exact_dependencies(y_std: se.DenseMatrix, args: list, robot: Robot, kept: li
     w_b, w_d = exact[:, kept], exact[:, dependent]
     rows = independent_columns(np.array(w_b.T.evalf(), dtype=float), list(range(w_b.rows)))
     if len(rows) < len(kept):
-        raise RuntimeError("exact samples do not determine the base parameters; try another seed")
+        raise ParameterizationError(f"{robot.path}: exact samples do not determine the base parameters")
     square = DomainMatrix.from_Matrix(w_b[rows, :])
     rhs = DomainMatrix.from_Matrix(w_d[rows, :]).convert_to(square.domain)
     solution = square.lu_solve(rhs).to_Matrix()
     if (w_b * solution - w_d).applyfunc(sympy.expand) != sympy.zeros(*w_d.shape):
-        raise RuntimeError("base-parameter dependencies do not hold exactly on the check rows")
+        raise ParameterizationError(f"{robot.path}: base-parameter dependencies do not hold exactly on the check rows")
     return solution
 
 
@@ -314,6 +318,9 @@ def known_parameters(robot: Robot, result: Parameterization) -> dict[str, sympy.
     nominal = {b.name: b.nominal for b in result.base}
     key = "controller.known_parameters"
     if isinstance(raw, list):
+        for i, name in enumerate(raw):
+            if not isinstance(name, str):
+                raise RobotFileError(robot.path, f"{key}[{i}]", "expected a base-parameter name")
         raw = {name: None for name in raw}
     if not isinstance(raw, dict):
         raise RobotFileError(robot.path, key, "expected a list of base-parameter names or a mapping name: value")
