@@ -69,16 +69,30 @@ class LinkMotion:
     a: Vector
 
 
+@dataclass(frozen=True)
+class Geometry:
+    """What depends on q only, shared by every recursion at the same q: the DH transforms and,
+    per link k, the Jacobians of its origin velocity and angular velocity in frame k."""
+
+    local: list
+    jacobians: list[tuple[se.DenseMatrix, se.DenseMatrix]]
+
+
+def link_geometry(robot: Robot, q: list) -> Geometry:
+    local = local_transforms(robot, q)
+    return Geometry(local, [link_jacobians(robot, local, k) for k in range(robot.n)])
+
+
 def link_motions(robot: Robot, q: list, qd: list, qd_r: list, qdd_r: list,
-                 gravity: bool = True) -> list[LinkMotion]:
+                 gravity: bool = True, local: list | None = None) -> list[LinkMotion]:
     """Forward recursion, base to tip (pass qd_r is qd for the plain regressor Y)."""
     same = qd_r is qd
     base_acceleration = -se.DenseMatrix(list(robot.gravity)) if gravity else se.zeros(3, 1)
     w, w_dot, a = Pair(se.zeros(3, 1)), se.zeros(3, 1), base_acceleration
     step = _standard_step if robot.convention == "standard" else _modified_step
     motions = []
-    for joint, (rot, pos), qdi, qdri, qddi in zip(robot.joints, local_transforms(robot, q), qd, qd_r, qdd_r,
-                                                  strict=True):
+    local = local if local is not None else local_transforms(robot, q)
+    for joint, (rot, pos), qdi, qdri, qddi in zip(robot.joints, local, qd, qd_r, qdd_r, strict=True):
         z = Pair(E_Z * qdi) if same else Pair(E_Z * qdi, E_Z * qdri)
         w, w_dot, a = step(joint.type == "revolute", rot, pos, w, w_dot, a, z, E_Z * qddi)
         motions.append(LinkMotion(w, w_dot, a))
@@ -150,35 +164,33 @@ def regressor(robot: Robot, q: list, qd: list, qd_r: list, qdd_r: list) -> se.De
     plus F_V,i q̇_i for the joints whose friction is modelled.
     """
     n = robot.n
-    local = local_transforms(robot, q)
+    geometry = link_geometry(robot, q)
     columns: list[list[se.Basic]] = []
-    for k, (motion, link) in enumerate(zip(link_motions(robot, q, qd, qd_r, qdd_r), robot.links, strict=True)):
-        jv, jw = link_jacobians(robot, local, k)
+    motions = link_motions(robot, q, qd, qd_r, qdd_r, local=geometry.local)
+    for k, (motion, link, (jv, jw)) in enumerate(zip(motions, robot.links, geometry.jacobians, strict=True)):
         for force, moment in link_wrench_columns(motion):
             columns.append([(jv[:, i].T * force)[0, 0] + (jw[:, i].T * moment)[0, 0] if i <= k else se.Integer(0)
                             for i in range(n)])
         if link.viscous is not None:
             columns.append([qd[k] if i == k else se.Integer(0) for i in range(n)])
-    return se.DenseMatrix(n, len(columns), [columns[c][r] for r in range(n) for c in range(len(columns))])
+    return _from_columns(columns, n)
 
 
 def joint_torques(robot: Robot, phi_std: list, q: list, qd: list, qd_r: list, qdd_r: list,
-                  gravity: bool = True) -> se.DenseMatrix:
+                  gravity: bool = True, geometry: Geometry | None = None) -> se.DenseMatrix:
     """Ȳ_std(q, q̇, q̇_r, q̈_r)·φ_std without friction, with the parameters folded into each link's
     wrench before it is projected (what an inverse-dynamics routine does): far fewer operations
     than the regressor times φ when several such evaluations are needed (M, Vm column by column)."""
-    n = robot.n
-    local = local_transforms(robot, q)
-    torque = [se.Integer(0)] * n
+    geometry = geometry or link_geometry(robot, q)
+    torque = [se.Integer(0)] * robot.n
     offset = 0
-    for k, (motion, link) in enumerate(zip(link_motions(robot, q, qd, qd_r, qdd_r, gravity), robot.links,
-                                           strict=True)):
+    motions = link_motions(robot, q, qd, qd_r, qdd_r, gravity, geometry.local)
+    for k, (motion, link, (jv, jw)) in enumerate(zip(motions, robot.links, geometry.jacobians, strict=True)):
         force, moment = se.zeros(3, 1), se.zeros(3, 1)
         for value, (f, m) in zip(phi_std[offset:offset + 10], link_wrench_columns(motion), strict=True):
             if value != 0:
                 force, moment = force + f * value, moment + m * value
         offset += 10 + (link.viscous is not None)
-        jv, jw = link_jacobians(robot, local, k)
         for i in range(k + 1):
             torque[i] = torque[i] + (jv[:, i].T * force)[0, 0] + (jw[:, i].T * moment)[0, 0]
     return se.DenseMatrix(torque)
@@ -186,19 +198,23 @@ def joint_torques(robot: Robot, phi_std: list, q: list, qd: list, qd_r: list, qd
 
 def coriolis_matrix(robot: Robot, phi_std: list, q: list, qd: list) -> se.DenseMatrix:
     """Vm(q, q̇) column by column: Vm e_j = B(q̇, e_j), the symmetrised velocity terms alone."""
-    n = robot.n
+    n, geometry = robot.n, link_geometry(robot, q)
     zero = [se.Integer(0)] * n
-    columns = []
-    for j in range(n):
-        unit = [se.Integer(int(i == j)) for i in range(n)]
-        columns.append(joint_torques(robot, phi_std, q, qd, unit, zero, gravity=False))
-    return se.DenseMatrix(n, n, [columns[c][r] for r in range(n) for c in range(n)])
+    return _from_columns([joint_torques(robot, phi_std, q, qd, _unit(n, j), zero, False, geometry)
+                          for j in range(n)], n)
 
 
 def mass_matrix(robot: Robot, phi_std: list, q: list) -> se.DenseMatrix:
     """M(q) column by column: M e_j = the torques at rest for q̈ = e_j, without gravity."""
-    n = robot.n
+    n, geometry = robot.n, link_geometry(robot, q)
     zero = [se.Integer(0)] * n
-    columns = [joint_torques(robot, phi_std, q, zero, zero, [se.Integer(int(i == j)) for i in range(n)],
-                             gravity=False) for j in range(n)]
-    return se.DenseMatrix(n, n, [columns[c][r] for r in range(n) for c in range(n)])
+    return _from_columns([joint_torques(robot, phi_std, q, zero, zero, _unit(n, j), False, geometry)
+                          for j in range(n)], n)
+
+
+def _unit(n: int, j: int) -> list[se.Basic]:
+    return [se.Integer(int(i == j)) for i in range(n)]
+
+
+def _from_columns(columns: list, rows: int) -> se.DenseMatrix:
+    return se.DenseMatrix(rows, len(columns), [columns[c][r] for r in range(rows) for c in range(len(columns))])
