@@ -383,6 +383,7 @@ def simulate(robot: Robot, duration: float | None = None, controller: str = "c",
     q, qd = spec.q0.copy(), spec.qd0.copy()
     bar = Progress(duration, progress)
     start = time.perf_counter()
+    diverged_at = None
     for k in range(steps):
         q_log[k], qd_log[k], phi_log[k] = q, qd, ctrl.get("phi")
         status, tau, saturated = ctrl.step(q, qd, xd[k], xd_dot[k], xd_ddot[k])
@@ -390,19 +391,32 @@ def simulate(robot: Robot, duration: float | None = None, controller: str = "c",
         tau_log[k], status_log[k], sat_log[k] = tau, status, saturated
         q, qd = plant.advance(q, qd, tau, h, spec.substeps)  # zero-order hold over [t_k, t_k + dt)
         if not (np.isfinite(q).all() and np.isfinite(qd).all()):
-            raise FloatingPointError(f"the plant diverged at t = {t[k + 1]:.4f} s")
+            diverged_at = float(t[k + 1])  # keep the finite samples 0..k: a result, not a crash
+            break
         if k % 200 == 0:
             bar.update(t[k])
-    q_log[steps], qd_log[steps], phi_log[steps] = q, qd, ctrl.get("phi")
+    else:
+        q_log[steps], qd_log[steps], phi_log[steps] = q, qd, ctrl.get("phi")
+        k = steps
     wall = time.perf_counter() - start
     bar.close()
+    if diverged_at is not None and k == 0:
+        raise DivergenceError(diverged_at)
     return SimulationResult(
-        robot=robot, controller=controller, spec=spec, meta=meta, t=t, q=q_log, qd=qd_log, phi=phi_log,
-        tau=tau_log, status=status_log, saturated=sat_log, xbar_d=xd, xbar_d_dot=xd_dot,
+        robot=robot, controller=controller, spec=spec, meta=meta, t=t[:k + 1], q=q_log[:k + 1],
+        qd=qd_log[:k + 1], phi=phi_log[:k + 1], tau=tau_log[:k], status=status_log[:k], saturated=sat_log[:k],
+        xbar_d=xd[:k + 1], xbar_d_dot=xd_dot[:k + 1],
         alpha=ctrl.get("alpha"), Gamma=ctrl.get("Gamma"), adapt=bool(int(ctrl.get("adapt"))),
         torque_limit=limit, wall_time=wall, dt=dt,
-        extra={"controller_object": ctrl, "plant": plant, "source": str(source)},
+        extra={"controller_object": ctrl, "plant": plant, "source": str(source), "diverged_at": diverged_at},
     )
+
+
+class DivergenceError(Exception):
+    """The closed loop blew up in its first controller period: nothing to report but the time."""
+
+    def __init__(self, time_s: float) -> None:
+        super().__init__(f"the closed loop diverged at t = {time_s:.4f} s, in the first controller period")
 
 
 # -- analysis ------------------------------------------------------------------------------------
@@ -484,6 +498,7 @@ def summarize(result: SimulationResult) -> tuple[dict, dict[str, np.ndarray]]:
         "kinematics_agreement": float(np.abs(xbar - (result.xbar_d - ly["e"])).max()),
         "status_counts": statuses,
         "wall_time": result.wall_time, "real_time_factor": float(result.t[-1] / result.wall_time),
+        "diverged_at": result.extra.get("diverged_at"),
     }
     return summary, {"xbar": xbar, "error": error, **ly}
 
@@ -655,13 +670,21 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         return 2
     print(f"symgen simulate {robot.path}  ({robot.name}: {duration:g} s, {args.controller} controller)")
     tty = sys.stderr if sys.stderr.isatty() else None
-    result = simulate(robot, duration=duration, controller=args.controller, torque_limit=torque_limit,
-                      progress=tty, log=sys.stdout)
+    try:
+        result = simulate(robot, duration=duration, controller=args.controller, torque_limit=torque_limit,
+                          progress=tty, log=sys.stdout)
+    except DivergenceError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
     summary, series = summarize(result)
     out = Path(args.out) if args.out else Path("simulation") / robot.name
     written = write_outputs(result, summary, series, out, plots=not args.no_plots)
     print_summary(summary)
     print(f"  wrote {', '.join(p.name for p in written)} to {out}/")
+    if summary["diverged_at"] is not None:
+        print(f"error: the closed loop diverged at t = {summary['diverged_at']:.4f} s (unstable at these gains and "
+              f"this controller period); the samples up to then are in {out}/", file=sys.stderr)
+        return 1
     return 0
 
 

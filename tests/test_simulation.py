@@ -183,3 +183,19 @@ def test_cli_writes_summary_series_and_plots(tmp_path: Path):
     bad = subprocess.run([sys.executable, "-m", "symgen.cli", "simulate", str(PLANAR4), "--torque-limit", "1,2"],
                          capture_output=True, text=True, check=False)
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1
+
+
+def test_diverging_loop_is_reported_not_a_crash(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    """planar3 with the paper's gains at 1 kHz is unstable on this model (docs/simulation.md): the
+    CLI writes the finite samples, says when it diverged on one line and exits 1."""
+    from symgen.cli import main
+
+    robot = Path(__file__).resolve().parents[1] / "robots" / "planar3.yaml"
+    out = tmp_path / "sim"
+    assert main(["simulate", str(robot), "--duration", "0.05", "--out", str(out), "--no-plots"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: the closed loop diverged at t = ")
+    summary = json.loads((out / "summary.json").read_text())
+    assert 0 < summary["diverged_at"] < 0.05 and summary["steps"] >= 1
+    series = np.load(out / "timeseries.npz")
+    assert all(np.isfinite(series[key]).all() for key in series.files if series[key].dtype.kind == "f")
