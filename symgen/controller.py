@@ -17,13 +17,57 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+import symengine as se
 
 from .description import ControllerSection, Robot
 from .errors import RobotFileError
 from .parameters import Parameterization
 
-# LU pivot below PIVOT_TOLERANCE · max|J̄_ij| counts as singular (per real type)
+# LU pivot below PIVOT_TOLERANCE · max|B_ij| counts as singular (per real type), B the block of J̄
+# that `solve_plan` leaves to factorise (J̄ itself when no row is a joint selection)
 PIVOT_TOLERANCE = {"double": 1e-10, "float": 1e-5}
+
+
+
+@dataclass(frozen=True)
+class JointSelection:
+    """A row of J̄ that is a constant times a unit row (a subtask y = c q_j + const): in J̄ x = b the
+    unknown x_j is b_row / c, read off without elimination."""
+
+    row: int
+    joint: int
+    coefficient: se.Basic  # exact, nonzero
+
+
+@dataclass(frozen=True)
+class SolvePlan:
+    """How the step solves J̄ x = b (Eq. 16 and its derivative): the joint selections are read off,
+    and only the square block of the other rows and joints is factorised (LU with partial pivoting;
+    its pivot test is the SINGULAR rule).  det J̄ = ±(Π c) det(block), so J̄ is singular exactly when
+    the block is.  Without selections the block is J̄ itself."""
+
+    selections: tuple[JointSelection, ...]
+    free_rows: tuple[int, ...]
+    free_joints: tuple[int, ...]
+
+
+def solve_plan(jbar: se.DenseMatrix) -> SolvePlan:
+    """The plan for the symbolic J̄: a row qualifies when its one nonzero entry is an exact number
+    and no earlier row took that joint.  At least one row stays in the block (a J̄ that is all
+    selections still gets a 1 x 1 pivot test), so the block is never empty."""
+    n, selections, taken = jbar.rows, [], set()
+    for row in range(n):
+        nonzero = [(j, jbar[row, j]) for j in range(n) if jbar[row, j] != 0]
+        if len(nonzero) == 1 and nonzero[0][1].is_Number and nonzero[0][0] not in taken:
+            selections.append(JointSelection(row, nonzero[0][0], nonzero[0][1]))
+            taken.add(nonzero[0][0])
+    if len(selections) == n:
+        selections.pop()
+    rows = {s.row for s in selections}
+    joints = {s.joint for s in selections}
+    return SolvePlan(tuple(selections), tuple(r for r in range(n) if r not in rows),
+                     tuple(j for j in range(n) if j not in joints))
+
 
 # Status codes of `step` (the same numbers in C and Python)
 STATUS_OK = 0

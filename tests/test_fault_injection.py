@@ -15,6 +15,7 @@ import os
 import re
 import subprocess
 import time
+from fractions import Fraction
 from pathlib import Path
 
 import pytest
@@ -36,13 +37,24 @@ pytestmark = pytest.mark.skipif(not have("gcc"), reason="gcc is needed for the f
 
 def build(folder: Path, name: str, output: Path, flags: list[str]) -> Path:
     """The harness linked with one arm's generated C; -O1 for n <= 4, -O0 for the big kernels."""
-    level = "-O1" if metadata(name, folder)["n"] <= 4 else "-O0"
-    command = ["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-g", level, *flags,
+    meta = metadata(name, folder)
+    level = "-O1" if meta["n"] <= 4 else "-O0"
+    command = ["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-g", level, *flags, *selection_defines(meta),
                f"-DARM={name}", f"-DARM_UPPER={name.upper()}", f'-DARM_HEADER="{name}.h"', f"-I{folder}",
                str(HARNESS), str(folder / f"{name}.c"), "-lm", "-o", str(output)]
     result = subprocess.run(command, capture_output=True, text=True, check=False)
     assert result.returncode == 0, f"{' '.join(command)}\n{result.stderr}"
     return output
+
+
+def selection_defines(meta: dict) -> list[str]:
+    """The documented J̄ solve of the arm (its json) for the harness: rows, joints, coefficients."""
+    selections = meta["jbar_solve"]["selections"]
+    if not selections:
+        return []
+    coefficients = [str(float(Fraction(s["coefficient"]))) for s in selections]
+    return [f"-DNSEL={len(selections)}", "-DSEL_ROWS=" + ",".join(str(s["row"]) for s in selections),
+            "-DSEL_JOINTS=" + ",".join(str(s["joint"]) for s in selections), "-DSEL_COEFFS=" + ",".join(coefficients)]
 
 
 def parse_summary(stdout: str) -> dict[str, int]:

@@ -15776,34 +15776,60 @@ int panda_check(const panda_state *s) {
 /* 0 * v is 0 for a finite v and NaN for a NaN or an Inf, so one sum tests a whole array with no
  * branch per entry (IEEE: the compile guards above keep 0 * v from being folded to 0). */
 static panda_real panda_nonfinite_sum(const panda_real *v, int count) {
-    panda_real sum = 0.0;
+    panda_real s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
     int i;
-    for (i = 0; i < count; ++i) {
-        sum += 0.0 * v[i];
+    for (i = 0; i + 3 < count; i += 4) {     /* four partial sums: no chain of dependent adds */
+        s0 += 0.0 * v[i];
+        s1 += 0.0 * v[i + 1];
+        s2 += 0.0 * v[i + 2];
+        s3 += 0.0 * v[i + 3];
     }
-    return sum;
+    for (; i < count; ++i) {
+        s0 += 0.0 * v[i];
+    }
+    return (s0 + s1) + (s2 + s3);
 }
 
 static int panda_all_finite(const panda_real *v, int count) {
     return panda_nonfinite_sum(v, count) == 0.0;
 }
 
-/* In-place LU factorisation with partial pivoting: PA = LU, unit-diagonal L below the
+/* The step solves J-bar x = b by the plan of the generated J-bar (Eq. 16 and its derivative):
+ * rows 3, 4, 5, 6 of J-bar select one joint each (c e_j: a subtask y = c q_j + const), so
+ * x_j = b_row / c; only the 3 x 3 block of the other rows and joints is factorised.
+ * det J-bar = +-(prod c) det(block): J-bar is singular exactly when the block is.
+ */
+static const int panda_block_rows[3] = { 0, 1, 2 };
+static const int panda_block_joints[3] = { 0, 1, 3 };
+static const int panda_selection_rows[4] = { 3, 4, 5, 6 };
+static const int panda_selection_joints[4] = { 2, 4, 5, 6 };
+static const panda_real panda_selection_inverse[4] = { 1.0, 1.0, 1.0, 1.0 };   /* 1 / c */
+
+static void panda_gather_block(const panda_real Jbar[49], panda_real A[9]) {
+    int i, j;
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            A[i * 3 + j] = Jbar[panda_block_rows[i] * 7 + panda_block_joints[j]];
+        }
+    }
+}
+
+/* In-place LU factorisation with partial pivoting of the block of J-bar: PA = LU, unit-diagonal L below the
  * diagonal, U on and above it, and 1 / U_kk in inv_diag (one division per column).
  * Returns 0 when a pivot is below tol * max|A_ij|.  The pivot search and the row swap have
  * no data-dependent branch: a row swapped with itself is unchanged. */
-static int panda_lu_factor(panda_real A[49], int pivot[7], panda_real inv_diag[7],
+static int panda_lu_factor(panda_real A[9], int pivot[3], panda_real inv_diag[3],
                            panda_real tol) {
     panda_real scale = 0.0;
     int i, j, k;
-    for (i = 0; i < 49; ++i) {
+    for (i = 0; i < 9; ++i) {
         scale = fabs(A[i]) > scale ? fabs(A[i]) : scale;
     }
-    for (k = 0; k < 7; ++k) {
+    for (k = 0; k < 3; ++k) {
         int best = k;
-        panda_real big = fabs(A[k * 7 + k]), inv;
-        for (i = k + 1; i < 7; ++i) {
-            panda_real a = fabs(A[i * 7 + k]);
+        panda_real big = fabs(A[k * 3 + k]), inv;
+        for (i = k + 1; i < 3; ++i) {
+            panda_real a = fabs(A[i * 3 + k]);
             best = a > big ? i : best;
             big = a > big ? a : big;
         }
@@ -15811,18 +15837,18 @@ static int panda_lu_factor(panda_real A[49], int pivot[7], panda_real inv_diag[7
             return 0;
         }
         pivot[k] = best;
-        for (j = 0; j < 7; ++j) {
-            panda_real t = A[k * 7 + j];
-            A[k * 7 + j] = A[best * 7 + j];
-            A[best * 7 + j] = t;
+        for (j = 0; j < 3; ++j) {
+            panda_real t = A[k * 3 + j];
+            A[k * 3 + j] = A[best * 3 + j];
+            A[best * 3 + j] = t;
         }
-        inv = 1.0 / A[k * 7 + k];
+        inv = 1.0 / A[k * 3 + k];
         inv_diag[k] = inv;
-        for (i = k + 1; i < 7; ++i) {
-            panda_real l = A[i * 7 + k] * inv;
-            A[i * 7 + k] = l;
-            for (j = k + 1; j < 7; ++j) {
-                A[i * 7 + j] -= l * A[k * 7 + j];
+        for (i = k + 1; i < 3; ++i) {
+            panda_real l = A[i * 3 + k] * inv;
+            A[i * 3 + k] = l;
+            for (j = k + 1; j < 3; ++j) {
+                A[i * 3 + j] -= l * A[k * 3 + j];
             }
         }
     }
@@ -15830,27 +15856,48 @@ static int panda_lu_factor(panda_real A[49], int pivot[7], panda_real inv_diag[7
 }
 
 /* Solves A x = b in place with the factors of panda_lu_factor; each row's sum in a local. */
-static void panda_lu_solve(const panda_real LU[49], const int pivot[7], const panda_real inv_diag[7],
-                           panda_real b[7]) {
+static void panda_lu_solve(const panda_real LU[9], const int pivot[3], const panda_real inv_diag[3],
+                           panda_real b[3]) {
     int i, j;
-    for (i = 0; i < 7; ++i) {
+    for (i = 0; i < 3; ++i) {
         panda_real t = b[i];
         b[i] = b[pivot[i]];
         b[pivot[i]] = t;
     }
-    for (i = 1; i < 7; ++i) {
+    for (i = 1; i < 3; ++i) {
         panda_real sum = b[i];
         for (j = 0; j < i; ++j) {
-            sum -= LU[i * 7 + j] * b[j];
+            sum -= LU[i * 3 + j] * b[j];
         }
         b[i] = sum;
     }
-    for (i = 6; i >= 0; --i) {
+    for (i = 2; i >= 0; --i) {
         panda_real sum = b[i];
-        for (j = i + 1; j < 7; ++j) {
-            sum -= LU[i * 7 + j] * b[j];
+        for (j = i + 1; j < 3; ++j) {
+            sum -= LU[i * 3 + j] * b[j];
         }
         b[i] = sum * inv_diag[i];
+    }
+}
+
+/* x = J-bar^-1 b with the block's factors (b is not changed). */
+static void panda_solve(const panda_real LU[9], const int pivot[3], const panda_real inv_diag[3],
+                        const panda_real Jbar[49], const panda_real b[7], panda_real x[7]) {
+    panda_real y[3];
+    int i, j;
+    for (j = 0; j < 4; ++j) {
+        x[panda_selection_joints[j]] = b[panda_selection_rows[j]] * panda_selection_inverse[j];
+    }
+    for (i = 0; i < 3; ++i) {
+        panda_real sum = b[panda_block_rows[i]];
+        for (j = 0; j < 4; ++j) {
+            sum -= Jbar[panda_block_rows[i] * 7 + panda_selection_joints[j]] * x[panda_selection_joints[j]];
+        }
+        y[i] = sum;
+    }
+    panda_lu_solve(LU, pivot, inv_diag, y);
+    for (i = 0; i < 3; ++i) {
+        x[panda_block_joints[i]] = y[i];
     }
 }
 
@@ -15892,10 +15939,10 @@ static int panda_hold(panda_state *s, const panda_real q[7], const panda_real qd
 int panda_step(panda_state *s, const panda_real q[7], const panda_real qd[7],
                const panda_real xbar_d[7], const panda_real xbar_d_dot[7],
                const panda_real xbar_d_ddot[7], panda_real tau[7]) {
-    panda_real xbar[7], Jbar[49], Jbar_dot[49], LU[49], inv_diag[7];
-    panda_real sincos[14], e[7], qr_d[7], qr_dd[7], Ybar_phi[7], Ybar_T_r[50];
-    panda_real phi_next[50], nonfinite;
-    int pivot[7];
+    panda_real xbar[7], Jbar[49], Jbar_dot[49], LU[9], inv_diag[3];
+    panda_real sincos[14], e[7], b[7], qr_d[7], qr_dd[7], Ybar_phi[7];
+    panda_real Ybar_T_r[50], phi_next[50], nonfinite;
+    int pivot[3];
     int i, j;
     for (i = 0; i < 7; ++i) {
         tau[i] = 0.0;
@@ -15911,9 +15958,7 @@ int panda_step(panda_state *s, const panda_real q[7], const panda_real qd[7],
         return PANDA_NONFINITE_INPUT;
     }
     panda_step_kinematics(q, qd, xbar, Jbar, Jbar_dot, sincos);
-    for (i = 0; i < 49; ++i) {
-        LU[i] = Jbar[i];
-    }
+    panda_gather_block(Jbar, LU);
     if (!panda_all_finite(Jbar, 49) || !panda_lu_factor(LU, pivot, inv_diag, s->pivot_tolerance)) {
         return panda_hold(s, q, qd, tau);
     }
@@ -15921,18 +15966,18 @@ int panda_step(panda_state *s, const panda_real q[7], const panda_real qd[7],
         e[i] = xbar_d[i] - xbar[i];                      /* Eq. (14) */
     }
     for (i = 0; i < 7; ++i) {
-        qr_d[i] = xbar_d_dot[i] + s->alpha[i] * e[i];
+        b[i] = xbar_d_dot[i] + s->alpha[i] * e[i];
     }
-    panda_lu_solve(LU, pivot, inv_diag, qr_d);         /* Eq. (16): qr_d = Jbar^-1 (xbar_d_dot + alpha e) */
+    panda_solve(LU, pivot, inv_diag, Jbar, b, qr_d);  /* Eq. (16): qr_d = Jbar^-1 (xbar_d_dot + alpha e) */
     for (i = 0; i < 7; ++i) {
         panda_real e_dot = xbar_d_dot[i], acc = xbar_d_ddot[i];   /* Eq. (15) */
         for (j = 0; j < 7; ++j) {
             e_dot -= Jbar[i * 7 + j] * qd[j];
             acc -= Jbar_dot[i * 7 + j] * qr_d[j];
         }
-        qr_dd[i] = acc + s->alpha[i] * e_dot;
+        b[i] = acc + s->alpha[i] * e_dot;
     }
-    panda_lu_solve(LU, pivot, inv_diag, qr_dd);        /* d/dt of Eq. (16) */
+    panda_solve(LU, pivot, inv_diag, Jbar, b, qr_dd); /* d/dt of Eq. (16) */
     /* Eq. (19): Ybar phi and Ybar^T r, r = qr_d - qd, without forming Ybar (sin, cos shared) */
     panda_step_dynamics(sincos, q, qd, qr_d, qr_dd, s->phi, Ybar_phi, Ybar_T_r);
     for (i = 0; i < 7; ++i) {

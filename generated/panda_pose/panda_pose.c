@@ -24584,34 +24584,60 @@ static panda_pose_real panda_pose_wrap_angle(panda_pose_real e) {
 /* 0 * v is 0 for a finite v and NaN for a NaN or an Inf, so one sum tests a whole array with no
  * branch per entry (IEEE: the compile guards above keep 0 * v from being folded to 0). */
 static panda_pose_real panda_pose_nonfinite_sum(const panda_pose_real *v, int count) {
-    panda_pose_real sum = 0.0;
+    panda_pose_real s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
     int i;
-    for (i = 0; i < count; ++i) {
-        sum += 0.0 * v[i];
+    for (i = 0; i + 3 < count; i += 4) {     /* four partial sums: no chain of dependent adds */
+        s0 += 0.0 * v[i];
+        s1 += 0.0 * v[i + 1];
+        s2 += 0.0 * v[i + 2];
+        s3 += 0.0 * v[i + 3];
     }
-    return sum;
+    for (; i < count; ++i) {
+        s0 += 0.0 * v[i];
+    }
+    return (s0 + s1) + (s2 + s3);
 }
 
 static int panda_pose_all_finite(const panda_pose_real *v, int count) {
     return panda_pose_nonfinite_sum(v, count) == 0.0;
 }
 
-/* In-place LU factorisation with partial pivoting: PA = LU, unit-diagonal L below the
+/* The step solves J-bar x = b by the plan of the generated J-bar (Eq. 16 and its derivative):
+ * rows 6 of J-bar select one joint each (c e_j: a subtask y = c q_j + const), so
+ * x_j = b_row / c; only the 6 x 6 block of the other rows and joints is factorised.
+ * det J-bar = +-(prod c) det(block): J-bar is singular exactly when the block is.
+ */
+static const int panda_pose_block_rows[6] = { 0, 1, 2, 3, 4, 5 };
+static const int panda_pose_block_joints[6] = { 0, 1, 3, 4, 5, 6 };
+static const int panda_pose_selection_rows[1] = { 6 };
+static const int panda_pose_selection_joints[1] = { 2 };
+static const panda_pose_real panda_pose_selection_inverse[1] = { 1.0 };   /* 1 / c */
+
+static void panda_pose_gather_block(const panda_pose_real Jbar[49], panda_pose_real A[36]) {
+    int i, j;
+    for (i = 0; i < 6; ++i) {
+        for (j = 0; j < 6; ++j) {
+            A[i * 6 + j] = Jbar[panda_pose_block_rows[i] * 7 + panda_pose_block_joints[j]];
+        }
+    }
+}
+
+/* In-place LU factorisation with partial pivoting of the block of J-bar: PA = LU, unit-diagonal L below the
  * diagonal, U on and above it, and 1 / U_kk in inv_diag (one division per column).
  * Returns 0 when a pivot is below tol * max|A_ij|.  The pivot search and the row swap have
  * no data-dependent branch: a row swapped with itself is unchanged. */
-static int panda_pose_lu_factor(panda_pose_real A[49], int pivot[7], panda_pose_real inv_diag[7],
+static int panda_pose_lu_factor(panda_pose_real A[36], int pivot[6], panda_pose_real inv_diag[6],
                                 panda_pose_real tol) {
     panda_pose_real scale = 0.0;
     int i, j, k;
-    for (i = 0; i < 49; ++i) {
+    for (i = 0; i < 36; ++i) {
         scale = fabs(A[i]) > scale ? fabs(A[i]) : scale;
     }
-    for (k = 0; k < 7; ++k) {
+    for (k = 0; k < 6; ++k) {
         int best = k;
-        panda_pose_real big = fabs(A[k * 7 + k]), inv;
-        for (i = k + 1; i < 7; ++i) {
-            panda_pose_real a = fabs(A[i * 7 + k]);
+        panda_pose_real big = fabs(A[k * 6 + k]), inv;
+        for (i = k + 1; i < 6; ++i) {
+            panda_pose_real a = fabs(A[i * 6 + k]);
             best = a > big ? i : best;
             big = a > big ? a : big;
         }
@@ -24619,18 +24645,18 @@ static int panda_pose_lu_factor(panda_pose_real A[49], int pivot[7], panda_pose_
             return 0;
         }
         pivot[k] = best;
-        for (j = 0; j < 7; ++j) {
-            panda_pose_real t = A[k * 7 + j];
-            A[k * 7 + j] = A[best * 7 + j];
-            A[best * 7 + j] = t;
+        for (j = 0; j < 6; ++j) {
+            panda_pose_real t = A[k * 6 + j];
+            A[k * 6 + j] = A[best * 6 + j];
+            A[best * 6 + j] = t;
         }
-        inv = 1.0 / A[k * 7 + k];
+        inv = 1.0 / A[k * 6 + k];
         inv_diag[k] = inv;
-        for (i = k + 1; i < 7; ++i) {
-            panda_pose_real l = A[i * 7 + k] * inv;
-            A[i * 7 + k] = l;
-            for (j = k + 1; j < 7; ++j) {
-                A[i * 7 + j] -= l * A[k * 7 + j];
+        for (i = k + 1; i < 6; ++i) {
+            panda_pose_real l = A[i * 6 + k] * inv;
+            A[i * 6 + k] = l;
+            for (j = k + 1; j < 6; ++j) {
+                A[i * 6 + j] -= l * A[k * 6 + j];
             }
         }
     }
@@ -24638,27 +24664,48 @@ static int panda_pose_lu_factor(panda_pose_real A[49], int pivot[7], panda_pose_
 }
 
 /* Solves A x = b in place with the factors of panda_pose_lu_factor; each row's sum in a local. */
-static void panda_pose_lu_solve(const panda_pose_real LU[49], const int pivot[7], const panda_pose_real inv_diag[7],
-                                panda_pose_real b[7]) {
+static void panda_pose_lu_solve(const panda_pose_real LU[36], const int pivot[6], const panda_pose_real inv_diag[6],
+                                panda_pose_real b[6]) {
     int i, j;
-    for (i = 0; i < 7; ++i) {
+    for (i = 0; i < 6; ++i) {
         panda_pose_real t = b[i];
         b[i] = b[pivot[i]];
         b[pivot[i]] = t;
     }
-    for (i = 1; i < 7; ++i) {
+    for (i = 1; i < 6; ++i) {
         panda_pose_real sum = b[i];
         for (j = 0; j < i; ++j) {
-            sum -= LU[i * 7 + j] * b[j];
+            sum -= LU[i * 6 + j] * b[j];
         }
         b[i] = sum;
     }
-    for (i = 6; i >= 0; --i) {
+    for (i = 5; i >= 0; --i) {
         panda_pose_real sum = b[i];
-        for (j = i + 1; j < 7; ++j) {
-            sum -= LU[i * 7 + j] * b[j];
+        for (j = i + 1; j < 6; ++j) {
+            sum -= LU[i * 6 + j] * b[j];
         }
         b[i] = sum * inv_diag[i];
+    }
+}
+
+/* x = J-bar^-1 b with the block's factors (b is not changed). */
+static void panda_pose_solve(const panda_pose_real LU[36], const int pivot[6], const panda_pose_real inv_diag[6],
+                             const panda_pose_real Jbar[49], const panda_pose_real b[7], panda_pose_real x[7]) {
+    panda_pose_real y[6];
+    int i, j;
+    for (j = 0; j < 1; ++j) {
+        x[panda_pose_selection_joints[j]] = b[panda_pose_selection_rows[j]] * panda_pose_selection_inverse[j];
+    }
+    for (i = 0; i < 6; ++i) {
+        panda_pose_real sum = b[panda_pose_block_rows[i]];
+        for (j = 0; j < 1; ++j) {
+            sum -= Jbar[panda_pose_block_rows[i] * 7 + panda_pose_selection_joints[j]] * x[panda_pose_selection_joints[j]];
+        }
+        y[i] = sum;
+    }
+    panda_pose_lu_solve(LU, pivot, inv_diag, y);
+    for (i = 0; i < 6; ++i) {
+        x[panda_pose_block_joints[i]] = y[i];
     }
 }
 
@@ -24700,10 +24747,10 @@ static int panda_pose_hold(panda_pose_state *s, const panda_pose_real q[7], cons
 int panda_pose_step(panda_pose_state *s, const panda_pose_real q[7], const panda_pose_real qd[7],
                     const panda_pose_real xbar_d[7], const panda_pose_real xbar_d_dot[7],
                     const panda_pose_real xbar_d_ddot[7], panda_pose_real tau[7]) {
-    panda_pose_real xbar[7], Jbar[49], Jbar_dot[49], LU[49], inv_diag[7];
-    panda_pose_real sincos[14], e[7], qr_d[7], qr_dd[7], Ybar_phi[7], Ybar_T_r[50];
-    panda_pose_real phi_next[50], nonfinite;
-    int pivot[7];
+    panda_pose_real xbar[7], Jbar[49], Jbar_dot[49], LU[36], inv_diag[6];
+    panda_pose_real sincos[14], e[7], b[7], qr_d[7], qr_dd[7], Ybar_phi[7];
+    panda_pose_real Ybar_T_r[50], phi_next[50], nonfinite;
+    int pivot[6];
     int i, j;
     for (i = 0; i < 7; ++i) {
         tau[i] = 0.0;
@@ -24719,9 +24766,7 @@ int panda_pose_step(panda_pose_state *s, const panda_pose_real q[7], const panda
         return PANDA_POSE_NONFINITE_INPUT;
     }
     panda_pose_step_kinematics(q, qd, xbar, Jbar, Jbar_dot, sincos);
-    for (i = 0; i < 49; ++i) {
-        LU[i] = Jbar[i];
-    }
+    panda_pose_gather_block(Jbar, LU);
     if (!panda_pose_all_finite(Jbar, 49) || !panda_pose_lu_factor(LU, pivot, inv_diag, s->pivot_tolerance)) {
         return panda_pose_hold(s, q, qd, tau);
     }
@@ -24732,18 +24777,18 @@ int panda_pose_step(panda_pose_state *s, const panda_pose_real q[7], const panda
         }
     }
     for (i = 0; i < 7; ++i) {
-        qr_d[i] = xbar_d_dot[i] + s->alpha[i] * e[i];
+        b[i] = xbar_d_dot[i] + s->alpha[i] * e[i];
     }
-    panda_pose_lu_solve(LU, pivot, inv_diag, qr_d);         /* Eq. (16): qr_d = Jbar^-1 (xbar_d_dot + alpha e) */
+    panda_pose_solve(LU, pivot, inv_diag, Jbar, b, qr_d);  /* Eq. (16): qr_d = Jbar^-1 (xbar_d_dot + alpha e) */
     for (i = 0; i < 7; ++i) {
         panda_pose_real e_dot = xbar_d_dot[i], acc = xbar_d_ddot[i];   /* Eq. (15) */
         for (j = 0; j < 7; ++j) {
             e_dot -= Jbar[i * 7 + j] * qd[j];
             acc -= Jbar_dot[i * 7 + j] * qr_d[j];
         }
-        qr_dd[i] = acc + s->alpha[i] * e_dot;
+        b[i] = acc + s->alpha[i] * e_dot;
     }
-    panda_pose_lu_solve(LU, pivot, inv_diag, qr_dd);        /* d/dt of Eq. (16) */
+    panda_pose_solve(LU, pivot, inv_diag, Jbar, b, qr_dd); /* d/dt of Eq. (16) */
     /* Eq. (19): Ybar phi and Ybar^T r, r = qr_d - qd, without forming Ybar (sin, cos shared) */
     panda_pose_step_dynamics(sincos, q, qd, qr_d, qr_dd, s->phi, Ybar_phi, Ybar_T_r);
     for (i = 0; i < 7; ++i) {

@@ -90,7 +90,7 @@ typedef struct {
     panda_pose_real tau_max[7];   /* |tau_i| <= tau_max[i] when limit_torque (INFINITY: no limit) */
     panda_pose_real phi_min[50];  /* phi-hat is projected onto [phi_min, phi_max] */
     panda_pose_real phi_max[50];  /*   when project_parameters */
-    panda_pose_real pivot_tolerance; /* J-bar singular when an LU pivot < pivot_tolerance * max|J-bar_ij| */
+    panda_pose_real pivot_tolerance; /* J-bar singular when an LU pivot of its block < pivot_tolerance * max|block_ij| */
     int limit_torque;             /* 1: saturate tau at tau_max */
     int project_parameters;       /* 1: clamp phi-hat to [phi_min, phi_max] after each update */
     int adapt;                    /* 0: phi-hat frozen (fixed-parameter controller) */

@@ -47,7 +47,7 @@ typedef struct {
     planar3_real tau_max[3];   /* |tau_i| <= tau_max[i] when limit_torque (INFINITY: no limit) */
     planar3_real phi_min[7];  /* phi-hat is projected onto [phi_min, phi_max] */
     planar3_real phi_max[7];  /*   when project_parameters */
-    planar3_real pivot_tolerance; /* J-bar singular when an LU pivot < pivot_tolerance * max|J-bar_ij| */
+    planar3_real pivot_tolerance; /* J-bar singular when an LU pivot of its block < pivot_tolerance * max|block_ij| */
     int limit_torque;             /* 1: saturate tau at tau_max */
     int project_parameters;       /* 1: clamp phi-hat to [phi_min, phi_max] after each update */
     int adapt;                    /* 0: phi-hat frozen (fixed-parameter controller) */

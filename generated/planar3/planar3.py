@@ -1803,36 +1803,65 @@ def _all_finite(values):
     return all(abs(v) < inf for v in values)
 
 
+# The J-bar solve's plan (see the C code): joint-selection rows (row, joint, 1/c) are read off,
+# the block of the other rows and joints is factorised
+SELECTIONS = []
+BLOCK_ROWS = [0, 1, 2]
+BLOCK_JOINTS = [0, 1, 2]
+K = 3
+
+
 def _lu_factor(a, tol):
-    """In-place LU with partial pivoting, as in the C code; None when a pivot < tol * max|a_ij|."""
+    """In-place LU with partial pivoting of the K x K block, as in the C code; None when a pivot < tol * max|a_ij|."""
     scale = max(abs(v) for v in a)
     pivot = []
-    for k in range(N):
-        best = max(range(k, N), key=lambda i: (abs(a[i * N + k]), -i))
-        if not abs(a[best * N + k]) > tol * scale:
+    for k in range(K):
+        best = max(range(k, K), key=lambda i: (abs(a[i * K + k]), -i))
+        if not abs(a[best * K + k]) > tol * scale:
             return None
         pivot.append(best)
         if best != k:
-            for j in range(N):
-                a[k * N + j], a[best * N + j] = a[best * N + j], a[k * N + j]
-        for i in range(k + 1, N):
-            lik = a[i * N + k] / a[k * N + k]
-            a[i * N + k] = lik
-            for j in range(k + 1, N):
-                a[i * N + j] -= lik * a[k * N + j]
+            for j in range(K):
+                a[k * K + j], a[best * K + j] = a[best * K + j], a[k * K + j]
+        for i in range(k + 1, K):
+            lik = a[i * K + k] / a[k * K + k]
+            a[i * K + k] = lik
+            for j in range(k + 1, K):
+                a[i * K + j] -= lik * a[k * K + j]
     return pivot
 
 
 def _lu_solve(lu, pivot, b):
-    for i in range(N):
+    for i in range(K):
         b[i], b[pivot[i]] = b[pivot[i]], b[i]
-    for i in range(1, N):
+    for i in range(1, K):
         for j in range(i):
-            b[i] -= lu[i * N + j] * b[j]
-    for i in range(N - 1, -1, -1):
-        for j in range(i + 1, N):
-            b[i] -= lu[i * N + j] * b[j]
-        b[i] /= lu[i * N + i]
+            b[i] -= lu[i * K + j] * b[j]
+    for i in range(K - 1, -1, -1):
+        for j in range(i + 1, K):
+            b[i] -= lu[i * K + j] * b[j]
+        b[i] /= lu[i * K + i]
+
+
+def _block(jbar):
+    return [jbar[r * N + j] for r in BLOCK_ROWS for j in BLOCK_JOINTS]
+
+
+def _solve(lu, pivot, jbar, b):
+    """x = J-bar^-1 b with the block's factors."""
+    x = [0.0] * N
+    for row, joint, inverse in SELECTIONS:
+        x[joint] = b[row] * inverse
+    y = []
+    for r in BLOCK_ROWS:
+        value = b[r]
+        for _, joint, _ in SELECTIONS:
+            value -= jbar[r * N + joint] * x[joint]
+        y.append(value)
+    _lu_solve(lu, pivot, y)
+    for i, joint in enumerate(BLOCK_JOINTS):
+        x[joint] = y[i]
+    return x
 
 
 def _saturate(s, c, tau):
@@ -1870,19 +1899,18 @@ def step(s, q, qd, xbar_d, xbar_d_dot, xbar_d_ddot):
     if not all(map(_all_finite, (q, qd, xbar_d, xbar_d_dot, xbar_d_ddot, phi))):
         return NONFINITE_INPUT, np.array(tau)
     xbar, jbar, jbar_dot = (a.ravel().tolist() for a in _kinematics(q, qd))
-    lu = list(jbar)
+    lu = _block(jbar)
     pivot = _lu_factor(lu, c.pivot_tolerance) if _all_finite(jbar) else None
     if pivot is None:
         return _hold(s, c, q, qd, tau), np.array(tau)
     alpha, kr = c.alpha, c.Kr
     e = [xbar_d[i] - xbar[i] for i in range(N)]  # Eq. (14)
-    qr_d = [xbar_d_dot[i] + alpha[i] * e[i] for i in range(N)]
-    _lu_solve(lu, pivot, qr_d)  # Eq. (16)
-    qr_dd = []
+    qr_d = _solve(lu, pivot, jbar, [xbar_d_dot[i] + alpha[i] * e[i] for i in range(N)])  # Eq. (16)
+    b = []
     for i in range(N):
         e_dot = xbar_d_dot[i] - sum(jbar[i * N + j] * qd[j] for j in range(N))  # Eq. (15)
-        qr_dd.append(xbar_d_ddot[i] - sum(jbar_dot[i * N + j] * qr_d[j] for j in range(N)) + alpha[i] * e_dot)
-    _lu_solve(lu, pivot, qr_dd)
+        b.append(xbar_d_ddot[i] - sum(jbar_dot[i * N + j] * qr_d[j] for j in range(N)) + alpha[i] * e_dot)
+    qr_dd = _solve(lu, pivot, jbar, b)
     regressor = _ybar(q, qd, qr_d, qr_dd).ravel().tolist()  # Eq. (19)
     r = [qr_d[i] - qd[i] for i in range(N)]
     for i in range(N):  # Eq. (20)

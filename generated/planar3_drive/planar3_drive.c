@@ -1852,19 +1852,40 @@ int planar3_drive_check(const planar3_drive_state *s) {
 /* 0 * v is 0 for a finite v and NaN for a NaN or an Inf, so one sum tests a whole array with no
  * branch per entry (IEEE: the compile guards above keep 0 * v from being folded to 0). */
 static planar3_drive_real planar3_drive_nonfinite_sum(const planar3_drive_real *v, int count) {
-    planar3_drive_real sum = 0.0;
+    planar3_drive_real s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
     int i;
-    for (i = 0; i < count; ++i) {
-        sum += 0.0 * v[i];
+    for (i = 0; i + 3 < count; i += 4) {     /* four partial sums: no chain of dependent adds */
+        s0 += 0.0 * v[i];
+        s1 += 0.0 * v[i + 1];
+        s2 += 0.0 * v[i + 2];
+        s3 += 0.0 * v[i + 3];
     }
-    return sum;
+    for (; i < count; ++i) {
+        s0 += 0.0 * v[i];
+    }
+    return (s0 + s1) + (s2 + s3);
 }
 
 static int planar3_drive_all_finite(const planar3_drive_real *v, int count) {
     return planar3_drive_nonfinite_sum(v, count) == 0.0;
 }
 
-/* In-place LU factorisation with partial pivoting: PA = LU, unit-diagonal L below the
+/* The step solves J-bar x = b by the plan of the generated J-bar (Eq. 16 and its derivative):
+ * no row of J-bar is a joint selection, so the block is J-bar itself.
+ */
+static const int planar3_drive_block_rows[3] = { 0, 1, 2 };
+static const int planar3_drive_block_joints[3] = { 0, 1, 2 };
+
+static void planar3_drive_gather_block(const planar3_drive_real Jbar[9], planar3_drive_real A[9]) {
+    int i, j;
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            A[i * 3 + j] = Jbar[planar3_drive_block_rows[i] * 3 + planar3_drive_block_joints[j]];
+        }
+    }
+}
+
+/* In-place LU factorisation with partial pivoting of the block of J-bar: PA = LU, unit-diagonal L below the
  * diagonal, U on and above it, and 1 / U_kk in inv_diag (one division per column).
  * Returns 0 when a pivot is below tol * max|A_ij|.  The pivot search and the row swap have
  * no data-dependent branch: a row swapped with itself is unchanged. */
@@ -1930,6 +1951,22 @@ static void planar3_drive_lu_solve(const planar3_drive_real LU[9], const int piv
     }
 }
 
+/* x = J-bar^-1 b with the block's factors (b is not changed). */
+static void planar3_drive_solve(const planar3_drive_real LU[9], const int pivot[3], const planar3_drive_real inv_diag[3],
+                                const planar3_drive_real Jbar[9], const planar3_drive_real b[3], planar3_drive_real x[3]) {
+    planar3_drive_real y[3];
+    int i;
+    (void)Jbar;                                      /* no joint selection reads it */
+    for (i = 0; i < 3; ++i) {
+        planar3_drive_real sum = b[planar3_drive_block_rows[i]];
+        y[i] = sum;
+    }
+    planar3_drive_lu_solve(LU, pivot, inv_diag, y);
+    for (i = 0; i < 3; ++i) {
+        x[planar3_drive_block_joints[i]] = y[i];
+    }
+}
+
 /* |tau_i| <= tau_max[i] when limit_torque; records which joints were clipped. */
 static void planar3_drive_saturate(planar3_drive_state *s, planar3_drive_real tau[3]) {
     int i;
@@ -1969,8 +2006,8 @@ int planar3_drive_step(planar3_drive_state *s, const planar3_drive_real q[3], co
                        const planar3_drive_real xbar_d[3], const planar3_drive_real xbar_d_dot[3],
                        const planar3_drive_real xbar_d_ddot[3], planar3_drive_real tau[3]) {
     planar3_drive_real xbar[3], Jbar[9], Jbar_dot[9], LU[9], inv_diag[3];
-    planar3_drive_real sincos[6], e[3], qr_d[3], qr_dd[3], Ybar_phi[3], Ybar_T_r[12];
-    planar3_drive_real phi_next[12], nonfinite;
+    planar3_drive_real sincos[6], e[3], b[3], qr_d[3], qr_dd[3], Ybar_phi[3];
+    planar3_drive_real Ybar_T_r[12], phi_next[12], nonfinite;
     int pivot[3];
     int i, j;
     for (i = 0; i < 3; ++i) {
@@ -1987,9 +2024,7 @@ int planar3_drive_step(planar3_drive_state *s, const planar3_drive_real q[3], co
         return PLANAR3_DRIVE_NONFINITE_INPUT;
     }
     planar3_drive_step_kinematics(q, qd, xbar, Jbar, Jbar_dot, sincos);
-    for (i = 0; i < 9; ++i) {
-        LU[i] = Jbar[i];
-    }
+    planar3_drive_gather_block(Jbar, LU);
     if (!planar3_drive_all_finite(Jbar, 9) || !planar3_drive_lu_factor(LU, pivot, inv_diag, s->pivot_tolerance)) {
         return planar3_drive_hold(s, q, qd, tau);
     }
@@ -1997,18 +2032,18 @@ int planar3_drive_step(planar3_drive_state *s, const planar3_drive_real q[3], co
         e[i] = xbar_d[i] - xbar[i];                      /* Eq. (14) */
     }
     for (i = 0; i < 3; ++i) {
-        qr_d[i] = xbar_d_dot[i] + s->alpha[i] * e[i];
+        b[i] = xbar_d_dot[i] + s->alpha[i] * e[i];
     }
-    planar3_drive_lu_solve(LU, pivot, inv_diag, qr_d);         /* Eq. (16): qr_d = Jbar^-1 (xbar_d_dot + alpha e) */
+    planar3_drive_solve(LU, pivot, inv_diag, Jbar, b, qr_d);  /* Eq. (16): qr_d = Jbar^-1 (xbar_d_dot + alpha e) */
     for (i = 0; i < 3; ++i) {
         planar3_drive_real e_dot = xbar_d_dot[i], acc = xbar_d_ddot[i];   /* Eq. (15) */
         for (j = 0; j < 3; ++j) {
             e_dot -= Jbar[i * 3 + j] * qd[j];
             acc -= Jbar_dot[i * 3 + j] * qr_d[j];
         }
-        qr_dd[i] = acc + s->alpha[i] * e_dot;
+        b[i] = acc + s->alpha[i] * e_dot;
     }
-    planar3_drive_lu_solve(LU, pivot, inv_diag, qr_dd);        /* d/dt of Eq. (16) */
+    planar3_drive_solve(LU, pivot, inv_diag, Jbar, b, qr_dd); /* d/dt of Eq. (16) */
     /* Eq. (19): Ybar phi and Ybar^T r, r = qr_d - qd, without forming Ybar (sin, cos shared) */
     planar3_drive_step_dynamics(sincos, q, qd, qr_d, qr_dd, s->phi, Ybar_phi, Ybar_T_r);
     for (i = 0; i < 3; ++i) {

@@ -9842,34 +9842,60 @@ int puma560_check(const puma560_state *s) {
 /* 0 * v is 0 for a finite v and NaN for a NaN or an Inf, so one sum tests a whole array with no
  * branch per entry (IEEE: the compile guards above keep 0 * v from being folded to 0). */
 static puma560_real puma560_nonfinite_sum(const puma560_real *v, int count) {
-    puma560_real sum = 0.0;
+    puma560_real s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
     int i;
-    for (i = 0; i < count; ++i) {
-        sum += 0.0 * v[i];
+    for (i = 0; i + 3 < count; i += 4) {     /* four partial sums: no chain of dependent adds */
+        s0 += 0.0 * v[i];
+        s1 += 0.0 * v[i + 1];
+        s2 += 0.0 * v[i + 2];
+        s3 += 0.0 * v[i + 3];
     }
-    return sum;
+    for (; i < count; ++i) {
+        s0 += 0.0 * v[i];
+    }
+    return (s0 + s1) + (s2 + s3);
 }
 
 static int puma560_all_finite(const puma560_real *v, int count) {
     return puma560_nonfinite_sum(v, count) == 0.0;
 }
 
-/* In-place LU factorisation with partial pivoting: PA = LU, unit-diagonal L below the
+/* The step solves J-bar x = b by the plan of the generated J-bar (Eq. 16 and its derivative):
+ * rows 3, 4, 5 of J-bar select one joint each (c e_j: a subtask y = c q_j + const), so
+ * x_j = b_row / c; only the 3 x 3 block of the other rows and joints is factorised.
+ * det J-bar = +-(prod c) det(block): J-bar is singular exactly when the block is.
+ */
+static const int puma560_block_rows[3] = { 0, 1, 2 };
+static const int puma560_block_joints[3] = { 0, 1, 2 };
+static const int puma560_selection_rows[3] = { 3, 4, 5 };
+static const int puma560_selection_joints[3] = { 3, 4, 5 };
+static const puma560_real puma560_selection_inverse[3] = { 1.0, 1.0, 1.0 };   /* 1 / c */
+
+static void puma560_gather_block(const puma560_real Jbar[36], puma560_real A[9]) {
+    int i, j;
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            A[i * 3 + j] = Jbar[puma560_block_rows[i] * 6 + puma560_block_joints[j]];
+        }
+    }
+}
+
+/* In-place LU factorisation with partial pivoting of the block of J-bar: PA = LU, unit-diagonal L below the
  * diagonal, U on and above it, and 1 / U_kk in inv_diag (one division per column).
  * Returns 0 when a pivot is below tol * max|A_ij|.  The pivot search and the row swap have
  * no data-dependent branch: a row swapped with itself is unchanged. */
-static int puma560_lu_factor(puma560_real A[36], int pivot[6], puma560_real inv_diag[6],
+static int puma560_lu_factor(puma560_real A[9], int pivot[3], puma560_real inv_diag[3],
                              puma560_real tol) {
     puma560_real scale = 0.0;
     int i, j, k;
-    for (i = 0; i < 36; ++i) {
+    for (i = 0; i < 9; ++i) {
         scale = fabs(A[i]) > scale ? fabs(A[i]) : scale;
     }
-    for (k = 0; k < 6; ++k) {
+    for (k = 0; k < 3; ++k) {
         int best = k;
-        puma560_real big = fabs(A[k * 6 + k]), inv;
-        for (i = k + 1; i < 6; ++i) {
-            puma560_real a = fabs(A[i * 6 + k]);
+        puma560_real big = fabs(A[k * 3 + k]), inv;
+        for (i = k + 1; i < 3; ++i) {
+            puma560_real a = fabs(A[i * 3 + k]);
             best = a > big ? i : best;
             big = a > big ? a : big;
         }
@@ -9877,18 +9903,18 @@ static int puma560_lu_factor(puma560_real A[36], int pivot[6], puma560_real inv_
             return 0;
         }
         pivot[k] = best;
-        for (j = 0; j < 6; ++j) {
-            puma560_real t = A[k * 6 + j];
-            A[k * 6 + j] = A[best * 6 + j];
-            A[best * 6 + j] = t;
+        for (j = 0; j < 3; ++j) {
+            puma560_real t = A[k * 3 + j];
+            A[k * 3 + j] = A[best * 3 + j];
+            A[best * 3 + j] = t;
         }
-        inv = 1.0 / A[k * 6 + k];
+        inv = 1.0 / A[k * 3 + k];
         inv_diag[k] = inv;
-        for (i = k + 1; i < 6; ++i) {
-            puma560_real l = A[i * 6 + k] * inv;
-            A[i * 6 + k] = l;
-            for (j = k + 1; j < 6; ++j) {
-                A[i * 6 + j] -= l * A[k * 6 + j];
+        for (i = k + 1; i < 3; ++i) {
+            puma560_real l = A[i * 3 + k] * inv;
+            A[i * 3 + k] = l;
+            for (j = k + 1; j < 3; ++j) {
+                A[i * 3 + j] -= l * A[k * 3 + j];
             }
         }
     }
@@ -9896,27 +9922,48 @@ static int puma560_lu_factor(puma560_real A[36], int pivot[6], puma560_real inv_
 }
 
 /* Solves A x = b in place with the factors of puma560_lu_factor; each row's sum in a local. */
-static void puma560_lu_solve(const puma560_real LU[36], const int pivot[6], const puma560_real inv_diag[6],
-                             puma560_real b[6]) {
+static void puma560_lu_solve(const puma560_real LU[9], const int pivot[3], const puma560_real inv_diag[3],
+                             puma560_real b[3]) {
     int i, j;
-    for (i = 0; i < 6; ++i) {
+    for (i = 0; i < 3; ++i) {
         puma560_real t = b[i];
         b[i] = b[pivot[i]];
         b[pivot[i]] = t;
     }
-    for (i = 1; i < 6; ++i) {
+    for (i = 1; i < 3; ++i) {
         puma560_real sum = b[i];
         for (j = 0; j < i; ++j) {
-            sum -= LU[i * 6 + j] * b[j];
+            sum -= LU[i * 3 + j] * b[j];
         }
         b[i] = sum;
     }
-    for (i = 5; i >= 0; --i) {
+    for (i = 2; i >= 0; --i) {
         puma560_real sum = b[i];
-        for (j = i + 1; j < 6; ++j) {
-            sum -= LU[i * 6 + j] * b[j];
+        for (j = i + 1; j < 3; ++j) {
+            sum -= LU[i * 3 + j] * b[j];
         }
         b[i] = sum * inv_diag[i];
+    }
+}
+
+/* x = J-bar^-1 b with the block's factors (b is not changed). */
+static void puma560_solve(const puma560_real LU[9], const int pivot[3], const puma560_real inv_diag[3],
+                          const puma560_real Jbar[36], const puma560_real b[6], puma560_real x[6]) {
+    puma560_real y[3];
+    int i, j;
+    for (j = 0; j < 3; ++j) {
+        x[puma560_selection_joints[j]] = b[puma560_selection_rows[j]] * puma560_selection_inverse[j];
+    }
+    for (i = 0; i < 3; ++i) {
+        puma560_real sum = b[puma560_block_rows[i]];
+        for (j = 0; j < 3; ++j) {
+            sum -= Jbar[puma560_block_rows[i] * 6 + puma560_selection_joints[j]] * x[puma560_selection_joints[j]];
+        }
+        y[i] = sum;
+    }
+    puma560_lu_solve(LU, pivot, inv_diag, y);
+    for (i = 0; i < 3; ++i) {
+        x[puma560_block_joints[i]] = y[i];
     }
 }
 
@@ -9958,10 +10005,10 @@ static int puma560_hold(puma560_state *s, const puma560_real q[6], const puma560
 int puma560_step(puma560_state *s, const puma560_real q[6], const puma560_real qd[6],
                  const puma560_real xbar_d[6], const puma560_real xbar_d_dot[6],
                  const puma560_real xbar_d_ddot[6], puma560_real tau[6]) {
-    puma560_real xbar[6], Jbar[36], Jbar_dot[36], LU[36], inv_diag[6];
-    puma560_real sincos[12], e[6], qr_d[6], qr_dd[6], Ybar_phi[6], Ybar_T_r[42];
-    puma560_real phi_next[42], nonfinite;
-    int pivot[6];
+    puma560_real xbar[6], Jbar[36], Jbar_dot[36], LU[9], inv_diag[3];
+    puma560_real sincos[12], e[6], b[6], qr_d[6], qr_dd[6], Ybar_phi[6];
+    puma560_real Ybar_T_r[42], phi_next[42], nonfinite;
+    int pivot[3];
     int i, j;
     for (i = 0; i < 6; ++i) {
         tau[i] = 0.0;
@@ -9977,9 +10024,7 @@ int puma560_step(puma560_state *s, const puma560_real q[6], const puma560_real q
         return PUMA560_NONFINITE_INPUT;
     }
     puma560_step_kinematics(q, qd, xbar, Jbar, Jbar_dot, sincos);
-    for (i = 0; i < 36; ++i) {
-        LU[i] = Jbar[i];
-    }
+    puma560_gather_block(Jbar, LU);
     if (!puma560_all_finite(Jbar, 36) || !puma560_lu_factor(LU, pivot, inv_diag, s->pivot_tolerance)) {
         return puma560_hold(s, q, qd, tau);
     }
@@ -9987,18 +10032,18 @@ int puma560_step(puma560_state *s, const puma560_real q[6], const puma560_real q
         e[i] = xbar_d[i] - xbar[i];                      /* Eq. (14) */
     }
     for (i = 0; i < 6; ++i) {
-        qr_d[i] = xbar_d_dot[i] + s->alpha[i] * e[i];
+        b[i] = xbar_d_dot[i] + s->alpha[i] * e[i];
     }
-    puma560_lu_solve(LU, pivot, inv_diag, qr_d);         /* Eq. (16): qr_d = Jbar^-1 (xbar_d_dot + alpha e) */
+    puma560_solve(LU, pivot, inv_diag, Jbar, b, qr_d);  /* Eq. (16): qr_d = Jbar^-1 (xbar_d_dot + alpha e) */
     for (i = 0; i < 6; ++i) {
         puma560_real e_dot = xbar_d_dot[i], acc = xbar_d_ddot[i];   /* Eq. (15) */
         for (j = 0; j < 6; ++j) {
             e_dot -= Jbar[i * 6 + j] * qd[j];
             acc -= Jbar_dot[i * 6 + j] * qr_d[j];
         }
-        qr_dd[i] = acc + s->alpha[i] * e_dot;
+        b[i] = acc + s->alpha[i] * e_dot;
     }
-    puma560_lu_solve(LU, pivot, inv_diag, qr_dd);        /* d/dt of Eq. (16) */
+    puma560_solve(LU, pivot, inv_diag, Jbar, b, qr_dd); /* d/dt of Eq. (16) */
     /* Eq. (19): Ybar phi and Ybar^T r, r = qr_d - qd, without forming Ybar (sin, cos shared) */
     puma560_step_dynamics(sincos, q, qd, qr_d, qr_dd, s->phi, Ybar_phi, Ybar_T_r);
     for (i = 0; i < 6; ++i) {

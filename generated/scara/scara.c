@@ -1639,34 +1639,60 @@ int scara_check(const scara_state *s) {
 /* 0 * v is 0 for a finite v and NaN for a NaN or an Inf, so one sum tests a whole array with no
  * branch per entry (IEEE: the compile guards above keep 0 * v from being folded to 0). */
 static scara_real scara_nonfinite_sum(const scara_real *v, int count) {
-    scara_real sum = 0.0;
+    scara_real s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
     int i;
-    for (i = 0; i < count; ++i) {
-        sum += 0.0 * v[i];
+    for (i = 0; i + 3 < count; i += 4) {     /* four partial sums: no chain of dependent adds */
+        s0 += 0.0 * v[i];
+        s1 += 0.0 * v[i + 1];
+        s2 += 0.0 * v[i + 2];
+        s3 += 0.0 * v[i + 3];
     }
-    return sum;
+    for (; i < count; ++i) {
+        s0 += 0.0 * v[i];
+    }
+    return (s0 + s1) + (s2 + s3);
 }
 
 static int scara_all_finite(const scara_real *v, int count) {
     return scara_nonfinite_sum(v, count) == 0.0;
 }
 
-/* In-place LU factorisation with partial pivoting: PA = LU, unit-diagonal L below the
+/* The step solves J-bar x = b by the plan of the generated J-bar (Eq. 16 and its derivative):
+ * rows 2 of J-bar select one joint each (c e_j: a subtask y = c q_j + const), so
+ * x_j = b_row / c; only the 3 x 3 block of the other rows and joints is factorised.
+ * det J-bar = +-(prod c) det(block): J-bar is singular exactly when the block is.
+ */
+static const int scara_block_rows[3] = { 0, 1, 3 };
+static const int scara_block_joints[3] = { 0, 1, 3 };
+static const int scara_selection_rows[1] = { 2 };
+static const int scara_selection_joints[1] = { 2 };
+static const scara_real scara_selection_inverse[1] = { -1.0 };   /* 1 / c */
+
+static void scara_gather_block(const scara_real Jbar[16], scara_real A[9]) {
+    int i, j;
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            A[i * 3 + j] = Jbar[scara_block_rows[i] * 4 + scara_block_joints[j]];
+        }
+    }
+}
+
+/* In-place LU factorisation with partial pivoting of the block of J-bar: PA = LU, unit-diagonal L below the
  * diagonal, U on and above it, and 1 / U_kk in inv_diag (one division per column).
  * Returns 0 when a pivot is below tol * max|A_ij|.  The pivot search and the row swap have
  * no data-dependent branch: a row swapped with itself is unchanged. */
-static int scara_lu_factor(scara_real A[16], int pivot[4], scara_real inv_diag[4],
+static int scara_lu_factor(scara_real A[9], int pivot[3], scara_real inv_diag[3],
                            scara_real tol) {
     scara_real scale = 0.0;
     int i, j, k;
-    for (i = 0; i < 16; ++i) {
+    for (i = 0; i < 9; ++i) {
         scale = fabs(A[i]) > scale ? fabs(A[i]) : scale;
     }
-    for (k = 0; k < 4; ++k) {
+    for (k = 0; k < 3; ++k) {
         int best = k;
-        scara_real big = fabs(A[k * 4 + k]), inv;
-        for (i = k + 1; i < 4; ++i) {
-            scara_real a = fabs(A[i * 4 + k]);
+        scara_real big = fabs(A[k * 3 + k]), inv;
+        for (i = k + 1; i < 3; ++i) {
+            scara_real a = fabs(A[i * 3 + k]);
             best = a > big ? i : best;
             big = a > big ? a : big;
         }
@@ -1674,18 +1700,18 @@ static int scara_lu_factor(scara_real A[16], int pivot[4], scara_real inv_diag[4
             return 0;
         }
         pivot[k] = best;
-        for (j = 0; j < 4; ++j) {
-            scara_real t = A[k * 4 + j];
-            A[k * 4 + j] = A[best * 4 + j];
-            A[best * 4 + j] = t;
+        for (j = 0; j < 3; ++j) {
+            scara_real t = A[k * 3 + j];
+            A[k * 3 + j] = A[best * 3 + j];
+            A[best * 3 + j] = t;
         }
-        inv = 1.0 / A[k * 4 + k];
+        inv = 1.0 / A[k * 3 + k];
         inv_diag[k] = inv;
-        for (i = k + 1; i < 4; ++i) {
-            scara_real l = A[i * 4 + k] * inv;
-            A[i * 4 + k] = l;
-            for (j = k + 1; j < 4; ++j) {
-                A[i * 4 + j] -= l * A[k * 4 + j];
+        for (i = k + 1; i < 3; ++i) {
+            scara_real l = A[i * 3 + k] * inv;
+            A[i * 3 + k] = l;
+            for (j = k + 1; j < 3; ++j) {
+                A[i * 3 + j] -= l * A[k * 3 + j];
             }
         }
     }
@@ -1693,27 +1719,48 @@ static int scara_lu_factor(scara_real A[16], int pivot[4], scara_real inv_diag[4
 }
 
 /* Solves A x = b in place with the factors of scara_lu_factor; each row's sum in a local. */
-static void scara_lu_solve(const scara_real LU[16], const int pivot[4], const scara_real inv_diag[4],
-                           scara_real b[4]) {
+static void scara_lu_solve(const scara_real LU[9], const int pivot[3], const scara_real inv_diag[3],
+                           scara_real b[3]) {
     int i, j;
-    for (i = 0; i < 4; ++i) {
+    for (i = 0; i < 3; ++i) {
         scara_real t = b[i];
         b[i] = b[pivot[i]];
         b[pivot[i]] = t;
     }
-    for (i = 1; i < 4; ++i) {
+    for (i = 1; i < 3; ++i) {
         scara_real sum = b[i];
         for (j = 0; j < i; ++j) {
-            sum -= LU[i * 4 + j] * b[j];
+            sum -= LU[i * 3 + j] * b[j];
         }
         b[i] = sum;
     }
-    for (i = 3; i >= 0; --i) {
+    for (i = 2; i >= 0; --i) {
         scara_real sum = b[i];
-        for (j = i + 1; j < 4; ++j) {
-            sum -= LU[i * 4 + j] * b[j];
+        for (j = i + 1; j < 3; ++j) {
+            sum -= LU[i * 3 + j] * b[j];
         }
         b[i] = sum * inv_diag[i];
+    }
+}
+
+/* x = J-bar^-1 b with the block's factors (b is not changed). */
+static void scara_solve(const scara_real LU[9], const int pivot[3], const scara_real inv_diag[3],
+                        const scara_real Jbar[16], const scara_real b[4], scara_real x[4]) {
+    scara_real y[3];
+    int i, j;
+    for (j = 0; j < 1; ++j) {
+        x[scara_selection_joints[j]] = b[scara_selection_rows[j]] * scara_selection_inverse[j];
+    }
+    for (i = 0; i < 3; ++i) {
+        scara_real sum = b[scara_block_rows[i]];
+        for (j = 0; j < 1; ++j) {
+            sum -= Jbar[scara_block_rows[i] * 4 + scara_selection_joints[j]] * x[scara_selection_joints[j]];
+        }
+        y[i] = sum;
+    }
+    scara_lu_solve(LU, pivot, inv_diag, y);
+    for (i = 0; i < 3; ++i) {
+        x[scara_block_joints[i]] = y[i];
     }
 }
 
@@ -1755,10 +1802,10 @@ static int scara_hold(scara_state *s, const scara_real q[4], const scara_real qd
 int scara_step(scara_state *s, const scara_real q[4], const scara_real qd[4],
                const scara_real xbar_d[4], const scara_real xbar_d_dot[4],
                const scara_real xbar_d_ddot[4], scara_real tau[4]) {
-    scara_real xbar[4], Jbar[16], Jbar_dot[16], LU[16], inv_diag[4];
-    scara_real sincos[6], e[4], qr_d[4], qr_dd[4], Ybar_phi[4], Ybar_T_r[12];
-    scara_real phi_next[12], nonfinite;
-    int pivot[4];
+    scara_real xbar[4], Jbar[16], Jbar_dot[16], LU[9], inv_diag[3];
+    scara_real sincos[6], e[4], b[4], qr_d[4], qr_dd[4], Ybar_phi[4];
+    scara_real Ybar_T_r[12], phi_next[12], nonfinite;
+    int pivot[3];
     int i, j;
     for (i = 0; i < 4; ++i) {
         tau[i] = 0.0;
@@ -1774,9 +1821,7 @@ int scara_step(scara_state *s, const scara_real q[4], const scara_real qd[4],
         return SCARA_NONFINITE_INPUT;
     }
     scara_step_kinematics(q, qd, xbar, Jbar, Jbar_dot, sincos);
-    for (i = 0; i < 16; ++i) {
-        LU[i] = Jbar[i];
-    }
+    scara_gather_block(Jbar, LU);
     if (!scara_all_finite(Jbar, 16) || !scara_lu_factor(LU, pivot, inv_diag, s->pivot_tolerance)) {
         return scara_hold(s, q, qd, tau);
     }
@@ -1784,18 +1829,18 @@ int scara_step(scara_state *s, const scara_real q[4], const scara_real qd[4],
         e[i] = xbar_d[i] - xbar[i];                      /* Eq. (14) */
     }
     for (i = 0; i < 4; ++i) {
-        qr_d[i] = xbar_d_dot[i] + s->alpha[i] * e[i];
+        b[i] = xbar_d_dot[i] + s->alpha[i] * e[i];
     }
-    scara_lu_solve(LU, pivot, inv_diag, qr_d);         /* Eq. (16): qr_d = Jbar^-1 (xbar_d_dot + alpha e) */
+    scara_solve(LU, pivot, inv_diag, Jbar, b, qr_d);  /* Eq. (16): qr_d = Jbar^-1 (xbar_d_dot + alpha e) */
     for (i = 0; i < 4; ++i) {
         scara_real e_dot = xbar_d_dot[i], acc = xbar_d_ddot[i];   /* Eq. (15) */
         for (j = 0; j < 4; ++j) {
             e_dot -= Jbar[i * 4 + j] * qd[j];
             acc -= Jbar_dot[i * 4 + j] * qr_d[j];
         }
-        qr_dd[i] = acc + s->alpha[i] * e_dot;
+        b[i] = acc + s->alpha[i] * e_dot;
     }
-    scara_lu_solve(LU, pivot, inv_diag, qr_dd);        /* d/dt of Eq. (16) */
+    scara_solve(LU, pivot, inv_diag, Jbar, b, qr_dd); /* d/dt of Eq. (16) */
     /* Eq. (19): Ybar phi and Ybar^T r, r = qr_d - qd, without forming Ybar (sin, cos shared) */
     scara_step_dynamics(sincos, q, qd, qr_d, qr_dd, s->phi, Ybar_phi, Ybar_T_r);
     for (i = 0; i < 4; ++i) {

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__, interrupt
-from ..controller import ControllerSettings
+from ..controller import ControllerSettings, solve_plan
 from ..derivation import Derivation
 from ..description import Robot
 from ..errors import RobotFileError
@@ -44,8 +44,9 @@ from .verify import (
 LANGUAGES = ("c", "python")
 # who calls whom inside <name>_step (for the worst-case stack, callees included)
 STEP_CALLS = {
-    "step": ("step_kinematics", "lu_factor", "lu_solve", "step_dynamics", "saturate", "hold", "nonfinite_sum",
-             "all_finite"),
+    "step": ("step_kinematics", "gather_block", "lu_factor", "solve", "step_dynamics", "saturate", "hold",
+             "nonfinite_sum", "all_finite"),
+    "solve": ("lu_solve",),
     "hold": ("G", "saturate", "all_finite"),
     "all_finite": ("nonfinite_sum",),
 }
@@ -210,6 +211,7 @@ def build_metadata(meta: dict, params: Parameterization, settings: ControllerSet
         "parameters": parameters["base"],
         "parameters_exact": parameters["exact"],
         "controller_defaults": settings.as_data(params.names),
+        "jbar_solve": jbar_solve_data(kernels),
         "layout": function_layout(kernels),
         "state": state_layout(robot.name, options.real, robot.n, params.p),
         "operation_counts": {prog.name: prog.operation_counts() for prog in programs},
@@ -223,6 +225,14 @@ def build_metadata(meta: dict, params: Parameterization, settings: ControllerSet
         "stack_bytes_gcc_O2": worst_stack(verification.stack_bytes, robot.name),
         "files": file_hashes(files),
     }
+
+
+def jbar_solve_data(kernels) -> dict:
+    """The step's J̄ solve as data (`controller.solve_plan`): the joint-selection rows it reads off
+    (coefficient exact, as text) and the rows and joints of the block whose pivot test is SINGULAR."""
+    plan = solve_plan(next(k.expressions[0] for k in kernels if k.name == "Jbar"))
+    selections = [{"row": s.row, "joint": s.joint, "coefficient": str(s.coefficient)} for s in plan.selections]
+    return {"selections": selections, "block_rows": list(plan.free_rows), "block_joints": list(plan.free_joints)}
 
 
 def write_output(code: GeneratedCode, directory: Path) -> WriteResult:

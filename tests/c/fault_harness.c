@@ -162,40 +162,94 @@ static void violation(long call, const char *what) {
     }
 }
 
-/* The documented pivot test on J-bar: LU with partial pivoting, a pivot below
- * tol * max|J_ij| (or a non-finite J-bar) means singular.  Written from the README. */
+/* The step's documented J-bar solve (README, "The J-bar solve"), from the arm's json through -D:
+ * NSEL joint-selection rows SEL_ROWS, each c e_j with joint SEL_JOINTS and c SEL_COEFFS; the
+ * pivot test runs on the block of the other rows and joints. */
+#ifndef NSEL
+#define NSEL 0
+#endif
+#define NBLOCK (NJ - NSEL)
+#if NSEL > 0
+static const int sel_rows[NSEL] = {SEL_ROWS};
+static const int sel_joints[NSEL] = {SEL_JOINTS};
+static const double sel_coeffs[NSEL] = {SEL_COEFFS};
+#endif
+
+static int is_selected(int index, int rows) {
+#if NSEL > 0
+    int k;
+    for (k = 0; k < NSEL; ++k) {
+        if ((rows ? sel_rows[k] : sel_joints[k]) == index) {
+            return 1;
+        }
+    }
+#else
+    (void)index;
+    (void)rows;
+#endif
+    return 0;
+}
+
+/* 1 when every documented selection row of J-bar is exactly c e_j. */
+static int selections_hold(const real *jbar) {
+#if NSEL > 0
+    int k, j;
+    for (k = 0; k < NSEL; ++k) {
+        for (j = 0; j < NJ; ++j) {
+            double expect = j == sel_joints[k] ? sel_coeffs[k] : 0.0;
+            if ((double)jbar[sel_rows[k] * NJ + j] != expect) {
+                return 0;
+            }
+        }
+    }
+#else
+    (void)jbar;
+#endif
+    return 1;
+}
+
+/* The documented pivot test: LU with partial pivoting of the block, a pivot below
+ * tol * max|block_ij| (or a non-finite J-bar) means singular.  Written from the README. */
 static int singular_by_documented_rule(const real *jbar, real tol) {
-    real a[NJ * NJ], scale = 0;
-    int i, j, k;
+    real a[NBLOCK * NBLOCK], scale = 0;
+    int i, j, k, r, c;
     for (i = 0; i < NJ * NJ; ++i) {
         if (!isfinite(jbar[i])) {
             return 1;
         }
     }
-    for (i = 0; i < NJ * NJ; ++i) {
-        a[i] = jbar[i];
-        scale = fabs(a[i]) > scale ? (real)fabs(a[i]) : scale;
+    for (r = 0, i = 0; r < NJ; ++r) {
+        if (is_selected(r, 1)) {
+            continue;
+        }
+        for (c = 0; c < NJ; ++c) {
+            if (!is_selected(c, 0)) {
+                a[i] = jbar[r * NJ + c];
+                scale = fabs(a[i]) > scale ? (real)fabs(a[i]) : scale;
+                ++i;
+            }
+        }
     }
-    for (k = 0; k < NJ; ++k) {
+    for (k = 0; k < NBLOCK; ++k) {
         int best = k;
         real threshold = tol * scale;
-        for (i = k + 1; i < NJ; ++i) {
-            if (fabs(a[i * NJ + k]) > fabs(a[best * NJ + k])) {
+        for (i = k + 1; i < NBLOCK; ++i) {
+            if (fabs(a[i * NBLOCK + k]) > fabs(a[best * NBLOCK + k])) {
                 best = i;
             }
         }
-        if (!(fabs(a[best * NJ + k]) > threshold)) {
+        if (!(fabs(a[best * NBLOCK + k]) > threshold)) {
             return 1;
         }
-        for (j = 0; j < NJ; ++j) {
-            real t = a[k * NJ + j];
-            a[k * NJ + j] = a[best * NJ + j];
-            a[best * NJ + j] = t;
+        for (j = 0; j < NBLOCK; ++j) {
+            real t = a[k * NBLOCK + j];
+            a[k * NBLOCK + j] = a[best * NBLOCK + j];
+            a[best * NBLOCK + j] = t;
         }
-        for (i = k + 1; i < NJ; ++i) {
-            real l = a[i * NJ + k] / a[k * NJ + k];
-            for (j = k + 1; j < NJ; ++j) {
-                a[i * NJ + j] -= l * a[k * NJ + j];
+        for (i = k + 1; i < NBLOCK; ++i) {
+            real l = a[i * NBLOCK + k] / a[k * NBLOCK + k];
+            for (j = k + 1; j < NBLOCK; ++j) {
+                a[i * NBLOCK + j] -= l * a[k * NBLOCK + j];
             }
         }
     }
@@ -462,6 +516,9 @@ static void call_step(struct buffers *b, state_t *s, int gains_corrupted, long c
         return; /* only the invariants above are documented for non-finite gains */
     }
     FN(_kinematics)(b->q, b->qd, xbar, jbar, jbar_dot);
+    if (!selections_hold(jbar)) {
+        violation(call, "J-bar: a documented joint-selection row is not c e_j");
+    }
     singular = singular_by_documented_rule(jbar, s->pivot_tolerance);
     if (status == ST_SINGULAR) {
         if (!singular) {

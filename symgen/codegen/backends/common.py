@@ -17,7 +17,7 @@ from functools import reduce
 import jinja2
 import numpy as np
 
-from ...controller import INIT_MARKER, PIVOT_TOLERANCE, STATUS_CODES, ControllerSettings
+from ...controller import INIT_MARKER, PIVOT_TOLERANCE, STATUS_CODES, ControllerSettings, solve_plan
 from ...parameters import Parameterization
 from ..collect import Kernel
 from ..program import Program
@@ -81,7 +81,17 @@ def common_context(job: RenderInput, literal: Callable[[float], str], infinity: 
         "limit_torque": int(s.limit_torque), "project": int(s.project), "adapt": int(s.adapt),
         "init_marker": f"0x{INIT_MARKER:08X}", "one": literal(1.0),
         "angle_rows": list(robot.angle_components),  # Euler-angle rows of x̄: e wrapped to (−π, π]
+        "solve": solve_context(job, literal),
     }
+
+
+def solve_context(job: RenderInput, literal: Callable[[float], str]) -> dict:
+    """The step's J̄ solve (`controller.solve_plan`): the joint selections as (row, joint, 1/c literal),
+    the rows and joints of the factorised block, and its size k."""
+    jbar = next(k.expressions[0] for k in job.kernels if k.name == "Jbar")
+    plan = solve_plan(jbar)
+    return {"selections": [(s.row, s.joint, literal(float(1 / s.coefficient))) for s in plan.selections],
+            "free_rows": list(plan.free_rows), "free_joints": list(plan.free_joints), "k": len(plan.free_rows)}
 
 
 @dataclass(frozen=True)
