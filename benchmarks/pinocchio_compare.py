@@ -61,6 +61,9 @@ ROWS = (
 TARGETS = {"-O2": 0.25, "-O3 -march=native": 0.35}
 M_TARGET_NATIVE = 0.3
 STEP_NS_TARGETS = {"-O2": 850.0, "-O3 -march=native": 700.0}
+# rows that time a composition of several generated functions in the driver, not one generated function:
+# reported beside `<name>_tau` (why a one-function inverse dynamics pays), outside the per-function targets
+COMPOSITES = ("ID_Yphi", "ID_MVG")
 
 
 # -- toolchain ------------------------------------------------------------------------
@@ -249,10 +252,13 @@ def print_table(flags: str, arms: dict) -> None:
 
 
 def target_misses(flags: str, arms: dict) -> list[str]:
-    """Rows over the issue's targets for this flag set (none known for other flag sets)."""
+    """Generated functions over the issue's targets for this flag set (none known for other flag sets);
+    the composite rows are left out (`COMPOSITES`)."""
     misses = []
     for arm, res in arms.items():
         for label, row in res["ns_per_call"].items():
+            if label in COMPOSITES:
+                continue
             limit = TARGETS.get(flags)
             if label == "M" and flags == "-O3 -march=native":
                 limit = M_TARGET_NATIVE
