@@ -64,7 +64,8 @@ int main(int argc, char **argv) {{
     BENCH("Jbar_dot", {name}_Jbar_dot(q[k], qd[k], out));
     BENCH("kinematics", {name}_kinematics(q[k], qd[k], out, out2, out3));
     {name}_xbar(q[0], out3);
-    BENCH("step", ({name}_init(&s), {name}_step(&s, q[0], qd[k], out3, a[k], b[k], out)));
+    {name}_init(&s);  /* once, outside the timing: the state persists from call to call, as on a rig */
+    BENCH("step", {name}_step(&s, q[0], qd[k], out3, a[k], b[k], out));
     return 0;
 }}
 """

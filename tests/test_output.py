@@ -80,6 +80,13 @@ class Killed(BaseException):
     """Stands for SIGKILL: derives from BaseException so that no cleanup handler runs."""
 
 
+def sigint_to_main_thread() -> None:
+    """A real SIGINT, sent to the main thread as the terminal's Ctrl-C reaches it.  (`os.kill` of
+    the process may hand the signal to another thread, e.g. tqdm's monitor, whose C handler then
+    runs only when that thread is next scheduled: under load, after the step being tested.)"""
+    signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
+
+
 def fault_at(step: str, action):
     def fault(name: str) -> None:
         if name == step:
@@ -104,7 +111,7 @@ def test_sigint_at_every_step(step: str, tmp_path: Path, monkeypatch: pytest.Mon
     left behind; from it on SIGINT waits for the commit, and the message says the new one is in."""
     folder = prepared(tmp_path)
     before = identity(folder)
-    monkeypatch.setattr(output, "_fault", fault_at(step, lambda: os.kill(os.getpid(), signal.SIGINT)))
+    monkeypatch.setattr(output, "_fault", fault_at(step, sigint_to_main_thread))
     with pytest.raises(OutputInterrupted) as caught:
         replace_output(folder, NEW, ROBOT)
     expected = OLD if STEP_NAMES.index(step) < COMMIT else NEW
@@ -194,7 +201,7 @@ def test_cli_interrupt_messages_and_status(tmp_path: Path, monkeypatch: pytest.M
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "interrupted" in err and "old output is unchanged" in err
     assert snapshot(out) == old
-    monkeypatch.setattr(output, "_fault", fault_at("rename planar3.h", lambda: os.kill(os.getpid(), signal.SIGINT)))
+    monkeypatch.setattr(output, "_fault", fault_at("rename planar3.h", sigint_to_main_thread))
     assert main(["generate", PLANAR3, "-o", str(out), "--lang", "c,python"]) == 130
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "new output is complete" in err

@@ -38,3 +38,35 @@ def test_step_kernels_match_the_public_functions(name: str, tmp_path: Path):
         ybar = ybar.reshape(c.n, c.p)
         for got, expected in ((ybar_phi, ybar @ phi), (ybar_t_r, ybar.T @ (qr_d - qd))):
             np.testing.assert_allclose(got, expected, rtol=0, atol=1e-11 * max(1.0, np.abs(expected).max()))
+
+
+def _random_arm(tmp_path: Path, n: int) -> Path:
+    import yaml
+    from oracles import random_arm_data
+
+    data = random_arm_data(np.random.default_rng([3, n]), n, "standard")
+    data["subtasks"] = [{"name": f"s{k}", "expr": f"q{k}"} for k in range(4, n + 1)]
+    path = tmp_path / f"random{n}.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+@pytest.mark.parametrize("arm", ["panda_pose", "random12"])
+def test_forward_mode_jbar_dot_is_the_time_derivative_of_jbar(arm: str, tmp_path: Path):
+    """The tangent-pass J̄̇ graph (`collect.TaskDerivatives`, the only form above 10 joints) against
+    central differences of J̄ along q̇: J̄̇(q, q̇) ≈ (J̄(q + h q̇) − J̄(q − h q̇)) / 2h."""
+    import casadi as ca
+
+    from symgen.codegen.collect import TaskDerivatives
+    from symgen.derivation import Derivation
+
+    path = _random_arm(tmp_path, 12) if arm == "random12" else GENERATED.parent / "robots" / f"{arm}.yaml"
+    graphs = TaskDerivatives(Derivation(symgen.load_robot(path))).graphs()
+    jbar = ca.Function("jbar", [graphs["q"]], [graphs["Jbar"]])
+    jbar_dot = ca.Function("jbar_dot", [graphs["q"], graphs["qd"]], [graphs["Jbar_dot"]])
+    n, rng, h = graphs["q"].numel(), np.random.default_rng(9), 1e-5
+    for _ in range(5):
+        q, qd = rng.uniform(-2, 2, n), rng.normal(size=n)
+        central = (np.array(jbar(q + h * qd)) - np.array(jbar(q - h * qd))) / (2 * h)
+        got = np.array(jbar_dot(q, qd))
+        np.testing.assert_allclose(got, central, rtol=0, atol=1e-7 * max(1.0, np.abs(central).max()))

@@ -20,6 +20,7 @@ from ..dynamics import joint_parameter_values
 from ..newton_euler import link_motions, link_wrench_columns, rnea_coriolis_matrix, rnea_regressor, rnea_torques
 from ..parameters import Parameterization
 from .casadi_graph import to_casadi
+from .program import read_program
 
 
 @dataclass(frozen=True)
@@ -194,9 +195,66 @@ def collect_kernels(derivation: Derivation) -> list[Kernel]:
                [q, qd], [kin.xbar, kin.Jbar, kin.Jbar_dot]),
         *step_kernels(derivation, phi),
     ]
+    derivatives = TaskDerivatives(derivation)
     for kernel in kernels:
-        kernel.function = casadi_function(kernel)
+        kernel.function = derivatives.function(kernel) if kernel.name in TASK_KERNELS else casadi_function(kernel)
     return kernels
+
+
+# the kernels that contain J̄̇: their graph is the smaller of the symbolic one and the forward-mode one
+TASK_KERNELS = ("Jbar_dot", "kinematics", "step_kinematics")
+
+
+class TaskDerivatives:
+    """x̄, J̄ and J̄̇ as CasADi graphs in which J̄̇ is J̄'s forward-mode derivative along q̇.
+
+    SymEngine's J̄̇ = Σ ∂J̄/∂q_i q̇_i differentiates each entry as a tree, so every product rule
+    copies its factors (a pose task's atan2 rows: 3619 operations on panda_pose).  Here J̄ is
+    converted once, with each sin(q_i), cos(q_i) an input S, and J̄̇ = ∂J̄/∂[S; q] · [Ṡ; q̇] with
+    Ṡ = (cos q_i q̇_i, −sin q_i q̇_i): one tangent pass over the shared graph (1829 operations on
+    panda_pose).  Which form is smaller depends on the arm, so up to SYMENGINE_CSE_MAX_JOINTS joints
+    both are built and the one with fewer operations is kept (both evaluate J̄̇ exactly; the
+    verification compares either with the symbolic J̄̇); above it, only this one."""
+
+    def __init__(self, derivation: Derivation) -> None:
+        self.derivation = derivation
+        self.n = derivation.robot.n
+        self._graphs: dict[str, ca.SX] | None = None
+
+    def graphs(self) -> dict[str, ca.SX]:
+        if self._graphs is None:
+            self._graphs = self._build()
+        return self._graphs
+
+    def _build(self) -> dict[str, ca.SX]:
+        derivation, n = self.derivation, self.n
+        joints, trig, mapping = trig_symbols(derivation)
+        s, q, qd = ca.SX.sym("S", len(trig)), ca.SX.sym("q", n), ca.SX.sym("qd", n)
+        symbols = {t: s[k] for k, t in enumerate(trig)} | {v: q[i] for i, v in enumerate(derivation.q)}
+        kin = derivation.task
+        flat = [e.subs(mapping) for e in list(kin.xbar) + list(kin.Jbar)]
+        values = to_casadi(flat, symbols, symengine_cse=n <= SYMENGINE_CSE_MAX_JOINTS)
+        xbar, jbar = ca.vertcat(*values[:n]), ca.vertcat(*values[n:])  # J̄ row-major, flattened
+        tangent = []
+        for k, i in enumerate(joints):  # d/dt sin q_i = cos q_i q̇_i, d/dt cos q_i = −sin q_i q̇_i
+            tangent += [s[2 * k + 1] * qd[i], -s[2 * k] * qd[i]]
+        jbar_dot = ca.jtimes(jbar, ca.vertcat(s, q), ca.vertcat(*tangent, qd))
+        trig_values = ca.vertcat(*[f(q[i]) for i in joints for f in (ca.sin, ca.cos)])
+        xbar, jbar, jbar_dot = ca.substitute([xbar, jbar, jbar_dot], [s], [trig_values])
+        return {"q": q, "qd": qd, "xbar": xbar, "Jbar": jbar, "Jbar_dot": jbar_dot, "sincos": trig_values}
+
+    def function(self, kernel: Kernel) -> ca.Function:
+        tangent = self._tangent_function(kernel)
+        if self.n > SYMENGINE_CSE_MAX_JOINTS:
+            return tangent
+        symbolic = casadi_function(kernel)
+        return min((symbolic, tangent), key=lambda f: read_program(f).operation_counts()["total"])
+
+    def _tangent_function(self, kernel: Kernel) -> ca.Function:
+        g = self.graphs()
+        outputs = [ca.densify(g[a.name]) for a in kernel.outputs]
+        return ca.Function(kernel.name, [g["q"], g["qd"]], outputs, [a.name for a in kernel.inputs],
+                           [f"out_{a.name}" for a in kernel.outputs], {"cse": True})
 
 
 def step_kernels(derivation: Derivation, phi: list[se.Symbol]) -> list[Kernel]:
