@@ -89,6 +89,35 @@ def to_casadi(expressions: Sequence[se.Basic], symbols: Mapping[se.Symbol, ca.SX
     return [memo[expression] for expression in reduced]
 
 
+def substitute(expressions: Sequence[se.Basic], mapping: Mapping[se.Basic, se.Basic]) -> list[se.Basic]:
+    """``expressions`` with every subexpression that is a key of ``mapping`` replaced, keeping the sharing.
+
+    SymEngine's `subs` (and `xreplace`, `msubs`) rebuilds equal subexpressions as distinct objects:
+    the result compares equal to this one, but then every lookup of a repeated node in the memo of
+    `to_casadi` is a deep comparison instead of a pointer test (the step_dynamics kernel of a 20-DOF
+    arm: 198 s of conversion instead of a few).  Here each distinct node is rebuilt once (memo on the
+    original, whose repeated nodes are shared objects) and nodes without a replaced descendant are
+    kept as they are, so the result shares what the input shared."""
+    memo: dict[se.Basic, se.Basic] = dict(mapping)
+    for root in expressions:
+        stack = [(root, False)]
+        while stack:
+            node, children_done = stack.pop()
+            if node in memo:
+                continue
+            args = node.args
+            if not args:
+                memo[node] = node
+            elif not children_done:
+                stack.append((node, True))
+                stack.extend((arg, False) for arg in args if arg not in memo)
+            else:
+                new = [memo[arg] for arg in args]
+                unchanged = all(a is b for a, b in zip(new, args, strict=True))
+                memo[node] = node if unchanged else node.func(*new)
+    return [memo[root] for root in expressions]
+
+
 def _convert(root: se.Basic, memo: dict[se.Basic, ca.SX]) -> None:
     stack = [(root, False)]
     while stack:

@@ -19,7 +19,7 @@ from ..derivation import Derivation
 from ..dynamics import joint_parameter_values
 from ..newton_euler import link_motions, link_wrench_columns, rnea_coriolis_matrix, rnea_regressor, rnea_torques
 from ..parameters import Parameterization
-from .casadi_graph import to_casadi
+from .casadi_graph import substitute, to_casadi
 
 
 @dataclass(frozen=True)
@@ -219,8 +219,18 @@ def step_kernels(derivation: Derivation, phi: list[se.Symbol]) -> list[Kernel]:
                 Array("phi", p, 1, "base parameters")],
                [Array("Ybar_phi", n, 1, "Ȳ φ"), Array("Ybar_T_r", p, 1, "Ȳᵀ (q̇_r − q̇)")],
                [trig, q, qd, sym["qr_d"], sym["qr_dd"], phi],
-               [torque.subs(mapping), gradient.subs(mapping)]),
+               [_substituted(torque, mapping, n), _substituted(gradient, mapping, n)]),
     ]
+
+
+def _substituted(matrix: se.DenseMatrix, mapping: dict, joints: int) -> se.DenseMatrix:
+    """``matrix.subs(mapping)``; above SYMENGINE_CSE_MAX_JOINTS with the sharing of repeated
+    subexpressions kept (`substitute`: 198 s -> a few in the conversion of a 20-DOF step_dynamics).
+    Up to it SymEngine's own (its CSE orders the result differently on the shared form, and the
+    shipped arms' output stays byte-identical)."""
+    if joints <= SYMENGINE_CSE_MAX_JOINTS:
+        return matrix.subs(mapping)
+    return se.DenseMatrix(matrix.rows, matrix.cols, substitute(list(matrix), mapping))
 
 
 # SymEngine's CSE before the conversion, up to this many joints (every shipped arm); above, CasADi's
