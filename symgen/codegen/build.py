@@ -24,6 +24,7 @@ import hashlib
 import importlib.util
 import json
 import os
+import re
 import secrets
 import shutil
 import stat
@@ -31,7 +32,8 @@ import sys
 import tempfile
 import threading
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import ModuleType
 from typing import Any
@@ -84,6 +86,7 @@ class Build:
     library: Path
     compiler: str  # the executable's name, as the metadata records it
     stack_bytes: dict[str, int]  # per function, from -fstack-usage (empty unless asked, or with clang)
+    reduced: dict[str, str] = field(default_factory=dict)  # function -> the -O it was compiled at, below -O2
 
 
 def compile_shared(source: Path, library: Path, real: str, *, optimisation: str = "-O2",
@@ -99,6 +102,61 @@ def compile_shared(source: Path, library: Path, real: str, *, optimisation: str 
     if result.returncode != 0:
         raise BuildError(f"the generated C does not compile cleanly:\n{result.stderr.strip()}")
     return Build(library, Path(compiler).name, read_stack_usage(workdir) if stack_usage else {})
+
+
+def compile_split(source: Path, library: Path, real: str, functions: Mapping[str, str], *,
+                  stack_usage: bool = False) -> Build:
+    """``source`` compiled as several translation units in parallel, linked into one ``library``.
+
+    ``functions`` maps a function of the file (its C name) to the -O flag of its own translation
+    unit (its text as written, after the header and <math.h>); the rest of the file is one unit at
+    -O2.  Every unit gets the firmware warning flags, and the whole file is also checked by the
+    front end as one unit (-fsyntax-only), so the file as written is what passes.  For huge
+    straight-line functions, whose -O2 compile time grows as instructions x live values (register
+    allocation: see docs/performance.md, "Large arms")."""
+    compiler, workdir = find_compiler(), library.parent
+    rest, units = split_functions(source.read_text(encoding="utf-8"), list(functions))
+    header = f'#include "{source.stem}.h"\n\n#include <math.h>\n\n'
+    jobs = [(source.name, "-O2", ["-fsyntax-only"])]
+    for name, text in [(f"{source.stem}.rest", rest), *units.items()]:
+        unit = workdir / f"{name}.c"
+        unit.write_text(text if name.endswith(".rest") else header + text, encoding="utf-8")
+        jobs.append((unit.name, functions.get(name, "-O2"), ["-c", "-o", f"{name}.o"]))
+    usage = ["-fstack-usage"] if stack_usage else []
+
+    def run(job: tuple[str, str, list[str]]) -> str:
+        file, level, extra = job
+        flags = [f for f in compile_flags(real, level) if f != "-shared"]
+        result = interrupt.run([compiler, *flags, *(usage if "-c" in extra else []), *extra, file], cwd=workdir)
+        return result.stderr.strip() if result.returncode != 0 else ""
+
+    with ThreadPoolExecutor(max(1, min(len(jobs), os.cpu_count() or 1))) as pool:
+        errors = [e for e in pool.map(run, jobs) if e]
+    if errors:
+        raise BuildError("the generated C does not compile cleanly:\n" + "\n".join(errors))
+    objects = [f"{source.stem}.rest.o", *(f"{name}.o" for name in units)]
+    result = interrupt.run([compiler, "-shared", "-o", str(library), *objects, "-lm"], cwd=workdir)
+    if result.returncode != 0:
+        raise BuildError(f"the generated C does not link:\n{result.stderr.strip()}")
+    reduced = {name: level for name, level in functions.items() if level != "-O2"}
+    stack = {f: b for f, b in read_stack_usage(workdir).items() if f not in reduced} if stack_usage else {}
+    return Build(library, Path(compiler).name, stack, reduced)
+
+
+def split_functions(text: str, names: list[str]) -> tuple[str, dict[str, str]]:
+    """(the text without the named function definitions, {name: its definition as written}).
+
+    A definition starts at `<type> <name>(` in column 0 and ends at the first `}` alone in column
+    0 after it: the form the C template prints (bodies are indented)."""
+    units = {}
+    for name in names:
+        start = re.search(rf"^\w[\w ]* {re.escape(name)}\(", text, re.M)
+        end = text.find("\n}\n", start.end()) if start else -1
+        if start is None or end < 0:
+            raise BuildError(f"no definition of {name} in the generated C")
+        units[name] = text[start.start():end + 3]
+        text = text[:start.start()] + text[end + 3:]
+    return text, units
 
 
 def read_stack_usage(workdir: Path) -> dict[str, int]:

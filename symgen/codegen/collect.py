@@ -219,18 +219,19 @@ def step_kernels(derivation: Derivation, phi: list[se.Symbol]) -> list[Kernel]:
                 Array("phi", p, 1, "base parameters")],
                [Array("Ybar_phi", n, 1, "Ȳ φ"), Array("Ybar_T_r", p, 1, "Ȳᵀ (q̇_r − q̇)")],
                [trig, q, qd, sym["qr_d"], sym["qr_dd"], phi],
-               [_substituted(torque, mapping, n), _substituted(gradient, mapping, n)]),
+               _substituted([torque, gradient], mapping, n)),
     ]
 
 
-def _substituted(matrix: se.DenseMatrix, mapping: dict, joints: int) -> se.DenseMatrix:
-    """``matrix.subs(mapping)``; above SYMENGINE_CSE_MAX_JOINTS with the sharing of repeated
-    subexpressions kept (`substitute`: 198 s -> a few in the conversion of a 20-DOF step_dynamics).
-    Up to it SymEngine's own (its CSE orders the result differently on the shared form, and the
-    shipped arms' output stays byte-identical)."""
+def _substituted(matrices: list[se.DenseMatrix], mapping: dict, joints: int) -> list[se.DenseMatrix]:
+    """``[m.subs(mapping) for m in matrices]``; above SYMENGINE_CSE_MAX_JOINTS in one `substitute`, so
+    the sharing of repeated subexpressions, also between the matrices, is kept (the conversion of a
+    20-DOF step_dynamics: 198 s -> 0.4 s).  Up to it SymEngine's own `subs` (SymEngine's CSE orders
+    the result differently on the shared form: the shipped arms' output stays byte-identical)."""
     if joints <= SYMENGINE_CSE_MAX_JOINTS:
-        return matrix.subs(mapping)
-    return se.DenseMatrix(matrix.rows, matrix.cols, substitute(list(matrix), mapping))
+        return [m.subs(mapping) for m in matrices]
+    values = iter(substitute([e for m in matrices for e in m], mapping))
+    return [se.DenseMatrix(m.rows, m.cols, [next(values) for _ in range(m.rows * m.cols)]) for m in matrices]
 
 
 # SymEngine's CSE before the conversion, up to this many joints (every shipped arm); above, CasADi's

@@ -172,13 +172,16 @@ def decade_bound(error: float) -> float:
     return float(f"1e{math.ceil(math.log10(error) + 1e-12)}")
 
 
-def worst_stack(usage: dict[str, int], prefix: str) -> dict[str, int]:
-    """Stack bytes per public function; `step` with its callees (inlined callees count in the caller)."""
+def worst_stack(usage: dict[str, int], prefix: str, complete: bool = True) -> dict[str, int]:
+    """Stack bytes per public function; `step` with its callees (inlined callees count in the caller).
+
+    ``complete=False``: some functions were not measured (compiled below -O2 for a large arm), so
+    the step's worst case is not claimed."""
     def frame(name: str) -> int:
         own = usage.get(f"{prefix}_{name}", 0)
         return own + max((frame(callee) for callee in STEP_CALLS.get(name, ())), default=0)
     public = {name[len(prefix) + 1:]: size for name, size in usage.items() if name.startswith(prefix + "_")}
-    return {**dict(sorted(public.items())), "step_worst_case": frame("step")}
+    return {**dict(sorted(public.items())), **({"step_worst_case": frame("step")} if complete else {})}
 
 
 def file_hashes(files: dict[str, str]) -> dict[str, str]:
@@ -219,8 +222,12 @@ def build_metadata(meta: dict, params: Parameterization, settings: ControllerSet
             "max_relative_error_bound": {name: {lang: decade_bound(e) for lang, e in row.items()}
                                          for name, row in verification.errors.items()},
             "compiler": verification.compiler,
+            # large arms only: functions the verification build compiled below -O2 (see build.compile_split)
+            **({"reduced_optimisation": {name[len(robot.name) + 1:]: level
+                                         for name, level in sorted(verification.reduced.items())}}
+               if verification.reduced else {}),
         },
-        "stack_bytes_gcc_O2": worst_stack(verification.stack_bytes, robot.name),
+        "stack_bytes_gcc_O2": worst_stack(verification.stack_bytes, robot.name, complete=not verification.reduced),
         "files": file_hashes(files),
     }
 

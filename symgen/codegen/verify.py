@@ -40,6 +40,7 @@ class Verification:
     errors: dict[str, dict[str, float]] = field(default_factory=dict)  # function -> {"c": e, "python": e}
     stack_bytes: dict[str, int] = field(default_factory=dict)
     compiler: str = ""
+    reduced: dict[str, str] = field(default_factory=dict)  # C function -> its -O, where below -O2
 
     def worst(self) -> float:
         return max((e for row in self.errors.values() for e in row.values()), default=0.0)
@@ -86,6 +87,21 @@ def random_inputs(kernel: Kernel, joint_types: list[str], nominal: np.ndarray, r
     return arrays
 
 
+# A function's -O2 compile time grows as (CasADi instructions) x (work registers), register allocation
+# being most of it (gcc 12, -ftime-report): ~0.6 us per unit here, so 1e7 is ~6 s.  Above it, the
+# verification build compiles the function at -O0 in its own translation unit (`build.compile_split`);
+# every shipped arm is below 2e6, so its build (and the stack bytes its metadata records) is unchanged.
+LARGE_FUNCTION_COST = 10_000_000
+REDUCED_OPTIMISATION = "-O0"
+
+
+def compile_levels(kernels: list[Kernel], prefix: str) -> dict[str, str]:
+    """The -O flag of each kernel's C function in the verification build (by C name)."""
+    def cost(kernel: Kernel) -> int:
+        return kernel.function.n_instructions() * kernel.function.sz_w()
+    return {f"{prefix}_{k.name}": REDUCED_OPTIMISATION if cost(k) > LARGE_FUNCTION_COST else "-O2" for k in kernels}
+
+
 @dataclass
 class BuiltCode:
     """The generated code under test: the C compiled and loaded, the Python module imported."""
@@ -94,6 +110,7 @@ class BuiltCode:
     python: ModuleType | None
     stack_bytes: dict[str, int] = field(default_factory=dict)
     compiler: str = ""
+    reduced: dict[str, str] = field(default_factory=dict)  # C function -> its -O, where below -O2
 
 
 def build_generated(kernels: list[Kernel], params, c_source: Path | None, python_path: Path | None, real: str,
@@ -101,11 +118,15 @@ def build_generated(kernels: list[Kernel], params, c_source: Path | None, python
     """Compile the C with the firmware warning flags (and -fstack-usage) and import the Python."""
     built = BuiltCode(None, None)
     if c_source is not None:
+        levels = compile_levels(kernels, params.robot.name)
+        library_path = workdir / f"lib{c_source.stem}.so"
         try:
-            library = build.compile_shared(c_source, workdir / f"lib{c_source.stem}.so", real, stack_usage=True)
+            library = (build.compile_split(c_source, library_path, real, levels, stack_usage=True)
+                       if any(level != "-O2" for level in levels.values()) else
+                       build.compile_shared(c_source, library_path, real, stack_usage=True))
         except build.BuildError as exc:
             raise VerificationError(str(exc)) from None
-        built.stack_bytes, built.compiler = library.stack_bytes, library.compiler
+        built.stack_bytes, built.compiler, built.reduced = library.stack_bytes, library.compiler, library.reduced
         built.c = _KernelCalls(build.CModule(library.library, c_metadata(kernels, params, real)))
     if python_path is not None:
         built.python = load_module(python_path, f"_symgen_verify_{params.robot.name}")
@@ -115,7 +136,7 @@ def build_generated(kernels: list[Kernel], params, c_source: Path | None, python
 def verify(derivation: Derivation, kernels: list[Kernel], code: BuiltCode, real: str, seed: int = 0) -> Verification:
     """Compare C and Python with the symbolic model; raise VerificationError beyond the tolerance."""
     robot, params = derivation.robot, derivation.parameterization
-    result = Verification(stack_bytes=code.stack_bytes, compiler=code.compiler)
+    result = Verification(stack_bytes=code.stack_bytes, compiler=code.compiler, reduced=code.reduced)
     c, py = code.c, code.python
     rng = np.random.default_rng(seed)
     joint_types = [j.type for j in robot.joints]
