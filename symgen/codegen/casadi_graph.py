@@ -99,6 +99,7 @@ def substitute(expressions: Sequence[se.Basic], mapping: Mapping[se.Basic, se.Ba
     original, whose repeated nodes are shared objects) and nodes without a replaced descendant are
     kept as they are, so the result shares what the input shared."""
     memo: dict[se.Basic, se.Basic] = dict(mapping)
+    changed = set(mapping)  # the nodes whose value is not the node itself
     for root in expressions:
         stack = [(root, False)]
         while stack:
@@ -112,9 +113,11 @@ def substitute(expressions: Sequence[se.Basic], mapping: Mapping[se.Basic, se.Ba
                 stack.append((node, True))
                 stack.extend((arg, False) for arg in args if arg not in memo)
             else:
-                new = [memo[arg] for arg in args]
-                unchanged = all(a is b for a, b in zip(new, args, strict=True))
-                memo[node] = node if unchanged else node.func(*new)
+                if any(arg in changed for arg in args):
+                    memo[node] = node.func(*(memo[arg] for arg in args))
+                    changed.add(node)
+                else:
+                    memo[node] = node
     return [memo[root] for root in expressions]
 
 

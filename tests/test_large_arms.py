@@ -1,0 +1,110 @@
+"""Large arms (issue 15): the split verification build and the sharing-preserving substitution.
+
+The split build is checked against the one-unit build of the same committed C (the same text
+compiled two ways must give the same numbers), and through `symgen generate` with the size
+threshold lowered so that a small arm takes the large-arm path end to end.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+import symengine as se
+from ccode import GENERATED, REPO_ROOT, metadata
+
+from symgen.cli import main
+from symgen.codegen import build, verify
+from symgen.codegen.casadi_graph import substitute
+
+PLANAR3 = REPO_ROOT / "robots" / "planar3.yaml"
+
+
+def kernel_names(meta: dict) -> list[str]:
+    return [f"{meta['robot']}_{name}" for name in meta["layout"]]
+
+
+def test_split_functions_takes_each_definition_out_whole():
+    text = (GENERATED / "planar3" / "planar3.c").read_text()
+    names = kernel_names(metadata("planar3"))
+    rest, units = build.split_functions(text, names)
+    assert list(units) == names
+    for name, unit in units.items():
+        assert unit.startswith(f"void {name}(") and unit.endswith("\n}\n")
+        assert f"void {name}(" not in rest
+    assert len(rest) + sum(len(u) for u in units.values()) == len(text)
+    assert "planar3_step(" in rest and "#error" in rest  # the hand-written part and the guards stay
+    with pytest.raises(build.BuildError, match="no definition of planar3_nothing"):
+        build.split_functions(text, ["planar3_nothing"])
+
+
+def copy_planar3(folder: Path) -> Path:
+    folder.mkdir()
+    for suffix in (".c", ".h"):
+        shutil.copy(GENERATED / "planar3" / f"planar3{suffix}", folder)
+    return folder / "planar3.c"
+
+
+def test_split_build_computes_what_the_one_unit_build_computes(tmp_path: Path):
+    meta = metadata("planar3")
+    whole = build.compile_shared(copy_planar3(tmp_path / "whole"), tmp_path / "whole" / "lib.so", "double")
+    levels = {name: "-O2" for name in kernel_names(meta)} | {"planar3_M": "-O0", "planar3_Vm": "-O0"}
+    split = build.compile_split(copy_planar3(tmp_path / "split"), tmp_path / "split" / "lib.so", "double", levels,
+                                stack_usage=True)
+    assert split.reduced == {"planar3_M": "-O0", "planar3_Vm": "-O0"}
+    assert "planar3_M" not in split.stack_bytes
+    assert "planar3_G" in split.stack_bytes and "planar3_step" in split.stack_bytes
+    a, b = build.CModule(whole.library, meta), build.CModule(split.library, meta)
+    rng = np.random.default_rng(3)
+    for name, spec in meta["layout"].items():
+        arrays = [rng.uniform(-2, 2, int(np.prod(shape))) for shape in spec["inputs"].values()]
+        for x, y in zip(a.call(name, *arrays), b.call(name, *arrays), strict=True):
+            np.testing.assert_array_equal(x, y)  # same text, IEEE arithmetic, no contraction: same bits
+    q, qd = rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3)
+    sa, sb = a.init(), b.init()
+    xd = a.xbar(q) + 0.01
+    assert a.step(sa, q, qd, xd, qd, qd)[0] == b.step(sb, q, qd, xd, qd, qd)[0]
+    np.testing.assert_array_equal(sa.phi, sb.phi)
+
+
+def test_a_warning_in_a_split_unit_fails_the_build(tmp_path: Path):
+    source = copy_planar3(tmp_path / "bad")
+    text = source.read_text()
+    start = text.index("void planar3_Vm(")
+    brace = text.index("{\n", start) + 2
+    source.write_text(text[:brace] + "    int unused_here;\n" + text[brace:])
+    levels = {name: "-O0" for name in kernel_names(metadata("planar3"))}
+    with pytest.raises(build.BuildError, match="unused_here"):
+        build.compile_split(source, tmp_path / "bad" / "lib.so", "double", levels)
+
+
+def test_generate_above_the_size_threshold_verifies_and_records_it(tmp_path: Path,
+                                                                   monkeypatch: pytest.MonkeyPatch):
+    """Every function above the (lowered) threshold: verified at -O0, the metadata says so, and the
+    written C is the C of the normal path (the verification's build does not change the output)."""
+    normal = tmp_path / "normal"
+    assert main(["generate", str(PLANAR3), "-o", str(normal), "--lang", "c", "-q"]) == 0
+    monkeypatch.setattr(verify, "LARGE_FUNCTION_COST", 0)
+    large = tmp_path / "large"
+    assert main(["generate", str(PLANAR3), "-o", str(large), "--lang", "c", "-q"]) == 0
+    assert (large / "planar3.c").read_bytes() == (normal / "planar3.c").read_bytes()
+    meta = json.loads((large / "planar3.json").read_text())
+    assert meta["verification"]["reduced_optimisation"] == {name: "-O0" for name in sorted(meta["layout"])}
+    assert "step_worst_case" not in meta["stack_bytes_gcc_O2"] and "M" not in meta["stack_bytes_gcc_O2"]
+    assert "step" in meta["stack_bytes_gcc_O2"]
+    assert max(max(row.values()) for row in meta["verification"]["max_relative_error_bound"].values()) <= 1e-10
+    assert "reduced_optimisation" not in json.loads((normal / "planar3.json").read_text())["verification"]
+
+
+def test_substitute_equals_subs_and_keeps_untouched_nodes():
+    q1, q2, s1, c1 = se.symbols("q1 q2 s1 c1")
+    shared = se.sin(q1) * se.cos(q2) + se.cos(q1) ** 2
+    expressions = [shared * q2 + se.sin(q1), se.sqrt(shared) - 3 * se.cos(q1), se.cos(q2) * q2]
+    mapping = {se.sin(q1): s1, se.cos(q1): c1}
+    result = substitute(expressions, mapping)
+    assert result == [e.subs(mapping) for e in expressions]
+    assert result[2] is expressions[2]  # no replaced descendant: the node itself, not a copy
+    assert substitute([se.sin(q1)], mapping) == [s1]
