@@ -19,7 +19,7 @@ from ..derivation import Derivation
 from ..dynamics import joint_parameter_values
 from ..newton_euler import link_motions, link_wrench_columns, rnea_coriolis_matrix, rnea_regressor, rnea_torques
 from ..parameters import Parameterization
-from .casadi_graph import to_casadi
+from .casadi_graph import substitute, to_casadi
 from .program import read_program
 
 
@@ -277,8 +277,19 @@ def step_kernels(derivation: Derivation, phi: list[se.Symbol]) -> list[Kernel]:
                 Array("phi", p, 1, "base parameters")],
                [Array("Ybar_phi", n, 1, "Ȳ φ"), Array("Ybar_T_r", p, 1, "Ȳᵀ (q̇_r − q̇)")],
                [trig, q, qd, sym["qr_d"], sym["qr_dd"], phi],
-               [torque.subs(mapping), gradient.subs(mapping)]),
+               _substituted([torque, gradient], mapping, n)),
     ]
+
+
+def _substituted(matrices: list[se.DenseMatrix], mapping: dict, joints: int) -> list[se.DenseMatrix]:
+    """``[m.subs(mapping) for m in matrices]``; above SYMENGINE_CSE_MAX_JOINTS in one `substitute`, so
+    the sharing of repeated subexpressions, also between the matrices, is kept (the conversion of a
+    20-DOF step_dynamics: 198 s -> 0.4 s).  Up to it SymEngine's own `subs` (SymEngine's CSE orders
+    the result differently on the shared form: the shipped arms' output stays byte-identical)."""
+    if joints <= SYMENGINE_CSE_MAX_JOINTS:
+        return [m.subs(mapping) for m in matrices]
+    values = iter(substitute([e for m in matrices for e in m], mapping))
+    return [se.DenseMatrix(m.rows, m.cols, [next(values) for _ in range(m.rows * m.cols)]) for m in matrices]
 
 
 # SymEngine's CSE before the conversion, up to this many joints (every shipped arm); above, CasADi's
