@@ -1,6 +1,6 @@
 """ns per call of every generated C function, for every arm in generated/.
 
-    python benchmarks/c_speed.py [--flags "-O2"] [--arms planar3,panda] [--json out.json]
+    python benchmarks/c_speed.py [--flags "-O2"] [--arms planar3,panda] [--json out.json] [--generated DIR]
 
 A small C driver (written here, compiled with the generated code) calls each function on
 64 pre-drawn random inputs in a loop and reports the median over batches of the time per
@@ -86,8 +86,10 @@ def main() -> int:
     parser.add_argument("--flags", default="-O2")
     parser.add_argument("--arms", default="")
     parser.add_argument("--json")
+    parser.add_argument("--generated", default=str(ROOT / "generated"),
+                        help="folder of output folders (e.g. one with `symgen generate --real float` output)")
     args = parser.parse_args()
-    folders = sorted(p for p in (ROOT / "generated").iterdir() if p.is_dir())
+    folders = sorted(p for p in Path(args.generated).iterdir() if p.is_dir())
     if args.arms:
         folders = [f for f in folders if f.name in args.arms.split(",")]
     results = {}

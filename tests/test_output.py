@@ -81,10 +81,17 @@ class Killed(BaseException):
 
 
 def sigint_to_main_thread() -> None:
-    """A real SIGINT, sent to the main thread as the terminal's Ctrl-C reaches it.  (`os.kill` of
-    the process may hand the signal to another thread, e.g. tqdm's monitor, whose C handler then
-    runs only when that thread is next scheduled: under load, after the step being tested.)"""
+    """A real SIGINT, sent to the main thread (where Python runs signal handlers), as Ctrl-C."""
     signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
+
+
+@pytest.fixture(autouse=True)
+def terminal_sigint():
+    """SIGINT handled as in a terminal.  A shell starts background jobs with SIGINT ignored, and
+    symgen rightly keeps an ignored SIGINT ignored: run that way, these tests would see no interrupt."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
 
 
 def fault_at(step: str, action):
