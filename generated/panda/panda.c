@@ -15591,11 +15591,11 @@ void panda_init(panda_state *s) {
     s->init_marker = PANDA_INIT_MARKER;
 }
 
-/* 1 when every entry is finite and >= 0 (NaN fails v >= 0, Inf fails 0 * v == 0); no branch per entry. */
+/* 1 when every entry is finite and >= 0 (NaN fails both comparisons, +Inf the second); no branch per entry. */
 static int panda_nonnegative(const panda_real *v, int count) {
     int i, ok = 1;
     for (i = 0; i < count; ++i) {
-        ok &= (v[i] >= 0.0) & (0.0 * v[i] == 0.0);
+        ok &= (v[i] >= 0.0) & (v[i] < HUGE_VAL);
     }
     return ok;
 }

@@ -1811,11 +1811,11 @@ void planar3_drive_init(planar3_drive_state *s) {
     s->init_marker = PLANAR3_DRIVE_INIT_MARKER;
 }
 
-/* 1 when every entry is finite and >= 0 (NaN fails v >= 0, Inf fails 0 * v == 0); no branch per entry. */
+/* 1 when every entry is finite and >= 0 (NaN fails both comparisons, +Inf the second); no branch per entry. */
 static int planar3_drive_nonnegative(const planar3_drive_real *v, int count) {
     int i, ok = 1;
     for (i = 0; i < count; ++i) {
-        ok &= (v[i] >= 0.0) & (0.0 * v[i] == 0.0);
+        ok &= (v[i] >= 0.0) & (v[i] < HUGE_VAL);
     }
     return ok;
 }
@@ -1873,15 +1873,11 @@ static int planar3_drive_all_finite(const planar3_drive_real *v, int count) {
 /* The step solves J-bar x = b by the plan of the generated J-bar (Eq. 16 and its derivative):
  * no row of J-bar is a joint selection, so the block is J-bar itself.
  */
-static const int planar3_drive_block_rows[3] = { 0, 1, 2 };
-static const int planar3_drive_block_joints[3] = { 0, 1, 2 };
 
 static void planar3_drive_gather_block(const planar3_drive_real Jbar[9], planar3_drive_real A[9]) {
-    int i, j;
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
-            A[i * 3 + j] = Jbar[planar3_drive_block_rows[i] * 3 + planar3_drive_block_joints[j]];
-        }
+    int i;
+    for (i = 0; i < 9; ++i) {
+        A[i] = Jbar[i];
     }
 }
 
@@ -1954,17 +1950,12 @@ static void planar3_drive_lu_solve(const planar3_drive_real LU[9], const int piv
 /* x = J-bar^-1 b with the block's factors (b is not changed). */
 static void planar3_drive_solve(const planar3_drive_real LU[9], const int pivot[3], const planar3_drive_real inv_diag[3],
                                 const planar3_drive_real Jbar[9], const planar3_drive_real b[3], planar3_drive_real x[3]) {
-    planar3_drive_real y[3];
     int i;
     (void)Jbar;                                      /* no joint selection reads it */
     for (i = 0; i < 3; ++i) {
-        planar3_drive_real sum = b[planar3_drive_block_rows[i]];
-        y[i] = sum;
+        x[i] = b[i];
     }
-    planar3_drive_lu_solve(LU, pivot, inv_diag, y);
-    for (i = 0; i < 3; ++i) {
-        x[planar3_drive_block_joints[i]] = y[i];
-    }
+    planar3_drive_lu_solve(LU, pivot, inv_diag, x);
 }
 
 /* |tau_i| <= tau_max[i] when limit_torque; records which joints were clipped. */

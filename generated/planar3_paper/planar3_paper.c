@@ -1706,11 +1706,11 @@ void planar3_paper_init(planar3_paper_state *s) {
     s->init_marker = PLANAR3_PAPER_INIT_MARKER;
 }
 
-/* 1 when every entry is finite and >= 0 (NaN fails v >= 0, Inf fails 0 * v == 0); no branch per entry. */
+/* 1 when every entry is finite and >= 0 (NaN fails both comparisons, +Inf the second); no branch per entry. */
 static int planar3_paper_nonnegative(const planar3_paper_real *v, int count) {
     int i, ok = 1;
     for (i = 0; i < count; ++i) {
-        ok &= (v[i] >= 0.0) & (0.0 * v[i] == 0.0);
+        ok &= (v[i] >= 0.0) & (v[i] < HUGE_VAL);
     }
     return ok;
 }
@@ -1768,15 +1768,11 @@ static int planar3_paper_all_finite(const planar3_paper_real *v, int count) {
 /* The step solves J-bar x = b by the plan of the generated J-bar (Eq. 16 and its derivative):
  * no row of J-bar is a joint selection, so the block is J-bar itself.
  */
-static const int planar3_paper_block_rows[3] = { 0, 1, 2 };
-static const int planar3_paper_block_joints[3] = { 0, 1, 2 };
 
 static void planar3_paper_gather_block(const planar3_paper_real Jbar[9], planar3_paper_real A[9]) {
-    int i, j;
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
-            A[i * 3 + j] = Jbar[planar3_paper_block_rows[i] * 3 + planar3_paper_block_joints[j]];
-        }
+    int i;
+    for (i = 0; i < 9; ++i) {
+        A[i] = Jbar[i];
     }
 }
 
@@ -1849,17 +1845,12 @@ static void planar3_paper_lu_solve(const planar3_paper_real LU[9], const int piv
 /* x = J-bar^-1 b with the block's factors (b is not changed). */
 static void planar3_paper_solve(const planar3_paper_real LU[9], const int pivot[3], const planar3_paper_real inv_diag[3],
                                 const planar3_paper_real Jbar[9], const planar3_paper_real b[3], planar3_paper_real x[3]) {
-    planar3_paper_real y[3];
     int i;
     (void)Jbar;                                      /* no joint selection reads it */
     for (i = 0; i < 3; ++i) {
-        planar3_paper_real sum = b[planar3_paper_block_rows[i]];
-        y[i] = sum;
+        x[i] = b[i];
     }
-    planar3_paper_lu_solve(LU, pivot, inv_diag, y);
-    for (i = 0; i < 3; ++i) {
-        x[planar3_paper_block_joints[i]] = y[i];
-    }
+    planar3_paper_lu_solve(LU, pivot, inv_diag, x);
 }
 
 /* |tau_i| <= tau_max[i] when limit_torque; records which joints were clipped. */

@@ -121,9 +121,9 @@ def build_generated(kernels: list[Kernel], params, c_source: Path | None, python
         levels = compile_levels(kernels, params.robot.name)
         library_path = workdir / f"lib{c_source.stem}.so"
         try:
-            library = (build.compile_split(c_source, library_path, real, levels, stack_usage=True)
-                       if any(level != "-O2" for level in levels.values()) else
-                       build.compile_shared(c_source, library_path, real, stack_usage=True))
+            # one translation unit per kernel, compiled in parallel (panda: 3.0-3.3 s -> 1.9-2.0 s of gcc,
+            # the same -fstack-usage figures as the one-unit build)
+            library = build.compile_split(c_source, library_path, real, levels, stack_usage=True)
         except build.BuildError as exc:
             raise VerificationError(str(exc)) from None
         built.stack_bytes, built.compiler, built.reduced = library.stack_bytes, library.compiler, library.reduced
