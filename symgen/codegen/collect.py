@@ -4,7 +4,7 @@ Kept apart from rendering (as acados does): everything a backend prints comes fr
 `Kernel` list built here, so the C and Python backends cannot disagree about what a
 function computes, its arguments or their layout (row-major, flattened).
 
-May import: derivation, newton_euler, parameters, the modules of its own package.
+May import: controller, derivation, newton_euler, parameters, the modules of its own package.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import casadi as ca
 import symengine as se
 
+from ..controller import SolvePlan, solve_plan
 from ..crba import crba_mass_matrix
 from ..derivation import Derivation
 from ..dynamics import joint_parameter_values
@@ -53,6 +54,12 @@ class Kernel:
     def python_name(self) -> str:
         """The Python module's name for it: the C name without prefix, in snake_case."""
         return self.name.lower()
+
+
+def jbar_solve_plan(kernels: list[Kernel]) -> SolvePlan:
+    """`controller.solve_plan` of the symbolic J̄ these kernels print: what the step's solve, its
+    printers and the metadata all describe."""
+    return solve_plan(next(k.expressions[0] for k in kernels if k.name == "Jbar"))
 
 
 def phi_symbols(p: int) -> list[se.Symbol]:

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__, interrupt
-from ..controller import ControllerSettings, solve_plan
+from ..controller import ControllerSettings
 from ..derivation import Derivation
 from ..description import Robot
 from ..errors import RobotFileError
@@ -27,7 +27,7 @@ from ..progress import Stages
 from .backends import RenderInput, render
 from .backends.c import function_layout, state_layout
 from .backends.escape import display_text
-from .collect import collect_kernels
+from .collect import collect_kernels, jbar_solve_plan
 from .output import WriteResult, replace_output
 from .program import read_program
 from .targets import TARGETS, footprint
@@ -235,9 +235,9 @@ def build_metadata(meta: dict, params: Parameterization, settings: ControllerSet
 
 
 def jbar_solve_data(kernels) -> dict:
-    """The step's J̄ solve as data (`controller.solve_plan`): the joint-selection rows it reads off
+    """The step's J̄ solve as data (`collect.jbar_solve_plan`): the joint-selection rows it reads off
     (coefficient exact, as text) and the rows and joints of the block whose pivot test is SINGULAR."""
-    plan = solve_plan(next(k.expressions[0] for k in kernels if k.name == "Jbar"))
+    plan = jbar_solve_plan(kernels)
     selections = [{"row": s.row, "joint": s.joint, "coefficient": str(s.coefficient)} for s in plan.selections]
     return {"selections": selections, "block_rows": list(plan.free_rows), "block_joints": list(plan.free_joints)}
 

@@ -17,9 +17,9 @@ from functools import reduce
 import jinja2
 import numpy as np
 
-from ...controller import INIT_MARKER, PIVOT_TOLERANCE, STATUS_CODES, ControllerSettings, solve_plan
+from ...controller import INIT_MARKER, PIVOT_TOLERANCE, STATUS_CODES, ControllerSettings
 from ...parameters import Parameterization
-from ..collect import Kernel
+from ..collect import Kernel, jbar_solve_plan
 from ..program import Program
 from .escape import FILTERS
 
@@ -86,10 +86,9 @@ def common_context(job: RenderInput, literal: Callable[[float], str], infinity: 
 
 
 def solve_context(job: RenderInput, literal: Callable[[float], str]) -> dict:
-    """The step's J̄ solve (`controller.solve_plan`): the joint selections as (row, joint, 1/c literal),
+    """The step's J̄ solve (`collect.jbar_solve_plan`): the joint selections as (row, joint, 1/c literal),
     the rows and joints of the factorised block, and its size k."""
-    jbar = next(k.expressions[0] for k in job.kernels if k.name == "Jbar")
-    plan = solve_plan(jbar)
+    plan = jbar_solve_plan(job.kernels)
     return {"selections": [(s.row, s.joint, literal(float(1 / s.coefficient))) for s in plan.selections],
             "free_rows": list(plan.free_rows), "free_joints": list(plan.free_joints), "k": len(plan.free_rows)}
 
