@@ -211,20 +211,64 @@ def euler_angles(rotation: se.DenseMatrix) -> tuple[se.Basic, se.Basic, se.Basic
             se.atan2(r[1, 0], r[0, 0]))
 
 
+def euler_rate_map(rotation: se.DenseMatrix) -> se.DenseMatrix:
+    """E⁻¹ of the roll-pitch-yaw convention, in the entries of R: the rates (roll, pitch, yaw)˙ = E⁻¹ ω
+    of the world-frame angular velocity ω (Ṙ = [ω]× R).
+
+    ω = ẏ e_z + ṗ Rz(y) e_y + ṙ Rz(y) Ry(p) e_x = E (ṙ, ṗ, ẏ); with cos(pitch) = √D, D = r11² + r21²,
+    r11 = cos(yaw)√D, r21 = sin(yaw)√D and r31 = −sin(pitch), solving E gives
+    ṙ = (r11 ωx + r21 ωy)/D, ṗ = (r11 ωy − r21 ωx)/√D, ẏ = ωz − r31 ṙ (singular where D = 0,
+    as the angles are)."""
+    r11, r21, r31 = rotation[0, 0], rotation[1, 0], rotation[2, 0]
+    d = r11 ** 2 + r21 ** 2
+    cos_pitch = se.sqrt(d)
+    return se.DenseMatrix([[r11 / d, r21 / d, 0],
+                           [-r21 / cos_pitch, r11 / cos_pitch, 0],
+                           [-r31 * r11 / d, -r31 * r21 / d, 1]])
+
+
 def _pose_names(robot: Robot, frames: Frames, point: se.DenseMatrix, exprs: tuple[se.Basic, ...]) -> dict:
     """The task names the expressions use, each mapped to its expression in q."""
     names = {se.Symbol(name): point[i] for i, name in enumerate(TASK_POINT)}
-    used = set().union(*(e.free_symbols for e in exprs)) if exprs else set()
-    rotation_names = {se.Symbol(n) for n in (*TASK_ROTATION, *TASK_EULER)}
-    if used & rotation_names:
+    if _uses(exprs, (*TASK_ROTATION, *TASK_EULER)):
         rotation = tool_rotation(robot, frames)
         names |= {se.Symbol(name): rotation[k // 3, k % 3] for k, name in enumerate(TASK_ROTATION)}
         names |= dict(zip((se.Symbol(n) for n in TASK_EULER), euler_angles(rotation), strict=True))
     return names
 
 
+def _uses(exprs: tuple[se.Basic, ...], names: tuple[str, ...]) -> bool:
+    used = set().union(*(e.free_symbols for e in exprs)) if exprs else set()
+    return bool(used & {se.Symbol(n) for n in names})
+
+
 def _substitute_point(exprs: tuple[se.Basic, ...], names: dict) -> list[se.Basic]:
     return [e.subs(names) for e in exprs]
+
+
+def euler_angle_jacobian(robot: Robot, frames: Frames) -> se.DenseMatrix:
+    """∂(roll, pitch, yaw)/∂q, 3 x n: E⁻¹ a_i for a revolute joint with world axis a_i (its angular
+    velocity column), zero for a prismatic one.  Differentiating the atan2 of the angles instead gives
+    74 divisions in J̄ and J̄̇ on panda_pose; this has one reciprocal and one square root."""
+    rates = euler_rate_map(tool_rotation(robot, frames))
+    columns = [rates * axis if joint.type == "revolute" else se.zeros(3, 1)
+               for joint, axis in zip(robot.joints, frames.axes, strict=True)]
+    return se.DenseMatrix(3, len(columns), [c[r] for r in range(3) for c in columns])
+
+
+def task_jacobian(robot: Robot, frames: Frames, exprs: tuple[se.Basic, ...], names: dict,
+                  q: list[se.Symbol]) -> se.DenseMatrix:
+    """∂f/∂q of the task expressions f.  The Euler-angle names go through the chain rule,
+    ∂f/∂q = ∂f/∂q|angles fixed + ∂f/∂(angles) · ∂(angles)/∂q with :func:`euler_angle_jacobian`;
+    every other name is substituted first and differentiated as it is."""
+    euler = [se.Symbol(n) for n in TASK_EULER]
+    if not _uses(exprs, TASK_EULER):
+        return jacobian(se.DenseMatrix(_substitute_point(exprs, names)), q)
+    angles = {s: names[s] for s in euler}
+    others = {s: v for s, v in names.items() if s not in angles}
+    partial = se.DenseMatrix(_substitute_point(exprs, others))  # still in the angle symbols
+    chain = jacobian(partial, euler) * euler_angle_jacobian(robot, frames) + jacobian(partial, q)
+    return chain.subs(angles)
 
 
 def jacobian(f: se.DenseMatrix, q: list[se.Symbol]) -> se.DenseMatrix:
@@ -258,8 +302,9 @@ def task_kinematics(robot: Robot, frames: Frames, q: list[se.Symbol], qd: list[s
     x = se.DenseMatrix(_substitute_point(robot.task, names))
     ys = se.DenseMatrix(_substitute_point(robot.subtasks, names)) if robot.subtasks else se.zeros(0, 1)
     xbar = se.DenseMatrix(list(x) + list(ys))
-    J = jacobian(x, q)
-    Js = jacobian(ys, q) if robot.subtasks else se.zeros(0, len(q))
-    Jbar = jacobian(xbar, q)
+    Jbar = task_jacobian(robot, frames, robot.task + robot.subtasks, names, q)
+    m = len(robot.task)
+    J = Jbar[:m, :]
+    Js = Jbar[m:, :] if robot.subtasks else se.zeros(0, len(q))
     return TaskKinematics(x=x, ys=ys, xbar=xbar, J=J, Js=Js, Jbar=Jbar,
                           Jbar_dot=time_derivative(Jbar, q, qd), ee=ee)

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import symengine as se
-from oracles import TaskOracle, end_effector, tool_rotation
+from oracles import TaskOracle, central_difference, end_effector, numeric_jacobian, tool_rotation
 
 import symgen
 from symgen.check import check_robot
@@ -84,6 +84,23 @@ def test_general_frames_against_numpy_and_pinocchio(frames_arm: symgen.Robot):
         point, rotation = plant.tool_frame(q)
         np.testing.assert_allclose(point, end_effector(frames_arm, q), atol=1e-12)
         np.testing.assert_allclose(rotation, tool_rotation(frames_arm, q), atol=1e-12)
+
+
+def test_euler_angle_rows_through_the_chain_rule(tmp_path: Path):
+    """J̄ and J̄̇ of rows that use the angles inside expressions (and a prismatic joint, whose angle
+    columns are zero) against finite differences of the NumPy oracle: symgen forms ∂(angles)/∂q as
+    E⁻¹ a_i, not by differentiating atan2, so this checks that chain rule row by row."""
+    text = FRAMES_ARM.replace("task: [ee_x, ee_y, ee_r13, ee_yaw]",
+                              'task: [ee_x, "ee_yaw + 0.5*sin(ee_roll)", "ee_pitch*q1", "ee_roll - ee_r13"]')
+    derivation = Derivation(symgen.load_robot(write(tmp_path, text)))
+    jbar, jbar_dot = derivation.function("Jbar"), derivation.function("Jbar_dot")
+    oracle = TaskOracle(derivation.robot)
+    rng = np.random.default_rng(8)
+    for _ in range(20):
+        q, qd = rng.uniform(-1.2, 1.2, 4), rng.uniform(-1, 1, 4)
+        np.testing.assert_allclose(jbar(q, qd), numeric_jacobian(oracle, q), atol=1e-9)
+        reference = central_difference(lambda x, qd=qd: jbar(x, qd), q, qd)
+        np.testing.assert_allclose(jbar_dot(q, qd), reference, atol=1e-8)
 
 
 def test_general_frames_dynamics_against_pinocchio(frames_arm: symgen.Robot):
