@@ -203,18 +203,44 @@ def rnea_torques(robot: Robot, q: list, qd: list, qd_r: list, qdd_r: list, phi_s
     wrench before it is projected (what an inverse-dynamics routine does): far fewer operations
     than the regressor times φ when several such evaluations are needed (M, Vm column by column)."""
     geometry = geometry or link_geometry(robot, q)
-    torque = [se.Integer(0)] * robot.n
-    offset = 0
+    wrenches, offset = [], 0
     motions = link_motions(robot, q, qd, qd_r, qdd_r, gravity, geometry.local)
-    for k, (motion, link, (jv, jw)) in enumerate(zip(motions, robot.links, geometry.jacobians, strict=True)):
+    for motion, link in zip(motions, robot.links, strict=True):
         force, moment = se.zeros(3, 1), se.zeros(3, 1)
         for value, (f, m) in zip(phi_std[offset:offset + 10], link_wrench_columns(motion), strict=True):
             if value != 0:
                 force, moment = force + f * value, moment + m * value
         offset += 10 + joint_parameter_count(link)
-        for i in range(k + 1):
-            torque[i] = torque[i] + (jv[:, i].T * force)[0, 0] + (jw[:, i].T * moment)[0, 0]
+        wrenches.append((force, moment))
+    return joint_torques(robot, geometry.local, wrenches)
+
+
+def joint_torques(robot: Robot, local: list, wrenches: list[tuple[Vector, Vector]]) -> se.DenseMatrix:
+    """τ from the link wrenches (force, moment about o_k, frame k) by the backward recursion: the
+    wrench of links k…n is carried into frame k−1 (F' = R F, N' = R N + p × F') and projected on
+    joint k's axis in its axis frame.  The same τ_i = Σ_k J_v,k[:, i]·f_k + J_ω,k[:, i]·n_k as the
+    Jacobians give, in O(n) vector steps instead of O(n²) dot products (each R is an exact
+    rotation about one axis, each p mostly one number: a step is about 25 operations)."""
+    n = robot.n
+    torque: list[se.Basic] = [se.Integer(0)] * n
+    force, moment = se.zeros(3, 1), se.zeros(3, 1)
+    for k in range(n - 1, -1, -1):
+        force, moment = force + wrenches[k][0], moment + wrenches[k][1]
+        parts = joint_parts(robot.joints[k])
+        if not parts.axis_in_parent:  # axis frame k
+            torque[k] = _along_axis(robot.joints[k].type, parts.axis, force, moment)
+        rot, pos = local[k]
+        force = rot * force
+        moment = rot * moment + _cross(pos, force)
+        if parts.axis_in_parent:  # axis frame k − 1
+            torque[k] = _along_axis(robot.joints[k].type, parts.axis, force, moment)
     return se.DenseMatrix(torque)
+
+
+def _along_axis(kind: str, axis: Vector, force: Vector, moment: Vector) -> se.Basic:
+    """The generalised force of a revolute (moment) or prismatic (force) joint along its unit axis."""
+    carried = moment if kind == "revolute" else force
+    return sum((axis[a] * carried[a] for a in range(3) if axis[a] != 0), se.Integer(0))
 
 
 def rnea_coriolis_matrix(robot: Robot, q: list, qd: list, phi_std: list,
