@@ -104,6 +104,26 @@ def link_motions(robot: Robot, q: list, qd: list, qd_r: list, qdd_r: list,
     return motions
 
 
+def link_velocities(robot: Robot, local: list, rates: list) -> list[tuple[Vector, Vector]]:
+    """(v_k, ω_k) of every link for the joint rates ``rates``: the velocity of o_k and the angular
+    velocity, in frame k; J_v,k·rates and J_ω,k·rates by the forward recursion (O(n) vector steps)."""
+    v, w, velocities = se.zeros(3, 1), se.zeros(3, 1), []
+    for joint, (rot, pos), rate in zip(robot.joints, local, rates, strict=True):
+        parts, revolute = joint_parts(joint), joint.type == "revolute"
+        motion = parts.axis * rate
+        if parts.axis_in_parent and revolute:  # turns about its axis through o_{k−1}, fixed in frame k−1
+            w = w + motion
+        v = v + _cross(w, pos)
+        if parts.axis_in_parent and not revolute:
+            v = v + motion
+        rt = rot.T
+        v, w = rt * v, rt * w
+        if not parts.axis_in_parent:  # axis fixed in frame k, through o_k
+            w, v = (w + motion, v) if revolute else (w, v + motion)
+        velocities.append((v, w))
+    return velocities
+
+
 def _base_acceleration(robot: Robot, gravity: bool) -> Vector:
     """−g in the base frame (gravity is given in the world frame; the base may be placed in it)."""
     if not gravity:

@@ -96,3 +96,28 @@ def test_folded_parameters_match_pinocchio_and_christoffel(arm: Arm, rng: np.ran
         check("NE G", g_fn(qv, qdv).ravel(), gravity, 1e-10, 1e-12)
         check("NE Vm qd", vm @ qdv, pin.rnea(model, data, qv, qdv, np.zeros(n)) - gravity, 1e-10, 1e-12)
         check("NE Vm", vm, arm.fn("Vm")(qv, qdv), 1e-10, 1e-12)
+
+
+def test_link_velocities_are_the_frame_velocities(arm: Arm, rng: np.random.Generator):
+    """`link_velocities` (what Ȳᵀr in the step is built on) against finite differences of the NumPy
+    link frames: v_k = R_kᵀ d/dε o_k(q + ε r), [ω_k]× = R_kᵀ d/dε R_k(q + ε r)."""
+    from oracles import central_difference, dh_fk
+
+    from symgen.kinematics import local_transforms
+    from symgen.newton_euler import link_velocities
+
+    n = arm.n
+    q, _ = joint_symbols(n)
+    rates = [se.Symbol(f"r{i}") for i in range(n)]
+    velocities = link_velocities(arm.robot, local_transforms(arm.robot, q), rates)
+    flat = se.DenseMatrix([e for v, w in velocities for e in (*v, *w)])
+    fn = lambdify(list(q) + rates, flat)
+    for _ in range(5):
+        qv, r = rng.uniform(-2, 2, n), rng.normal(size=n)
+        got = np.asarray(fn(*qv, *r), dtype=float).reshape(n, 6)
+        poses = dh_fk(arm.robot, qv)
+        derivative = central_difference(lambda x: np.stack(dh_fk(arm.robot, x)), qv, r)
+        for k, pose in enumerate(poses):
+            rot, spin = pose[:3, :3], pose[:3, :3].T @ derivative[k][:3, :3]
+            np.testing.assert_allclose(got[k, :3], rot.T @ derivative[k][:3, 3], atol=1e-8)
+            np.testing.assert_allclose(got[k, 3:], [spin[2, 1], spin[0, 2], spin[1, 0]], atol=1e-8)

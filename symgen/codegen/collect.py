@@ -18,7 +18,14 @@ from ..controller import SolvePlan, solve_plan
 from ..crba import crba_mass_matrix
 from ..derivation import Derivation
 from ..dynamics import joint_parameter_values
-from ..newton_euler import link_motions, link_wrench_columns, rnea_coriolis_matrix, rnea_regressor, rnea_torques
+from ..newton_euler import (
+    link_motions,
+    link_velocities,
+    link_wrench_columns,
+    rnea_coriolis_matrix,
+    rnea_regressor,
+    rnea_torques,
+)
 from ..parameters import Parameterization
 from .casadi_graph import substitute, to_casadi
 from .program import read_program
@@ -128,7 +135,8 @@ def step_terms(derivation: Derivation, phi: list[se.Symbol]) -> tuple[se.DenseMa
     Ȳφ is the inverse dynamics with φ folded into the link wrenches (as `tau`, with q̇_r, q̈_r in
     the symmetrised recursion).  Ȳᵀr by virtual work: Ȳ_std[i, c] = J_v,k[:, i]·f_c + J_ω,k[:, i]·n_c
     for column c of link k, so (Ȳ_stdᵀ r)_c = (J_v,k r)·f_c + (J_ω,k r)·n_c: one 6-vector per link
-    instead of a sum over the rows of Ȳ (most of whose entries are structural zeros)."""
+    instead of a sum over the rows of Ȳ (most of whose entries are structural zeros), and that
+    6-vector is link k's velocity at joint rates r (`link_velocities`), not a Jacobian product."""
     robot, params, geometry = derivation.robot, derivation.parameterization, derivation.geometry
     q, qd, sym, n = derivation.q, derivation.qd, derivation.regressor_symbols, robot.n
     qr_d, qr_dd = sym["qr_d"], sym["qr_dd"]
@@ -140,8 +148,8 @@ def step_terms(derivation: Derivation, phi: list[se.Symbol]) -> tuple[se.DenseMa
     r = se.DenseMatrix([qr_d[i] - qd[i] for i in range(n)])
     gradient: list[se.Basic] = []
     motions = link_motions(robot, q, qd, qr_d, qr_dd, local=geometry.local)
-    for k, (motion, link, (jv, jw)) in enumerate(zip(motions, robot.links, geometry.jacobians, strict=True)):
-        v, w = jv * r, jw * r
+    velocities = link_velocities(robot, geometry.local, list(r))
+    for k, (motion, link, (v, w)) in enumerate(zip(motions, robot.links, velocities, strict=True)):
         for force, moment in link_wrench_columns(motion):
             gradient.append(sum((v[a] * force[a] + w[a] * moment[a] for a in range(3)), se.Integer(0)))
         per_joint = {"FV": qd[k], "FC": se.sign(qd[k]), "IA": qr_dd[k]}  # the columns of `rnea_regressor`
