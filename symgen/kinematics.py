@@ -271,6 +271,43 @@ def task_jacobian(robot: Robot, frames: Frames, exprs: tuple[se.Basic, ...], nam
     return chain.subs(angles)
 
 
+def geometric_task_jacobian(robot: Robot, frames: Frames, exprs: tuple[se.Basic, ...], names: dict,
+                            q: list[se.Symbol]) -> se.DenseMatrix:
+    """∂f/∂q with every pose name through the chain rule and its geometric derivative: the point p
+    gives a_i × (p − o_i) (revolute) or a_i (prismatic), a rotation entry (a_i × R)_jk (Ṙ = [ω]× R),
+    an angle E⁻¹ a_i.  The same matrix as :func:`task_jacobian`; its graph is often much smaller,
+    since the products down the chain are not differentiated (panda's J̄: 342 -> 187 operations)."""
+    exprs_matrix = se.DenseMatrix(list(exprs))
+    chain = jacobian(exprs_matrix, q)
+    for name, row in pose_name_derivatives(robot, frames, names, exprs).items():
+        chain += jacobian(exprs_matrix, [name]) * se.DenseMatrix(1, len(q), row)
+    return chain.subs(names)
+
+
+def pose_name_derivatives(robot: Robot, frames: Frames, names: dict,
+                          exprs: tuple[se.Basic, ...]) -> dict[se.Symbol, list[se.Basic]]:
+    """∂(name)/∂q_i, i = 1…n, of every pose name the expressions use."""
+    point = se.DenseMatrix([names[se.Symbol(n)] for n in TASK_POINT])
+    rotation = tool_rotation(robot, frames) if _uses(exprs, (*TASK_ROTATION, *TASK_EULER)) else None
+    zero = se.zeros(3, 1)
+    point_columns, rotation_columns = [], []
+    for joint, axis, on_axis in zip(robot.joints, frames.axes, frames.axis_points, strict=True):
+        revolute = joint.type == "revolute"
+        point_columns.append(_cross(axis, point - on_axis) if revolute else axis)
+        if rotation is not None:
+            rotation_columns.append([_cross(axis, rotation[:, k]) if revolute else zero for k in range(3)])
+    rows = {se.Symbol(n): [c[a] for c in point_columns] for a, n in enumerate(TASK_POINT)}
+    if rotation is not None:
+        rows |= {se.Symbol(n): [c[k % 3][k // 3] for c in rotation_columns] for k, n in enumerate(TASK_ROTATION)}
+        angles = euler_angle_jacobian(robot, frames)
+        rows |= {se.Symbol(n): list(angles[a, :]) for a, n in enumerate(TASK_EULER)}
+    return {name: row for name, row in rows.items() if _uses(exprs, (str(name),))}
+
+
+def _cross(a: se.DenseMatrix, b: se.DenseMatrix) -> se.DenseMatrix:
+    return se.DenseMatrix([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def jacobian(f: se.DenseMatrix, q: list[se.Symbol]) -> se.DenseMatrix:
     """∂f/∂q for a column vector f."""
     return se.DenseMatrix(f.rows, len(q), [se.diff(f[i], qj) for i in range(f.rows) for qj in q])
@@ -308,3 +345,10 @@ def task_kinematics(robot: Robot, frames: Frames, q: list[se.Symbol], qd: list[s
     Js = Jbar[m:, :] if robot.subtasks else se.zeros(0, len(q))
     return TaskKinematics(x=x, ys=ys, xbar=xbar, J=J, Js=Js, Jbar=Jbar,
                           Jbar_dot=time_derivative(Jbar, q, qd), ee=ee)
+
+
+def geometric_extended_jacobian(robot: Robot, frames: Frames, q: list[se.Symbol]) -> se.DenseMatrix:
+    """J̄ of `task_kinematics` formed by :func:`geometric_task_jacobian`: the same matrix, another graph."""
+    exprs = robot.task + robot.subtasks
+    names = _pose_names(robot, frames, end_effector(robot, frames), exprs)
+    return geometric_task_jacobian(robot, frames, exprs, names, q)

@@ -7,8 +7,10 @@ import pinocchio as pin
 import symengine as se
 from oracles import central_difference, dh_fk, end_effector, numeric_jacobian, random_state
 
+import symgen
+import symgen.numeric
 from symgen.description import joint_symbols
-from symgen.kinematics import link_frames
+from symgen.kinematics import geometric_extended_jacobian, link_frames
 
 STATES = 20
 
@@ -62,6 +64,18 @@ def test_jbar_finite_differences(arm, check, rng):
     for _ in range(STATES):
         q, qd, _ = random_state(rng, arm.robot)
         check("Jbar", jbar(q, qd), numeric_jacobian(arm.task, q), 1e-8, 1e-10, f"q={q}")
+
+
+def test_geometric_jbar_finite_differences(arm, check, rng):
+    """The geometric J̄ (a_i × (p − o_i), (a_i × R)_jk, E⁻¹ a_i: the graph the generated code may
+    print instead of ∂x̄/∂q) vs. central finite differences of the oracle x̄."""
+    q, qd = joint_symbols(arm.n)
+    frames = link_frames(arm.robot, list(q))
+    jbar = symgen.numeric.lambdify(list(q), geometric_extended_jacobian(arm.robot, frames, list(q)))
+    for _ in range(STATES):
+        qv, _, _ = random_state(rng, arm.robot)
+        got = np.asarray(jbar(*qv), dtype=float).reshape(arm.n, arm.n)
+        check("Jbar_geometric", got, numeric_jacobian(arm.task, qv), 1e-8, 1e-10, f"q={qv}")
 
 
 def test_jbar_dot_finite_differences(arm, check, rng):

@@ -21,7 +21,7 @@ from symgen.codegen.build import load_module
 from symgen.controller import wrap_angle
 from symgen.derivation import Derivation
 from symgen.errors import RobotFileError
-from symgen.kinematics import local_transforms
+from symgen.kinematics import geometric_extended_jacobian, local_transforms
 
 REPO = Path(__file__).resolve().parents[1]
 PANDA_POSE = REPO / "robots" / "panda_pose.yaml"
@@ -87,18 +87,22 @@ def test_general_frames_against_numpy_and_pinocchio(frames_arm: symgen.Robot):
 
 
 def test_euler_angle_rows_through_the_chain_rule(tmp_path: Path):
-    """J̄ and J̄̇ of rows that use the angles inside expressions (and a prismatic joint, whose angle
-    columns are zero) against finite differences of the NumPy oracle: symgen forms ∂(angles)/∂q as
-    E⁻¹ a_i, not by differentiating atan2, so this checks that chain rule row by row."""
+    """J̄ and J̄̇ of rows that use the angles and a rotation entry inside expressions (and a prismatic
+    joint, whose angle columns are zero) against finite differences of the NumPy oracle: symgen forms
+    ∂(angles)/∂q as E⁻¹ a_i, not by differentiating atan2, and the geometric J̄ every pose name by
+    its geometric derivative, so this checks both chain rules row by row."""
     text = FRAMES_ARM.replace("task: [ee_x, ee_y, ee_r13, ee_yaw]",
                               'task: [ee_x, "ee_yaw + 0.5*sin(ee_roll)", "ee_pitch*q1", "ee_roll - ee_r13"]')
     derivation = Derivation(symgen.load_robot(write(tmp_path, text)))
     jbar, jbar_dot = derivation.function("Jbar"), derivation.function("Jbar_dot")
+    geometric = derivation.compiled(list(derivation.q) + list(derivation.qd),
+                                    geometric_extended_jacobian(derivation.robot, derivation.frames, derivation.q))
     oracle = TaskOracle(derivation.robot)
     rng = np.random.default_rng(8)
     for _ in range(20):
         q, qd = rng.uniform(-1.2, 1.2, 4), rng.uniform(-1, 1, 4)
         np.testing.assert_allclose(jbar(q, qd), numeric_jacobian(oracle, q), atol=1e-9)
+        np.testing.assert_allclose(geometric(q, qd), numeric_jacobian(oracle, q), atol=1e-9)
         reference = central_difference(lambda x, qd=qd: jbar(x, qd), q, qd)
         np.testing.assert_allclose(jbar_dot(q, qd), reference, atol=1e-8)
 

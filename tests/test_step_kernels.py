@@ -51,17 +51,19 @@ def _random_arm(tmp_path: Path, n: int) -> Path:
     return path
 
 
-@pytest.mark.parametrize("arm", ["panda_pose", "random12"])
-def test_forward_mode_jbar_dot_is_the_time_derivative_of_jbar(arm: str, tmp_path: Path):
-    """The tangent-pass J̄̇ graph (`collect.TaskDerivatives`, the only form above 10 joints) against
-    central differences of J̄ along q̇: J̄̇(q, q̇) ≈ (J̄(q + h q̇) − J̄(q − h q̇)) / 2h."""
+@pytest.mark.parametrize(("arm", "form"), [("panda_pose", "differentiated"), ("panda_pose", "geometric"),
+                                           ("panda", "geometric"), ("random12", "differentiated")])
+def test_forward_mode_jbar_dot_is_the_time_derivative_of_jbar(arm: str, form: str, tmp_path: Path):
+    """The tangent-pass J̄̇ graphs (`collect.TaskDerivatives`, on either form of J̄; the differentiated one
+    is the only form above 10 joints) against central differences of J̄ along q̇:
+    J̄̇(q, q̇) ≈ (J̄(q + h q̇) − J̄(q − h q̇)) / 2h."""
     import casadi as ca
 
     from symgen.codegen.collect import TaskDerivatives
     from symgen.derivation import Derivation
 
     path = _random_arm(tmp_path, 12) if arm == "random12" else GENERATED.parent / "robots" / f"{arm}.yaml"
-    graphs = TaskDerivatives(Derivation(symgen.load_robot(path))).graphs()
+    graphs = TaskDerivatives(Derivation(symgen.load_robot(path))).graphs(form)
     jbar = ca.Function("jbar", [graphs["q"]], [graphs["Jbar"]])
     jbar_dot = ca.Function("jbar_dot", [graphs["q"], graphs["qd"]], [graphs["Jbar_dot"]])
     n, rng, h = graphs["q"].numel(), np.random.default_rng(9), 1e-5

@@ -4,7 +4,8 @@ Kept apart from rendering (as acados does): everything a backend prints comes fr
 `Kernel` list built here, so the C and Python backends cannot disagree about what a
 function computes, its arguments or their layout (row-major, flattened).
 
-May import: controller, derivation, newton_euler, parameters, the modules of its own package.
+May import: controller, crba, derivation, dynamics, kinematics, newton_euler, parameters, the modules of its own
+package.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from ..controller import SolvePlan, solve_plan
 from ..crba import crba_mass_matrix
 from ..derivation import Derivation
 from ..dynamics import joint_parameter_values
+from ..kinematics import geometric_extended_jacobian
 from ..newton_euler import (
     link_motions,
     link_velocities,
@@ -216,8 +218,8 @@ def collect_kernels(derivation: Derivation) -> list[Kernel]:
     return kernels
 
 
-# the kernels that contain J̄̇: their graph is the smaller of the symbolic one and the forward-mode one
-TASK_KERNELS = ("Jbar_dot", "kinematics", "step_kinematics")
+# the kernels that contain J̄: their graph is the smallest of the symbolic one and the forward-mode ones
+TASK_KERNELS = ("Jbar", "Jbar_dot", "kinematics", "step_kinematics")
 
 
 class TaskDerivatives:
@@ -226,28 +228,35 @@ class TaskDerivatives:
     SymEngine's J̄̇ = Σ ∂J̄/∂q_i q̇_i differentiates each entry as a tree, so every product rule
     copies its factors (a pose task's atan2 rows: 3619 operations on panda_pose).  Here J̄ is
     converted once, with each sin(q_i), cos(q_i) an input S, and J̄̇ = ∂J̄/∂[S; q] · [Ṡ; q̇] with
-    Ṡ = (cos q_i q̇_i, −sin q_i q̇_i): one tangent pass over the shared graph (1829 operations on
-    panda_pose).  Which form is smaller depends on the arm, so up to SYMENGINE_CSE_MAX_JOINTS joints
-    both are built and the one with fewer operations is kept (both evaluate J̄̇ exactly; the
-    verification compares either with the symbolic J̄̇); above it, only this one."""
+    Ṡ = (cos q_i q̇_i, −sin q_i q̇_i): one tangent pass over the shared graph.  J̄ itself comes in
+    two forms, ∂x̄/∂q differentiated and by the geometric chain rule
+    (`kinematics.geometric_extended_jacobian`: a_i × (p − o_i), ...); which graph is smallest
+    depends on the arm (panda: geometric, 1039 -> 539 operations for x̄, J̄, J̄̇; puma560:
+    differentiated, 331 against 390), so up to SYMENGINE_CSE_MAX_JOINTS joints every form is built
+    and the one with fewest operations is kept per kernel (each evaluates the same J̄, J̄̇; the
+    verification compares the choice with the symbolic J̄̇); above it, the differentiated tangent
+    form only."""
+
+    FORMS = ("differentiated", "geometric")
 
     def __init__(self, derivation: Derivation) -> None:
         self.derivation = derivation
         self.n = derivation.robot.n
-        self._graphs: dict[str, ca.SX] | None = None
+        self._graphs: dict[str, dict[str, ca.SX]] = {}
 
-    def graphs(self) -> dict[str, ca.SX]:
-        if self._graphs is None:
-            self._graphs = self._build()
-        return self._graphs
+    def graphs(self, form: str) -> dict[str, ca.SX]:
+        if form not in self._graphs:
+            d = self.derivation
+            jbar = d.task.Jbar if form == "differentiated" else geometric_extended_jacobian(d.robot, d.frames, d.q)
+            self._graphs[form] = self._build(jbar)
+        return self._graphs[form]
 
-    def _build(self) -> dict[str, ca.SX]:
+    def _build(self, jbar_expressions: se.DenseMatrix) -> dict[str, ca.SX]:
         derivation, n = self.derivation, self.n
         joints, trig, mapping = trig_symbols(derivation)
         s, q, qd = ca.SX.sym("S", len(trig)), ca.SX.sym("q", n), ca.SX.sym("qd", n)
         symbols = {t: s[k] for k, t in enumerate(trig)} | {v: q[i] for i, v in enumerate(derivation.q)}
-        kin = derivation.task
-        flat = [e.subs(mapping) for e in list(kin.xbar) + list(kin.Jbar)]
+        flat = [e.subs(mapping) for e in list(derivation.task.xbar) + list(jbar_expressions)]
         values = to_casadi(flat, symbols, symengine_cse=n <= SYMENGINE_CSE_MAX_JOINTS)
         xbar, jbar = ca.vertcat(*values[:n]), ca.vertcat(*values[n:])  # J̄ row-major, flattened
         tangent = []
@@ -259,16 +268,16 @@ class TaskDerivatives:
         return {"q": q, "qd": qd, "xbar": xbar, "Jbar": jbar, "Jbar_dot": jbar_dot, "sincos": trig_values}
 
     def function(self, kernel: Kernel) -> ca.Function:
-        tangent = self._tangent_function(kernel)
-        if self.n > SYMENGINE_CSE_MAX_JOINTS:
-            return tangent
-        symbolic = casadi_function(kernel)
-        return min((symbolic, tangent), key=lambda f: read_program(f).operation_counts()["total"])
+        if self.n > SYMENGINE_CSE_MAX_JOINTS:  # SymEngine's substitution of the geometric form grows too fast
+            return self._tangent_function(kernel, "differentiated")
+        candidates = [self._tangent_function(kernel, form) for form in self.FORMS] + [casadi_function(kernel)]
+        return min(candidates, key=lambda f: read_program(f).operation_counts()["total"])
 
-    def _tangent_function(self, kernel: Kernel) -> ca.Function:
-        g = self.graphs()
+    def _tangent_function(self, kernel: Kernel, form: str) -> ca.Function:
+        g = self.graphs(form)
         outputs = [ca.densify(g[a.name]) for a in kernel.outputs]
-        return ca.Function(kernel.name, [g["q"], g["qd"]], outputs, [a.name for a in kernel.inputs],
+        inputs = [g[a.name] for a in kernel.inputs]
+        return ca.Function(kernel.name, inputs, outputs, [a.name for a in kernel.inputs],
                            [f"out_{a.name}" for a in kernel.outputs], {"cse": True})
 
 
