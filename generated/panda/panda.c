@@ -15655,19 +15655,11 @@ static int panda_all_finite(const panda_real *v, int count) {
  * x_j = b_row / c; only the 3 x 3 block of the other rows and joints is factorised.
  * det J-bar = +-(prod c) det(block): J-bar is singular exactly when the block is.
  */
-static const int panda_block_rows[3] = { 0, 1, 2 };
-static const int panda_block_joints[3] = { 0, 1, 3 };
-static const int panda_selection_rows[4] = { 3, 4, 5, 6 };
-static const int panda_selection_joints[4] = { 2, 4, 5, 6 };
-static const panda_real panda_selection_inverse[4] = { 1.0, 1.0, 1.0, 1.0 };   /* 1 / c */
 
 static void panda_gather_block(const panda_real Jbar[49], panda_real A[9]) {
-    int i, j;
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
-            A[i * 3 + j] = Jbar[panda_block_rows[i] * 7 + panda_block_joints[j]];
-        }
-    }
+    A[0] = Jbar[0]; A[1] = Jbar[1]; A[2] = Jbar[3];
+    A[3] = Jbar[7]; A[4] = Jbar[8]; A[5] = Jbar[10];
+    A[6] = Jbar[14]; A[7] = Jbar[15]; A[8] = Jbar[17];
 }
 
 /* In-place LU factorisation with partial pivoting of the block of J-bar: PA = LU, unit-diagonal L below the
@@ -15676,85 +15668,99 @@ static void panda_gather_block(const panda_real Jbar[49], panda_real A[9]) {
  * no data-dependent branch: a row swapped with itself is unchanged. */
 static int panda_lu_factor(panda_real A[9], int pivot[3], panda_real inv_diag[3],
                            panda_real tol) {
-    panda_real scale = 0.0;
-    int i, j, k;
-    for (i = 0; i < 9; ++i) {
-        scale = fabs(A[i]) > scale ? fabs(A[i]) : scale;
+    panda_real s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0, scale, big, inv, a, l, t;
+    int best;
+    s0 = fabs(A[0]) > s0 ? fabs(A[0]) : s0;
+    s1 = fabs(A[1]) > s1 ? fabs(A[1]) : s1;
+    s2 = fabs(A[2]) > s2 ? fabs(A[2]) : s2;
+    s3 = fabs(A[3]) > s3 ? fabs(A[3]) : s3;
+    s0 = fabs(A[4]) > s0 ? fabs(A[4]) : s0;
+    s1 = fabs(A[5]) > s1 ? fabs(A[5]) : s1;
+    s2 = fabs(A[6]) > s2 ? fabs(A[6]) : s2;
+    s3 = fabs(A[7]) > s3 ? fabs(A[7]) : s3;
+    s0 = fabs(A[8]) > s0 ? fabs(A[8]) : s0;
+    s0 = s1 > s0 ? s1 : s0;
+    s2 = s3 > s2 ? s3 : s2;
+    s0 = s2 > s0 ? s2 : s0;
+    scale = s0;
+    /* column 0 */
+    best = 0;
+    big = fabs(A[0]);
+    a = fabs(A[3]); best = a > big ? 1 : best; big = a > big ? a : big;
+    a = fabs(A[6]); best = a > big ? 2 : best; big = a > big ? a : big;
+    if (!(big > tol * scale)) {
+        return 0;
     }
-    for (k = 0; k < 3; ++k) {
-        int best = k;
-        panda_real big = fabs(A[k * 3 + k]), inv;
-        for (i = k + 1; i < 3; ++i) {
-            panda_real a = fabs(A[i * 3 + k]);
-            best = a > big ? i : best;
-            big = a > big ? a : big;
-        }
-        if (!(big > tol * scale)) {
-            return 0;
-        }
-        pivot[k] = best;
-        for (j = 0; j < 3; ++j) {
-            panda_real t = A[k * 3 + j];
-            A[k * 3 + j] = A[best * 3 + j];
-            A[best * 3 + j] = t;
-        }
-        inv = 1.0 / A[k * 3 + k];
-        inv_diag[k] = inv;
-        for (i = k + 1; i < 3; ++i) {
-            panda_real l = A[i * 3 + k] * inv;
-            A[i * 3 + k] = l;
-            for (j = k + 1; j < 3; ++j) {
-                A[i * 3 + j] -= l * A[k * 3 + j];
-            }
-        }
+    pivot[0] = best;
+    t = A[0]; A[0] = A[best * 3]; A[best * 3] = t;
+    t = A[1]; A[1] = A[best * 3 + 1]; A[best * 3 + 1] = t;
+    t = A[2]; A[2] = A[best * 3 + 2]; A[best * 3 + 2] = t;
+    inv = 1.0 / A[0];
+    inv_diag[0] = inv;
+    l = A[3] * inv;
+    A[3] = l;
+    A[4] -= l * A[1];
+    A[5] -= l * A[2];
+    l = A[6] * inv;
+    A[6] = l;
+    A[7] -= l * A[1];
+    A[8] -= l * A[2];
+    /* column 1 */
+    best = 1;
+    big = fabs(A[4]);
+    a = fabs(A[7]); best = a > big ? 2 : best; big = a > big ? a : big;
+    if (!(big > tol * scale)) {
+        return 0;
     }
+    pivot[1] = best;
+    t = A[3]; A[3] = A[best * 3]; A[best * 3] = t;
+    t = A[4]; A[4] = A[best * 3 + 1]; A[best * 3 + 1] = t;
+    t = A[5]; A[5] = A[best * 3 + 2]; A[best * 3 + 2] = t;
+    inv = 1.0 / A[4];
+    inv_diag[1] = inv;
+    l = A[7] * inv;
+    A[7] = l;
+    A[8] -= l * A[5];
+    /* column 2 */
+    best = 2;
+    big = fabs(A[8]);
+    if (!(big > tol * scale)) {
+        return 0;
+    }
+    pivot[2] = best;
+    inv = 1.0 / A[8];
+    inv_diag[2] = inv;
     return 1;
 }
 
 /* Solves A x = b in place with the factors of panda_lu_factor; each row's sum in a local. */
 static void panda_lu_solve(const panda_real LU[9], const int pivot[3], const panda_real inv_diag[3],
                            panda_real b[3]) {
-    int i, j;
-    for (i = 0; i < 3; ++i) {
-        panda_real t = b[i];
-        b[i] = b[pivot[i]];
-        b[pivot[i]] = t;
-    }
-    for (i = 1; i < 3; ++i) {
-        panda_real sum = b[i];
-        for (j = 0; j < i; ++j) {
-            sum -= LU[i * 3 + j] * b[j];
-        }
-        b[i] = sum;
-    }
-    for (i = 2; i >= 0; --i) {
-        panda_real sum = b[i];
-        for (j = i + 1; j < 3; ++j) {
-            sum -= LU[i * 3 + j] * b[j];
-        }
-        b[i] = sum * inv_diag[i];
-    }
+    panda_real t;
+    t = b[0]; b[0] = b[pivot[0]]; b[pivot[0]] = t;
+    t = b[1]; b[1] = b[pivot[1]]; b[pivot[1]] = t;
+    b[1] = b[1] - LU[3] * b[0];
+    b[2] = b[2] - LU[6] * b[0] - LU[7] * b[1];
+    b[2] = b[2] * inv_diag[2];
+    b[1] = (b[1] - LU[5] * b[2]) * inv_diag[1];
+    b[0] = (b[0] - LU[1] * b[1] - LU[2] * b[2]) * inv_diag[0];
 }
 
 /* x = J-bar^-1 b with the block's factors (b is not changed). */
 static void panda_solve(const panda_real LU[9], const int pivot[3], const panda_real inv_diag[3],
                         const panda_real Jbar[49], const panda_real b[7], panda_real x[7]) {
     panda_real y[3];
-    int i, j;
-    for (j = 0; j < 4; ++j) {
-        x[panda_selection_joints[j]] = b[panda_selection_rows[j]] * panda_selection_inverse[j];
-    }
-    for (i = 0; i < 3; ++i) {
-        panda_real sum = b[panda_block_rows[i]];
-        for (j = 0; j < 4; ++j) {
-            sum -= Jbar[panda_block_rows[i] * 7 + panda_selection_joints[j]] * x[panda_selection_joints[j]];
-        }
-        y[i] = sum;
-    }
+    x[2] = b[3];
+    x[4] = b[4];
+    x[5] = b[5];
+    x[6] = b[6];
+    y[0] = b[0] - Jbar[2] * x[2] - Jbar[4] * x[4] - Jbar[5] * x[5] - Jbar[6] * x[6];
+    y[1] = b[1] - Jbar[9] * x[2] - Jbar[11] * x[4] - Jbar[12] * x[5] - Jbar[13] * x[6];
+    y[2] = b[2] - Jbar[16] * x[2] - Jbar[18] * x[4] - Jbar[19] * x[5] - Jbar[20] * x[6];
     panda_lu_solve(LU, pivot, inv_diag, y);
-    for (i = 0; i < 3; ++i) {
-        x[panda_block_joints[i]] = y[i];
-    }
+    x[0] = y[0];
+    x[1] = y[1];
+    x[3] = y[2];
 }
 
 /* |tau_i| <= tau_max[i] when limit_torque; records which joints were clipped. */

@@ -16737,19 +16737,14 @@ static int panda_pose_all_finite(const panda_pose_real *v, int count) {
  * x_j = b_row / c; only the 6 x 6 block of the other rows and joints is factorised.
  * det J-bar = +-(prod c) det(block): J-bar is singular exactly when the block is.
  */
-static const int panda_pose_block_rows[6] = { 0, 1, 2, 3, 4, 5 };
-static const int panda_pose_block_joints[6] = { 0, 1, 3, 4, 5, 6 };
-static const int panda_pose_selection_rows[1] = { 6 };
-static const int panda_pose_selection_joints[1] = { 2 };
-static const panda_pose_real panda_pose_selection_inverse[1] = { 1.0 };   /* 1 / c */
 
 static void panda_pose_gather_block(const panda_pose_real Jbar[49], panda_pose_real A[36]) {
-    int i, j;
-    for (i = 0; i < 6; ++i) {
-        for (j = 0; j < 6; ++j) {
-            A[i * 6 + j] = Jbar[panda_pose_block_rows[i] * 7 + panda_pose_block_joints[j]];
-        }
-    }
+    A[0] = Jbar[0]; A[1] = Jbar[1]; A[2] = Jbar[3]; A[3] = Jbar[4]; A[4] = Jbar[5]; A[5] = Jbar[6];
+    A[6] = Jbar[7]; A[7] = Jbar[8]; A[8] = Jbar[10]; A[9] = Jbar[11]; A[10] = Jbar[12]; A[11] = Jbar[13];
+    A[12] = Jbar[14]; A[13] = Jbar[15]; A[14] = Jbar[17]; A[15] = Jbar[18]; A[16] = Jbar[19]; A[17] = Jbar[20];
+    A[18] = Jbar[21]; A[19] = Jbar[22]; A[20] = Jbar[24]; A[21] = Jbar[25]; A[22] = Jbar[26]; A[23] = Jbar[27];
+    A[24] = Jbar[28]; A[25] = Jbar[29]; A[26] = Jbar[31]; A[27] = Jbar[32]; A[28] = Jbar[33]; A[29] = Jbar[34];
+    A[30] = Jbar[35]; A[31] = Jbar[36]; A[32] = Jbar[38]; A[33] = Jbar[39]; A[34] = Jbar[40]; A[35] = Jbar[41];
 }
 
 /* In-place LU factorisation with partial pivoting of the block of J-bar: PA = LU, unit-diagonal L below the
@@ -16758,85 +16753,275 @@ static void panda_pose_gather_block(const panda_pose_real Jbar[49], panda_pose_r
  * no data-dependent branch: a row swapped with itself is unchanged. */
 static int panda_pose_lu_factor(panda_pose_real A[36], int pivot[6], panda_pose_real inv_diag[6],
                                 panda_pose_real tol) {
-    panda_pose_real scale = 0.0;
-    int i, j, k;
-    for (i = 0; i < 36; ++i) {
-        scale = fabs(A[i]) > scale ? fabs(A[i]) : scale;
+    panda_pose_real s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0, scale, big, inv, a, l, t;
+    int best;
+    s0 = fabs(A[0]) > s0 ? fabs(A[0]) : s0;
+    s1 = fabs(A[1]) > s1 ? fabs(A[1]) : s1;
+    s2 = fabs(A[2]) > s2 ? fabs(A[2]) : s2;
+    s3 = fabs(A[3]) > s3 ? fabs(A[3]) : s3;
+    s0 = fabs(A[4]) > s0 ? fabs(A[4]) : s0;
+    s1 = fabs(A[5]) > s1 ? fabs(A[5]) : s1;
+    s2 = fabs(A[6]) > s2 ? fabs(A[6]) : s2;
+    s3 = fabs(A[7]) > s3 ? fabs(A[7]) : s3;
+    s0 = fabs(A[8]) > s0 ? fabs(A[8]) : s0;
+    s1 = fabs(A[9]) > s1 ? fabs(A[9]) : s1;
+    s2 = fabs(A[10]) > s2 ? fabs(A[10]) : s2;
+    s3 = fabs(A[11]) > s3 ? fabs(A[11]) : s3;
+    s0 = fabs(A[12]) > s0 ? fabs(A[12]) : s0;
+    s1 = fabs(A[13]) > s1 ? fabs(A[13]) : s1;
+    s2 = fabs(A[14]) > s2 ? fabs(A[14]) : s2;
+    s3 = fabs(A[15]) > s3 ? fabs(A[15]) : s3;
+    s0 = fabs(A[16]) > s0 ? fabs(A[16]) : s0;
+    s1 = fabs(A[17]) > s1 ? fabs(A[17]) : s1;
+    s2 = fabs(A[18]) > s2 ? fabs(A[18]) : s2;
+    s3 = fabs(A[19]) > s3 ? fabs(A[19]) : s3;
+    s0 = fabs(A[20]) > s0 ? fabs(A[20]) : s0;
+    s1 = fabs(A[21]) > s1 ? fabs(A[21]) : s1;
+    s2 = fabs(A[22]) > s2 ? fabs(A[22]) : s2;
+    s3 = fabs(A[23]) > s3 ? fabs(A[23]) : s3;
+    s0 = fabs(A[24]) > s0 ? fabs(A[24]) : s0;
+    s1 = fabs(A[25]) > s1 ? fabs(A[25]) : s1;
+    s2 = fabs(A[26]) > s2 ? fabs(A[26]) : s2;
+    s3 = fabs(A[27]) > s3 ? fabs(A[27]) : s3;
+    s0 = fabs(A[28]) > s0 ? fabs(A[28]) : s0;
+    s1 = fabs(A[29]) > s1 ? fabs(A[29]) : s1;
+    s2 = fabs(A[30]) > s2 ? fabs(A[30]) : s2;
+    s3 = fabs(A[31]) > s3 ? fabs(A[31]) : s3;
+    s0 = fabs(A[32]) > s0 ? fabs(A[32]) : s0;
+    s1 = fabs(A[33]) > s1 ? fabs(A[33]) : s1;
+    s2 = fabs(A[34]) > s2 ? fabs(A[34]) : s2;
+    s3 = fabs(A[35]) > s3 ? fabs(A[35]) : s3;
+    s0 = s1 > s0 ? s1 : s0;
+    s2 = s3 > s2 ? s3 : s2;
+    s0 = s2 > s0 ? s2 : s0;
+    scale = s0;
+    /* column 0 */
+    best = 0;
+    big = fabs(A[0]);
+    a = fabs(A[6]); best = a > big ? 1 : best; big = a > big ? a : big;
+    a = fabs(A[12]); best = a > big ? 2 : best; big = a > big ? a : big;
+    a = fabs(A[18]); best = a > big ? 3 : best; big = a > big ? a : big;
+    a = fabs(A[24]); best = a > big ? 4 : best; big = a > big ? a : big;
+    a = fabs(A[30]); best = a > big ? 5 : best; big = a > big ? a : big;
+    if (!(big > tol * scale)) {
+        return 0;
     }
-    for (k = 0; k < 6; ++k) {
-        int best = k;
-        panda_pose_real big = fabs(A[k * 6 + k]), inv;
-        for (i = k + 1; i < 6; ++i) {
-            panda_pose_real a = fabs(A[i * 6 + k]);
-            best = a > big ? i : best;
-            big = a > big ? a : big;
-        }
-        if (!(big > tol * scale)) {
-            return 0;
-        }
-        pivot[k] = best;
-        for (j = 0; j < 6; ++j) {
-            panda_pose_real t = A[k * 6 + j];
-            A[k * 6 + j] = A[best * 6 + j];
-            A[best * 6 + j] = t;
-        }
-        inv = 1.0 / A[k * 6 + k];
-        inv_diag[k] = inv;
-        for (i = k + 1; i < 6; ++i) {
-            panda_pose_real l = A[i * 6 + k] * inv;
-            A[i * 6 + k] = l;
-            for (j = k + 1; j < 6; ++j) {
-                A[i * 6 + j] -= l * A[k * 6 + j];
-            }
-        }
+    pivot[0] = best;
+    t = A[0]; A[0] = A[best * 6]; A[best * 6] = t;
+    t = A[1]; A[1] = A[best * 6 + 1]; A[best * 6 + 1] = t;
+    t = A[2]; A[2] = A[best * 6 + 2]; A[best * 6 + 2] = t;
+    t = A[3]; A[3] = A[best * 6 + 3]; A[best * 6 + 3] = t;
+    t = A[4]; A[4] = A[best * 6 + 4]; A[best * 6 + 4] = t;
+    t = A[5]; A[5] = A[best * 6 + 5]; A[best * 6 + 5] = t;
+    inv = 1.0 / A[0];
+    inv_diag[0] = inv;
+    l = A[6] * inv;
+    A[6] = l;
+    A[7] -= l * A[1];
+    A[8] -= l * A[2];
+    A[9] -= l * A[3];
+    A[10] -= l * A[4];
+    A[11] -= l * A[5];
+    l = A[12] * inv;
+    A[12] = l;
+    A[13] -= l * A[1];
+    A[14] -= l * A[2];
+    A[15] -= l * A[3];
+    A[16] -= l * A[4];
+    A[17] -= l * A[5];
+    l = A[18] * inv;
+    A[18] = l;
+    A[19] -= l * A[1];
+    A[20] -= l * A[2];
+    A[21] -= l * A[3];
+    A[22] -= l * A[4];
+    A[23] -= l * A[5];
+    l = A[24] * inv;
+    A[24] = l;
+    A[25] -= l * A[1];
+    A[26] -= l * A[2];
+    A[27] -= l * A[3];
+    A[28] -= l * A[4];
+    A[29] -= l * A[5];
+    l = A[30] * inv;
+    A[30] = l;
+    A[31] -= l * A[1];
+    A[32] -= l * A[2];
+    A[33] -= l * A[3];
+    A[34] -= l * A[4];
+    A[35] -= l * A[5];
+    /* column 1 */
+    best = 1;
+    big = fabs(A[7]);
+    a = fabs(A[13]); best = a > big ? 2 : best; big = a > big ? a : big;
+    a = fabs(A[19]); best = a > big ? 3 : best; big = a > big ? a : big;
+    a = fabs(A[25]); best = a > big ? 4 : best; big = a > big ? a : big;
+    a = fabs(A[31]); best = a > big ? 5 : best; big = a > big ? a : big;
+    if (!(big > tol * scale)) {
+        return 0;
     }
+    pivot[1] = best;
+    t = A[6]; A[6] = A[best * 6]; A[best * 6] = t;
+    t = A[7]; A[7] = A[best * 6 + 1]; A[best * 6 + 1] = t;
+    t = A[8]; A[8] = A[best * 6 + 2]; A[best * 6 + 2] = t;
+    t = A[9]; A[9] = A[best * 6 + 3]; A[best * 6 + 3] = t;
+    t = A[10]; A[10] = A[best * 6 + 4]; A[best * 6 + 4] = t;
+    t = A[11]; A[11] = A[best * 6 + 5]; A[best * 6 + 5] = t;
+    inv = 1.0 / A[7];
+    inv_diag[1] = inv;
+    l = A[13] * inv;
+    A[13] = l;
+    A[14] -= l * A[8];
+    A[15] -= l * A[9];
+    A[16] -= l * A[10];
+    A[17] -= l * A[11];
+    l = A[19] * inv;
+    A[19] = l;
+    A[20] -= l * A[8];
+    A[21] -= l * A[9];
+    A[22] -= l * A[10];
+    A[23] -= l * A[11];
+    l = A[25] * inv;
+    A[25] = l;
+    A[26] -= l * A[8];
+    A[27] -= l * A[9];
+    A[28] -= l * A[10];
+    A[29] -= l * A[11];
+    l = A[31] * inv;
+    A[31] = l;
+    A[32] -= l * A[8];
+    A[33] -= l * A[9];
+    A[34] -= l * A[10];
+    A[35] -= l * A[11];
+    /* column 2 */
+    best = 2;
+    big = fabs(A[14]);
+    a = fabs(A[20]); best = a > big ? 3 : best; big = a > big ? a : big;
+    a = fabs(A[26]); best = a > big ? 4 : best; big = a > big ? a : big;
+    a = fabs(A[32]); best = a > big ? 5 : best; big = a > big ? a : big;
+    if (!(big > tol * scale)) {
+        return 0;
+    }
+    pivot[2] = best;
+    t = A[12]; A[12] = A[best * 6]; A[best * 6] = t;
+    t = A[13]; A[13] = A[best * 6 + 1]; A[best * 6 + 1] = t;
+    t = A[14]; A[14] = A[best * 6 + 2]; A[best * 6 + 2] = t;
+    t = A[15]; A[15] = A[best * 6 + 3]; A[best * 6 + 3] = t;
+    t = A[16]; A[16] = A[best * 6 + 4]; A[best * 6 + 4] = t;
+    t = A[17]; A[17] = A[best * 6 + 5]; A[best * 6 + 5] = t;
+    inv = 1.0 / A[14];
+    inv_diag[2] = inv;
+    l = A[20] * inv;
+    A[20] = l;
+    A[21] -= l * A[15];
+    A[22] -= l * A[16];
+    A[23] -= l * A[17];
+    l = A[26] * inv;
+    A[26] = l;
+    A[27] -= l * A[15];
+    A[28] -= l * A[16];
+    A[29] -= l * A[17];
+    l = A[32] * inv;
+    A[32] = l;
+    A[33] -= l * A[15];
+    A[34] -= l * A[16];
+    A[35] -= l * A[17];
+    /* column 3 */
+    best = 3;
+    big = fabs(A[21]);
+    a = fabs(A[27]); best = a > big ? 4 : best; big = a > big ? a : big;
+    a = fabs(A[33]); best = a > big ? 5 : best; big = a > big ? a : big;
+    if (!(big > tol * scale)) {
+        return 0;
+    }
+    pivot[3] = best;
+    t = A[18]; A[18] = A[best * 6]; A[best * 6] = t;
+    t = A[19]; A[19] = A[best * 6 + 1]; A[best * 6 + 1] = t;
+    t = A[20]; A[20] = A[best * 6 + 2]; A[best * 6 + 2] = t;
+    t = A[21]; A[21] = A[best * 6 + 3]; A[best * 6 + 3] = t;
+    t = A[22]; A[22] = A[best * 6 + 4]; A[best * 6 + 4] = t;
+    t = A[23]; A[23] = A[best * 6 + 5]; A[best * 6 + 5] = t;
+    inv = 1.0 / A[21];
+    inv_diag[3] = inv;
+    l = A[27] * inv;
+    A[27] = l;
+    A[28] -= l * A[22];
+    A[29] -= l * A[23];
+    l = A[33] * inv;
+    A[33] = l;
+    A[34] -= l * A[22];
+    A[35] -= l * A[23];
+    /* column 4 */
+    best = 4;
+    big = fabs(A[28]);
+    a = fabs(A[34]); best = a > big ? 5 : best; big = a > big ? a : big;
+    if (!(big > tol * scale)) {
+        return 0;
+    }
+    pivot[4] = best;
+    t = A[24]; A[24] = A[best * 6]; A[best * 6] = t;
+    t = A[25]; A[25] = A[best * 6 + 1]; A[best * 6 + 1] = t;
+    t = A[26]; A[26] = A[best * 6 + 2]; A[best * 6 + 2] = t;
+    t = A[27]; A[27] = A[best * 6 + 3]; A[best * 6 + 3] = t;
+    t = A[28]; A[28] = A[best * 6 + 4]; A[best * 6 + 4] = t;
+    t = A[29]; A[29] = A[best * 6 + 5]; A[best * 6 + 5] = t;
+    inv = 1.0 / A[28];
+    inv_diag[4] = inv;
+    l = A[34] * inv;
+    A[34] = l;
+    A[35] -= l * A[29];
+    /* column 5 */
+    best = 5;
+    big = fabs(A[35]);
+    if (!(big > tol * scale)) {
+        return 0;
+    }
+    pivot[5] = best;
+    inv = 1.0 / A[35];
+    inv_diag[5] = inv;
     return 1;
 }
 
 /* Solves A x = b in place with the factors of panda_pose_lu_factor; each row's sum in a local. */
 static void panda_pose_lu_solve(const panda_pose_real LU[36], const int pivot[6], const panda_pose_real inv_diag[6],
                                 panda_pose_real b[6]) {
-    int i, j;
-    for (i = 0; i < 6; ++i) {
-        panda_pose_real t = b[i];
-        b[i] = b[pivot[i]];
-        b[pivot[i]] = t;
-    }
-    for (i = 1; i < 6; ++i) {
-        panda_pose_real sum = b[i];
-        for (j = 0; j < i; ++j) {
-            sum -= LU[i * 6 + j] * b[j];
-        }
-        b[i] = sum;
-    }
-    for (i = 5; i >= 0; --i) {
-        panda_pose_real sum = b[i];
-        for (j = i + 1; j < 6; ++j) {
-            sum -= LU[i * 6 + j] * b[j];
-        }
-        b[i] = sum * inv_diag[i];
-    }
+    panda_pose_real t;
+    t = b[0]; b[0] = b[pivot[0]]; b[pivot[0]] = t;
+    t = b[1]; b[1] = b[pivot[1]]; b[pivot[1]] = t;
+    t = b[2]; b[2] = b[pivot[2]]; b[pivot[2]] = t;
+    t = b[3]; b[3] = b[pivot[3]]; b[pivot[3]] = t;
+    t = b[4]; b[4] = b[pivot[4]]; b[pivot[4]] = t;
+    b[1] = b[1] - LU[6] * b[0];
+    b[2] = b[2] - LU[12] * b[0] - LU[13] * b[1];
+    b[3] = b[3] - LU[18] * b[0] - LU[19] * b[1] - LU[20] * b[2];
+    b[4] = b[4] - LU[24] * b[0] - LU[25] * b[1] - LU[26] * b[2] - LU[27] * b[3];
+    b[5] = b[5] - LU[30] * b[0] - LU[31] * b[1] - LU[32] * b[2] - LU[33] * b[3] - LU[34] * b[4];
+    b[5] = b[5] * inv_diag[5];
+    b[4] = (b[4] - LU[29] * b[5]) * inv_diag[4];
+    b[3] = (b[3] - LU[22] * b[4] - LU[23] * b[5]) * inv_diag[3];
+    b[2] = (b[2] - LU[15] * b[3] - LU[16] * b[4] - LU[17] * b[5]) * inv_diag[2];
+    b[1] = (b[1] - LU[8] * b[2] - LU[9] * b[3] - LU[10] * b[4] - LU[11] * b[5]) * inv_diag[1];
+    b[0] = (b[0] - LU[1] * b[1] - LU[2] * b[2] - LU[3] * b[3] - LU[4] * b[4] - LU[5] * b[5]) * inv_diag[0];
 }
 
 /* x = J-bar^-1 b with the block's factors (b is not changed). */
 static void panda_pose_solve(const panda_pose_real LU[36], const int pivot[6], const panda_pose_real inv_diag[6],
                              const panda_pose_real Jbar[49], const panda_pose_real b[7], panda_pose_real x[7]) {
     panda_pose_real y[6];
-    int i, j;
-    for (j = 0; j < 1; ++j) {
-        x[panda_pose_selection_joints[j]] = b[panda_pose_selection_rows[j]] * panda_pose_selection_inverse[j];
-    }
-    for (i = 0; i < 6; ++i) {
-        panda_pose_real sum = b[panda_pose_block_rows[i]];
-        for (j = 0; j < 1; ++j) {
-            sum -= Jbar[panda_pose_block_rows[i] * 7 + panda_pose_selection_joints[j]] * x[panda_pose_selection_joints[j]];
-        }
-        y[i] = sum;
-    }
+    x[2] = b[6];
+    y[0] = b[0] - Jbar[2] * x[2];
+    y[1] = b[1] - Jbar[9] * x[2];
+    y[2] = b[2] - Jbar[16] * x[2];
+    y[3] = b[3] - Jbar[23] * x[2];
+    y[4] = b[4] - Jbar[30] * x[2];
+    y[5] = b[5] - Jbar[37] * x[2];
     panda_pose_lu_solve(LU, pivot, inv_diag, y);
-    for (i = 0; i < 6; ++i) {
-        x[panda_pose_block_joints[i]] = y[i];
-    }
+    x[0] = y[0];
+    x[1] = y[1];
+    x[3] = y[2];
+    x[4] = y[3];
+    x[5] = y[4];
+    x[6] = y[5];
 }
 
 /* |tau_i| <= tau_max[i] when limit_torque; records which joints were clipped. */

@@ -9865,19 +9865,11 @@ static int puma560_all_finite(const puma560_real *v, int count) {
  * x_j = b_row / c; only the 3 x 3 block of the other rows and joints is factorised.
  * det J-bar = +-(prod c) det(block): J-bar is singular exactly when the block is.
  */
-static const int puma560_block_rows[3] = { 0, 1, 2 };
-static const int puma560_block_joints[3] = { 0, 1, 2 };
-static const int puma560_selection_rows[3] = { 3, 4, 5 };
-static const int puma560_selection_joints[3] = { 3, 4, 5 };
-static const puma560_real puma560_selection_inverse[3] = { 1.0, 1.0, 1.0 };   /* 1 / c */
 
 static void puma560_gather_block(const puma560_real Jbar[36], puma560_real A[9]) {
-    int i, j;
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
-            A[i * 3 + j] = Jbar[puma560_block_rows[i] * 6 + puma560_block_joints[j]];
-        }
-    }
+    A[0] = Jbar[0]; A[1] = Jbar[1]; A[2] = Jbar[2];
+    A[3] = Jbar[6]; A[4] = Jbar[7]; A[5] = Jbar[8];
+    A[6] = Jbar[12]; A[7] = Jbar[13]; A[8] = Jbar[14];
 }
 
 /* In-place LU factorisation with partial pivoting of the block of J-bar: PA = LU, unit-diagonal L below the
@@ -9886,85 +9878,98 @@ static void puma560_gather_block(const puma560_real Jbar[36], puma560_real A[9])
  * no data-dependent branch: a row swapped with itself is unchanged. */
 static int puma560_lu_factor(puma560_real A[9], int pivot[3], puma560_real inv_diag[3],
                              puma560_real tol) {
-    puma560_real scale = 0.0;
-    int i, j, k;
-    for (i = 0; i < 9; ++i) {
-        scale = fabs(A[i]) > scale ? fabs(A[i]) : scale;
+    puma560_real s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0, scale, big, inv, a, l, t;
+    int best;
+    s0 = fabs(A[0]) > s0 ? fabs(A[0]) : s0;
+    s1 = fabs(A[1]) > s1 ? fabs(A[1]) : s1;
+    s2 = fabs(A[2]) > s2 ? fabs(A[2]) : s2;
+    s3 = fabs(A[3]) > s3 ? fabs(A[3]) : s3;
+    s0 = fabs(A[4]) > s0 ? fabs(A[4]) : s0;
+    s1 = fabs(A[5]) > s1 ? fabs(A[5]) : s1;
+    s2 = fabs(A[6]) > s2 ? fabs(A[6]) : s2;
+    s3 = fabs(A[7]) > s3 ? fabs(A[7]) : s3;
+    s0 = fabs(A[8]) > s0 ? fabs(A[8]) : s0;
+    s0 = s1 > s0 ? s1 : s0;
+    s2 = s3 > s2 ? s3 : s2;
+    s0 = s2 > s0 ? s2 : s0;
+    scale = s0;
+    /* column 0 */
+    best = 0;
+    big = fabs(A[0]);
+    a = fabs(A[3]); best = a > big ? 1 : best; big = a > big ? a : big;
+    a = fabs(A[6]); best = a > big ? 2 : best; big = a > big ? a : big;
+    if (!(big > tol * scale)) {
+        return 0;
     }
-    for (k = 0; k < 3; ++k) {
-        int best = k;
-        puma560_real big = fabs(A[k * 3 + k]), inv;
-        for (i = k + 1; i < 3; ++i) {
-            puma560_real a = fabs(A[i * 3 + k]);
-            best = a > big ? i : best;
-            big = a > big ? a : big;
-        }
-        if (!(big > tol * scale)) {
-            return 0;
-        }
-        pivot[k] = best;
-        for (j = 0; j < 3; ++j) {
-            puma560_real t = A[k * 3 + j];
-            A[k * 3 + j] = A[best * 3 + j];
-            A[best * 3 + j] = t;
-        }
-        inv = 1.0 / A[k * 3 + k];
-        inv_diag[k] = inv;
-        for (i = k + 1; i < 3; ++i) {
-            puma560_real l = A[i * 3 + k] * inv;
-            A[i * 3 + k] = l;
-            for (j = k + 1; j < 3; ++j) {
-                A[i * 3 + j] -= l * A[k * 3 + j];
-            }
-        }
+    pivot[0] = best;
+    t = A[0]; A[0] = A[best * 3]; A[best * 3] = t;
+    t = A[1]; A[1] = A[best * 3 + 1]; A[best * 3 + 1] = t;
+    t = A[2]; A[2] = A[best * 3 + 2]; A[best * 3 + 2] = t;
+    inv = 1.0 / A[0];
+    inv_diag[0] = inv;
+    l = A[3] * inv;
+    A[3] = l;
+    A[4] -= l * A[1];
+    A[5] -= l * A[2];
+    l = A[6] * inv;
+    A[6] = l;
+    A[7] -= l * A[1];
+    A[8] -= l * A[2];
+    /* column 1 */
+    best = 1;
+    big = fabs(A[4]);
+    a = fabs(A[7]); best = a > big ? 2 : best; big = a > big ? a : big;
+    if (!(big > tol * scale)) {
+        return 0;
     }
+    pivot[1] = best;
+    t = A[3]; A[3] = A[best * 3]; A[best * 3] = t;
+    t = A[4]; A[4] = A[best * 3 + 1]; A[best * 3 + 1] = t;
+    t = A[5]; A[5] = A[best * 3 + 2]; A[best * 3 + 2] = t;
+    inv = 1.0 / A[4];
+    inv_diag[1] = inv;
+    l = A[7] * inv;
+    A[7] = l;
+    A[8] -= l * A[5];
+    /* column 2 */
+    best = 2;
+    big = fabs(A[8]);
+    if (!(big > tol * scale)) {
+        return 0;
+    }
+    pivot[2] = best;
+    inv = 1.0 / A[8];
+    inv_diag[2] = inv;
     return 1;
 }
 
 /* Solves A x = b in place with the factors of puma560_lu_factor; each row's sum in a local. */
 static void puma560_lu_solve(const puma560_real LU[9], const int pivot[3], const puma560_real inv_diag[3],
                              puma560_real b[3]) {
-    int i, j;
-    for (i = 0; i < 3; ++i) {
-        puma560_real t = b[i];
-        b[i] = b[pivot[i]];
-        b[pivot[i]] = t;
-    }
-    for (i = 1; i < 3; ++i) {
-        puma560_real sum = b[i];
-        for (j = 0; j < i; ++j) {
-            sum -= LU[i * 3 + j] * b[j];
-        }
-        b[i] = sum;
-    }
-    for (i = 2; i >= 0; --i) {
-        puma560_real sum = b[i];
-        for (j = i + 1; j < 3; ++j) {
-            sum -= LU[i * 3 + j] * b[j];
-        }
-        b[i] = sum * inv_diag[i];
-    }
+    puma560_real t;
+    t = b[0]; b[0] = b[pivot[0]]; b[pivot[0]] = t;
+    t = b[1]; b[1] = b[pivot[1]]; b[pivot[1]] = t;
+    b[1] = b[1] - LU[3] * b[0];
+    b[2] = b[2] - LU[6] * b[0] - LU[7] * b[1];
+    b[2] = b[2] * inv_diag[2];
+    b[1] = (b[1] - LU[5] * b[2]) * inv_diag[1];
+    b[0] = (b[0] - LU[1] * b[1] - LU[2] * b[2]) * inv_diag[0];
 }
 
 /* x = J-bar^-1 b with the block's factors (b is not changed). */
 static void puma560_solve(const puma560_real LU[9], const int pivot[3], const puma560_real inv_diag[3],
                           const puma560_real Jbar[36], const puma560_real b[6], puma560_real x[6]) {
     puma560_real y[3];
-    int i, j;
-    for (j = 0; j < 3; ++j) {
-        x[puma560_selection_joints[j]] = b[puma560_selection_rows[j]] * puma560_selection_inverse[j];
-    }
-    for (i = 0; i < 3; ++i) {
-        puma560_real sum = b[puma560_block_rows[i]];
-        for (j = 0; j < 3; ++j) {
-            sum -= Jbar[puma560_block_rows[i] * 6 + puma560_selection_joints[j]] * x[puma560_selection_joints[j]];
-        }
-        y[i] = sum;
-    }
+    x[3] = b[3];
+    x[4] = b[4];
+    x[5] = b[5];
+    y[0] = b[0] - Jbar[3] * x[3] - Jbar[4] * x[4] - Jbar[5] * x[5];
+    y[1] = b[1] - Jbar[9] * x[3] - Jbar[10] * x[4] - Jbar[11] * x[5];
+    y[2] = b[2] - Jbar[15] * x[3] - Jbar[16] * x[4] - Jbar[17] * x[5];
     puma560_lu_solve(LU, pivot, inv_diag, y);
-    for (i = 0; i < 3; ++i) {
-        x[puma560_block_joints[i]] = y[i];
-    }
+    x[0] = y[0];
+    x[1] = y[1];
+    x[2] = y[2];
 }
 
 /* |tau_i| <= tau_max[i] when limit_torque; records which joints were clipped. */

@@ -4,7 +4,7 @@
 every loader (verification, `symgen.load`, the simulation) builds its ctypes view from
 them instead of repeating the header by hand.
 
-May import: codegen.collect, codegen.program, the shared backend code.
+May import: codegen.collect, codegen.program, the shared backend code, the modules of its own package.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ from ...collect import Kernel
 from ...program import Program
 from ..common import Backend, RenderInput, common_context
 from .printer import CPrinter, c_declarations
+from .solve import Spelling, unrolled_solve
 
 TEMPLATES = ((".h", "c/header.h.jinja"), (".c", "c/source.c.jinja"))
 
@@ -66,7 +67,9 @@ def context(job: RenderInput) -> dict:
     prefix = job.params.robot.name
     infinity = "HUGE_VALF" if job.real == "float" else "HUGE_VAL"
     kernels = [kernel_context(k, prog, printer, prefix) for k, prog in zip(job.kernels, job.programs, strict=True)]
-    return {**common_context(job, printer.literal, infinity),
+    shared = common_context(job, printer.literal, infinity)
+    spelling = Spelling(prefix, f"{prefix}_real", "fabs" + printer.suffix, printer.literal(1.0), printer.literal(0.0))
+    return {**shared, "unrolled": unrolled_solve(shared["solve"], job.params.robot.n, spelling),
             "kernels": kernels, "zero": printer.literal(0.0), "fabs": "fabs" + printer.suffix,
             "infinity": infinity, "sincos_size": sincos_size(job.kernels),
             "ceil": "ceil" + printer.suffix, "pi": printer.literal(math.pi), "two_pi": printer.literal(2 * math.pi)}
