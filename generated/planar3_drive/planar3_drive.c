@@ -1674,13 +1674,23 @@ void planar3_drive_init(planar3_drive_state *s) {
     s->init_marker = PLANAR3_DRIVE_INIT_MARKER;
 }
 
-/* 1 when every entry is finite and >= 0 (NaN fails both comparisons, +Inf the second); no branch per entry. */
+/* 1 when every entry is finite and >= 0: the smallest entry is >= 0 (a NaN never wins the comparison,
+ * -Inf does) and the sum of 0 * v is 0 (not NaN: no NaN, no Inf).  No branch per entry; two minima
+ * and two sums, so no long chain of dependent operations. */
 static int planar3_drive_nonnegative(const planar3_drive_real *v, int count) {
-    int i, ok = 1;
-    for (i = 0; i < count; ++i) {
-        ok &= (v[i] >= 0.0) & (v[i] < HUGE_VAL);
+    planar3_drive_real low0 = 0.0, low1 = 0.0, sum0 = 0.0, sum1 = 0.0;
+    int i;
+    for (i = 0; i + 1 < count; i += 2) {
+        low0 = v[i] < low0 ? v[i] : low0;
+        low1 = v[i + 1] < low1 ? v[i + 1] : low1;
+        sum0 += 0.0 * v[i];
+        sum1 += 0.0 * v[i + 1];
     }
-    return ok;
+    if (i < count) {
+        low0 = v[i] < low0 ? v[i] : low0;
+        sum0 += 0.0 * v[i];
+    }
+    return low0 >= 0.0 && low1 >= 0.0 && sum0 + sum1 == 0.0;
 }
 
 int planar3_drive_check(const planar3_drive_state *s) {
@@ -1877,7 +1887,7 @@ int planar3_drive_step(planar3_drive_state *s, const planar3_drive_real q[3], co
                        const planar3_drive_real xbar_d_ddot[3], planar3_drive_real tau[3]) {
     planar3_drive_real xbar[3], Jbar[9], Jbar_dot[9], LU[9], inv_diag[3];
     planar3_drive_real sincos[6], e[3], b[3], qr_d[3], qr_dd[3], Ybar_phi[3];
-    planar3_drive_real Ybar_T_r[12], phi_next[12], nonfinite;
+    planar3_drive_real Ybar_T_r[12], phi_next[12], nonfinite, e_dot, acc;
     int pivot[3];
     int i, j;
     for (i = 0; i < 3; ++i) {
@@ -1905,24 +1915,25 @@ int planar3_drive_step(planar3_drive_state *s, const planar3_drive_real q[3], co
         b[i] = xbar_d_dot[i] + s->alpha[i] * e[i];
     }
     planar3_drive_solve(LU, pivot, inv_diag, Jbar, b, qr_d);  /* Eq. (16): qr_d = Jbar^-1 (xbar_d_dot + alpha e) */
-    for (i = 0; i < 3; ++i) {
-        planar3_drive_real e_dot = xbar_d_dot[i], acc = xbar_d_ddot[i];   /* Eq. (15) */
-        for (j = 0; j < 3; ++j) {
-            e_dot -= Jbar[i * 3 + j] * qd[j];
-            acc -= Jbar_dot[i * 3 + j] * qr_d[j];
-        }
-        b[i] = acc + s->alpha[i] * e_dot;
-    }
+    /* Eq. (15): e_dot = xbar_d_dot - Jbar qd; b = xbar_d_ddot - Jbar_dot qr_d + alpha e_dot (structural zeros skipped) */
+    e_dot = xbar_d_dot[0] - Jbar[0] * qd[0] - Jbar[1] * qd[1] - Jbar[2] * qd[2];
+    acc = xbar_d_ddot[0] - Jbar_dot[0] * qr_d[0] - Jbar_dot[1] * qr_d[1] - Jbar_dot[2] * qr_d[2];
+    b[0] = acc + s->alpha[0] * e_dot;
+    e_dot = xbar_d_dot[1] - Jbar[3] * qd[0] - Jbar[4] * qd[1] - Jbar[5] * qd[2];
+    acc = xbar_d_ddot[1] - Jbar_dot[3] * qr_d[0] - Jbar_dot[4] * qr_d[1] - Jbar_dot[5] * qr_d[2];
+    b[1] = acc + s->alpha[1] * e_dot;
+    e_dot = xbar_d_dot[2] - Jbar[7] * qd[1] - Jbar[8] * qd[2];
+    acc = xbar_d_ddot[2] - Jbar_dot[7] * qr_d[1] - Jbar_dot[8] * qr_d[2];
+    b[2] = acc + s->alpha[2] * e_dot;
+
     planar3_drive_solve(LU, pivot, inv_diag, Jbar, b, qr_dd); /* d/dt of Eq. (16) */
     /* Eq. (19): Ybar phi and Ybar^T r, r = qr_d - qd, without forming Ybar (sin, cos shared) */
     planar3_drive_step_dynamics(sincos, q, qd, qr_d, qr_dd, s->phi, Ybar_phi, Ybar_T_r);
-    for (i = 0; i < 3; ++i) {
-        planar3_drive_real acc = Ybar_phi[i] + s->Kr[i] * (qr_d[i] - qd[i]);   /* Eq. (20) */
-        for (j = 0; j < 3; ++j) {
-            acc += Jbar[j * 3 + i] * e[j];
-        }
-        tau[i] = acc;
-    }
+    /* Eq. (20): tau = Ybar phi + K_r (qr_d - qd) + Jbar^T e (structural zeros skipped) */
+    tau[0] = Ybar_phi[0] + s->Kr[0] * (qr_d[0] - qd[0]) + Jbar[0] * e[0] + Jbar[3] * e[1];
+    tau[1] = Ybar_phi[1] + s->Kr[1] * (qr_d[1] - qd[1]) + Jbar[1] * e[0] + Jbar[4] * e[1] + Jbar[7] * e[2];
+    tau[2] = Ybar_phi[2] + s->Kr[2] * (qr_d[2] - qd[2]) + Jbar[2] * e[0] + Jbar[5] * e[1] + Jbar[8] * e[2];
+
     for (j = 0; j < 12; ++j) {
         phi_next[j] = s->phi[j];
     }

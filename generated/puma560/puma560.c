@@ -6053,189 +6053,184 @@ void puma560_xbar(const puma560_real q[6], puma560_real xbar[6]) {
 void puma560_Jbar(const puma560_real q[6], puma560_real Jbar[36]) {
     puma560_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11;
     puma560_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
-    puma560_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33;
-    a0 = q[2];
-    a1 = sin(a0);
-    a2 = q[0];
-    a3 = sin(a2);
-    a4 = 0.4318;
-    a5 = q[1];
-    a6 = cos(a5);
-    a7 = a4*a6;
-    a8 = a3*a7;
-    a9 = a1*a8;
-    a9 = a9 - a8;
-    a0 = cos(a0);
-    a5 = sin(a5);
-    a10 = a0*a5;
-    a11 = a3*a10;
-    a12 = a4*a11;
-    a13 = 0.0203;
-    a14 = a1*a5;
-    a15 = a3*a14;
-    a16 = a13*a15;
-    a12 = a12 + a16;
-    a9 = a9 + a12;
-    a12 = 0.15005;
-    a2 = cos(a2);
-    a16 = a12*a2;
+    puma560_real a24, a25, a26, a27, a28, a29, a30, a31;
+    a0 = 0.0203;
+    a1 = q[1];
+    a2 = cos(a1);
+    a3 = q[2];
+    a4 = cos(a3);
+    a5 = a2*a4;
+    a6 = q[0];
+    a7 = sin(a6);
+    a8 = a5*a7;
+    a9 = a0*a8;
+    a10 = -0.0203;
+    a3 = sin(a3);
+    a1 = sin(a1);
+    a11 = a3*a1;
+    a12 = a11*a7;
+    a13 = a10*a12;
+    a9 = a9 + a13;
+    a13 = -0.15005;
+    a6 = cos(a6);
+    a13 = a13*a6;
+    a9 = a9 + a13;
+    a13 = 0.4318;
+    a14 = a13*a2;
+    a15 = a14*a7;
+    a15 = a9 + a15;
+    a2 = a2*a3;
+    a3 = a2*a7;
+    a4 = a4*a1;
+    a16 = a4*a7;
+    a3 = a3 + a16;
+    a16 = a13*a3;
     a17 = 0.1;
     a18 = q[4];
     a19 = sin(a18);
-    a19 = a17*a19;
     a20 = q[3];
-    a21 = cos(a20);
-    a22 = a0*a6;
-    a23 = a3*a22;
-    a24 = a15 - a23;
-    a25 = a21*a24;
-    a20 = sin(a20);
-    a26 = a2*a20;
-    a25 = a25 - a26;
-    a25 = a19*a25;
-    a16 = a16 - a25;
+    a21 = sin(a20);
+    a22 = a6*a21;
+    a8 = a8 - a12;
+    a20 = cos(a20);
+    a12 = a8*a20;
+    a22 = a22 + a12;
+    a22 = a19*a22;
     a18 = cos(a18);
-    a17 = a17*a18;
-    a6 = a6*a1;
-    a18 = a3*a6;
-    a25 = a11 + a18;
+    a12 = a3*a18;
+    a22 = a22 + a12;
+    a22 = a17*a22;
+    a22 = a16 + a22;
+    a12 = a15 - a22;
+    a23 = -a12;
+    Jbar[0] = a23;
+    a23 = a5 - a11;
+    a24 = a13*a23;
+    a25 = a23*a18;
+    a26 = a2 + a4;
+    a27 = a20*a19;
+    a27 = a26*a27;
+    a25 = a25 - a27;
     a25 = a17*a25;
-    a27 = -0.0203;
-    a28 = a27*a23;
-    a25 = a25 + a28;
-    a16 = a16 + a25;
-    a9 = a9 + a16;
-    Jbar[0] = a9;
-    a9 = a14*a2;
-    a16 = a4*a9;
-    a25 = a7*a2;
-    a28 = a0*a25;
-    a16 = a16 - a28;
-    a28 = a10*a2;
-    a29 = a27*a28;
-    a30 = a6*a2;
-    a31 = a30 + a28;
-    a32 = a31*a19;
-    a33 = a32*a21;
-    a29 = a29 + a33;
-    a16 = a16 + a29;
-    a29 = a22*a2;
-    a33 = a9 - a29;
-    a33 = a33*a17;
-    a30 = a27*a30;
-    a33 = a33 + a30;
-    a16 = a16 + a33;
-    a5 = a4*a5;
-    a33 = a5*a2;
-    a33 = a16 - a33;
-    Jbar[1] = a33;
-    Jbar[2] = a16;
-    a16 = a3*a21;
-    a33 = a29 - a9;
-    a30 = a33*a20;
-    a16 = a16 + a30;
-    a16 = a19*a16;
-    Jbar[3] = a16;
-    a33 = a33*a21;
-    a16 = a3*a20;
-    a33 = a33 - a16;
-    a16 = a33*a17;
-    a32 = a32 - a16;
-    Jbar[4] = a32;
-    a32 = 0.0;
-    Jbar[5] = a32;
-    a29 = a13*a29;
-    a16 = a1*a25;
-    a29 = a29 - a16;
-    a33 = a33*a19;
-    a31 = a31*a17;
-    a33 = a33 + a31;
-    a29 = a29 - a33;
-    a33 = -0.4318;
-    a28 = a33*a28;
-    a12 = a12*a3;
-    a28 = a28 + a12;
-    a9 = a27*a9;
-    a25 = a25 + a9;
-    a28 = a28 + a25;
-    a29 = a29 + a28;
-    Jbar[6] = a29;
-    a24 = a17*a24;
-    a29 = a18 + a11;
-    a29 = a19*a29;
-    a28 = a29*a21;
-    a24 = a24 + a28;
-    a4 = a4*a15;
-    a0 = a0*a8;
-    a4 = a4 - a0;
-    a24 = a24 + a4;
-    a18 = a27*a18;
-    a11 = a27*a11;
-    a18 = a18 + a11;
-    a24 = a24 + a18;
-    a3 = a3*a5;
-    a3 = a24 - a3;
-    Jbar[7] = a3;
-    Jbar[8] = a24;
-    a2 = a21*a2;
-    a23 = a23 - a15;
-    a15 = a23*a20;
-    a2 = a2 - a15;
-    a2 = a2*a19;
-    a2 = -a2;
-    Jbar[9] = a2;
-    a23 = a23*a21;
-    a23 = a23 + a26;
-    a23 = a17*a23;
-    a29 = a29 - a23;
-    Jbar[10] = a29;
-    Jbar[11] = a32;
-    Jbar[12] = a32;
-    a33 = a33*a10;
-    a10 = a10 + a6;
-    a6 = a10*a17;
-    a33 = a33 - a6;
-    a6 = a22 - a14;
-    a6 = a19*a6;
-    a29 = a6*a21;
-    a1 = a1*a7;
-    a29 = a29 + a1;
-    a33 = a33 - a29;
-    a13 = a13*a22;
-    a27 = a27*a14;
-    a13 = a13 + a27;
-    a33 = a33 + a13;
-    a7 = a33 + a7;
-    Jbar[13] = a7;
-    Jbar[14] = a33;
-    a19 = a10*a19;
-    a19 = a19*a20;
-    Jbar[15] = a19;
-    a21 = a21*a17;
-    a10 = a10*a21;
-    a10 = a10 + a6;
-    a10 = -a10;
-    Jbar[16] = a10;
-    Jbar[17] = a32;
-    Jbar[18] = a32;
-    Jbar[19] = a32;
-    Jbar[20] = a32;
-    a10 = 1.0;
-    Jbar[21] = a10;
-    Jbar[22] = a32;
-    Jbar[23] = a32;
-    Jbar[24] = a32;
-    Jbar[25] = a32;
-    Jbar[26] = a32;
-    Jbar[27] = a32;
-    Jbar[28] = a10;
-    Jbar[29] = a32;
-    Jbar[30] = a32;
-    Jbar[31] = a32;
-    Jbar[32] = a32;
-    Jbar[33] = a32;
-    Jbar[34] = a32;
-    Jbar[35] = a10;
+    a25 = a24 + a25;
+    a27 = a0*a4;
+    a28 = a0*a2;
+    a27 = a27 + a28;
+    a1 = a13*a1;
+    a1 = a27 + a1;
+    a28 = a25 + a1;
+    a29 = a28*a6;
+    a29 = -a29;
+    Jbar[1] = a29;
+    a27 = a25 + a27;
+    a29 = a27*a6;
+    a29 = -a29;
+    Jbar[2] = a29;
+    a29 = a25*a3;
+    a30 = a12 - a15;
+    a31 = a30*a23;
+    a29 = a29 + a31;
+    a29 = -a29;
+    Jbar[3] = a29;
+    a1 = a1 + a24;
+    a1 = a28 - a1;
+    a8 = a8*a21;
+    a24 = a6*a20;
+    a8 = a8 - a24;
+    a24 = a1*a8;
+    a15 = a15 - a16;
+    a15 = a12 - a15;
+    a26 = a26*a21;
+    a16 = a15*a26;
+    a24 = a24 - a16;
+    Jbar[4] = a24;
+    a24 = 0.0;
+    Jbar[5] = a24;
+    a5 = a5*a6;
+    a0 = a0*a5;
+    a11 = a11*a6;
+    a10 = a10*a11;
+    a0 = a0 + a10;
+    a10 = 0.15005;
+    a10 = a10*a7;
+    a0 = a0 + a10;
+    a14 = a14*a6;
+    a14 = a0 + a14;
+    a2 = a2*a6;
+    a4 = a4*a6;
+    a2 = a2 + a4;
+    a13 = a13*a2;
+    a4 = a14 - a13;
+    a5 = a5 - a11;
+    a11 = a5*a20;
+    a10 = a21*a7;
+    a11 = a11 - a10;
+    a19 = a19*a11;
+    a18 = a2*a18;
+    a19 = a19 + a18;
+    a17 = a17*a19;
+    a19 = a4 - a17;
+    Jbar[6] = a19;
+    a28 = a28*a7;
+    a28 = -a28;
+    Jbar[7] = a28;
+    a27 = a27*a7;
+    a27 = -a27;
+    Jbar[8] = a27;
+    a14 = a19 - a14;
+    a23 = a14*a23;
+    a25 = a2*a25;
+    a23 = a23 + a25;
+    Jbar[9] = a23;
+    a4 = a19 - a4;
+    a26 = a4*a26;
+    a5 = a5*a21;
+    a20 = a20*a7;
+    a5 = a5 + a20;
+    a1 = a1*a5;
+    a26 = a26 - a1;
+    Jbar[10] = a26;
+    Jbar[11] = a24;
+    Jbar[12] = a24;
+    a12 = a12*a7;
+    a19 = a19*a6;
+    a12 = a12 + a19;
+    Jbar[13] = a12;
+    a9 = a9 - a22;
+    a9 = a9*a7;
+    a0 = a0 - a17;
+    a0 = a0 - a13;
+    a0 = a0*a6;
+    a9 = a9 + a0;
+    Jbar[14] = a9;
+    a14 = a14*a3;
+    a2 = a2*a30;
+    a14 = a14 - a2;
+    Jbar[15] = a14;
+    a15 = a15*a5;
+    a4 = a4*a8;
+    a15 = a15 - a4;
+    Jbar[16] = a15;
+    Jbar[17] = a24;
+    Jbar[18] = a24;
+    Jbar[19] = a24;
+    Jbar[20] = a24;
+    a15 = 1.0;
+    Jbar[21] = a15;
+    Jbar[22] = a24;
+    Jbar[23] = a24;
+    Jbar[24] = a24;
+    Jbar[25] = a24;
+    Jbar[26] = a24;
+    Jbar[27] = a24;
+    Jbar[28] = a15;
+    Jbar[29] = a24;
+    Jbar[30] = a24;
+    Jbar[31] = a24;
+    Jbar[32] = a24;
+    Jbar[33] = a24;
+    Jbar[34] = a24;
+    Jbar[35] = a15;
 }
 
 /* time derivative of J̄ */
@@ -8893,13 +8888,23 @@ void puma560_init(puma560_state *s) {
     s->init_marker = PUMA560_INIT_MARKER;
 }
 
-/* 1 when every entry is finite and >= 0 (NaN fails both comparisons, +Inf the second); no branch per entry. */
+/* 1 when every entry is finite and >= 0: the smallest entry is >= 0 (a NaN never wins the comparison,
+ * -Inf does) and the sum of 0 * v is 0 (not NaN: no NaN, no Inf).  No branch per entry; two minima
+ * and two sums, so no long chain of dependent operations. */
 static int puma560_nonnegative(const puma560_real *v, int count) {
-    int i, ok = 1;
-    for (i = 0; i < count; ++i) {
-        ok &= (v[i] >= 0.0) & (v[i] < HUGE_VAL);
+    puma560_real low0 = 0.0, low1 = 0.0, sum0 = 0.0, sum1 = 0.0;
+    int i;
+    for (i = 0; i + 1 < count; i += 2) {
+        low0 = v[i] < low0 ? v[i] : low0;
+        low1 = v[i + 1] < low1 ? v[i + 1] : low1;
+        sum0 += 0.0 * v[i];
+        sum1 += 0.0 * v[i + 1];
     }
-    return ok;
+    if (i < count) {
+        low0 = v[i] < low0 ? v[i] : low0;
+        sum0 += 0.0 * v[i];
+    }
+    return low0 >= 0.0 && low1 >= 0.0 && sum0 + sum1 == 0.0;
 }
 
 int puma560_check(const puma560_state *s) {
@@ -9104,7 +9109,7 @@ int puma560_step(puma560_state *s, const puma560_real q[6], const puma560_real q
                  const puma560_real xbar_d_ddot[6], puma560_real tau[6]) {
     puma560_real xbar[6], Jbar[36], Jbar_dot[36], LU[9], inv_diag[3];
     puma560_real sincos[12], e[6], b[6], qr_d[6], qr_dd[6], Ybar_phi[6];
-    puma560_real Ybar_T_r[42], phi_next[42], nonfinite;
+    puma560_real Ybar_T_r[42], phi_next[42], nonfinite, e_dot, acc;
     int pivot[3];
     int i, j;
     for (i = 0; i < 6; ++i) {
@@ -9132,24 +9137,41 @@ int puma560_step(puma560_state *s, const puma560_real q[6], const puma560_real q
         b[i] = xbar_d_dot[i] + s->alpha[i] * e[i];
     }
     puma560_solve(LU, pivot, inv_diag, Jbar, b, qr_d);  /* Eq. (16): qr_d = Jbar^-1 (xbar_d_dot + alpha e) */
-    for (i = 0; i < 6; ++i) {
-        puma560_real e_dot = xbar_d_dot[i], acc = xbar_d_ddot[i];   /* Eq. (15) */
-        for (j = 0; j < 6; ++j) {
-            e_dot -= Jbar[i * 6 + j] * qd[j];
-            acc -= Jbar_dot[i * 6 + j] * qr_d[j];
-        }
-        b[i] = acc + s->alpha[i] * e_dot;
-    }
+    /* Eq. (15): e_dot = xbar_d_dot - Jbar qd; b = xbar_d_ddot - Jbar_dot qr_d + alpha e_dot (structural zeros skipped) */
+    e_dot = xbar_d_dot[0] - Jbar[0] * qd[0] - Jbar[1] * qd[1] - Jbar[2] * qd[2] - Jbar[3] * qd[3]
+            - Jbar[4] * qd[4];
+    acc = xbar_d_ddot[0] - Jbar_dot[0] * qr_d[0] - Jbar_dot[1] * qr_d[1] - Jbar_dot[2] * qr_d[2] - Jbar_dot[3] * qr_d[3]
+            - Jbar_dot[4] * qr_d[4];
+    b[0] = acc + s->alpha[0] * e_dot;
+    e_dot = xbar_d_dot[1] - Jbar[6] * qd[0] - Jbar[7] * qd[1] - Jbar[8] * qd[2] - Jbar[9] * qd[3]
+            - Jbar[10] * qd[4];
+    acc = xbar_d_ddot[1] - Jbar_dot[6] * qr_d[0] - Jbar_dot[7] * qr_d[1] - Jbar_dot[8] * qr_d[2] - Jbar_dot[9] * qr_d[3]
+            - Jbar_dot[10] * qr_d[4];
+    b[1] = acc + s->alpha[1] * e_dot;
+    e_dot = xbar_d_dot[2] - Jbar[13] * qd[1] - Jbar[14] * qd[2] - Jbar[15] * qd[3] - Jbar[16] * qd[4];
+    acc = xbar_d_ddot[2] - Jbar_dot[13] * qr_d[1] - Jbar_dot[14] * qr_d[2] - Jbar_dot[15] * qr_d[3] - Jbar_dot[16] * qr_d[4];
+    b[2] = acc + s->alpha[2] * e_dot;
+    e_dot = xbar_d_dot[3] - Jbar[21] * qd[3];
+    acc = xbar_d_ddot[3];
+    b[3] = acc + s->alpha[3] * e_dot;
+    e_dot = xbar_d_dot[4] - Jbar[28] * qd[4];
+    acc = xbar_d_ddot[4];
+    b[4] = acc + s->alpha[4] * e_dot;
+    e_dot = xbar_d_dot[5] - Jbar[35] * qd[5];
+    acc = xbar_d_ddot[5];
+    b[5] = acc + s->alpha[5] * e_dot;
+
     puma560_solve(LU, pivot, inv_diag, Jbar, b, qr_dd); /* d/dt of Eq. (16) */
     /* Eq. (19): Ybar phi and Ybar^T r, r = qr_d - qd, without forming Ybar (sin, cos shared) */
     puma560_step_dynamics(sincos, q, qd, qr_d, qr_dd, s->phi, Ybar_phi, Ybar_T_r);
-    for (i = 0; i < 6; ++i) {
-        puma560_real acc = Ybar_phi[i] + s->Kr[i] * (qr_d[i] - qd[i]);   /* Eq. (20) */
-        for (j = 0; j < 6; ++j) {
-            acc += Jbar[j * 6 + i] * e[j];
-        }
-        tau[i] = acc;
-    }
+    /* Eq. (20): tau = Ybar phi + K_r (qr_d - qd) + Jbar^T e (structural zeros skipped) */
+    tau[0] = Ybar_phi[0] + s->Kr[0] * (qr_d[0] - qd[0]) + Jbar[0] * e[0] + Jbar[6] * e[1];
+    tau[1] = Ybar_phi[1] + s->Kr[1] * (qr_d[1] - qd[1]) + Jbar[1] * e[0] + Jbar[7] * e[1] + Jbar[13] * e[2];
+    tau[2] = Ybar_phi[2] + s->Kr[2] * (qr_d[2] - qd[2]) + Jbar[2] * e[0] + Jbar[8] * e[1] + Jbar[14] * e[2];
+    tau[3] = Ybar_phi[3] + s->Kr[3] * (qr_d[3] - qd[3]) + Jbar[3] * e[0] + Jbar[9] * e[1] + Jbar[15] * e[2] + Jbar[21] * e[3];
+    tau[4] = Ybar_phi[4] + s->Kr[4] * (qr_d[4] - qd[4]) + Jbar[4] * e[0] + Jbar[10] * e[1] + Jbar[16] * e[2] + Jbar[28] * e[4];
+    tau[5] = Ybar_phi[5] + s->Kr[5] * (qr_d[5] - qd[5]) + Jbar[35] * e[5];
+
     for (j = 0; j < 42; ++j) {
         phi_next[j] = s->phi[j];
     }

@@ -1519,13 +1519,23 @@ void scara_init(scara_state *s) {
     s->init_marker = SCARA_INIT_MARKER;
 }
 
-/* 1 when every entry is finite and >= 0 (NaN fails both comparisons, +Inf the second); no branch per entry. */
+/* 1 when every entry is finite and >= 0: the smallest entry is >= 0 (a NaN never wins the comparison,
+ * -Inf does) and the sum of 0 * v is 0 (not NaN: no NaN, no Inf).  No branch per entry; two minima
+ * and two sums, so no long chain of dependent operations. */
 static int scara_nonnegative(const scara_real *v, int count) {
-    int i, ok = 1;
-    for (i = 0; i < count; ++i) {
-        ok &= (v[i] >= 0.0) & (v[i] < HUGE_VAL);
+    scara_real low0 = 0.0, low1 = 0.0, sum0 = 0.0, sum1 = 0.0;
+    int i;
+    for (i = 0; i + 1 < count; i += 2) {
+        low0 = v[i] < low0 ? v[i] : low0;
+        low1 = v[i + 1] < low1 ? v[i + 1] : low1;
+        sum0 += 0.0 * v[i];
+        sum1 += 0.0 * v[i + 1];
     }
-    return ok;
+    if (i < count) {
+        low0 = v[i] < low0 ? v[i] : low0;
+        sum0 += 0.0 * v[i];
+    }
+    return low0 >= 0.0 && low1 >= 0.0 && sum0 + sum1 == 0.0;
 }
 
 int scara_check(const scara_state *s) {
@@ -1728,7 +1738,7 @@ int scara_step(scara_state *s, const scara_real q[4], const scara_real qd[4],
                const scara_real xbar_d_ddot[4], scara_real tau[4]) {
     scara_real xbar[4], Jbar[16], Jbar_dot[16], LU[9], inv_diag[3];
     scara_real sincos[6], e[4], b[4], qr_d[4], qr_dd[4], Ybar_phi[4];
-    scara_real Ybar_T_r[12], phi_next[12], nonfinite;
+    scara_real Ybar_T_r[12], phi_next[12], nonfinite, e_dot, acc;
     int pivot[3];
     int i, j;
     for (i = 0; i < 4; ++i) {
@@ -1756,24 +1766,29 @@ int scara_step(scara_state *s, const scara_real q[4], const scara_real qd[4],
         b[i] = xbar_d_dot[i] + s->alpha[i] * e[i];
     }
     scara_solve(LU, pivot, inv_diag, Jbar, b, qr_d);  /* Eq. (16): qr_d = Jbar^-1 (xbar_d_dot + alpha e) */
-    for (i = 0; i < 4; ++i) {
-        scara_real e_dot = xbar_d_dot[i], acc = xbar_d_ddot[i];   /* Eq. (15) */
-        for (j = 0; j < 4; ++j) {
-            e_dot -= Jbar[i * 4 + j] * qd[j];
-            acc -= Jbar_dot[i * 4 + j] * qr_d[j];
-        }
-        b[i] = acc + s->alpha[i] * e_dot;
-    }
+    /* Eq. (15): e_dot = xbar_d_dot - Jbar qd; b = xbar_d_ddot - Jbar_dot qr_d + alpha e_dot (structural zeros skipped) */
+    e_dot = xbar_d_dot[0] - Jbar[0] * qd[0] - Jbar[1] * qd[1];
+    acc = xbar_d_ddot[0] - Jbar_dot[0] * qr_d[0] - Jbar_dot[1] * qr_d[1];
+    b[0] = acc + s->alpha[0] * e_dot;
+    e_dot = xbar_d_dot[1] - Jbar[4] * qd[0] - Jbar[5] * qd[1];
+    acc = xbar_d_ddot[1] - Jbar_dot[4] * qr_d[0] - Jbar_dot[5] * qr_d[1];
+    b[1] = acc + s->alpha[1] * e_dot;
+    e_dot = xbar_d_dot[2] - Jbar[10] * qd[2];
+    acc = xbar_d_ddot[2];
+    b[2] = acc + s->alpha[2] * e_dot;
+    e_dot = xbar_d_dot[3] - Jbar[12] * qd[0] - Jbar[13] * qd[1] - Jbar[15] * qd[3];
+    acc = xbar_d_ddot[3];
+    b[3] = acc + s->alpha[3] * e_dot;
+
     scara_solve(LU, pivot, inv_diag, Jbar, b, qr_dd); /* d/dt of Eq. (16) */
     /* Eq. (19): Ybar phi and Ybar^T r, r = qr_d - qd, without forming Ybar (sin, cos shared) */
     scara_step_dynamics(sincos, q, qd, qr_d, qr_dd, s->phi, Ybar_phi, Ybar_T_r);
-    for (i = 0; i < 4; ++i) {
-        scara_real acc = Ybar_phi[i] + s->Kr[i] * (qr_d[i] - qd[i]);   /* Eq. (20) */
-        for (j = 0; j < 4; ++j) {
-            acc += Jbar[j * 4 + i] * e[j];
-        }
-        tau[i] = acc;
-    }
+    /* Eq. (20): tau = Ybar phi + K_r (qr_d - qd) + Jbar^T e (structural zeros skipped) */
+    tau[0] = Ybar_phi[0] + s->Kr[0] * (qr_d[0] - qd[0]) + Jbar[0] * e[0] + Jbar[4] * e[1] + Jbar[12] * e[3];
+    tau[1] = Ybar_phi[1] + s->Kr[1] * (qr_d[1] - qd[1]) + Jbar[1] * e[0] + Jbar[5] * e[1] + Jbar[13] * e[3];
+    tau[2] = Ybar_phi[2] + s->Kr[2] * (qr_d[2] - qd[2]) + Jbar[10] * e[2];
+    tau[3] = Ybar_phi[3] + s->Kr[3] * (qr_d[3] - qd[3]) + Jbar[15] * e[3];
+
     for (j = 0; j < 12; ++j) {
         phi_next[j] = s->phi[j];
     }

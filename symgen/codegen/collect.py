@@ -71,6 +71,16 @@ def jbar_solve_plan(kernels: list[Kernel]) -> SolvePlan:
     return solve_plan(next(k.expressions[0] for k in kernels if k.name == "Jbar"))
 
 
+def jbar_structure(kernels: list[Kernel]) -> tuple[list[list[int]], list[list[int]]]:
+    """Per row of J̄, the joints whose entry is not an exact zero, and those whose J̄̇ entry can be
+    nonzero (J̄'s entry is not an exact number): every printed form evaluates the others to exactly 0
+    (see `_exact_where_known`), so the step's products with J̄ and J̄̇ skip them."""
+    jbar = next(k.expressions[0] for k in kernels if k.name == "Jbar")
+    rows = range(jbar.rows)
+    return ([[j for j in range(jbar.cols) if jbar[i, j] != 0] for i in rows],
+            [[j for j in range(jbar.cols) if not jbar[i, j].is_Number] for i in rows])
+
+
 def phi_symbols(p: int) -> list[se.Symbol]:
     return [se.Symbol(f"phi{i + 1}") for i in range(p)]
 
@@ -247,7 +257,8 @@ class TaskDerivatives:
     def graphs(self, form: str) -> dict[str, ca.SX]:
         if form not in self._graphs:
             d = self.derivation
-            jbar = d.task.Jbar if form == "differentiated" else geometric_extended_jacobian(d.robot, d.frames, d.q)
+            jbar = d.task.Jbar if form == "differentiated" else _exact_where_known(
+                d.task.Jbar, geometric_extended_jacobian(d.robot, d.frames, d.q))
             self._graphs[form] = self._build(jbar)
         return self._graphs[form]
 
@@ -279,6 +290,15 @@ class TaskDerivatives:
         inputs = [g[a.name] for a in kernel.inputs]
         return ca.Function(kernel.name, inputs, outputs, [a.name for a in kernel.inputs],
                            [f"out_{a.name}" for a in kernel.outputs], {"cse": True})
+
+
+def _exact_where_known(reference: se.DenseMatrix, other: se.DenseMatrix) -> se.DenseMatrix:
+    """``other`` with each entry that is an exact number in ``reference`` (the same matrix, another
+    form) set to that number: a zero the geometric form leaves as an unsimplified identity still
+    prints as 0, so J̄'s structure (the solve plan's selection rows, the step's skipped zeros) is the
+    same whichever graph is printed."""
+    return se.DenseMatrix(reference.rows, reference.cols,
+                          [r if r.is_Number else o for r, o in zip(reference, other, strict=True)])
 
 
 def step_kernels(derivation: Derivation, phi: list[se.Symbol]) -> list[Kernel]:

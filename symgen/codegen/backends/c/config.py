@@ -11,10 +11,11 @@ from __future__ import annotations
 
 import math
 
-from ...collect import Kernel
+from ...collect import Kernel, jbar_structure
 from ...program import Program
 from ..common import Backend, RenderInput, common_context
 from .printer import CPrinter, c_declarations
+from .products import rate_lines, torque_lines
 from .solve import Spelling, unrolled_solve
 
 TEMPLATES = ((".h", "c/header.h.jinja"), (".c", "c/source.c.jinja"))
@@ -69,7 +70,10 @@ def context(job: RenderInput) -> dict:
     kernels = [kernel_context(k, prog, printer, prefix) for k, prog in zip(job.kernels, job.programs, strict=True)]
     shared = common_context(job, printer.literal, infinity)
     spelling = Spelling(prefix, f"{prefix}_real", "fabs" + printer.suffix, printer.literal(1.0), printer.literal(0.0))
-    return {**shared, "unrolled": unrolled_solve(shared["solve"], job.params.robot.n, spelling),
+    n = job.params.robot.n
+    jbar_rows, jbar_dot_rows = jbar_structure(job.kernels)
+    products = {"rates": rate_lines(jbar_rows, jbar_dot_rows, n), "torque": torque_lines(jbar_rows, n)}
+    return {**shared, "unrolled": unrolled_solve(shared["solve"], n, spelling), "products": products,
             "kernels": kernels, "zero": printer.literal(0.0), "fabs": "fabs" + printer.suffix,
             "infinity": infinity, "sincos_size": sincos_size(job.kernels),
             "ceil": "ceil" + printer.suffix, "pi": printer.literal(math.pi), "two_pi": printer.literal(2 * math.pi)}
