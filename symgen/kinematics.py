@@ -13,7 +13,9 @@ May import: description.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import symengine as se
 
@@ -237,6 +239,11 @@ def _pose_names(robot: Robot, frames: Frames, point: se.DenseMatrix, exprs: tupl
     return names
 
 
+def pose_name_values(robot: Robot, frames: Frames, exprs: tuple[se.Basic, ...]) -> dict[se.Symbol, se.Basic]:
+    """Each pose name ``exprs`` may use (ee_x, ee_r11, ee_roll, ...) mapped to its expression in q."""
+    return _pose_names(robot, frames, end_effector(robot, frames), exprs)
+
+
 def _uses(exprs: tuple[se.Basic, ...], names: tuple[str, ...]) -> bool:
     used = set().union(*(e.free_symbols for e in exprs)) if exprs else set()
     return bool(used & {se.Symbol(n) for n in names})
@@ -271,41 +278,85 @@ def task_jacobian(robot: Robot, frames: Frames, exprs: tuple[se.Basic, ...], nam
     return chain.subs(angles)
 
 
-def geometric_task_jacobian(robot: Robot, frames: Frames, exprs: tuple[se.Basic, ...], names: dict,
-                            q: list[se.Symbol]) -> se.DenseMatrix:
-    """∂f/∂q with every pose name through the chain rule and its geometric derivative: the point p
-    gives a_i × (p − o_i) (revolute) or a_i (prismatic), a rotation entry (a_i × R)_jk (Ṙ = [ω]× R),
-    an angle E⁻¹ a_i.  The same matrix as :func:`task_jacobian`; its graph is often much smaller,
-    since the products down the chain are not differentiated (panda's J̄: 342 -> 187 operations)."""
-    exprs_matrix = se.DenseMatrix(list(exprs))
-    chain = jacobian(exprs_matrix, q)
-    for name, row in pose_name_derivatives(robot, frames, names, exprs).items():
-        chain += jacobian(exprs_matrix, [name]) * se.DenseMatrix(1, len(q), row)
-    return chain.subs(names)
+@dataclass(frozen=True)
+class PoseGeometry:
+    """What the geometric J̄ is built from, as flat lists of scalars (SymEngine expressions in q, or
+    the same converted to CasADi): the tool point p, the tool rotation R and the rate map E⁻¹ (row-major,
+    None when no task uses them), and per joint its world axis a_i, a point o_i on it, and its type."""
+
+    point: list
+    rotation: list | None
+    rate_map: list | None
+    axes: list[list]
+    axis_points: list[list]
+    revolute: list[bool]
+
+    def map(self, convert: Callable[[list], list]) -> PoseGeometry:
+        """The same geometry with every list of scalars converted (one call, so shared parts stay shared)."""
+        parts = [self.point, self.rotation or [], self.rate_map or [], *self.axes, *self.axis_points]
+        values = iter(convert([e for part in parts for e in part]))
+        take = [[next(values) for _ in part] for part in parts]
+        n = len(self.axes)
+        return PoseGeometry(take[0], take[1] or None, take[2] or None, take[3:3 + n], take[3 + n:], self.revolute)
 
 
-def pose_name_derivatives(robot: Robot, frames: Frames, names: dict,
-                          exprs: tuple[se.Basic, ...]) -> dict[se.Symbol, list[se.Basic]]:
-    """∂(name)/∂q_i, i = 1…n, of every pose name the expressions use."""
-    point = se.DenseMatrix([names[se.Symbol(n)] for n in TASK_POINT])
+def pose_geometry(robot: Robot, frames: Frames, exprs: tuple[se.Basic, ...]) -> PoseGeometry:
+    """The geometry of the pose names ``exprs`` use (rotation and rate map only when needed)."""
     rotation = tool_rotation(robot, frames) if _uses(exprs, (*TASK_ROTATION, *TASK_EULER)) else None
-    zero = se.zeros(3, 1)
-    point_columns, rotation_columns = [], []
-    for joint, axis, on_axis in zip(robot.joints, frames.axes, frames.axis_points, strict=True):
-        revolute = joint.type == "revolute"
-        point_columns.append(_cross(axis, point - on_axis) if revolute else axis)
-        if rotation is not None:
-            rotation_columns.append([_cross(axis, rotation[:, k]) if revolute else zero for k in range(3)])
-    rows = {se.Symbol(n): [c[a] for c in point_columns] for a, n in enumerate(TASK_POINT)}
-    if rotation is not None:
-        rows |= {se.Symbol(n): [c[k % 3][k // 3] for c in rotation_columns] for k, n in enumerate(TASK_ROTATION)}
-        angles = euler_angle_jacobian(robot, frames)
-        rows |= {se.Symbol(n): list(angles[a, :]) for a, n in enumerate(TASK_EULER)}
-    return {name: row for name, row in rows.items() if _uses(exprs, (str(name),))}
+    return PoseGeometry(list(end_effector(robot, frames)), list(rotation) if rotation is not None else None,
+                        list(euler_rate_map(rotation)) if rotation is not None else None,
+                        [list(a) for a in frames.axes], [list(o) for o in frames.axis_points],
+                        [j.type == "revolute" for j in robot.joints])
 
 
-def _cross(a: se.DenseMatrix, b: se.DenseMatrix) -> se.DenseMatrix:
-    return se.DenseMatrix([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+def pose_name_rates(g: PoseGeometry, zero: Any) -> dict[str, list]:
+    """∂(name)/∂q_i, i = 1…n, of every pose name, for any scalar type with + − × (SymEngine, CasADi):
+    the point a_i × (p − o_i) (a_i for a prismatic joint), a rotation entry (a_i × R)_jk (Ṙ = [ω]× R,
+    ω = a_i q̇_i), an angle E⁻¹ a_i (:func:`euler_rate_map`); a prismatic joint turns nothing."""
+    point_columns = [_cross(a, [p - o for p, o in zip(g.point, on, strict=True)]) if rev else a
+                     for a, on, rev in zip(g.axes, g.axis_points, g.revolute, strict=True)]
+    rates = {name: [c[k] for c in point_columns] for k, name in enumerate(TASK_POINT)}
+    if g.rotation is not None:
+        columns = [[g.rotation[r * 3 + c] for r in range(3)] for c in range(3)]
+        turned = [[_cross(a, col) for col in columns] if rev else [[zero] * 3] * 3
+                  for a, rev in zip(g.axes, g.revolute, strict=True)]
+        rates |= {name: [t[k % 3][k // 3] for t in turned] for k, name in enumerate(TASK_ROTATION)}
+        angle_columns = [[sum_of([g.rate_map[r * 3 + c] * a[c] for c in range(3)]) for r in range(3)] if rev
+                         else [zero] * 3 for a, rev in zip(g.axes, g.revolute, strict=True)]
+        rates |= {name: [c[k] for c in angle_columns] for k, name in enumerate(TASK_EULER)}
+    return rates
+
+
+def sum_of(terms: list) -> Any:
+    total = terms[0]
+    for t in terms[1:]:
+        total = total + t
+    return total
+
+
+def _cross(a: list, b: list) -> list:
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+
+def task_partials(exprs: tuple[se.Basic, ...], q: list[se.Symbol]) -> tuple[se.DenseMatrix, dict[str, se.DenseMatrix]]:
+    """∂f/∂q with the pose names held fixed (m x n), and ∂f/∂name (m x 1) for each name used: the two
+    factors of the chain rule ∂f/∂q = ∂f/∂q|names + Σ ∂f/∂name · ∂name/∂q, in the names and q."""
+    f = se.DenseMatrix(list(exprs))
+    names = [n for n in (*TASK_POINT, *TASK_ROTATION, *TASK_EULER) if _uses(exprs, (n,))]
+    return jacobian(f, q), {n: jacobian(f, [se.Symbol(n)]) for n in names}
+
+
+def geometric_extended_jacobian(robot: Robot, frames: Frames, q: list[se.Symbol]) -> se.DenseMatrix:
+    """J̄ of `task_kinematics` by the geometric chain rule (:func:`pose_name_rates`): the same matrix,
+    another graph; often much smaller, since the products down the chain are not differentiated
+    (panda's J̄: 342 -> 187 operations).  The code generator builds the same sum on its own graph."""
+    exprs = robot.task + robot.subtasks
+    explicit, by_name = task_partials(exprs, q)
+    rates = pose_name_rates(pose_geometry(robot, frames, exprs), se.Integer(0))
+    chain = explicit
+    for name, column in by_name.items():
+        chain = chain + column * se.DenseMatrix(1, len(q), rates[name])
+    return chain.subs(pose_name_values(robot, frames, exprs))
 
 
 def jacobian(f: se.DenseMatrix, q: list[se.Symbol]) -> se.DenseMatrix:
@@ -345,10 +396,3 @@ def task_kinematics(robot: Robot, frames: Frames, q: list[se.Symbol], qd: list[s
     Js = Jbar[m:, :] if robot.subtasks else se.zeros(0, len(q))
     return TaskKinematics(x=x, ys=ys, xbar=xbar, J=J, Js=Js, Jbar=Jbar,
                           Jbar_dot=time_derivative(Jbar, q, qd), ee=ee)
-
-
-def geometric_extended_jacobian(robot: Robot, frames: Frames, q: list[se.Symbol]) -> se.DenseMatrix:
-    """J̄ of `task_kinematics` formed by :func:`geometric_task_jacobian`: the same matrix, another graph."""
-    exprs = robot.task + robot.subtasks
-    names = _pose_names(robot, frames, end_effector(robot, frames), exprs)
-    return geometric_task_jacobian(robot, frames, exprs, names, q)

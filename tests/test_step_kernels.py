@@ -52,10 +52,12 @@ def _random_arm(tmp_path: Path, n: int) -> Path:
 
 
 @pytest.mark.parametrize(("arm", "form"), [("panda_pose", "differentiated"), ("panda_pose", "geometric"),
-                                           ("panda", "geometric"), ("random12", "differentiated")])
+                                           ("panda", "geometric"), ("random12", "differentiated"),
+                                           ("random12", "geometric")])
 def test_forward_mode_jbar_dot_is_the_time_derivative_of_jbar(arm: str, form: str, tmp_path: Path):
-    """The tangent-pass J̄̇ graphs (`collect.TaskDerivatives`, on either form of J̄; the differentiated one
-    is the only form above 10 joints) against central differences of J̄ along q̇:
+    """The tangent-pass graphs (`collect.TaskDerivatives`, on either form of J̄; the geometric one is
+    the only form above 10 joints): J̄ equals the symbolic ∂x̄/∂q (itself checked against finite
+    differences in test_kinematics.py) and J̄̇ equals central differences of J̄ along q̇,
     J̄̇(q, q̇) ≈ (J̄(q + h q̇) − J̄(q − h q̇)) / 2h."""
     import casadi as ca
 
@@ -63,12 +65,15 @@ def test_forward_mode_jbar_dot_is_the_time_derivative_of_jbar(arm: str, form: st
     from symgen.derivation import Derivation
 
     path = _random_arm(tmp_path, 12) if arm == "random12" else GENERATED.parent / "robots" / f"{arm}.yaml"
-    graphs = TaskDerivatives(Derivation(symgen.load_robot(path))).graphs(form)
+    derivation = Derivation(symgen.load_robot(path))
+    graphs = TaskDerivatives(derivation, reference=None).graphs(form)
+    symbolic = derivation.function("Jbar")
     jbar = ca.Function("jbar", [graphs["q"]], [graphs["Jbar"]])
     jbar_dot = ca.Function("jbar_dot", [graphs["q"], graphs["qd"]], [graphs["Jbar_dot"]])
     n, rng, h = graphs["q"].numel(), np.random.default_rng(9), 1e-5
     for _ in range(5):
         q, qd = rng.uniform(-2, 2, n), rng.normal(size=n)
+        np.testing.assert_allclose(np.array(jbar(q)).reshape(n, n), symbolic(q, qd), rtol=0, atol=1e-12)
         central = (np.array(jbar(q + h * qd)) - np.array(jbar(q - h * qd))) / (2 * h)
         got = np.array(jbar_dot(q, qd))
         np.testing.assert_allclose(got, central, rtol=0, atol=1e-7 * max(1.0, np.abs(central).max()))
