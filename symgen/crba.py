@@ -106,11 +106,17 @@ def motion_subspace(robot: Robot, i: int, local: list) -> tuple[Vector, Vector]:
     axis = joint_axis(robot, i)
     revolute = robot.joints[i].type == "revolute"
     zero = se.zeros(3, 1)
-    if joint_parts(robot.joints[i]).tail is None:
+    parts = joint_parts(robot.joints[i])
+    if parts.tail is None:
         return (axis, zero) if revolute else (zero, axis)
-    rot, pos = local[i]
+    rot, _ = local[i]
     axis_i = rot.T * axis
-    return (axis_i, _cross(axis_i, rot.T * pos)) if revolute else (zero, axis_i)
+    if not revolute:
+        return zero, axis_i
+    # Rᵀp = B_rotᵀ B_trans: constant (T = M(q)·B, a rotation M moves no point of its axis).  Formed
+    # as rot.T * pos it would be (a cos²q + a sin²q, ...), which SymEngine does not reduce.
+    tail_rot, tail_pos = parts.tail
+    return axis_i, _cross(axis_i, tail_rot.T * tail_pos)
 
 
 def crba_mass_matrix(robot: Robot, phi_std: list, local: list) -> se.DenseMatrix:

@@ -367,12 +367,11 @@ def step_kernels(derivation: Derivation, phi: list[se.Symbol]) -> list[Kernel]:
 
 
 def _substituted(matrices: list[se.DenseMatrix], mapping: dict, joints: int) -> list[se.DenseMatrix]:
-    """``[m.subs(mapping) for m in matrices]``; above SYMENGINE_CSE_MAX_JOINTS in one `substitute`, so
-    the sharing of repeated subexpressions, also between the matrices, is kept (the conversion of a
-    20-DOF step_dynamics: 198 s -> 0.4 s).  Up to it SymEngine's own `subs` (SymEngine's CSE orders
-    the result differently on the shared form: the shipped arms' output stays byte-identical)."""
-    if joints <= SYMENGINE_CSE_MAX_JOINTS:
-        return [m.subs(mapping) for m in matrices]
+    """``[m.subs(mapping) for m in matrices]`` in one `substitute`, so the sharing of repeated
+    subexpressions, also between the matrices, is kept: SymEngine's own `subs` rebuilds shared
+    subtrees apart, and the CSE that follows then runs for seconds (a 10-DOF step_dynamics after the
+    backward recursion: 11 s against 0.02 s; a 20-DOF one: 198 s against 0.4 s)."""
+    del joints  # the same for every size
     values = iter(substitute([e for m in matrices for e in m], mapping))
     return [se.DenseMatrix(m.rows, m.cols, [next(values) for _ in range(m.rows * m.cols)]) for m in matrices]
 
