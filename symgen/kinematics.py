@@ -257,10 +257,9 @@ def euler_angle_jacobian(robot: Robot, frames: Frames) -> se.DenseMatrix:
     """∂(roll, pitch, yaw)/∂q, 3 x n: E⁻¹ a_i for a revolute joint with world axis a_i (its angular
     velocity column), zero for a prismatic one.  Differentiating the atan2 of the angles instead gives
     74 divisions in J̄ and J̄̇ on panda_pose; this has one reciprocal and one square root."""
-    rates = euler_rate_map(tool_rotation(robot, frames))
-    columns = [rates * axis if joint.type == "revolute" else se.zeros(3, 1)
-               for joint, axis in zip(robot.joints, frames.axes, strict=True)]
-    return se.DenseMatrix(3, len(columns), [c[r] for r in range(3) for c in columns])
+    angles = tuple(se.Symbol(name) for name in TASK_EULER)
+    rates = pose_name_rates(pose_geometry(robot, frames, angles), se.Integer(0))
+    return se.DenseMatrix([rates[name] for name in TASK_EULER])
 
 
 def task_jacobian(robot: Robot, frames: Frames, exprs: tuple[se.Basic, ...], names: dict,

@@ -264,7 +264,7 @@ class TaskDerivatives:
     def _convert(self, expressions: list[se.Basic], symbols: dict) -> list[ca.SX]:
         """SymEngine expressions in q to CasADi, with sin(q_i), cos(q_i) read from the inputs S."""
         mapping = trig_symbols(self.derivation)[2]
-        substituted = _substituted([se.DenseMatrix(len(expressions), 1, expressions)], mapping, self.n)[0]
+        substituted = _substituted([se.DenseMatrix(len(expressions), 1, expressions)], mapping)[0]
         return to_casadi(list(substituted), symbols, symengine_cse=self.n <= SYMENGINE_CSE_MAX_JOINTS)
 
     def _geometric(self, symbols: dict) -> list[ca.SX]:
@@ -362,16 +362,15 @@ def step_kernels(derivation: Derivation, phi: list[se.Symbol]) -> list[Kernel]:
                 Array("phi", p, 1, "base parameters")],
                [Array("Ybar_phi", n, 1, "Ȳ φ"), Array("Ybar_T_r", p, 1, "Ȳᵀ (q̇_r − q̇)")],
                [trig, q, qd, sym["qr_d"], sym["qr_dd"], phi],
-               _substituted([torque, gradient], mapping, n)),
+               _substituted([torque, gradient], mapping)),
     ]
 
 
-def _substituted(matrices: list[se.DenseMatrix], mapping: dict, joints: int) -> list[se.DenseMatrix]:
+def _substituted(matrices: list[se.DenseMatrix], mapping: dict) -> list[se.DenseMatrix]:
     """``[m.subs(mapping) for m in matrices]`` in one `substitute`, so the sharing of repeated
     subexpressions, also between the matrices, is kept: SymEngine's own `subs` rebuilds shared
     subtrees apart, and the CSE that follows then runs for seconds (a 10-DOF step_dynamics after the
     backward recursion: 11 s against 0.02 s; a 20-DOF one: 198 s against 0.4 s)."""
-    del joints  # the same for every size
     values = iter(substitute([e for m in matrices for e in m], mapping))
     return [se.DenseMatrix(m.rows, m.cols, [next(values) for _ in range(m.rows * m.cols)]) for m in matrices]
 
