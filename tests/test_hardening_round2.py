@@ -170,7 +170,7 @@ FIELDS = ("dt", "alpha", "Kr", "Gamma", "tau_max", "phi_min", "phi_max", "pivot_
 
 def random_configuration(rng: np.random.Generator, n: int, p: int) -> dict:
     """A valid configuration with, most of the time, one or two fields set wrongly."""
-    special = [np.nan, np.inf, -np.inf, -1.0, 0.0, -0.0, 1e-300, 1e300]
+    special = [np.nan, np.inf, -np.inf, -1.0, 0.0, -0.0, 1e-300, 1e300, -5e-324, -1e-300, 1.7976931348623157e308]
     cfg = {"dt": 1e-3, "alpha": rng.uniform(0, 10, n), "Kr": rng.uniform(0, 10, n), "Gamma": rng.uniform(0, 1, p),
            "tau_max": rng.uniform(0, 5, n), "phi_min": -rng.uniform(0, 5, p), "phi_max": rng.uniform(0, 5, p),
            "pivot_tolerance": 1e-10, "limit_torque": int(rng.integers(2)), "project_parameters": int(rng.integers(2)),

@@ -12200,26 +12200,8 @@ void panda_init(panda_state *s) {
     s->init_marker = PANDA_INIT_MARKER;
 }
 
-/* 1 when every entry is finite and >= 0: the smallest entry is >= 0 (a NaN never wins the comparison,
- * -Inf does) and the sum of 0 * v is 0 (not NaN: no NaN, no Inf).  No branch per entry; two minima
- * and two sums, so no long chain of dependent operations. */
-static int panda_nonnegative(const panda_real *v, int count) {
-    panda_real low0 = 0.0, low1 = 0.0, sum0 = 0.0, sum1 = 0.0;
-    int i;
-    for (i = 0; i + 1 < count; i += 2) {
-        low0 = v[i] < low0 ? v[i] : low0;
-        low1 = v[i + 1] < low1 ? v[i + 1] : low1;
-        sum0 += 0.0 * v[i];
-        sum1 += 0.0 * v[i + 1];
-    }
-    if (i < count) {
-        low0 = v[i] < low0 ? v[i] : low0;
-        sum0 += 0.0 * v[i];
-    }
-    return low0 >= 0.0 && low1 >= 0.0 && sum0 + sum1 == 0.0;
-}
-
 int panda_check(const panda_state *s) {
+    panda_real negative, negative_0, negative_1, negative_2, negative_3;
     int i;
     if (s->init_marker != PANDA_INIT_MARKER) {
         return PANDA_BAD_CONFIG;                  /* never passed through panda_init */
@@ -12231,8 +12213,24 @@ int panda_check(const panda_state *s) {
     if (!(isfinite(s->dt) && s->dt > 0.0) || !(s->pivot_tolerance > 0.0 && s->pivot_tolerance < 1.0)) {
         return PANDA_BAD_CONFIG;
     }
-    if (!panda_nonnegative(s->alpha, 7) || !panda_nonnegative(s->Kr, 7) ||
-        !panda_nonnegative(s->Gamma, 50)) {
+    /* every gain finite and >= 0: the sum of g - |g| is 0 (a negative g adds 2g < 0, a NaN or +Inf
+     * adds NaN; no term is positive, so none cancels another); no branch per entry */
+    negative_0 = negative_1 = negative_2 = negative_3 = 0.0;
+    for (i = 0; i < 7; ++i) {
+        negative_0 += s->alpha[i] - fabs(s->alpha[i]);
+        negative_1 += s->Kr[i] - fabs(s->Kr[i]);
+    }
+    for (i = 0; i < 48; i += 4) {
+        negative_0 += s->Gamma[i] - fabs(s->Gamma[i]);
+        negative_1 += s->Gamma[i + 1] - fabs(s->Gamma[i + 1]);
+        negative_2 += s->Gamma[i + 2] - fabs(s->Gamma[i + 2]);
+        negative_3 += s->Gamma[i + 3] - fabs(s->Gamma[i + 3]);
+    }
+    negative_0 += s->Gamma[48] - fabs(s->Gamma[48]);
+    negative_1 += s->Gamma[49] - fabs(s->Gamma[49]);
+    negative = (negative_0 + negative_1) + (negative_2 + negative_3);
+
+    if (!(negative == 0.0)) {
         return PANDA_BAD_CONFIG;                  /* a negative gain is positive feedback */
     }
     for (i = 0; s->limit_torque && i < 7; ++i) {
@@ -12246,27 +12244,6 @@ int panda_check(const panda_state *s) {
         }
     }
     return PANDA_OK;
-}
-
-/* 0 * v is 0 for a finite v and NaN for a NaN or an Inf, so one sum tests a whole array with no
- * branch per entry (IEEE: the compile guards above keep 0 * v from being folded to 0). */
-static panda_real panda_nonfinite_sum(const panda_real *v, int count) {
-    panda_real s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-    int i;
-    for (i = 0; i + 3 < count; i += 4) {     /* four partial sums: no chain of dependent adds */
-        s0 += 0.0 * v[i];
-        s1 += 0.0 * v[i + 1];
-        s2 += 0.0 * v[i + 2];
-        s3 += 0.0 * v[i + 3];
-    }
-    for (; i < count; ++i) {
-        s0 += 0.0 * v[i];
-    }
-    return (s0 + s1) + (s2 + s3);
-}
-
-static int panda_all_finite(const panda_real *v, int count) {
-    return panda_nonfinite_sum(v, count) == 0.0;
 }
 
 /* The step solves J-bar x = b by the plan of the generated J-bar (Eq. 16 and its derivative):
@@ -12402,12 +12379,23 @@ static void panda_saturate(panda_state *s, panda_real tau[7]) {
 
 /* Fallback when J-bar is singular: gravity compensation with the current estimate plus damping. */
 static int panda_hold(panda_state *s, const panda_real q[7], const panda_real qd[7], panda_real tau[7]) {
+    panda_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;
     int i;
     panda_G(q, s->phi, tau);
     for (i = 0; i < 7; ++i) {
         tau[i] -= s->Kr[i] * qd[i];
     }
-    if (!panda_all_finite(tau, 7)) {            /* before saturation, which would hide it */
+    nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
+    nonfinite_0 += 0.0 * tau[0];
+    nonfinite_1 += 0.0 * tau[1];
+    nonfinite_2 += 0.0 * tau[2];
+    nonfinite_3 += 0.0 * tau[3];
+    nonfinite_0 += 0.0 * tau[4];
+    nonfinite_1 += 0.0 * tau[5];
+    nonfinite_2 += 0.0 * tau[6];
+    nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
+
+    if (!(nonfinite == 0.0)) {                  /* before saturation, which would hide it */
         for (i = 0; i < 7; ++i) {
             tau[i] = 0.0;
         }
@@ -12422,7 +12410,8 @@ int panda_step(panda_state *s, const panda_real q[7], const panda_real qd[7],
                const panda_real xbar_d_ddot[7], panda_real tau[7]) {
     panda_real xbar[7], Jbar[49], Jbar_dot[49], LU[9], inv_diag[3];
     panda_real sincos[14], e[7], b[7], qr_d[7], qr_dd[7], Ybar_phi[7];
-    panda_real Ybar_T_r[50], phi_next[50], nonfinite, e_dot, acc;
+    panda_real Ybar_T_r[50], phi_next[50], e_dot, acc;
+    panda_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;     /* sums of 0 * v: NaN when some v is NaN or Inf */
     int pivot[3];
     int i, j;
     for (i = 0; i < 7; ++i) {
@@ -12432,15 +12421,40 @@ int panda_step(panda_state *s, const panda_real q[7], const panda_real qd[7],
     if (panda_check(s) != PANDA_OK) {
         return PANDA_BAD_CONFIG;
     }
-    nonfinite = panda_nonfinite_sum(q, 7) + panda_nonfinite_sum(qd, 7) + panda_nonfinite_sum(xbar_d, 7) +
-                panda_nonfinite_sum(xbar_d_dot, 7) + panda_nonfinite_sum(xbar_d_ddot, 7) +
-                panda_nonfinite_sum(s->phi, 50);
+    nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
+    for (i = 0; i < 7; ++i) {
+        nonfinite_0 += 0.0 * q[i];
+        nonfinite_1 += 0.0 * qd[i];
+        nonfinite_2 += 0.0 * xbar_d[i];
+        nonfinite_3 += 0.0 * xbar_d_dot[i];
+        nonfinite_0 += 0.0 * xbar_d_ddot[i];
+    }
+    for (i = 0; i < 48; i += 4) {
+        nonfinite_0 += 0.0 * s->phi[i];
+        nonfinite_1 += 0.0 * s->phi[i + 1];
+        nonfinite_2 += 0.0 * s->phi[i + 2];
+        nonfinite_3 += 0.0 * s->phi[i + 3];
+    }
+    nonfinite_0 += 0.0 * s->phi[48];
+    nonfinite_1 += 0.0 * s->phi[49];
+    nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
+
     if (!(nonfinite == 0.0)) {
         return PANDA_NONFINITE_INPUT;
     }
     panda_step_kinematics(q, qd, xbar, Jbar, Jbar_dot, sincos);
     panda_gather_block(Jbar, LU);
-    if (!panda_all_finite(Jbar, 49) || !panda_lu_factor(LU, pivot, inv_diag, s->pivot_tolerance)) {
+    nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
+    for (i = 0; i < 48; i += 4) {
+        nonfinite_0 += 0.0 * Jbar[i];
+        nonfinite_1 += 0.0 * Jbar[i + 1];
+        nonfinite_2 += 0.0 * Jbar[i + 2];
+        nonfinite_3 += 0.0 * Jbar[i + 3];
+    }
+    nonfinite_0 += 0.0 * Jbar[48];
+    nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
+
+    if (!(nonfinite == 0.0) || !panda_lu_factor(LU, pivot, inv_diag, s->pivot_tolerance)) {
         return panda_hold(s, q, qd, tau);
     }
     for (i = 0; i < 7; ++i) {
@@ -12491,16 +12505,34 @@ int panda_step(panda_state *s, const panda_real q[7], const panda_real qd[7],
     tau[5] = Ybar_phi[5] + s->Kr[5] * (qr_d[5] - qd[5]) + Jbar[5] * e[0] + Jbar[12] * e[1] + Jbar[19] * e[2] + Jbar[40] * e[5];
     tau[6] = Ybar_phi[6] + s->Kr[6] * (qr_d[6] - qd[6]) + Jbar[48] * e[6];
 
-    for (j = 0; j < 50; ++j) {
-        phi_next[j] = s->phi[j];
-    }
     if (s->adapt) {                                      /* Eq. (21), explicit Euler over dt */
         for (j = 0; j < 50; ++j) {
-            phi_next[j] += s->dt * s->Gamma[j] * Ybar_T_r[j];
+            phi_next[j] = s->phi[j] + s->dt * s->Gamma[j] * Ybar_T_r[j];
+        }
+    } else {
+        for (j = 0; j < 50; ++j) {
+            phi_next[j] = s->phi[j];
         }
     }
     /* overflow is tested before saturation and projection, which would clip an Inf */
-    nonfinite = panda_nonfinite_sum(tau, 7) + panda_nonfinite_sum(phi_next, 50);
+    nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
+    nonfinite_0 += 0.0 * tau[0];
+    nonfinite_1 += 0.0 * tau[1];
+    nonfinite_2 += 0.0 * tau[2];
+    nonfinite_3 += 0.0 * tau[3];
+    nonfinite_0 += 0.0 * tau[4];
+    nonfinite_1 += 0.0 * tau[5];
+    nonfinite_2 += 0.0 * tau[6];
+    for (i = 0; i < 48; i += 4) {
+        nonfinite_0 += 0.0 * phi_next[i];
+        nonfinite_1 += 0.0 * phi_next[i + 1];
+        nonfinite_2 += 0.0 * phi_next[i + 2];
+        nonfinite_3 += 0.0 * phi_next[i + 3];
+    }
+    nonfinite_0 += 0.0 * phi_next[48];
+    nonfinite_1 += 0.0 * phi_next[49];
+    nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
+
     if (!(nonfinite == 0.0)) {
         for (i = 0; i < 7; ++i) {
             tau[i] = 0.0;

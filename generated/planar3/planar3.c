@@ -1563,26 +1563,8 @@ void planar3_init(planar3_state *s) {
     s->init_marker = PLANAR3_INIT_MARKER;
 }
 
-/* 1 when every entry is finite and >= 0: the smallest entry is >= 0 (a NaN never wins the comparison,
- * -Inf does) and the sum of 0 * v is 0 (not NaN: no NaN, no Inf).  No branch per entry; two minima
- * and two sums, so no long chain of dependent operations. */
-static int planar3_nonnegative(const planar3_real *v, int count) {
-    planar3_real low0 = 0.0, low1 = 0.0, sum0 = 0.0, sum1 = 0.0;
-    int i;
-    for (i = 0; i + 1 < count; i += 2) {
-        low0 = v[i] < low0 ? v[i] : low0;
-        low1 = v[i + 1] < low1 ? v[i + 1] : low1;
-        sum0 += 0.0 * v[i];
-        sum1 += 0.0 * v[i + 1];
-    }
-    if (i < count) {
-        low0 = v[i] < low0 ? v[i] : low0;
-        sum0 += 0.0 * v[i];
-    }
-    return low0 >= 0.0 && low1 >= 0.0 && sum0 + sum1 == 0.0;
-}
-
 int planar3_check(const planar3_state *s) {
+    planar3_real negative, negative_0, negative_1, negative_2, negative_3;
     int i;
     if (s->init_marker != PLANAR3_INIT_MARKER) {
         return PLANAR3_BAD_CONFIG;                  /* never passed through planar3_init */
@@ -1594,8 +1576,23 @@ int planar3_check(const planar3_state *s) {
     if (!(isfinite(s->dt) && s->dt > 0.0) || !(s->pivot_tolerance > 0.0 && s->pivot_tolerance < 1.0)) {
         return PLANAR3_BAD_CONFIG;
     }
-    if (!planar3_nonnegative(s->alpha, 3) || !planar3_nonnegative(s->Kr, 3) ||
-        !planar3_nonnegative(s->Gamma, 7)) {
+    /* every gain finite and >= 0: the sum of g - |g| is 0 (a negative g adds 2g < 0, a NaN or +Inf
+     * adds NaN; no term is positive, so none cancels another); no branch per entry */
+    negative_0 = negative_1 = negative_2 = negative_3 = 0.0;
+    for (i = 0; i < 3; ++i) {
+        negative_0 += s->alpha[i] - fabs(s->alpha[i]);
+        negative_1 += s->Kr[i] - fabs(s->Kr[i]);
+    }
+    negative_0 += s->Gamma[0] - fabs(s->Gamma[0]);
+    negative_1 += s->Gamma[1] - fabs(s->Gamma[1]);
+    negative_2 += s->Gamma[2] - fabs(s->Gamma[2]);
+    negative_3 += s->Gamma[3] - fabs(s->Gamma[3]);
+    negative_0 += s->Gamma[4] - fabs(s->Gamma[4]);
+    negative_1 += s->Gamma[5] - fabs(s->Gamma[5]);
+    negative_2 += s->Gamma[6] - fabs(s->Gamma[6]);
+    negative = (negative_0 + negative_1) + (negative_2 + negative_3);
+
+    if (!(negative == 0.0)) {
         return PLANAR3_BAD_CONFIG;                  /* a negative gain is positive feedback */
     }
     for (i = 0; s->limit_torque && i < 3; ++i) {
@@ -1609,27 +1606,6 @@ int planar3_check(const planar3_state *s) {
         }
     }
     return PLANAR3_OK;
-}
-
-/* 0 * v is 0 for a finite v and NaN for a NaN or an Inf, so one sum tests a whole array with no
- * branch per entry (IEEE: the compile guards above keep 0 * v from being folded to 0). */
-static planar3_real planar3_nonfinite_sum(const planar3_real *v, int count) {
-    planar3_real s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-    int i;
-    for (i = 0; i + 3 < count; i += 4) {     /* four partial sums: no chain of dependent adds */
-        s0 += 0.0 * v[i];
-        s1 += 0.0 * v[i + 1];
-        s2 += 0.0 * v[i + 2];
-        s3 += 0.0 * v[i + 3];
-    }
-    for (; i < count; ++i) {
-        s0 += 0.0 * v[i];
-    }
-    return (s0 + s1) + (s2 + s3);
-}
-
-static int planar3_all_finite(const planar3_real *v, int count) {
-    return planar3_nonfinite_sum(v, count) == 0.0;
 }
 
 /* The step solves J-bar x = b by the plan of the generated J-bar (Eq. 16 and its derivative):
@@ -1756,12 +1732,19 @@ static void planar3_saturate(planar3_state *s, planar3_real tau[3]) {
 
 /* Fallback when J-bar is singular: gravity compensation with the current estimate plus damping. */
 static int planar3_hold(planar3_state *s, const planar3_real q[3], const planar3_real qd[3], planar3_real tau[3]) {
+    planar3_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;
     int i;
     planar3_G(q, s->phi, tau);
     for (i = 0; i < 3; ++i) {
         tau[i] -= s->Kr[i] * qd[i];
     }
-    if (!planar3_all_finite(tau, 3)) {            /* before saturation, which would hide it */
+    nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
+    nonfinite_0 += 0.0 * tau[0];
+    nonfinite_1 += 0.0 * tau[1];
+    nonfinite_2 += 0.0 * tau[2];
+    nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
+
+    if (!(nonfinite == 0.0)) {                  /* before saturation, which would hide it */
         for (i = 0; i < 3; ++i) {
             tau[i] = 0.0;
         }
@@ -1776,7 +1759,8 @@ int planar3_step(planar3_state *s, const planar3_real q[3], const planar3_real q
                  const planar3_real xbar_d_ddot[3], planar3_real tau[3]) {
     planar3_real xbar[3], Jbar[9], Jbar_dot[9], LU[9], inv_diag[3];
     planar3_real sincos[6], e[3], b[3], qr_d[3], qr_dd[3], Ybar_phi[3];
-    planar3_real Ybar_T_r[7], phi_next[7], nonfinite, e_dot, acc;
+    planar3_real Ybar_T_r[7], phi_next[7], e_dot, acc;
+    planar3_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;     /* sums of 0 * v: NaN when some v is NaN or Inf */
     int pivot[3];
     int i, j;
     for (i = 0; i < 3; ++i) {
@@ -1786,15 +1770,39 @@ int planar3_step(planar3_state *s, const planar3_real q[3], const planar3_real q
     if (planar3_check(s) != PLANAR3_OK) {
         return PLANAR3_BAD_CONFIG;
     }
-    nonfinite = planar3_nonfinite_sum(q, 3) + planar3_nonfinite_sum(qd, 3) + planar3_nonfinite_sum(xbar_d, 3) +
-                planar3_nonfinite_sum(xbar_d_dot, 3) + planar3_nonfinite_sum(xbar_d_ddot, 3) +
-                planar3_nonfinite_sum(s->phi, 7);
+    nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
+    for (i = 0; i < 3; ++i) {
+        nonfinite_0 += 0.0 * q[i];
+        nonfinite_1 += 0.0 * qd[i];
+        nonfinite_2 += 0.0 * xbar_d[i];
+        nonfinite_3 += 0.0 * xbar_d_dot[i];
+        nonfinite_0 += 0.0 * xbar_d_ddot[i];
+    }
+    nonfinite_0 += 0.0 * s->phi[0];
+    nonfinite_1 += 0.0 * s->phi[1];
+    nonfinite_2 += 0.0 * s->phi[2];
+    nonfinite_3 += 0.0 * s->phi[3];
+    nonfinite_0 += 0.0 * s->phi[4];
+    nonfinite_1 += 0.0 * s->phi[5];
+    nonfinite_2 += 0.0 * s->phi[6];
+    nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
+
     if (!(nonfinite == 0.0)) {
         return PLANAR3_NONFINITE_INPUT;
     }
     planar3_step_kinematics(q, qd, xbar, Jbar, Jbar_dot, sincos);
     planar3_gather_block(Jbar, LU);
-    if (!planar3_all_finite(Jbar, 9) || !planar3_lu_factor(LU, pivot, inv_diag, s->pivot_tolerance)) {
+    nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
+    for (i = 0; i < 8; i += 4) {
+        nonfinite_0 += 0.0 * Jbar[i];
+        nonfinite_1 += 0.0 * Jbar[i + 1];
+        nonfinite_2 += 0.0 * Jbar[i + 2];
+        nonfinite_3 += 0.0 * Jbar[i + 3];
+    }
+    nonfinite_0 += 0.0 * Jbar[8];
+    nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
+
+    if (!(nonfinite == 0.0) || !planar3_lu_factor(LU, pivot, inv_diag, s->pivot_tolerance)) {
         return planar3_hold(s, q, qd, tau);
     }
     for (i = 0; i < 3; ++i) {
@@ -1823,16 +1831,29 @@ int planar3_step(planar3_state *s, const planar3_real q[3], const planar3_real q
     tau[1] = Ybar_phi[1] + s->Kr[1] * (qr_d[1] - qd[1]) + Jbar[1] * e[0] + Jbar[4] * e[1] + Jbar[7] * e[2];
     tau[2] = Ybar_phi[2] + s->Kr[2] * (qr_d[2] - qd[2]) + Jbar[2] * e[0] + Jbar[5] * e[1] + Jbar[8] * e[2];
 
-    for (j = 0; j < 7; ++j) {
-        phi_next[j] = s->phi[j];
-    }
     if (s->adapt) {                                      /* Eq. (21), explicit Euler over dt */
         for (j = 0; j < 7; ++j) {
-            phi_next[j] += s->dt * s->Gamma[j] * Ybar_T_r[j];
+            phi_next[j] = s->phi[j] + s->dt * s->Gamma[j] * Ybar_T_r[j];
+        }
+    } else {
+        for (j = 0; j < 7; ++j) {
+            phi_next[j] = s->phi[j];
         }
     }
     /* overflow is tested before saturation and projection, which would clip an Inf */
-    nonfinite = planar3_nonfinite_sum(tau, 3) + planar3_nonfinite_sum(phi_next, 7);
+    nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
+    nonfinite_0 += 0.0 * tau[0];
+    nonfinite_1 += 0.0 * tau[1];
+    nonfinite_2 += 0.0 * tau[2];
+    nonfinite_0 += 0.0 * phi_next[0];
+    nonfinite_1 += 0.0 * phi_next[1];
+    nonfinite_2 += 0.0 * phi_next[2];
+    nonfinite_3 += 0.0 * phi_next[3];
+    nonfinite_0 += 0.0 * phi_next[4];
+    nonfinite_1 += 0.0 * phi_next[5];
+    nonfinite_2 += 0.0 * phi_next[6];
+    nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
+
     if (!(nonfinite == 0.0)) {
         for (i = 0; i < 3; ++i) {
             tau[i] = 0.0;

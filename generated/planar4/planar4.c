@@ -2589,26 +2589,8 @@ void planar4_init(planar4_state *s) {
     s->init_marker = PLANAR4_INIT_MARKER;
 }
 
-/* 1 when every entry is finite and >= 0: the smallest entry is >= 0 (a NaN never wins the comparison,
- * -Inf does) and the sum of 0 * v is 0 (not NaN: no NaN, no Inf).  No branch per entry; two minima
- * and two sums, so no long chain of dependent operations. */
-static int planar4_nonnegative(const planar4_real *v, int count) {
-    planar4_real low0 = 0.0, low1 = 0.0, sum0 = 0.0, sum1 = 0.0;
-    int i;
-    for (i = 0; i + 1 < count; i += 2) {
-        low0 = v[i] < low0 ? v[i] : low0;
-        low1 = v[i + 1] < low1 ? v[i + 1] : low1;
-        sum0 += 0.0 * v[i];
-        sum1 += 0.0 * v[i + 1];
-    }
-    if (i < count) {
-        low0 = v[i] < low0 ? v[i] : low0;
-        sum0 += 0.0 * v[i];
-    }
-    return low0 >= 0.0 && low1 >= 0.0 && sum0 + sum1 == 0.0;
-}
-
 int planar4_check(const planar4_state *s) {
+    planar4_real negative, negative_0, negative_1, negative_2, negative_3;
     int i;
     if (s->init_marker != PLANAR4_INIT_MARKER) {
         return PLANAR4_BAD_CONFIG;                  /* never passed through planar4_init */
@@ -2620,8 +2602,24 @@ int planar4_check(const planar4_state *s) {
     if (!(isfinite(s->dt) && s->dt > 0.0) || !(s->pivot_tolerance > 0.0 && s->pivot_tolerance < 1.0)) {
         return PLANAR4_BAD_CONFIG;
     }
-    if (!planar4_nonnegative(s->alpha, 4) || !planar4_nonnegative(s->Kr, 4) ||
-        !planar4_nonnegative(s->Gamma, 10)) {
+    /* every gain finite and >= 0: the sum of g - |g| is 0 (a negative g adds 2g < 0, a NaN or +Inf
+     * adds NaN; no term is positive, so none cancels another); no branch per entry */
+    negative_0 = negative_1 = negative_2 = negative_3 = 0.0;
+    for (i = 0; i < 4; ++i) {
+        negative_0 += s->alpha[i] - fabs(s->alpha[i]);
+        negative_1 += s->Kr[i] - fabs(s->Kr[i]);
+    }
+    for (i = 0; i < 8; i += 4) {
+        negative_0 += s->Gamma[i] - fabs(s->Gamma[i]);
+        negative_1 += s->Gamma[i + 1] - fabs(s->Gamma[i + 1]);
+        negative_2 += s->Gamma[i + 2] - fabs(s->Gamma[i + 2]);
+        negative_3 += s->Gamma[i + 3] - fabs(s->Gamma[i + 3]);
+    }
+    negative_0 += s->Gamma[8] - fabs(s->Gamma[8]);
+    negative_1 += s->Gamma[9] - fabs(s->Gamma[9]);
+    negative = (negative_0 + negative_1) + (negative_2 + negative_3);
+
+    if (!(negative == 0.0)) {
         return PLANAR4_BAD_CONFIG;                  /* a negative gain is positive feedback */
     }
     for (i = 0; s->limit_torque && i < 4; ++i) {
@@ -2635,27 +2633,6 @@ int planar4_check(const planar4_state *s) {
         }
     }
     return PLANAR4_OK;
-}
-
-/* 0 * v is 0 for a finite v and NaN for a NaN or an Inf, so one sum tests a whole array with no
- * branch per entry (IEEE: the compile guards above keep 0 * v from being folded to 0). */
-static planar4_real planar4_nonfinite_sum(const planar4_real *v, int count) {
-    planar4_real s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-    int i;
-    for (i = 0; i + 3 < count; i += 4) {     /* four partial sums: no chain of dependent adds */
-        s0 += 0.0 * v[i];
-        s1 += 0.0 * v[i + 1];
-        s2 += 0.0 * v[i + 2];
-        s3 += 0.0 * v[i + 3];
-    }
-    for (; i < count; ++i) {
-        s0 += 0.0 * v[i];
-    }
-    return (s0 + s1) + (s2 + s3);
-}
-
-static int planar4_all_finite(const planar4_real *v, int count) {
-    return planar4_nonfinite_sum(v, count) == 0.0;
 }
 
 /* The step solves J-bar x = b by the plan of the generated J-bar (Eq. 16 and its derivative):
@@ -2788,12 +2765,20 @@ static void planar4_saturate(planar4_state *s, planar4_real tau[4]) {
 
 /* Fallback when J-bar is singular: gravity compensation with the current estimate plus damping. */
 static int planar4_hold(planar4_state *s, const planar4_real q[4], const planar4_real qd[4], planar4_real tau[4]) {
+    planar4_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;
     int i;
     planar4_G(q, s->phi, tau);
     for (i = 0; i < 4; ++i) {
         tau[i] -= s->Kr[i] * qd[i];
     }
-    if (!planar4_all_finite(tau, 4)) {            /* before saturation, which would hide it */
+    nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
+    nonfinite_0 += 0.0 * tau[0];
+    nonfinite_1 += 0.0 * tau[1];
+    nonfinite_2 += 0.0 * tau[2];
+    nonfinite_3 += 0.0 * tau[3];
+    nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
+
+    if (!(nonfinite == 0.0)) {                  /* before saturation, which would hide it */
         for (i = 0; i < 4; ++i) {
             tau[i] = 0.0;
         }
@@ -2808,7 +2793,8 @@ int planar4_step(planar4_state *s, const planar4_real q[4], const planar4_real q
                  const planar4_real xbar_d_ddot[4], planar4_real tau[4]) {
     planar4_real xbar[4], Jbar[16], Jbar_dot[16], LU[9], inv_diag[3];
     planar4_real sincos[8], e[4], b[4], qr_d[4], qr_dd[4], Ybar_phi[4];
-    planar4_real Ybar_T_r[10], phi_next[10], nonfinite, e_dot, acc;
+    planar4_real Ybar_T_r[10], phi_next[10], e_dot, acc;
+    planar4_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;     /* sums of 0 * v: NaN when some v is NaN or Inf */
     int pivot[3];
     int i, j;
     for (i = 0; i < 4; ++i) {
@@ -2818,15 +2804,39 @@ int planar4_step(planar4_state *s, const planar4_real q[4], const planar4_real q
     if (planar4_check(s) != PLANAR4_OK) {
         return PLANAR4_BAD_CONFIG;
     }
-    nonfinite = planar4_nonfinite_sum(q, 4) + planar4_nonfinite_sum(qd, 4) + planar4_nonfinite_sum(xbar_d, 4) +
-                planar4_nonfinite_sum(xbar_d_dot, 4) + planar4_nonfinite_sum(xbar_d_ddot, 4) +
-                planar4_nonfinite_sum(s->phi, 10);
+    nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
+    for (i = 0; i < 4; ++i) {
+        nonfinite_0 += 0.0 * q[i];
+        nonfinite_1 += 0.0 * qd[i];
+        nonfinite_2 += 0.0 * xbar_d[i];
+        nonfinite_3 += 0.0 * xbar_d_dot[i];
+        nonfinite_0 += 0.0 * xbar_d_ddot[i];
+    }
+    for (i = 0; i < 8; i += 4) {
+        nonfinite_0 += 0.0 * s->phi[i];
+        nonfinite_1 += 0.0 * s->phi[i + 1];
+        nonfinite_2 += 0.0 * s->phi[i + 2];
+        nonfinite_3 += 0.0 * s->phi[i + 3];
+    }
+    nonfinite_0 += 0.0 * s->phi[8];
+    nonfinite_1 += 0.0 * s->phi[9];
+    nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
+
     if (!(nonfinite == 0.0)) {
         return PLANAR4_NONFINITE_INPUT;
     }
     planar4_step_kinematics(q, qd, xbar, Jbar, Jbar_dot, sincos);
     planar4_gather_block(Jbar, LU);
-    if (!planar4_all_finite(Jbar, 16) || !planar4_lu_factor(LU, pivot, inv_diag, s->pivot_tolerance)) {
+    nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
+    for (i = 0; i < 16; i += 4) {
+        nonfinite_0 += 0.0 * Jbar[i];
+        nonfinite_1 += 0.0 * Jbar[i + 1];
+        nonfinite_2 += 0.0 * Jbar[i + 2];
+        nonfinite_3 += 0.0 * Jbar[i + 3];
+    }
+    nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
+
+    if (!(nonfinite == 0.0) || !planar4_lu_factor(LU, pivot, inv_diag, s->pivot_tolerance)) {
         return planar4_hold(s, q, qd, tau);
     }
     for (i = 0; i < 4; ++i) {
@@ -2859,16 +2869,31 @@ int planar4_step(planar4_state *s, const planar4_real q[4], const planar4_real q
     tau[2] = Ybar_phi[2] + s->Kr[2] * (qr_d[2] - qd[2]) + Jbar[2] * e[0] + Jbar[6] * e[1] + Jbar[10] * e[2];
     tau[3] = Ybar_phi[3] + s->Kr[3] * (qr_d[3] - qd[3]) + Jbar[3] * e[0] + Jbar[7] * e[1] + Jbar[11] * e[2];
 
-    for (j = 0; j < 10; ++j) {
-        phi_next[j] = s->phi[j];
-    }
     if (s->adapt) {                                      /* Eq. (21), explicit Euler over dt */
         for (j = 0; j < 10; ++j) {
-            phi_next[j] += s->dt * s->Gamma[j] * Ybar_T_r[j];
+            phi_next[j] = s->phi[j] + s->dt * s->Gamma[j] * Ybar_T_r[j];
+        }
+    } else {
+        for (j = 0; j < 10; ++j) {
+            phi_next[j] = s->phi[j];
         }
     }
     /* overflow is tested before saturation and projection, which would clip an Inf */
-    nonfinite = planar4_nonfinite_sum(tau, 4) + planar4_nonfinite_sum(phi_next, 10);
+    nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
+    nonfinite_0 += 0.0 * tau[0];
+    nonfinite_1 += 0.0 * tau[1];
+    nonfinite_2 += 0.0 * tau[2];
+    nonfinite_3 += 0.0 * tau[3];
+    for (i = 0; i < 8; i += 4) {
+        nonfinite_0 += 0.0 * phi_next[i];
+        nonfinite_1 += 0.0 * phi_next[i + 1];
+        nonfinite_2 += 0.0 * phi_next[i + 2];
+        nonfinite_3 += 0.0 * phi_next[i + 3];
+    }
+    nonfinite_0 += 0.0 * phi_next[8];
+    nonfinite_1 += 0.0 * phi_next[9];
+    nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
+
     if (!(nonfinite == 0.0)) {
         for (i = 0; i < 4; ++i) {
             tau[i] = 0.0;

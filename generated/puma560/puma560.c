@@ -8906,26 +8906,8 @@ void puma560_init(puma560_state *s) {
     s->init_marker = PUMA560_INIT_MARKER;
 }
 
-/* 1 when every entry is finite and >= 0: the smallest entry is >= 0 (a NaN never wins the comparison,
- * -Inf does) and the sum of 0 * v is 0 (not NaN: no NaN, no Inf).  No branch per entry; two minima
- * and two sums, so no long chain of dependent operations. */
-static int puma560_nonnegative(const puma560_real *v, int count) {
-    puma560_real low0 = 0.0, low1 = 0.0, sum0 = 0.0, sum1 = 0.0;
-    int i;
-    for (i = 0; i + 1 < count; i += 2) {
-        low0 = v[i] < low0 ? v[i] : low0;
-        low1 = v[i + 1] < low1 ? v[i + 1] : low1;
-        sum0 += 0.0 * v[i];
-        sum1 += 0.0 * v[i + 1];
-    }
-    if (i < count) {
-        low0 = v[i] < low0 ? v[i] : low0;
-        sum0 += 0.0 * v[i];
-    }
-    return low0 >= 0.0 && low1 >= 0.0 && sum0 + sum1 == 0.0;
-}
-
 int puma560_check(const puma560_state *s) {
+    puma560_real negative, negative_0, negative_1, negative_2, negative_3;
     int i;
     if (s->init_marker != PUMA560_INIT_MARKER) {
         return PUMA560_BAD_CONFIG;                  /* never passed through puma560_init */
@@ -8937,8 +8919,24 @@ int puma560_check(const puma560_state *s) {
     if (!(isfinite(s->dt) && s->dt > 0.0) || !(s->pivot_tolerance > 0.0 && s->pivot_tolerance < 1.0)) {
         return PUMA560_BAD_CONFIG;
     }
-    if (!puma560_nonnegative(s->alpha, 6) || !puma560_nonnegative(s->Kr, 6) ||
-        !puma560_nonnegative(s->Gamma, 42)) {
+    /* every gain finite and >= 0: the sum of g - |g| is 0 (a negative g adds 2g < 0, a NaN or +Inf
+     * adds NaN; no term is positive, so none cancels another); no branch per entry */
+    negative_0 = negative_1 = negative_2 = negative_3 = 0.0;
+    for (i = 0; i < 6; ++i) {
+        negative_0 += s->alpha[i] - fabs(s->alpha[i]);
+        negative_1 += s->Kr[i] - fabs(s->Kr[i]);
+    }
+    for (i = 0; i < 40; i += 4) {
+        negative_0 += s->Gamma[i] - fabs(s->Gamma[i]);
+        negative_1 += s->Gamma[i + 1] - fabs(s->Gamma[i + 1]);
+        negative_2 += s->Gamma[i + 2] - fabs(s->Gamma[i + 2]);
+        negative_3 += s->Gamma[i + 3] - fabs(s->Gamma[i + 3]);
+    }
+    negative_0 += s->Gamma[40] - fabs(s->Gamma[40]);
+    negative_1 += s->Gamma[41] - fabs(s->Gamma[41]);
+    negative = (negative_0 + negative_1) + (negative_2 + negative_3);
+
+    if (!(negative == 0.0)) {
         return PUMA560_BAD_CONFIG;                  /* a negative gain is positive feedback */
     }
     for (i = 0; s->limit_torque && i < 6; ++i) {
@@ -8952,27 +8950,6 @@ int puma560_check(const puma560_state *s) {
         }
     }
     return PUMA560_OK;
-}
-
-/* 0 * v is 0 for a finite v and NaN for a NaN or an Inf, so one sum tests a whole array with no
- * branch per entry (IEEE: the compile guards above keep 0 * v from being folded to 0). */
-static puma560_real puma560_nonfinite_sum(const puma560_real *v, int count) {
-    puma560_real s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-    int i;
-    for (i = 0; i + 3 < count; i += 4) {     /* four partial sums: no chain of dependent adds */
-        s0 += 0.0 * v[i];
-        s1 += 0.0 * v[i + 1];
-        s2 += 0.0 * v[i + 2];
-        s3 += 0.0 * v[i + 3];
-    }
-    for (; i < count; ++i) {
-        s0 += 0.0 * v[i];
-    }
-    return (s0 + s1) + (s2 + s3);
-}
-
-static int puma560_all_finite(const puma560_real *v, int count) {
-    return puma560_nonfinite_sum(v, count) == 0.0;
 }
 
 /* The step solves J-bar x = b by the plan of the generated J-bar (Eq. 16 and its derivative):
@@ -9107,12 +9084,22 @@ static void puma560_saturate(puma560_state *s, puma560_real tau[6]) {
 
 /* Fallback when J-bar is singular: gravity compensation with the current estimate plus damping. */
 static int puma560_hold(puma560_state *s, const puma560_real q[6], const puma560_real qd[6], puma560_real tau[6]) {
+    puma560_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;
     int i;
     puma560_G(q, s->phi, tau);
     for (i = 0; i < 6; ++i) {
         tau[i] -= s->Kr[i] * qd[i];
     }
-    if (!puma560_all_finite(tau, 6)) {            /* before saturation, which would hide it */
+    nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
+    nonfinite_0 += 0.0 * tau[0];
+    nonfinite_1 += 0.0 * tau[1];
+    nonfinite_2 += 0.0 * tau[2];
+    nonfinite_3 += 0.0 * tau[3];
+    nonfinite_0 += 0.0 * tau[4];
+    nonfinite_1 += 0.0 * tau[5];
+    nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
+
+    if (!(nonfinite == 0.0)) {                  /* before saturation, which would hide it */
         for (i = 0; i < 6; ++i) {
             tau[i] = 0.0;
         }
@@ -9127,7 +9114,8 @@ int puma560_step(puma560_state *s, const puma560_real q[6], const puma560_real q
                  const puma560_real xbar_d_ddot[6], puma560_real tau[6]) {
     puma560_real xbar[6], Jbar[36], Jbar_dot[36], LU[9], inv_diag[3];
     puma560_real sincos[12], e[6], b[6], qr_d[6], qr_dd[6], Ybar_phi[6];
-    puma560_real Ybar_T_r[42], phi_next[42], nonfinite, e_dot, acc;
+    puma560_real Ybar_T_r[42], phi_next[42], e_dot, acc;
+    puma560_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;     /* sums of 0 * v: NaN when some v is NaN or Inf */
     int pivot[3];
     int i, j;
     for (i = 0; i < 6; ++i) {
@@ -9137,15 +9125,39 @@ int puma560_step(puma560_state *s, const puma560_real q[6], const puma560_real q
     if (puma560_check(s) != PUMA560_OK) {
         return PUMA560_BAD_CONFIG;
     }
-    nonfinite = puma560_nonfinite_sum(q, 6) + puma560_nonfinite_sum(qd, 6) + puma560_nonfinite_sum(xbar_d, 6) +
-                puma560_nonfinite_sum(xbar_d_dot, 6) + puma560_nonfinite_sum(xbar_d_ddot, 6) +
-                puma560_nonfinite_sum(s->phi, 42);
+    nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
+    for (i = 0; i < 6; ++i) {
+        nonfinite_0 += 0.0 * q[i];
+        nonfinite_1 += 0.0 * qd[i];
+        nonfinite_2 += 0.0 * xbar_d[i];
+        nonfinite_3 += 0.0 * xbar_d_dot[i];
+        nonfinite_0 += 0.0 * xbar_d_ddot[i];
+    }
+    for (i = 0; i < 40; i += 4) {
+        nonfinite_0 += 0.0 * s->phi[i];
+        nonfinite_1 += 0.0 * s->phi[i + 1];
+        nonfinite_2 += 0.0 * s->phi[i + 2];
+        nonfinite_3 += 0.0 * s->phi[i + 3];
+    }
+    nonfinite_0 += 0.0 * s->phi[40];
+    nonfinite_1 += 0.0 * s->phi[41];
+    nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
+
     if (!(nonfinite == 0.0)) {
         return PUMA560_NONFINITE_INPUT;
     }
     puma560_step_kinematics(q, qd, xbar, Jbar, Jbar_dot, sincos);
     puma560_gather_block(Jbar, LU);
-    if (!puma560_all_finite(Jbar, 36) || !puma560_lu_factor(LU, pivot, inv_diag, s->pivot_tolerance)) {
+    nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
+    for (i = 0; i < 36; i += 4) {
+        nonfinite_0 += 0.0 * Jbar[i];
+        nonfinite_1 += 0.0 * Jbar[i + 1];
+        nonfinite_2 += 0.0 * Jbar[i + 2];
+        nonfinite_3 += 0.0 * Jbar[i + 3];
+    }
+    nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
+
+    if (!(nonfinite == 0.0) || !puma560_lu_factor(LU, pivot, inv_diag, s->pivot_tolerance)) {
         return puma560_hold(s, q, qd, tau);
     }
     for (i = 0; i < 6; ++i) {
@@ -9190,16 +9202,33 @@ int puma560_step(puma560_state *s, const puma560_real q[6], const puma560_real q
     tau[4] = Ybar_phi[4] + s->Kr[4] * (qr_d[4] - qd[4]) + Jbar[4] * e[0] + Jbar[10] * e[1] + Jbar[16] * e[2] + Jbar[28] * e[4];
     tau[5] = Ybar_phi[5] + s->Kr[5] * (qr_d[5] - qd[5]) + Jbar[35] * e[5];
 
-    for (j = 0; j < 42; ++j) {
-        phi_next[j] = s->phi[j];
-    }
     if (s->adapt) {                                      /* Eq. (21), explicit Euler over dt */
         for (j = 0; j < 42; ++j) {
-            phi_next[j] += s->dt * s->Gamma[j] * Ybar_T_r[j];
+            phi_next[j] = s->phi[j] + s->dt * s->Gamma[j] * Ybar_T_r[j];
+        }
+    } else {
+        for (j = 0; j < 42; ++j) {
+            phi_next[j] = s->phi[j];
         }
     }
     /* overflow is tested before saturation and projection, which would clip an Inf */
-    nonfinite = puma560_nonfinite_sum(tau, 6) + puma560_nonfinite_sum(phi_next, 42);
+    nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
+    nonfinite_0 += 0.0 * tau[0];
+    nonfinite_1 += 0.0 * tau[1];
+    nonfinite_2 += 0.0 * tau[2];
+    nonfinite_3 += 0.0 * tau[3];
+    nonfinite_0 += 0.0 * tau[4];
+    nonfinite_1 += 0.0 * tau[5];
+    for (i = 0; i < 40; i += 4) {
+        nonfinite_0 += 0.0 * phi_next[i];
+        nonfinite_1 += 0.0 * phi_next[i + 1];
+        nonfinite_2 += 0.0 * phi_next[i + 2];
+        nonfinite_3 += 0.0 * phi_next[i + 3];
+    }
+    nonfinite_0 += 0.0 * phi_next[40];
+    nonfinite_1 += 0.0 * phi_next[41];
+    nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
+
     if (!(nonfinite == 0.0)) {
         for (i = 0; i < 6; ++i) {
             tau[i] = 0.0;

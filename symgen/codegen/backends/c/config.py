@@ -14,6 +14,7 @@ import math
 from ...collect import Kernel, jbar_structure
 from ...program import Program
 from ..common import Backend, RenderInput, common_context
+from .checks import FINITE_TERM, GAIN_TERM, sum_lines
 from .printer import CPrinter, c_declarations
 from .products import rate_lines, torque_lines
 from .solve import Spelling, unrolled_solve
@@ -73,10 +74,23 @@ def context(job: RenderInput) -> dict:
     n = job.params.robot.n
     jbar_rows, jbar_dot_rows = jbar_structure(job.kernels)
     products = {"rates": rate_lines(jbar_rows, jbar_dot_rows, n), "torque": torque_lines(jbar_rows, n)}
-    return {**shared, "unrolled": unrolled_solve(shared["solve"], n, spelling), "products": products,
+    checks = step_checks(n, job.params.p, printer.literal(0.0), "fabs" + printer.suffix)
+    return {**shared, "unrolled": unrolled_solve(shared["solve"], n, spelling), "products": products, "checks": checks,
             "kernels": kernels, "zero": printer.literal(0.0), "fabs": "fabs" + printer.suffix,
             "infinity": infinity, "sincos_size": sincos_size(job.kernels),
             "ceil": "ceil" + printer.suffix, "pi": printer.literal(math.pi), "two_pi": printer.literal(2 * math.pi)}
+
+
+def step_checks(n: int, p: int, zero: str, fabs: str) -> dict[str, list[str]]:
+    """The step's finiteness tests (a NaN sum when some entry is NaN or Inf) and `<name>_check`'s
+    gains test (`checks.sum_lines`)."""
+    spelling = {"zero": zero, "fabs": fabs}
+    inputs = [(("q", "qd", "xbar_d", "xbar_d_dot", "xbar_d_ddot"), n), (("s->phi",), p)]
+    return {"inputs": sum_lines("nonfinite", inputs, FINITE_TERM, spelling),
+            "jbar": sum_lines("nonfinite", [(("Jbar",), n * n)], FINITE_TERM, spelling),
+            "torque": sum_lines("nonfinite", [(("tau",), n)], FINITE_TERM, spelling),
+            "result": sum_lines("nonfinite", [(("tau",), n), (("phi_next",), p)], FINITE_TERM, spelling),
+            "gains": sum_lines("negative", [(("s->alpha", "s->Kr"), n), (("s->Gamma",), p)], GAIN_TERM, spelling)}
 
 
 def sincos_size(kernels: list[Kernel]) -> int:

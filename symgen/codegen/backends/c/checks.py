@@ -1,0 +1,53 @@
+"""The step's NaN/Inf and sign tests: sums over arrays whose lengths are known when printing.
+
+0 * v is 0 for a finite v and NaN for a NaN or an Inf, so a sum of 0 * v over many arrays is NaN
+exactly when one entry is not finite.  The gains test of `<name>_check` is such a sum of v − |v|:
+0 exactly when every gain is finite and >= 0, with no comparison per entry (`GAIN_TERM`).
+
+Each test is printed inline in the step with literal bounds and four partial sums (no call per
+array, no chain of dependent additions): arrays of the joint count are summed side by side in one
+loop, a longer array by a loop over four entries at a time plus its literal remainder.  gcc
+vectorises both loops (SSE2 pairs at -O2, AVX at -O3 -march=native); a fully straight-line
+version was 3 % faster at -O2 but 5 % slower at -O3 -march=native on panda_pose, where these
+loops turn into a few wide operations.
+
+May import: nothing of symgen (it gets the arrays as names and lengths).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+ACCUMULATORS = 4
+FINITE_TERM = "{zero} * {v}"
+GAIN_TERM = "{v} - {fabs}({v})"
+
+
+def sum_lines(target: str, groups: Sequence[tuple[Sequence[str], int]], term: str,
+              spelling: dict[str, str]) -> list[str]:
+    """``target`` = Σ term(v) over every entry of every array; ``groups`` lists arrays of one
+    length each, ``(names, length)``.  Uses the caller's ``i`` and ``target_0`` … ``target_3``."""
+    sums = [f"{target}_{k}" for k in range(ACCUMULATORS)]
+    zero = spelling["zero"]
+
+    def add(k: int, entry: str) -> str:
+        return f"{sums[k % ACCUMULATORS]} += {term.format(v=entry, **spelling)};"
+
+    lines = [" = ".join(sums) + f" = {zero};"]
+    for names, length in groups:
+        lines += _group_lines(names, length, add)
+    return lines + [f"{target} = ({sums[0]} + {sums[1]}) + ({sums[2]} + {sums[3]});"]
+
+
+def _group_lines(names: Sequence[str], length: int, add: Callable[[int, str], str]) -> list[str]:
+    if length == 0:
+        return []
+    if len(names) > 1:  # side by side: one accumulator per array
+        body = [add(k, f"{name}[i]") for k, name in enumerate(names)]
+        return [f"for (i = 0; i < {length}; ++i) {{", *(f"    {line}" for line in body), "}"]
+    name, whole = names[0], length - length % ACCUMULATORS
+    if whole <= ACCUMULATORS:  # no loop for a single pass
+        return [add(k, f"{name}[{k}]") for k in range(length)]
+    body = [add(k, f"{name}[i + {k}]" if k else f"{name}[i]") for k in range(ACCUMULATORS)]
+    lines = [f"for (i = 0; i < {whole}; i += {ACCUMULATORS}) {{", *(f"    {line}" for line in body), "}"]
+    return lines + [add(k, f"{name}[{whole + k}]") for k in range(length - whole)]
