@@ -1,0 +1,74 @@
+"""codegen.schedule: the register-pressure order computes what CasADi's order computes, bit for bit.
+
+Oracle: CasADi's own numeric evaluation of the function; both programs are run by a small
+interpreter over their instructions (written here, independent of the printers), so a wrong
+operand, a register reused while still live or a lost output shows as a differing number.
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from symgen.codegen.program import Program, read_program
+from symgen.codegen.schedule import schedule_for_registers
+
+UNARY = {"assign": lambda a: a, "neg": lambda a: -a, "sq": lambda a: a * a, "twice": lambda a: a + a,
+         "inv": lambda a: 1.0 / a, "sin": math.sin, "cos": math.cos, "sqrt": math.sqrt}
+BINARY = {"add": lambda a, b: a + b, "sub": lambda a, b: a - b, "mul": lambda a, b: a * b,
+          "div": lambda a, b: a / b, "atan2": math.atan2}
+
+
+def run(program: Program, inputs: list[np.ndarray], sizes: list[int]) -> list[np.ndarray]:
+    work = [math.nan] * max(program.registers, 1)
+    outputs = [np.full(size, np.nan) for size in sizes]
+    for ins in program.instructions:
+        if ins.op == "input":
+            work[ins.out] = float(inputs[ins.array][ins.index])
+        elif ins.op == "const":
+            work[ins.out] = ins.value
+        elif ins.op == "output":
+            outputs[ins.array][ins.index] = work[ins.args[0]]
+        elif ins.op in UNARY:
+            work[ins.out] = UNARY[ins.op](work[ins.args[0]])
+        else:
+            work[ins.out] = BINARY[ins.op](work[ins.args[0]], work[ins.args[1]])
+    return outputs
+
+
+def random_function(rng: np.random.Generator, size: int) -> ca.Function:
+    """A DAG with shared subexpressions, trig of inputs and several outputs (like a kernel)."""
+    x, y = ca.SX.sym("x", 4), ca.SX.sym("y", 3)
+    pool = [x[i] for i in range(4)] + [y[i] for i in range(3)]
+    pool += [ca.sin(x[i]) for i in range(4)] + [ca.cos(x[i]) for i in range(4)]
+    for _ in range(size):
+        a, b = (pool[int(k)] for k in rng.integers(len(pool), size=2))
+        pool.append([a + b, a - b, a * b, a * 0.5 + b * 1.25][int(rng.integers(4))])
+    picks = rng.choice(len(pool) - 20, size=6, replace=False) + 20
+    return ca.Function("f", [x, y], [ca.vertcat(*(pool[int(k)] for k in picks[:4])), ca.vertcat(*pool[-2:])])
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_scheduled_program_matches_casadi_bit_for_bit(seed: int):
+    rng = np.random.default_rng(seed)
+    function = random_function(rng, 60 + 40 * seed)
+    original = read_program(function)
+    scheduled = schedule_for_registers(original)
+    assert sorted(i.op for i in scheduled.instructions) == sorted(i.op for i in original.instructions)
+    for _ in range(5):
+        inputs = [rng.uniform(-2, 2, 4), rng.uniform(-2, 2, 3)]
+        expected = [np.asarray(v, dtype=float).ravel() for v in function(*inputs)]
+        for program in (original, scheduled):
+            got = run(program, inputs, [4, 2])
+            for g, e in zip(got, expected, strict=True):
+                np.testing.assert_array_equal(g, e)
+
+
+def test_schedule_is_deterministic_and_not_the_identity():
+    function = random_function(np.random.default_rng(11), 300)
+    first, second = (schedule_for_registers(read_program(function)) for _ in range(2))
+    assert first == second
+    assert first.instructions != read_program(function).instructions
