@@ -98,6 +98,11 @@ typedef struct {
     unsigned long init_marker;    /* PANDA_POSE_INIT_MARKER once panda_pose_init has run; do not write it */
 } panda_pose_state;
 
+/* sin q_i in table[i] and cos q_i in table[7 + i] for every joint, as the functions below use them
+ * (within 2 ulp of libm's sin and cos; libm's own value for |q_i| >= 1e5, NaN, Inf and 0).
+ * q and table must not overlap (the definition declares them restrict). */
+void panda_pose_joint_sincos(const panda_pose_real q[7], panda_pose_real table[14]);
+
 /* mass matrix M(q, φ) */
 void panda_pose_M(const panda_pose_real q[7], const panda_pose_real phi[50], panda_pose_real M[49]);
 

@@ -55,6 +55,11 @@ typedef struct {
     unsigned long init_marker;    /* PLANAR3_INIT_MARKER once planar3_init has run; do not write it */
 } planar3_state;
 
+/* sin q_i in table[i] and cos q_i in table[3 + i] for every joint, as the functions below use them
+ * (within 2 ulp of libm's sin and cos; libm's own value for |q_i| >= 1e5, NaN, Inf and 0).
+ * q and table must not overlap (the definition declares them restrict). */
+void planar3_joint_sincos(const planar3_real q[3], planar3_real table[6]);
+
 /* mass matrix M(q, φ) */
 void planar3_M(const planar3_real q[3], const planar3_real phi[7], planar3_real M[9]);
 

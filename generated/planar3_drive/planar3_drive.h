@@ -60,6 +60,11 @@ typedef struct {
     unsigned long init_marker;    /* PLANAR3_DRIVE_INIT_MARKER once planar3_drive_init has run; do not write it */
 } planar3_drive_state;
 
+/* sin q_i in table[i] and cos q_i in table[3 + i] for every joint, as the functions below use them
+ * (within 2 ulp of libm's sin and cos; libm's own value for |q_i| >= 1e5, NaN, Inf and 0).
+ * q and table must not overlap (the definition declares them restrict). */
+void planar3_drive_joint_sincos(const planar3_drive_real q[3], planar3_drive_real table[6]);
+
 /* mass matrix M(q, φ) */
 void planar3_drive_M(const planar3_drive_real q[3], const planar3_drive_real phi[12], planar3_drive_real M[9]);
 

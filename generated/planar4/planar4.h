@@ -58,6 +58,11 @@ typedef struct {
     unsigned long init_marker;    /* PLANAR4_INIT_MARKER once planar4_init has run; do not write it */
 } planar4_state;
 
+/* sin q_i in table[i] and cos q_i in table[4 + i] for every joint, as the functions below use them
+ * (within 2 ulp of libm's sin and cos; libm's own value for |q_i| >= 1e5, NaN, Inf and 0).
+ * q and table must not overlap (the definition declares them restrict). */
+void planar4_joint_sincos(const planar4_real q[4], planar4_real table[8]);
+
 /* mass matrix M(q, φ) */
 void planar4_M(const planar4_real q[4], const planar4_real phi[10], planar4_real M[16]);
 

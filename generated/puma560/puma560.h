@@ -90,6 +90,11 @@ typedef struct {
     unsigned long init_marker;    /* PUMA560_INIT_MARKER once puma560_init has run; do not write it */
 } puma560_state;
 
+/* sin q_i in table[i] and cos q_i in table[6 + i] for every joint, as the functions below use them
+ * (within 2 ulp of libm's sin and cos; libm's own value for |q_i| >= 1e5, NaN, Inf and 0).
+ * q and table must not overlap (the definition declares them restrict). */
+void puma560_joint_sincos(const puma560_real q[6], puma560_real table[12]);
+
 /* mass matrix M(q, φ) */
 void puma560_M(const puma560_real q[6], const puma560_real phi[42], puma560_real M[36]);
 

@@ -60,6 +60,11 @@ typedef struct {
     unsigned long init_marker;    /* SCARA_INIT_MARKER once scara_init has run; do not write it */
 } scara_state;
 
+/* sin q_i in table[i] and cos q_i in table[4 + i] for every joint, as the functions below use them
+ * (within 2 ulp of libm's sin and cos; libm's own value for |q_i| >= 1e5, NaN, Inf and 0).
+ * q and table must not overlap (the definition declares them restrict). */
+void scara_joint_sincos(const scara_real q[4], scara_real table[8]);
+
 /* mass matrix M(q, φ) */
 void scara_M(const scara_real q[4], const scara_real phi[12], scara_real M[16]);
 

@@ -25,12 +25,12 @@ REGISTER_SCHEDULED = frozenset({"M"})
 
 def schedule_for_registers(program: Program) -> Program:
     """The same computation, ordered by the greedy register-pressure rule, registers reallocated."""
-    operands, users = _value_graph(program.instructions)
+    operands, users = value_graph(program.instructions)
     order = _greedy_order(operands, users)
-    return _allocate(program, order, operands)
+    return allocate_registers(program, order, operands)
 
 
-def _value_graph(instructions: tuple[Instruction, ...]) -> tuple[list[tuple[int, ...]], list[list[int]]]:
+def value_graph(instructions: tuple[Instruction, ...]) -> tuple[list[tuple[int, ...]], list[list[int]]]:
     """Per instruction, the instructions whose values it reads (SSA: a register's current writer)."""
     writer: dict[int, int] = {}
     operands: list[tuple[int, ...]] = []
@@ -88,8 +88,9 @@ def _greedy_order(operands: list[tuple[int, ...]], users: list[list[int]]) -> li
     return order
 
 
-def _allocate(program: Program, order: list[int], operands: list[tuple[int, ...]]) -> Program:
-    """Work registers for the reordered values: an operand's register is free after its last read
+def allocate_registers(program: Program, order: list[int], operands: list[tuple[int, ...]]) -> Program:
+    """Work registers for the instructions ``order`` lists (all, or all that are live), in that order:
+    an operand's register is free after its last read
     (so `a1 = sin(a1)` is reused as CasADi does), the lowest free register takes the next value."""
     last_read: dict[int, int] = {}
     for step, k in enumerate(order):

@@ -12,12 +12,14 @@ from __future__ import annotations
 import math
 
 from ...collect import Kernel, jbar_structure
+from ...joint_trig import read_joint_trig
 from ...program import Program
 from ..common import Backend, RenderInput, common_context
 from .checks import FINITE_TERM, GAIN_TERM, sum_lines
 from .printer import CPrinter, c_declarations
 from .products import rate_lines, torque_lines
 from .solve import Spelling, unrolled_solve
+from .trig import joint_sincos_lines
 
 TEMPLATES = ((".h", "c/header.h.jinja"), (".c", "c/source.c.jinja"))
 
@@ -49,18 +51,31 @@ def function_layout(kernels: list[Kernel]) -> dict:
             for k in kernels}
 
 
+TRIG_TABLE = "joint_trig"  # a kernel's local table: sin q_i at index i, cos q_i at n + i
+
+
 def kernel_context(kernel: Kernel, program: Program, printer: CPrinter, prefix: str) -> dict:
-    """Everything the C template needs to print one kernel."""
+    """Everything the C template needs to print one kernel.  sin/cos of the joint angles are read from
+    the table `<prefix>_joint_sincos` fills (`codegen.joint_trig`); "trig" says whether it is used."""
     inputs = [a.name for a in kernel.inputs]
     outputs = [a.name for a in kernel.outputs]
+    declarations, first = [], []
+    if "q" in inputs:
+        n = kernel.inputs[inputs.index("q")].size
+        table = read_joint_trig(program, inputs.index("q"), len(inputs), n)
+        if table is not program:
+            program = table
+            declarations = [f"{prefix}_real {TRIG_TABLE}[{2 * n}];"]
+            first = [f"{prefix}_joint_sincos(q, {TRIG_TABLE});"]
     return {
         "name": kernel.name,
         "doc": kernel.doc,
         "inputs": kernel.inputs,
         "outputs": kernel.outputs,
+        "trig": bool(first),
         "unused": [a.name for k, a in enumerate(kernel.inputs) if k not in program.used_inputs],
-        "declarations": c_declarations(program, f"{prefix}_real"),
-        "body": printer.lines(program, inputs, outputs),
+        "declarations": declarations + c_declarations(program, f"{prefix}_real"),
+        "body": first + printer.lines(program, inputs + [TRIG_TABLE], outputs),
     }
 
 
@@ -75,7 +90,10 @@ def context(job: RenderInput) -> dict:
     jbar_rows, jbar_dot_rows = jbar_structure(job.kernels)
     products = {"rates": rate_lines(jbar_rows, jbar_dot_rows, n), "torque": torque_lines(jbar_rows, n)}
     checks = step_checks(n, job.params.p, printer.literal(0.0), "fabs" + printer.suffix)
+    trig = any(k["trig"] for k in kernels)
+    joint_sincos = joint_sincos_lines(prefix, job.real, n, printer.literal, printer.suffix) if trig else []
     return {**shared, "unrolled": unrolled_solve(shared["solve"], n, spelling), "products": products, "checks": checks,
+            "joint_sincos": joint_sincos,
             "kernels": kernels, "zero": printer.literal(0.0), "fabs": "fabs" + printer.suffix,
             "infinity": infinity, "sincos_size": sincos_size(job.kernels),
             "ceil": "ceil" + printer.suffix, "pi": printer.literal(math.pi), "two_pi": printer.literal(2 * math.pi)}
