@@ -89,14 +89,19 @@ def cmd_generate(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
     options = GenerateOptions(real=args.real or "double", languages=languages, target=args.target)
     directory = Path(args.output) if args.output else default_output(robot, options)
+    report_path = Path(args.report) if args.report else None
     stages = Stages(enabled=show_progress(args))
     try:
         check_output(directory, robot.name, languages)  # a folder that is not symgen's: refused before the work
+        if report_path is not None:
+            check_report_path(report_path, directory)
         if stages.enabled:
             print(f"symgen generate {printable(robot.path)}: {robot.name}, n = {robot.n}", file=sys.stderr)
         code = generate(robot, options, stages=stages)
         with stages("write"):
             written = write_output(code, directory)
+            if report_path is not None:
+                write_report(report_path, code.report)
     except OutputFolderError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -112,9 +117,11 @@ def cmd_generate(args: argparse.Namespace) -> int:
         cells = "  ".join(f"{lang} {error:.1e}" for lang, error in row.items())
         print(f"    {name:<18} {cells}")
     if "target" in code.metadata:
-        print_footprint(code.metadata["target"])
+        print_footprint(code.metadata["target"]["name"], code.report["target_footprint"])
     total = code.seconds["total"] + stages.seconds["write"]
     print(f"  wrote {', '.join(sorted(code.files))} to {directory}/  ({total:.1f} s)")
+    if report_path is not None:
+        print(f"  wrote the measurements (errors, compiler, stack, times) to {printable(str(report_path))}")
     if written.kept:
         print(f"  kept {', '.join(written.kept)}: no longer generated, but edited since symgen wrote it")
     return EXIT_OK
@@ -188,13 +195,52 @@ def _report_snaps(args: argparse.Namespace, chain, tip: str) -> None:  # noqa: A
               "(relative, 50 random states)", file=sys.stderr)
 
 
-def print_footprint(target: dict) -> None:
-    found = target["footprint"]
+def print_footprint(target: str, found: dict) -> None:
     if not found["measured"]:
-        print(f"  {target['name']}: footprint not measured: {found['reason']}")
+        print(f"  {target}: footprint not measured: {found['reason']}")
         return
     sizes = ", ".join(f"{section} {size} B" for section, size in found["bytes"].items())
-    print(f"  {target['name']} ({found['compiler']}): {sizes}; stack of step {found['stack_step_worst_case']} B")
+    print(f"  {target} ({found['compiler']}): {sizes}; stack of step {found['stack_step_worst_case']} B")
+
+
+def check_report_path(path, directory) -> None:
+    """`--report FILE`: outside the output folder (whose one .json is the metadata), and never over
+    a file that is not an earlier report."""
+    from .codegen.output import OutputFolderError
+
+    if path.resolve().parent == directory.resolve():
+        raise OutputFolderError(f"--report {printable(str(path))}: must be outside the output folder "
+                                f"{printable(str(directory))} (its only .json is the metadata)")
+    if path.exists() or path.is_symlink():
+        try:
+            earlier = json.loads(path.read_text(encoding="utf-8"))
+            ours = isinstance(earlier, dict) and str(earlier.get("generator", "")).startswith("symgen ") \
+                and "verification" in earlier
+        except (OSError, ValueError):
+            ours = False
+        if not ours or path.is_symlink() or not path.is_file():
+            raise OutputFolderError(f"--report {printable(str(path))}: exists and is not a symgen report; "
+                                    "not replaced")
+
+
+def write_report(path, report: dict) -> None:
+    """The measurements as JSON, written to a temporary file beside ``path`` and renamed over it."""
+    import tempfile
+
+    text = json.dumps(report, indent=2, ensure_ascii=False) + "\n"
+    try:
+        handle, temporary = tempfile.mkstemp(prefix=".symgen-report-", dir=path.parent)
+    except OSError as exc:
+        raise HostEnvironmentError(f"--report {printable(str(path))}: {exc.strerror or exc}") from None
+    try:
+        with os.fdopen(handle, "w", encoding="utf-8") as file:
+            file.write(text)
+        os.replace(temporary, path)
+    except BaseException as exc:
+        os.unlink(temporary)
+        if isinstance(exc, OSError):
+            raise HostEnvironmentError(f"--report {printable(str(path))}: {exc.strerror or exc}") from None
+        raise
 
 
 def add_progress_options(parser: argparse.ArgumentParser) -> None:
@@ -213,7 +259,10 @@ def show_progress(args: argparse.Namespace) -> bool:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
     parser = argparse.ArgumentParser(prog="symgen", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"symgen {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     check = sub.add_parser("check", help="validate a robot file and check the model's properties")
     check.add_argument("robot", help="robot description (YAML)")
@@ -230,9 +279,12 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("-o", "--output", help="output folder (default: generated/<name>/, generated/<name>_float/)")
     gen.add_argument("--real", choices=("double", "float"), help="C floating-point type (default double)")
     gen.add_argument("--target", choices=("cortex-m4f",),
-                     help="embedded target: sets the real type, records its flags and the footprint measured "
-                          "with its cross compiler in the metadata")
+                     help="embedded target: sets the real type, records its flags in the metadata and prints the "
+                          "footprint measured with its cross compiler")
     gen.add_argument("--lang", default="c,python", help="targets, comma-separated (default: c,python)")
+    gen.add_argument("--report", metavar="FILE",
+                     help="also write what this machine measured (verification errors, compiler, stack bytes, "
+                          "target footprint, times) as JSON to FILE, outside the output folder")
     add_progress_options(gen)
     gen.set_defaults(func=cmd_generate)
     imp = sub.add_parser("import", help="URDF serial chain -> a symgen robot file")

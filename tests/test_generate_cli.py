@@ -92,12 +92,14 @@ def test_target_cortex_m4f_records_flags_and_footprint(tmp_path: Path):
 
     from ccode import LIBM, have
 
-    out = tmp_path / "m4f"
-    assert main(["generate", PLANAR3, "-o", str(out), "--target", "cortex-m4f", "--lang", "c"]) == 0
+    out, report = tmp_path / "m4f", tmp_path / "m4f.report.json"
+    assert main(["generate", PLANAR3, "-o", str(out), "--target", "cortex-m4f", "--lang", "c",
+                 "--report", str(report)]) == 0
     meta = json.loads((out / "planar3.json").read_text())
     assert meta["options"]["real"] == "float" and "-mfpu=fpv4-sp-d16" in meta["target"]["compiler_flags"]
+    assert "footprint" not in meta["target"]  # a measurement: in the report, not in the output folder
     assert "sinf(" in (out / "planar3.c").read_text()
-    found = meta["target"]["footprint"]
+    found = json.loads(report.read_text())["target_footprint"]
     if not have("arm-none-eabi-gcc"):
         assert not found["measured"] and "not installed" in found["reason"]
         pytest.skip("arm-none-eabi-gcc is not installed (.ci/run installs gcc-arm-none-eabi)")
@@ -127,3 +129,42 @@ def test_progress_names_every_stage_with_its_time(tmp_path: Path, capsys: pytest
         assert re.search(rf"^  {stage} \.\.\. \d+\.\d\d s$", err, re.MULTILINE), (stage, err)
     assert main(["generate", PLANAR3, "-o", str(tmp_path / "b"), "--lang", "python", "--quiet"]) == 0
     assert capsys.readouterr().err == ""
+
+
+def test_report_holds_the_measurements_outside_the_output(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    """--report: the measured errors, the compiler and the stack bytes go to FILE; the metadata in the
+    output folder holds none of them (they differ between machines)."""
+    import json
+
+    out, report = tmp_path / "out", tmp_path / "planar3.report.json"
+    assert main(["generate", PLANAR3, "-o", str(out), "--lang", "c", "--report", str(report)]) == 0
+    measured = json.loads(report.read_text())
+    meta = json.loads((out / "planar3.json").read_text())
+    assert measured["files"] == meta["files"] and measured["source_sha256"] == meta["source_sha256"]
+    assert 0 <= measured["verification"]["max_relative_error"]["step_tau"]["c"] <= meta["verification"]["tolerance"]
+    assert measured["stack_bytes_gcc_O2"]["step_worst_case"] > 0 and "gcc" in measured["verification"]["compiler"]
+    assert set(meta["verification"]) == {"samples_per_function", "tolerance"} and "stack_bytes_gcc_O2" not in meta
+    assert main(["generate", PLANAR3, "-o", str(out), "--lang", "c", "--report", str(report)]) == 0  # its own: replaced
+
+
+@pytest.mark.parametrize("case", ["inside", "user file"])
+def test_report_refuses_the_output_folder_and_a_user_file(tmp_path: Path, case: str,
+                                                          capsys: pytest.CaptureFixture[str]):
+    out = tmp_path / "out"
+    report = out / "planar3.report.json" if case == "inside" else tmp_path / "notes.json"
+    if case == "user file":
+        report.write_text('{"mine": 1}')
+    assert main(["generate", PLANAR3, "-o", str(out), "--lang", "c", "--report", str(report)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--report" in err
+    assert not out.exists()
+    if case == "user file":
+        assert report.read_text() == '{"mine": 1}'
+
+
+def test_version(capsys: pytest.CaptureFixture[str]):
+    import symgen
+
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--version"])
+    assert exit_info.value.code == 0 and capsys.readouterr().out.strip() == f"symgen {symgen.__version__}"

@@ -86,17 +86,21 @@ def test_generate_above_the_size_threshold_verifies_and_records_it(tmp_path: Pat
     """Every function above the (lowered) threshold: verified at -O0, the metadata says so, and the
     written C is the C of the normal path (the verification's build does not change the output)."""
     normal = tmp_path / "normal"
-    assert main(["generate", str(PLANAR3), "-o", str(normal), "--lang", "c", "-q"]) == 0
+    assert main(["generate", str(PLANAR3), "-o", str(normal), "--lang", "c", "-q",
+                 "--report", str(tmp_path / "normal.json")]) == 0
     monkeypatch.setattr(verify, "LARGE_FUNCTION_COST", 0)
     large = tmp_path / "large"
-    assert main(["generate", str(PLANAR3), "-o", str(large), "--lang", "c", "-q"]) == 0
+    assert main(["generate", str(PLANAR3), "-o", str(large), "--lang", "c", "-q",
+                 "--report", str(tmp_path / "large.json")]) == 0
     assert (large / "planar3.c").read_bytes() == (normal / "planar3.c").read_bytes()
-    meta = json.loads((large / "planar3.json").read_text())
-    assert meta["verification"]["reduced_optimisation"] == {name: "-O0" for name in sorted(meta["layout"])}
-    assert "step_worst_case" not in meta["stack_bytes_gcc_O2"] and "M" not in meta["stack_bytes_gcc_O2"]
-    assert "step" in meta["stack_bytes_gcc_O2"]
-    assert max(max(row.values()) for row in meta["verification"]["max_relative_error_bound"].values()) <= 1e-10
-    assert "reduced_optimisation" not in json.loads((normal / "planar3.json").read_text())["verification"]
+    assert (large / "planar3.json").read_bytes() == (normal / "planar3.json").read_bytes()
+    report = json.loads((tmp_path / "large.json").read_text())
+    layout = json.loads((large / "planar3.json").read_text())["layout"]
+    assert report["verification"]["reduced_optimisation"] == {name: "-O0" for name in sorted(layout)}
+    assert "step_worst_case" not in report["stack_bytes_gcc_O2"] and "M" not in report["stack_bytes_gcc_O2"]
+    assert "step" in report["stack_bytes_gcc_O2"]
+    assert max(max(row.values()) for row in report["verification"]["max_relative_error"].values()) <= 1e-10
+    assert "reduced_optimisation" not in json.loads((tmp_path / "normal.json").read_text())["verification"]
 
 
 def test_substitute_equals_subs_and_keeps_untouched_nodes():

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import os
 import tempfile
 import time
@@ -74,9 +73,10 @@ class GenerateOptions:
 @dataclass
 class GeneratedCode:
     files: dict[str, str]  # file name -> text, all in one output folder
-    metadata: dict
+    metadata: dict  # <name>.json: only what the robot file and the pinned generator determine
     verification: Verification
     seconds: dict[str, float] = field(default_factory=dict)
+    report: dict = field(default_factory=dict)  # what this machine measured (`measurement_report`)
 
 
 def default_output(robot: Robot, options: GenerateOptions) -> Path:
@@ -139,12 +139,13 @@ def generate(robot: Robot, options: GenerateOptions, derivation: Derivation | No
         with stages("verify"):
             verification = verify(derivation, kernels, code, options.real)
         target = target_metadata(options, c_source, robot.name)
-    metadata = build_metadata(meta, params, settings, kernels, programs, verification, options, files)
+    metadata = build_metadata(meta, params, settings, kernels, programs, options, files)
     if target is not None:
-        metadata["target"] = target
+        metadata["target"] = {key: value for key, value in target.items() if key != "footprint"}
     files[f"{robot.name}.json"] = json.dumps(metadata, indent=2, ensure_ascii=False) + "\n"
     seconds = {**stages.seconds, "total": time.perf_counter() - start}
-    return GeneratedCode(files, metadata, verification, seconds)
+    report = measurement_report(metadata, verification, target, seconds)
+    return GeneratedCode(files, metadata, verification, seconds, report)
 
 
 def refuse_unusable_jbar(derivation: Derivation) -> None:
@@ -167,14 +168,6 @@ def target_metadata(options: GenerateOptions, c_source: Path | None, prefix: str
             "footprint": measured}
 
 
-def decade_bound(error: float) -> float:
-    """The power of ten just above ``error``: what the metadata records, so that rounding-level
-    differences between machines do not change the file."""
-    if error <= 0:
-        return 0.0
-    return float(f"1e{math.ceil(math.log10(error) + 1e-12)}")
-
-
 def worst_stack(usage: dict[str, int], prefix: str, complete: bool = True) -> dict[str, int]:
     """Stack bytes per public function; `step` with its callees (inlined callees count in the caller).
 
@@ -193,8 +186,35 @@ def file_hashes(files: dict[str, str]) -> dict[str, str]:
     return {name: hashlib.sha256(text.encode("utf-8")).hexdigest() for name, text in sorted(files.items())}
 
 
+def measurement_report(metadata: dict, verification: Verification, target: dict | None,
+                       seconds: dict[str, float]) -> dict:
+    """What this machine measured while generating: the verification errors, the host compiler and
+    its stack figures, the target's footprint, the stage times.  They depend on the compiler, the
+    libm and the load, so they stay out of the output folder (`symgen generate --report FILE`)."""
+    robot = metadata["robot"]
+    return {
+        "generator": metadata["generator"],
+        "robot": robot,
+        "source_sha256": metadata["source_sha256"],
+        "files": metadata["files"],
+        "verification": {
+            "samples_per_function": SAMPLES,
+            "tolerance": metadata["verification"]["tolerance"],
+            "max_relative_error": verification.errors,
+            "compiler": verification.compiler,
+            # large arms only: functions the verification build compiled below -O2 (see build.compile_split)
+            **({"reduced_optimisation": {name[len(robot) + 1:]: level
+                                         for name, level in sorted(verification.reduced.items())}}
+               if verification.reduced else {}),
+        },
+        "stack_bytes_gcc_O2": worst_stack(verification.stack_bytes, robot, complete=not verification.reduced),
+        **({"target_footprint": target["footprint"]} if target is not None else {}),
+        "seconds": {name: round(value, 3) for name, value in seconds.items()},
+    }
+
+
 def build_metadata(meta: dict, params: Parameterization, settings: ControllerSettings, kernels, programs,
-                   verification: Verification, options: GenerateOptions, files: dict[str, str]) -> dict:
+                   options: GenerateOptions, files: dict[str, str]) -> dict:
     """<name>.json; ``files`` are the other files of the folder (the json cannot list its own hash)."""
     robot = params.robot
     parameters = report(params)
@@ -220,18 +240,8 @@ def build_metadata(meta: dict, params: Parameterization, settings: ControllerSet
         "layout": function_layout(kernels),
         "state": state_layout(robot.name, options.real, robot.n, params.p),
         "operation_counts": {prog.name: prog.operation_counts() for prog in programs},
-        "verification": {
-            "samples_per_function": SAMPLES,
-            "tolerance": TOLERANCE[options.real],
-            "max_relative_error_bound": {name: {lang: decade_bound(e) for lang, e in row.items()}
-                                         for name, row in verification.errors.items()},
-            "compiler": verification.compiler,
-            # large arms only: functions the verification build compiled below -O2 (see build.compile_split)
-            **({"reduced_optimisation": {name[len(robot.name) + 1:]: level
-                                         for name, level in sorted(verification.reduced.items())}}
-               if verification.reduced else {}),
-        },
-        "stack_bytes_gcc_O2": worst_stack(verification.stack_bytes, robot.name, complete=not verification.reduced),
+        # what the code was verified to (the errors measured are in the report: they depend on the host)
+        "verification": {"samples_per_function": SAMPLES, "tolerance": TOLERANCE[options.real]},
         "files": file_hashes(files),
     }
 
