@@ -3,7 +3,7 @@
 The names below are imported on first use (PEP 562), so that `import symgen` and the command
 line start in milliseconds and a Ctrl-C during start-up is handled by `symgen.cli`.
 
-May import: codegen, description, errors, model.
+May import: codegen, description, dynamics, errors.
 """
 
 from __future__ import annotations
@@ -15,13 +15,13 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from .codegen.build import CModule
     from .description import Robot, load_robot
+    from .dynamics.model import Model, derive
     from .errors import RobotFileError
-    from .model import Model, derive
 
 __version__ = "0.1.0"
 __all__ = ["Model", "Robot", "RobotFileError", "derive", "load", "load_robot", "__version__"]
 _LAZY = {"Robot": ".description", "load_robot": ".description", "RobotFileError": ".errors",
-         "Model": ".model", "derive": ".model"}
+         "Model": ".dynamics.model", "derive": ".dynamics.model"}
 
 
 def __getattr__(name: str) -> Any:

@@ -3,7 +3,7 @@
 Reads the run's `Derivation` (kinematics, dynamics, parameterization, controller);
 reports results as data (:class:`Finding`), so the CLI prints them and tests read them.
 
-May import: description, kinematics, dynamics, newton_euler, model, parameters, derivation, numeric, symbolic.
+May import: description, kinematics, dynamics, parameters, derivation, numeric, symbolic.
 """
 
 from __future__ import annotations
@@ -16,10 +16,10 @@ import sympy
 
 from .derivation import Derivation
 from .description import TASK_EULER, Robot, joint_symbols
-from .dynamics import christoffel_coriolis
+from .dynamics.lagrange import christoffel_coriolis
+from .dynamics.model import Model
+from .dynamics.rnea import rnea_coriolis_matrix
 from .kinematics import time_derivative, tool_rotation
-from .model import Model
-from .newton_euler import rnea_coriolis_matrix
 from .numeric import (
     MIN_WELL_CONDITIONED_FRACTION,
     SINGULAR,
@@ -67,7 +67,7 @@ def check_robot(robot: Robot, samples: int = 1000, seed: int = 0,
 def derived_property2(derivation: Derivation, model: Model | None, rng: np.random.Generator,
                       samples: int = 100) -> Finding:
     """Property 2 (Eq. 3) for the derived model: numerically, Ṁ of the Lagrangian (the energy
-    formulation, `symgen.energy`) against Vm + Vmᵀ with the Vm the generated code computes (Newton–
+    formulation, `symgen.dynamics.energy`) against Vm + Vmᵀ with the Vm the generated code computes (Newton–
     Euler, nominal parameters), at ``samples`` random states; for n ≤ SYMBOLIC_MAX_N also as an exact
     identity on the symbolic Lagrangian (``model``).  Neither needs the expanded symbolic form
     for large n, so this scales to hyper-redundant arms."""

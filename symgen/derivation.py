@@ -10,7 +10,7 @@ Stages are properties computed on first use (`functools.cached_property`), so a 
 that reports progress forces them in order (`stage("derive"): derivation.model`) and a
 caller that needs only the kinematics never derives the dynamics.
 
-May import: description, kinematics, dynamics, energy, newton_euler, model, parameters, controller, numeric.
+May import: description, kinematics, dynamics, parameters, controller, numeric.
 """
 
 from __future__ import annotations
@@ -23,10 +23,10 @@ import symengine as se
 
 from .controller import ControllerSettings, resolve_controller
 from .description import Robot, joint_symbols
-from .energy import EnergyModel
+from .dynamics.energy import EnergyModel
+from .dynamics.model import Model, assemble_model
+from .dynamics.rnea import Geometry, link_geometry
 from .kinematics import Frames, TaskKinematics, link_frames, local_transforms, task_kinematics
-from .model import Model, assemble_model
-from .newton_euler import Geometry, link_geometry
 from .numeric import lambdify
 from .parameters import Parameterization, StandardRegressors, parameterize, regressor_symbols, standard_regressors
 

@@ -12,7 +12,7 @@ parameters are found numerically and made exact:
    to an exact number, and the solution is checked exactly on further rows;
 3. φ_b = φ_B + K·φ_D, Y = Y_std[:, B], and the same K serves Ȳ (it is linear in M, Vm, G).
 
-May import: description, dynamics, errors, newton_euler, numeric.
+May import: description, dynamics, errors, numeric.
 """
 
 from __future__ import annotations
@@ -28,9 +28,9 @@ import sympy
 from sympy.polys.matrices import DomainMatrix
 
 from .description import Robot, joint_symbols
-from .dynamics import joint_parameter_values, link_parameters, standard_parameter_names
+from .dynamics.lagrange import joint_parameter_values, link_parameters, standard_parameter_names
+from .dynamics.rnea import Geometry, rnea_regressor
 from .errors import GenerationError, RobotFileError
-from .newton_euler import Geometry, rnea_regressor
 from .numeric import lambdify
 
 # Preference within a link: a parameter earlier in this list is kept, later ones are grouped into it.
@@ -88,11 +88,17 @@ class Parameterization:
         """Indices of the base parameters the adaptive law estimates."""
         return [i for i, b in enumerate(self.base) if b.name not in self.known]
 
+    def standard_in_base(self, phi: list[se.Basic]) -> list[se.Basic]:
+        """φ_std with each kept standard parameter set to its base parameter in ``phi`` and the others 0:
+        then Ȳ_std φ_std = Ȳ φ, since Ȳ's columns are the kept columns of Ȳ_std."""
+        by_kept = {b.kept: value for b, value in zip(self.base, phi, strict=True)}
+        return [by_kept.get(name, se.Integer(0)) for name in self.standard_names]
+
 
 @dataclass(frozen=True)
 class StandardRegressors:
     """Ȳ_std(q, q̇, q̇_r, q̈_r) and Y_std(q, q̇, q̈) = Ȳ_std at q̇_r = q̇, q̈_r = q̈, by the recursive
-    Newton–Euler equations (`newton_euler.rnea_regressor`, O(n²) columns of O(n) operations;
+    Newton–Euler equations (`dynamics.rnea.rnea_regressor`, O(n²) columns of O(n) operations;
     differentiating the Lagrangian instead grows like n⁵ and took 39 s at n = 8), with Ȳ_std
     compiled once for every numeric use in a run."""
 

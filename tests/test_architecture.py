@@ -15,7 +15,7 @@ from ccode import REPO_ROOT
 PACKAGE = REPO_ROOT / "symgen"
 UTILITIES = {"errors", "expr", "progress", "interrupt", "numeric", "symbolic", "__version__"}
 # The flow (README "The flow, one module per stage"), earliest first; equal ranks may not import each other.
-RANK = {"description": 1, "kinematics": 2, "dynamics": 3, "energy": 4, "newton_euler": 4, "crba": 4, "model": 4,
+RANK = {"description": 1, "kinematics": 2, "dynamics": 3,
         "parameters": 5, "controller": 6, "derivation": 7, "check": 8, "codegen": 8, "plant": 8,
         "simulation": 9, "cli": 10}
 
@@ -62,6 +62,33 @@ def test_every_module_says_what_it_does_and_may_import(path: Path):
     doc = ast.get_docstring(ast.parse(path.read_text(encoding="utf-8")))
     assert doc and len(doc.splitlines()[0]) > 10, f"{path}: no opening docstring"
     assert "may import" in doc.lower(), f"{path}: the docstring does not say what it may import"
+
+
+# Inside the dynamics package (its docstring's role table): the definition first, then the
+# formulations built on it, then the assemblies of them.
+DYNAMICS_RANK = {"lagrange": 1, "energy": 2, "rnea": 2, "crba": 2, "model": 3, "printed_model": 3}
+
+
+def test_the_dynamics_package_flows_from_its_definition():
+    package = PACKAGE / "dynamics"
+    assert {p.stem for p in package.glob("*.py")} - {"__init__"} == set(DYNAMICS_RANK)
+    for path in sorted(package.glob("*.py")):
+        if path.stem == "__init__":
+            continue
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        siblings = {node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)
+                    and node.level == 1 and node.module}
+        later = sorted(s for s in siblings if DYNAMICS_RANK[s] >= DYNAMICS_RANK[path.stem])
+        assert not later, f"dynamics/{path.name} reaches forward or sideways to {later}"
+
+
+def test_every_package_is_installed():
+    """`pip install .` (the README's first command) installs exactly the packages pyproject lists."""
+    import tomllib
+
+    listed = set(tomllib.loads((REPO_ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {".".join(("symgen", *p.parent.relative_to(PACKAGE).parts)) for p in PACKAGE.rglob("__init__.py")}
+    assert found | {"symgen.templates"} == listed
 
 
 def test_the_readme_map_names_every_module():

@@ -9,13 +9,13 @@ from conftest import Arm
 from oracles import mass_matrix as mass_matrix_oracle
 from oracles import random_state
 
-from symgen.codegen.collect import phi_symbols, standard_in_base
-from symgen.crba import crba_mass_matrix
+from symgen.codegen.collect import phi_symbols
 from symgen.derivation import Derivation
 from symgen.description import joint_symbols
-from symgen.dynamics import standard_parameter_names
+from symgen.dynamics.crba import crba_mass_matrix
+from symgen.dynamics.lagrange import standard_parameter_names
+from symgen.dynamics.rnea import rnea_mass_matrix
 from symgen.kinematics import local_transforms
-from symgen.newton_euler import rnea_mass_matrix
 from symgen.numeric import lambdify
 from symgen.parameters import standard_nominal_values
 
@@ -52,14 +52,14 @@ def test_crba_on_base_parameters_is_smaller_and_equal():
     from conftest import ROBOTS_DIR
 
     import symgen
-    from symgen.codegen.collect import Array, Kernel, casadi_function
+    from symgen.codegen.kernel import Array, Kernel, casadi_function
     from symgen.codegen.program import read_program
 
     robot = symgen.load_robot(ROBOTS_DIR / "panda.yaml")
     derivation = Derivation(robot)
     params = derivation.parameterization
     phi = phi_symbols(params.p)
-    phi_std = standard_in_base(params, phi)
+    phi_std = params.standard_in_base(phi)
     matrices = {"crba": crba_mass_matrix(robot, phi_std, derivation.local),
                 "rnea": rnea_mass_matrix(robot, derivation.q, phi_std, derivation.geometry)}
     counts = {}

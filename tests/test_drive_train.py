@@ -23,7 +23,7 @@ import symgen
 from symgen import plant
 from symgen.check import check_robot
 from symgen.derivation import Derivation
-from symgen.newton_euler import rnea_regressor
+from symgen.dynamics.rnea import rnea_regressor
 from symgen.numeric import lambdify
 from symgen.parameters import parameterize, regressor_symbols
 

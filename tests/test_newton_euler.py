@@ -16,8 +16,8 @@ from oracles import friction_torque, random_state
 from oracles import mass_matrix as mass_matrix_oracle
 
 from symgen.description import joint_symbols
-from symgen.dynamics import standard_parameter_names
-from symgen.newton_euler import rnea_regressor
+from symgen.dynamics.lagrange import standard_parameter_names
+from symgen.dynamics.rnea import rnea_regressor
 from symgen.numeric import lambdify
 from symgen.parameters import regressor_symbols, standard_nominal_values
 from symgen.symbolic import trig_normal_form
@@ -75,7 +75,7 @@ def test_folded_parameters_match_pinocchio_and_christoffel(arm: Arm, rng: np.ran
     """M, Vm, G of `newton_euler` (φ folded into the wrenches) with the nominal standard
     parameters: M = crba, Vm q̇ = rnea(q, q̇, 0) − G, G = computeGeneralizedGravity, and Vm equal
     to the Christoffel Vm of the Lagrangian derivation (so Property 2 holds for it)."""
-    from symgen.newton_euler import rnea_coriolis_matrix, rnea_mass_matrix, rnea_torques
+    from symgen.dynamics.rnea import rnea_coriolis_matrix, rnea_mass_matrix, rnea_torques
 
     n = arm.n
     q, qd = joint_symbols(n)
@@ -103,8 +103,8 @@ def test_link_velocities_are_the_frame_velocities(arm: Arm, rng: np.random.Gener
     link frames: v_k = R_kᵀ d/dε o_k(q + ε r), [ω_k]× = R_kᵀ d/dε R_k(q + ε r)."""
     from oracles import central_difference, dh_fk
 
+    from symgen.dynamics.rnea import link_velocities
     from symgen.kinematics import local_transforms
-    from symgen.newton_euler import link_velocities
 
     n = arm.n
     q, _ = joint_symbols(n)

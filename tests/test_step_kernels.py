@@ -55,13 +55,13 @@ def _random_arm(tmp_path: Path, n: int) -> Path:
                                            ("panda", "geometric"), ("random12", "differentiated"),
                                            ("random12", "geometric")])
 def test_forward_mode_jbar_dot_is_the_time_derivative_of_jbar(arm: str, form: str, tmp_path: Path):
-    """The tangent-pass graphs (`collect.TaskDerivatives`, on either form of J̄; the geometric one is
+    """The tangent-pass graphs (`task_graph.TaskDerivatives`, on either form of J̄; the geometric one is
     the only form above 10 joints): J̄ equals the symbolic ∂x̄/∂q (itself checked against finite
     differences in test_kinematics.py) and J̄̇ equals central differences of J̄ along q̇,
     J̄̇(q, q̇) ≈ (J̄(q + h q̇) − J̄(q − h q̇)) / 2h."""
     import casadi as ca
 
-    from symgen.codegen.collect import TaskDerivatives
+    from symgen.codegen.task_graph import TaskDerivatives
     from symgen.derivation import Derivation
 
     path = _random_arm(tmp_path, 12) if arm == "random12" else GENERATED.parent / "robots" / f"{arm}.yaml"

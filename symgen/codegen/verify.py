@@ -25,7 +25,7 @@ from ..numeric import MIN_WELL_CONDITIONED_FRACTION, WELL_CONDITIONED, random_co
 from . import build
 from .backends.c import function_layout, state_layout
 from .build import load_module
-from .collect import Kernel
+from .kernel import Kernel
 
 TOLERANCE = {"double": 1e-10, "float": 1e-4}
 SAMPLES = 50

@@ -19,7 +19,8 @@ import numpy as np
 
 from ...controller import INIT_MARKER, PIVOT_TOLERANCE, STATUS_CODES, ControllerSettings
 from ...parameters import Parameterization
-from ..collect import Kernel, jbar_solve_plan
+from ..collect import jbar_solve_plan
+from ..kernel import Kernel
 from ..program import Program
 from .escape import FILTERS
 

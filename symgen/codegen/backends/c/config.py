@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import math
 
-from ...collect import Kernel, jbar_structure
+from ...collect import jbar_structure
 from ...joint_trig import read_joint_trig
+from ...kernel import Kernel
 from ...program import Program
 from ..common import Backend, RenderInput, common_context
 from .checks import FINITE_TERM, GAIN_TERM, sum_lines

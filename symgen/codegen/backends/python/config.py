@@ -5,7 +5,7 @@ May import: codegen.collect, codegen.program, the shared backend code.
 
 from __future__ import annotations
 
-from ...collect import Kernel
+from ...kernel import Kernel
 from ...program import Program
 from ..common import Backend, RenderInput, common_context
 from .printer import PythonPrinter, math_functions_used

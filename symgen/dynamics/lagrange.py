@@ -1,6 +1,6 @@
 """Lagrangian dynamics: M (Eq. 1), Vm from Christoffel symbols (Property 2), G and the friction.
 
-Third stage of the flow.  Every link is described by its *standard parameters* in its
+The dynamics stage's definition of the model.  Every link is described by its *standard parameters* in its
 own frame: mass m, first moment h = m·c and inertia I_o about the frame origin.  The
 kinetic and potential energies are linear in them, so the same code derives the model
 with numbers (the robot file's values) or with symbols (for the regressor of the
@@ -21,8 +21,8 @@ from dataclasses import dataclass
 
 import symengine as se
 
-from .description import Link, Robot
-from .kinematics import Frames, along, axes_seen_from_link, joint_parts
+from ..description import Link, Robot
+from ..kinematics import Frames, along, axes_seen_from_link, joint_parts
 
 PARAMETER_KINDS = ("M", "MX", "MY", "MZ", "XX", "XY", "XZ", "YY", "YZ", "ZZ")
 

@@ -1,6 +1,6 @@
 """`derive`: the symbolic model of a robot, assembled from the kinematics and dynamics stages.
 
-May import: description, kinematics, dynamics, numeric, symbolic.
+May import: description, kinematics, numeric, symbolic, the modules of its own package.
 """
 
 from __future__ import annotations
@@ -13,11 +13,11 @@ import numpy as np
 import symengine as se
 import sympy
 
-from .description import Robot, joint_symbols
-from .dynamics import christoffel_coriolis, energy_mass_matrix, friction_vector, gravity_vector, link_parameters
-from .kinematics import Frames, TaskKinematics, link_frames, local_transforms, task_kinematics
-from .numeric import lambdify
-from .symbolic import readable
+from ..description import Robot, joint_symbols
+from ..kinematics import Frames, TaskKinematics, link_frames, local_transforms, task_kinematics
+from ..numeric import lambdify
+from ..symbolic import readable
+from .lagrange import christoffel_coriolis, energy_mass_matrix, friction_vector, gravity_vector, link_parameters
 
 SIMPLIFY_MAX_N = 4  # symbolic forms of arms up to this size are simplified for reading
 

@@ -1,8 +1,8 @@
 """Regressors by the recursive Newton–Euler equations, for the generated code.
 
-Third stage of the flow, beside `dynamics` (the Lagrangian derivation that defines the
+The dynamics stage, beside `lagrange` (the Lagrangian derivation that defines the
 model): the same Y_std(q, q̇, q̈) and Ȳ_std(q, q̇, q̇_r, q̈_r) (Eq. 19) columns, in the
-standard parameters of `dynamics.standard_parameter_names`, built the way a numerical
+standard parameters of `lagrange.standard_parameter_names`, built the way a numerical
 library computes inverse dynamics.  The expression graph is several times smaller than
 the differentiated Lagrangian (no ∂/∂q of M), which is what the printed C executes.
 
@@ -14,7 +14,7 @@ every such product x(v)·y(v) by ½[x(v)·y(v_r) + x(v_r)·y(v)] makes the resul
 bilinear in (q̇, q̇_r) and leaves its diagonal unchanged, hence equal to M q̈_r + Vm q̇_r + G.
 (A one-sided product, as in the Slotine–Li recursion, would give another, non-Christoffel C.)
 
-May import: description, dynamics, kinematics.
+May import: description, kinematics, the modules of its own package.
 """
 
 from __future__ import annotations
@@ -24,9 +24,9 @@ from dataclasses import dataclass
 
 import symengine as se
 
-from .description import Robot
-from .dynamics import joint_parameter_count, joint_parameter_values, link_jacobians
-from .kinematics import base_pose, joint_parts, local_transforms
+from ..description import Robot
+from ..kinematics import base_pose, joint_parts, local_transforms
+from .lagrange import joint_parameter_count, joint_parameter_values, link_jacobians
 
 Vector = se.DenseMatrix
 
@@ -170,7 +170,7 @@ def _inertia_columns(w: Vector) -> se.DenseMatrix:
 
 
 def link_wrench_columns(motion: LinkMotion) -> list[tuple[Vector, Vector]]:
-    """Force and moment about o_i (frame i) per unit standard parameter, in the order of dynamics.PARAMETER_KINDS.
+    """Force and moment about o_i (frame i) per unit standard parameter, in the order of lagrange.PARAMETER_KINDS.
 
     f = m a + ω̇ × h + ω × (ω × h),   n = I_o ω̇ + ω × (I_o ω) + h × a.
     """

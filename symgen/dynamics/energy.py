@@ -2,9 +2,9 @@
 the regressor columns of every standard parameter (with the drive train: armature I_a on M's
 diagonal, Coulomb F_c sgn(q̇)), from compiled link Jacobians.
 
-Third stage of the flow, beside `dynamics` (the same energies, symbolically).  The kinetic
+The dynamics stage, beside `lagrange` (the same energies, symbolically).  The kinetic
 energy of link i in its own frame is T_i = ½(m|v|² + 2ω·(h × v) + ωᵀI_oω) with v = J_v,i q̇ and
-ω = J_ω,i q̇ (`dynamics.link_jacobians`), so M(q) = Σ_i [m J_vᵀJ_v + J_ωᵀS(h)J_v + (J_ωᵀS(h)J_v)ᵀ
+ω = J_ω,i q̇ (`lagrange.link_jacobians`), so M(q) = Σ_i [m J_vᵀJ_v + J_ωᵀS(h)J_v + (J_ωᵀS(h)J_v)ᵀ
 + J_ωᵀ I_o J_ω] is linear in the standard parameters.  Only the link Jacobians and their
 derivatives ∂J/∂q_k are symbolic (small, compiled once); M, its derivatives and the Christoffel
 symbols Vm_kj = ½ Σ_i (∂M_kj/∂q_i + ∂M_ki/∂q_j − ∂M_ij/∂q_k) q̇_i (Property 2) are formed
@@ -15,7 +15,7 @@ hyper-redundant arms.  G = ∂U/∂q, U = −Σ gᵀ(m o_i + R_i h_i): ∂o_i/�
 ∂R_i/∂q_k = S(R_i J_ω,i[:, k]) R_i give G_k = −Σ_i g_iᵀ(m J_v,i[:, k] + J_ω,i[:, k] × h_i) with
 g_i = R_iᵀ g.
 
-May import: description, kinematics, dynamics, numeric.
+May import: description, kinematics, numeric, the modules of its own package.
 """
 
 from __future__ import annotations
@@ -25,10 +25,10 @@ from dataclasses import dataclass
 import numpy as np
 import symengine as se
 
-from .description import Robot
-from .dynamics import PARAMETER_KINDS, joint_parameter_values, link_jacobians
-from .kinematics import Frames
-from .numeric import lambdify_many
+from ..description import Robot
+from ..kinematics import Frames
+from ..numeric import lambdify_many
+from .lagrange import PARAMETER_KINDS, joint_parameter_values, link_jacobians
 
 # Per link, the index in PARAMETER_KINDS of the first moments and of the inertia entries.
 FIRST_MOMENTS = (1, 2, 3)  # MX, MY, MZ

@@ -1,6 +1,6 @@
 """The mass matrix by the composite-rigid-body algorithm, symbolic, for the generated code.
 
-Third stage of the flow (dynamics), beside `newton_euler`: M(q, φ) = Σ_k J_kᵀ I_k J_k computed the
+The dynamics stage, beside `rnea`: M(q, φ) = Σ_k J_kᵀ I_k J_k computed the
 way a numerical library does it (Featherstone's CRBA, in the link frames): the composite inertia
 of links i…n is accumulated tip to base, one frame change per joint; then column j of M is the
 spatial force F_j = I^c_j S_j carried back to every ancestor i and projected on its motion
@@ -15,7 +15,7 @@ triangle of each symmetric 3×3 is formed; the lower one mirrors it.
 The joint's motion enters only through `joint_axis` (the unit axis in the frame it is fixed in)
 and `motion_subspace` (that axis seen from the link frame's origin).
 
-May import: description, kinematics, dynamics, newton_euler.
+May import: description, kinematics, the modules of its own package.
 """
 
 from __future__ import annotations
@@ -24,9 +24,9 @@ from dataclasses import dataclass
 
 import symengine as se
 
-from .description import Robot
-from .dynamics import PARAMETER_KINDS, joint_parameter_count
-from .kinematics import joint_parts
+from ..description import Robot
+from ..kinematics import joint_parts
+from .lagrange import PARAMETER_KINDS, joint_parameter_count
 
 Vector = se.DenseMatrix
 
@@ -81,7 +81,7 @@ class SpatialInertia:
 
 def link_inertias(robot: Robot, phi_std: list) -> list[SpatialInertia]:
     """Every link's spatial inertia in its own frame, from φ_std (the order of
-    `dynamics.standard_parameter_names`: ten per link, then that joint's FV/FC/IA)."""
+    `lagrange.standard_parameter_names`: ten per link, then that joint's FV/FC/IA)."""
     inertias, offset = [], 0
     for link in robot.links:
         values = dict(zip(PARAMETER_KINDS, phi_std[offset:offset + 10], strict=True))

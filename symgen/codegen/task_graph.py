@@ -1,0 +1,129 @@
+"""The choice of J̄'s graph: x̄, J̄ and J̄̇ as CasADi graphs, J̄̇ as J̄'s forward-mode derivative along q̇,
+from the differentiated or the geometric J̄, whichever prints the fewest operations.
+
+May import: derivation, kinematics, the modules of its own package.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import symengine as se
+
+from ..derivation import Derivation
+from ..kinematics import pose_geometry, pose_name_rates, pose_name_values, task_partials
+from .casadi_graph import to_casadi
+from .kernel import SYMENGINE_CSE_MAX_JOINTS, Kernel, casadi_function, substitute_matrices, trig_symbols
+from .program import read_program
+
+# the kernels that contain J̄: printed from the one graph `TaskDerivatives.form` chooses
+TASK_KERNELS = ("Jbar", "Jbar_dot", "kinematics", "step_kinematics")
+
+
+class TaskDerivatives:
+    """x̄, J̄ and J̄̇ as CasADi graphs in which J̄̇ is J̄'s forward-mode derivative along q̇.
+
+    SymEngine's J̄̇ = Σ ∂J̄/∂q_i q̇_i differentiates each entry as a tree, so every product rule
+    copies its factors (a pose task's atan2 rows: 3619 operations on panda_pose).  Here J̄ is
+    converted once, with each sin(q_i), cos(q_i) an input S, and J̄̇ = ∂J̄/∂[S; q] · [Ṡ; q̇] with
+    Ṡ = (cos q_i q̇_i, −sin q_i q̇_i): one tangent pass over the shared graph.  J̄ itself comes in
+    two forms, ∂x̄/∂q differentiated, and by the geometric chain rule (`kinematics.pose_name_rates`:
+    a_i × (p − o_i), ...) built on CasADi's graph.  Which graph is smallest depends on the arm
+    (x̄, J̄, J̄̇ together: panda 1037 symbolic, 494 geometric; puma560 329 symbolic, the smallest), so
+    up to SYMENGINE_CSE_MAX_JOINTS joints all three (symbolic J̄̇, tangent on either J̄) are built for
+    `<name>_kinematics` and the smallest is printed for every task kernel (each evaluates the same
+    J̄, J̄̇; the verification compares the choice with the symbolic J̄̇); above it, the geometric
+    tangent form (20 random joints: 4430 operations, against 19188 differentiated)."""
+
+    FORMS = ("differentiated", "geometric")
+
+    def __init__(self, derivation: Derivation, reference: Kernel) -> None:
+        self.derivation = derivation
+        self.reference = reference  # the kernel the form is chosen on: x̄, J̄ and J̄̇ (`kinematics`)
+        self.n = derivation.robot.n
+        self._graphs: dict[str, dict[str, ca.SX]] = {}
+        self._form: str | None = None
+
+    def graphs(self, form: str) -> dict[str, ca.SX]:
+        if form not in self._graphs:
+            self._graphs[form] = self._build(form)
+        return self._graphs[form]
+
+    def _convert(self, expressions: list[se.Basic], symbols: dict) -> list[ca.SX]:
+        """SymEngine expressions in q to CasADi, with sin(q_i), cos(q_i) read from the inputs S."""
+        mapping = trig_symbols(self.derivation)[2]
+        substituted = substitute_matrices([se.DenseMatrix(len(expressions), 1, expressions)], mapping)[0]
+        return to_casadi(list(substituted), symbols, symengine_cse=self.n <= SYMENGINE_CSE_MAX_JOINTS)
+
+    def _geometric(self, symbols: dict) -> list[ca.SX]:
+        """x̄ and J̄, J̄ by the geometric chain rule (`kinematics.pose_name_rates`) built on CasADi's
+        graph: x̄, the pose names and the pose geometry are converted in one call (one CSE, shared
+        parts shared) and the cross products formed on them, so nothing is substituted into SymEngine
+        trees (whose substitution grows too fast on long chains).  Entries that are exact numbers in
+        the differentiated J̄ are set to them: a zero the geometric form leaves as an unsimplified
+        identity still prints as 0, so J̄'s structure (the solve plan's selection rows, the step's
+        skipped zeros) is the same whichever graph is printed."""
+        d, n = self.derivation, self.n
+        exprs = d.robot.task + d.robot.subtasks
+        explicit, by_name = task_partials(exprs, d.q)
+        names = pose_name_values(d.robot, d.frames, exprs)
+        used = [se.Symbol(name) for name in by_name]
+        converted: dict[str, list[ca.SX]] = {}
+
+        def convert(flat: list) -> list:  # x̄, the names the partials use, then the geometry
+            values = self._convert(list(d.task.xbar) + [names[u] for u in used] + flat, symbols)
+            converted["xbar"], converted["names"] = values[:n], values[n:n + len(used)]
+            return values[n + len(used):]
+
+        rates = pose_name_rates(pose_geometry(d.robot, d.frames, exprs).map(convert), ca.SX(0))
+        at_names = symbols | dict(zip(used, converted["names"], strict=True))
+        partial = iter(self._convert(list(explicit) + [e for c in by_name.values() for e in c], at_names))
+        chain = [next(partial) for _ in range(explicit.rows * n)]
+        for name in by_name:
+            column = [next(partial) for _ in range(explicit.rows)]
+            chain = [chain[r * n + i] + column[r] * rates[name][i] for r in range(explicit.rows) for i in range(n)]
+        jbar = [ca.SX(float(ref)) if ref.is_Number else entry for ref, entry in zip(d.task.Jbar, chain, strict=True)]
+        return converted["xbar"] + jbar
+
+    def _build(self, form: str) -> dict[str, ca.SX]:
+        derivation, n = self.derivation, self.n
+        joints, trig, _ = trig_symbols(derivation)
+        s, q, qd = ca.SX.sym("S", len(trig)), ca.SX.sym("q", n), ca.SX.sym("qd", n)
+        symbols = {t: s[k] for k, t in enumerate(trig)} | {v: q[i] for i, v in enumerate(derivation.q)}
+        if form == "differentiated":
+            values = self._convert(list(derivation.task.xbar) + list(derivation.task.Jbar), symbols)
+        else:
+            values = self._geometric(symbols)
+        xbar, jbar = ca.vertcat(*values[:n]), ca.vertcat(*values[n:])  # J̄ row-major, flattened
+        tangent = []
+        for k, i in enumerate(joints):  # d/dt sin q_i = cos q_i q̇_i, d/dt cos q_i = −sin q_i q̇_i
+            tangent += [s[2 * k + 1] * qd[i], -s[2 * k] * qd[i]]
+        jbar_dot = ca.jtimes(jbar, ca.vertcat(s, q), ca.vertcat(*tangent, qd))
+        trig_values = ca.vertcat(*[f(q[i]) for i in joints for f in (ca.sin, ca.cos)])
+        xbar, jbar, jbar_dot = ca.substitute([xbar, jbar, jbar_dot], [s], [trig_values])
+        return {"q": q, "qd": qd, "xbar": xbar, "Jbar": jbar, "Jbar_dot": jbar_dot, "sincos": trig_values}
+
+    def function(self, kernel: Kernel) -> ca.Function:
+        form = self.form()
+        return casadi_function(kernel) if form == "symbolic" else self._tangent_function(kernel, form)
+
+    def form(self) -> str:
+        """"symbolic", "differentiated" or "geometric": the graph every task kernel is printed from,
+        the one with the fewest operations for x̄, J̄, J̄̇ together (`<name>_kinematics`)."""
+        if self._form is None:
+            self._form = self._choose()
+        return self._form
+
+    def _choose(self) -> str:
+        if self.n > SYMENGINE_CSE_MAX_JOINTS:  # the geometric form: 20 joints, 4430 operations against 19188
+            return "geometric"
+        reference = self.reference
+        candidates = {form: self._tangent_function(reference, form) for form in self.FORMS}
+        candidates["symbolic"] = casadi_function(reference)
+        return min(candidates, key=lambda form: read_program(candidates[form]).operation_counts()["total"])
+
+    def _tangent_function(self, kernel: Kernel, form: str) -> ca.Function:
+        g = self.graphs(form)
+        outputs = [ca.densify(g[a.name]) for a in kernel.outputs]
+        inputs = [g[a.name] for a in kernel.inputs]
+        return ca.Function(kernel.name, inputs, outputs, [a.name for a in kernel.inputs],
+                           [f"out_{a.name}" for a in kernel.outputs], {"cse": True})
