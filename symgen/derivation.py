@@ -74,12 +74,6 @@ class Derivation:
         return assemble_model(self.robot, self.q, self.qd, self.local, self.frames, self.task)
 
     @cached_property
-    def symbolic_model(self) -> Model:
-        """The Lagrangian model with the standard parameters as symbols (for the regressor)."""
-        return assemble_model(self.robot, self.q, self.qd, self.local, self.frames, self.task, symbolic_inertia=True)
-
-    # --- parameterization (stage 4) ---------------------------------------------------------
-    @cached_property
     def energy(self) -> EnergyModel:
         """The Lagrangian dynamics as numbers (compiled link Jacobians): verification's reference."""
         return EnergyModel(self.robot, self.q, self.local, self.frames)

@@ -47,11 +47,6 @@ def critical(note_after: str) -> Iterator[None]:
         _state["note"] = note_after
 
 
-def set_note(note: str) -> None:
-    """What an interruption from now on leaves behind (e.g. "the old output is unchanged")."""
-    _state["note"] = note
-
-
 def run_interruptible(function: Callable[..., T], *args: Any) -> T:
     """``function(*args)`` in a worker thread; Ctrl-C raises `CommandInterrupted` within POLL_SECONDS."""
     outcome: dict[str, Any] = {}

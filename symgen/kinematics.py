@@ -135,11 +135,6 @@ def joint_transform(joint: Joint, q: se.Basic) -> Pose:
     return pose
 
 
-def dh_transform(joint: Joint, q: se.Basic, convention: str | None = None) -> Pose:
-    """Rotation and translation of one joint at joint value q (kept under its old name)."""
-    return joint_transform(joint, q)
-
-
 def base_pose(robot: Robot) -> Pose:
     """The base frame in the world frame (identity when the file gives no `base`)."""
     if robot.base is None:
@@ -343,19 +338,6 @@ def task_partials(exprs: tuple[se.Basic, ...], q: list[se.Symbol]) -> tuple[se.D
     f = se.DenseMatrix(list(exprs))
     names = [n for n in (*TASK_POINT, *TASK_ROTATION, *TASK_EULER) if _uses(exprs, (n,))]
     return jacobian(f, q), {n: jacobian(f, [se.Symbol(n)]) for n in names}
-
-
-def geometric_extended_jacobian(robot: Robot, frames: Frames, q: list[se.Symbol]) -> se.DenseMatrix:
-    """J̄ of `task_kinematics` by the geometric chain rule (:func:`pose_name_rates`): the same matrix,
-    another graph; often much smaller, since the products down the chain are not differentiated
-    (panda's J̄: 342 -> 187 operations).  The code generator builds the same sum on its own graph."""
-    exprs = robot.task + robot.subtasks
-    explicit, by_name = task_partials(exprs, q)
-    rates = pose_name_rates(pose_geometry(robot, frames, exprs), se.Integer(0))
-    chain = explicit
-    for name, column in by_name.items():
-        chain = chain + column * se.DenseMatrix(1, len(q), rates[name])
-    return chain.subs(pose_name_values(robot, frames, exprs))
 
 
 def jacobian(f: se.DenseMatrix, q: list[se.Symbol]) -> se.DenseMatrix:

@@ -38,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+import symengine as se
 import sympy
 import yaml
 
@@ -351,3 +352,30 @@ def random_state(rng: np.random.Generator, robot: symgen.Robot) -> tuple[np.ndar
         # finite differences lose their digits); every other arm takes the first draw
         if not robot.angle_components or abs(tool_rotation(robot, q)[2, 0]) < 0.9:
             return q, rng.normal(size=robot.n), rng.normal(size=robot.n)
+
+
+def rnea_mass_matrix(robot, q: list, phi_std: list, geometry=None) -> se.DenseMatrix:
+    """M(q) column by column by symgen's Newton–Euler: M e_j = the torques at rest for q̈ = e_j, without
+    gravity.  Not independent of symgen (its recursion), but of the CRBA it cross-checks."""
+    from symgen.dynamics.rnea import link_geometry, rnea_torques
+
+    n, geometry = robot.n, geometry or link_geometry(robot, q)
+    zero = [se.Integer(0)] * n
+    columns = [rnea_torques(robot, q, zero, zero, [se.Integer(int(i == j)) for i in range(n)], phi_std, False,
+                            geometry) for j in range(n)]
+    return se.DenseMatrix(n, n, [columns[c][r] for r in range(n) for c in range(n)])
+
+
+def geometric_extended_jacobian(robot, frames, q: list) -> se.DenseMatrix:
+    """J̄ by the geometric chain rule (`kinematics.pose_name_rates`) in SymEngine: the sum the code
+    generator builds on CasADi's graph (`codegen.task_graph`), here on symgen's kinematics to compare
+    the two graphs with the differentiated J̄."""
+    from symgen.kinematics import pose_geometry, pose_name_rates, pose_name_values, task_partials
+
+    exprs = robot.task + robot.subtasks
+    explicit, by_name = task_partials(exprs, q)
+    rates = pose_name_rates(pose_geometry(robot, frames, exprs), se.Integer(0))
+    chain = explicit
+    for name, column in by_name.items():
+        chain = chain + column * se.DenseMatrix(1, len(q), rates[name])
+    return chain.subs(pose_name_values(robot, frames, exprs))

@@ -7,14 +7,13 @@ import numpy as np
 import symengine as se
 from conftest import Arm
 from oracles import mass_matrix as mass_matrix_oracle
-from oracles import random_state
+from oracles import random_state, rnea_mass_matrix
 
 from symgen.codegen.collect import phi_symbols
 from symgen.derivation import Derivation
 from symgen.description import joint_symbols
 from symgen.dynamics.crba import crba_mass_matrix
 from symgen.dynamics.lagrange import standard_parameter_names
-from symgen.dynamics.rnea import rnea_mass_matrix
 from symgen.kinematics import local_transforms
 from symgen.numeric import lambdify
 from symgen.parameters import standard_nominal_values

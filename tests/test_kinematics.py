@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import symengine as se
-from oracles import central_difference, dh_fk, end_effector, numeric_jacobian, random_state
+from oracles import central_difference, dh_fk, end_effector, geometric_extended_jacobian, numeric_jacobian, random_state
 
 import symgen
 import symgen.numeric
 from symgen.description import joint_symbols
-from symgen.kinematics import geometric_extended_jacobian, link_frames
+from symgen.kinematics import link_frames
 
 STATES = 20
 

@@ -13,7 +13,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 import symengine as se
-from oracles import TaskOracle, central_difference, end_effector, numeric_jacobian, tool_rotation
+from oracles import (
+    TaskOracle,
+    central_difference,
+    end_effector,
+    geometric_extended_jacobian,
+    numeric_jacobian,
+    tool_rotation,
+)
 
 import symgen
 from symgen.check import check_robot
@@ -21,7 +28,7 @@ from symgen.codegen.build import load_module
 from symgen.controller import wrap_angle
 from symgen.derivation import Derivation
 from symgen.errors import RobotFileError
-from symgen.kinematics import geometric_extended_jacobian, local_transforms
+from symgen.kinematics import local_transforms
 
 REPO = Path(__file__).resolve().parents[1]
 PANDA_POSE = REPO / "robots" / "panda_pose.yaml"

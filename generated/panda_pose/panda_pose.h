@@ -82,20 +82,20 @@ typedef double panda_pose_real;
 
 /* Controller state of Eqs. (16), (20), (21); panda_pose_init fills it with the robot file's defaults. */
 typedef struct {
-    panda_pose_real phi[50];      /* phi-hat: estimate of the base parameters, updated by step */
-    panda_pose_real alpha[7];     /* diag(alpha), Eq. (16) */
-    panda_pose_real Kr[7];        /* diag(K_r), Eq. (20) */
-    panda_pose_real Gamma[50];    /* diag(Gamma), Eq. (21); 0 freezes that parameter */
+    panda_pose_real phi[50];         /* phi-hat: estimate of the base parameters, updated by step */
+    panda_pose_real alpha[7];        /* diag(alpha), Eq. (16) */
+    panda_pose_real Kr[7];           /* diag(K_r), Eq. (20) */
+    panda_pose_real Gamma[50];       /* diag(Gamma), Eq. (21); 0 freezes that parameter */
     panda_pose_real dt;              /* controller period [s] (explicit Euler step of Eq. 21) */
-    panda_pose_real tau_max[7];   /* |tau_i| <= tau_max[i] when limit_torque (INFINITY: no limit) */
-    panda_pose_real phi_min[50];  /* phi-hat is projected onto [phi_min, phi_max] */
-    panda_pose_real phi_max[50];  /*   when project_parameters */
+    panda_pose_real tau_max[7];      /* |tau_i| <= tau_max[i] when limit_torque (INFINITY: no limit) */
+    panda_pose_real phi_min[50];     /* phi-hat is projected onto [phi_min, phi_max] */
+    panda_pose_real phi_max[50];     /*   when project_parameters */
     panda_pose_real pivot_tolerance; /* J-bar singular when an LU pivot of its block < pivot_tolerance * max|block_ij| */
-    int limit_torque;             /* 1: saturate tau at tau_max */
-    int project_parameters;       /* 1: clamp phi-hat to [phi_min, phi_max] after each update */
-    int adapt;                    /* 0: phi-hat frozen (fixed-parameter controller) */
-    unsigned long saturated;      /* out: bit i set when tau_i was clipped in the last step */
-    unsigned long init_marker;    /* PANDA_POSE_INIT_MARKER once panda_pose_init has run; do not write it */
+    int limit_torque;                /* 1: saturate tau at tau_max */
+    int project_parameters;          /* 1: clamp phi-hat to [phi_min, phi_max] after each update */
+    int adapt;                       /* 0: phi-hat frozen (fixed-parameter controller) */
+    unsigned long saturated;         /* out: bit i set when tau_i was clipped in the last step */
+    unsigned long init_marker;       /* PANDA_POSE_INIT_MARKER once panda_pose_init has run; do not write it */
 } panda_pose_state;
 
 /* sin q_i in table[i] and cos q_i in table[7 + i] for every joint, as the functions below use them

@@ -39,20 +39,20 @@ typedef double planar3_paper_real;
 
 /* Controller state of Eqs. (16), (20), (21); planar3_paper_init fills it with the robot file's defaults. */
 typedef struct {
-    planar3_paper_real phi[7];      /* phi-hat: estimate of the base parameters, updated by step */
-    planar3_paper_real alpha[3];     /* diag(alpha), Eq. (16) */
-    planar3_paper_real Kr[3];        /* diag(K_r), Eq. (20) */
-    planar3_paper_real Gamma[7];    /* diag(Gamma), Eq. (21); 0 freezes that parameter */
+    planar3_paper_real phi[7];          /* phi-hat: estimate of the base parameters, updated by step */
+    planar3_paper_real alpha[3];        /* diag(alpha), Eq. (16) */
+    planar3_paper_real Kr[3];           /* diag(K_r), Eq. (20) */
+    planar3_paper_real Gamma[7];        /* diag(Gamma), Eq. (21); 0 freezes that parameter */
     planar3_paper_real dt;              /* controller period [s] (explicit Euler step of Eq. 21) */
-    planar3_paper_real tau_max[3];   /* |tau_i| <= tau_max[i] when limit_torque (INFINITY: no limit) */
-    planar3_paper_real phi_min[7];  /* phi-hat is projected onto [phi_min, phi_max] */
-    planar3_paper_real phi_max[7];  /*   when project_parameters */
+    planar3_paper_real tau_max[3];      /* |tau_i| <= tau_max[i] when limit_torque (INFINITY: no limit) */
+    planar3_paper_real phi_min[7];      /* phi-hat is projected onto [phi_min, phi_max] */
+    planar3_paper_real phi_max[7];      /*   when project_parameters */
     planar3_paper_real pivot_tolerance; /* J-bar singular when an LU pivot of its block < pivot_tolerance * max|block_ij| */
-    int limit_torque;             /* 1: saturate tau at tau_max */
-    int project_parameters;       /* 1: clamp phi-hat to [phi_min, phi_max] after each update */
-    int adapt;                    /* 0: phi-hat frozen (fixed-parameter controller) */
-    unsigned long saturated;      /* out: bit i set when tau_i was clipped in the last step */
-    unsigned long init_marker;    /* PLANAR3_PAPER_INIT_MARKER once planar3_paper_init has run; do not write it */
+    int limit_torque;                   /* 1: saturate tau at tau_max */
+    int project_parameters;             /* 1: clamp phi-hat to [phi_min, phi_max] after each update */
+    int adapt;                          /* 0: phi-hat frozen (fixed-parameter controller) */
+    unsigned long saturated;            /* out: bit i set when tau_i was clipped in the last step */
+    unsigned long init_marker;          /* PLANAR3_PAPER_INIT_MARKER once planar3_paper_init has run; do not write it */
 } planar3_paper_state;
 
 /* sin q_i in table[i] and cos q_i in table[3 + i] for every joint, as the functions below use them

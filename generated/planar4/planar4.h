@@ -42,14 +42,14 @@ typedef double planar4_real;
 
 /* Controller state of Eqs. (16), (20), (21); planar4_init fills it with the robot file's defaults. */
 typedef struct {
-    planar4_real phi[10];      /* phi-hat: estimate of the base parameters, updated by step */
-    planar4_real alpha[4];     /* diag(alpha), Eq. (16) */
-    planar4_real Kr[4];        /* diag(K_r), Eq. (20) */
-    planar4_real Gamma[10];    /* diag(Gamma), Eq. (21); 0 freezes that parameter */
+    planar4_real phi[10];         /* phi-hat: estimate of the base parameters, updated by step */
+    planar4_real alpha[4];        /* diag(alpha), Eq. (16) */
+    planar4_real Kr[4];           /* diag(K_r), Eq. (20) */
+    planar4_real Gamma[10];       /* diag(Gamma), Eq. (21); 0 freezes that parameter */
     planar4_real dt;              /* controller period [s] (explicit Euler step of Eq. 21) */
-    planar4_real tau_max[4];   /* |tau_i| <= tau_max[i] when limit_torque (INFINITY: no limit) */
-    planar4_real phi_min[10];  /* phi-hat is projected onto [phi_min, phi_max] */
-    planar4_real phi_max[10];  /*   when project_parameters */
+    planar4_real tau_max[4];      /* |tau_i| <= tau_max[i] when limit_torque (INFINITY: no limit) */
+    planar4_real phi_min[10];     /* phi-hat is projected onto [phi_min, phi_max] */
+    planar4_real phi_max[10];     /*   when project_parameters */
     planar4_real pivot_tolerance; /* J-bar singular when an LU pivot of its block < pivot_tolerance * max|block_ij| */
     int limit_torque;             /* 1: saturate tau at tau_max */
     int project_parameters;       /* 1: clamp phi-hat to [phi_min, phi_max] after each update */

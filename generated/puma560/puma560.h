@@ -74,14 +74,14 @@ typedef double puma560_real;
 
 /* Controller state of Eqs. (16), (20), (21); puma560_init fills it with the robot file's defaults. */
 typedef struct {
-    puma560_real phi[42];      /* phi-hat: estimate of the base parameters, updated by step */
-    puma560_real alpha[6];     /* diag(alpha), Eq. (16) */
-    puma560_real Kr[6];        /* diag(K_r), Eq. (20) */
-    puma560_real Gamma[42];    /* diag(Gamma), Eq. (21); 0 freezes that parameter */
+    puma560_real phi[42];         /* phi-hat: estimate of the base parameters, updated by step */
+    puma560_real alpha[6];        /* diag(alpha), Eq. (16) */
+    puma560_real Kr[6];           /* diag(K_r), Eq. (20) */
+    puma560_real Gamma[42];       /* diag(Gamma), Eq. (21); 0 freezes that parameter */
     puma560_real dt;              /* controller period [s] (explicit Euler step of Eq. 21) */
-    puma560_real tau_max[6];   /* |tau_i| <= tau_max[i] when limit_torque (INFINITY: no limit) */
-    puma560_real phi_min[42];  /* phi-hat is projected onto [phi_min, phi_max] */
-    puma560_real phi_max[42];  /*   when project_parameters */
+    puma560_real tau_max[6];      /* |tau_i| <= tau_max[i] when limit_torque (INFINITY: no limit) */
+    puma560_real phi_min[42];     /* phi-hat is projected onto [phi_min, phi_max] */
+    puma560_real phi_max[42];     /*   when project_parameters */
     puma560_real pivot_tolerance; /* J-bar singular when an LU pivot of its block < pivot_tolerance * max|block_ij| */
     int limit_torque;             /* 1: saturate tau at tau_max */
     int project_parameters;       /* 1: clamp phi-hat to [phi_min, phi_max] after each update */

@@ -44,20 +44,20 @@ typedef double scara_real;
 
 /* Controller state of Eqs. (16), (20), (21); scara_init fills it with the robot file's defaults. */
 typedef struct {
-    scara_real phi[12];      /* phi-hat: estimate of the base parameters, updated by step */
-    scara_real alpha[4];     /* diag(alpha), Eq. (16) */
-    scara_real Kr[4];        /* diag(K_r), Eq. (20) */
-    scara_real Gamma[12];    /* diag(Gamma), Eq. (21); 0 freezes that parameter */
+    scara_real phi[12];         /* phi-hat: estimate of the base parameters, updated by step */
+    scara_real alpha[4];        /* diag(alpha), Eq. (16) */
+    scara_real Kr[4];           /* diag(K_r), Eq. (20) */
+    scara_real Gamma[12];       /* diag(Gamma), Eq. (21); 0 freezes that parameter */
     scara_real dt;              /* controller period [s] (explicit Euler step of Eq. 21) */
-    scara_real tau_max[4];   /* |tau_i| <= tau_max[i] when limit_torque (INFINITY: no limit) */
-    scara_real phi_min[12];  /* phi-hat is projected onto [phi_min, phi_max] */
-    scara_real phi_max[12];  /*   when project_parameters */
+    scara_real tau_max[4];      /* |tau_i| <= tau_max[i] when limit_torque (INFINITY: no limit) */
+    scara_real phi_min[12];     /* phi-hat is projected onto [phi_min, phi_max] */
+    scara_real phi_max[12];     /*   when project_parameters */
     scara_real pivot_tolerance; /* J-bar singular when an LU pivot of its block < pivot_tolerance * max|block_ij| */
-    int limit_torque;             /* 1: saturate tau at tau_max */
-    int project_parameters;       /* 1: clamp phi-hat to [phi_min, phi_max] after each update */
-    int adapt;                    /* 0: phi-hat frozen (fixed-parameter controller) */
-    unsigned long saturated;      /* out: bit i set when tau_i was clipped in the last step */
-    unsigned long init_marker;    /* SCARA_INIT_MARKER once scara_init has run; do not write it */
+    int limit_torque;           /* 1: saturate tau at tau_max */
+    int project_parameters;     /* 1: clamp phi-hat to [phi_min, phi_max] after each update */
+    int adapt;                  /* 0: phi-hat frozen (fixed-parameter controller) */
+    unsigned long saturated;    /* out: bit i set when tau_i was clipped in the last step */
+    unsigned long init_marker;  /* SCARA_INIT_MARKER once scara_init has run; do not write it */
 } scara_state;
 
 /* sin q_i in table[i] and cos q_i in table[4 + i] for every joint, as the functions below use them

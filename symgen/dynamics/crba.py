@@ -4,7 +4,7 @@ The dynamics stage, beside `rnea`: M(q, φ) = Σ_k J_kᵀ I_k J_k computed the
 way a numerical library does it (Featherstone's CRBA, in the link frames): the composite inertia
 of links i…n is accumulated tip to base, one frame change per joint; then column j of M is the
 spatial force F_j = I^c_j S_j carried back to every ancestor i and projected on its motion
-subspace, M_ij = S_iᵀ F_j.  `rnea_mass_matrix` (one Newton–Euler pass per column) computes the
+subspace, M_ij = S_iᵀ F_j.  `tests/oracles.rnea_mass_matrix` (one Newton–Euler pass per column) computes the
 same matrix with several times more operations.
 
 On the base parameters many standard parameters are exact zeros (on panda every link's mass, MZ

@@ -272,14 +272,6 @@ def rnea_coriolis_matrix(robot: Robot, q: list, qd: list, phi_std: list,
                           for j in range(n)], n)
 
 
-def rnea_mass_matrix(robot: Robot, q: list, phi_std: list, geometry: Geometry | None = None) -> se.DenseMatrix:
-    """M(q) column by column: M e_j = the torques at rest for q̈ = e_j, without gravity."""
-    n, geometry = robot.n, geometry or link_geometry(robot, q)
-    zero = [se.Integer(0)] * n
-    return _from_columns([rnea_torques(robot, q, zero, zero, _unit(n, j), phi_std, False, geometry)
-                          for j in range(n)], n)
-
-
 def _unit(n: int, j: int) -> list[se.Basic]:
     return [se.Integer(int(i == j)) for i in range(n)]
 

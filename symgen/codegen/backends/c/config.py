@@ -24,15 +24,26 @@ from .trig import joint_sincos_lines
 
 TEMPLATES = ((".h", "c/header.h.jinja"), (".c", "c/source.c.jinja"))
 
-# `<name>_state` of templates/c/header.h.jinja, in order: (field, C type, length).  "real" is
-# the arm's real type; the lengths "n" and "p" are the joint and base-parameter counts, None a
-# scalar.  Verification reads the state through this list, so a header edit not made here fails
-# generation, and tests/ccode.py keeps an independent hand-written copy.
+# `<name>_state`, in order: (field, C type, length, comment).  "real" is the arm's real type; the
+# lengths "n" and "p" are the joint and base-parameter counts, None a scalar.  The header's struct
+# (`state_lines`), the json's `state` (`state_layout`) and so every loader's ctypes view come from
+# this one list; tests/ccode.py keeps an independent hand-written copy.  {PREFIX} in a comment is
+# the arm's macro prefix, {prefix} its function prefix.
 STATE_FIELDS = (
-    ("phi", "real", "p"), ("alpha", "real", "n"), ("Kr", "real", "n"), ("Gamma", "real", "p"), ("dt", "real", None),
-    ("tau_max", "real", "n"), ("phi_min", "real", "p"), ("phi_max", "real", "p"), ("pivot_tolerance", "real", None),
-    ("limit_torque", "int", None), ("project_parameters", "int", None), ("adapt", "int", None),
-    ("saturated", "unsigned long", None), ("init_marker", "unsigned long", None),
+    ("phi", "real", "p", "phi-hat: estimate of the base parameters, updated by step"),
+    ("alpha", "real", "n", "diag(alpha), Eq. (16)"),
+    ("Kr", "real", "n", "diag(K_r), Eq. (20)"),
+    ("Gamma", "real", "p", "diag(Gamma), Eq. (21); 0 freezes that parameter"),
+    ("dt", "real", None, "controller period [s] (explicit Euler step of Eq. 21)"),
+    ("tau_max", "real", "n", "|tau_i| <= tau_max[i] when limit_torque (INFINITY: no limit)"),
+    ("phi_min", "real", "p", "phi-hat is projected onto [phi_min, phi_max]"),
+    ("phi_max", "real", "p", "  when project_parameters"),
+    ("pivot_tolerance", "real", None, "J-bar singular when an LU pivot of its block < pivot_tolerance * max|block_ij|"),
+    ("limit_torque", "int", None, "1: saturate tau at tau_max"),
+    ("project_parameters", "int", None, "1: clamp phi-hat to [phi_min, phi_max] after each update"),
+    ("adapt", "int", None, "0: phi-hat frozen (fixed-parameter controller)"),
+    ("saturated", "unsigned long", None, "out: bit i set when tau_i was clipped in the last step"),
+    ("init_marker", "unsigned long", None, "{PREFIX}_INIT_MARKER once {prefix}_init has run; do not write it"),
 )
 
 
@@ -41,7 +52,17 @@ def state_layout(prefix: str, real: str, n: int, p: int) -> dict:
     lengths = {"n": n, "p": p, None: None}
     return {"struct": f"{prefix}_state",
             "fields": [{"name": name, "type": real if kind == "real" else kind, "length": lengths[length]}
-                       for name, kind, length in STATE_FIELDS]}
+                       for name, kind, length, _ in STATE_FIELDS]}
+
+
+def state_lines(prefix: str, n: int, p: int) -> list[str]:
+    """The members of the header's `<prefix>_state`, one per field of STATE_FIELDS, comments aligned."""
+    lengths = {"n": f"[{n}]", "p": f"[{p}]", None: ""}
+    members = [(f"{prefix}_real" if kind == "real" else kind) + f" {name}{lengths[length]};"
+               for name, kind, length, _ in STATE_FIELDS]
+    width = max(len(member) for member in members)
+    return [f"{member:<{width}} /* {comment.format(PREFIX=prefix.upper(), prefix=prefix)} */"
+            for member, (*_, comment) in zip(members, STATE_FIELDS, strict=True)]
 
 
 def function_layout(kernels: list[Kernel]) -> dict:
@@ -94,7 +115,7 @@ def context(job: RenderInput) -> dict:
     trig = any(k["trig"] for k in kernels)
     joint_sincos = joint_sincos_lines(prefix, job.real, n, printer.literal, printer.suffix) if trig else []
     return {**shared, "unrolled": unrolled_solve(shared["solve"], n, spelling), "products": products, "checks": checks,
-            "joint_sincos": joint_sincos,
+            "joint_sincos": joint_sincos, "state_lines": state_lines(prefix, n, job.params.p),
             "kernels": kernels, "zero": printer.literal(0.0), "fabs": "fabs" + printer.suffix,
             "infinity": infinity, "sincos_size": sincos_size(job.kernels),
             "ceil": "ceil" + printer.suffix, "pi": printer.literal(math.pi), "two_pi": printer.literal(2 * math.pi)}
