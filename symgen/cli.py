@@ -4,7 +4,7 @@ Exit status: 0 all good, 1 a check or the verification of generated code failed,
 2 invalid input (one line on stderr, nothing written), 3 an environment problem
 (no C compiler, output folder not writable).
 
-May import: check, codegen, derivation, description, errors, interrupt, parameters, plant, progress, simulation.
+May import: check, codegen, derivation, description, errors, interrupt, output, parameters, plant, progress, simulation.
 """
 
 from __future__ import annotations
@@ -74,9 +74,9 @@ def cmd_generate(args: argparse.Namespace) -> int:
 
     from .codegen import GenerateOptions, generate, write_output
     from .codegen.generate import LANGUAGES, default_output
-    from .codegen.output import OutputFolderError, OutputInterrupted, check_output
     from .codegen.targets import TARGETS
     from .description import load_robot
+    from .output import OutputFolderError, OutputInterrupted, check_output
 
     languages = tuple(lang.strip() for lang in args.lang.split(",") if lang.strip())
     unknown = [lang for lang in languages if lang not in LANGUAGES]
@@ -206,7 +206,7 @@ def print_footprint(target: str, found: dict) -> None:
 def check_report_path(path, directory) -> None:
     """`--report FILE`: outside the output folder (whose one .json is the metadata), and never over
     a file that is not an earlier report."""
-    from .codegen.output import OutputFolderError
+    from .output import OutputFolderError
 
     if path.resolve().parent == directory.resolve():
         raise OutputFolderError(f"--report {printable(str(path))}: must be outside the output folder "

@@ -13,7 +13,7 @@ import pytest
 from ccode import REPO_ROOT
 
 PACKAGE = REPO_ROOT / "symgen"
-UTILITIES = {"errors", "expr", "progress", "interrupt", "numeric", "symbolic", "__version__"}
+UTILITIES = {"errors", "expr", "progress", "interrupt", "numeric", "symbolic", "output", "__version__"}
 # The flow (README "The flow, one module per stage"), earliest first; equal ranks may not import each other.
 RANK = {"description": 1, "kinematics": 2, "dynamics": 3, "energy": 4, "newton_euler": 4, "crba": 4, "model": 4,
         "parameters": 5, "controller": 6, "derivation": 7, "check": 8, "codegen": 8, "plant": 8,
@@ -50,7 +50,7 @@ def test_imports_follow_the_flow(path: Path):
     if own == "symgen":  # the package's lazy names: anything
         return
     if own in UTILITIES:
-        assert not stages, f"{name}: a utility imports stages {sorted(stages)}"
+        assert stages <= UTILITIES, f"{name}: a utility imports stages {sorted(stages - UTILITIES)}"
         return
     assert own in RANK, f"{name}: stage {own!r} is not in the flow (add it to RANK and the README map)"
     later = sorted(s for s in stages if s not in UTILITIES and RANK.get(s, 99) >= RANK[own])

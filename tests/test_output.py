@@ -1,4 +1,4 @@
-"""The output write protocol (symgen/codegen/output.py): symgen replaces only what it wrote.
+"""The output write protocol (symgen/output.py): symgen replaces only what it wrote.
 
 Interruptions are injected between the protocol's steps (its `_fault` hook), not timed:
 SIGINT (raised, or a real signal sent to this process), a simulated kill (an exception
@@ -24,9 +24,9 @@ from pathlib import Path
 import pytest
 from ccode import REPO_ROOT
 
+from symgen import output
 from symgen.cli import main
-from symgen.codegen import output
-from symgen.codegen.output import JOURNAL, OutputFolderError, OutputInterrupted, replace_output, settle
+from symgen.output import JOURNAL, OutputFolderError, OutputInterrupted, replace_output, settle
 
 PLANAR3 = str(REPO_ROOT / "robots" / "planar3.yaml")
 ROBOT = "arm"
@@ -168,7 +168,7 @@ def test_kill_at_every_step_then_recovery(step: str, tmp_path: Path, monkeypatch
 
 KILL_DRIVER = """
 import os, sys
-from symgen.codegen import output
+from symgen import output
 step = sys.argv[2]
 output._fault = lambda name: os._exit(137) if name == step else None
 files = {n: open(os.path.join(sys.argv[3], n)).read() for n in os.listdir(sys.argv[3])}

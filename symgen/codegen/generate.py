@@ -1,6 +1,6 @@
 """`symgen generate`: derive, parameterize, collect, render, verify, and write the output folder atomically.
 
-May import: every earlier stage (through `derivation`), and the codegen modules beside it.
+May import: every earlier stage (through `derivation`), output, and the codegen modules beside it.
 """
 
 from __future__ import annotations
@@ -21,13 +21,13 @@ from ..controller import ControllerSettings
 from ..derivation import Derivation
 from ..description import Robot
 from ..errors import RobotFileError
+from ..output import WriteResult, replace_output
 from ..parameters import Parameterization, report
 from ..progress import Stages
 from .backends import RenderInput, render
 from .backends.c import function_layout, state_layout
 from .backends.escape import display_text
 from .collect import collect_kernels, jbar_solve_plan
-from .output import WriteResult, replace_output
 from .program import read_program
 from .schedule import REGISTER_SCHEDULED, schedule_for_registers
 from .targets import TARGETS, footprint
@@ -255,5 +255,5 @@ def jbar_solve_data(kernels) -> dict:
 
 
 def write_output(code: GeneratedCode, directory: Path) -> WriteResult:
-    """Replace symgen's earlier output of this arm in ``directory``, nothing else (see output.py)."""
+    """Replace symgen's earlier output of this arm in ``directory``, nothing else (see symgen/output.py)."""
     return replace_output(directory, code.files, code.metadata["robot"])

@@ -8,7 +8,7 @@ generated or simulated; an `--out` that cannot be written is exit 3, also before
 where J̄ is singular (`simulation.q0`) is exit 2 before the loop; a diverging loop writes its finite
 samples, one error line, exit 1.
 
-May import: codegen, description, errors, the modules of its own package.
+May import: description, errors, output, the modules of its own package.
 """
 
 from __future__ import annotations
@@ -18,10 +18,10 @@ import math
 import sys
 from pathlib import Path
 
-from ..codegen.output import OutputFolderError
 from ..description import load_robot
 from ..description.sections import DEFAULT_DT
 from ..errors import RobotFileError, printable
+from ..output import OutputFolderError
 from .analysis import print_summary, summarize
 from .loop import DivergenceError, duration_problem, simulate
 from .plots import check_out_folder, write_outputs

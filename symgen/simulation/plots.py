@@ -1,7 +1,7 @@
 """The files of a run: summary.json, timeseries.npz and the figures of the paper as PNGs.
 
 Part of the simulation stage (the last of the flow); imports NumPy, matplotlib (only when plotting,
-an optional dependency), :mod:`symgen.errors`, the write protocol of :mod:`symgen.codegen.output`
+an optional dependency), :mod:`symgen.errors`, the write protocol of :mod:`symgen.output`
 and the sibling :mod:`.loop` (for the result type).
 
 The output folder is written like `symgen generate`'s (issue 16, item 3): checked before the run
@@ -10,7 +10,7 @@ listed, with their SHA-256, in the manifest ``symgen-simulation.json``, and only
 replaced or removed (the plots of an earlier run that this run does not make are removed, a
 user's file beside them is not). A folder holding other files and no manifest is refused.
 
-May import: codegen, errors, the modules of its own package.
+May import: errors, output, the modules of its own package.
 """
 
 from __future__ import annotations
@@ -25,8 +25,8 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
-from ..codegen.output import IGNORED_WHEN_EMPTY, JOURNAL, STAGING, OutputFolderError, check_output, replace_output
 from ..errors import HostEnvironmentError, printable
+from ..output import IGNORED_WHEN_EMPTY, JOURNAL, STAGING, OutputFolderError, check_output, replace_output
 from .loop import SimulationResult
 
 MANIFEST_STEM = "symgen-simulation"  # the manifest is <stem>.json, in the format of generate's <robot>.json

@@ -20,9 +20,9 @@ run removes); after 4 the next run (or `settle`) completes the renames. SIGINT d
 is deferred until 6 is done. `_fault` is called between steps so tests can interrupt
 every step deterministically.
 
-Imports: the standard library and symgen.errors only.
+A utility (codegen and simulation both write through it).
 
-May import: errors, interrupt, the modules of its own package.
+May import: errors, interrupt; nothing else of symgen.
 """
 
 from __future__ import annotations
@@ -41,8 +41,8 @@ from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .. import interrupt
-from ..errors import HostEnvironmentError, printable
+from . import interrupt
+from .errors import HostEnvironmentError, printable
 
 JOURNAL = ".symgen-journal"
 STAGING = re.compile(r"\.symgen-([0-9a-f]{16})-(.+)")
