@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import symengine as se
-from ccode import GENERATED, REPO_ROOT, metadata
+from ccode import GENERATED, REPO_ROOT, compile_shared, metadata
 
 from symgen.cli import main
 from symgen.codegen import build, verify
@@ -50,14 +50,14 @@ def copy_planar3(folder: Path) -> Path:
 
 def test_split_build_computes_what_the_one_unit_build_computes(tmp_path: Path):
     meta = metadata("planar3")
-    whole = build.compile_shared(copy_planar3(tmp_path / "whole"), tmp_path / "whole" / "lib.so", "double")
+    whole = compile_shared(copy_planar3(tmp_path / "whole"), tmp_path / "whole" / "lib.so")
     levels = {name: "-O2" for name in kernel_names(meta)} | {"planar3_M": "-O0", "planar3_Vm": "-O0"}
     split = build.compile_split(copy_planar3(tmp_path / "split"), tmp_path / "split" / "lib.so", "double", levels,
                                 stack_usage=True)
     assert split.reduced == {"planar3_M": "-O0", "planar3_Vm": "-O0"}
     assert "planar3_M" not in split.stack_bytes
     assert "planar3_G" in split.stack_bytes and "planar3_step" in split.stack_bytes
-    a, b = build.CModule(whole.library, meta), build.CModule(split.library, meta)
+    a, b = build.CModule(whole, meta), build.CModule(split.library, meta)
     rng = np.random.default_rng(3)
     for name, spec in meta["layout"].items():
         arrays = [rng.uniform(-2, 2, int(np.prod(shape))) for shape in spec["inputs"].values()]

@@ -89,21 +89,6 @@ class Build:
     reduced: dict[str, str] = field(default_factory=dict)  # function -> the -O it was compiled at, below -O2
 
 
-def compile_shared(source: Path, library: Path, real: str, *, optimisation: str = "-O2",
-                   stack_usage: bool = False) -> Build:
-    """Compile ``source`` (its header beside it) into ``library`` with `compile_flags`.
-
-    With ``stack_usage``, gcc writes .su files into the library's folder and they are read back."""
-    compiler = find_compiler()
-    workdir = library.parent
-    command = [compiler, *compile_flags(real, optimisation), *(["-fstack-usage"] if stack_usage else []),
-               "-o", str(library), str(source), "-lm"]
-    result = interrupt.run(command, cwd=workdir)
-    if result.returncode != 0:
-        raise BuildError(f"the generated C does not compile cleanly:\n{result.stderr.strip()}")
-    return Build(library, Path(compiler).name, read_stack_usage(workdir) if stack_usage else {})
-
-
 def compile_split(source: Path, library: Path, real: str, functions: Mapping[str, str], *,
                   stack_usage: bool = False) -> Build:
     """``source`` compiled as several translation units in parallel, linked into one ``library``.
