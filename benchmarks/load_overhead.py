@@ -43,7 +43,7 @@ def python_module(path: Path):  # noqa: ANN201 - the generated module
     return module
 
 
-def arguments(c: symgen.codegen.build.CModule, rng: np.random.Generator) -> dict[str, tuple]:
+def arguments(c: symgen.codegen.cmodule.CModule, rng: np.random.Generator) -> dict[str, tuple]:
     n = c.N
     q, qd, a, b = (rng.uniform(-1, 1, n) for _ in range(4))
     phi = c.init().phi.copy()

@@ -13,7 +13,7 @@ from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from .codegen.build import CModule
+    from .codegen.cmodule import CModule
     from .description import Robot, load_robot
     from .errors import RobotFileError
     from .model import Model, derive
@@ -39,8 +39,8 @@ def load(folder: str | os.PathLike, *, optimisation: str = "-O2") -> CModule:
     warning flags), caches the library by content hash (~/.cache/symgen), and returns an
     object with the functions of the generated NumPy module (m, vm, g, tau, y, ybar, xbar,
     jbar, jbar_dot, kinematics, init, step) taking and returning NumPy arrays.  Refuses a
-    folder whose C does not match its <name>.json.  See `symgen.codegen.build`.
+    folder whose C does not match its <name>.json.  See `symgen.codegen.cmodule`.
     """
-    from .codegen.build import load as load_folder
+    from .codegen.cmodule import load as load_folder
 
     return load_folder(folder, optimisation=optimisation)

@@ -22,6 +22,7 @@ from oracles import random_arm_data, random_state
 import symgen
 from symgen import plant
 from symgen.check import check_robot
+from symgen.codegen.cmodule import load_module
 from symgen.derivation import Derivation
 from symgen.newton_euler import rnea_regressor
 from symgen.numeric import lambdify
@@ -212,7 +213,7 @@ def test_coulomb_column_at_rest_and_tiny_velocity(drive_c, tiny: float):  # noqa
     robot = symgen.load_robot(DRIVE)
     derivation = Derivation(robot)
     params = derivation.parameterization
-    python = symgen.codegen.build.load_module(GENERATED / "planar3_drive" / "planar3_drive.py", "_drive_py")
+    python = load_module(GENERATED / "planar3_drive" / "planar3_drive.py", "_drive_py")
     columns = {name: k for k, name in enumerate(params.names) if name.startswith("FC")}
     assert len(columns) == 3
     q = np.array([0.1, 1.2, 0.9])

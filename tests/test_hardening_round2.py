@@ -398,7 +398,7 @@ def test_simulate_out_reused_replaces_only_its_own_files(tmp_path: Path):
 # -- item 5: the simulation's generated code lives in the private per-user cache -----------------
 def test_simulation_cache_is_private(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
     """Item 5. Class: loading code from a predictable, world-writable place another user controls."""
-    from symgen.codegen.build import CacheError, private_cache_folder
+    from symgen.codegen.cache import CacheError, private_cache_folder
 
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
     generated = private_cache_folder("generated")

@@ -17,8 +17,10 @@ import symengine as se
 from ccode import GENERATED, REPO_ROOT, compile_shared, metadata
 
 from symgen.cli import main
-from symgen.codegen import build, verify
+from symgen.codegen import verify
 from symgen.codegen.casadi_graph import substitute
+from symgen.codegen.cmodule import CModule
+from symgen.codegen.compile import BuildError, compile_split, split_functions
 
 PLANAR3 = REPO_ROOT / "robots" / "planar3.yaml"
 
@@ -30,15 +32,15 @@ def kernel_names(meta: dict) -> list[str]:
 def test_split_functions_takes_each_definition_out_whole():
     text = (GENERATED / "planar3" / "planar3.c").read_text()
     names = kernel_names(metadata("planar3"))
-    rest, units = build.split_functions(text, names)
+    rest, units = split_functions(text, names)
     assert list(units) == names
     for name, unit in units.items():
         assert unit.startswith(f"void {name}(") and unit.endswith("\n}\n")
         assert f"void {name}(" not in rest
     assert len(rest) + sum(len(u) for u in units.values()) == len(text)
     assert "planar3_step(" in rest and "#error" in rest  # the hand-written part and the guards stay
-    with pytest.raises(build.BuildError, match="no definition of planar3_nothing"):
-        build.split_functions(text, ["planar3_nothing"])
+    with pytest.raises(BuildError, match="no definition of planar3_nothing"):
+        split_functions(text, ["planar3_nothing"])
 
 
 def copy_planar3(folder: Path) -> Path:
@@ -52,12 +54,12 @@ def test_split_build_computes_what_the_one_unit_build_computes(tmp_path: Path):
     meta = metadata("planar3")
     whole = compile_shared(copy_planar3(tmp_path / "whole"), tmp_path / "whole" / "lib.so")
     levels = {name: "-O2" for name in kernel_names(meta)} | {"planar3_M": "-O0", "planar3_Vm": "-O0"}
-    split = build.compile_split(copy_planar3(tmp_path / "split"), tmp_path / "split" / "lib.so", "double", levels,
-                                stack_usage=True)
+    split = compile_split(copy_planar3(tmp_path / "split"), tmp_path / "split" / "lib.so", "double", levels,
+                          stack_usage=True)
     assert split.reduced == {"planar3_M": "-O0", "planar3_Vm": "-O0"}
     assert "planar3_M" not in split.stack_bytes
     assert "planar3_G" in split.stack_bytes and "planar3_step" in split.stack_bytes
-    a, b = build.CModule(whole, meta), build.CModule(split.library, meta)
+    a, b = CModule(whole, meta), CModule(split.library, meta)
     rng = np.random.default_rng(3)
     for name, spec in meta["layout"].items():
         arrays = [rng.uniform(-2, 2, int(np.prod(shape))) for shape in spec["inputs"].values()]
@@ -77,8 +79,8 @@ def test_a_warning_in_a_split_unit_fails_the_build(tmp_path: Path):
     brace = text.index("{\n", start) + 2
     source.write_text(text[:brace] + "    int unused_here;\n" + text[brace:])
     levels = {name: "-O0" for name in kernel_names(metadata("planar3"))}
-    with pytest.raises(build.BuildError, match="unused_here"):
-        build.compile_split(source, tmp_path / "bad" / "lib.so", "double", levels)
+    with pytest.raises(BuildError, match="unused_here"):
+        compile_split(source, tmp_path / "bad" / "lib.so", "double", levels)
 
 
 def test_generate_above_the_size_threshold_verifies_and_records_it(tmp_path: Path,

@@ -27,7 +27,9 @@ from oracles import inverse_dynamics, mass_matrix, pinocchio_model, random_state
 from test_generated_code import nominal_phi, python_module
 
 import symgen
-from symgen.codegen.build import CacheError, CompilerNotFoundError, GeneratedFolderError, cache_folder
+from symgen.codegen.cache import CacheError, GeneratedFolderError, cache_folder
+from symgen.codegen.cmodule import plain_state_structure
+from symgen.codegen.compile import CompilerNotFoundError
 
 ARMS = ["planar3", "panda"]
 FUNCTIONS = ("m", "vm", "g", "tau", "y", "ybar", "xbar", "jbar", "jbar_dot", "kinematics")
@@ -138,7 +140,7 @@ def test_state_layout_matches_the_header_and_the_hand_written_one(name: str):
               for t, f, length in FIELD.findall(body)]
     assert meta["state"] == {"struct": struct, "fields": header}
     hand = state_type(ctypes.c_double, meta["n"], meta["p"])
-    built = symgen.codegen.build.plain_state_structure(meta["state"])
+    built = plain_state_structure(meta["state"])
     assert [f for f, _ in built._fields_] == [f for f, _ in hand._fields_]
     assert ctypes.sizeof(built) == ctypes.sizeof(hand)
     assert [getattr(built, f).offset for f, _ in built._fields_] == [getattr(hand, f).offset for f, _ in hand._fields_]

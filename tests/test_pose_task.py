@@ -17,7 +17,7 @@ from oracles import TaskOracle, central_difference, end_effector, numeric_jacobi
 
 import symgen
 from symgen.check import check_robot
-from symgen.codegen.build import load_module
+from symgen.codegen.cmodule import load_module
 from symgen.controller import wrap_angle
 from symgen.derivation import Derivation
 from symgen.errors import RobotFileError

@@ -6,8 +6,10 @@ Pipeline (one module per step):
   program.py       CasADi's instruction list → `Program`, and the shared `Printer`
   backends/        one folder per target (c/, python/): printer + config; common.py: Jinja2
                    (StrictUndefined, trimmed blocks) over the package data symgen.templates
-  build.py         compile the C, load it with ctypes from the json's layout; `symgen.load`
-  verify.py        compare with the symbolic model and a NumPy step (C through build.py)
+  compile.py       compile the C (verification's split build, the library `symgen.load` caches)
+  cmodule.py       the C through ctypes from the json's layout (`CModule`); `symgen.load`
+  cache.py         the per-user cache of compiled libraries; reading an output folder
+  verify.py        compare with the symbolic model and a NumPy step (C through cmodule.py)
   generate.py      the whole job, metadata, and the atomic write of the output folder
 
 May import: the modules of its own package.

@@ -202,7 +202,7 @@ def measurement_report(metadata: dict, verification: Verification, target: dict 
             "tolerance": metadata["verification"]["tolerance"],
             "max_relative_error": verification.errors,
             "compiler": verification.compiler,
-            # large arms only: functions the verification build compiled below -O2 (see build.compile_split)
+            # large arms only: functions the verification build compiled below -O2 (see compile.compile_split)
             **({"reduced_optimisation": {name[len(robot) + 1:]: level
                                          for name, level in sorted(verification.reduced.items())}}
                if verification.reduced else {}),

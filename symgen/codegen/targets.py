@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .. import interrupt
-from .build import read_stack_usage
+from .compile import read_stack_usage
 
 
 @dataclass(frozen=True)

@@ -22,10 +22,10 @@ from ..controller import KinematicsFunctions, reference_outcome
 from ..derivation import Derivation
 from ..errors import GenerationError
 from ..numeric import MIN_WELL_CONDITIONED_FRACTION, WELL_CONDITIONED, random_configurations, skeel_condition
-from . import build
 from .backends.c import function_layout, state_layout
-from .build import load_module
+from .cmodule import CModule, load_module
 from .collect import Kernel
+from .compile import BuildError, compile_split
 
 TOLERANCE = {"double": 1e-10, "float": 1e-4}
 SAMPLES = 50
@@ -49,7 +49,7 @@ class Verification:
 class _KernelCalls:
     """verify's view of the C: a `CModule` called per `Kernel`, outputs shaped (rows, cols)."""
 
-    def __init__(self, module: build.CModule) -> None:
+    def __init__(self, module: CModule) -> None:
         self.module = module
         self.init, self.step = module.init, module.step
 
@@ -89,7 +89,7 @@ def random_inputs(kernel: Kernel, joint_types: list[str], nominal: np.ndarray, r
 
 # A function's -O2 compile time grows as (CasADi instructions) x (work registers), register allocation
 # being most of it (gcc 12, -ftime-report): ~0.6 us per unit here, so 1e7 is ~6 s.  Above it, the
-# verification build compiles the function at -O0 in its own translation unit (`build.compile_split`);
+# verification build compiles the function at -O0 in its own translation unit (`compile.compile_split`);
 # every shipped arm is below 2e6, so its build (and the stack bytes its metadata records) is unchanged.
 LARGE_FUNCTION_COST = 10_000_000
 REDUCED_OPTIMISATION = "-O0"
@@ -123,11 +123,11 @@ def build_generated(kernels: list[Kernel], params, c_source: Path | None, python
         try:
             # one translation unit per kernel, compiled in parallel (panda: 3.0-3.3 s -> 1.9-2.0 s of gcc,
             # the same -fstack-usage figures as the one-unit build)
-            library = build.compile_split(c_source, library_path, real, levels, stack_usage=True)
-        except build.BuildError as exc:
+            library = compile_split(c_source, library_path, real, levels, stack_usage=True)
+        except BuildError as exc:
             raise VerificationError(str(exc)) from None
         built.stack_bytes, built.compiler, built.reduced = library.stack_bytes, library.compiler, library.reduced
-        built.c = _KernelCalls(build.CModule(library.library, c_metadata(kernels, params, real)))
+        built.c = _KernelCalls(CModule(library.library, c_metadata(kernels, params, real)))
     if python_path is not None:
         built.python = load_module(python_path, f"_symgen_verify_{params.robot.name}")
     return built

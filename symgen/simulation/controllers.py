@@ -15,7 +15,8 @@ import json
 from pathlib import Path
 from typing import Any
 
-from ..codegen.build import load, load_module, private_cache_folder
+from ..codegen.cache import private_cache_folder
+from ..codegen.cmodule import load, load_module
 from ..description import Robot
 
 
@@ -26,7 +27,7 @@ def _sha256(path: str | Path) -> str:
 def generated_folder(robot: Robot, folder: str | Path | None = None, log: Any = None) -> Path:
     """The generated code of ``robot``: ``folder`` (default generated/<name>/) when it was
     generated from this very file (same SHA-256), else a fresh `generate` into the per-user
-    cache (owner-only; see `codegen.build`), where no other user can plant a module."""
+    cache (owner-only; see `codegen.cache`), where no other user can plant a module."""
     from ..codegen import GenerateOptions, generate, write_output
 
     sha = _sha256(robot.path)

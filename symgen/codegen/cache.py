@@ -1,0 +1,233 @@
+"""The per-user cache of compiled libraries behind `symgen.load`, and the output folder it reads.
+
+`cached_library` reads an output folder (<name>.json and the C files it lists, each checked
+against its recorded SHA-256), keys the cache by content hash, compiler and flags, compiles
+a missing entry (compile.py) and loads it.
+
+The cache (issue 16, item 5): `$XDG_CACHE_HOME/symgen` or `~/.cache/symgen`, created mode
+0700.  The folder and every entry must be owned by the current user and not writable by
+group or others; nothing is followed through a symbolic link (O_NOFOLLOW, checks on the
+open descriptor); an entry is written to a temporary name and renamed into place, so a
+concurrent or interrupted build never leaves half a library under the final name.
+
+May import: errors, the modules of its own package (compile); nothing else of symgen.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import errno
+import hashlib
+import json
+import os
+import secrets
+import shutil
+import stat
+import tempfile
+from pathlib import Path
+
+from ..errors import GenerationError, HostEnvironmentError
+from .compile import compile_flags, compile_library, find_compiler
+
+CACHE_VERSION = "1"  # bump when the build recipe changes: old entries are then never matched
+
+
+class GeneratedFolderError(GenerationError):
+    """A folder of generated code is missing, incomplete, or not what its <name>.json describes."""
+
+
+class CacheError(HostEnvironmentError):
+    """The per-user build cache is not safe to use (owner, permissions, symbolic link)."""
+
+
+def cache_folder() -> Path:
+    """`$XDG_CACHE_HOME/symgen` (an absolute XDG_CACHE_HOME only, as the XDG spec says), else ~/.cache/symgen."""
+    base = os.environ.get("XDG_CACHE_HOME", "")
+    return (Path(base) if os.path.isabs(base) else Path.home() / ".cache") / "symgen"
+
+
+def cached_library(folder: Path, optimisation: str) -> tuple[dict, Path, ctypes.CDLL, bool]:
+    """The C of ``folder`` compiled at ``optimisation``, loaded from the cache (built into it first
+    when absent): (<name>.json, the cache entry, the loaded library, whether this call compiled it)."""
+    meta, sources = _read_output_folder(folder)
+    compiler = find_compiler()
+    flags = compile_flags(meta["options"]["real"], optimisation)
+    key = _cache_key(sources, shutil.which(compiler) or compiler, flags)
+    entry = f"{meta['robot'][:64]}-{key[:32]}.so"
+    directory = _open_cache()
+    try:
+        compiled = False
+        fd = _open_entry(directory, entry)
+        if fd is None:
+            _build_entry(directory, entry, sources, meta["robot"], compiler, flags)
+            compiled = True
+            fd = _open_entry(directory, entry)
+        handle = _dlopen(fd, cache_folder() / entry)
+    finally:
+        os.close(directory)
+    return meta, cache_folder() / entry, handle, compiled
+
+
+def private_cache_folder(name: str) -> Path:
+    """``cache_folder()/name``, created 0700; the cache folder and it must be owned by the user,
+    not writable by others and not symbolic links (for generated code that will be imported)."""
+    directory = _open_cache()
+    try:
+        try:
+            os.mkdir(name, 0o700, dir_fd=directory)
+        except FileExistsError:
+            pass
+        try:
+            fd = os.open(name, os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW, dir_fd=directory)
+        except OSError as exc:
+            raise CacheError(f"{cache_folder() / name}: not a private folder ({exc.strerror}); refusing it") from None
+        try:
+            _check_owned(os.fstat(fd), cache_folder() / name, "the cache folder")
+        finally:
+            os.close(fd)
+    finally:
+        os.close(directory)
+    return cache_folder() / name
+
+
+def _read_output_folder(folder: Path) -> tuple[dict, dict[str, bytes]]:
+    """<name>.json and the C files it lists, each checked against its recorded SHA-256."""
+    if not folder.is_dir():
+        raise GeneratedFolderError(f"{folder}: no such folder of generated code")
+    candidates = [folder / f"{folder.name}.json"] if (folder / f"{folder.name}.json").is_file() else sorted(
+        folder.glob("*.json"))
+    if len(candidates) != 1:
+        what = "no <name>.json" if not candidates else "several .json files"
+        raise GeneratedFolderError(f"{folder}: {what}; not a symgen output folder")
+    meta_path = candidates[0]
+    try:
+        meta = json.loads(meta_path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise GeneratedFolderError(f"{meta_path}: not readable JSON ({exc})") from None
+    missing = [key for key in ("robot", "n", "m", "p", "options", "layout", "state", "files")
+               if not isinstance(meta, dict) or key not in meta]
+    if missing:
+        raise GeneratedFolderError(f"{meta_path}: no {', '.join(missing)} (not symgen metadata, or written by an "
+                                "older symgen: regenerate with `symgen generate`)")
+    name, files = meta["robot"], meta["files"]
+    sources = {}
+    for file in (f"{name}.c", f"{name}.h"):
+        path = folder / file
+        if file not in files:
+            raise GeneratedFolderError(f"{meta_path}: lists no {file} (generated with --lang python?)")
+        try:
+            data = path.read_bytes()
+        except OSError as exc:
+            raise GeneratedFolderError(f"{path}: cannot read it ({exc.strerror})") from None
+        if hashlib.sha256(data).hexdigest() != files[file]:
+            raise GeneratedFolderError(f"{path}: does not match {meta_path.name} (SHA-256 differs): "
+                                    "edited after generation; regenerate or restore it")
+        sources[file] = data
+    return meta, sources
+
+
+def _cache_key(sources: dict[str, bytes], compiler: str, flags: list[str]) -> str:
+    digest = hashlib.sha256(f"symgen-load {CACHE_VERSION}\0{compiler}\0{' '.join(flags)}\0".encode())
+    for name, data in sorted(sources.items()):
+        digest.update(f"{name}\0{len(data)}\0".encode())
+        digest.update(data)
+    return digest.hexdigest()
+
+
+def _check_owned(info: os.stat_result, path: Path, kind: str) -> None:
+    if info.st_uid != os.getuid():
+        raise CacheError(f"{path}: {kind} is owned by uid {info.st_uid}, not by you (uid {os.getuid()}); refusing it")
+    if info.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
+        raise CacheError(f"{path}: {kind} is writable by group or others (mode {stat.S_IMODE(info.st_mode):o}); "
+                         "refusing it")
+
+
+def _open_cache() -> int:
+    """A descriptor of the cache folder, created 0700 if absent, checked on the open descriptor."""
+    root = cache_folder()
+    try:
+        root.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
+        try:
+            os.mkdir(root, 0o700)
+        except FileExistsError:
+            pass
+        fd = os.open(root, os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW)
+    except OSError as exc:
+        if exc.errno in (errno.ELOOP, errno.ENOTDIR):
+            raise CacheError(f"{root}: the cache folder is a symbolic link or not a folder; refusing it") from None
+        raise CacheError(f"{root}: cannot use the cache folder ({exc.strerror})") from None
+    try:
+        _check_owned(os.fstat(fd), root, "the cache folder")
+    except BaseException:
+        os.close(fd)
+        raise
+    return fd
+
+
+def _open_entry(directory: int, entry: str) -> int | None:
+    """A descriptor of a cached library (None: not built yet), never through a symbolic link."""
+    path = cache_folder() / entry
+    try:
+        fd = os.open(entry, os.O_RDONLY | os.O_NOFOLLOW, dir_fd=directory)
+    except FileNotFoundError:
+        return None
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise CacheError(f"{path}: the cache entry is a symbolic link; refusing it") from None
+        raise CacheError(f"{path}: cannot open the cache entry ({exc.strerror})") from None
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise CacheError(f"{path}: the cache entry is not a regular file; refusing it")
+        _check_owned(info, path, "the cache entry")
+    except BaseException:
+        os.close(fd)
+        raise
+    return fd
+
+
+def _build_entry(directory: int, entry: str, sources: dict[str, bytes], name: str, compiler: str,
+                 flags: list[str]) -> None:
+    """Compile the checked sources in a private folder, then rename the library into the cache."""
+    with tempfile.TemporaryDirectory(prefix="symgen-load-") as tmp:
+        for file, data in sources.items():
+            Path(tmp, file).write_bytes(data)
+        library = Path(tmp) / f"lib{name}.so"
+        compile_library(compiler, flags, Path(tmp) / f"{name}.c", library)
+        data = library.read_bytes()
+    partial = f".{entry}.{os.getpid()}-{secrets.token_hex(4)}.tmp"
+    try:
+        fd = os.open(partial, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o700, dir_fd=directory)
+        with os.fdopen(fd, "wb") as out:
+            out.write(data)
+            out.flush()
+            os.fsync(out.fileno())
+        os.replace(partial, entry, src_dir_fd=directory, dst_dir_fd=directory)
+    except OSError as exc:
+        try:
+            os.unlink(partial, dir_fd=directory)
+        except OSError:
+            pass
+        raise CacheError(f"{cache_folder() / entry}: cannot write the cache entry ({exc.strerror})") from None
+
+
+_LOADED: dict[tuple[int, int], tuple[ctypes.CDLL, int]] = {}  # (device, inode) -> handle, its descriptor
+
+
+def _dlopen(fd: int, path: Path) -> ctypes.CDLL:
+    """Load the library the checked descriptor refers to (on Linux through /proc/self/fd, so the
+    file cannot be swapped between the checks and the load).  The descriptor of each loaded
+    library stays open, as the library stays loaded: its /proc name is never reused."""
+    info = os.fstat(fd)
+    key = (info.st_dev, info.st_ino)
+    if key in _LOADED:
+        os.close(fd)
+        return _LOADED[key][0]
+    proc = f"/proc/self/fd/{fd}"
+    try:
+        handle = ctypes.CDLL(proc if os.path.exists(proc) else str(path))
+    except OSError as exc:
+        os.close(fd)
+        raise CacheError(f"{path}: cannot load the cached library ({exc}); delete it to rebuild") from None
+    _LOADED[key] = (handle, fd)
+    return handle

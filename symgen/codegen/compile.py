@@ -1,0 +1,128 @@
+"""Compile generated C: the verification's build and the library `symgen.load` caches.
+
+Every C compile of symgen runs here, with the firmware warning flags (`compile_flags`):
+`compile_split` builds verification's library in its temporary folder (large functions in their
+own translation units at a lower -O, gcc's -fstack-usage read back by `read_stack_usage`), and
+`compile_library` builds the committed C of an output folder for the per-user cache (cache.py).
+Compilers run through `interrupt.run`, so Ctrl-C stops them.
+
+May import: errors, interrupt; nothing else of symgen.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+from collections.abc import Mapping
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .. import interrupt
+from ..errors import GenerationError, HostEnvironmentError
+
+WARNING_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")  # the firmware's
+FLOAT_FLAGS = ("-Wdouble-promotion", "-Wfloat-conversion")
+
+
+class CompilerNotFoundError(HostEnvironmentError):
+    """No C compiler on PATH (set CC)."""
+
+
+class BuildError(GenerationError):
+    """The generated C does not compile cleanly with the firmware warning flags."""
+
+
+def find_compiler() -> str:
+    for candidate in (os.environ.get("CC"), "gcc", "clang", "cc"):
+        if candidate and shutil.which(candidate):
+            return candidate
+    raise CompilerNotFoundError("no C compiler found (install gcc or clang, or set CC)")
+
+
+def compile_flags(real: str, optimisation: str = "-O2") -> list[str]:
+    """The firmware warning flags (plus the float ones for a float build), then a shared library."""
+    return [*WARNING_FLAGS, *(FLOAT_FLAGS if real == "float" else ()), optimisation, "-fPIC", "-shared"]
+
+
+@dataclass(frozen=True)
+class Build:
+    library: Path
+    compiler: str  # the executable's name, as the metadata records it
+    stack_bytes: dict[str, int]  # per function, from -fstack-usage (empty unless asked, or with clang)
+    reduced: dict[str, str] = field(default_factory=dict)  # function -> the -O it was compiled at, below -O2
+
+
+def compile_split(source: Path, library: Path, real: str, functions: Mapping[str, str], *,
+                  stack_usage: bool = False) -> Build:
+    """``source`` compiled as several translation units in parallel, linked into one ``library``.
+
+    ``functions`` maps a function of the file (its C name) to the -O flag of its own translation
+    unit (its text as written, after the header and <math.h>); the rest of the file is one unit at
+    -O2.  Every unit gets the firmware warning flags, and the whole file is also checked by the
+    front end as one unit (-fsyntax-only), so the file as written is what passes.  For huge
+    straight-line functions, whose -O2 compile time grows as instructions x live values (register
+    allocation: see docs/performance.md, "Large arms")."""
+    compiler, workdir = find_compiler(), library.parent
+    rest, units = split_functions(source.read_text(encoding="utf-8"), list(functions))
+    header = f'#include "{source.stem}.h"\n\n#include <math.h>\n\n'
+    jobs = [(source.name, "-O2", ["-fsyntax-only"])]
+    for name, text in [(f"{source.stem}.rest", rest), *units.items()]:
+        unit = workdir / f"{name}.c"
+        unit.write_text(text if name.endswith(".rest") else header + text, encoding="utf-8")
+        jobs.append((unit.name, functions.get(name, "-O2"), ["-c", "-o", f"{name}.o"]))
+    usage = ["-fstack-usage"] if stack_usage else []
+
+    def run(job: tuple[str, str, list[str]]) -> str:
+        file, level, extra = job
+        flags = [f for f in compile_flags(real, level) if f != "-shared"]
+        result = interrupt.run([compiler, *flags, *(usage if "-c" in extra else []), *extra, file], cwd=workdir)
+        return result.stderr.strip() if result.returncode != 0 else ""
+
+    with ThreadPoolExecutor(max(1, min(len(jobs), os.cpu_count() or 1))) as pool:
+        errors = [e for e in pool.map(run, jobs) if e]
+    if errors:
+        raise BuildError("the generated C does not compile cleanly:\n" + "\n".join(errors))
+    objects = [f"{source.stem}.rest.o", *(f"{name}.o" for name in units)]
+    result = interrupt.run([compiler, "-shared", "-o", str(library), *objects, "-lm"], cwd=workdir)
+    if result.returncode != 0:
+        raise BuildError(f"the generated C does not link:\n{result.stderr.strip()}")
+    reduced = {name: level for name, level in functions.items() if level != "-O2"}
+    stack = {f: b for f, b in read_stack_usage(workdir).items() if f not in reduced} if stack_usage else {}
+    return Build(library, Path(compiler).name, stack, reduced)
+
+
+def split_functions(text: str, names: list[str]) -> tuple[str, dict[str, str]]:
+    """(the text without the named function definitions, {name: its definition as written}).
+
+    A definition starts at `<type> <name>(` in column 0 and ends at the first `}` alone in column
+    0 after it: the form the C template prints (bodies are indented)."""
+    units = {}
+    for name in names:
+        start = re.search(rf"^\w[\w ]* {re.escape(name)}\(", text, re.M)
+        end = text.find("\n}\n", start.end()) if start else -1
+        if start is None or end < 0:
+            raise BuildError(f"no definition of {name} in the generated C")
+        units[name] = text[start.start():end + 3]
+        text = text[:start.start()] + text[end + 3:]
+    return text, units
+
+
+def read_stack_usage(workdir: Path) -> dict[str, int]:
+    """Bytes of stack per function from gcc's .su files (clang writes none: empty)."""
+    usage = {}
+    for su in sorted(workdir.glob("*.su")):
+        for line in su.read_text().splitlines():
+            location, size, _kind = line.rsplit("\t", 2)
+            usage[location.rsplit(":", 1)[-1]] = int(size)
+    return usage
+
+
+def compile_library(compiler: str, flags: list[str], source: Path, library: Path) -> None:
+    """``source`` (its header beside it) compiled by ``compiler`` with ``flags`` into ``library``, in
+    the source's folder (`symgen.load`'s recipe: ``flags`` are part of its cache key)."""
+    command = [compiler, *flags, "-o", str(library), source.name, "-lm"]
+    result = interrupt.run(command, cwd=source.parent)
+    if result.returncode != 0:
+        raise BuildError(f"{source.name} does not compile cleanly with {compiler}:\n{result.stderr.strip()}")
