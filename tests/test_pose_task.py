@@ -24,7 +24,7 @@ from oracles import (
 
 import symgen
 from symgen.check import check_robot
-from symgen.codegen.build import load_module
+from symgen.codegen.cmodule import load_module
 from symgen.controller import wrap_angle
 from symgen.derivation import Derivation
 from symgen.errors import RobotFileError
