@@ -25,8 +25,9 @@ pin = pytest.importorskip("pinocchio")
 from symgen.derivation import Derivation  # noqa: E402
 from symgen.description import load_robot  # noqa: E402
 from symgen.description.parser import RobotParser  # noqa: E402
-from symgen.description.urdf import chain_yaml, read_chain, snap_angle  # noqa: E402
-from symgen.description.urdf.chain import _value as snap_value  # noqa: E402
+from symgen.description.urdf import chain_yaml, read_chain  # noqa: E402
+from symgen.description.urdf.snap import _value as snap_value  # noqa: E402
+from symgen.description.urdf.snap import snap_angle  # noqa: E402
 from symgen.kinematics import end_effector, tool_rotation  # noqa: E402
 from symgen.numeric import lambdify  # noqa: E402
 from symgen.parameters import parameterize  # noqa: E402

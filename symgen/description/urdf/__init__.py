@@ -1,13 +1,19 @@
 """URDF in: the serial chain from a base link to a tip link of a URDF file, as a symgen robot file.
 
 Part of the description stage (`symgen import` and the robot file's `urdf:` key).  The package's
-modules: :mod:`.chain` (the read, the chain and its links, the snaps, the YAML).
+modules, in the order a file goes through them: :mod:`.reader` (the safe XML read and the validation
+of links and joints), :mod:`.chain` (the chain base -> tip, fixed links merged, the placeholder task's
+joints), with :mod:`.snap` (angles snapped to exact multiples of π/12), and :mod:`.to_yaml` (the
+chain as a commented robot file).
 
 May import: the modules of its own package.
 """
 
 from __future__ import annotations
 
-from .chain import Chain, Snap, UrdfError, chain_yaml, read_chain, rpy_matrix, snap_angle
+from .chain import Chain, read_chain
+from .reader import UrdfError, rpy_matrix
+from .snap import Snap, snap_angle
+from .to_yaml import chain_yaml
 
 __all__ = ["Chain", "Snap", "UrdfError", "chain_yaml", "read_chain", "rpy_matrix", "snap_angle"]

@@ -1,0 +1,235 @@
+"""The safe read of one URDF file: its links and joints, checked as they are read.
+
+Part of the description stage's URDF import (:mod:`symgen.description.urdf`).  The URDF is untrusted
+input like the robot file.  It is parsed with `defusedxml.ElementTree` (a maintained wrapper of the
+standard library's parser that refuses DTDs, hence entity expansion and external entities) and walked
+here rather than through a URDF library (yourdfpy, urdfdom-py): those turn every number into a float on
+load, and symgen needs the literal text (0.333 stays 333/1000, an angle snaps to pi/2 exactly), and an
+error that names the element.  Every problem is one :class:`UrdfError` line.
+
+May import: NumPy, defusedxml and the standard library.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+MAX_URDF_BYTES = 16 << 20
+MOVING = ("revolute", "continuous", "prismatic")
+KNOWN_TYPES = (*MOVING, "fixed")
+NUMBER_RE = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?\Z")
+
+
+class UrdfError(ValueError):
+    """A URDF problem, one line, naming the element."""
+
+
+@dataclass
+class _Joint:
+    name: str
+    type: str
+    parent: str
+    child: str
+    xyz: list[str]
+    rpy: list[str]
+    axis: list[str]
+    limits: tuple[str, str] | None
+    damping: str | None
+    mimic: bool
+    friction: str | None = None  # <dynamics friction>: Coulomb friction, N·m (N)
+    effort: str | None = None  # <limit effort>: the joint-side torque (force) limit
+
+
+@dataclass
+class _Inertial:
+    mass: float
+    com: np.ndarray  # in the link frame
+    inertia: np.ndarray  # about the COM, in the link frame
+    problem: str | None = None  # why the data is not physical (an error once the link is used)
+
+
+class _Reader:
+    """One URDF file's links and joints, checked as they are read."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        try:
+            raw = path.read_bytes()
+        except OSError as exc:
+            raise UrdfError(f"{path}: cannot read file ({exc.strerror})") from None
+        if len(raw) > MAX_URDF_BYTES:
+            raise UrdfError(f"{path}: file larger than {MAX_URDF_BYTES} bytes")
+        self.sha256 = hashlib.sha256(raw).hexdigest()
+        root = self._parse(raw)
+        if root.tag != "robot":
+            raise UrdfError(f"{path}: <{root.tag}>: expected a <robot> root element")
+        self.name = root.get("name", "robot")
+        self.links: dict[str, _Inertial | None] = {}
+        for element in root.findall("link"):
+            name = self._name(element, "link")
+            if name in self.links:
+                raise UrdfError(f"{path}: link '{name}': defined twice")
+            self.links[name] = self._inertial(element, name)
+        self.joints: dict[str, _Joint] = {}
+        self.parent_joint: dict[str, _Joint] = {}
+        for element in root.findall("joint"):
+            joint = self._joint(element)
+            if joint.child in self.parent_joint:
+                raise UrdfError(f"{path}: joint '{joint.name}': link '{joint.child}' already has parent joint "
+                                f"'{self.parent_joint[joint.child].name}' (closed loop: not a tree)")
+            self.joints[joint.name] = joint
+            self.parent_joint[joint.child] = joint
+        self._check_acyclic()
+
+    def _parse(self, raw: bytes):  # noqa: ANN202 - an Element
+        from defusedxml import DefusedXmlException
+        from defusedxml import ElementTree as SafeXml
+
+        try:
+            return SafeXml.fromstring(raw, forbid_dtd=True, forbid_entities=True, forbid_external=True)
+        except DefusedXmlException as exc:
+            raise UrdfError(f"{self.path}: refused: {type(exc).__name__} (no DTDs or entities in a URDF)") from None
+        except SafeXml.ParseError as exc:
+            raise UrdfError(f"{self.path}: malformed XML: {exc}") from None
+
+    def _name(self, element, kind: str) -> str:  # noqa: ANN001
+        name = element.get("name")
+        if not name:
+            raise UrdfError(f"{self.path}: <{kind}> without a name")
+        return name
+
+    def _numbers(self, text: str | None, where: str, count: int, default: str) -> list[str]:
+        tokens = (text if text is not None else default).split()
+        if len(tokens) != count or not all(NUMBER_RE.match(t) for t in tokens):
+            raise UrdfError(f"{self.path}: {where}: expected {count} numbers, got {text!r}")
+        if not all(math.isfinite(float(t)) for t in tokens):
+            raise UrdfError(f"{self.path}: {where}: not finite")
+        return [t.lstrip("+") for t in tokens]
+
+    def _origin(self, element, where: str) -> tuple[list[str], list[str]]:  # noqa: ANN001
+        origin = element.find("origin")
+        if origin is None:
+            return ["0", "0", "0"], ["0", "0", "0"]
+        return (self._numbers(origin.get("xyz"), f"{where} origin xyz", 3, "0 0 0"),
+                self._numbers(origin.get("rpy"), f"{where} origin rpy", 3, "0 0 0"))
+
+    def _inertial(self, element, name: str) -> _Inertial | None:  # noqa: ANN001
+        inertial = element.find("inertial")
+        if inertial is None:
+            return None
+        where = f"link '{name}' inertial"
+        mass_element = inertial.find("mass")
+        inertia_element = inertial.find("inertia")
+        if mass_element is None or inertia_element is None:
+            raise UrdfError(f"{self.path}: {where}: needs <mass> and <inertia>")
+        mass = float(self._numbers(mass_element.get("value"), f"{where} mass", 1, "")[0])
+        keys = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
+        xx, yy, zz, xy, xz, yz = (float(self._numbers(inertia_element.get(k), f"{where} inertia {k}", 1, "0")[0])
+                                  for k in keys)
+        matrix = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+        xyz, rpy = self._origin(inertial, where)
+        problem = None  # reported only for the links a chain uses (a tree may hold broken unused ones)
+        moments = np.linalg.eigvalsh(matrix)
+        scale = max(abs(moments).max(), 1e-300)
+        if mass < 0 or (mass == 0 and np.any(matrix != 0)):
+            problem = f"{self.path}: {where}: non-physical mass {mass:g}"
+        elif moments[0] < -1e-12 * scale or moments[0] + moments[1] < moments[2] - 1e-6 * scale:
+            problem = (f"{self.path}: {where}: non-physical inertia (principal moments "
+                       f"{', '.join(f'{m:.3g}' for m in moments)})")
+        rotation = rpy_matrix([float(v) for v in rpy])
+        return _Inertial(mass, np.array([float(v) for v in xyz]), rotation @ matrix @ rotation.T, problem)
+
+    def _joint(self, element) -> _Joint:  # noqa: ANN001
+        name = self._name(element, "joint")
+        where = f"joint '{name}'"
+        jtype = element.get("type")
+        if jtype not in KNOWN_TYPES:
+            raise UrdfError(f"{self.path}: {where}: joint type {jtype!r} is not supported "
+                            f"(expected one of {', '.join(KNOWN_TYPES)})")
+        links = []
+        for tag in ("parent", "child"):
+            item = element.find(tag)
+            link = item.get("link") if item is not None else None
+            if link is None or link not in self.links:
+                raise UrdfError(f"{self.path}: {where}: <{tag}> names no link of the file ({link!r})")
+            links.append(link)
+        xyz, rpy = self._origin(element, where)
+        axis_element = element.find("axis")
+        axis = self._numbers(axis_element.get("xyz") if axis_element is not None else None, f"{where} axis", 3,
+                             "1 0 0")
+        limits, limit = None, element.find("limit")
+        if limit is not None and jtype in ("revolute", "prismatic") and limit.get("lower") is not None \
+                and limit.get("upper") is not None:
+            lower = self._numbers(limit.get("lower"), f"{where} limit lower", 1, "")[0]
+            upper = self._numbers(limit.get("upper"), f"{where} limit upper", 1, "")[0]
+            if float(lower) < float(upper):
+                limits = (lower, upper)
+        dynamics = element.find("dynamics")
+        damping = friction = effort = None
+        if dynamics is not None and dynamics.get("damping") is not None:
+            damping = self._numbers(dynamics.get("damping"), f"{where} dynamics damping", 1, "")[0]
+            if float(damping) < 0:
+                raise UrdfError(f"{self.path}: {where}: negative damping {damping}")
+        if dynamics is not None and dynamics.get("friction") is not None:
+            friction = self._numbers(dynamics.get("friction"), f"{where} dynamics friction", 1, "")[0]
+            if float(friction) < 0:
+                raise UrdfError(f"{self.path}: {where}: negative friction {friction}")
+        if limit is not None and limit.get("effort") is not None:
+            effort = self._numbers(limit.get("effort"), f"{where} limit effort", 1, "")[0]
+            effort = effort if float(effort) > 0 else None  # effort 0 (common) means "not given"
+        return _Joint(name, jtype, links[0], links[1], xyz, rpy, axis, limits, damping,
+                      element.find("mimic") is not None, friction, effort)
+
+    def _check_acyclic(self) -> None:
+        for start in self.parent_joint:
+            seen, link = set(), start
+            while link in self.parent_joint:
+                if link in seen:
+                    raise UrdfError(f"{self.path}: joint '{self.parent_joint[link].name}': closed loop")
+                seen.add(link)
+                link = self.parent_joint[link].parent
+
+    # -- the tree -----------------------------------------------------------------------------
+    def children(self, link: str) -> list[_Joint]:
+        return [j for j in self.joints.values() if j.parent == link]
+
+    def chain_path(self, base: str, tip: str) -> list[_Joint]:
+        """Joints from base down to tip."""
+        for name, kind in ((base, "base"), (tip, "tip")):
+            if name not in self.links:
+                raise UrdfError(f"{self.path}: no link '{name}' (--{kind}); links: {', '.join(self.links)}")
+        joints, link = [], tip
+        while link != base:
+            if link not in self.parent_joint:
+                raise UrdfError(f"{self.path}: link '{tip}' is not below link '{base}'; candidate tips: "
+                                f"{', '.join(self.candidate_tips(base)) or 'none'}")
+            joints.append(self.parent_joint[link])
+            link = joints[-1].parent
+        return joints[::-1]
+
+    def candidate_tips(self, base: str) -> list[str]:
+        """Leaves below ``base`` reached through at least one moving joint."""
+        tips, stack = [], [(base, False)]
+        while stack:
+            link, moved = stack.pop()
+            below = self.children(link)
+            if not below and moved:
+                tips.append(link)
+            stack += [(j.child, moved or j.type in MOVING) for j in below]
+        return sorted(tips)
+
+
+def rpy_matrix(rpy: list[float]) -> np.ndarray:
+    """Rz(yaw)·Ry(pitch)·Rx(roll) in floating point."""
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    return rz @ ry @ rx

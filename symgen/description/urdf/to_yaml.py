@@ -1,0 +1,75 @@
+"""The YAML writer: an imported :class:`~.chain.Chain` as a complete, commented robot file.
+
+Part of the description stage's URDF import (:mod:`symgen.description.urdf`).  Written by hand in
+YAML flow style, so that numbers keep their literal text and snapped angles are quoted ('pi/2').
+
+May import: the standard library and :mod:`.chain` (its own package).
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from .chain import Chain
+
+
+def _token(text: str) -> str:
+    return f"'{text}'" if "pi" in text else text
+
+
+def _flow(value: object) -> str:
+    """YAML flow style of the chain data (numbers as their literal text, snapped angles quoted)."""
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k}: {_flow(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, list):
+        return "[" + ", ".join(_flow(v) for v in value) + "]"
+    return _token(str(value))
+
+
+def chain_yaml(chain: Chain, source: str, base: str, tip: str, tolerance: float) -> str:
+    """A complete, commented robot file for ``chain``."""
+    n = len(chain.joints)
+    name = re.sub(r"[^a-z0-9_]", "_", chain.name.lower()).strip("_") or "arm"
+    if not name[0].isalpha():
+        name = "arm_" + name
+    lines = [
+        f"# Imported by `symgen import` from {Path(source).name} (SHA-256 {chain.sha256}),",
+        f"# chain {base} -> {tip}: {n} moving joints ({', '.join(chain.joint_names)}).",
+        "# Joint frames as in URDF: joint i's frame is its child link's frame (origin, then the motion about axis);",
+        "# inertial data in that frame, about the COM; fixed links merged into their parent (parallel-axis rule).",
+    ]
+    if chain.merged:
+        lines.append(f"# merged into chain links: {', '.join(chain.merged)}")
+    if chain.locked:
+        lines.append(f"# moving joints off the chain, locked at q = 0 and merged: {', '.join(chain.locked)}")
+    if chain.snaps:
+        lines.append(f"# angles snapped to exact multiples of pi/12 (tolerance {tolerance:g} rad; "
+                     "--snap-tolerance 0 keeps the literal values):")
+        lines += [f"#   {snap.line()}" for snap in chain.snaps]
+    else:
+        lines.append(f"# no angle snapped (tolerance {tolerance:g} rad)")
+    lines += ["", f"name: {name}", "gravity: [0, 0, -9.81]  # world frame (the base link's frame): z up", "joints:"]
+    for urdf_name, row, cont in zip(chain.joint_names, chain.joints, chain.continuous, strict=True):
+        note = f"  # {urdf_name}" + (" (continuous)" if cont else "")
+        lines.append(f"  - {_flow(row)}{note}")
+    lines.append("links:")
+    lines += [f"  - {_flow(link)}" for link in chain.links]
+    tool = chain.tool if len(chain.tool) > 1 else chain.tool[0]
+    lines += [f"tool: {_flow(tool)}  # the tip link's frame ({tip}) in the last joint's frame", ""]
+    lines += [
+        "# The task and the subtasks are placeholders: replace them with the ones your application needs.",
+        "# Names: ee_x ee_y ee_z (tool point), ee_r11 .. ee_r33 (tool rotation), ee_roll ee_pitch ee_yaw",
+        "# (R = Rz(yaw) Ry(pitch) Rx(roll)), q1 .. qn; n - m subtasks complete the task to n rows.",
+    ]
+    m = min(3, n)
+    lines.append(f"task: [{', '.join(('ee_x', 'ee_y', 'ee_z')[:m])}]")
+    if n > m:
+        lines.append("subtasks:  # PLACEHOLDERS: fill in (joint angles keep the file valid until then)")
+        lines += [f"  - {{name: s{k + 1}, expr: q{k + 1}}}" for k in range(n) if k not in chain.task_joints]
+    else:
+        lines.append("subtasks: []")
+    if any(effort is not None for effort in chain.efforts):
+        limits = ", ".join(effort if effort is not None else "null" for effort in chain.efforts)
+        lines += ["controller:", f"  torque_limit: [{limits}]  # URDF <limit effort>, joint side (null: none given)"]
+    return "\n".join(lines) + "\n"
