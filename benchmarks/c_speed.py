@@ -1,6 +1,7 @@
 """ns per call of every generated C function, for every arm in generated/.
 
     python benchmarks/c_speed.py [--flags "-O2"] [--arms planar3,panda] [--json out.json] [--generated DIR]
+    python benchmarks/c_speed.py --table --json out.json   # the markdown table of an earlier run, no run
 
 A small C driver (written here, compiled with the generated code) calls each function on
 64 pre-drawn random inputs in a loop and reports the median over batches of the time per
@@ -81,14 +82,29 @@ def measure(name: str, folder: Path, flags: list[str], workdir: Path) -> dict[st
     return {line.split()[0]: float(line.split()[1]) for line in output.splitlines()}
 
 
+def markdown_tables(result: dict) -> dict[str, str]:
+    """ns per call of every function and arm, as a markdown table (benchmarks/tables.py; no results file of
+    this script is committed, so no docs table is marked with it yet)."""
+    lines = [f"| arm ({result['flags']}) | " + " | ".join(FUNCTIONS) + " |", "| --- |" + " ---: |" * len(FUNCTIONS)]
+    lines += [f"| {arm} | " + " | ".join(f"{row[f]:.0f}" for f in FUNCTIONS) + " |"
+              for arm, row in result["ns_per_call"].items()]
+    return {"c_speed": "\n".join(lines)}
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--flags", default="-O2")
     parser.add_argument("--arms", default="")
-    parser.add_argument("--json")
+    parser.add_argument("--json", help="write the results here (read with --table)")
+    parser.add_argument("--table", action="store_true", help="print the markdown table from --json; no run")
     parser.add_argument("--generated", default=str(ROOT / "generated"),
                         help="folder of output folders (e.g. one with `symgen generate --real float` output)")
     args = parser.parse_args()
+    if args.table:
+        if not args.json:
+            parser.error("--table reads the results of an earlier run: give --json FILE")
+        print(markdown_tables(json.loads(Path(args.json).read_text(encoding="utf-8")))["c_speed"])
+        return 0
     folders = sorted(p for p in Path(args.generated).iterdir() if p.is_dir())
     if args.arms:
         folders = [f for f in folders if f.name in args.arms.split(",")]

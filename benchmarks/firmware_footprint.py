@@ -1,6 +1,7 @@
 """Flash, RAM, stack and instructions per step of the generated controller on Cortex-M.
 
     python benchmarks/firmware_footprint.py [--arms planar3,panda] [--count planar3,panda] [--json out.json]
+    python benchmarks/firmware_footprint.py --table [--json benchmarks/results/firmware.json]   # no measuring
 
 For every arm in generated/ and both variants (float: Cortex-M4F, -mfloat-abi=hard
 -mfpu=fpv4-sp-d16, the C of `symgen generate --target cortex-m4f`; double: Cortex-M3, soft float, the
@@ -22,7 +23,8 @@ firmware flags (-Os, -ffunction-sections) and measured:
   overhead included) are the count, and the cycle proxy at 1 kHz on a 168 MHz part is that
   count against 168 000 cycles per period.
 
-Measurements only (run by hand; the numbers go to docs/firmware.md and README.md).
+Measurements only (run by hand; `--json benchmarks/results/firmware.json` keeps them, and the tables of
+docs/firmware.md are printed from that file: `--table`, or `python benchmarks/tables.py`).
 """
 
 from __future__ import annotations
@@ -127,13 +129,74 @@ def count_step(elf: Path, machine: str, workdir: Path) -> tuple[int, Counter, st
     return sum(functions.values()), functions, output.read_text()
 
 
+# -- the docs' tables (benchmarks/tables.py rewrites them between marker comments) -----------------------
+VARIANT_LABELS = {"float": "float (M4F)", "double": "double (M3)"}
+
+
+def footprint_row(config: str, row: dict) -> str:
+    arm, variant = config.rsplit("-", 1)
+    measured = f"{row['stack_measured']:,} B" if "stack_measured" in row else "-"
+    count_text = f"{row['instructions_step']:,}" if "instructions_step" in row else "-"
+    return (f"| {arm} | {VARIANT_LABELS[variant]} | {row['.text']:,} | {row['.rodata']:,} | {row['.data']:,} "
+            f"| {row['.bss']:,} | {row['stack_step']:,} B{'' if row['stack_bounded'] else ' (dynamic!)'} "
+            f"| {measured} | {count_text} |")
+
+
+FOOTPRINT_HEAD = ("| arm | variant | .text | .rodata | .data | .bss | stack of step (static, callees) "
+                  "| stack used under QEMU | instructions per step |\n"
+                  "| --- | --- | --: | --: | --: | --: | --: | --: | --: |")
+
+
+def footprint_table(result: dict) -> str:
+    return "\n".join([FOOTPRINT_HEAD] + [footprint_row(c, r) for c, r in result["results"].items()])
+
+
+def budget_table(result: dict) -> str:
+    """Instructions per step against the cycles of one period (one cycle per instruction as the proxy)."""
+    budget = result["cpu_hz"] // result["loop_hz"]
+    lines = [f"| arm, variant | instructions per step | share of a {result['loop_hz'] // 1000} kHz period at "
+             f"{result['cpu_hz'] // 1_000_000} MHz | left |", "| --- | --: | --: | --: |"]
+    for config, row in result["results"].items():
+        if "instructions_step" in row:
+            arm, variant = config.rsplit("-", 1)
+            count = row["instructions_step"]
+            left = f"{budget - count:,} cycles" if count <= budget else "none: over the period"
+            lines.append(f"| {arm} {VARIANT_LABELS[variant]} | {count:,} | {100 * count / budget:.1f} % | {left} |")
+    return "\n".join(lines)
+
+
+def image_table(result: dict) -> str:
+    """What a firmware links: the generated code the linker keeps (step and callees) and the demo image."""
+    lines = ["| arm, variant | generated code kept (--gc-sections) | demo image .text | demo image .bss |",
+             "| --- | --: | --: | --: |"]
+    for config, row in result["results"].items():
+        if "image" in row:
+            arm, variant = config.rsplit("-", 1)
+            lines.append(f"| {arm} {VARIANT_LABELS[variant]} | {row['linked_generated_bytes']:,} B "
+                         f"| {row['image']['.text']:,} B | {row['image']['.bss']:,} B |")
+    return "\n".join(lines)
+
+
+def markdown_tables(result: dict) -> dict[str, str]:
+    """The tables of docs/firmware.md, by marker name."""
+    return {"firmware_footprint": footprint_table(result), "firmware_budget": budget_table(result),
+            "firmware_image": image_table(result)}
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--arms", default="", help="comma-separated (default: every arm in generated/)")
     parser.add_argument("--count", default="planar3,panda", help="arms whose step is counted under QEMU")
     parser.add_argument("--build", type=Path, default=FIRMWARE / "build")
-    parser.add_argument("--json")
+    parser.add_argument("--json", help="write the results here (with --table: read them, default "
+                        "benchmarks/results/firmware.json)")
+    parser.add_argument("--table", action="store_true", help="print the docs' markdown tables from --json; no build")
     args = parser.parse_args()
+    if args.table:
+        source = Path(args.json or ROOT / "benchmarks" / "results" / "firmware.json")
+        for name, table in markdown_tables(json.loads(source.read_text(encoding="utf-8"))).items():
+            print(f"<!-- table: {name} -->\n{table}\n<!-- end table -->\n")
+        return 0
     sys.path.insert(0, str(ROOT))
     from symgen.codegen.generate import STEP_CALLS
 
@@ -143,9 +206,7 @@ def main() -> int:
     counted = [a for a in args.count.split(",") if a]
     build = args.build.resolve()
     results: dict[str, dict] = {}
-    print("| arm | variant | .text | .rodata | .data | .bss | stack of step (static, callees) "
-          "| stack used under QEMU | instructions per step |")
-    print("| --- | --- | --: | --: | --: | --: | --: | --: | --: |")
+    print(FOOTPRINT_HEAD)
     for arm in arms:
         for variant in VARIANTS:
             config = f"{arm}-{variant}"
@@ -164,11 +225,7 @@ def main() -> int:
                 row["image"] = section_sizes(build / config / "fw.elf")
                 row["linked_generated_bytes"] = linked_sizes(build / config / "fw.map", build / config / f"{arm}.o")
             results[config] = row
-            measured = f"{row['stack_measured']} B" if "stack_measured" in row else "-"
-            count_text = f"{row['instructions_step']:,}" if "instructions_step" in row else "-"
-            print(f"| {arm} | {variant} | {row['.text']:,} | {row['.rodata']:,} | {row['.data']} | {row['.bss']} "
-                  f"| {row['stack_step']:,} B{'' if bounded else ' (dynamic!)'} | {measured} | {count_text} |",
-                  flush=True)
+            print(footprint_row(config, row), flush=True)
     budget = CPU_HZ // LOOP_HZ
     for config, row in results.items():
         if "instructions_step" in row:

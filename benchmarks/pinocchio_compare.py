@@ -2,6 +2,7 @@
 
     python benchmarks/pinocchio_compare.py [--arms planar3,panda] [--flags "-O2" --flags "-O3 -march=native"]
                                            [--reps 41] [--batch-ms 4] [--callgrind panda] [--json PATH]
+    python benchmarks/pinocchio_compare.py --table [--json PATH]   # the docs' tables from the results, no run
 
 For every flag set, header-only Pinocchio (``benchmarks/cpp/pin_kernels.cpp``, no Pinocchio
 library linked) is compiled once and cached under ``benchmarks/build/`` (several minutes per
@@ -251,6 +252,64 @@ def print_table(flags: str, arms: dict) -> None:
             print(f"{arm:<14}{label:<11}{row['generated_ns']:11.0f}{pin}")
 
 
+# -- the docs' tables (benchmarks/tables.py rewrites them between marker comments) -----------------------
+FUNCTION_ROWS = ("M", "Vm", "G", "ID_tau", "Y", "step")
+# callgrind kernels: (label, generated, Pinocchio)
+CALLGRIND_ROWS = (("M / crba", "gen_M", "pin_crba"), ("Vm / computeCoriolisMatrix", "gen_Vm", "pin_coriolis"),
+                  ("G / computeGeneralizedGravity", "gen_G", "pin_gravity"), ("tau / rnea", "gen_id_tau", "pin_rnea"),
+                  ("Y / computeJointTorqueRegressor", "gen_Y", "pin_regressor"),
+                  ("step / assembled step", "gen_step", "pin_step"),
+                  ("Y·φ (composite) / rnea", "gen_id_Y", "pin_rnea"),
+                  ("M, Vm, G (composite) / rnea", "gen_id_MVG", "pin_rnea"))
+
+
+def _ratio(row: dict) -> str:
+    return f"{row['ratio']:.2f} ({row['min_ratio']:.2f})"
+
+
+def summary_table(result: dict, flags: str = "-O2") -> str:
+    """One row per arm: generated / Pinocchio ns per call (ratio; ratio of the fastest batches)."""
+    lines = ["| arm | " + " | ".join(FUNCTION_ROWS) + " |", "| --- |" + " ---: |" * len(FUNCTION_ROWS)]
+    for arm, res in result["runs"][flags].items():
+        cells = [f"{r['generated_ns']:.0f} / {r['pinocchio_ns']:.0f} ({r['ratio']:.2f}; {r['min_ratio']:.2f})"
+                 for r in (res["ns_per_call"][label] for label in FUNCTION_ROWS)]
+        lines.append(f"| {arm} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def full_table(result: dict) -> str:
+    """Every arm and row, each flag set: generated ns, Pinocchio ns, ratio (ratio of the minima)."""
+    flag_sets = list(result["runs"])
+    head = "| arm | row | " + " | ".join(f"{f} gen | {f} Pin | {f} ratio (min)" for f in flag_sets) + " |"
+    lines = [head, "| --- | --- |" + " ---: | ---: | ---: |" * len(flag_sets)]
+    for arm in result["runs"][flag_sets[0]]:
+        for label in (*FUNCTION_ROWS, *COMPOSITES):
+            cells = []
+            for flags in flag_sets:
+                row = result["runs"][flags][arm]["ns_per_call"][label]
+                cells.append(f"{row['generated_ns']:.0f} | {row['pinocchio_ns']:.0f} | {_ratio(row)}")
+            name = f"{label} (composite)" if label in COMPOSITES else label
+            lines.append(f"| {arm} | {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def callgrind_table(result: dict, flags: str = "-O2") -> str:
+    """Instructions per call (callgrind), generated / Pinocchio, for the arms that were counted."""
+    arms = {arm: res["callgrind_per_call"] for arm, res in result["runs"][flags].items()
+            if "Ir" in next(iter(res.get("callgrind_per_call", {"": {}}).values()), {})}
+    lines = ["| kernel, generated / Pinocchio | " + " | ".join(arms) + " |", "| --- |" + " ---: |" * len(arms)]
+    for label, gen, pin in CALLGRIND_ROWS:
+        cells = [f"{counts[gen]['Ir']:.0f} / {counts[pin]['Ir']:.0f}" for counts in arms.values()]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def markdown_tables(result: dict) -> dict[str, str]:
+    """The tables of docs/performance.md, by marker name."""
+    return {"pinocchio_summary": summary_table(result), "pinocchio_compare": full_table(result),
+            "pinocchio_callgrind": callgrind_table(result)}
+
+
 def target_misses(flags: str, arms: dict) -> list[str]:
     """Generated functions over the issue's targets for this flag set (none known for other flag sets);
     the composite rows are left out (`COMPOSITES`)."""
@@ -280,8 +339,14 @@ def main() -> int:
     parser.add_argument("--batch-ms", type=float, default=4.0, help="target duration of one batch")
     parser.add_argument("--callgrind", default="", help="arms (comma-separated) for callgrind counts, every flag set")
     parser.add_argument("--callgrind-calls", type=int, default=500)
-    parser.add_argument("--json", default=str(RESULTS / "pinocchio_compare.json"))
+    parser.add_argument("--json", default=str(RESULTS / "pinocchio_compare.json"),
+                        help="results file written (read with --table)")
+    parser.add_argument("--table", action="store_true", help="print the docs' markdown tables from --json; no run")
     args = parser.parse_args()
+    if args.table:
+        for name, table in markdown_tables(json.loads(Path(args.json).read_text(encoding="utf-8"))).items():
+            print(f"<!-- table: {name} -->\n{table}\n<!-- end table -->\n")
+        return 0
     flag_sets = args.flags or list(FLAG_SETS)
     folders = sorted(p for p in (ROOT / "generated").iterdir() if (p / f"{p.name}.json").exists())
     if args.arms:

@@ -1,6 +1,7 @@
 """`symgen import` then `symgen generate` for every serial arm chain of example-robot-data: time, peak memory.
 
     python benchmarks/urdf_generate.py [--json benchmarks/results/urdf_generate.json]
+    python benchmarks/urdf_generate.py --table [--json ...]   # the docs' table from the results, no run
 
 Each arm is imported with the default snapping and the placeholder task and subtasks the import
 writes, then generated in a fresh process (`/usr/bin/time -v` gives the peak resident memory).
@@ -22,10 +23,25 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
 
+def markdown_tables(result: dict) -> dict[str, str]:
+    """The table of docs/performance.md, by marker name (benchmarks/tables.py rewrites it)."""
+    lines = ["| imported arm | n | p | total | peak RSS |", "| --- | - | - | ---: | ---: |"]
+    lines += [f"| {r['arm']} | {r['n']} | {r['p']} | {r['seconds']:.1f} s | {r['peak_rss_mb']:.0f} MB |"
+              for r in result["rows"]]
+    lines.append(f"\nMachine load average at the end of the run: {', '.join(result['machine_load'])}.")
+    return {"urdf_generate": "\n".join(lines)}
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", default=str(ROOT / "benchmarks" / "results" / "urdf_generate.json"))
+    parser.add_argument("--json", default=str(ROOT / "benchmarks" / "results" / "urdf_generate.json"),
+                        help="results file written (read with --table)")
+    parser.add_argument("--table", action="store_true", help="print the docs' markdown table from --json; no run")
     args = parser.parse_args()
+    if args.table:
+        for name, table in markdown_tables(json.loads(Path(args.json).read_text(encoding="utf-8"))).items():
+            print(f"<!-- table: {name} -->\n{table}\n<!-- end table -->\n")
+        return 0
     from test_urdf import ARMS, ROBOTS  # the arms the tests verify (needs example-robot-data)
 
     symgen = str(Path(sys.executable).with_name("symgen"))

@@ -1,0 +1,92 @@
+"""The docs' tables of figures, printed from the committed results in benchmarks/results/.
+
+    python benchmarks/tables.py           # rewrite every marked table in README.md and docs/*.md
+    python benchmarks/tables.py --check   # exit 1 and name every marked table that differs
+
+A table of measured figures is never typed by hand. It sits between two marker comments,
+
+    <!-- table: pinocchio_summary -->
+    | arm | M | ... |
+    <!-- end table -->
+
+and its text is what the benchmark script that measured the figures prints from its results file
+(each script's ``markdown_tables``; ``--table`` prints them without measuring). After a benchmark
+run has written new results, run this script to bring the docs up to date.
+``tests/test_docs.py`` fails when a marked table differs from what the committed results give.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import re
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "benchmarks" / "results"
+# benchmark script (module in benchmarks/) -> the results file its tables are printed from
+SOURCES = {
+    "pinocchio_compare": "pinocchio_compare.json",
+    "firmware_footprint": "firmware.json",
+    "generate_scaling": "scaling.json",
+    "urdf_generate": "urdf_generate.json",
+}
+MARKER = re.compile(r"(<!-- table: (?P<name>[a-z0-9_]+) -->\n)(?P<body>.*?)(\n<!-- end table -->)", re.S)
+
+
+def documents(root: Path = ROOT) -> list[Path]:
+    return [root / "README.md", *sorted((root / "docs").glob("*.md"))]
+
+
+def script(module: str) -> Callable[[dict], dict[str, str]]:
+    if str(ROOT) not in sys.path:
+        sys.path.insert(0, str(ROOT))
+    return importlib.import_module(f"benchmarks.{module}").markdown_tables
+
+
+def all_tables(results: Path = RESULTS) -> dict[str, str]:
+    """Every table name -> its markdown, from the results files."""
+    tables: dict[str, str] = {}
+    for module, file in SOURCES.items():
+        tables |= script(module)(json.loads((results / file).read_text(encoding="utf-8")))
+    return tables
+
+
+def render(text: str, tables: dict[str, str]) -> tuple[str, list[str]]:
+    """``text`` with every marked table replaced by the generated one, and the names that changed.
+    An unknown table name is a KeyError naming it."""
+    changed: list[str] = []
+
+    def replace(match: re.Match[str]) -> str:
+        name = match["name"]
+        if name not in tables:
+            raise KeyError(f"no benchmark prints a table named {name!r} (known: {', '.join(sorted(tables))})")
+        if match["body"] != tables[name]:
+            changed.append(name)
+        return match[1] + tables[name] + match[4]
+
+    return MARKER.sub(replace, text), changed
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--check", action="store_true", help="change nothing; exit 1 if a marked table is stale")
+    args = parser.parse_args()
+    tables = all_tables()
+    stale = []
+    for path in documents():
+        text = path.read_text(encoding="utf-8")
+        new, changed = render(text, tables)
+        stale += [f"{path.relative_to(ROOT)}: {name}" for name in changed]
+        if changed and not args.check:
+            path.write_text(new, encoding="utf-8")
+    for line in stale:
+        print(("stale: " if args.check else "rewrote: ") + line)
+    return 1 if args.check and stale else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
