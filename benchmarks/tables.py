@@ -34,7 +34,7 @@ SOURCES = {
     "generate_scaling": "scaling.json",
     "urdf_generate": "urdf_generate.json",
 }
-MARKER = re.compile(r"(<!-- table: (?P<name>[a-z0-9_]+) -->\n)(?P<body>.*?)(\n<!-- end table -->)", re.S)
+MARKER = re.compile(r"<!-- table: (?P<name>[a-z0-9_]+) -->(?P<body>.*?)<!-- end table -->", re.S)
 
 
 def documents(root: Path = ROOT) -> list[Path]:
@@ -64,9 +64,9 @@ def render(text: str, tables: dict[str, str]) -> tuple[str, list[str]]:
         name = match["name"]
         if name not in tables:
             raise KeyError(f"no benchmark prints a table named {name!r} (known: {', '.join(sorted(tables))})")
-        if match["body"] != tables[name]:
+        if match["body"].strip("\n") != tables[name]:
             changed.append(name)
-        return match[1] + tables[name] + match[4]
+        return f"<!-- table: {name} -->\n{tables[name]}\n<!-- end table -->"
 
     return MARKER.sub(replace, text), changed
 
