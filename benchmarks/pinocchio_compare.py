@@ -58,7 +58,7 @@ ROWS = (
     ("Ybar", "regressor Ȳ (no counterpart)", "<name>_Ybar", ""),
     ("kinematics", "x̄, J̄, J̄̇ (shared by both steps)", "<name>_kinematics", ""),
 )
-# issue 15's targets: generated / Pinocchio per flag set (M at -O3 -march=native: 0.3), and the 7-DOF step in ns
+# the performance targets: generated / Pinocchio per flag set (M at -O3 -march=native: 0.3), and the 7-DOF step in ns
 TARGETS = {"-O2": 0.25, "-O3 -march=native": 0.35}
 M_TARGET_NATIVE = 0.3
 STEP_NS_TARGETS = {"-O2": 850.0, "-O3 -march=native": 700.0}
