@@ -7,6 +7,7 @@ the utilities and the stages before its own, never one after it.
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -14,7 +15,7 @@ from ccode import REPO_ROOT
 
 PACKAGE = REPO_ROOT / "symgen"
 UTILITIES = {"errors", "expr", "progress", "interrupt", "numeric", "symbolic", "output", "__version__"}
-# The flow (README "The flow, one module per stage"), earliest first; equal ranks may not import each other.
+# The flow (docs/architecture.md, "The map, one module per stage"), earliest first; equal ranks may not import each other.
 RANK = {"description": 1, "kinematics": 2, "dynamics": 3,
         "parameters": 5, "controller": 6, "derivation": 7, "check": 8, "codegen": 8, "plant": 8,
         "simulation": 9, "cli": 10}
@@ -91,10 +92,54 @@ def test_every_package_is_installed():
     assert found | {"symgen.templates"} == listed
 
 
-def test_the_readme_map_names_every_module():
-    readme = (REPO_ROOT / "README.md").read_text(encoding="utf-8")
-    block = readme[readme.index("## The flow, one module per stage"):]
+def test_the_architecture_map_names_every_module():
+    """Every module file by its exact name (``name.py``, not a substring of another word) in the
+    map of docs/architecture.md."""
+    text = (REPO_ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
+    block = text[text.index("## The map, one module per stage"):]
     block = block[: block.index("```", block.index("```") + 3)]
-    missing = [p.name for p in modules() if p.name != "__init__.py" and p.stem not in block
-               and p.parent.name not in ("c", "python")]
-    assert not missing, f"README module map misses {missing}"
+    missing = [str(p.relative_to(PACKAGE)) for p in modules() if p.name != "__init__.py"
+               and not re.search(rf"(?<![\w.]){re.escape(p.name)}\b", block)]
+    assert not missing, f"docs/architecture.md's map misses {missing}"
+
+
+def declared_imports(path: Path) -> str:
+    doc = ast.get_docstring(ast.parse(path.read_text(encoding="utf-8"))) or ""
+    text = doc[doc.lower().index("may import"):] if "may import" in doc.lower() else ""
+    return " ".join(text.split("\n\n")[0].split())
+
+
+@pytest.mark.parametrize("path", modules(), ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_the_declared_imports_are_the_real_ones(path: Path):
+    """What a module's docstring says it may import covers what it imports: each symgen stage or
+    utility it reaches by name (its own package's modules by name or as "its own package")."""
+    name, _ = imported_stages(path)
+    declared = declared_imports(path)
+    if name == "symgen" or "earlier stage" in declared:  # any earlier stage: the flow test checks the rank
+        return
+    words = {w.strip(".") for w in re.findall(r"[\w.]+", declared.lower().replace("`", ""))}
+    words |= {w.removeprefix("symgen.") for w in words}
+    own = stage(name)
+    missing = []
+    for module in sorted(imported_modules(path)):
+        parts = module.split(".")[1:]
+        if parts[0] == own and "own package" in declared:
+            continue
+        if parts[0] == "__version__" or parts[0] in words or ".".join(parts) in words \
+                or any(".".join(parts[:k]) in words for k in range(1, len(parts) + 1)):
+            continue
+        if own in UTILITIES and parts[0] == own:
+            continue
+        missing.append(".".join(parts))
+    assert not missing, f"{name} imports {missing}, which its 'May import:' line ({declared!r}) does not name"
+
+
+def imported_modules(path: Path) -> set[str]:
+    name = ".".join(("symgen", *path.relative_to(PACKAGE).with_suffix("").parts)).removesuffix(".__init__")
+    package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom) and node.level:
+            base = package.split(".")[: len(package.split(".")) - node.level + 1]
+            found.add(".".join([*base, node.module]) if node.module else ".".join(base))
+    return found - {name, "symgen"}

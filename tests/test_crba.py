@@ -1,4 +1,4 @@
-"""The symbolic composite-rigid-body M (symgen/crba.py) against Pinocchio's crba and against the
+"""The symbolic composite-rigid-body M (symgen/dynamics/crba.py) against Pinocchio's crba and against the
 Newton–Euler M it replaced, on every shipped and random arm (both DH conventions, prismatic joints)."""
 
 from __future__ import annotations

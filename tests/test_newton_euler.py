@@ -72,7 +72,7 @@ def test_newton_euler_equals_lagrangian_exactly(name: str):
 
 
 def test_folded_parameters_match_pinocchio_and_christoffel(arm: Arm, rng: np.random.Generator, check):  # noqa: ANN001
-    """M, Vm, G of `newton_euler` (φ folded into the wrenches) with the nominal standard
+    """M, Vm, G of `dynamics.rnea` (φ folded into the wrenches) with the nominal standard
     parameters: M = crba, Vm q̇ = rnea(q, q̇, 0) − G, G = computeGeneralizedGravity, and Vm equal
     to the Christoffel Vm of the Lagrangian derivation (so Property 2 holds for it)."""
     from oracles import rnea_mass_matrix

@@ -8,7 +8,7 @@
 A new target is a new folder here with a `BACKEND` (see `common.Backend`), its templates
 under templates/<name>/, and one line in BACKENDS.
 
-May import: controller, parameters, codegen.collect, codegen.program.
+May import: controller, parameters, codegen.collect, codegen.program, the modules of its own package.
 """
 
 from __future__ import annotations

@@ -4,7 +4,8 @@ The templates are the package data `symgen.templates` (the top-level templates/ 
 the source tree, one subfolder per backend plus common/), found through importlib.resources
 only, so a checkout, an editable install and a wheel read them the same way.
 
-May import: controller, parameters, codegen.collect, codegen.program (nothing later).
+May import: controller, parameters, codegen.collect, codegen.kernel, codegen.program, codegen.backends.escape
+(nothing later).
 """
 
 from __future__ import annotations

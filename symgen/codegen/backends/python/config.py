@@ -1,6 +1,7 @@
 """The Python backend: one NumPy module (templates/python/module.py.jinja) and its context.
 
-May import: codegen.collect, codegen.program, the shared backend code.
+May import: codegen.kernel, codegen.program, the shared backend code (codegen.backends.common), its
+printer (codegen.backends.python.printer).
 """
 
 from __future__ import annotations
