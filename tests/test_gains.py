@@ -1,0 +1,188 @@
+"""The sampled-data conditions of the step (symgen.gains, docs/gains.md): the linear map against one
+period of the generated step and the Pinocchio plant, the bound against closed-loop runs, check's
+finding, generate's warning, and `symgen tune` (its file, its refusals, its gains in closed loop)."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from ccode import REPO_ROOT
+from closed_loop import closed_loop
+
+import symgen
+from symgen.check import check_robot
+from symgen.derivation import Derivation
+from symgen.gains import (
+    LinearMap,
+    RegressorEvaluator,
+    margins,
+    pose_models,
+    propose,
+    sample_configurations,
+    tuned_text,
+    usable_poses,
+)
+from symgen.simulation.loop import set_field
+
+ROBOTS = REPO_ROOT / "robots"
+
+
+def robot_and_derivation(name: str):
+    robot = symgen.load_robot(ROBOTS / f"{name}.yaml")
+    return robot, Derivation(robot)
+
+
+@pytest.mark.parametrize("name", ["panda", "planar4"])
+def test_linear_map_is_one_period_of_the_step_and_the_plant(name):
+    """T z against finite differences of one step of the generated C and the Pinocchio plant, at a
+    held pose with φ̂ = φ (an equilibrium), perturbed in δq, v and (panda: gravity) φ̂."""
+    from symgen.plant import Plant
+    from symgen.simulation.analysis import task_values
+    from symgen.simulation.controllers import load_controller
+
+    robot, derivation = robot_and_derivation(name)
+    ev = RegressorEvaluator(derivation)
+    q_star = usable_poses(derivation, sample_configurations(robot, 20, 3))[0]
+    models = pose_models(derivation, q_star[None], {"nominal": ev.nominal}, ev)
+    settings = derivation.controller
+    gains = {"alpha": settings.alpha * 3, "Kr": settings.Kr * 2, "Gamma": settings.Gamma + 0.5}
+    matrix = LinearMap.build(models, settings.dt).matrices(gains["alpha"], gains["Kr"], gains["Gamma"])[0]
+    n = robot.n
+    rng = np.random.default_rng(1)
+    eps = 1e-6
+    dq, v = eps * rng.standard_normal(n), eps * rng.standard_normal(n)
+    y_g = models.YG[0]
+    h = (y_g * gains["Gamma"]) @ y_g.T
+    dphi = eps * gains["Gamma"] * (y_g.T @ rng.standard_normal(n))  # w = Y_G δφ̂ in the range of H
+    w = y_g @ dphi
+    predicted = matrix @ np.concatenate([dq, v, w])
+
+    module = load_controller("c", REPO_ROOT / "generated" / name, name)
+    plant = Plant(robot)
+    state = module.init()
+    for key, value in gains.items():
+        set_field(state, key, value)
+    set_field(state, "phi", ev.nominal + dphi)
+    xd = task_values(robot, plant, q_star[None])[0]
+    zeros = np.zeros(n)
+    status, tau = module.step(state, q_star + dq, v, xd, zeros, zeros)
+    assert status == module.OK
+    q1, v1 = plant.advance(q_star + dq, v, np.asarray(tau), settings.dt / 20, 20)
+    w1 = y_g @ (np.array(state.phi) - ev.nominal)
+    measured = np.concatenate([q1 - q_star, v1, w1])
+    scale = np.abs(predicted).max()
+    assert np.abs(measured - predicted).max() <= 1e-4 * scale, (measured, predicted)
+    if np.abs(h).max() > 0:
+        assert np.abs(w1 - w).max() > 1e-3 * np.abs(w).max()  # the adaptation moved w: the test reads it
+
+
+def _held_pose_runs(name: str, gain: str, steps: int):
+    """Closed loop at the pose that limits ``gain``, with the gain at 0.9× and 1.1× its bound."""
+    robot, derivation = robot_and_derivation(name)
+    ev = RegressorEvaluator(derivation)
+    configurations = usable_poses(derivation, sample_configurations(robot, 200, 0))
+    report = margins(derivation, configurations=configurations, estimates={"nominal": ev.nominal})
+    margin = report.margins[gain]
+    assert 0 < margin.factor < math.inf
+    q_star = np.array(margin.worst_q)
+    base = {"alpha": derivation.controller.alpha, "Kr": derivation.controller.Kr, "Gamma": derivation.controller.Gamma}
+    out = {}
+    rng = np.random.default_rng(0)
+    kick = 1e-5 * rng.standard_normal(robot.n)
+    for label, factor in (("inside", 0.9), ("outside", 1.1)):
+        gains = dict(base)
+        gains[gain] = base[gain] * margin.factor * factor
+        run = closed_loop(robot, steps, q_star + kick, gains, phi=ev.nominal, hold=q_star)
+        out[label] = run.deviation(q_star) if run.finite else None
+    return out
+
+
+@pytest.mark.parametrize("name, gain, steps", [("planar3", "Kr", 400), ("planar4", "Kr", 400),
+                                                ("scara", "Kr", 400)])
+def test_the_bound_holds_inside_and_fails_outside(name, gain, steps):
+    _judge(_held_pose_runs(name, gain, steps))
+
+
+def _judge(runs: dict) -> None:
+    """Inside: bounded (within 10× the kick); outside: grown 10⁴× or blown up."""
+    inside, outside = runs["inside"], runs["outside"]
+    assert inside is not None and inside.max() < 10 * inside[0]
+    assert outside is None or outside[-1] > 1e4 * outside[0]
+
+
+@pytest.mark.slow
+def test_the_bound_on_panda():
+    _judge(_held_pose_runs("panda", "Kr", 600))
+
+
+def test_check_fails_the_paper_gains_on_planar3_with_one_line():
+    robot, derivation = robot_and_derivation("planar3")
+    finding = next(f for f in check_robot(robot, samples=200, derivation=derivation) if f.check == "sampled_data")
+    assert finding.status == "fail"
+    assert "\n" not in finding.message and finding.message.startswith("K_r = [54, 49.5, 45] is unstable")
+    assert "q = [" in finding.message and finding.data["margins"]["Kr"]["status"] == "fail"
+
+
+def test_check_warns_on_a_thin_margin_and_the_cli_exits_1_on_a_failure(tmp_path):
+    robot, derivation = robot_and_derivation("planar3_drive")
+    finding = next(f for f in check_robot(robot, samples=200, derivation=derivation) if f.check == "sampled_data")
+    assert finding.status == "warn" and "K_r" in finding.message
+    result = subprocess.run([sys.executable, "-m", "symgen.cli", "check", str(ROBOTS / "planar3.yaml"),
+                             "--samples", "100"], capture_output=True, text=True, cwd=tmp_path)
+    assert result.returncode == 1
+    lines = [line for line in result.stdout.splitlines() if "sampled_data" in line]
+    assert len(lines) == 1 and "FAIL" in lines[0] and "K_r" in lines[0]
+
+
+def test_tuned_text_changes_only_the_gain_lines():
+    text = ("# head comment\nname: x\ncontroller:\n  dt: 0.001   # rate\n  alpha:\n    - 1\n    - 2\n"
+            "  Kr: [3, 4]  # old\n  # keep me\nsimulation:\n  q0: [0, 0]\n")
+    out = tuned_text(text, {"alpha": "1.5", "Kr": "[2.0, 3.0]", "Gamma": "0.01"})
+    assert out == ("# head comment\nname: x\ncontroller:\n  Gamma: 0.01\n  dt: 0.001   # rate\n  alpha: 1.5\n"
+                   "  Kr: [2.0, 3.0]\n  # keep me\nsimulation:\n  q0: [0, 0]\n")
+    assert tuned_text("name: x\n", {"alpha": "1.0"}) == "name: x\ncontroller:\n  alpha: 1.0\n"
+    with pytest.raises(ValueError):
+        tuned_text("name: x\n", {"alpha": "1; rm"})
+
+
+def test_tune_cli_writes_a_new_file_and_refuses_the_input_and_an_existing_output(tmp_path):
+    source = tmp_path / "planar3.yaml"
+    source.write_text((ROBOTS / "planar3.yaml").read_text())
+    out = tmp_path / "tuned.yaml"
+    cli = [sys.executable, "-m", "symgen.cli", "tune", str(source)]
+    assert subprocess.run([*cli, "-o", str(source)], capture_output=True, cwd=tmp_path).returncode == 2
+    done = subprocess.run([*cli, "-o", str(out)], capture_output=True, text=True, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert source.read_text() == (ROBOTS / "planar3.yaml").read_text()
+    before, after = source.read_text().splitlines(), out.read_text().splitlines()
+    changed = [b for b, a in zip(before, after, strict=True) if a != b]
+    assert len(changed) == 3 and all(line.split(":")[0].strip() in ("alpha", "Kr", "Gamma") for line in changed)
+    again = subprocess.run([*cli, "-o", str(out)], capture_output=True, text=True, cwd=tmp_path)
+    assert again.returncode == 2 and again.stderr.count("\n") == 1
+    assert subprocess.run([*cli, "-o", str(out), "--force"], capture_output=True, cwd=tmp_path).returncode == 0
+    missing = subprocess.run([*cli, "-o", str(tmp_path / "no" / "x.yaml")], capture_output=True, text=True)
+    assert missing.returncode == 3 and missing.stderr.count("\n") == 1
+    tuned = symgen.load_robot(out)
+    finding = next(f for f in check_robot(tuned, samples=200) if f.check == "sampled_data")
+    assert finding.status == "pass"
+
+
+@pytest.mark.parametrize("name", ["planar3", "planar4", pytest.param("panda", marks=pytest.mark.slow),
+                                  pytest.param("puma560", marks=pytest.mark.slow),
+                                  pytest.param("scara", marks=pytest.mark.slow)])
+def test_tuned_gains_converge_from_a_2_cm_step(name):
+    from symgen.simulation.spec import simulation_spec
+
+    robot, derivation = robot_and_derivation(name)
+    proposal = propose(derivation)
+    assert proposal.report.status == "pass"
+    assert all(m.factor >= 4 * 0.99 for m in proposal.report.margins.values())
+    offset = np.zeros(robot.n)
+    offset[0] = 0.02
+    run = closed_loop(robot, 3000, simulation_spec(robot).q0, proposal.state_fields(), offset=offset)
+    assert run.finite
+    assert np.linalg.norm(run.error[-1, :robot.m]) < 1e-3
