@@ -3,7 +3,7 @@
 Reads the run's `Derivation` (kinematics, dynamics, parameterization, controller);
 reports results as data (:class:`Finding`), so the CLI prints them and tests read them.
 
-May import: description, kinematics, dynamics, newton_euler, model, parameters, derivation, numeric, symbolic.
+May import: description, kinematics, dynamics, newton_euler, model, parameters, derivation, gains, numeric, symbolic.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import sympy
 from .derivation import Derivation
 from .description import TASK_EULER, Robot, joint_symbols
 from .dynamics import christoffel_coriolis
+from .gains import LABEL, MAX_POSES, WARN_FACTOR, margins
 from .kinematics import time_derivative, tool_rotation
 from .model import Model
 from .newton_euler import rnea_coriolis_matrix
@@ -61,7 +62,35 @@ def check_robot(robot: Robot, samples: int = 1000, seed: int = 0,
         findings += hand_model_checks(robot, model, rng)
     if derivation.has_links and robot.controller:
         findings.append(controller_section(derivation))
+    if derivation.has_links:
+        findings.append(sampled_data(derivation, samples, seed))
     return findings
+
+
+def sampled_data(derivation: Derivation, samples: int, seed: int) -> Finding:
+    """The sampled-data conditions of the step (`symgen.gains`, docs/gains.md): the loop linearised
+    about each held pose of the J̄-rank sample (at most MAX_POSES of it), one controller period with a
+    zero-order hold as a linear map; per gain (α, K_r, Γ) the largest factor that keeps its spectral
+    radius below 1 everywhere.  Fails below 1 (the given gain is unstable somewhere), warns below
+    WARN_FACTOR; the one line names the gain with the smallest factor."""
+    try:
+        report = margins(derivation, samples=min(samples, MAX_POSES), seed=seed)
+    except ValueError as exc:
+        return Finding("sampled_data", "info", f"not evaluated: {exc}")
+    data = {"dt": report.dt, "configurations": report.configurations, "poses": report.poses,
+            "margins": {gain: margin.as_data() for gain, margin in report.margins.items()}}
+    if report.status == "pass":
+        parts = ", ".join(f"{LABEL[g]} up to {_factor(m.factor)}" for g, m in report.margins.items() if m.applies)
+        text = (f"sampled at dt = {report.dt:g} s, linearised about {report.configurations} held poses: "
+                f"each gain alone holds {parts} its value (gain margins ≥ {20 * np.log10(WARN_FACTOR):.0f} dB)")
+        return Finding("sampled_data", "pass", text, data)
+    worst = report.worst()
+    return Finding("sampled_data", report.status, worst.line(report.dt) + (
+        "; `symgen tune` proposes gains" if worst.status == "fail" else ""), data)
+
+
+def _factor(value: float) -> str:
+    return "any factor" if not np.isfinite(value) else f"{value:.3g}×"
 
 
 def derived_property2(derivation: Derivation, model: Model | None, rng: np.random.Generator,

@@ -16,8 +16,8 @@ PACKAGE = REPO_ROOT / "symgen"
 UTILITIES = {"errors", "expr", "progress", "interrupt", "numeric", "symbolic", "__version__"}
 # The flow (README "The flow, one module per stage"), earliest first; equal ranks may not import each other.
 RANK = {"description": 1, "kinematics": 2, "dynamics": 3, "energy": 4, "newton_euler": 4, "crba": 4, "model": 4,
-        "parameters": 5, "controller": 6, "derivation": 7, "check": 8, "codegen": 8, "plant": 8,
-        "simulation": 9, "cli": 10}
+        "parameters": 5, "controller": 6, "derivation": 7, "gains": 8, "check": 9, "codegen": 8,
+        "plant": 8, "simulation": 9, "cli": 10}
 
 
 def stage(module: str) -> str:
