@@ -3,7 +3,7 @@
 The names below are imported on first use (PEP 562), so that `import symgen` and the command
 line start in milliseconds and a Ctrl-C during start-up is handled by `symgen.cli`.
 
-May import: codegen, description, errors, model.
+May import: codegen, description, errors, gains, model.
 """
 
 from __future__ import annotations
@@ -16,12 +16,13 @@ if TYPE_CHECKING:
     from .codegen.build import CModule
     from .description import Robot, load_robot
     from .errors import RobotFileError
+    from .gains import tune
     from .model import Model, derive
 
 __version__ = "0.1.0"
-__all__ = ["Model", "Robot", "RobotFileError", "derive", "load", "load_robot", "__version__"]
+__all__ = ["Model", "Robot", "RobotFileError", "derive", "load", "load_robot", "tune", "__version__"]
 _LAZY = {"Robot": ".description", "load_robot": ".description", "RobotFileError": ".errors",
-         "Model": ".model", "derive": ".model"}
+         "Model": ".model", "derive": ".model", "tune": ".gains"}
 
 
 def __getattr__(name: str) -> Any:

@@ -1,10 +1,10 @@
-"""Command line: `symgen check|params|generate|simulate ROBOT.yaml`, `symgen import ARM.urdf`.
+"""Command line: `symgen check|params|generate|simulate|tune ROBOT.yaml`, `symgen import ARM.urdf`.
 
 Exit status: 0 all good, 1 a check or the verification of generated code failed,
 2 invalid input (one line on stderr, nothing written), 3 an environment problem
 (no C compiler, output folder not writable).
 
-May import: check, codegen, derivation, description, errors, interrupt, parameters, plant, progress, simulation.
+May import: check, codegen, derivation, description, errors, gains, interrupt, parameters, plant, progress, simulation.
 """
 
 from __future__ import annotations
@@ -86,7 +86,10 @@ def cmd_generate(args: argparse.Namespace) -> int:
     if args.target is not None and args.real not in (None, TARGETS[args.target].real):
         print(f"error: --real {args.real}: target {args.target} uses {TARGETS[args.target].real}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    from .derivation import Derivation
+
     robot = load_robot(args.robot)
+    derivation = Derivation(robot)
     options = GenerateOptions(real=args.real or "double", languages=languages, target=args.target)
     directory = Path(args.output) if args.output else default_output(robot, options)
     report_path = Path(args.report) if args.report else None
@@ -97,7 +100,7 @@ def cmd_generate(args: argparse.Namespace) -> int:
             check_report_path(report_path, directory)
         if stages.enabled:
             print(f"symgen generate {printable(robot.path)}: {robot.name}, n = {robot.n}", file=sys.stderr)
-        code = generate(robot, options, stages=stages)
+        code = generate(robot, options, derivation=derivation, stages=stages)
         with stages("write"):
             written = write_output(code, directory)
             if report_path is not None:
@@ -124,6 +127,70 @@ def cmd_generate(args: argparse.Namespace) -> int:
         print(f"  wrote the measurements (errors, compiler, stack, times) to {printable(str(report_path))}")
     if written.kept:
         print(f"  kept {', '.join(written.kept)}: no longer generated, but edited since symgen wrote it")
+    warn_sampled_data(derivation)
+    return EXIT_OK
+
+
+def warn_sampled_data(derivation) -> None:  # noqa: ANN001 - Derivation
+    """`generate` writes a controller whose gains fail the sampled-data margin (the paper's own case
+    must stay generable), with one warning line on stderr; `check` is what fails on it."""
+    from .gains import margins
+
+    if not derivation.has_links:
+        return
+    try:
+        report = margins(derivation)
+    except ValueError:
+        return
+    if report.status == "fail":
+        print(f"warning: {report.worst().line(report.dt)} (symgen check fails; symgen tune proposes gains)",
+              file=sys.stderr)
+
+
+def cmd_tune(args: argparse.Namespace) -> int:
+    """Propose α, K_r, Γ (`symgen.gains.propose`); print them; with -o write a new robot file."""
+    from pathlib import Path
+
+    from .derivation import Derivation
+    from .description import load_robot
+    from .gains import DEFAULT_BANDWIDTH_HZ, TuneFileError, propose, write_tuned
+
+    if args.bandwidth is not None and not (args.bandwidth > 0 and args.bandwidth < float("inf")):
+        print(f"error: --bandwidth: expected a positive frequency in Hz, got {args.bandwidth}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    robot = load_robot(args.robot)
+    if robot.links is None:
+        raise RobotFileError(robot.path, "links", "missing required key (the gains depend on the inertia)")
+    output = Path(args.output) if args.output else None
+    if output is not None:  # refused before the work
+        source = Path(robot.path)
+        if output.resolve() == source.resolve():
+            print(f"error: -o {printable(str(output))}: is the input file; tune never edits its input",
+                  file=sys.stderr)
+            return EXIT_BAD_INPUT
+        if (output.exists() or output.is_symlink()) and not args.force:
+            print(f"error: -o {printable(str(output))}: exists; not replaced (--force replaces it)", file=sys.stderr)
+            return EXIT_BAD_INPUT
+    proposal = propose(Derivation(robot), args.bandwidth)
+    values = proposal.yaml_values()
+    bandwidth = DEFAULT_BANDWIDTH_HZ if args.bandwidth is None else args.bandwidth
+    print(f"symgen tune {printable(robot.path)}  ({robot.name}: dt = {proposal.report.dt:g} s, target bandwidth "
+          f"{bandwidth:g} Hz, proposed {proposal.bandwidth_hz:.3g} Hz)")
+    for key, value in values.items():
+        print(f"  {key}: {value}")
+    for note in proposal.notes:
+        print(f"  note: {note}")
+    for margin in proposal.report.margins.values():
+        print(f"  {STATUS_MARK[margin.status]}  {margin.line(proposal.report.dt)}")
+    if output is not None:
+        try:
+            write_tuned(Path(robot.path), output, proposal, force=args.force)
+        except TuneFileError as exc:
+            print(f"error: {printable(str(exc))}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        except OSError as exc:
+            raise HostEnvironmentError(f"-o {printable(str(output))}: {exc.strerror or exc}") from None
+        print(f"  wrote {printable(str(output))} (the input with only controller.alpha, Kr and Gamma changed)")
     return EXIT_OK
 
 
@@ -295,6 +362,13 @@ def build_parser() -> argparse.ArgumentParser:
     imp.add_argument("--snap-tolerance", type=float, default=1e-4,
                      help="snap angles within this many rad of a multiple of pi/12 (default 1e-4; 0: literal)")
     imp.set_defaults(func=cmd_import)
+    tune = sub.add_parser("tune", help="propose alpha, Kr and Gamma for the controller's rate (docs/gains.md)")
+    tune.add_argument("robot", help="robot description (YAML)")
+    tune.add_argument("--bandwidth", type=float, metavar="HZ",
+                      help="target task bandwidth alpha/(2 pi) in Hz (default 1, at most 1/200 of the rate)")
+    tune.add_argument("-o", "--output", help="write a new robot file with the proposed gains (never the input)")
+    tune.add_argument("--force", action="store_true", help="replace an existing -o file")
+    tune.set_defaults(func=cmd_tune)
     for register in EXTRA_COMMANDS:
         register(sub)
     return parser
