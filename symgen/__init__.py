@@ -3,7 +3,7 @@
 The names below are imported on first use (PEP 562), so that `import symgen` and the command
 line start in milliseconds and a Ctrl-C during start-up is handled by `symgen.cli`.
 
-May import: codegen, description, dynamics, errors.
+May import: codegen, description, dynamics, errors, gains.
 """
 
 from __future__ import annotations
@@ -17,11 +17,12 @@ if TYPE_CHECKING:
     from .description import Robot, load_robot
     from .dynamics.model import Model, derive
     from .errors import RobotFileError
+    from .gains import tune
 
 __version__ = "0.1.0"
-__all__ = ["Model", "Robot", "RobotFileError", "derive", "load", "load_robot", "__version__"]
+__all__ = ["Model", "Robot", "RobotFileError", "derive", "load", "load_robot", "tune", "__version__"]
 _LAZY = {"Robot": ".description", "load_robot": ".description", "RobotFileError": ".errors",
-         "Model": ".dynamics.model", "derive": ".dynamics.model"}
+         "Model": ".dynamics.model", "derive": ".dynamics.model", "tune": ".gains"}
 
 
 def __getattr__(name: str) -> Any:

@@ -15,9 +15,10 @@ from ccode import REPO_ROOT
 
 PACKAGE = REPO_ROOT / "symgen"
 UTILITIES = {"errors", "expr", "progress", "interrupt", "numeric", "symbolic", "output", "__version__"}
-# The flow (docs/architecture.md, "The map, one module per stage"), earliest first; equal ranks may not import each other.
+# The flow (docs/architecture.md, "The map, one module per stage"), earliest first; equal ranks may not
+# import each other.
 RANK = {"description": 1, "kinematics": 2, "dynamics": 3,
-        "parameters": 5, "controller": 6, "derivation": 7, "check": 8, "codegen": 8, "plant": 8,
+        "parameters": 5, "controller": 6, "derivation": 7, "gains": 8, "check": 9, "codegen": 8, "plant": 8,
         "simulation": 9, "cli": 10}
 
 
