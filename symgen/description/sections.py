@@ -13,7 +13,7 @@ May import: the modules of its own package.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import symengine as se
@@ -23,7 +23,11 @@ from .walker import Walker
 CONTROLLER_KEYS = {
     "dt", "alpha", "Kr", "Gamma", "phi0", "torque_limit", "parameter_bounds", "adapt", "known_parameters",
 }
-SIMULATION_KEYS = {"q0", "qd0", "duration", "task", "subtasks", "settle_time", "substeps"}
+SIMULATION_KEYS = {"q0", "qd0", "duration", "task", "subtasks", "settle_time", "substeps", "pass"}
+# `simulation.pass`: the criteria of `symgen simulate`'s verdict (docs/simulation.md, "The verdict")
+PASS_KEYS = {"max_joint_speed", "V_bound", "max_task_error", "V_growth", "saturated_fraction", "joint_limits",
+             "final_task_error", "steps_ok"}
+FINAL_ERROR_KINDS = ("position", "angle")  # the per-kind form of `final_task_error` (m, rad)
 DEFAULT_DT = 0.001  # s, the controller period
 DEFAULT_GAIN = 1.0  # alpha, Kr and Gamma when not given
 DEFAULT_DURATION = 10.0  # s
@@ -54,6 +58,27 @@ class ControllerSection:
 
 
 @dataclass(frozen=True)
+class PassCriteria:
+    """`simulation.pass`: when a run of `symgen simulate` counts as converged (exit 0).
+
+    The verdict checks them in a fixed order (docs/simulation.md): diverged (max_joint_speed,
+    V_bound, max_task_error; a non-finite plant state always), unstable (V_growth), saturated
+    (saturated_fraction), joint_limits, not_converged (final_task_error), step_error (steps_ok).
+    None switches a threshold off."""
+
+    max_joint_speed: float | None = 1.0e3  # rad/s (m/s): |q̇_i| beyond it is divergence; the loop stops there
+    V_bound: float | None = 1.0e6  # V(t) > V_bound·V(0) (Eq. 25) is divergence
+    max_task_error: float | None = 10.0  # m: a position row's |e_i| beyond it is divergence
+    V_growth: float | None = 0.01  # V may exceed V(0), and V(t_s) after the settle time, by this fraction only
+    saturated_fraction: float | None = 0.1  # of the controller periods with any joint clipped
+    joint_limits: bool = True  # every joint within its `limits` at every sample
+    # |e_i| at the last sample: per kind (position rows in m, angle rows in rad) or per row (m entries)
+    final_task_error: dict[str, float] | tuple[float | None, ...] | None = \
+        field(default_factory=lambda: {"position": 1.0e-3, "angle": 1.0e-3})
+    steps_ok: bool = True  # every step returned OK
+
+
+@dataclass(frozen=True)
 class SimulationSection:
     """`simulation:` as written, defaults filled in; q0 and task are required by `symgen simulate` only."""
 
@@ -64,6 +89,8 @@ class SimulationSection:
     subtasks: tuple[se.Basic, ...]  # y_d(t): n − m expressions, zero by default
     settle_time: float  # s, positive; duration / 2 by default
     substeps: int  # plant steps per controller period
+    criteria: PassCriteria = field(default_factory=PassCriteria)  # `simulation.pass`
+    subtasks_given: bool = True  # False: `subtasks` absent (y_d = 0 with a task, y(q0) held without one)
 
 
 def controller_section(walker: Walker, value: Any, n: int) -> ControllerSection | None:
@@ -154,8 +181,59 @@ def simulation_section(walker: Walker, value: Any, n: int, m: int) -> Simulation
     task = _trajectory(walker, data["task"], f"{key}.task", m) if "task" in data else None
     subtasks = _trajectory(walker, data["subtasks"], f"{key}.subtasks", n - m) if "subtasks" in data \
         else (se.Integer(0),) * (n - m)  # y_d = 0 by default
+    criteria = _criteria(walker, data["pass"], f"{key}.pass", m) if "pass" in data else PassCriteria()
     return SimulationSection(q0=q0, qd0=qd0, duration=duration, task=task, subtasks=subtasks,
-                             settle_time=settle, substeps=substeps)
+                             settle_time=settle, substeps=substeps, criteria=criteria,
+                             subtasks_given="subtasks" in data)
+
+
+def _criteria(walker: Walker, value: Any, key: str, m: int) -> PassCriteria:
+    """`simulation.pass`: thresholds (null: off), two switches, and the final task error per kind or per row."""
+    data = walker.mapping(value, key, PASS_KEYS)
+    defaults = PassCriteria()
+
+    def threshold(name: str, upper: float | None = None, zero: bool = False) -> float | None:
+        if name not in data:
+            return getattr(defaults, name)
+        if data[name] is None:
+            return None
+        number = walker.real(data[name], f"{key}.{name}")
+        if number < 0 or (number == 0 and not zero) or (upper is not None and number > upper):
+            where = f"between 0 and {upper:g}" if upper is not None else "at least 0" if zero else "positive"
+            raise walker.fail(f"{key}.{name}", f"expected a number {where} (or null: not checked), got {number:g}")
+        return number
+
+    def switch(name: str) -> bool:
+        return walker.flag(data[name], f"{key}.{name}") if name in data else getattr(defaults, name)
+
+    final: dict[str, float] | tuple[float | None, ...] | None = defaults.final_task_error
+    if "final_task_error" in data:
+        raw, where = data["final_task_error"], f"{key}.final_task_error"
+        if raw is None:
+            final = None
+        elif isinstance(raw, list):
+            items = walker.sequence(raw, where, m)
+            final = tuple(None if v is None else _tolerance(walker, v, f"{where}[{i}]") for i, v in enumerate(items))
+        elif isinstance(raw, dict):
+            given = walker.mapping(raw, where, set(FINAL_ERROR_KINDS))
+            final = {kind: _tolerance(walker, given[kind], f"{where}.{kind}") if kind in given
+                     else defaults.final_task_error[kind] for kind in FINAL_ERROR_KINDS}
+        else:
+            raise walker.fail(where, "expected a mapping {position: m, angle: rad}, a list of m tolerances "
+                                     "(one per task row, in its units) or null")
+    return PassCriteria(
+        max_joint_speed=threshold("max_joint_speed"), V_bound=threshold("V_bound"),
+        max_task_error=threshold("max_task_error"), V_growth=threshold("V_growth", zero=True),
+        saturated_fraction=threshold("saturated_fraction", upper=1.0, zero=True),
+        joint_limits=switch("joint_limits"), final_task_error=final, steps_ok=switch("steps_ok"),
+    )
+
+
+def _tolerance(walker: Walker, value: Any, key: str) -> float:
+    number = walker.real(value, key)
+    if not number > 0:
+        raise walker.fail(key, f"expected a positive tolerance, got {number:g}")
+    return number
 
 
 def _trajectory(walker: Walker, value: Any, key: str, count: int) -> tuple[se.Basic, ...]:
