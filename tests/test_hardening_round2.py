@@ -388,7 +388,8 @@ def test_simulate_out_reused_replaces_only_its_own_files(tmp_path: Path):
     first = {p.name for p in folder.iterdir()}
     assert {"subtasks.png", "task_plane.png", "symgen-simulation.json", "summary.json"} <= first
     (folder / "my_notes.txt").write_text("mine")
-    assert main(["simulate", str(PLANAR4), "--duration", "0.005", "--out", str(folder), "--no-plots"]) == 0
+    # 5 ms of planar4: written, then verdict not_converged, exit 1 (issue 23: exit 0 only when converged)
+    assert main(["simulate", str(PLANAR4), "--duration", "0.005", "--out", str(folder), "--no-plots"]) == 1
     assert {p.name for p in folder.iterdir()} == {"summary.json", "timeseries.npz", "symgen-simulation.json",
                                                   "my_notes.txt"}
     manifest = json.loads((folder / "symgen-simulation.json").read_text())

@@ -150,7 +150,7 @@ def _with_simulation(tmp_path: Path, section: str) -> Path:
     ("  q0: [0, 1, 0, 1]\n  task: [0, 0]\n  duration: -1\n", "simulation.duration", "positive"),
     ("  q0: [0, 1, 0, 1]\n  task: [0]\n", "simulation.task", "expected 2 entries"),
     ("  q0: [0, 1, 0, 1]\n  task: [0, 0]\n  speed: 2\n", "simulation.speed", "unknown key"),
-    ("  q0: [0, 1, 0, 1]\n", "simulation.task", "missing required key"),
+    ("  task: [0, 0]\n", "simulation.q0", "but joints 1, 2, 3, 4 have no limits"),
 ])
 def test_bad_simulation_section(tmp_path: Path, section: str, key: str, message: str):
     path = _with_simulation(tmp_path, section)
@@ -170,8 +170,11 @@ def test_cli_writes_summary_series_and_plots(tmp_path: Path):
     result = subprocess.run([sys.executable, "-m", "symgen.cli", "simulate", str(PLANAR4), "--duration", "0.3",
                              "--out", str(out), "--torque-limit", "1.5"],
                             capture_output=True, text=True, check=False, cwd=REPO_ROOT)
-    assert result.returncode == 0, result.stderr
+    # 0.3 s is far from converged: the files are written, the verdict says so, exit 1 (issue 23, item 3)
+    assert result.returncode == 1, result.stderr
+    assert result.stderr.count("\n") == 1 and result.stderr.startswith("error: verdict not_converged: ")
     summary = json.loads((out / "summary.json").read_text())
+    assert summary["verdict"] == "not_converged" and summary["final_task_error"] > 1e-3
     assert summary["torque"]["limit"] == [1.5] * 4
     assert set(summary["phi_hat_final"]) == {"ZZ1R", "MX2R", "MY2", "ZZ2R", "MX3R", "MY3", "ZZ3R", "MX4R", "MY4",
                                              "ZZ4R"}

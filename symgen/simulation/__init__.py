@@ -9,15 +9,15 @@ files of a run) and :mod:`.cli` (`symgen simulate`).
 
 from __future__ import annotations
 
-from .analysis import Lyapunov, lyapunov, print_summary, summarize, task_values
+from .analysis import VERDICTS, Lyapunov, Verdict, judge, lyapunov, print_summary, summarize
 from .cli import cmd_simulate, register
 from .controllers import generated_folder, load_controller
 from .loop import DivergenceError, SimulationResult, simulate
 from .plots import plot, write_outputs
-from .spec import DesiredTrajectory, SimulationSpec, simulation_spec
+from .spec import DesiredTrajectory, SimulationSpec, desired_samples, simulation_spec, task_values
 
 __all__ = [
-    "DesiredTrajectory", "DivergenceError", "Lyapunov", "SimulationResult", "SimulationSpec",
-    "cmd_simulate", "generated_folder", "load_controller", "lyapunov", "plot", "print_summary", "register",
-    "simulate", "simulation_spec", "summarize", "task_values", "write_outputs",
+    "VERDICTS", "DesiredTrajectory", "DivergenceError", "Lyapunov", "SimulationResult", "SimulationSpec", "Verdict",
+    "cmd_simulate", "desired_samples", "generated_folder", "judge", "load_controller", "lyapunov", "plot",
+    "print_summary", "register", "simulate", "simulation_spec", "summarize", "task_values", "write_outputs",
 ]

@@ -1,11 +1,16 @@
 """What a run shows: task and subtask errors, torques, the estimates, and the Lyapunov function of Eq. (25).
 
-Part of the simulation stage (the last of the flow); imports NumPy, SymPy's printer, the description
-and the sibling :mod:`.loop` (for the result type).  Along the run the Lyapunov function of the paper,
-Eq. (25), V = ½eᵀe + ½rᵀM r + ½φ̃ᵀΓ⁻¹φ̃ with φ̃ = φ − φ̂ (Eq. 22), is evaluated with the true M
-(Pinocchio) and the true base parameters φ (the nominal values of the generated metadata); by
-Eq. (29) it is non-increasing for the continuous-time loop.  x̄ is recomputed from the plant's
-end-effector point, independently of the generated kinematics.
+Part of the simulation stage (the last of the flow); imports NumPy, the description and the siblings
+:mod:`.loop` (for the result type) and :mod:`.spec` (x̄ from the plant, the rows' kinds and labels).
+Along the run the Lyapunov function of the paper, Eq. (25),
+V = ½eᵀe + ½rᵀM r + ½φ̃ᵀΓ⁻¹φ̃ with φ̃ = φ − φ̂ (Eq. 22), is evaluated with the true M (Pinocchio)
+and the true base parameters φ (the nominal values of the generated metadata); by Eq. (29) it is
+non-increasing for the continuous-time loop.  x̄ is recomputed from the plant's end-effector
+point, independently of the generated kinematics.
+
+The verdict (:func:`judge`): "converged" when every criterion of `simulation.pass` holds, else the
+first that fails in the order of ``VERDICTS`` (diverged, unstable, saturated, joint_limits,
+not_converged, step_error); docs/simulation.md, "The verdict", has the criteria and their defaults.
 
 May import: controller, description, the modules of its own package.
 """
@@ -19,24 +24,19 @@ from typing import Any
 import numpy as np
 
 from ..controller import wrap_angle
-from ..description import TASK_NAMES, Robot
+from ..description import Robot
+from ..description.sections import PassCriteria
 from .loop import SimulationResult
+from .spec import UNITS, row_kinds, row_labels, task_values
 
-
-def task_values(robot: Robot, plant: Any, q: np.ndarray) -> np.ndarray:
-    """x̄(q) = [task; subtasks] from the plant's tool frame (Pinocchio), expressions via SymPy."""
-    import sympy
-
-    names = [sympy.Symbol(f"q{i + 1}") for i in range(robot.n)] + [sympy.Symbol(s) for s in TASK_NAMES]
-    rows = [sympy.lambdify(names, e._sympy_(), modules="numpy") for e in (*robot.task, *robot.subtasks)]
-    frames = [plant.tool_frame(qk) for qk in q]
-    ee = np.array([p for p, _ in frames])
-    rot = np.array([r for _, r in frames])
-    # R = Rz(yaw) Ry(pitch) Rx(roll)
-    euler = [np.arctan2(rot[:, 2, 1], rot[:, 2, 2]), np.arctan2(-rot[:, 2, 0], np.hypot(rot[:, 0, 0], rot[:, 1, 0])),
-             np.arctan2(rot[:, 1, 0], rot[:, 0, 0])]
-    columns = [*q.T, *ee.T, *(rot[:, r, c] for r in range(3) for c in range(3)), *euler]
-    return np.stack([np.broadcast_to(np.asarray(f(*columns), dtype=float), (len(q),)) for f in rows], axis=1)
+# The verdict of a run: "converged" when every criterion of `simulation.pass` holds, else the first
+# failure in this order (docs/simulation.md, "The verdict"); the exit status of `symgen simulate`
+# is 0 only for "converged".
+VERDICTS = ("diverged", "unstable", "saturated", "joint_limits", "not_converged", "step_error")
+CONVERGED = "converged"
+STATUS_NAMES = ("OK", "SINGULAR", "NONFINITE_INPUT", "NONFINITE_RESULT", "BAD_CONFIG")
+JOINT_LIMIT_SLACK = 1e-9  # rad (m): round-off allowed at a joint limit
+SCALE = {"position": (1e3, "mm"), "angle": (1e3, "mrad"), "dimensionless": (1e3, "1e-3")}  # how rows are shown
 
 
 def wrapped(robot: Robot, error: np.ndarray) -> np.ndarray:
@@ -85,7 +85,7 @@ def _stats(values: np.ndarray, mask: np.ndarray) -> dict[str, list[float]]:
 
 
 def summarize(result: SimulationResult) -> tuple[dict, dict[str, np.ndarray]]:
-    """summary.json content and the derived time series (x̄, e, r, V)."""
+    """summary.json content (with the verdict, see :func:`judge`) and the derived time series (x̄, e, r, V)."""
     robot, m = result.robot, result.robot.m
     xbar = task_values(robot, result.plant, result.q)  # independent of the generated kinematics
     ly = lyapunov(result)
@@ -97,15 +97,24 @@ def summarize(result: SimulationResult) -> tuple[dict, dict[str, np.ndarray]]:
     sat_time = [float(((result.saturated >> i) & 1).sum() * result.dt) for i in range(robot.n)]
     names = result.names
     statuses = {str(s): int((result.status == s).sum()) for s in np.unique(result.status)}
+    kinds, labels = row_kinds(robot), row_labels(robot)
+    verdict = judge(result, error, ly.V, kinds)
     summary = {
         "robot": robot.name, "source": robot.path, "controller": result.controller,
         "generated_from": str(result.source),
+        "verdict": verdict.verdict, "verdict_detail": verdict.detail,
+        "final_task_error": float(np.linalg.norm(error[-1, :m])),
         "duration": float(result.t[-1]), "dt": result.dt, "plant_step": result.dt / result.spec.substeps,
         "integrator": "RK4 (fixed step), zero-order hold on tau", "steps": len(result.tau),
         "settle_time": float(settle),
-        "task_error": {"names": [f"x{i + 1}" for i in range(m)], **_stats(error[:, :m], mask),
+        "reference": "simulation.task" if robot.simulation is not None and robot.simulation.task is not None
+                     else "x̄(q0) held (no simulation.task)",
+        "q0": result.q[0].tolist(),
+        "task_error": {"names": labels[:m], "kinds": kinds[:m], "units": [UNITS[k] for k in kinds[:m]],
+                       **_stats(error[:, :m], mask),
                        "max_norm_after_settle": float(np.linalg.norm(error[mask, :m], axis=1).max())},
-        "subtask_error": {"names": list(robot.subtask_names), **_stats(error[:, m:], mask)},
+        "subtask_error": {"names": labels[m:], "kinds": kinds[m:], "units": [UNITS[k] for k in kinds[m:]],
+                          **_stats(error[:, m:], mask)},
         "torque": {"peak_abs": np.abs(result.tau).max(axis=0).tolist(),
                    "limit": [None if not np.isfinite(v) else float(v) for v in result.torque_limit],
                    "time_saturated": sat_time,
@@ -115,7 +124,8 @@ def summarize(result: SimulationResult) -> tuple[dict, dict[str, np.ndarray]]:
         "phi_true": dict(zip(names, result.phi_true.tolist(), strict=True)),
         "adapted": [name for name, g in zip(names, result.Gamma, strict=True) if g > 0 and result.adapt],
         "lyapunov": {
-            "V0": float(ly.V[0]), "V_final": float(ly.V[-1]),
+            "V0": float(ly.V[0]), "V_final": float(ly.V[-1]), "V_max": float(ly.V.max()),
+            "V_at_settle": float(ly.V[mask][0]), "V_max_after_settle": float(ly.V[mask].max()),
             "max_increase": float(max(dV.max(), 0.0)) if len(dV) else 0.0,
             "max_increase_relative_to_V0": float(max(dV.max(), 0.0) / ly.V[0]) if len(dV) and ly.V[0] else 0.0,
             "max_increase_at": float(result.t[worst + 1]) if len(dV) and dV.max() > 0 else None,
@@ -124,26 +134,192 @@ def summarize(result: SimulationResult) -> tuple[dict, dict[str, np.ndarray]]:
         "kinematics_agreement": float(np.abs(wrapped(robot, xbar - (result.xbar_d - ly.e))).max()),
         "status_counts": statuses,
         "wall_time": result.wall_time, "real_time_factor": float(result.t[-1] / result.wall_time),
-        "diverged_at": result.diverged_at,
+        "diverged_at": verdict.diverged_at, "diverged_reason": verdict.diverged_reason,
+        "criteria": verdict.criteria, "failed": verdict.failed, "pass": _settings(result.spec.criteria),
     }
     return summary, {"xbar": xbar, "error": error, "e": ly.e, "r": ly.r, "V": ly.V}
 
 
+@dataclass(frozen=True)
+class Verdict:
+    """What `judge` found: the verdict, one phrase saying which criterion failed and when, and every criterion."""
+
+    verdict: str  # CONVERGED or the first failure of VERDICTS
+    detail: str
+    at: float | None  # when the deciding criterion first failed (None: converged)
+    failed: list[str]  # every failing criterion, in the order of VERDICTS
+    criteria: dict[str, dict]  # name: {"passed", "value", "limit", "at", "detail"}
+    diverged_at: float | None
+    diverged_reason: str | None
+
+
+def _settings(criteria: PassCriteria) -> dict:
+    return {name: getattr(criteria, name) if not isinstance(getattr(criteria, name), tuple)
+            else list(getattr(criteria, name)) for name in criteria.__dataclass_fields__}
+
+
+def _first(flags: np.ndarray) -> int | None:
+    hits = np.flatnonzero(flags)
+    return int(hits[0]) if len(hits) else None
+
+
+def judge(result: SimulationResult, error: np.ndarray, V: np.ndarray, kinds: list[str]) -> Verdict:
+    """The criteria of `simulation.pass` on a run, in the order of VERDICTS (error: x̄_d − x̄ from the plant,
+    wrapped; V: Eq. 25 with the true M and φ; kinds: the row kinds of x̄)."""
+    c, t, robot, m = result.spec.criteria, result.t, result.robot, result.robot.m
+    checks: dict[str, dict] = {}
+
+    def record(name: str, passed: bool, value: object, limit: object, at: float | None, detail: str) -> None:
+        checks[name] = {"passed": bool(passed), "value": value, "limit": limit, "at": at, "detail": detail}
+
+    # 1. diverged: the loop stopped (non-finite state, joint speed), V beyond V_bound·V(0), a position
+    #    row of the task error beyond max_task_error
+    causes: list[tuple[float, str]] = []
+    if result.diverged_at is not None:
+        causes.append((result.diverged_at, result.diverged_reason or "the loop stopped"))
+    V0 = float(V[0])
+    if c.V_bound is not None and V0 > 0:
+        k = _first(V > c.V_bound * V0)
+        if k is not None:
+            causes.append((float(t[k]), f"V = {V[k]:.3g} exceeds simulation.pass.V_bound = {c.V_bound:g} "
+                                        f"times V(0) = {V0:.3g}"))
+    position = [i for i in range(m) if kinds[i] == "position"]
+    if c.max_task_error is not None and position:
+        big = np.abs(error[:, position]) > c.max_task_error
+        k = _first(big.any(axis=1))
+        if k is not None:
+            i = position[int(np.argmax(big[k]))]
+            causes.append((float(t[k]), f"|e_{i + 1}| = {abs(error[k, i]):.3g} m exceeds "
+                                        f"simulation.pass.max_task_error = {c.max_task_error:g} m"))
+    diverged = min(causes) if causes else None
+    record("diverged", diverged is None,
+           {"max_abs_qd": float(np.abs(result.qd).max()), "V_max_over_V0": float(V.max() / V0) if V0 > 0 else None},
+           {"max_joint_speed": c.max_joint_speed, "V_bound": c.V_bound, "max_task_error": c.max_task_error},
+           diverged[0] if diverged else None, diverged[1] if diverged else "finite, within the bounds")
+
+    # 2. unstable: Eq. (29) says V does not increase; V may exceed V(0), and V(t_s) after the settle
+    #    time t_s, by the fraction V_growth only (plus 1e-9 V(0) of round-off)
+    if c.V_growth is None:
+        record("unstable", True, None, None, None, "not checked (simulation.pass.V_growth: null)")
+    else:
+        settle = min(result.spec.settle_time, float(t[-1]))
+        found = None
+        for start in (0, int(np.searchsorted(t, settle - 1e-12))):
+            ref = float(V[start])
+            allowed = ref * (1 + c.V_growth) + 1e-9 * V0 + 1e-300
+            k = _first(V[start:] > allowed)
+            if k is not None and found is None:
+                k += start
+                top = start + int(np.argmax(V[start:]))
+                found = (float(t[k]), f"V (Eq. 25) rose from {ref:.4g} at t = {t[start]:g} s past (1 + "
+                                      f"simulation.pass.V_growth = {c.V_growth:g}) times that at t = {t[k]:.4g} s, "
+                                      f"up to {V[top]:.4g} at t = {t[top]:.4g} s")
+        growth = float((V[t >= settle].max() - V[t >= settle][0]) / V[t >= settle][0]) if V[t >= settle][0] > 0 \
+            else 0.0
+        record("unstable", found is None, {"V_max_over_V0": float(V.max() / V0) if V0 > 0 else None,
+                                           "growth_after_settle": growth}, c.V_growth,
+               found[0] if found else None, found[1] if found else "V within the tolerance")
+
+    # 3. saturated: the fraction of controller periods in which any joint was clipped
+    steps = max(len(result.saturated), 1)
+    clipped = result.saturated != 0
+    fraction = float(clipped.sum() / steps)
+    if c.saturated_fraction is None:
+        record("saturated", True, fraction, None, None, "not checked (simulation.pass.saturated_fraction: null)")
+    else:
+        k = _first(clipped)
+        bad = fraction > c.saturated_fraction
+        record("saturated", not bad, fraction, c.saturated_fraction, float(t[k]) if bad and k is not None else None,
+               f"τ clipped in {clipped.sum()} of {len(result.saturated)} controller periods "
+               f"({100 * fraction:.3g} %, {clipped.sum() * result.dt:g} s of {t[-1]:g} s; first at t = "
+               f"{t[k]:g} s), more than simulation.pass.saturated_fraction = {c.saturated_fraction:g}"
+               if bad else f"clipped {100 * fraction:.3g} % of the time")
+
+    # 4. joint_limits: every joint with `limits` stays within them at every sample
+    limited = [(i, j.limits) for i, j in enumerate(robot.joints) if j.limits is not None]
+    if not c.joint_limits or not limited:
+        record("joint_limits", True, None, None, None,
+               "not checked (simulation.pass.joint_limits: false)" if not c.joint_limits else "no joint has limits")
+    else:
+        cols = [i for i, _ in limited]
+        lo = np.array([lim[0] for _, lim in limited])
+        hi = np.array([lim[1] for _, lim in limited])
+        q = result.q[:, cols]
+        beyond = np.maximum(lo - q, q - hi)
+        outside = beyond > JOINT_LIMIT_SLACK
+        k = _first(outside.any(axis=1))
+        worst = float(beyond.max())
+        if k is None:
+            record("joint_limits", True, worst, 0.0, None, "every joint within its limits")
+        else:
+            a = int(np.argmax(outside[k]))
+            i, kw = cols[a], int(np.argmax(beyond.max(axis=1)))
+            record("joint_limits", False, worst, 0.0, float(t[k]),
+                   f"q{i + 1} = {result.q[k, i]:.4g} at t = {t[k]:.4g} s is outside its limits "
+                   f"[{lo[a]:g}, {hi[a]:g}] (at most {worst:.3g} beyond, at t = {t[kw]:.4g} s)")
+
+    # 5. not_converged: |e_i| at the last sample within the tolerance of the row (per kind or per row)
+    final = error[-1, :m]
+    if c.final_task_error is None:
+        record("not_converged", True, float(np.linalg.norm(final)), None, None,
+               "not checked (simulation.pass.final_task_error: null)")
+    else:
+        tolerance = [c.final_task_error[i] if isinstance(c.final_task_error, tuple)
+                     else c.final_task_error["angle" if kinds[i] != "position" else "position"] for i in range(m)]
+        over = [i for i in range(m) if tolerance[i] is not None and not abs(final[i]) <= tolerance[i]]
+        labels = row_labels(robot)
+        detail = "every task row within its tolerance at the end"
+        if over:
+            i = over[0]
+            unit = UNITS[kinds[i]]
+            detail = (f"final task error |e({labels[i]})| = {abs(final[i]):.3g} {unit} at t = {t[-1]:g} s (the end) "
+                      f"exceeds simulation.pass.final_task_error {tolerance[i]:g} {unit}"
+                      + (f" ({len(over)} of {m} rows over)" if len(over) > 1 else ""))
+        record("not_converged", not over, [abs(float(v)) for v in final], tolerance,
+               float(t[-1]) if over else None, detail)
+
+    # 6. step_error: every call of the generated step returned OK
+    statuses = result.status
+    k = _first(statuses != 0)
+    if not c.steps_ok:
+        record("step_error", True, None, None, None, "not checked (simulation.pass.steps_ok: false)")
+    elif k is None:
+        record("step_error", True, 0, 0, None, "every step returned OK")
+    else:
+        code = int(statuses[k])
+        name = STATUS_NAMES[code] if 0 <= code < len(STATUS_NAMES) else str(code)
+        record("step_error", False, int((statuses != 0).sum()), 0, float(t[k]),
+               f"the step returned {name} at t = {t[k]:.4g} s ({int((statuses != 0).sum())} of {len(statuses)} "
+               f"steps not OK; simulation.pass.steps_ok)")
+
+    failed = [name for name in VERDICTS if not checks[name]["passed"]]
+    first = failed[0] if failed else None
+    return Verdict(verdict=first or CONVERGED, detail=checks[first]["detail"] if first else "every criterion holds",
+                   at=checks[first]["at"] if first else None, failed=failed, criteria=checks,
+                   diverged_at=diverged[0] if diverged else None, diverged_reason=diverged[1] if diverged else None)
+
+
+def _rows(values: list[float], kinds: list[str]) -> list[str]:
+    return [f"{SCALE[k][0] * v:.4g}" for v, k in zip(values, kinds, strict=True)]
+
+
 def print_summary(summary: dict, stream: Any = None) -> None:
+    """The summary on ``stream`` (stdout): errors per row in its own unit (mm, mrad), torques, V, the verdict."""
     stream = stream or sys.stdout
-
-    def mm(values: list[float]) -> str:
-        return ", ".join(f"{1e3 * v:.4g}" for v in values)
-
     te, se_, tq, ly = summary["task_error"], summary["subtask_error"], summary["torque"], summary["lyapunov"]
-    print(f"  task error after {summary['settle_time']:g} s [mm]: max {mm(te['max_abs_after_settle'])};  "
-          f"rms {mm(te['rms_after_settle'])};  final {mm(te['final'])}", file=stream)
-    if se_["names"]:
-        print(f"  subtask error after settling ({', '.join(se_['names'])}): max "
-              f"{', '.join(f'{v:.3g}' for v in se_['max_abs_after_settle'])};  final "
-              f"{', '.join(f'{v:.3g}' for v in se_['final'])}", file=stream)
+    for title, part in (("task", te), ("subtask", se_)):
+        if not part["names"]:
+            continue
+        rows = [f"{name} [{SCALE[kind][1]}] {mx} / {rms} / {fin}" for name, kind, mx, rms, fin in zip(
+            part["names"], part["kinds"], _rows(part["max_abs_after_settle"], part["kinds"]),
+            _rows(part["rms_after_settle"], part["kinds"]), _rows(part["final"], part["kinds"]), strict=True)]
+        print(f"  {title} error after {summary['settle_time']:g} s (max / rms / final): {';  '.join(rows)}",
+              file=stream)
     print(f"  peak |tau| [N m]: {', '.join(f'{v:.4g}' for v in tq['peak_abs'])};  saturated "
           f"{tq['time_any_saturated']:g} s", file=stream)
     print(f"  Lyapunov V: {ly['V0']:.4g} -> {ly['V_final']:.4g}, largest increase between samples "
           f"{ly['max_increase']:.3g} ({ly['max_increase_relative_to_V0']:.2g} of V(0))", file=stream)
     print(f"  wall time {summary['wall_time']:.1f} s ({summary['real_time_factor']:.2f}x real time)", file=stream)
+    also = [f for f in summary["failed"][1:]]
+    print(f"  verdict: {summary['verdict']} ({summary['verdict_detail']}"
+          + (f"; also failed: {', '.join(also)}" if also else "") + ")", file=stream)

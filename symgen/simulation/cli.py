@@ -5,8 +5,11 @@ errors and its siblings. Bad input (the robot file, `--torque-limit`, `--duratio
 `simulation.duration`: finite, at least dt, and a time series that fits in memory; an `--out`
 folder holding files symgen did not write) is one line on stderr and exit 2 before anything is
 generated or simulated; an `--out` that cannot be written is exit 3, also before the run; a start
-where J̄ is singular (`simulation.q0`) is exit 2 before the loop; a diverging loop writes its finite
-samples, one error line, exit 1.
+where J̄ is singular (`simulation.q0`), a desired trajectory that is not finite at a sample time
+(`simulation.task[i]`), or a `--generated` folder that is not this arm's, is exit 2 before the loop.
+After the run the results are written and the verdict (:func:`.analysis.judge`, the criteria of
+`simulation.pass`) decides: exit 0 only for "converged", else one line naming the criterion that
+failed and when, and exit 1.
 
 May import: codegen, description, errors, the modules of its own package.
 """
@@ -18,17 +21,15 @@ import math
 import sys
 from pathlib import Path
 
+from ..codegen.build import GeneratedFolderError
 from ..codegen.output import OutputFolderError
-from ..description import load_robot
+from ..description import Robot, load_robot
 from ..description.sections import DEFAULT_DT
 from ..errors import RobotFileError, printable
-from .analysis import print_summary, summarize
-from .loop import DivergenceError, duration_problem, simulate
+from .analysis import CONVERGED, print_summary, summarize
+from .loop import P_BOUND_PER_JOINT, DivergenceError, duration_problem, simulate
 from .plots import check_out_folder, write_outputs
 from .spec import simulation_spec
-
-P_BOUND_PER_JOINT = 16  # base parameters per joint, at most (10 inertial + friction and drive terms): for
-                        # the memory estimate before the parameterization is known
 
 
 def _torque_limit_argument(text: str | None, n: int) -> list[float] | None:
@@ -68,14 +69,27 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     except OutputFolderError as exc:
         print(f"error: --out: {exc}", file=sys.stderr)
         return 2
+    generated = None
+    if args.generated is not None:
+        generated = Path(args.generated)
+        problem = _generated_problem(robot, generated, args.controller)
+        if problem is not None:
+            print(f"error: --generated: {printable(str(generated))}: {problem}", file=sys.stderr)
+            return 2
     print(f"symgen simulate {printable(robot.path)}  ({robot.name}: {duration:g} s, {args.controller} controller)")
+    if generated is not None and _stale(robot, generated):
+        print(f"  note: {printable(str(generated))}/ was generated from another version of {printable(robot.path)} "
+              "(SHA-256 differs); simulating the code in it as it is", flush=True)
     tty = sys.stderr if sys.stderr.isatty() else None
     try:
         result = simulate(robot, duration=duration, controller=args.controller, torque_limit=torque_limit,
-                          progress=tty, log=sys.stdout)
+                          progress=tty, log=sys.stdout, generated=generated)
     except DivergenceError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {exc}; verdict diverged (nothing written)", file=sys.stderr)
         return 1
+    except GeneratedFolderError as exc:
+        print(f"error: --generated: {exc}", file=sys.stderr)
+        return 2
     summary, series = summarize(result)
     try:
         written = write_outputs(result, summary, series, out, plots=not args.no_plots)
@@ -84,11 +98,60 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         return 2
     print_summary(summary)
     print(f"  wrote {', '.join(p.name for p in written)} to {out}/")
-    if summary["diverged_at"] is not None:
-        print(f"error: the closed loop diverged at t = {summary['diverged_at']:.4f} s (unstable at these gains and "
-              f"this controller period); the samples up to then are in {out}/", file=sys.stderr)
-        return 1
-    return 0
+    if summary["verdict"] == CONVERGED:
+        return 0
+    where = printable(str(out))
+    if summary["verdict"] == "diverged":
+        print(f"error: the closed loop diverged at t = {summary['diverged_at']:.4f} s ({summary['diverged_reason']}; "
+              f"unstable at these gains and this controller period?); verdict diverged; the samples up to then are "
+              f"in {where}/", file=sys.stderr)
+    else:
+        also = summary["failed"][1:]
+        print(f"error: verdict {summary['verdict']}: {summary['verdict_detail']}"
+              + (f" (also failed: {', '.join(also)})" if also else "")
+              + f"; the results are in {where}/ (summary.json)", file=sys.stderr)
+    return 1
+
+
+def _generated_problem(robot: Robot, folder: Path, controller: str) -> str | None:
+    """Why ``folder`` cannot serve as this arm's generated controller (None: it can): not a folder of
+    `symgen generate -o` for this name, n and m, or without the files the chosen controller needs.
+    (The C files' SHA-256 are checked by `symgen.load` itself.)"""
+    import json
+
+    meta_path = folder / f"{robot.name}.json"
+    if not folder.is_dir():
+        return "no such folder (expected the output folder of `symgen generate -o DIR`)"
+    if not meta_path.is_file():
+        return f"no {robot.name}.json: not the output of `symgen generate` for {robot.name}"
+    try:
+        meta = json.loads(meta_path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        return f"{meta_path.name} is not readable JSON ({exc})"
+    if not isinstance(meta, dict) or meta.get("robot") != robot.name or "p" not in meta:
+        return f"{meta_path.name} is not symgen metadata for {robot.name}"
+    if (meta.get("n"), meta.get("m")) != (robot.n, robot.m):
+        return (f"generated for n = {meta.get('n')}, m = {meta.get('m')}; {printable(robot.path)} has n = {robot.n}, "
+                f"m = {robot.m}")
+    needed = [f"{robot.name}.c", f"{robot.name}.h"] if controller == "c" else [f"{robot.name}.py"]
+    missing = [f for f in needed if not (folder / f).is_file()]
+    if missing:
+        other = "python" if controller == "c" else "c"
+        return f"no {', '.join(missing)} (generated without --lang {'c' if controller == 'c' else 'python'}?; " \
+               f"try --controller {other})"
+    return None
+
+
+def _stale(robot: Robot, folder: Path) -> bool:
+    """Whether ``folder`` was generated from other bytes than the robot file's (a note, not an error)."""
+    import hashlib
+    import json
+
+    try:
+        sha = hashlib.sha256(Path(robot.path).read_bytes()).hexdigest()
+        return json.loads((folder / f"{robot.name}.json").read_text()).get("source_sha256") != sha
+    except (OSError, ValueError):
+        return True
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -105,4 +168,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     sim.add_argument("--torque-limit",
                      help="override controller.torque_limit: one value or n comma-separated values [N m]")
     sim.add_argument("--no-plots", action="store_true", help="write summary.json and timeseries.npz only")
+    sim.add_argument("--generated", metavar="DIR",
+                     help="simulate the controller in DIR, a folder written by `symgen generate -o DIR` (as it is: "
+                          "no regeneration), instead of generated/<name>/ or the cache")
     sim.set_defaults(func=cmd_simulate)

@@ -25,15 +25,18 @@ import numpy as np
 from tqdm import tqdm
 
 from ..description import Robot
+from ..description.sections import DEFAULT_DT
 from ..errors import RobotFileError
 from ..plant import Plant
 from .controllers import generated_folder, load_controller
-from .spec import DesiredTrajectory, SimulationSpec, simulation_spec
+from .spec import SimulationSpec, desired_samples, simulation_spec, task_values
 
 PROGRESS_EVERY = 200  # controller periods between progress updates (the bar is not free)
 # The whole time series is kept in memory (the analysis and the plots need all of it): a run whose
 # estimate (`series_bytes`) exceeds this, or half the memory available, is refused before it starts.
 MAX_SERIES_BYTES = 4 << 30
+P_BOUND_PER_JOINT = 16  # base parameters per joint, at most (10 inertial + friction and drive terms): for
+                        # the memory estimate before the parameterization is known
 
 
 @dataclass
@@ -62,7 +65,8 @@ class SimulationResult:
     module: Any  # the module-like controller that ran (its kinematics serve the analysis)
     plant: Plant
     source: Path  # the folder of the generated code
-    diverged_at: float | None = None  # time of the first non-finite plant state, if any
+    diverged_at: float | None = None  # when the loop stopped: a non-finite plant state or a joint too fast
+    diverged_reason: str | None = None  # why it stopped, one phrase
 
     @property
     def names(self) -> list[str]:
@@ -86,6 +90,7 @@ class _Samples:
     saturated: np.ndarray
     k: int
     diverged_at: float | None
+    diverged_reason: str | None
     wall: float
 
 
@@ -150,20 +155,33 @@ def duration_problem(duration: float, dt: float, n: int, p: int) -> str | None:
 def simulate(robot: Robot, duration: float | None = None, controller: str = "c", torque_limit: Any = None,
              phi0: np.ndarray | None = None, folder: str | Path | None = None, progress: Any = None,
              log: Any = None, optimisation: str = "-O2", dt: float | None = None,
-             gains: dict[str, Any] | None = None) -> SimulationResult:
+             gains: dict[str, Any] | None = None, generated: str | Path | None = None) -> SimulationResult:
     """Run the closed loop for ``duration`` s (default: the file's `simulation.duration`).
 
     ``torque_limit`` overrides `controller.torque_limit` (a number or n numbers; ``math.inf``
     for none); ``phi0`` overrides φ̂(0); ``dt`` the controller period; ``gains`` maps state
     fields (``alpha``, ``Kr``, ``Gamma``) to new values.  ``progress``: a stream for the progress
     bar (e.g. sys.stderr; None: no bar); ``log``: a stream for notes (None: silent).
+    ``generated``: a folder written by `symgen generate -o`, used as it is (loaded by `symgen.load`,
+    or imported for the Python controller) instead of the lookup of ``folder`` and the cache.
+
+    The loop stops early when the plant state is not finite or a joint speed exceeds
+    `simulation.pass.max_joint_speed` (``diverged_at``, ``diverged_reason``); a desired trajectory
+    that is not finite at a sample time is a `RobotFileError` before anything is generated.
     """
     spec = simulation_spec(robot)
     duration = spec.duration if duration is None else float(duration)
     if not (math.isfinite(duration) and duration > 0):
         raise ValueError(f"duration: expected a positive finite number of seconds, got {duration!r}")
     plant = Plant(robot)
-    source = generated_folder(robot, folder, log)
+    if spec.held:  # no simulation.task: hold x̄(q0), from the plant's tool frame
+        spec = spec.hold(task_values(robot, plant, spec.q0[None, :])[0], robot.m)
+    period = float(dt) if dt is not None else robot.controller.dt if robot.controller is not None else DEFAULT_DT
+    problem = duration_problem(duration, period, robot.n, P_BOUND_PER_JOINT * robot.n)
+    if problem is not None:
+        raise ValueError(f"duration: {problem}")
+    desired = desired_samples(robot, spec, np.arange(int(round(duration / period)) + 1) * period)  # bad input first
+    source = Path(generated) if generated is not None else generated_folder(robot, folder, log)
     meta = json.loads((source / f"{robot.name}.json").read_text())
     n, p = robot.n, int(meta["p"])
     module = load_controller(controller, source, robot.name, optimisation)
@@ -172,15 +190,19 @@ def simulate(robot: Robot, duration: float | None = None, controller: str = "c",
     if module.check(state) != module.OK:
         raise ValueError(f"the controller configuration is refused by {robot.name}_check (BAD_CONFIG): "
                          "dt > 0, gains >= 0 and finite, tau_max >= 0 (see the README's state table)")
-    dt = float(state.dt)
+    if float(state.dt) != period:  # a generated folder made with another controller.dt
+        period = float(state.dt)
+        desired = desired_samples(robot, spec, np.arange(int(round(duration / period)) + 1) * period)
+    dt = period
     problem = duration_problem(duration, dt, n, p)
     if problem is not None:
         raise ValueError(f"duration: {problem}")
     steps = int(round(duration / dt))
     t = np.arange(steps + 1) * dt
-    xd, xd_dot, xd_ddot = DesiredTrajectory(spec.task + spec.subtasks)(t)
+    xd, xd_dot, xd_ddot = desired
     _refuse_singular_start(robot, module, state, spec, (xd[0], xd_dot[0], xd_ddot[0]))
-    run = _run(module, state, plant, spec, limit, (xd, xd_dot, xd_ddot), p, progress)
+    run = _run(module, state, plant, spec, limit, (xd, xd_dot, xd_ddot), p, progress,
+               tuple(j.type for j in robot.joints))
     k = run.k
     if run.diverged_at is not None and k == 0:
         raise DivergenceError(run.diverged_at)
@@ -190,7 +212,7 @@ def simulate(robot: Robot, duration: float | None = None, controller: str = "c",
         saturated=run.saturated[:k], xbar_d=xd[:k + 1], xbar_d_dot=xd_dot[:k + 1],
         alpha=field_value(state, "alpha"), Gamma=field_value(state, "Gamma"), adapt=bool(int(state.adapt)),
         torque_limit=limit, wall_time=run.wall, dt=dt, module=module, plant=plant, source=source,
-        diverged_at=run.diverged_at,
+        diverged_at=run.diverged_at, diverged_reason=run.diverged_reason,
     )
 
 
@@ -201,8 +223,10 @@ def _refuse_singular_start(robot: Robot, module: Any, state: Any, spec: Simulati
     trial = copy.deepcopy(state) if not isinstance(state, ctypes.Structure) else type(state).from_buffer_copy(state)
     status, _ = module.step(trial, spec.q0, spec.qd0, *desired)
     if status == module.SINGULAR:
-        raise RobotFileError(robot.path, "simulation.q0", "J̄ is singular there (the generated step returns SINGULAR "
-                             "at t = 0 and could only hold); start away from the singularity")
+        where = (f"there (no simulation.q0: the middle of the joint limits, "
+                 f"[{', '.join(f'{v:.4g}' for v in spec.q0)}])" if spec.q0_default else "there")
+        raise RobotFileError(robot.path, "simulation.q0", f"J̄ is singular {where} (the generated step returns "
+                             "SINGULAR at t = 0 and could only hold); start away from the singularity")
 
 
 def _configure(state: Any, n: int, phi0: Any, dt: float | None, gains: dict[str, Any] | None,
@@ -222,8 +246,10 @@ def _configure(state: Any, n: int, phi0: Any, dt: float | None, gains: dict[str,
 
 
 def _run(module: Any, state: Any, plant: Plant, spec: SimulationSpec, limit: np.ndarray,
-         desired: tuple[np.ndarray, np.ndarray, np.ndarray], p: int, progress: Any) -> _Samples:
-    """The loop itself; stops at the first non-finite plant state, keeping the samples before it."""
+         desired: tuple[np.ndarray, np.ndarray, np.ndarray], p: int, progress: Any,
+         units: tuple[str, ...] = ()) -> _Samples:
+    """The loop itself; stops at the first non-finite plant state (keeping the samples before it) or
+    at the first joint speed beyond `simulation.pass.max_joint_speed` (keeping that sample too)."""
     xd, xd_dot, xd_ddot = desired
     steps, n = len(xd) - 1, len(spec.q0)
     dt = float(state.dt)
@@ -238,7 +264,8 @@ def _run(module: Any, state: Any, plant: Plant, spec: SimulationSpec, limit: np.
     bar = tqdm(total=steps, unit="s", unit_scale=dt, file=progress, disable=progress is None, delay=1.0,
                bar_format="  {percentage:5.1f} % |{bar:30}| t = {n:.2f} / {total:g} s  ({rate_fmt})")
     start = time.perf_counter()
-    diverged_at, k = None, steps
+    diverged_at, reason, k = None, None, steps
+    speed = spec.criteria.max_joint_speed if spec.criteria.max_joint_speed is not None else math.inf
     for j in range(steps):
         q_log[j], qd_log[j], phi_log[j] = q, qd, state.phi
         status, tau = module.step(state, q, qd, xd[j], xd_dot[j], xd_ddot[j])
@@ -247,6 +274,14 @@ def _run(module: Any, state: Any, plant: Plant, spec: SimulationSpec, limit: np.
         q, qd = plant.advance(q, qd, tau, h, spec.substeps)  # zero-order hold over [t_j, t_j + dt)
         if not (np.isfinite(q).all() and np.isfinite(qd).all()):
             diverged_at, k = float((j + 1) * dt), j  # keep the finite samples 0..j: a result, not a crash
+            reason = "the plant state is no longer finite"
+            break
+        if np.abs(qd).max() > speed:  # divergence, not only overflow: stop while the numbers still mean something
+            diverged_at, k = float((j + 1) * dt), j + 1
+            i = int(np.argmax(np.abs(qd)))
+            q_log[k], qd_log[k], phi_log[k] = q, qd, state.phi
+            unit = "m/s" if i < len(units) and units[i] == "prismatic" else "rad/s"
+            reason = f"|qd{i + 1}| = {abs(qd[i]):.3g} {unit} exceeds simulation.pass.max_joint_speed = {speed:g}"
             break
         if (j + 1) % PROGRESS_EVERY == 0:
             bar.update(PROGRESS_EVERY)
@@ -256,4 +291,4 @@ def _run(module: Any, state: Any, plant: Plant, spec: SimulationSpec, limit: np.
     bar.update(k - bar.n)  # the last partial stretch
     bar.close()
     return _Samples(q=q_log, qd=qd_log, phi=phi_log, tau=tau_log, status=status_log, saturated=sat_log, k=k,
-                    diverged_at=diverged_at, wall=wall)
+                    diverged_at=diverged_at, diverged_reason=reason, wall=wall)

@@ -2,7 +2,8 @@
 
 Part of the simulation stage (the last of the flow); imports NumPy, matplotlib (only when plotting,
 an optional dependency), :mod:`symgen.errors`, the write protocol of :mod:`symgen.codegen.output`
-and the sibling :mod:`.loop` (for the result type).
+and the siblings :mod:`.loop` (for the result type), :mod:`.spec` and :mod:`.analysis` (each row of x̄
+labelled by its expression, errors in mm for positions and mrad for angles).
 
 The output folder is written like `symgen generate`'s (issue 16, item 3): checked before the run
 (`check_out_folder`), then every file replaced atomically under a lock; the files symgen wrote are
@@ -27,7 +28,9 @@ import numpy as np
 from .. import __version__
 from ..codegen.output import IGNORED_WHEN_EMPTY, JOURNAL, STAGING, OutputFolderError, check_output, replace_output
 from ..errors import HostEnvironmentError, printable
+from .analysis import SCALE
 from .loop import SimulationResult
+from .spec import UNITS, row_kinds, row_labels
 
 MANIFEST_STEM = "symgen-simulation"  # the manifest is <stem>.json, in the format of generate's <robot>.json
 MANIFEST = MANIFEST_STEM + ".json"
@@ -96,6 +99,11 @@ def write_outputs(result: SimulationResult, summary: dict, series: dict[str, np.
     return [out / name for name in files]
 
 
+def _short(label: str, width: int = 24) -> str:
+    """An axis label: the row's expression, cut to ``width`` characters."""
+    return label if len(label) <= width else label[:width - 1] + "…"
+
+
 def plot(result: SimulationResult, summary: dict, series: dict[str, np.ndarray]) -> dict[str, bytes]:
     """The figures of the paper (Figs. 3–7, 9–14) plus the Lyapunov function: file name -> PNG bytes."""
     try:
@@ -107,7 +115,7 @@ def plot(result: SimulationResult, summary: dict, series: dict[str, np.ndarray])
 
     robot, m, n = result.robot, result.robot.m, result.robot.n
     t, tk = result.t, result.t[:-1]
-    title = f"{robot.name}: {result.controller} controller"
+    title = f"{robot.name}: {result.controller} controller, {summary.get('verdict', '?')}"
     files: dict[str, bytes] = {}
 
     def figure(rows: int, height: float = 1.8):  # noqa: ANN202
@@ -125,18 +133,19 @@ def plot(result: SimulationResult, summary: dict, series: dict[str, np.ndarray])
         plt.close(fig)
         files[name] = png.getvalue()
 
-    task_names = [f"x{i + 1}" for i in range(m)] if m != 2 else ["X", "Y"]
+    labels, kinds = row_labels(robot), row_kinds(robot)  # each row by its expression, in its own unit
     fig, axes = figure(m)  # Figs. 3, 9
     for i, ax in enumerate(axes):
-        ax.plot(t, 1e3 * series["error"][:, i], lw=1)
-        ax.set_ylabel(f"e_{task_names[i]} [mm]")
+        scale, unit = SCALE[kinds[i]]
+        ax.plot(t, scale * series["error"][:, i], lw=1)
+        ax.set_ylabel(f"e({_short(labels[i])}) [{unit}]")
     save(fig, "task_errors.png", "operational space tracking errors e(t)")
 
     fig, axes = figure(m)  # Figs. 4, 10
     for i, ax in enumerate(axes):
         ax.plot(t, result.xbar_d[:, i], "--", lw=1.2, label="desired")
         ax.plot(t, series["xbar"][:, i], lw=1, label="actual")
-        ax.set_ylabel(f"{task_names[i]} [m]")
+        ax.set_ylabel(f"{_short(labels[i])} [{UNITS[kinds[i]]}]")
     axes[0].legend(loc="best", fontsize=8)
     save(fig, "task_path.png", "desired and actual task trajectories")
     if m == 2:  # the path in the plane
@@ -144,8 +153,8 @@ def plot(result: SimulationResult, summary: dict, series: dict[str, np.ndarray])
         ax.plot(result.xbar_d[:, 0], result.xbar_d[:, 1], "--", label="desired")
         ax.plot(series["xbar"][:, 0], series["xbar"][:, 1], lw=1, label="actual")
         ax.plot(*series["xbar"][0, :2], "o", label="start")
-        ax.set_xlabel("X [m]")
-        ax.set_ylabel("Y [m]")
+        ax.set_xlabel(f"{_short(labels[0])} [{UNITS[kinds[0]]}]")
+        ax.set_ylabel(f"{_short(labels[1])} [{UNITS[kinds[1]]}]")
         ax.set_aspect("equal", adjustable="datalim")
         ax.grid(True, alpha=0.4)
         ax.legend(fontsize=8)
@@ -165,7 +174,7 @@ def plot(result: SimulationResult, summary: dict, series: dict[str, np.ndarray])
         for j, ax in enumerate(axes):
             ax.plot(t, result.xbar_d[:, m + j], "--", lw=1.2, label="desired")
             ax.plot(t, series["xbar"][:, m + j], lw=1, label="actual")
-            ax.set_ylabel(robot.subtask_names[j])
+            ax.set_ylabel(f"{_short(labels[m + j])} [{UNITS[kinds[m + j]]}]")
         axes[0].legend(loc="best", fontsize=8)
         save(fig, "subtasks.png", "subtask functions")
 
