@@ -55,7 +55,7 @@ def test_injection_is_never_executed(tmp_path: Path):
 # and the duplicate keys not at all.)
 AT_LOAD = ["controller_typo", "controller_length", "controller_wrong_type", "controller_bounds_order",
            "duplicate_controller_key", "duplicate_top_key", "duplicate_inertia_key", "duplicate_flow_key",
-           "simulation_typo", "simulation_wrong_type", "simulation_not_smooth", "q0_length"]
+           "simulation_typo", "simulation_wrong_type", "simulation_not_smooth", "q0_length", "simulation_pass_bad"]
 
 
 @pytest.mark.parametrize("stem", AT_LOAD)
