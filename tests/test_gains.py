@@ -183,6 +183,10 @@ def test_tuned_gains_converge_from_a_2_cm_step(name):
     assert all(m.factor >= 4 * 0.99 for m in proposal.report.margins.values())
     offset = np.zeros(robot.n)
     offset[0] = 0.02
-    run = closed_loop(robot, 3000, simulation_spec(robot).q0, proposal.state_fields(), offset=offset)
+    if robot.simulation is not None and robot.simulation.q0 is not None:
+        q0 = simulation_spec(robot).q0
+    else:  # no start in the file (panda): the first well-conditioned pose of check's sample
+        q0 = usable_poses(derivation, sample_configurations(robot, 50, 0))[0]
+    run = closed_loop(robot, 3000, q0, proposal.state_fields(), offset=offset)
     assert run.finite
     assert np.linalg.norm(run.error[-1, :robot.m]) < 1e-3
