@@ -16,6 +16,24 @@ import numpy as np
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 GENERATED = REPO_ROOT / "generated"
+PLANAR3 = REPO_ROOT / "robots" / "planar3.yaml"
+PLANAR4 = REPO_ROOT / "robots" / "planar4.yaml"
+
+
+def one_line(err: str) -> bool:
+    """A command's error: exactly one line on stderr, no traceback."""
+    return err.count("\n") == 1 and "Traceback" not in err
+
+
+def robot_variant(tmp_path: Path, name: str, replace: dict[str, str], source: Path = PLANAR3) -> Path:
+    """A copy of a shipped robot file with some of its text replaced (each old text must occur)."""
+    text = source.read_text()
+    for old, new in replace.items():
+        assert old in text, old
+        text = text.replace(old, new)
+    path = tmp_path / name
+    path.write_text(text)
+    return path
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 FLOAT_STRICT = ["-Wdouble-promotion", "-Wfloat-conversion"]
 # what the generated code may leave undefined: C99 <math.h> functions only
