@@ -15,7 +15,7 @@ MAX_SAMPLES = 100_000  # symgen.cli.MAX_SAMPLES, checked in test_check_samples_o
 
 
 # -- builds that would break the guarantees fail at compile time ---------------------------
-@pytest.mark.parametrize("compiler", ["gcc", "clang"])
+@pytest.mark.parametrize("compiler", ["gcc", pytest.param("clang", marks=pytest.mark.toolchain)])
 @pytest.mark.parametrize("flag", ["-ffast-math", "-Ofast", "-ffinite-math-only"])
 def test_fast_math_build_is_refused(compiler: str, flag: str):
     """Class: a build flag that silently removes the NaN/Inf tests (τ NaN, status OK)."""
@@ -37,6 +37,7 @@ def test_single_precision_constants_are_refused_by_gcc():
     assert result.returncode != 0 and "keep_double_precision" in result.stderr, result.stderr
 
 
+@pytest.mark.toolchain
 def test_clang_keeps_double_constants(tmp_path: Path):
     """clang half: clang ignores -fsingle-precision-constant (a warning, an error under
     -Werror); without -Werror the build passes the same compile-time precision check."""

@@ -270,6 +270,7 @@ def test_plant_uses_armature_and_coulomb():
 
 
 @pytest.mark.skipif(not have("gcc"), reason="gcc is needed for the fault harness")
+@pytest.mark.toolchain
 def test_fault_harness_on_drive_arm(tmp_path: Path):
     """The sanitized fault harness (NaN, ±Inf, tiny, huge, singular inputs, q̇ among them) on the
     drive arm: no sanitizer report, no rule violated, every status code seen."""

@@ -69,7 +69,7 @@ def test_file_name_never_runs_code(nasty_output: tuple[Path, Path]):
     assert json.loads((out / "planar3.json").read_text(encoding="utf-8"))["source"].endswith("#\\xff.yaml")
 
 
-@pytest.mark.parametrize("compiler", ["gcc", "clang"])
+@pytest.mark.parametrize("compiler", ["gcc", pytest.param("clang", marks=pytest.mark.toolchain)])
 def test_nasty_names_compile_strictly(nasty_output: tuple[Path, Path], compiler: str, tmp_path: Path):
     """Class: a folder name with `*/` (or `??/`) ends the C comment of the preamble."""
     if not have(compiler):

@@ -32,7 +32,8 @@ SANITIZER_ENV = {"ASAN_OPTIONS": "detect_leaks=1:abort_on_error=0:halt_on_error=
                  "UBSAN_OPTIONS": "print_stacktrace=1:halt_on_error=1"}
 SANITIZER_MARKS = ("runtime error", "AddressSanitizer", "LeakSanitizer", "UndefinedBehaviorSanitizer")
 
-pytestmark = pytest.mark.skipif(not have("gcc"), reason="gcc is needed for the fault harness")
+pytestmark = [pytest.mark.toolchain,
+              pytest.mark.skipif(not have("gcc"), reason="gcc is needed for the fault harness")]
 
 
 def build(folder: Path, name: str, output: Path, flags: list[str]) -> Path:

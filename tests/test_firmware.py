@@ -24,6 +24,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.toolchain  # the ARM cross toolchain with newlib, and QEMU
+
 REPO_ROOT = Path(__file__).resolve().parents[1]
 FIRMWARE = REPO_ROOT / "examples" / "firmware"
 VARIANTS = ("float", "double")

@@ -84,6 +84,7 @@ def test_python_only_needs_no_compiler(tmp_path: Path, monkeypatch: pytest.Monke
     assert main(["generate", PLANAR3, "-o", str(tmp_path / "py"), "--lang", "python"]) == 0
 
 
+@pytest.mark.toolchain
 def test_target_cortex_m4f_records_flags_and_footprint(tmp_path: Path):
     """--target cortex-m4f: float code, the target's flags and, with the cross toolchain, the
     footprint of the object (its undefined symbols are libm only, no memcpy/memset)."""

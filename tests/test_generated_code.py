@@ -186,7 +186,7 @@ def test_step_saturation_freeze_and_projection(libraries: dict):
 
 
 # -- embeddability ------------------------------------------------------------------------------
-COMPILERS = ["gcc", "clang"]
+COMPILERS = ["gcc", pytest.param("clang", marks=pytest.mark.toolchain)]
 
 
 @pytest.fixture(scope="module")

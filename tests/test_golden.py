@@ -21,6 +21,8 @@ import pytest
 from ccode import GENERATED, REPO_ROOT
 from conftest import shipped_robot_paths
 
+pytestmark = pytest.mark.golden
+
 # what decides the bytes of generated/ besides symgen itself
 GENERATOR_PACKAGES = ("casadi", "symengine", "sympy", "mpmath", "numpy", "jinja2", "markupsafe", "pyyaml")
 CONSTRAINTS = REPO_ROOT / "tests" / "constraints.txt"
