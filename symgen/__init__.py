@@ -1,9 +1,12 @@
 """symgen: symbolic code generation for the extended-Jacobian adaptive operational-space controller.
 
-The names below are imported on first use (PEP 562), so that `import symgen` and the command
-line start in milliseconds and a Ctrl-C during start-up is handled by `symgen.cli`.
+One function per command-line verb (`symgen.api`): `check`, `params`, `generate`, `simulate`,
+`import_urdf`, `tune`; and `load` (alias `load_generated`: the generated C of an output folder),
+`load_robot` (a robot file), `derive` (the symbolic model).  The names are imported on first use
+(PEP 562), so that `import symgen` and the command line start in milliseconds and a Ctrl-C during
+start-up is handled by `symgen.cli`.
 
-May import: codegen, description, dynamics, errors, gains.
+May import: api, codegen, description, dynamics, errors, gains.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    from .api import check, generate, import_urdf, params, simulate
     from .codegen.cmodule import CModule
     from .description import Robot, load_robot
     from .dynamics.model import Model, derive
@@ -20,9 +24,11 @@ if TYPE_CHECKING:
     from .gains import tune
 
 __version__ = "0.1.0"
-__all__ = ["Model", "Robot", "RobotFileError", "derive", "load", "load_robot", "tune", "__version__"]
+__all__ = ["Model", "Robot", "RobotFileError", "check", "derive", "generate", "import_urdf", "load",
+           "load_generated", "load_robot", "params", "simulate", "tune", "__version__"]
 _LAZY = {"Robot": ".description", "load_robot": ".description", "RobotFileError": ".errors",
-         "Model": ".dynamics.model", "derive": ".dynamics.model", "tune": ".gains"}
+         "Model": ".dynamics.model", "derive": ".dynamics.model", "tune": ".gains",
+         **{verb: ".api" for verb in ("check", "params", "generate", "simulate", "import_urdf")}}
 
 
 def __getattr__(name: str) -> Any:
@@ -45,3 +51,6 @@ def load(folder: str | os.PathLike, *, optimisation: str = "-O2") -> CModule:
     from .codegen.cmodule import load as load_folder
 
     return load_folder(folder, optimisation=optimisation)
+
+
+load_generated = load

@@ -4,7 +4,7 @@ Exit status: 0 all good, 1 a check or the verification of generated code failed,
 2 invalid input (one line on stderr, nothing written), 3 an environment problem
 (no C compiler, output folder not writable).
 
-May import: check, codegen, derivation, description, errors, gains, interrupt, output, parameters, plant, progress,
+May import: checks, codegen, derivation, description, errors, gains, interrupt, output, parameters, plant, progress,
 simulation.
 """
 
@@ -28,7 +28,7 @@ STATUS_MARK = {"pass": "PASS", "fail": "FAIL", "warn": "WARN", "info": "    "}
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from .check import check_robot, findings_as_data
+    from .checks import check_robot, findings_as_data
     from .description import load_robot
 
     if not 1 <= args.samples <= MAX_SAMPLES:

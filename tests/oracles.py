@@ -379,3 +379,14 @@ def geometric_extended_jacobian(robot, frames, q: list) -> se.DenseMatrix:
     for name, column in by_name.items():
         chain = chain + column * se.DenseMatrix(1, len(q), rates[name])
     return chain.subs(pose_name_values(robot, frames, exprs))
+
+
+def example_robot_data_folder() -> Path | None:
+    """The URDF folder of example-robot-data (PyPI, the test extra), installed as data under site-packages."""
+    import sys
+
+    for entry in map(Path, sys.path):
+        folder = entry / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
+        if folder.is_dir():
+            return folder
+    return None

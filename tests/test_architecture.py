@@ -18,8 +18,8 @@ UTILITIES = {"errors", "expr", "progress", "interrupt", "numeric", "symbolic", "
 # The flow (docs/architecture.md, "The map, one module per stage"), earliest first; equal ranks may not
 # import each other.
 RANK = {"description": 1, "kinematics": 2, "dynamics": 3,
-        "parameters": 5, "controller": 6, "derivation": 7, "gains": 8, "check": 9, "codegen": 8, "plant": 8,
-        "simulation": 9, "cli": 10}
+        "parameters": 5, "controller": 6, "derivation": 7, "gains": 8, "checks": 9, "codegen": 8, "plant": 8,
+        "simulation": 9, "cli": 10, "api": 10}
 
 
 def stage(module: str) -> str:

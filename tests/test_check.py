@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from symgen import load_robot
-from symgen.check import check_robot
+from symgen.checks import check_robot
 from symgen.cli import main
 
 # Two-link planar arm, textbook form (Spong, Hutchinson, Vidyasagar, Robot Modeling and

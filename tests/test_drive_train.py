@@ -21,7 +21,7 @@ from oracles import random_arm_data, random_state
 
 import symgen
 from symgen import plant
-from symgen.check import check_robot
+from symgen.checks import check_robot
 from symgen.codegen.cmodule import load_module
 from symgen.derivation import Derivation
 from symgen.dynamics.rnea import rnea_regressor

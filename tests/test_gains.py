@@ -14,7 +14,7 @@ from ccode import REPO_ROOT
 from closed_loop import closed_loop
 
 import symgen
-from symgen.check import check_robot
+from symgen.checks import check_robot
 from symgen.derivation import Derivation
 from symgen.gains import (
     LinearMap,

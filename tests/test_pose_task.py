@@ -23,7 +23,7 @@ from oracles import (
 )
 
 import symgen
-from symgen.check import check_robot
+from symgen.checks import check_robot
 from symgen.codegen.cmodule import load_module
 from symgen.controller import wrap_angle
 from symgen.derivation import Derivation

@@ -42,7 +42,7 @@ QEMU_FLAGS := -M $(MACHINE) -display none -monitor none -serial none \
     -chardev stdio,id=semihosting -semihosting-config enable=on,target=native,chardev=semihosting
 
 # what the generated C depends on (the simulator and the checks do not change it)
-SYMGEN_DEPS := $(filter-out %/simulation.py %/plant.py %/check.py,\
+SYMGEN_DEPS := $(filter-out %/simulation.py %/plant.py %/checks.py,\
     $(wildcard $(ROOT)/symgen/*.py $(ROOT)/symgen/codegen/*.py $(ROOT)/templates/*/*.jinja))
 
 .PHONY: all run out image host

@@ -1,0 +1,115 @@
+"""The Python API: one function per command-line verb, each taking a `Robot` or a robot file.
+
+| verb              | function                    | returns                                               |
+|-------------------|-----------------------------|-------------------------------------------------------|
+| `symgen check`    | `symgen.check(robot)`       | the report: ``{"passed": bool, "checks": [...]}``     |
+| `symgen params`   | `symgen.params(robot)`      | the base-parameter table (as `params --json`)         |
+| `symgen generate` | `symgen.generate(robot)`    | the verified files (`GeneratedCode`); written with ``output`` |
+| `symgen simulate` | `symgen.simulate(robot)`    | the run's summary, with its ``"verdict"``             |
+| `symgen import`   | `symgen.import_urdf(urdf, base)` | the robot file's text                            |
+| `symgen tune`     | `symgen.tune(robot)`        | the proposed gains (`gains.Proposal`)                 |
+
+`symgen.load(folder)` loads the generated C of an output folder; `symgen.load_robot(path)` reads a
+robot file; `symgen.derive(robot)` the symbolic model.  Errors are the command line's: a bad file
+raises `RobotFileError` (the CLI's exit 2), a failed verification `GenerationError` (exit 1).
+
+May import: checks, codegen, derivation, description, errors, output, parameters, simulation.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+from .description import Robot, load_robot
+
+RobotLike = Robot | str | os.PathLike
+
+
+def _robot(robot: RobotLike) -> Robot:
+    return robot if isinstance(robot, Robot) else load_robot(robot)
+
+
+def check(robot: RobotLike, samples: int = 1000) -> dict:
+    """`symgen check`: every check that applies, as data; ``report["passed"]`` is the exit status.
+
+    >>> symgen.check("robots/planar4.yaml")["passed"]
+    True
+    """
+    from .checks import check_robot, findings_as_data
+
+    robot = _robot(robot)
+    return findings_as_data(robot, check_robot(robot, samples=samples))
+
+
+def params(robot: RobotLike) -> dict:
+    """`symgen params --json`: the standard and base parameters, each base parameter's expression
+    and nominal value.
+
+    >>> [row["name"] for row in symgen.params("robots/planar3.yaml")["base"]][:2]
+    ['ZZ1R', 'MX2R']
+    """
+    from .derivation import Derivation
+    from .errors import RobotFileError
+    from .parameters import report
+
+    robot = _robot(robot)
+    if robot.links is None:
+        raise RobotFileError(robot.path, "links", "missing required key (the parameterization needs link data)")
+    return report(Derivation(robot).parameterization)
+
+
+def generate(robot: RobotLike, output: str | os.PathLike | None = None, real: str = "double",
+             languages: tuple[str, ...] = ("c", "python"), target: str | None = None) -> Any:
+    """`symgen generate`: the verified C and Python of ``robot`` (`codegen.GeneratedCode`: ``files``,
+    ``metadata``, ``report``), written to ``output`` when given (only symgen's own files replaced).
+
+    >>> code = symgen.generate("robots/planar3.yaml", output="/tmp/planar3")
+    >>> sorted(code.files)
+    ['planar3.c', 'planar3.h', 'planar3.json', 'planar3.py']
+    """
+    from .codegen import GenerateOptions, write_output
+    from .codegen import generate as generate_code
+    from .output import check_output
+
+    robot = _robot(robot)
+    options = GenerateOptions(real=real, languages=tuple(languages), target=target)
+    if output is not None:
+        check_output(Path(output), robot.name, options.languages)  # refused before the work
+    code = generate_code(robot, options)
+    if output is not None:
+        write_output(code, Path(output))
+    return code
+
+
+def simulate(robot: RobotLike, duration: float | None = None, controller: str = "c",
+             out: str | os.PathLike | None = None, plots: bool = False, **overrides: Any) -> dict:
+    """`symgen simulate`: the closed loop against the Pinocchio plant; the summary (``verdict`` is
+    "converged" only when every criterion of `simulation.pass` holds).  ``out``: also write the
+    run's files there; ``overrides``: `simulation.loop.simulate`'s (``gains``, ``torque_limit``, ...).
+
+    >>> symgen.simulate("robots/planar4.yaml", duration=1.0)["verdict"]
+    'not_converged'
+    """
+    from .simulation.analysis import summarize
+    from .simulation.loop import simulate as run_loop
+    from .simulation.plots import write_outputs
+
+    result = run_loop(_robot(robot), duration=duration, controller=controller, **overrides)
+    summary, series = summarize(result)
+    if out is not None:
+        write_outputs(result, summary, series, out, plots=plots)
+    return summary
+
+
+def import_urdf(urdf: str | os.PathLike, base: str, tip: str | None = None, snap_tolerance: float = 1e-4) -> str:
+    """`symgen import`: the chain base → tip of a URDF as the text of a commented robot file (what
+    the command writes; load it with `load_robot` after writing it).
+
+    >>> text = symgen.import_urdf("panda.urdf", base="panda_link0", tip="panda_link8")
+    """
+    from .description.urdf import chain_yaml, read_chain
+
+    chain = read_chain(urdf, base, tip, snap_tolerance)
+    return chain_yaml(chain, str(urdf), base, chain.tip, snap_tolerance)
