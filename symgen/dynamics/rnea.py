@@ -85,14 +85,14 @@ def link_geometry(robot: Robot, q: list, local: list | None = None) -> Geometry:
     return Geometry(local, [link_jacobians(robot, local, k) for k in range(robot.n)])
 
 
-def link_motions(robot: Robot, q: list, qd: list, qd_r: list, qdd_r: list,
+def link_motions(robot: Robot, q: list, qd: list, qr_d: list, qr_dd: list,
                  gravity: bool = True, local: list | None = None) -> list[LinkMotion]:
-    """Forward recursion, base to tip (pass qd_r is qd for the plain regressor Y)."""
-    same = qd_r is qd
+    """Forward recursion, base to tip (pass qr_d is qd for the plain regressor Y)."""
+    same = qr_d is qd
     motions = []
     w, w_dot, a = Pair(se.zeros(3, 1)), se.zeros(3, 1), _base_acceleration(robot, gravity)
     local = local if local is not None else local_transforms(robot, q)
-    for joint, (rot, pos), qdi, qdri, qddi in zip(robot.joints, local, qd, qd_r, qdd_r, strict=True):
+    for joint, (rot, pos), qdi, qdri, qddi in zip(robot.joints, local, qd, qr_d, qr_dd, strict=True):
         parts = joint_parts(joint)
         # joint i's axis is fixed in frame i−1 (A = I, standard DH) or in frame i (B = I): one
         # recursion, with the joint's motion added on the side where its axis is constant
@@ -194,9 +194,9 @@ def _cross_columns(w: Vector, matrix: se.DenseMatrix) -> se.DenseMatrix:
     return se.DenseMatrix(3, matrix.cols, [crossed[k][r] for r in range(3) for k in range(matrix.cols)])
 
 
-def rnea_regressor(robot: Robot, q: list, qd: list, qd_r: list, qdd_r: list,
+def rnea_regressor(robot: Robot, q: list, qd: list, qr_d: list, qr_dd: list,
                    geometry: Geometry | None = None) -> se.DenseMatrix:
-    """Ȳ_std(q, q̇, q̇_r, q̈_r), n × (standard parameters); Y_std when qd_r is qd and qdd_r is q̈.
+    """Ȳ_std(q, q̇, q̇_r, q̈_r), n × (standard parameters); Y_std when qr_d is qd and qr_dd is q̈.
 
     τ_i = Σ_{k ≥ i} J_v,k[:, i]·f_k + J_ω,k[:, i]·n_k (virtual work; Jacobians in frame k),
     plus the per-joint columns where modelled: F_V,i q̇_i, F_C,i sgn(q̇_i) (sgn(0) = 0, the
@@ -205,26 +205,26 @@ def rnea_regressor(robot: Robot, q: list, qd: list, qd_r: list, qdd_r: list,
     n = robot.n
     geometry = geometry or link_geometry(robot, q)
     columns: list[list[se.Basic]] = []
-    motions = link_motions(robot, q, qd, qd_r, qdd_r, local=geometry.local)
+    motions = link_motions(robot, q, qd, qr_d, qr_dd, local=geometry.local)
     for k, (motion, link, (jv, jw)) in enumerate(zip(motions, robot.links, geometry.jacobians, strict=True)):
         for force, moment in link_wrench_columns(motion):
             columns.append([(jv[:, i].T * force)[0, 0] + (jw[:, i].T * moment)[0, 0] if i <= k else se.Integer(0)
                             for i in range(n)])
-        per_joint = {"FV": qd[k], "FC": se.sign(qd[k]), "IA": qdd_r[k]}
+        per_joint = {"FV": qd[k], "FC": se.sign(qd[k]), "IA": qr_dd[k]}
         for kind, value in joint_parameter_values(link):
             if value is not None:
                 columns.append([per_joint[kind] if i == k else se.Integer(0) for i in range(n)])
     return _from_columns(columns, n)
 
 
-def rnea_torques(robot: Robot, q: list, qd: list, qd_r: list, qdd_r: list, phi_std: list,
+def rnea_torques(robot: Robot, q: list, qd: list, qr_d: list, qr_dd: list, phi_std: list,
                  gravity: bool = True, geometry: Geometry | None = None) -> se.DenseMatrix:
     """Ȳ_std(q, q̇, q̇_r, q̈_r)·φ_std without friction, with the parameters folded into each link's
     wrench before it is projected (what an inverse-dynamics routine does): far fewer operations
     than the regressor times φ when several such evaluations are needed (M, Vm column by column)."""
     geometry = geometry or link_geometry(robot, q)
     wrenches, offset = [], 0
-    motions = link_motions(robot, q, qd, qd_r, qdd_r, gravity, geometry.local)
+    motions = link_motions(robot, q, qd, qr_d, qr_dd, gravity, geometry.local)
     for motion, link in zip(motions, robot.links, strict=True):
         force, moment = se.zeros(3, 1), se.zeros(3, 1)
         for value, (f, m) in zip(phi_std[offset:offset + 10], link_wrench_columns(motion), strict=True):
