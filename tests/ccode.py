@@ -7,9 +7,11 @@ documented header layout by hand, so a change of the C API shows up as a failing
 from __future__ import annotations
 
 import ctypes
+import importlib.util
 import json
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -107,3 +109,19 @@ class GeneratedLibrary:
         args = (self._in(v) for v in (q, qd, xd, xd_dot, xd_ddot))
         status = getattr(self.lib, f"{self.name}_step")(ctypes.byref(state), *args, tau)
         return status, np.array(tau[:], dtype=float)
+
+
+def python_module(name: str, folder: Path | None = None):  # noqa: ANN201
+    path = (folder or GENERATED / name) / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"generated_{name}_{abs(hash(str(path)))}", path)
+    module = importlib.util.module_from_spec(spec)
+    writes_bytecode, sys.dont_write_bytecode = sys.dont_write_bytecode, True  # no __pycache__ in generated/
+    try:
+        spec.loader.exec_module(module)
+    finally:
+        sys.dont_write_bytecode = writes_bytecode
+    return module
+
+
+def nominal_phi(meta: dict) -> np.ndarray:
+    return np.array([b["nominal"] for b in meta["parameters"]])

@@ -33,6 +33,7 @@ link i (expressed in link frame i) at ``L_i`` in joint i's frame.
 
 from __future__ import annotations
 
+import math
 import tempfile
 from pathlib import Path
 
@@ -390,3 +391,28 @@ def example_robot_data_folder() -> Path | None:
         if folder.is_dir():
             return folder
     return None
+
+
+UNARY = {"assign": lambda a: a, "neg": lambda a: -a, "sq": lambda a: a * a, "twice": lambda a: a + a,
+         "inv": lambda a: 1.0 / a, "sin": math.sin, "cos": math.cos, "sqrt": math.sqrt}
+BINARY = {"add": lambda a, b: a + b, "sub": lambda a, b: a - b, "mul": lambda a, b: a * b,
+          "div": lambda a, b: a / b, "atan2": math.atan2}
+
+
+def run_program(program, inputs: list[np.ndarray], sizes: list[int]) -> list[np.ndarray]:
+    """A printable program (`codegen.program`) interpreted instruction by instruction in Python floats:
+    what the printers print, evaluated without printing."""
+    work = [math.nan] * max(program.registers, 1)
+    outputs = [np.full(size, np.nan) for size in sizes]
+    for ins in program.instructions:
+        if ins.op == "input":
+            work[ins.out] = float(inputs[ins.array][ins.index])
+        elif ins.op == "const":
+            work[ins.out] = ins.value
+        elif ins.op == "output":
+            outputs[ins.array][ins.index] = work[ins.args[0]]
+        elif ins.op in UNARY:
+            work[ins.out] = UNARY[ins.op](work[ins.args[0]])
+        else:
+            work[ins.out] = BINARY[ins.op](work[ins.args[0]], work[ins.args[1]])
+    return outputs

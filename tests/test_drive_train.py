@@ -274,7 +274,7 @@ def test_plant_uses_armature_and_coulomb():
 def test_fault_harness_on_drive_arm(tmp_path: Path):
     """The sanitized fault harness (NaN, ±Inf, tiny, huge, singular inputs, q̇ among them) on the
     drive arm: no sanitizer report, no rule violated, every status code seen."""
-    from test_fault_injection import SANITIZE, build, check_counts, run_harness
+    from harness import SANITIZE, build, check_counts, run_harness
 
     binary = build(GENERATED / "planar3_drive", "planar3_drive", tmp_path / "harness_drive", SANITIZE)
     check_counts(run_harness(binary, "planar3_drive double asan+ubsan"), "planar3_drive")

@@ -11,7 +11,6 @@ The golden test (test_golden.py) guarantees that generated/ is what symgen write
 
 from __future__ import annotations
 
-import importlib.util
 import subprocess
 import sys
 from pathlib import Path
@@ -19,7 +18,19 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from ccode import FLOAT_STRICT, GENERATED, LIBM, STRICT, GeneratedLibrary, compile_shared, have, metadata, run
+from ccode import (
+    FLOAT_STRICT,
+    GENERATED,
+    LIBM,
+    STRICT,
+    GeneratedLibrary,
+    compile_shared,
+    have,
+    metadata,
+    nominal_phi,
+    python_module,
+    run,
+)
 from conftest import shipped_robot_paths
 from oracles import friction_torque, inverse_dynamics, mass_matrix, pinocchio_model, random_state
 
@@ -42,22 +53,6 @@ def library(cache: dict, name: str, folder: Path | None = None, tag: str = "doub
         compile_shared(folder / f"{name}.c", output, "-O2")
         cache[key] = GeneratedLibrary(output, metadata(name, folder))
     return cache[key]
-
-
-def python_module(name: str, folder: Path | None = None):  # noqa: ANN201
-    path = (folder or GENERATED / name) / f"{name}.py"
-    spec = importlib.util.spec_from_file_location(f"generated_{name}_{abs(hash(str(path)))}", path)
-    module = importlib.util.module_from_spec(spec)
-    writes_bytecode, sys.dont_write_bytecode = sys.dont_write_bytecode, True  # no __pycache__ in generated/
-    try:
-        spec.loader.exec_module(module)
-    finally:
-        sys.dont_write_bytecode = writes_bytecode
-    return module
-
-
-def nominal_phi(meta: dict) -> np.ndarray:
-    return np.array([b["nominal"] for b in meta["parameters"]])
 
 
 def relative(actual: np.ndarray, reference: np.ndarray) -> float:

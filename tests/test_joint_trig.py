@@ -19,7 +19,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 import pytest
-from test_schedule import run
+from oracles import run_program
 
 from symgen.codegen.backends.c.printer import CPrinter
 from symgen.codegen.backends.c.trig import REDUCTION, joint_sincos_lines
@@ -128,7 +128,8 @@ def test_read_joint_trig_replaces_exactly_the_joint_angle_trig():
     for _ in range(20):
         angles = rng.uniform(-4, 4, 3)
         table = np.concatenate([np.sin(angles), np.cos(angles)])
-        np.testing.assert_array_equal(run(table_program, [angles, table], [3])[0], run(original, [angles], [3])[0])
+        np.testing.assert_array_equal(run_program(table_program, [angles, table], [3])[0],
+                                      run_program(original, [angles], [3])[0])
     assert read_joint_trig(read_program(ca.Function("g", [q], [q[0] * q[1]])), 0, 1, 3).instructions == \
         read_program(ca.Function("g", [q], [q[0] * q[1]])).instructions
 

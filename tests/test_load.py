@@ -22,9 +22,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from ccode import GENERATED, metadata, state_type
+from ccode import GENERATED, metadata, nominal_phi, python_module, state_type
 from oracles import inverse_dynamics, mass_matrix, pinocchio_model, random_state
-from test_generated_code import nominal_phi, python_module
 
 import symgen
 from symgen.codegen.cache import CacheError, GeneratedFolderError, cache_folder

@@ -7,36 +7,13 @@ operand, a register reused while still live or a lost output shows as a differin
 
 from __future__ import annotations
 
-import math
-
 import casadi as ca
 import numpy as np
 import pytest
+from oracles import run_program
 
-from symgen.codegen.program import Program, read_program
+from symgen.codegen.program import read_program
 from symgen.codegen.schedule import schedule_for_registers
-
-UNARY = {"assign": lambda a: a, "neg": lambda a: -a, "sq": lambda a: a * a, "twice": lambda a: a + a,
-         "inv": lambda a: 1.0 / a, "sin": math.sin, "cos": math.cos, "sqrt": math.sqrt}
-BINARY = {"add": lambda a, b: a + b, "sub": lambda a, b: a - b, "mul": lambda a, b: a * b,
-          "div": lambda a, b: a / b, "atan2": math.atan2}
-
-
-def run(program: Program, inputs: list[np.ndarray], sizes: list[int]) -> list[np.ndarray]:
-    work = [math.nan] * max(program.registers, 1)
-    outputs = [np.full(size, np.nan) for size in sizes]
-    for ins in program.instructions:
-        if ins.op == "input":
-            work[ins.out] = float(inputs[ins.array][ins.index])
-        elif ins.op == "const":
-            work[ins.out] = ins.value
-        elif ins.op == "output":
-            outputs[ins.array][ins.index] = work[ins.args[0]]
-        elif ins.op in UNARY:
-            work[ins.out] = UNARY[ins.op](work[ins.args[0]])
-        else:
-            work[ins.out] = BINARY[ins.op](work[ins.args[0]], work[ins.args[1]])
-    return outputs
 
 
 def random_function(rng: np.random.Generator, size: int) -> ca.Function:
@@ -62,7 +39,7 @@ def test_scheduled_program_matches_casadi_bit_for_bit(seed: int):
         inputs = [rng.uniform(-2, 2, 4), rng.uniform(-2, 2, 3)]
         expected = [np.asarray(v, dtype=float).ravel() for v in function(*inputs)]
         for program in (original, scheduled):
-            got = run(program, inputs, [4, 2])
+            got = run_program(program, inputs, [4, 2])
             for g, e in zip(got, expected, strict=True):
                 np.testing.assert_array_equal(g, e)
 
