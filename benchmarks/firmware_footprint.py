@@ -194,9 +194,9 @@ def main() -> int:
     args = parser.parse_args()
     if args.table:
         source = Path(args.json or ROOT / "benchmarks" / "results" / "firmware.json")
-        for name, table in markdown_tables(json.loads(source.read_text(encoding="utf-8"))).items():
-            print(f"<!-- table: {name} -->\n{table}\n<!-- end table -->\n")
-        return 0
+        from tables import print_tables  # beside this script
+
+        return print_tables(markdown_tables, source)
     sys.path.insert(0, str(ROOT))
     from symgen.codegen.generate import STEP_CALLS
 

@@ -344,9 +344,9 @@ def main() -> int:
     parser.add_argument("--table", action="store_true", help="print the docs' markdown tables from --json; no run")
     args = parser.parse_args()
     if args.table:
-        for name, table in markdown_tables(json.loads(Path(args.json).read_text(encoding="utf-8"))).items():
-            print(f"<!-- table: {name} -->\n{table}\n<!-- end table -->\n")
-        return 0
+        from tables import print_tables  # beside this script
+
+        return print_tables(markdown_tables, Path(args.json))
     flag_sets = args.flags or list(FLAG_SETS)
     folders = sorted(p for p in (ROOT / "generated").iterdir() if (p / f"{p.name}.json").exists())
     if args.arms:

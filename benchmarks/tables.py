@@ -37,6 +37,13 @@ SOURCES = {
 MARKER = re.compile(r"<!-- table: (?P<name>[a-z0-9_]+) -->(?P<body>.*?)<!-- end table -->", re.S)
 
 
+def print_tables(markdown_tables: Callable[[dict], dict[str, str]], results: str | Path) -> int:
+    """A script's `--table`: its markdown tables from a results JSON, between the docs' markers."""
+    for name, table in markdown_tables(json.loads(Path(results).read_text(encoding="utf-8"))).items():
+        print(f"<!-- table: {name} -->\n{table}\n<!-- end table -->\n")
+    return 0
+
+
 def documents(root: Path = ROOT) -> list[Path]:
     return [root / "README.md", *sorted((root / "docs").glob("*.md"))]
 

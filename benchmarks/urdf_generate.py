@@ -39,9 +39,9 @@ def main() -> int:
     parser.add_argument("--table", action="store_true", help="print the docs' markdown table from --json; no run")
     args = parser.parse_args()
     if args.table:
-        for name, table in markdown_tables(json.loads(Path(args.json).read_text(encoding="utf-8"))).items():
-            print(f"<!-- table: {name} -->\n{table}\n<!-- end table -->\n")
-        return 0
+        from tables import print_tables  # beside this script
+
+        return print_tables(markdown_tables, Path(args.json))
     from test_urdf import ARMS, ROBOTS  # the arms the tests verify (needs example-robot-data)
 
     symgen = str(Path(sys.executable).with_name("symgen"))

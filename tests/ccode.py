@@ -125,3 +125,10 @@ def python_module(name: str, folder: Path | None = None):  # noqa: ANN201
 
 def nominal_phi(meta: dict) -> np.ndarray:
     return np.array([b["nominal"] for b in meta["parameters"]])
+
+
+def committed_library(name: str, workdir: Path) -> GeneratedLibrary:
+    """The committed generated/<name>/<name>.c compiled at -O2 into ``workdir`` and loaded."""
+    folder = GENERATED / name
+    compile_shared(folder / f"{name}.c", workdir / f"lib{name}.so", "-O2")
+    return GeneratedLibrary(workdir / f"lib{name}.so", metadata(name, folder))

@@ -32,17 +32,13 @@ def modules() -> list[Path]:
 
 
 def imported_stages(path: Path) -> tuple[str, set[str]]:
-    name = ".".join(("symgen", *path.relative_to(PACKAGE).with_suffix("").parts)).removesuffix(".__init__")
-    package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
-    found = set()
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-        if isinstance(node, ast.ImportFrom) and node.level:
-            base = package.split(".")[: len(package.split(".")) - node.level + 1]
-            if node.module:
-                found.add(".".join([*base, node.module]))
-            else:
-                found.update(".".join([*base, alias.name]) for alias in node.names)
-    return name, {stage(f) for f in found} - {stage(name), "symgen"}
+    """The module's name and the stages (top-level parts of symgen) its relative imports reach."""
+    name = module_name(path)
+    return name, {stage(f) for f in imported_modules(path)} - {stage(name), "symgen"}
+
+
+def module_name(path: Path) -> str:
+    return ".".join(("symgen", *path.relative_to(PACKAGE).with_suffix("").parts)).removesuffix(".__init__")
 
 
 @pytest.mark.parametrize("path", modules(), ids=lambda p: str(p.relative_to(PACKAGE)))
@@ -136,11 +132,15 @@ def test_the_declared_imports_are_the_real_ones(path: Path):
 
 
 def imported_modules(path: Path) -> set[str]:
-    name = ".".join(("symgen", *path.relative_to(PACKAGE).with_suffix("").parts)).removesuffix(".__init__")
+    """Every symgen module a module imports relatively (imports inside functions count too)."""
+    name = module_name(path)
     package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
     found = set()
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
         if isinstance(node, ast.ImportFrom) and node.level:
             base = package.split(".")[: len(package.split(".")) - node.level + 1]
-            found.add(".".join([*base, node.module]) if node.module else ".".join(base))
+            if node.module:
+                found.add(".".join([*base, node.module]))
+            else:
+                found.update(".".join([*base, alias.name]) for alias in node.names)
     return found - {name, "symgen"}

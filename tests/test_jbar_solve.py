@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import symengine as se
-from ccode import FLOAT_STRICT, GENERATED, REPO_ROOT, GeneratedLibrary, compile_shared, metadata
+from ccode import FLOAT_STRICT, GENERATED, REPO_ROOT, GeneratedLibrary, committed_library, compile_shared, metadata
 from conftest import shipped_robot_paths
 
 from symgen.cli import main
@@ -27,9 +27,7 @@ SHIPPED = [p.stem for p in shipped_robot_paths()]
 
 @pytest.mark.parametrize("name", SHIPPED)
 def test_listed_rows_are_joint_selections_of_the_generated_jbar(name: str, tmp_path: Path):
-    folder = GENERATED / name
-    compile_shared(folder / f"{name}.c", tmp_path / f"lib{name}.so", "-O2")
-    c = GeneratedLibrary(tmp_path / f"lib{name}.so", metadata(name, folder))
+    c = committed_library(name, tmp_path)
     plan = c.meta["jbar_solve"]
     rows, joints = plan["block_rows"], plan["block_joints"]
     selections = plan["selections"]

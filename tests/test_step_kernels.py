@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from ccode import GENERATED, GeneratedLibrary, compile_shared, metadata
+from ccode import GENERATED, committed_library
 from conftest import shipped_robot_paths
 
 import symgen
@@ -19,9 +19,7 @@ SHIPPED = [p.stem for p in shipped_robot_paths()]
 
 @pytest.mark.parametrize("name", SHIPPED)
 def test_step_kernels_match_the_public_functions(name: str, tmp_path: Path):
-    folder = GENERATED / name
-    compile_shared(folder / f"{name}.c", tmp_path / f"lib{name}.so", "-O2")
-    c = GeneratedLibrary(tmp_path / f"lib{name}.so", metadata(name, folder))
+    c = committed_library(name, tmp_path)
     robot = symgen.load_robot(GENERATED.parent / "robots" / f"{name}.yaml")
     revolute = [i for i, j in enumerate(robot.joints) if j.type == "revolute"] or [0]
     rng = np.random.default_rng(5)
