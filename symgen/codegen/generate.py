@@ -28,6 +28,7 @@ from .backends import RenderInput, render
 from .backends.c import function_layout, state_layout
 from .backends.escape import display_text
 from .collect import collect_kernels, jbar_solve_plan
+from .digest import controller_sha256
 from .program import read_program
 from .schedule import REGISTER_SCHEDULED, schedule_for_registers
 from .targets import TARGETS, footprint
@@ -116,7 +117,8 @@ def generate(robot: Robot, options: GenerateOptions, derivation: Derivation | No
     with stages("render"):
         meta = {
             "version": __version__, "source": source_label(robot.path),
-            "source_sha256": hashlib.sha256(Path(robot.path).read_bytes()).hexdigest(), "robot": robot.name,
+            "source_sha256": hashlib.sha256(Path(robot.path).read_bytes()).hexdigest(),
+            "controller_sha256": controller_sha256(robot), "robot": robot.name,
             "n": robot.n, "m": len(robot.task), "p": params.p, "real": options.real,
             "options_text": options.command_line(),
         }
@@ -196,6 +198,7 @@ def measurement_report(metadata: dict, verification: Verification, target: dict 
         "generator": metadata["generator"],
         "robot": robot,
         "source_sha256": metadata["source_sha256"],
+        "controller_sha256": metadata["controller_sha256"],
         "files": metadata["files"],
         "verification": {
             "samples_per_function": SAMPLES,
@@ -222,6 +225,8 @@ def build_metadata(meta: dict, params: Parameterization, settings: ControllerSet
         "generator": f"symgen {meta['version']}",
         "source": display_text(meta["source"]),  # printable, valid UTF-8 (a file name may be neither)
         "source_sha256": meta["source_sha256"],
+        # what `symgen simulate` reuses code by: the parsed content the code depends on (codegen/digest.py)
+        "controller_sha256": meta["controller_sha256"],
         "robot": robot.name,
         "n": robot.n,
         "m": meta["m"],
