@@ -426,12 +426,12 @@ def test_simulate_generated_folder(tuned: Path, tmp_path: Path, capsys: pytest.C
     assert status == 0, err
     c, py = np.load(out / "timeseries.npz"), np.load(tmp_path / "py" / "timeseries.npz")
     assert np.abs(c["q"] - py["q"]).max() < 1e-9
-    # only the simulation: section edited: the folder is used as it is (a note, no regeneration)
+    # only the simulation: section edited: the same controller (controller_sha256), no note, no regeneration
     edited = tmp_path / "planar3.yaml"
     edited.write_text(tuned.read_text().replace("  duration: 2", "  duration: 0.3"))
     status, stdout, err = run_cli(["simulate", str(edited), "--generated", str(generated), "--out",
                                    str(tmp_path / "edited"), "--no-plots"], capsys)
-    assert "note:" in stdout and "generating" not in stdout
+    assert "note:" not in stdout and "generating" not in stdout
     assert json.loads((tmp_path / "edited" / "summary.json").read_text())["duration"] == pytest.approx(0.3)
 
 

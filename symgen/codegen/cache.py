@@ -82,7 +82,7 @@ def private_cache_folder(name: str) -> Path:
         except OSError as exc:
             raise CacheError(f"{cache_folder() / name}: not a private folder ({exc.strerror}); refusing it") from None
         try:
-            _check_owned(os.fstat(fd), cache_folder() / name, "the cache folder")
+            check_owned(os.fstat(fd), cache_folder() / name, "the cache folder")
         finally:
             os.close(fd)
     finally:
@@ -134,12 +134,13 @@ def _cache_key(sources: dict[str, bytes], compiler: str, flags: list[str]) -> st
     return digest.hexdigest()
 
 
-def _check_owned(info: os.stat_result, path: Path, kind: str) -> None:
+def check_owned(info: os.stat_result, path: Path | str, kind: str, error: type[Exception] = CacheError) -> None:
+    """Refuse (``error``) what ``info`` describes unless it is the user's and not writable by group or others."""
     if info.st_uid != os.getuid():
-        raise CacheError(f"{path}: {kind} is owned by uid {info.st_uid}, not by you (uid {os.getuid()}); refusing it")
+        raise error(f"{path}: {kind} is owned by uid {info.st_uid}, not by you (uid {os.getuid()}); refusing it")
     if info.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
-        raise CacheError(f"{path}: {kind} is writable by group or others (mode {stat.S_IMODE(info.st_mode):o}); "
-                         "refusing it")
+        raise error(f"{path}: {kind} is writable by group or others (mode {stat.S_IMODE(info.st_mode):o}); "
+                    "refusing it")
 
 
 def _open_cache() -> int:
@@ -157,7 +158,7 @@ def _open_cache() -> int:
             raise CacheError(f"{root}: the cache folder is a symbolic link or not a folder; refusing it") from None
         raise CacheError(f"{root}: cannot use the cache folder ({exc.strerror})") from None
     try:
-        _check_owned(os.fstat(fd), root, "the cache folder")
+        check_owned(os.fstat(fd), root, "the cache folder")
     except BaseException:
         os.close(fd)
         raise
@@ -166,20 +167,27 @@ def _open_cache() -> int:
 
 def _open_entry(directory: int, entry: str) -> int | None:
     """A descriptor of a cached library (None: not built yet), never through a symbolic link."""
-    path = cache_folder() / entry
+    return open_owned(directory, entry, cache_folder() / entry, "the cache entry")
+
+
+def open_owned(directory: int, name: str, path: Path | str, kind: str, error: type[Exception] = CacheError,
+               flags: int = 0) -> int | None:
+    """A descriptor of the regular file ``name`` in the folder open as ``directory`` (None: absent),
+    never through a symbolic link, owned by the user and not writable by others (else ``error``,
+    the file named ``path`` and ``kind`` in the message); ``flags`` are added to the open's."""
     try:
-        fd = os.open(entry, os.O_RDONLY | os.O_NOFOLLOW, dir_fd=directory)
+        fd = os.open(name, os.O_RDONLY | os.O_NOFOLLOW | flags, dir_fd=directory)
     except FileNotFoundError:
         return None
     except OSError as exc:
         if exc.errno == errno.ELOOP:
-            raise CacheError(f"{path}: the cache entry is a symbolic link; refusing it") from None
-        raise CacheError(f"{path}: cannot open the cache entry ({exc.strerror})") from None
+            raise error(f"{path}: {kind} is a symbolic link; refusing it") from None
+        raise error(f"{path}: cannot open {kind} ({exc.strerror})") from None
     try:
         info = os.fstat(fd)
         if not stat.S_ISREG(info.st_mode):
-            raise CacheError(f"{path}: the cache entry is not a regular file; refusing it")
-        _check_owned(info, path, "the cache entry")
+            raise error(f"{path}: {kind} is not a regular file; refusing it")
+        check_owned(info, path, kind, error)
     except BaseException:
         os.close(fd)
         raise

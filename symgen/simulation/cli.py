@@ -6,7 +6,8 @@ errors and its siblings. Bad input (the robot file, `--torque-limit`, `--duratio
 folder holding files symgen did not write) is one line on stderr and exit 2 before anything is
 generated or simulated; an `--out` that cannot be written is exit 3, also before the run; a start
 where J̄ is singular (`simulation.q0`), a desired trajectory that is not finite at a sample time
-(`simulation.task[i]`), or a `--generated` folder that is not this arm's, is exit 2 before the loop.
+(`simulation.task[i]`), or a `--generated` folder that is not this arm's or fails the trust checks
+of :mod:`.reuse` (owner, mode, every file's SHA-256), is exit 2 before the loop.
 After the run the results are written and the verdict (:func:`.analysis.judge`, the criteria of
 `simulation.pass`) decides: exit 0 only for "converged", else one line naming the criterion that
 failed and when, and exit 1.
@@ -22,6 +23,7 @@ import sys
 from pathlib import Path
 
 from ..codegen.cache import GeneratedFolderError
+from ..codegen.digest import controller_sha256
 from ..description import Robot, load_robot
 from ..description.sections import DEFAULT_DT
 from ..errors import RobotFileError, printable
@@ -29,6 +31,7 @@ from ..output import OutputFolderError
 from .analysis import CONVERGED, print_summary, summarize
 from .loop import P_BOUND_PER_JOINT, DivergenceError, duration_problem, simulate
 from .plots import check_out_folder, write_outputs
+from .reuse import checked_folder
 from .spec import simulation_spec
 
 
@@ -76,10 +79,15 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         if problem is not None:
             print(f"error: --generated: {printable(str(generated))}: {problem}", file=sys.stderr)
             return 2
+        try:
+            checked_folder(generated, robot.name)  # owner, mode, every file's SHA-256 (the .py included)
+        except GeneratedFolderError as exc:
+            print(f"error: --generated: {exc}", file=sys.stderr)
+            return 2
     print(f"symgen simulate {printable(robot.path)}  ({robot.name}: {duration:g} s, {args.controller} controller)")
     if generated is not None and _stale(robot, generated):
-        print(f"  note: {printable(str(generated))}/ was generated from another version of {printable(robot.path)} "
-              "(SHA-256 differs); simulating the code in it as it is", flush=True)
+        print(f"  note: {printable(str(generated))}/ was generated from other controller content than "
+              f"{printable(robot.path)} (controller_sha256 differs); simulating the code in it as it is", flush=True)
     tty = sys.stderr if sys.stderr.isatty() else None
     try:
         result = simulate(robot, duration=duration, controller=args.controller, torque_limit=torque_limit,
@@ -87,8 +95,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     except DivergenceError as exc:
         print(f"error: {exc}; verdict diverged (nothing written)", file=sys.stderr)
         return 1
-    except GeneratedFolderError as exc:
-        print(f"error: --generated: {exc}", file=sys.stderr)
+    except GeneratedFolderError as exc:  # a folder that fails the trust checks (changed since the check above)
+        print(f"error: {'--generated: ' if generated is not None else ''}{exc}", file=sys.stderr)
         return 2
     summary, series = summarize(result)
     try:
@@ -116,7 +124,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 def _generated_problem(robot: Robot, folder: Path, controller: str) -> str | None:
     """Why ``folder`` cannot serve as this arm's generated controller (None: it can): not a folder of
     `symgen generate -o` for this name, n and m, or without the files the chosen controller needs.
-    (The C files' SHA-256 are checked by `symgen.load` itself.)"""
+    (The trust checks, every file's SHA-256 included, follow in `cmd_simulate`: `.reuse.checked_folder`.)"""
     import json
 
     meta_path = folder / f"{robot.name}.json"
@@ -143,14 +151,14 @@ def _generated_problem(robot: Robot, folder: Path, controller: str) -> str | Non
 
 
 def _stale(robot: Robot, folder: Path) -> bool:
-    """Whether ``folder`` was generated from other bytes than the robot file's (a note, not an error)."""
-    import hashlib
+    """Whether ``folder`` holds another controller than the robot file's (another controller_sha256;
+    a note, not an error: editing only `simulation:`, comments or formatting keeps the digest)."""
     import json
 
     try:
-        sha = hashlib.sha256(Path(robot.path).read_bytes()).hexdigest()
-        return json.loads((folder / f"{robot.name}.json").read_text()).get("source_sha256") != sha
-    except (OSError, ValueError):
+        meta = json.loads((folder / f"{robot.name}.json").read_text(encoding="utf-8"))
+        return meta.get("controller_sha256") != controller_sha256(robot)
+    except (OSError, UnicodeDecodeError, ValueError, AttributeError):
         return True
 
 
@@ -170,5 +178,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     sim.add_argument("--no-plots", action="store_true", help="write summary.json and timeseries.npz only")
     sim.add_argument("--generated", metavar="DIR",
                      help="simulate the controller in DIR, a folder written by `symgen generate -o DIR` (as it is: "
-                          "no regeneration), instead of generated/<name>/ or the cache")
+                          "no regeneration; its files checked against its <name>.json), instead of the per-user "
+                          "cache (reused by the controller digest, generated into when absent)")
     sim.set_defaults(func=cmd_simulate)

@@ -1,56 +1,106 @@
 """The generated controller the loop calls, behind one module-like face, and where its code comes from.
 
-Part of the simulation stage (the last of the flow); may import any earlier stage (it regenerates
-the code of a changed robot file through :mod:`symgen.codegen`).  The face is the one of the generated
-NumPy module: ``init() -> state``, ``step(state, q, qd, xd, xd_dot, xd_ddot) -> (status, tau)``,
+Part of the simulation stage (the last of the flow); may import any earlier stage (it generates the
+code of a controller it has not seen through :mod:`symgen.codegen`).  The face is the one of the
+generated NumPy module: ``init() -> state``, ``step(state, q, qd, xd, xd_dot, xd_ddot) -> (status, tau)``,
 ``kinematics(q, qd) -> (xbar, Jbar, Jbar_dot)``, and a state whose fields (``phi``, ``Kr``, ``dt``, ...)
-are attributes.  The Python controller *is* that module; the C one is `symgen.load`'s `CModule`
-(compiled once per content hash into the per-user cache).
+are attributes.  The Python controller *is* that module, executed from the bytes :mod:`.reuse` checked;
+the C one is `symgen.load`'s `CModule` (compiled once per content hash into the per-user cache).
+
+Where the code comes from: a folder the caller names (``folder``, or `simulate --generated DIR`), else
+the per-user cache entry ``<cache>/generated/<name>-<controller_sha256[:16]>/``, generated there when
+absent.  Never a folder relative to the current one.  Reuse is decided by the controller digest.
+
+May import: codegen, description, errors, the modules of its own package (reuse).
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
+import sys
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
-from ..codegen.cache import private_cache_folder
-from ..codegen.cmodule import load, load_module
+from ..codegen.cache import GeneratedFolderError, private_cache_folder
+from ..codegen.cmodule import load
+from ..codegen.digest import controller_sha256
 from ..description import Robot
+from ..errors import printable
+from .reuse import LANGUAGE_FILES, CheckedFolder, checked_folder, make_private, reuse_problem
 
 
-def _sha256(path: str | Path) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+def cache_entry(robot: Robot) -> Path:
+    """The per-user cache folder of this arm's controller: named by its controller digest."""
+    return private_cache_folder("generated") / f"{robot.name}-{controller_sha256(robot)[:16]}"
 
 
 def generated_folder(robot: Robot, folder: str | Path | None = None, log: Any = None) -> Path:
-    """The generated code of ``robot``: ``folder`` (default generated/<name>/) when it was
-    generated from this very file (same SHA-256), else a fresh `generate` into the per-user
-    cache (owner-only; see `codegen.cache`), where no other user can plant a module."""
+    """The generated code of ``robot``'s controller: ``folder`` (named by the caller; checked, see
+    :mod:`.reuse`) when it holds this controller (same ``controller_sha256``, same symgen), else the
+    per-user cache entry of that digest (owner-only; see `codegen.cache`), generated when absent.
+
+    A folder that fails the trust checks (another owner, writable by group or others, a file that
+    does not match its <name>.json) is a `GeneratedFolderError`, never silently replaced."""
     from ..codegen import GenerateOptions, generate, write_output
 
-    sha = _sha256(robot.path)
-    folder = Path(folder) if folder is not None else Path("generated") / robot.name
-    cached = private_cache_folder("generated") / f"{robot.name}-{sha[:16]}"
-    for candidate in (folder, cached):
-        meta_path = candidate / f"{robot.name}.json"
-        if meta_path.is_file():
-            meta = json.loads(meta_path.read_text())
-            if meta.get("source_sha256") == sha and meta.get("options", {}).get("real") == "double" and all(
-                    (candidate / f"{robot.name}{ext}").is_file() for ext in (".c", ".h", ".py")):
-                return candidate
+    digest = controller_sha256(robot)
+    cached = cache_entry(robot)
+    why = None
+    if folder is not None:
+        why = reuse_problem(checked_folder(folder, robot.name), digest)
+        if why is None:
+            return Path(folder)
+        why = f"{printable(str(folder))}/ {why}"
+    if cached.exists():
+        try:
+            entry = checked_folder(cached, robot.name)
+        except GeneratedFolderError as exc:
+            raise GeneratedFolderError(f"{exc} (a cache entry: delete {cached}/ to regenerate it)") from None
+        problem = reuse_problem(entry, digest)
+        if problem is None:
+            return cached
+        why = why or f"the cache entry {cached}/ {problem}"
     if log is not None:
-        why = "missing" if not (folder / f"{robot.name}.json").is_file() else "stale (the robot file changed)"
-        print(f"  {folder}/ is {why}: generating a fresh controller into {cached}/", file=log, flush=True)
-    write_output(generate(robot, GenerateOptions(real="double", languages=("c", "python"))), cached)
+        print(f"  {why or 'no generated code for this controller yet'}: generating it into {cached}/", file=log,
+              flush=True)
+    code = generate(robot, GenerateOptions(real="double", languages=("c", "python")))
+    write_output(code, cached)
+    make_private(cached, code.metadata)
     return cached
+
+
+def open_controller(kind: str, folder: str | Path, name: str, optimisation: str = "-O2") -> tuple[Any, dict]:
+    """The generated controller in ``folder`` as a module-like object (``kind`` "c" or "python") and its
+    <name>.json; every file is checked first (:func:`.reuse.checked_folder`)."""
+    if kind not in LANGUAGE_FILES:
+        raise ValueError(f"unknown controller {kind!r} (expected c or python)")
+    checked = checked_folder(folder, name)
+    missing = [f"{name}{suffix}" for suffix in LANGUAGE_FILES[kind] if f"{name}{suffix}" not in checked.files]
+    if missing:
+        raise GeneratedFolderError(f"{printable(str(folder))}: {name}.json lists no {', '.join(missing)} "
+                                   f"(generated without --lang {kind}?)")
+    if kind == "c":  # symgen.load hashes the C it compiles against the same metadata
+        return load(folder, optimisation=optimisation), checked.meta
+    return _import_checked(checked, name), checked.meta
 
 
 def load_controller(kind: str, folder: Path, name: str, optimisation: str = "-O2") -> Any:
     """The generated controller in ``folder`` as a module-like object: ``kind`` "c" or "python"."""
-    if kind == "c":
-        return load(folder, optimisation=optimisation)
-    if kind == "python":
-        return load_module(folder / f"{name}.py", f"_symgen_sim_{name}")
-    raise ValueError(f"unknown controller {kind!r} (expected c or python)")
+    return open_controller(kind, folder, name, optimisation)[0]
+
+
+def _import_checked(checked: CheckedFolder, name: str) -> ModuleType:
+    """The generated NumPy module executed from the bytes that were checked (the file on disk is not
+    opened again, so it cannot be swapped between the check and the import)."""
+    path = checked.path / f"{name}.py"
+    module_name = f"_symgen_sim_{name}"
+    code = compile(checked.files[f"{name}.py"], str(path), "exec", dont_inherit=True)
+    module = ModuleType(module_name)
+    module.__file__ = str(path)
+    sys.modules[module_name] = module  # as importlib does while a module runs (dataclasses look it up)
+    try:
+        exec(code, module.__dict__)  # noqa: S102 - symgen's own output, checked against its SHA-256
+    except BaseException:
+        sys.modules.pop(module_name, None)
+        raise
+    return module

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import copy
 import ctypes
-import json
 import math
 import time
 from dataclasses import dataclass
@@ -28,7 +27,7 @@ from ..description import Robot
 from ..description.sections import DEFAULT_DT
 from ..errors import RobotFileError
 from ..plant import Plant
-from .controllers import generated_folder, load_controller
+from .controllers import generated_folder, open_controller
 from .spec import SimulationSpec, desired_samples, simulation_spec, task_values
 
 PROGRESS_EVERY = 200  # controller periods between progress updates (the bar is not free)
@@ -162,8 +161,12 @@ def simulate(robot: Robot, duration: float | None = None, controller: str = "c",
     for none); ``phi0`` overrides φ̂(0); ``dt`` the controller period; ``gains`` maps state
     fields (``alpha``, ``Kr``, ``Gamma``) to new values.  ``progress``: a stream for the progress
     bar (e.g. sys.stderr; None: no bar); ``log``: a stream for notes (None: silent).
-    ``generated``: a folder written by `symgen generate -o`, used as it is (loaded by `symgen.load`,
-    or imported for the Python controller) instead of the lookup of ``folder`` and the cache.
+    ``folder``: a folder of generated code to reuse when it holds this controller (its
+    ``controller_sha256``), else the per-user cache is used (generated into when absent); nothing is
+    looked up relative to the current folder.  ``generated``: a folder written by `symgen generate -o`,
+    used as it is (loaded by `symgen.load`, or imported for the Python controller), whatever its digest.
+    Either folder is checked before any of its code is compiled or imported (owner, mode, every file's
+    SHA-256: `GeneratedFolderError`, see :mod:`.reuse`).
 
     The loop stops early when the plant state is not finite or a joint speed exceeds
     `simulation.pass.max_joint_speed` (``diverged_at``, ``diverged_reason``); a desired trajectory
@@ -182,9 +185,8 @@ def simulate(robot: Robot, duration: float | None = None, controller: str = "c",
         raise ValueError(f"duration: {problem}")
     desired = desired_samples(robot, spec, np.arange(int(round(duration / period)) + 1) * period)  # bad input first
     source = Path(generated) if generated is not None else generated_folder(robot, folder, log)
-    meta = json.loads((source / f"{robot.name}.json").read_text())
+    module, meta = open_controller(controller, source, robot.name, optimisation)  # every file checked first
     n, p = robot.n, int(meta["p"])
-    module = load_controller(controller, source, robot.name, optimisation)
     state = module.init()
     limit = _configure(state, n, phi0, dt, gains, torque_limit)
     if module.check(state) != module.OK:
