@@ -36,6 +36,9 @@ VERDICTS = ("diverged", "unstable", "saturated", "joint_limits", "not_converged"
 CONVERGED = "converged"
 STATUS_NAMES = ("OK", "SINGULAR", "NONFINITE_INPUT", "NONFINITE_RESULT", "BAD_CONFIG")
 JOINT_LIMIT_SLACK = 1e-9  # rad (m): round-off allowed at a joint limit
+# V of Eq. (25) below this is round-off, not growth: ½eᵀe of a 1 µm (1 µrad) error in every row of x̄, per
+# row; a run that holds x̄(q0) exactly starts at V(0) ~ 1e-30, where a relative rule alone reads noise as growth
+V_ROUND_OFF_PER_ROW = 0.5 * 1e-6 ** 2
 SCALE = {"position": (1e3, "mm"), "angle": (1e3, "mrad"), "dimensionless": (1e3, "1e-3")}  # how rows are shown
 
 
@@ -178,8 +181,9 @@ def judge(result: SimulationResult, error: np.ndarray, V: np.ndarray, kinds: lis
     if result.diverged_at is not None:
         causes.append((result.diverged_at, result.diverged_reason or "the loop stopped"))
     V0 = float(V[0])
+    floor = V_ROUND_OFF_PER_ROW * result.robot.n
     if c.V_bound is not None and V0 > 0:
-        k = _first(V > c.V_bound * V0)
+        k = _first(V > c.V_bound * max(V0, floor))
         if k is not None:
             causes.append((float(t[k]), f"V = {V[k]:.3g} exceeds simulation.pass.V_bound = {c.V_bound:g} "
                                         f"times V(0) = {V0:.3g}"))
@@ -198,7 +202,7 @@ def judge(result: SimulationResult, error: np.ndarray, V: np.ndarray, kinds: lis
            diverged[0] if diverged else None, diverged[1] if diverged else "finite, within the bounds")
 
     # 2. unstable: Eq. (29) says V does not increase; V may exceed V(0), and V(t_s) after the settle
-    #    time t_s, by the fraction V_growth only (plus 1e-9 V(0) of round-off)
+    #    time t_s, by the fraction V_growth only (plus 1e-9 V(0) and V_ROUND_OFF_PER_ROW·n of round-off)
     if c.V_growth is None:
         record("unstable", True, None, None, None, "not checked (simulation.pass.V_growth: null)")
     else:
@@ -206,7 +210,7 @@ def judge(result: SimulationResult, error: np.ndarray, V: np.ndarray, kinds: lis
         found = None
         for start in (0, int(np.searchsorted(t, settle - 1e-12))):
             ref = float(V[start])
-            allowed = ref * (1 + c.V_growth) + 1e-9 * V0 + 1e-300
+            allowed = ref * (1 + c.V_growth) + 1e-9 * V0 + floor
             k = _first(V[start:] > allowed)
             if k is not None and found is None:
                 k += start
