@@ -212,6 +212,16 @@ def cmd_import(args: argparse.Namespace) -> int:
     tip = chain.tip
     text = chain_yaml(chain, args.urdf, args.base, tip, args.snap_tolerance)
     robot = _robot_from_text(text, args.output or "<import>")  # what it writes must load
+    gains, note = _import_gains(robot)
+    if gains is not None:
+        text = chain_yaml(chain, args.urdf, args.base, tip, args.snap_tolerance, gains, note)
+        robot = _robot_from_text(text, args.output or "<import>")
+    else:
+        print(f"note: no gains written ({note}); K_r = α = Γ = 1 until you set them (`symgen tune`)", file=sys.stderr)
+    if not chain.placeholder.redundant:
+        task = ", ".join(chain.placeholder.task)
+        print(f"note: n = m = {robot.n}: the chain is not redundant; the task is [{task}] with no subtasks",
+              file=sys.stderr)
     if args.output:
         Path(args.output).write_text(text, encoding="utf-8")
         print(f"symgen import {args.urdf}: {args.base} -> {tip}, n = {robot.n}; wrote {args.output}")
@@ -219,6 +229,27 @@ def cmd_import(args: argparse.Namespace) -> int:
         sys.stdout.write(text)
     _report_snaps(args, chain, tip)
     return EXIT_OK
+
+
+def _import_gains(robot) -> tuple[dict[str, str] | None, str]:  # noqa: ANN001 - Robot
+    """The gains `symgen tune` proposes for the imported robot (YAML values, a comment), or None and why."""
+    import numpy as np
+
+    from .derivation import Derivation
+    from .gains import propose
+
+    derivation = Derivation(robot)
+    dt = derivation.controller.dt
+    try:
+        proposal = propose(derivation)
+    except (ValueError, np.linalg.LinAlgError) as exc:
+        return None, f"the gain proposal failed: {printable(str(exc))}"
+    if proposal.report.status == "fail":
+        return None, f"the proposed gains fail the sampled-data check: {proposal.report.worst().line(dt)}"
+    margin = min(m.factor for m in proposal.report.margins.values() if m.applies)
+    return proposal.yaml_values(), (f"alpha, Kr, Gamma: proposed by `symgen tune` for dt = {dt:g} s (bandwidth "
+                                    f"{proposal.bandwidth_hz:.3g} Hz; each gain holds up to {margin:.3g}x; "
+                                    "docs/gains.md)")
 
 
 def _robot_from_text(text: str, path: str):  # noqa: ANN202 - Robot

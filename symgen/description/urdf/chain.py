@@ -12,10 +12,12 @@ joints after the last moving joint give the tool frame.  `<dynamics damping>` is
 `<dynamics friction>` the Coulomb friction (`coulomb`), `<limit effort>` the joint-side torque limit
 (`controller.torque_limit` of the imported file),
 `<limit lower upper>` the joint limits.  Angles within the snap tolerance of a multiple of π/12 are
-replaced by the exact multiple, and every snap is listed.  The placeholder task keeps the (up to) 3
-joints that move the tip point best (:func:`_position_joints`).
+replaced by the exact multiple, and every snap is listed.  The placeholder task (the tip's position
+rows and the joints its subtasks hold) is the one that keeps J̄ best conditioned over the sample
+(:func:`.placeholder.choose_task`); the simulation start and substeps are :func:`.start.choose_start`'s.
 
-May import: NumPy, the standard library and the modules of its own package (:mod:`.reader`, :mod:`.snap`).
+May import: NumPy, the standard library and the modules of its own package (:mod:`.reader`, :mod:`.snap`,
+:mod:`.placeholder`, :mod:`.start`).
 """
 
 from __future__ import annotations
@@ -25,8 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .placeholder import Placeholder, choose_task
 from .reader import MOVING, UrdfError, _Inertial, _Joint, _Reader, rpy_matrix
-from .snap import Snap, _value, snap_angle
+from .snap import Snap, snap_angle
+from .start import Start, choose_start
 
 
 @dataclass
@@ -42,7 +46,8 @@ class Chain:
     tool: list[dict]
     joint_names: list[str]  # URDF names of the moving joints, base to tip
     continuous: list[bool]
-    task_joints: list[int] = field(default_factory=list)  # 0-based: the joints the placeholder subtasks leave
+    placeholder: Placeholder | None = None  # the placeholder task: position rows and held joints
+    start: Start | None = None  # simulation.q0 and substeps
     efforts: list[str | None] = field(default_factory=list)  # <limit effort> per moving joint (None: not given)
     snaps: list[Snap] = field(default_factory=list)
     locked: list[str] = field(default_factory=list)  # moving joints off the chain, merged at q = 0
@@ -172,54 +177,13 @@ def read_chain(path: str | Path, base: str, tip: str | None, snap_tolerance: flo
             data["coulomb"] = moving[k].friction
         links.append(data)
     tool = pending or [{"xyz": ["0", "0", "0"], "rpy": ["0", "0", "0"]}]
-    task_joints = _position_joints(rows, tool)
-    return Chain(task_joints=task_joints, efforts=[joint.effort for joint in moving],
+    placeholder = choose_task(rows, tool)
+    efforts = [joint.effort for joint in moving]
+    return Chain(placeholder=placeholder, start=choose_start(rows, links, tool, placeholder, efforts), efforts=efforts,
                  name=reader.name, sha256=reader.sha256, base=base, tip=tip,
                  joints=rows, links=links, tool=tool,
                  joint_names=names, continuous=continuous, snaps=snaps, locked=sorted(locked),
                  merged=sorted(set(merged)))
-
-
-def _position_joints(rows: list[dict], tool: list[dict], seed: int = 0) -> list[int]:
-    """The (up to) 3 joints that move the tip point best, by the smallest singular value of their
-    columns of the position Jacobian at a few random configurations: the placeholder subtasks fix
-    the others (q_k), so J̄ stays invertible (a spherical shoulder or a tip on the last axis would
-    make other choices singular everywhere)."""
-    from itertools import combinations
-
-    def placement(item: dict) -> np.ndarray:
-        out = np.eye(4)
-        out[:3, :3] = rpy_matrix([_value(str(v)) for v in item["rpy"]])
-        out[:3, 3] = [_value(str(v)) for v in item["xyz"]]
-        return out
-
-    def tip(q: np.ndarray) -> np.ndarray:
-        pose = np.eye(4)
-        for row, qi in zip(rows, q, strict=True):
-            for item in row["origin"] if isinstance(row["origin"], list) else [row["origin"]]:
-                pose = pose @ placement(item)
-            axis = np.array([_value(str(v)) for v in row["axis"]])
-            axis = axis / np.linalg.norm(axis)
-            motion = np.eye(4)
-            if row["type"] == "revolute":
-                k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-                motion[:3, :3] = np.eye(3) + np.sin(qi) * k + (1 - np.cos(qi)) * k @ k
-            else:
-                motion[:3, 3] = qi * axis
-            pose = pose @ motion
-        for item in tool:
-            pose = pose @ placement(item)
-        return pose[:3, 3]
-
-    n, m = len(rows), min(3, len(rows))
-    rng = np.random.default_rng(seed)
-    score = dict.fromkeys(combinations(range(n), m), np.inf)
-    for _ in range(5):
-        q = rng.uniform(-1.5, 1.5, n)
-        jac = np.column_stack([(tip(q + 1e-6 * e) - tip(q - 1e-6 * e)) / 2e-6 for e in np.eye(n)])
-        for cols in score:
-            score[cols] = min(score[cols], np.linalg.svd(jac[:, cols], compute_uv=False)[-1])
-    return list(max(score, key=score.get))
 
 
 def _check_body(data: dict, where: str) -> None:

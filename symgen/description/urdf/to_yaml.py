@@ -3,7 +3,7 @@
 Part of the description stage's URDF import (:mod:`symgen.description.urdf`).  Written by hand in
 YAML flow style, so that numbers keep their literal text and snapped angles are quoted ('pi/2').
 
-May import: the standard library and :mod:`.chain` (its own package).
+May import: the standard library and :mod:`.chain`, :mod:`.start` (its own package).
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ import re
 from pathlib import Path
 
 from .chain import Chain
+from .start import DEFAULT_SUBSTEPS, HOLD_SHARE
 
 
 def _token(text: str) -> str:
@@ -27,8 +28,10 @@ def _flow(value: object) -> str:
     return _token(str(value))
 
 
-def chain_yaml(chain: Chain, source: str, base: str, tip: str, tolerance: float) -> str:
-    """A complete, commented robot file for ``chain``."""
+def chain_yaml(chain: Chain, source: str, base: str, tip: str, tolerance: float,
+               gains: dict[str, str] | None = None, gains_note: str = "") -> str:
+    """A complete, commented robot file for ``chain``; ``gains``: the `controller:` values of alpha, Kr
+    and Gamma as YAML flow text (`symgen.gains.Proposal.yaml_values`), with ``gains_note`` as a comment."""
     n = len(chain.joints)
     name = re.sub(r"[^a-z0-9_]", "_", chain.name.lower()).strip("_") or "arm"
     if not name[0].isalpha():
@@ -62,14 +65,35 @@ def chain_yaml(chain: Chain, source: str, base: str, tip: str, tolerance: float)
         "# Names: ee_x ee_y ee_z (tool point), ee_r11 .. ee_r33 (tool rotation), ee_roll ee_pitch ee_yaw",
         "# (R = Rz(yaw) Ry(pitch) Rx(roll)), q1 .. qn; n - m subtasks complete the task to n rows.",
     ]
-    m = min(3, n)
-    lines.append(f"task: [{', '.join(('ee_x', 'ee_y', 'ee_z')[:m])}]")
-    if n > m:
+    place = chain.placeholder
+    lines.append(f"# Chosen so that J̄ is well conditioned: Skeel's condition {place.score:.3g} (95th percentile over "
+                 f"{place.samples} configurations within the limits), median {place.median:.3g}.")
+    if not place.redundant:
+        lines.append(f"# n = m = {n}: not redundant (J̄ is the position Jacobian of the rows below, no subtasks).")
+    lines.append(f"task: [{', '.join(place.task)}]")
+    if place.redundant:
         lines.append("subtasks:  # PLACEHOLDERS: fill in (joint angles keep the file valid until then)")
-        lines += [f"  - {{name: s{k + 1}, expr: q{k + 1}}}" for k in range(n) if k not in chain.task_joints]
+        lines += [f"  - {{name: s{k + 1}, expr: q{k + 1}}}" for k in place.held]
     else:
         lines.append("subtasks: []")
+    controller = []
     if any(effort is not None for effort in chain.efforts):
         limits = ", ".join(effort if effort is not None else "null" for effort in chain.efforts)
-        lines += ["controller:", f"  torque_limit: [{limits}]  # URDF <limit effort>, joint side (null: none given)"]
+        controller.append(f"  torque_limit: [{limits}]  # URDF <limit effort>, joint side (null: none given)")
+    if gains:
+        if gains_note:
+            controller.append(f"  # {gains_note}")
+        controller += [f"  {key}: {value}" for key, value in gains.items()]
+    if controller:
+        lines += ["controller:", *controller]
+    start = chain.start
+    if start is not None:
+        where = "the middle of the joint limits" if start.middle else "the pose nearest the middle of the limits"
+        lines += ["simulation:",
+                  f"  # q0: {where} where gravity needs at most {HOLD_SHARE:g} of each effort limit "
+                  f"({start.hold_share:.2f}) and Skeel's cond(J̄) is {start.condition:.3g}",
+                  f"  q0: [{', '.join(repr(round(v, 6)) for v in start.q0)}]"]
+        if start.substeps > DEFAULT_SUBSTEPS:
+            lines.append(f"  substeps: {start.substeps}  # plant RK4 at dt/{start.substeps}: the damping's "
+                         f"fastest mode F_d/M is {start.stiffness:.3g} /s")
     return "\n".join(lines) + "\n"

@@ -1,0 +1,114 @@
+"""The imported file's `simulation:` start: a q0 the arm can hold, and plant substeps its damping needs.
+
+Part of the description stage's URDF import (:mod:`symgen.description.urdf`).  Two facts of an
+imported arm that `symgen simulate`'s defaults miss, computed here in NumPy from the chain's own
+data (no derivation):
+
+* **q0.**  `simulate` starts at the middle of the joint limits, which on a humanoid arm can be a
+  pose whose gravity torque exceeds the URDF's `<limit effort>` (TALOS's left shoulder at the
+  middle of its limits needs 23 N·m, limit 22.3 N·m: the arm sags, the step does not converge).
+  The start is the middle of the limits when there every joint's gravity torque G_i(q) is at most
+  ``HOLD_SHARE`` of its effort and J̄ (the placeholder task's) has Skeel's condition at most
+  ``START_CONDITION``; otherwise the configuration of the sample (drawn within the inner
+  ``INNER`` share of each joint's range, so that a step has room) closest to the middle, in units of
+  each joint's range, that meets both; if none does, the well-conditioned one with the smallest
+  largest share G_i/effort_i.
+* **substeps.**  The plant integrates RK4 at dt/substeps (default 10).  A light wrist with URDF
+  damping (TIAGo's arm_7: F_d = 1 N·m·s, 4e-6 kg·m² about its axis, F_d/M = 2.5e5 /s) is a stiff
+  mode beyond RK4's real-axis stability bound (|hλ| ≤ 2.78) at dt/10 = 1e-4 s: the plant itself
+  blows up in its first period.  substeps = ⌈dt·λ_max(M⁻¹F_d)/2⌉ (at least the default), λ_max over
+  the sample; M from the links' mass, COM and inertia (the joint-space mass matrix, no armature:
+  `symgen import` writes none).
+
+May import: NumPy, the standard library, numeric, and the modules of its own package (:mod:`.placeholder`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...numeric import random_configurations
+from .placeholder import Placeholder, conditions, frames, limits, middle, point_jacobian, position_jacobian
+
+GRAVITY = np.array([0.0, 0.0, -9.81])  # the imported file's gravity (world = the base link's frame)
+HOLD_SHARE = 0.5  # the gravity torque at q0 stays below this share of each joint's effort limit
+START_CONDITION = 100.0  # Skeel's cond(J̄) at q0 at most this
+INNER = 0.6  # candidate starts: within the middle 60 % of each joint's range
+CANDIDATES = 400
+DEFAULT_SUBSTEPS = 10  # simulate's default (simulation.substeps)
+RK4_MARGIN = 2.0  # h·λ at most this (RK4's real-axis stability bound is 2.785)
+
+
+@dataclass(frozen=True)
+class Start:
+    q0: tuple[float, ...]
+    middle: bool  # q0 is the middle of the limits
+    hold_share: float  # the largest |G_i(q0)| / effort_i (0 without effort limits)
+    condition: float  # Skeel's cond(J̄) at q0
+    substeps: int
+    stiffness: float  # λ_max(M⁻¹F_d) over the sample, 1/s
+
+
+def _links(links: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    mass = np.array([float(link["mass"]) for link in links])
+    com = np.array([[float(c) for c in link["com"]] for link in links])
+    inertia = np.array([[[float(link["inertia"][a + b] if a + b in link["inertia"] else link["inertia"][b + a])
+                          for b in "xyz"] for a in "xyz"] for link in links])
+    damping = np.array([float(link.get("viscous", 0)) for link in links])
+    return mass, com, inertia, damping
+
+
+def gravity_and_mass(rows: list[dict], links: list[dict], q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(G, M) at the N × n configurations: the holding torque G (N × n) and the mass matrix (N × n × n)."""
+    mass, com, inertia, _ = _links(links)
+    poses, axes, points = frames(rows, q)
+    count, n = poses.shape[:2]
+    revolute = np.array([row["type"] == "revolute" for row in rows])
+    g_torque, m_matrix = np.zeros((count, n)), np.zeros((count, n, n))
+    for j in range(n):
+        rotation = poses[:, j, :3, :3]
+        center = rotation @ com[j] + poses[:, j, :3, 3]
+        linear = point_jacobian(rows, axes, points, center, j)  # N × 3 × n
+        angular = np.swapaxes(np.where(revolute[None, :, None], axes, 0.0), 1, 2).copy()
+        angular[:, :, j + 1:] = 0.0
+        world_inertia = rotation @ inertia[j] @ np.swapaxes(rotation, 1, 2)
+        g_torque += -mass[j] * np.einsum("k,nki->ni", GRAVITY, linear)
+        m_matrix += mass[j] * np.swapaxes(linear, 1, 2) @ linear
+        m_matrix += np.swapaxes(angular, 1, 2) @ world_inertia @ angular
+    return g_torque, m_matrix
+
+
+def choose_start(rows: list[dict], links: list[dict], tool: list[dict], place: Placeholder,
+                 efforts: list[str | None], dt: float = 1e-3, seed: int = 1) -> Start:
+    """The start and the substeps of the chain (module docstring)."""
+    bounds = limits(rows)
+    centre = middle(rows)
+    inner = [None if b is None else (c - INNER * (b[1] - b[0]) / 2, c + INNER * (b[1] - b[0]) / 2)
+             for b, c in zip(bounds, centre, strict=True)]
+    sample = random_configurations([row["type"] for row in rows], CANDIDATES, np.random.default_rng(seed), inner)
+    candidates = np.vstack([centre, sample])
+    effort = np.array([float(e) if e is not None else math.inf for e in efforts])
+    g_torque, m_matrix = gravity_and_mass(rows, links, candidates)
+    share = np.max(np.abs(g_torque) / effort, axis=1)
+    cond = conditions(position_jacobian(rows, tool, candidates), place.rows, place.held)
+    span = np.array([b[1] - b[0] if b is not None and b[1] > b[0] else 2 * math.pi for b in bounds])
+    distance = np.abs((candidates - centre) / span).max(axis=1)
+    good = (share <= HOLD_SHARE) & (cond <= START_CONDITION)
+    if good.any():
+        index = int(np.flatnonzero(good)[np.argmin(distance[good])])
+    else:
+        conditioned = np.flatnonzero(cond <= START_CONDITION)
+        pool = conditioned if len(conditioned) else np.arange(len(candidates))
+        index = int(pool[np.argmin(share[pool])])
+    damping = _links(links)[3]
+    with np.errstate(all="ignore"):
+        rates = np.linalg.eigvals(np.linalg.solve(m_matrix, np.broadcast_to(np.diag(damping), m_matrix.shape)))
+    stiffness = float(np.nanmax(np.abs(rates))) if damping.any() else 0.0
+    substeps = max(DEFAULT_SUBSTEPS, math.ceil(dt * stiffness / RK4_MARGIN))
+    q0 = tuple(float(v) for v in candidates[index])
+    return Start(q0, index == 0, float(share[index]) if np.isfinite(effort).any() else 0.0, float(cond[index]),
+                 substeps, stiffness)
+
