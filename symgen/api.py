@@ -6,19 +6,20 @@
 | `symgen params`   | `symgen.params(robot)`      | the base-parameter table (as `params --json`)         |
 | `symgen generate` | `symgen.generate(robot)`    | the verified files (`GeneratedCode`); written with ``output`` |
 | `symgen simulate` | `symgen.simulate(robot)`    | the run's summary, with its ``"verdict"``             |
-| `symgen import`   | `symgen.import_urdf(urdf, base)` | the robot file's text                            |
+| `symgen import`   | `symgen.import_urdf(urdf, base)` | the robot file's text and Robot (`ImportedRobot`) |
 | `symgen tune`     | `symgen.tune(robot)`        | the proposed gains (`gains.Proposal`)                 |
 
 `symgen.load(folder)` loads the generated C of an output folder; `symgen.load_robot(path)` reads a
 robot file; `symgen.derive(robot)` the symbolic model.  Errors are the command line's: a bad file
 raises `RobotFileError` (the CLI's exit 2), a failed verification `GenerationError` (exit 1).
 
-May import: checks, codegen, derivation, description, errors, output, parameters, simulation.
+May import: checks, codegen, derivation, description, errors, gains, output, parameters, simulation.
 """
 
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -103,13 +104,71 @@ def simulate(robot: RobotLike, duration: float | None = None, controller: str = 
     return summary
 
 
-def import_urdf(urdf: str | os.PathLike, base: str, tip: str | None = None, snap_tolerance: float = 1e-4) -> str:
-    """`symgen import`: the chain base → tip of a URDF as the text of a commented robot file (what
-    the command writes; load it with `load_robot` after writing it).
+@dataclass
+class ImportedRobot:
+    """What `symgen import` makes of a URDF chain: the robot file's text, the Robot it loads as, the
+    chain read, and the notes the command prints (no gains written, a chain that is not redundant)."""
 
-    >>> text = symgen.import_urdf("panda.urdf", base="panda_link0", tip="panda_link8")
+    text: str
+    robot: Robot
+    chain: Any
+    notes: list[str] = field(default_factory=list)
+
+
+def import_urdf(urdf: str | os.PathLike, base: str, tip: str | None = None, snap_tolerance: float = 1e-4,
+                output: str | None = None) -> ImportedRobot:
+    """`symgen import`: the chain base → tip of a URDF as a commented robot file, with the gains
+    `symgen tune` proposes for it (none, and a note saying why, when the proposal fails).  ``output``
+    only names the file in messages; nothing is written.
+
+    >>> imported = symgen.import_urdf("panda.urdf", base="panda_link0", tip="panda_link8")
+    >>> imported.robot.n, imported.text.startswith("#")
+    (7, True)
     """
     from .description.urdf import chain_yaml, read_chain
 
     chain = read_chain(urdf, base, tip, snap_tolerance)
-    return chain_yaml(chain, str(urdf), base, chain.tip, snap_tolerance)
+    text = chain_yaml(chain, str(urdf), base, chain.tip, snap_tolerance)
+    robot = robot_from_text(text, output or "<import>")  # what it writes must load
+    notes = []
+    gains, note = proposed_gains(robot)
+    if gains is not None:
+        text = chain_yaml(chain, str(urdf), base, chain.tip, snap_tolerance, gains, note)
+        robot = robot_from_text(text, output or "<import>")
+    else:
+        notes.append(f"no gains written ({note}); K_r = α = Γ = 1 until you set them (`symgen tune`)")
+    if not chain.placeholder.redundant:
+        notes.append(f"n = m = {robot.n}: the chain is not redundant; the task is "
+                     f"[{', '.join(chain.placeholder.task)}] with no subtasks")
+    return ImportedRobot(text, robot, chain, notes)
+
+
+def proposed_gains(robot: Robot) -> tuple[dict[str, str] | None, str]:
+    """The gains `symgen tune` proposes for an imported robot (YAML values, a comment), or None and why."""
+    import numpy as np
+
+    from .derivation import Derivation
+    from .errors import printable
+    from .gains import propose
+
+    derivation = Derivation(robot)
+    dt = derivation.controller.dt
+    try:
+        proposal = propose(derivation)
+    except (ValueError, np.linalg.LinAlgError) as exc:
+        return None, f"the gain proposal failed: {printable(str(exc))}"
+    if proposal.report.status == "fail":
+        return None, f"the proposed gains fail the sampled-data check: {proposal.report.worst().line(dt)}"
+    margin = min(m.factor for m in proposal.report.margins.values() if m.applies)
+    return proposal.yaml_values(), (f"alpha, Kr, Gamma: proposed by `symgen tune` for dt = {dt:g} s (bandwidth "
+                                    f"{proposal.bandwidth_hz:.3g} Hz; each gain holds up to {margin:.3g}x; "
+                                    "docs/gains.md)")
+
+
+def robot_from_text(text: str, path: str) -> Robot:
+    """A robot file's text through the project's strict parser (``path`` names it in errors)."""
+    import yaml
+
+    from .description.parser import RobotParser
+
+    return RobotParser(path).robot(yaml.safe_load(text))

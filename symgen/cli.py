@@ -4,8 +4,8 @@ Exit status: 0 all good, 1 a check or the verification of generated code failed,
 2 invalid input (one line on stderr, nothing written), 3 an environment problem
 (no C compiler, output folder not writable).
 
-May import: checks, codegen, derivation, description, errors, gains, interrupt, output, parameters, plant, progress,
-simulation.
+May import: api, checks, codegen, derivation, description, errors, gains, interrupt, output, parameters, plant,
+progress, simulation.
 """
 
 from __future__ import annotations
@@ -196,74 +196,38 @@ def cmd_tune(args: argparse.Namespace) -> int:
 
 
 def cmd_import(args: argparse.Namespace) -> int:
-    """URDF chain -> a commented robot file; the snaps and the model error each one costs on stderr."""
+    """URDF chain -> a commented robot file with proposed gains; the snaps and the model error each
+    one costs on stderr."""
     from pathlib import Path
 
-    from .description.urdf import UrdfError, chain_yaml, read_chain
+    from .api import import_urdf
+    from .description.urdf import UrdfError
 
     if args.snap_tolerance < 0:
         print("error: --snap-tolerance: expected a non-negative angle in rad", file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
-        chain = read_chain(args.urdf, args.base, args.tip, args.snap_tolerance)
+        imported = import_urdf(args.urdf, args.base, args.tip, args.snap_tolerance, args.output)
     except UrdfError as exc:
         print(f"error: {printable(str(exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    tip = chain.tip
-    text = chain_yaml(chain, args.urdf, args.base, tip, args.snap_tolerance)
-    robot = _robot_from_text(text, args.output or "<import>")  # what it writes must load
-    gains, note = _import_gains(robot)
-    if gains is not None:
-        text = chain_yaml(chain, args.urdf, args.base, tip, args.snap_tolerance, gains, note)
-        robot = _robot_from_text(text, args.output or "<import>")
-    else:
-        print(f"note: no gains written ({note}); K_r = α = Γ = 1 until you set them (`symgen tune`)", file=sys.stderr)
-    if not chain.placeholder.redundant:
-        task = ", ".join(chain.placeholder.task)
-        print(f"note: n = m = {robot.n}: the chain is not redundant; the task is [{task}] with no subtasks",
-              file=sys.stderr)
+    for note in imported.notes:
+        print(f"note: {note}", file=sys.stderr)
     if args.output:
-        Path(args.output).write_text(text, encoding="utf-8")
-        print(f"symgen import {args.urdf}: {args.base} -> {tip}, n = {robot.n}; wrote {args.output}")
+        Path(args.output).write_text(imported.text, encoding="utf-8")
+        print(f"symgen import {args.urdf}: {args.base} -> {imported.chain.tip}, n = {imported.robot.n}; "
+              f"wrote {args.output}")
     else:
-        sys.stdout.write(text)
-    _report_snaps(args, chain, tip)
+        sys.stdout.write(imported.text)
+    _report_snaps(args, imported.chain, imported.chain.tip)
     return EXIT_OK
-
-
-def _import_gains(robot) -> tuple[dict[str, str] | None, str]:  # noqa: ANN001 - Robot
-    """The gains `symgen tune` proposes for the imported robot (YAML values, a comment), or None and why."""
-    import numpy as np
-
-    from .derivation import Derivation
-    from .gains import propose
-
-    derivation = Derivation(robot)
-    dt = derivation.controller.dt
-    try:
-        proposal = propose(derivation)
-    except (ValueError, np.linalg.LinAlgError) as exc:
-        return None, f"the gain proposal failed: {printable(str(exc))}"
-    if proposal.report.status == "fail":
-        return None, f"the proposed gains fail the sampled-data check: {proposal.report.worst().line(dt)}"
-    margin = min(m.factor for m in proposal.report.margins.values() if m.applies)
-    return proposal.yaml_values(), (f"alpha, Kr, Gamma: proposed by `symgen tune` for dt = {dt:g} s (bandwidth "
-                                    f"{proposal.bandwidth_hz:.3g} Hz; each gain holds up to {margin:.3g}x; "
-                                    "docs/gains.md)")
-
-
-def _robot_from_text(text: str, path: str):  # noqa: ANN202 - Robot
-    import yaml
-
-    from .description.parser import RobotParser
-
-    return RobotParser(path).robot(yaml.safe_load(text))
 
 
 def _report_snaps(args: argparse.Namespace, chain, tip: str) -> None:  # noqa: ANN001
     """Every snap and its model error against Pinocchio on the unsnapped URDF (when Pinocchio is there)."""
     import numpy as np
 
+    from .api import robot_from_text
     from .description.urdf import chain_yaml, read_chain
 
     if not chain.snaps:
@@ -272,7 +236,7 @@ def _report_snaps(args: argparse.Namespace, chain, tip: str) -> None:  # noqa: A
     try:
         from .plant import UrdfReference, model_error
 
-        robot = _robot_from_text(chain_yaml(chain, args.urdf, args.base, tip, args.snap_tolerance), "<import>")
+        robot = robot_from_text(chain_yaml(chain, args.urdf, args.base, tip, args.snap_tolerance), "<import>")
         reference = UrdfReference(args.urdf, args.base, tip, chain.joint_names,
                                   np.array([float(g) for g in robot.gravity]))
     except HostEnvironmentError:
@@ -283,7 +247,7 @@ def _report_snaps(args: argparse.Namespace, chain, tip: str) -> None:  # noqa: A
         cost = ""
         if reference is not None:
             single = read_chain(args.urdf, args.base, tip, args.snap_tolerance, only_snap=k)
-            one = _robot_from_text(chain_yaml(single, args.urdf, args.base, tip, args.snap_tolerance), "<import>")
+            one = robot_from_text(chain_yaml(single, args.urdf, args.base, tip, args.snap_tolerance), "<import>")
             errors = model_error(one, reference)
             cost = f"; model error vs the unsnapped URDF: M {errors['M']:.1e}, G {errors['G']:.1e}, " \
                    f"tip pose {errors['pose']:.1e}"

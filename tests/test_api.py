@@ -51,12 +51,11 @@ def test_import_urdf_is_the_commands_file(tmp_path: Path):
     if folder is None:
         pytest.skip("example-robot-data is not installed (pip install -e '.[test]')")
     path = folder / "panda_description" / "urdf" / "panda.urdf"
-    text = symgen.import_urdf(path, base="panda_link0", tip="panda_link8")
+    imported = symgen.import_urdf(path, base="panda_link0", tip="panda_link8", output=str(tmp_path / "panda.yaml"))
     out = tmp_path / "panda.yaml"
     assert main(["import", str(path), "--base", "panda_link0", "--tip", "panda_link8", "-o", str(out)]) == 0
-    api = tmp_path / "api.yaml"
-    api.write_text(text)
-    assert symgen.load_robot(out).n == symgen.load_robot(api).n == 7
+    assert out.read_text(encoding="utf-8") == imported.text  # the command writes what the function returns
+    assert imported.robot.n == symgen.load_robot(out).n == 7
 
 
 def test_every_verb_has_its_function():
