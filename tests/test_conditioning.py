@@ -9,6 +9,7 @@ the task (singular everywhere: `check` and `generate` must both refuse it, quick
 
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
@@ -55,10 +56,15 @@ def repeated_task(text: str) -> str:
 
 @pytest.mark.parametrize("edit", [millimetres, tiny_links_joint_subtask])
 def test_badly_scaled_tasks_are_accepted_by_check_and_generate(tmp_path: Path, edit, capsys):  # noqa: ANN001
+    """J̄'s rank and conditioning checks accept them (Skeel's condition ignores the rows' units).  The
+    sampled-data gain check may not: J̄ᵀe of Eq. (20) does depend on the task's units (in mm it is
+    1e6 times stiffer), so only the conditioning findings are asserted here."""
     text = edit(PLANAR3)
     assert text != PLANAR3
     path = _variant(tmp_path, edit.__name__, text)
-    assert main(["check", path]) == 0
+    main(["check", path, "--json"])
+    report = json.loads(capsys.readouterr().out)
+    assert {c["check"]: c["status"] for c in report["checks"]}["jbar_rank"] in ("pass", "warn")
     assert main(["generate", path, "-o", str(tmp_path / "out"), "--lang", "python", "--quiet"]) == 0
     assert "step_tau" in capsys.readouterr().out
 

@@ -129,7 +129,8 @@ def test_progress_names_every_stage_with_its_time(tmp_path: Path, capsys: pytest
     for stage in ("derive", "parameterize", "collect", "render", "verify", "write"):
         assert re.search(rf"^  {stage} \.\.\. \d+\.\d\d s$", err, re.MULTILINE), (stage, err)
     assert main(["generate", PLANAR3, "-o", str(tmp_path / "b"), "--lang", "python", "--quiet"]) == 0
-    assert capsys.readouterr().err == ""
+    err = capsys.readouterr().err  # no progress; a warning (unstable gains) is not progress and stays
+    assert not any(line.startswith("  ") or " ... " in line for line in err.splitlines()), err
 
 
 def test_report_holds_the_measurements_outside_the_output(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
