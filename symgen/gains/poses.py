@@ -1,0 +1,141 @@
+"""The held poses of the linearisation: `check`'s configuration sample, the well-conditioned part of it,
+and the linearisation data at each pose (plant M, ∂G/∂q, F_d; controller M̂, ∂Ĝ/∂q, F̂_d at φ̂; Y_G; J̄).
+
+The plant's M, G, F_d are the robot file's nominal values through the regressor Ȳ of Eq. (19) (M(q, φ)
+equals Pinocchio's crba with armature to 1e-12, tests/test_simulation.py); the controller's M̂, Ĝ, F̂_d
+are taken at two estimates, φ̂(0) and φ̂ = φ (where the adaptation heads).  Coulomb friction (sgn q̇)
+has no linearisation at q̇ = 0 and is left out (both sides).  docs/gains.md.
+
+May import: description, derivation, numeric.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import symengine as se
+
+from ..derivation import Derivation
+from ..description import Robot
+from ..numeric import BACKEND, WELL_CONDITIONED, random_configurations, skeel_condition
+
+FD_STEP = 1e-6  # rad (m): central differences of the gravity regressor
+
+
+@dataclass(frozen=True)
+class PoseModels:
+    """The linearisation data at N held poses (batched arrays, first axis the pose)."""
+
+    q: np.ndarray  # N × n
+    M: np.ndarray  # N × n × n, the plant's M (nominal φ, armature included)
+    KG: np.ndarray  # N × n × n, the plant's ∂G/∂q
+    Fd: np.ndarray  # N × n × n, the plant's viscous friction
+    Mhat: np.ndarray  # N × n × n, the controller's M̂ (at φ̂)
+    KGhat: np.ndarray  # ∂Ĝ/∂q at φ̂
+    Fdhat: np.ndarray  # F̂_d at φ̂
+    YG: np.ndarray  # N × n × p, the gravity regressor Ȳ(q*, 0, 0, 0)
+    Jbar: np.ndarray  # N × n × n
+    estimate: tuple[str, ...] = ()  # per pose: which φ̂ ("phi0" or "nominal")
+
+    @property
+    def count(self) -> int:
+        return len(self.q)
+
+    def take(self, index: np.ndarray) -> PoseModels:
+        return PoseModels(**{k: (getattr(self, k)[index] if k != "estimate"
+                                 else tuple(self.estimate[i] for i in index))
+                             for k in self.__dataclass_fields__})
+
+    @staticmethod
+    def stack(parts: list[PoseModels]) -> PoseModels:
+        keys = [k for k in PoseModels.__dataclass_fields__ if k != "estimate"]
+        merged = {k: np.concatenate([getattr(p, k) for p in parts]) for k in keys}
+        return PoseModels(**merged, estimate=tuple(e for p in parts for e in p.estimate))
+
+
+class RegressorEvaluator:
+    """Ȳ(q, q̇, q̇_r, q̈_r) of Eq. (19), compiled once, evaluated over a batch of states."""
+
+    def __init__(self, derivation: Derivation) -> None:
+        params = derivation.parameterization
+        symbols = derivation.regressor_symbols
+        self.n, self.p = derivation.robot.n, params.p
+        args = list(derivation.q) + list(derivation.qd) + list(symbols["qr_d"]) + list(symbols["qr_dd"])
+        ybar = params.Ybar
+        entries = [ybar[i, j] for i in range(ybar.rows) for j in range(ybar.cols)]
+        self._lam = se.Lambdify(args, entries, cse=True, **BACKEND)
+        self.names = params.names
+        self.nominal = params.nominal.astype(float)
+        for i, name in enumerate(self.names):
+            if name in params.known:
+                self.nominal[i] = float(params.known[name])
+
+    def __call__(self, q: np.ndarray, qd: np.ndarray, qr_d: np.ndarray, qr_dd: np.ndarray) -> np.ndarray:
+        """N × n × p for N × n inputs."""
+        batch = np.concatenate([q, qd, qr_d, qr_dd], axis=1)
+        return np.asarray(self._lam(batch), dtype=float).reshape(len(q), self.n, self.p)
+
+    def coulomb_free(self, phi: np.ndarray) -> np.ndarray:
+        """φ with the Coulomb parameters (FC…) zeroed: sgn(q̇) has no linearisation at q̇ = 0."""
+        out = np.array(phi, dtype=float)
+        out[[i for i, name in enumerate(self.names) if name.startswith("FC")]] = 0.0
+        return out
+
+
+def pose_models(derivation: Derivation, configurations: np.ndarray,
+                estimates: dict[str, np.ndarray] | None = None,
+                evaluator: RegressorEvaluator | None = None) -> PoseModels:
+    """The linearisation data at each configuration, once per controller estimate in ``estimates``
+    (default: φ̂(0) of the `controller:` section and the nominal φ; equal ones once)."""
+    ev = evaluator or RegressorEvaluator(derivation)
+    n, q = derivation.robot.n, np.atleast_2d(np.asarray(configurations, dtype=float))
+    count, zeros = len(q), np.zeros((len(q), n))
+    if estimates is None:
+        estimates = {"phi0": derivation.controller.phi0, "nominal": ev.nominal}
+        if np.allclose(estimates["phi0"], ev.nominal, rtol=0, atol=0):
+            estimates = {"nominal": ev.nominal}
+    y_g = ev(q, zeros, zeros, zeros)  # Eq. (19) at the pose: G only
+    inertial = np.empty((n, count, n, ev.p))  # column j of M: Ȳ(q, 0, 0, e_j) − Y_G (Ȳ is linear in q̈_r)
+    friction = np.empty((n, count, n, ev.p))  # F_d e_j (+ F_c sgn): Ȳ(q, e_j, 0, 0) − Y_G (q̇_r = 0: no Vm)
+    gravity_rate = np.empty((n, count, n, ev.p))
+    for j in range(n):
+        unit = np.zeros((count, n))
+        unit[:, j] = 1.0
+        inertial[j] = ev(q, zeros, zeros, unit) - y_g
+        friction[j] = ev(q, unit, zeros, zeros) - y_g
+        step = FD_STEP * unit
+        gravity_rate[j] = (ev(q + step, zeros, zeros, zeros) - ev(q - step, zeros, zeros, zeros)) / (2 * FD_STEP)
+
+    def columns(regressor: np.ndarray, phi: np.ndarray) -> np.ndarray:
+        return np.moveaxis(regressor @ phi, 0, -1)  # (n_j, N, n) -> N × n × n with column j
+
+    jbar = derivation.function("Jbar")
+    jbars = np.array([jbar(qk, np.zeros(n)) for qk in q])
+    nominal = ev.coulomb_free(ev.nominal)
+    plant = (columns(inertial, nominal), columns(gravity_rate, nominal), columns(friction, nominal))
+    parts = []
+    for label, phi in estimates.items():
+        phi = ev.coulomb_free(phi)
+        parts.append(PoseModels(q=q, M=plant[0], KG=plant[1], Fd=plant[2], Mhat=columns(inertial, phi),
+                                KGhat=columns(gravity_rate, phi), Fdhat=columns(friction, phi), YG=y_g,
+                                Jbar=jbars, estimate=(label,) * count))
+    return PoseModels.stack(parts)
+
+
+
+def sample_configurations(robot: Robot, samples: int, seed: int) -> np.ndarray:
+    """The configurations `check` draws for the J̄ rank check (same generator, same seed, same order)."""
+    return random_configurations([j.type for j in robot.joints], samples, np.random.default_rng(seed),
+                                 [j.limits for j in robot.joints])
+
+
+def usable_poses(derivation: Derivation, configurations: np.ndarray) -> np.ndarray:
+    """The configurations where J̄ is well conditioned (Skeel's condition ≤ WELL_CONDITIONED), the
+    region the step is verified in; near a singularity the linearisation is not the question."""
+    jbar = derivation.function("Jbar")
+    zeros = np.zeros(derivation.robot.n)
+    with np.errstate(all="ignore"):
+        keep = [skeel_condition(jbar(q, zeros)) <= WELL_CONDITIONED for q in configurations]
+    return configurations[np.array(keep, dtype=bool)]
+
