@@ -15,12 +15,13 @@ import symengine as se
 import sympy
 
 from .derivation import Derivation
-from .description import TASK_EULER, Robot, joint_symbols
+from .description import Robot, joint_symbols
 from .dynamics.lagrange import christoffel_coriolis
 from .dynamics.model import Model
 from .dynamics.rnea import rnea_coriolis_matrix
 from .gains import LABEL, MAX_POSES, WARN_FACTOR, margins
-from .kinematics import time_derivative, tool_rotation
+from .gains import cos_pitch as tool_cos_pitch
+from .kinematics import EULER_NEAR_SINGULAR, time_derivative, uses_euler_angles
 from .numeric import (
     MIN_WELL_CONDITIONED_FRACTION,
     SINGULAR,
@@ -132,19 +133,14 @@ def derived_property2(derivation: Derivation, model: Model | None, rng: np.rando
     return Finding("property2", "pass" if ok else "fail", text, data)
 
 
-def uses_euler_angles(robot: Robot) -> bool:
-    names = {se.Symbol(name) for name in TASK_EULER}
-    return any(e.free_symbols & names for e in (*robot.task, *robot.subtasks))
-
-
 def euler_singularity(robot: Robot, derivation: Derivation, samples: int, rng: np.random.Generator,
-                      threshold: float = 0.05) -> Finding:
+                      threshold: float = EULER_NEAR_SINGULAR) -> Finding:
     """Roll-pitch-yaw (R = Rz(yaw)·Ry(pitch)·Rx(roll)) is singular at pitch = ±π/2, where roll and yaw
-    turn about the same axis: cos(pitch) = √(1 − r31²) near 0 there, and J̄ of the angles blows up."""
-    r31 = derivation.compiled(list(derivation.q), se.DenseMatrix([tool_rotation(robot, derivation.frames)[2, 0]]))
+    turn about the same axis: cos(pitch) = √(1 − r31²) near 0 there, and J̄ of the angles blows up.
+    The sampled_data margins leave out the poses of this band (`gains.usable_poses`)."""
     configurations = random_configurations([j.type for j in robot.joints], samples, rng,
                                            [j.limits for j in robot.joints])
-    cos_pitch = np.array([np.sqrt(max(0.0, 1.0 - float(r31(q).ravel()[0]) ** 2)) for q in configurations])
+    cos_pitch = tool_cos_pitch(derivation, configurations)
     near = float((cos_pitch < threshold).mean())
     data = {"smallest_cos_pitch": float(cos_pitch.min()), "fraction_near_singular": near, "threshold": threshold}
     text = (f"roll-pitch-yaw task (R = Rz(yaw) Ry(pitch) Rx(roll)) is singular at pitch = ±π/2: "
@@ -153,7 +149,7 @@ def euler_singularity(robot: Robot, derivation: Derivation, samples: int, rng: n
     q0 = robot.simulation_q0
     status = "warn" if near > 0 else "info"
     if q0 is not None:
-        at_q0 = float(np.sqrt(max(0.0, 1.0 - float(r31(np.array(q0, dtype=float)).ravel()[0]) ** 2)))
+        at_q0 = float(tool_cos_pitch(derivation, np.array(q0, dtype=float))[0])
         data["cos_pitch_at_q0"] = at_q0
         text += f"; at simulation.q0 |cos(pitch)| = {at_q0:.3g}"
         if at_q0 < threshold:

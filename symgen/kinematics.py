@@ -208,6 +208,14 @@ def euler_angles(rotation: se.DenseMatrix) -> tuple[se.Basic, se.Basic, se.Basic
             se.atan2(r[1, 0], r[0, 0]))
 
 
+EULER_NEAR_SINGULAR = 0.05  # |cos(pitch)| below this: near the roll-pitch-yaw singularity (check warns; no margins)
+
+
+def uses_euler_angles(robot: Robot) -> bool:
+    """Whether a task or subtask row reads ee_roll, ee_pitch or ee_yaw."""
+    return _uses((*robot.task, *robot.subtasks), TASK_EULER)
+
+
 def euler_rate_map(rotation: se.DenseMatrix) -> se.DenseMatrix:
     """E⁻¹ of the roll-pitch-yaw convention, in the entries of R: the rates (roll, pitch, yaw)˙ = E⁻¹ ω
     of the world-frame angular velocity ω (Ṙ = [ω]× R).

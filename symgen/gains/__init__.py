@@ -30,7 +30,16 @@ from .margins import (
     margins,
     settings_gains,
 )
-from .poses import FD_STEP, PoseModels, RegressorEvaluator, pose_models, sample_configurations, usable_poses
+from .poses import (
+    FD_STEP,
+    PoseModels,
+    RegressorEvaluator,
+    best_conditioned,
+    cos_pitch,
+    pose_models,
+    sample_configurations,
+    usable_poses,
+)
 from .proposal import (
     BANDWIDTH_PER_RATE,
     DEFAULT_BANDWIDTH_HZ,
@@ -47,6 +56,7 @@ __all__ = [
     "BANDWIDTH_PER_RATE", "BISECTIONS", "DEFAULT_BANDWIDTH_HZ", "FD_STEP", "GAINS", "HOPELESS", "LABEL",
     "MAX_POSES", "STEP_ERROR", "TORQUE_SHARE", "TUNE_FACTOR", "UNBOUNDED", "VELOCITY_POLE", "WARN_FACTOR",
     "LinearMap", "Margin", "MarginReport", "PoseModels", "Proposal", "RegressorEvaluator", "TuneFileError",
-    "expm", "largest_factor", "margins", "plant_discretisation", "pose_models", "propose", "range_projector",
-    "sample_configurations", "settings_gains", "tune", "tuned_text", "usable_poses", "write_tuned",
+    "best_conditioned", "cos_pitch", "expm", "largest_factor", "margins", "plant_discretisation",
+    "pose_models", "propose", "range_projector", "sample_configurations", "settings_gains", "tune",
+    "tuned_text", "usable_poses", "write_tuned",
 ]

@@ -6,7 +6,7 @@ equals Pinocchio's crba with armature to 1e-12, tests/test_simulation.py); the c
 are taken at two estimates, φ̂(0) and φ̂ = φ (where the adaptation heads).  Coulomb friction (sgn q̇)
 has no linearisation at q̇ = 0 and is left out (both sides).  docs/gains.md.
 
-May import: description, derivation, numeric.
+May import: description, kinematics, derivation, numeric.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ import symengine as se
 
 from ..derivation import Derivation
 from ..description import Robot
+from ..kinematics import EULER_NEAR_SINGULAR, tool_rotation, uses_euler_angles
 from ..numeric import BACKEND, WELL_CONDITIONED, random_configurations, skeel_condition
 
 FD_STEP = 1e-6  # rad (m): central differences of the gravity regressor
@@ -132,10 +133,33 @@ def sample_configurations(robot: Robot, samples: int, seed: int) -> np.ndarray:
 
 def usable_poses(derivation: Derivation, configurations: np.ndarray) -> np.ndarray:
     """The configurations where J̄ is well conditioned (Skeel's condition ≤ WELL_CONDITIONED), the
-    region the step is verified in; near a singularity the linearisation is not the question."""
+    region the step is verified in, and, for a roll-pitch-yaw task, not within the band of its
+    singularity that `check`'s euler_singularity finding reports (|cos(pitch)| < EULER_NEAR_SINGULAR).
+    Near either singularity the linearisation is not the question: there the J̄ᵀe stiffness of
+    Eq. (20), which no gain scales, grows like 1/cos²(pitch) and no gains hold at a given dt."""
     jbar = derivation.function("Jbar")
     zeros = np.zeros(derivation.robot.n)
     with np.errstate(all="ignore"):
-        keep = [skeel_condition(jbar(q, zeros)) <= WELL_CONDITIONED for q in configurations]
-    return configurations[np.array(keep, dtype=bool)]
+        keep = np.array([skeel_condition(jbar(q, zeros)) <= WELL_CONDITIONED for q in configurations], dtype=bool)
+    if len(configurations) and uses_euler_angles(derivation.robot):
+        keep &= cos_pitch(derivation, configurations) >= EULER_NEAR_SINGULAR
+    return configurations[keep]
 
+
+def cos_pitch(derivation: Derivation, configurations: np.ndarray) -> np.ndarray:
+    """|cos(pitch)| = √(1 − r31²) of the tool frame (R = Rz(yaw)·Ry(pitch)·Rx(roll)) at each configuration."""
+    robot = derivation.robot
+    r31 = derivation.compiled(list(derivation.q), se.DenseMatrix([tool_rotation(robot, derivation.frames)[2, 0]]))
+    return np.array([np.sqrt(max(0.0, 1.0 - float(r31(np.asarray(q, dtype=float)).ravel()[0]) ** 2))
+                     for q in np.atleast_2d(configurations)])
+
+
+def best_conditioned(derivation: Derivation, configurations: np.ndarray) -> np.ndarray:
+    """The configuration of ``configurations`` with the smallest Skeel condition of J̄: a start from
+    which a task step of a few cm stays far from a singularity (the first usable pose of a sample can
+    have J̄'s smallest singular value at 2 mm/rad, where a 2 cm step asks for 10 rad of joint motion)."""
+    jbar = derivation.function("Jbar")
+    zeros = np.zeros(derivation.robot.n)
+    with np.errstate(all="ignore"):
+        conditions = [skeel_condition(jbar(q, zeros)) for q in configurations]
+    return np.asarray(configurations[int(np.nanargmin(conditions))], dtype=float)
