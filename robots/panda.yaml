@@ -88,3 +88,16 @@ subtasks:
     expr: q6
   - name: flange_roll
     expr: q7
+# Gains: proposed by `symgen tune robots/panda.yaml` (docs/gains.md): a 1 Hz task bandwidth at the
+# default 1 kHz, each gain holding up to >= 4x its value over check's configuration sample.
+controller:
+  alpha: 6.283185307179586
+  Kr: [13.105201921264205, 17.002224793386958, 5.210254773612992, 17.646294078057558, 0.7576999114303117, 0.9942999357825938, 0.1689898735940998]
+  Gamma: 0.005361436148743089
+# A 2 cm step of ee_x from rest at q0 (the best-conditioned pose of check's sample; the other
+# rows held at their value there), 3 s: converges with the gains above (docs/gains.md).
+simulation:
+  q0: [2.7086, 1.9009, -0.7298, 1.7662, 0.2878, -0.5673, -0.274]
+  duration: 3
+  task: [-0.22786619085269008, 0.0031646334217983046, 0.3674318121327949]
+  subtasks: [-0.7298, 0.2878, -0.5673, -0.274]

@@ -74,15 +74,20 @@ task: [ee_x, ee_y]
 subtasks:
   - name: tracer
     expr: "l1/2 + l2*cos(q2) + l3*cos(q2 + q3)"
-# Controller of the paper's experiment (Sec. 6): alpha = 90 diag(1.2, 1.1, 1),
-# K_r = 45 diag(1.2, 1.1, 1), Gamma = 1e-4 I, 1 kHz.  The motors' rated torque,
-# 78.2 mN m, is NOT set as torque_limit here: the default arm runs unsaturated, and the
-# saturated case is studied with an explicit limit (see the simulation docs).
+# Controller at the paper's 1 kHz.  alpha, Kr and Gamma are the gains `symgen tune
+# robots/planar3.yaml` proposes (docs/gains.md: a 1 Hz task bandwidth, each gain holding up
+# to >= 4x its value at 1 kHz over check's configuration sample); `symgen check` passes them.
+# The paper's printed Sec. 6 gains (alpha = 90 diag(1.2, 1.1, 1), K_r = 45 diag(1.2, 1.1, 1),
+# Gamma = 1e-4 I) are unstable at 1 kHz on this arm's M, which has no drive train
+# (K_r dt / lambda_min(M) ~ 40 >> 2): they are kept in planar3_paper.yaml, the paper's case,
+# which `symgen check` fails, and in planar3_drive.yaml, whose drive train makes them hold.
+# The motors' rated torque, 78.2 mN m, is NOT set as torque_limit here: the default arm runs
+# unsaturated, and the saturated case is studied with an explicit limit (docs/simulation.md).
 controller:
   dt: 0.001
-  alpha: [108, 99, 90]
-  Kr: [54, 49.5, 45]
-  Gamma: 1.0e-4
+  alpha: 6.283185307179586
+  Kr: [2.1890085800032555, 1.4703622687442595, 0.16999984999999995]
+  Gamma: 0.0034912385210516166
   # The paper's model has no off-axis first moments (MY2 = MY3 = 0 known), and its
   # phi-hat(0) = 1e-3 [20, 2, 40, 10, 1, 10, 1] maps onto the other five base parameters
   # through p6 = l MX2R, p7 = l MX3R, p5 = ZZ3R + 2 l MX3R, p4 = ZZ2R + p5 + 2 p6,

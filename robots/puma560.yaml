@@ -97,3 +97,16 @@ subtasks:
     expr: q5
   - name: flange_roll
     expr: q6
+# Gains: proposed by `symgen tune robots/puma560.yaml` (docs/gains.md): a 1 Hz task bandwidth at the
+# default 1 kHz, each gain holding up to >= 4x its value over check's configuration sample.
+controller:
+  alpha: 6.283185307179586
+  Kr: [156.42558354051707, 133.47147198447215, 35.41067993277888, 0.16400000058943637, 0.06421600000000001, 0.004000000000000001]
+  Gamma: 0.00010599594174268105
+# A 2 cm step of ee_x from rest at q0 (the best-conditioned pose of check's sample; the other
+# rows held at their value there), 3 s: converges with the gains above (docs/gains.md).
+simulation:
+  q0: [-1.9439, 2.2805, 0.4047, -0.0974, 2.5059, -2.6012]
+  duration: 3
+  task: [0.031956099249416156, 0.4263554542869292, -0.004926379270470148]
+  subtasks: [-0.0974, 2.5059, -2.6012]

@@ -65,3 +65,16 @@ task: [ee_x, ee_y, ee_z]
 subtasks:
   - name: tool_yaw
     expr: "q1 + q2 - q4"
+# Gains: proposed by `symgen tune robots/scara.yaml` (docs/gains.md): a 1 Hz task bandwidth at the
+# default 1 kHz, each gain holding up to >= 4x its value over check's configuration sample.
+controller:
+  alpha: 6.283185307179586
+  Kr: [63.009910172934795, 26.39316666666665, 130.0, 0.022500000000000003]
+  Gamma: 0.007058906425725805
+# A 2 cm step of ee_x from rest at q0 (the best-conditioned pose of check's sample; the other
+# rows held at their value there), 3 s: converges with the gains above (docs/gains.md).
+simulation:
+  q0: [0.2943, -0.817, -0.3869, -3.0368]
+  duration: 3
+  task: [0.6627445028341353, -0.03373842371751337, 0.6869000000000001]
+  subtasks: [2.5141]

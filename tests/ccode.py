@@ -17,6 +17,7 @@ import numpy as np
 REPO_ROOT = Path(__file__).resolve().parents[1]
 GENERATED = REPO_ROOT / "generated"
 PLANAR3 = REPO_ROOT / "robots" / "planar3.yaml"
+PAPER = REPO_ROOT / "robots" / "planar3_paper.yaml"  # the paper's printed model and Sec. 6 gains
 PLANAR4 = REPO_ROOT / "robots" / "planar4.yaml"
 
 

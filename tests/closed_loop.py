@@ -11,7 +11,7 @@ from ccode import REPO_ROOT
 
 from symgen.description import Robot
 from symgen.plant import Plant
-from symgen.simulation.analysis import task_values
+from symgen.simulation.analysis import task_values, wrapped
 from symgen.simulation.controllers import load_controller
 from symgen.simulation.loop import set_field
 
@@ -21,7 +21,7 @@ class Run:
     t: np.ndarray
     q: np.ndarray
     qd: np.ndarray
-    error: np.ndarray  # x̄_d − x̄(q) from the plant, every sample
+    error: np.ndarray  # x̄_d − x̄(q) from the plant, every sample (Euler-angle rows wrapped)
     finite: bool
 
     def deviation(self, q_star: np.ndarray) -> np.ndarray:
@@ -59,7 +59,7 @@ def closed_loop(robot: Robot, steps: int, q0: np.ndarray, gains: dict, *, qd0: n
         qs.append(q)
         qds.append(qd)
     qs, qds = np.array(qs), np.array(qds)
-    error = xd - task_values(robot, plant, qs)
+    error = wrapped(robot, xd - task_values(robot, plant, qs))  # Euler-angle rows to (−π, π], as the step
     return Run(np.arange(len(qs)) * dt, qs, qds, error, finite)
 
 

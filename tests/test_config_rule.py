@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from ccode import GENERATED, GeneratedLibrary, compile_shared, metadata, robot_variant
+from ccode import GENERATED, PAPER, GeneratedLibrary, compile_shared, metadata, robot_variant
 
 import symgen
 
@@ -124,7 +124,7 @@ def test_overflowing_gains_verify(tmp_path: Path):
     and the reference correctly report NONFINITE_RESULT."""
     from symgen.codegen import GenerateOptions, generate
 
-    robot = symgen.load_robot(robot_variant(tmp_path, "planar3.yaml", {"alpha: [108, 99, 90]": "alpha: 1e300"}))
+    robot = symgen.load_robot(robot_variant(tmp_path, "planar3.yaml", {"alpha: [108, 99, 90]": "alpha: 1e300"}, PAPER))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         code = generate(robot, GenerateOptions())

@@ -19,6 +19,8 @@ from symgen.derivation import Derivation
 from symgen.gains import (
     LinearMap,
     RegressorEvaluator,
+    best_conditioned,
+    cos_pitch,
     margins,
     pose_models,
     propose,
@@ -119,8 +121,9 @@ def test_the_bound_on_panda():
     _judge(_held_pose_runs("panda", "Kr", 600))
 
 
-def test_check_fails_the_paper_gains_on_planar3_with_one_line():
-    robot, derivation = robot_and_derivation("planar3")
+def test_check_fails_the_paper_gains_on_planar3_paper_with_one_line():
+    """planar3_paper.yaml, the paper's case, keeps the printed Sec. 6 gains: check names K_r."""
+    robot, derivation = robot_and_derivation("planar3_paper")
     finding = next(f for f in check_robot(robot, samples=200, derivation=derivation) if f.check == "sampled_data")
     assert finding.status == "fail"
     assert "\n" not in finding.message and finding.message.startswith("K_r = [54, 49.5, 45] is unstable")
@@ -131,7 +134,7 @@ def test_check_warns_on_a_thin_margin_and_the_cli_exits_1_on_a_failure(tmp_path)
     robot, derivation = robot_and_derivation("planar3_drive")
     finding = next(f for f in check_robot(robot, samples=200, derivation=derivation) if f.check == "sampled_data")
     assert finding.status == "warn" and "K_r" in finding.message
-    result = subprocess.run([sys.executable, "-m", "symgen.cli", "check", str(ROBOTS / "planar3.yaml"),
+    result = subprocess.run([sys.executable, "-m", "symgen.cli", "check", str(ROBOTS / "planar3_paper.yaml"),
                              "--samples", "100"], capture_output=True, text=True, cwd=tmp_path)
     assert result.returncode == 1
     lines = [line for line in result.stdout.splitlines() if "sampled_data" in line]
@@ -150,14 +153,14 @@ def test_tuned_text_changes_only_the_gain_lines():
 
 
 def test_tune_cli_writes_a_new_file_and_refuses_the_input_and_an_existing_output(tmp_path):
-    source = tmp_path / "planar3.yaml"
-    source.write_text((ROBOTS / "planar3.yaml").read_text())
+    source = tmp_path / "planar3_paper.yaml"
+    source.write_text((ROBOTS / "planar3_paper.yaml").read_text())
     out = tmp_path / "tuned.yaml"
     cli = [sys.executable, "-m", "symgen.cli", "tune", str(source)]
     assert subprocess.run([*cli, "-o", str(source)], capture_output=True, cwd=tmp_path).returncode == 2
     done = subprocess.run([*cli, "-o", str(out)], capture_output=True, text=True, cwd=tmp_path)
     assert done.returncode == 0, done.stderr
-    assert source.read_text() == (ROBOTS / "planar3.yaml").read_text()
+    assert source.read_text() == (ROBOTS / "planar3_paper.yaml").read_text()
     before, after = source.read_text().splitlines(), out.read_text().splitlines()
     changed = [b for b, a in zip(before, after, strict=True) if a != b]
     assert len(changed) == 3 and all(line.split(":")[0].strip() in ("alpha", "Kr", "Gamma") for line in changed)
@@ -171,10 +174,14 @@ def test_tune_cli_writes_a_new_file_and_refuses_the_input_and_an_existing_output
     assert finding.status == "pass"
 
 
-@pytest.mark.parametrize("name", ["planar3", "planar4", pytest.param("panda", marks=pytest.mark.slow),
+@pytest.mark.parametrize("name", ["planar3", "planar3_paper", "planar3_drive", "planar4",
+                                  pytest.param("panda", marks=pytest.mark.slow),
+                                  pytest.param("panda_pose", marks=pytest.mark.slow),
                                   pytest.param("puma560", marks=pytest.mark.slow),
                                   pytest.param("scara", marks=pytest.mark.slow)])
 def test_tuned_gains_converge_from_a_2_cm_step(name):
+    """Every shipped arm: the proposed gains pass the margins with 12 dB and, judged on the Pinocchio
+    plant, bring a 2 cm step of the first task row to < 1 mm in 3 s."""
     from symgen.simulation.spec import simulation_spec
 
     robot, derivation = robot_and_derivation(name)
@@ -185,8 +192,35 @@ def test_tuned_gains_converge_from_a_2_cm_step(name):
     offset[0] = 0.02
     if robot.simulation is not None and robot.simulation.q0 is not None:
         q0 = simulation_spec(robot).q0
-    else:  # no start in the file (panda): the first well-conditioned pose of check's sample
-        q0 = usable_poses(derivation, sample_configurations(robot, 50, 0))[0]
+    else:  # no start in the file: the best-conditioned pose of check's sample (not merely the first usable)
+        q0 = best_conditioned(derivation, usable_poses(derivation, sample_configurations(robot, 200, 0)))
     run = closed_loop(robot, 3000, q0, proposal.state_fields(), offset=offset)
     assert run.finite
     assert np.linalg.norm(run.error[-1, :robot.m]) < 1e-3
+
+
+def test_the_quick_start_arm_carries_the_tuned_gains():
+    """robots/planar3.yaml carries what `symgen tune` proposes for it (its comment says so)."""
+    robot, derivation = robot_and_derivation("planar3")
+    proposal = propose(derivation)
+    section = robot.controller
+    assert np.allclose(section.alpha, proposal.alpha, rtol=1e-12, atol=0)
+    assert np.allclose(section.Kr, proposal.Kr, rtol=1e-12, atol=0)
+    assert np.allclose(derivation.controller.Gamma, proposal.gamma_vector, rtol=1e-12, atol=0)
+
+
+def test_the_margins_leave_out_the_euler_singularity_band():
+    """A roll-pitch-yaw task: poses with |cos(pitch)| < 0.05 (check's euler_singularity band, where the
+    J̄ᵀe stiffness of Eq. (20) grows like 1/cos²(pitch) and no gain holds) are not held poses; the
+    rest of the well-conditioned sample is kept."""
+    from symgen.numeric import WELL_CONDITIONED, skeel_condition
+
+    robot, derivation = robot_and_derivation("panda_pose")
+    configurations = sample_configurations(robot, 300, 0)  # the sample `propose` reads
+    kept = usable_poses(derivation, configurations)
+    cosines = cos_pitch(derivation, configurations)
+    jbar = derivation.function("Jbar")
+    conditioned = np.array([skeel_condition(jbar(q, np.zeros(robot.n))) <= WELL_CONDITIONED for q in configurations])
+    assert (conditioned & (cosines < 0.05)).any()  # the sample does reach the band
+    assert len(kept) == int((conditioned & (cosines >= 0.05)).sum())
+    assert (cos_pitch(derivation, kept) >= 0.05).all()

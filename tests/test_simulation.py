@@ -189,11 +189,11 @@ def test_cli_writes_summary_series_and_plots(tmp_path: Path):
 
 
 def test_diverging_loop_is_reported_not_a_crash(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
-    """planar3 with the paper's gains at 1 kHz is unstable on this model (docs/simulation.md): the
+    """planar3_paper (the paper's gains at 1 kHz) is unstable on this model (docs/simulation.md): the
     CLI writes the finite samples, says when it diverged on one line and exits 1."""
     from symgen.cli import main
 
-    robot = Path(__file__).resolve().parents[1] / "robots" / "planar3.yaml"
+    robot = Path(__file__).resolve().parents[1] / "robots" / "planar3_paper.yaml"
     out = tmp_path / "sim"
     assert main(["simulate", str(robot), "--duration", "0.05", "--out", str(out), "--no-plots"]) == 1
     err = capsys.readouterr().err.strip().splitlines()

@@ -5,7 +5,8 @@ from its tool frame, V of Eq. (25) from its mass matrix and the nominal paramete
 the controller's model.  Every assertion on a verdict is also checked against the summary's own
 numbers (and the time series), so the verdict cannot say "converged" over a run whose numbers
 say otherwise.  The arm is the paper's planar3 with the gains that hold at 1 kHz
-(docs/simulation.md, item 4: K_r = 0.9·diag(1.2, 1.1, 1) and a smooth tracer reference), 2 s.
+(docs/simulation.md, item 4: K_r = 0.9·diag(1.2, 1.1, 1) and a smooth tracer reference), 2 s, made
+from planar3_paper.yaml (the paper's printed gains, which planar3.yaml no longer carries).
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from symgen.simulation.spec import row_kinds, row_labels
 
 pytest.importorskip("pinocchio")
 REPO_ROOT = Path(__file__).resolve().parents[1]
-PLANAR3 = REPO_ROOT / "robots" / "planar3.yaml"
+PAPER = REPO_ROOT / "robots" / "planar3_paper.yaml"  # the paper's Sec. 6 gains and experiment
 PLANAR4 = REPO_ROOT / "robots" / "planar4.yaml"
 SMOOTH_TRACER = '  subtasks: ["(l1/2 + l3*cos(5*pi/6))*(1 + 0.5*t)*exp(-0.5*t)"]\n'
 
@@ -37,8 +38,10 @@ def one_line(err: str) -> bool:
 
 
 def tuned_text(**replace: str) -> str:
-    """planar3.yaml with the gains of docs/simulation.md item 4, 2 s, settle 1 s; then ``replace``."""
-    text = PLANAR3.read_text().replace("  subtasks: [0]\n", SMOOTH_TRACER)
+    """planar3_paper.yaml renamed planar3, with the gains of docs/simulation.md item 4, 2 s, settle 1 s;
+    then ``replace``."""
+    text = PAPER.read_text().replace("name: planar3_paper\n", "name: planar3\n")
+    text = text.replace("  subtasks: [0]\n", SMOOTH_TRACER)
     for old, new in {"  Kr: [54, 49.5, 45]": "  Kr: [1.08, 0.99, 0.9]", "  duration: 60": "  duration: 2",
                      "  settle_time: 10": "  settle_time: 1", **replace}.items():
         assert old in text, old
@@ -141,9 +144,9 @@ def test_huge_Kr_at_1kHz_diverges_exit_1(tmp_path: Path, capsys: pytest.CaptureF
 
 
 def test_paper_gains_on_planar3_exit_1(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
-    """The shipped planar3 (the paper's Sec. 6 gains, unstable at 1 kHz without a drive train)."""
+    """The shipped planar3_paper (the paper's Sec. 6 gains, unstable at 1 kHz without a drive train)."""
     out = tmp_path / "sim"
-    status, _, err = run_cli(["simulate", str(PLANAR3), "--duration", "0.05", "--out", str(out), "--no-plots"],
+    status, _, err = run_cli(["simulate", str(PAPER), "--duration", "0.05", "--out", str(out), "--no-plots"],
                              capsys)
     assert status == 1 and one_line(err)
     summary = json.loads((out / "summary.json").read_text())
@@ -388,7 +391,7 @@ def test_no_simulation_section_all_joints_limited(tmp_path: Path, capsys: pytest
 
 
 def test_missing_q0_message_names_the_joints_without_limits(tmp_path: Path):
-    text = PLANAR3.read_text()
+    text = PAPER.read_text()
     text = text.replace('  q0: [0, "pi/2", "pi/3"]\n', "")
     row = "  - {type: revolute, a: l2, alpha: 0, d: 0, theta: 0}"
     text = text.replace(row, row[:-1] + ", limits: [-2, 2]}")
@@ -453,7 +456,7 @@ def test_paper_gains_saturated_relay_is_unstable(tmp_path: Path, capsys: pytest.
     """The paper's gains clipped at its 78.2 mN·m (docs/simulation.md, item 3): bounded, but a relay
     chattering at the limit all the time while V (Eq. 25) rises: unstable first, saturated too."""
     out = tmp_path / "sim"
-    status, _, err = run_cli(["simulate", str(PLANAR3), "--duration", "2", "--torque-limit", "0.0782", "--out",
+    status, _, err = run_cli(["simulate", str(PAPER), "--duration", "2", "--torque-limit", "0.0782", "--out",
                               str(out), "--no-plots"], capsys)
     assert status == 1 and one_line(err) and err.startswith("error: verdict unstable: V (Eq. 25) rose from ")
     assert "also failed: saturated" in err
