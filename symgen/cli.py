@@ -4,8 +4,8 @@ Exit status: 0 all good, 1 a check or the verification of generated code failed,
 2 invalid input (one line on stderr, nothing written), 3 an environment problem
 (no C compiler, output folder not writable).
 
-May import: api, checks, codegen, derivation, description, errors, gains, interrupt, output, parameters, plant,
-progress, simulation.
+May import: api, checks, codegen, derivation, description, errors, gains, interrupt, outfile, output, parameters,
+plant, progress, simulation.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from collections.abc import Callable
 # `main`, where a Ctrl-C during start-up is one line too.
 from .errors import GenerationError, HostEnvironmentError, RobotFileError, printable
 from .interrupt import run_interruptible
+from .outfile import OutputFileError
 from .progress import Stages, close_open_line
 
 EXIT_OK, EXIT_CHECK_FAILED, EXIT_BAD_INPUT, EXIT_ENVIRONMENT = 0, 1, 2, 3
@@ -155,6 +156,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
     from .derivation import Derivation
     from .description import load_robot
     from .gains import DEFAULT_BANDWIDTH_HZ, TuneFileError, propose, write_tuned
+    from .outfile import refuse_output
 
     if args.bandwidth is not None and not (args.bandwidth > 0 and args.bandwidth < float("inf")):
         print(f"error: --bandwidth: expected a positive frequency in Hz, got {args.bandwidth}", file=sys.stderr)
@@ -164,14 +166,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
         raise RobotFileError(robot.path, "links", "missing required key (the gains depend on the inertia)")
     output = Path(args.output) if args.output else None
     if output is not None:  # refused before the work
-        source = Path(robot.path)
-        if output.resolve() == source.resolve():
-            print(f"error: -o {printable(str(output))}: is the input file; tune never edits its input",
-                  file=sys.stderr)
-            return EXIT_BAD_INPUT
-        if (output.exists() or output.is_symlink()) and not args.force:
-            print(f"error: -o {printable(str(output))}: exists; not replaced (--force replaces it)", file=sys.stderr)
-            return EXIT_BAD_INPUT
+        refuse_output(output, [Path(robot.path)], args.force)
     proposal = propose(Derivation(robot), args.bandwidth)
     values = proposal.yaml_values()
     bandwidth = DEFAULT_BANDWIDTH_HZ if args.bandwidth is None else args.bandwidth
@@ -189,8 +184,6 @@ def cmd_tune(args: argparse.Namespace) -> int:
         except TuneFileError as exc:
             print(f"error: {printable(str(exc))}", file=sys.stderr)
             return EXIT_BAD_INPUT
-        except OSError as exc:
-            raise HostEnvironmentError(f"-o {printable(str(output))}: {exc.strerror or exc}") from None
         print(f"  wrote {printable(str(output))} (the input with only controller.alpha, Kr and Gamma changed)")
     return EXIT_OK
 
@@ -200,12 +193,15 @@ def cmd_import(args: argparse.Namespace) -> int:
     one costs on stderr."""
     from pathlib import Path
 
-    from .api import import_urdf
+    from .api import import_urdf, robot_from_text
     from .description.urdf import UrdfError
+    from .outfile import refuse_output, write_atomically
 
     if args.snap_tolerance < 0:
         print("error: --snap-tolerance: expected a non-negative angle in rad", file=sys.stderr)
         return EXIT_BAD_INPUT
+    if args.output:  # refused before the work: never the URDF itself, nothing existing without --force
+        refuse_output(Path(args.output), [Path(args.urdf)], args.force)
     try:
         imported = import_urdf(args.urdf, args.base, args.tip, args.snap_tolerance, args.output)
     except UrdfError as exc:
@@ -213,8 +209,9 @@ def cmd_import(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
     for note in imported.notes:
         print(f"note: {note}", file=sys.stderr)
-    if args.output:
-        Path(args.output).write_text(imported.text, encoding="utf-8")
+    if args.output:  # loaded with the strict loader before it replaces anything
+        write_atomically(Path(args.output), imported.text,
+                         lambda written: robot_from_text(written.read_text(encoding="utf-8"), args.output))
         print(f"symgen import {args.urdf}: {args.base} -> {imported.chain.tip}, n = {imported.robot.n}; "
               f"wrote {args.output}")
     else:
@@ -354,7 +351,8 @@ def build_parser() -> argparse.ArgumentParser:
     imp.add_argument("urdf", help="the URDF file")
     imp.add_argument("--base", required=True, help="the link the chain starts from (fixed)")
     imp.add_argument("--tip", help="the link the chain ends at (default: the only leaf below --base)")
-    imp.add_argument("-o", "--output", help="robot file to write (default: stdout)")
+    imp.add_argument("-o", "--output", help="robot file to write (default: stdout); never the URDF itself")
+    imp.add_argument("--force", action="store_true", help="replace an existing -o file")
     imp.add_argument("--snap-tolerance", type=float, default=1e-4,
                      help="snap angles within this many rad of a multiple of pi/12 (default 1e-4; 0: literal)")
     imp.set_defaults(func=cmd_import)
@@ -388,8 +386,9 @@ def main(argv: list[str] | None = None, exit_on_interrupt: bool = False) -> int:
         parser = build_parser()
         args = parser.parse_args(argv)
         return run_interruptible(args.func, args)
-    except RobotFileError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    except (RobotFileError, OutputFileError) as exc:
+        print(f"error: {printable(str(exc))}" if isinstance(exc, OutputFileError) else f"error: {exc}",
+              file=sys.stderr)
         return EXIT_BAD_INPUT
     except BrokenPipeError:  # output piped into `head`
         return EXIT_OK

@@ -113,3 +113,34 @@ def test_simulate_out_reused_replaces_only_its_own_files(tmp_path: Path):
                                                   "my_notes.txt"}
     manifest = json.loads((folder / "symgen-simulation.json").read_text())
     assert manifest["arm"] == "planar4" and set(manifest["files"]) == {"summary.json", "timeseries.npz"}
+
+
+# -- import -o: never the input, never over a file without --force, atomic ---------------------------
+@pytest.fixture(scope="module")
+def two_link_urdf() -> Path:
+    return Path(__file__).parent / "urdf" / "pendulum2.urdf"
+
+
+def test_import_never_overwrites_its_input_or_a_file(tmp_path: Path, two_link_urdf: Path,
+                                                     capsys: pytest.CaptureFixture[str]):
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_bytes(two_link_urdf.read_bytes())
+    base = ["import", str(urdf), "--base", "base"]
+    assert main([*base, "-o", str(urdf)]) == 2 and one_line(capsys.readouterr().err)  # the input itself
+    assert main([*base, "-o", str(tmp_path / "." / "arm.urdf"), "--force"]) == 2  # even with --force
+    assert one_line(capsys.readouterr().err) and urdf.read_bytes() == two_link_urdf.read_bytes()
+    mine = tmp_path / "notes.yaml"
+    mine.write_text("mine\n")
+    assert main([*base, "-o", str(mine)]) == 2 and mine.read_text() == "mine\n"
+    assert "exists; not replaced (--force replaces it)" in capsys.readouterr().err
+    assert main([*base, "-o", str(tmp_path)]) == 2 and "is a folder" in capsys.readouterr().err
+    assert main([*base, "-o", str(mine), "--force"]) == 0
+    assert symgen.load_robot(mine).n == 2
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".symgen-")]  # no temporary file left
+
+
+def test_import_into_a_missing_folder_is_an_environment_error(tmp_path: Path, two_link_urdf: Path,
+                                                               capsys: pytest.CaptureFixture[str]):
+    target = tmp_path / "no" / "a.yaml"
+    assert main(["import", str(two_link_urdf), "--base", "base", "-o", str(target)]) == 3
+    assert one_line(capsys.readouterr().err) and not target.parent.exists()

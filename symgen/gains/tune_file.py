@@ -1,15 +1,13 @@
 """`symgen tune`'s robot file: the input's text with only the gain lines of `controller:` replaced,
 written beside the output and read back before it is renamed; `tune`, the verb as a function.
 
-May import: description, derivation, the modules of its own package (:mod:`.proposal`).
+May import: description, derivation, outfile, the modules of its own package (:mod:`.proposal`).
 """
 
 from __future__ import annotations
 
-import contextlib
 import os
 import re
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -75,26 +73,22 @@ def write_tuned(source: Path, output: Path, proposal: Proposal, force: bool = Fa
     never over an existing file unless ``force``), atomically (a temporary file beside it, renamed),
     after loading the new text with the strict loader; returns the loaded robot.  OSError propagates."""
     from ..description import load_robot
+    from ..outfile import refuse_output, write_atomically
 
-    if output.resolve() == source.resolve() or (output.exists() and source.exists() and output.samefile(source)):
-        raise TuneFileError(f"-o {output}: is the input file; tune never edits its input (choose another name)")
-    if (output.exists() or output.is_symlink()) and not force:
-        raise TuneFileError(f"-o {output}: exists; not replaced (--force replaces it)")
+    refuse_output(output, [source], force)
     text = tuned_text(source.read_text(encoding="utf-8"), proposal.yaml_values())
-    handle, temporary = tempfile.mkstemp(prefix=".symgen-tune-", suffix=".yaml", dir=output.parent or Path("."))
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8", newline="") as file:
-            file.write(text)
-        robot = load_robot(temporary)  # what it writes must load, with the gains it claims
+    loaded: list[Robot] = []
+
+    def reads_back(written: Path) -> None:  # what it writes must load, with the gains it claims
+        robot = load_robot(written)
         section = robot.controller
         if section is None or not (np.allclose(section.alpha, proposal.alpha, rtol=1e-15, atol=0)
                                    and np.allclose(section.Kr, proposal.Kr, rtol=1e-15, atol=0)):
             raise TuneFileError(f"-o {output}: the written file does not read back with the proposed gains")
-        os.replace(temporary, output)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(temporary)
-        raise
+        loaded.append(robot)
+
+    write_atomically(output, text, reads_back)
+    robot = loaded[0]
     return robot
 
 
