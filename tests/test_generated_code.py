@@ -181,7 +181,8 @@ def test_step_saturation_freeze_and_projection(libraries: dict):
 
 
 # -- embeddability ------------------------------------------------------------------------------
-COMPILERS = ["gcc", pytest.param("clang", marks=pytest.mark.toolchain)]
+# gcc's run builds the float C of every shipped arm (~50 s): in the slow tier, clang's in the toolchain tier
+COMPILERS = [pytest.param("gcc", marks=pytest.mark.slow), pytest.param("clang", marks=pytest.mark.toolchain)]
 
 
 @pytest.fixture(scope="module")

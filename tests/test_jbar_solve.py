@@ -23,6 +23,9 @@ from symgen.codegen.backends.c.solve import UNROLL_MAX_BLOCK, Spelling, unrolled
 from symgen.controller import solve_plan
 
 SHIPPED = [p.stem for p in shipped_robot_paths()]
+# the 6- and 7-DOF arms' loop builds take 15-30 s each: in the slow tier
+BIG = ("panda", "panda_pose", "puma560")
+SHIPPED_QUICK = [pytest.param(name, marks=pytest.mark.slow) if name in BIG else name for name in SHIPPED]
 
 
 @pytest.mark.parametrize("name", SHIPPED)
@@ -239,7 +242,7 @@ def numpy_step(c: GeneratedLibrary, state, q, qd, xd, xd_dot, xd_ddot) -> tuple[
     return tau, phi_next
 
 
-@pytest.mark.parametrize("name", SHIPPED)
+@pytest.mark.parametrize("name", SHIPPED_QUICK)
 def test_step_with_the_straight_line_solve_is_bitwise_the_loop_step(name: str, loop_sources, tmp_path: Path):
     """generated/<name>.c (straight-line solve) and the same arm with the loops: status, τ, φ̂ and the
     saturation bits identical on random and near-singular states and with pivot tolerances up to 0.3;
