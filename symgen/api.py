@@ -166,9 +166,8 @@ def proposed_gains(robot: Robot) -> tuple[dict[str, str] | None, str]:
 
 
 def robot_from_text(text: str, path: str) -> Robot:
-    """A robot file's text through the project's strict parser (``path`` names it in errors)."""
-    import yaml
-
+    """A robot file's text through the project's strict loader and parser (``path`` names it in errors)."""
     from .description.parser import RobotParser
+    from .description.yaml_reader import read_yaml_text
 
-    return RobotParser(path).robot(yaml.safe_load(text))
+    return RobotParser(path).robot(read_yaml_text(text, path))
