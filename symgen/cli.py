@@ -195,10 +195,12 @@ def cmd_import(args: argparse.Namespace) -> int:
 
     from .api import import_urdf, robot_from_text
     from .description.urdf import UrdfError
+    from .description.urdf.chain import MAX_SNAP_TOLERANCE
     from .outfile import refuse_output, write_atomically
 
-    if args.snap_tolerance < 0:
-        print("error: --snap-tolerance: expected a non-negative angle in rad", file=sys.stderr)
+    if not 0 <= args.snap_tolerance < MAX_SNAP_TOLERANCE:  # NaN and inf fail too
+        print(f"error: --snap-tolerance: expected a finite angle from 0 to below pi/24 rad, got {args.snap_tolerance}",
+              file=sys.stderr)
         return EXIT_BAD_INPUT
     if args.output:  # refused before the work: never the URDF itself, nothing existing without --force
         refuse_output(Path(args.output), [Path(args.urdf)], args.force)

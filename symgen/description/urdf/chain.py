@@ -29,8 +29,10 @@ import numpy as np
 
 from .placeholder import Placeholder, choose_task
 from .reader import MOVING, UrdfError, _Inertial, _Joint, _Reader, rpy_matrix
-from .snap import Snap, snap_angle
+from .snap import SNAP_STEP, Snap, snap_angle
 from .start import Start, choose_start
+
+MAX_SNAP_TOLERANCE = SNAP_STEP / 2  # half the grid: every angle is within it of some multiple of pi/12
 
 
 @dataclass
@@ -100,6 +102,8 @@ def read_chain(path: str | Path, base: str, tip: str | None, snap_tolerance: flo
                only_snap: int | None = None) -> Chain:
     """The chain base → tip of the URDF at ``path`` (``tip`` None: the only candidate tip).
     ``only_snap``: apply only that snap (by index in the full list), to measure its effect."""
+    if not 0 <= snap_tolerance < MAX_SNAP_TOLERANCE:  # NaN fails too; at pi/24 every angle would snap
+        raise UrdfError(f"snap tolerance: expected a finite angle from 0 to below pi/24 rad, got {snap_tolerance!r}")
     reader = _Reader(Path(path))
     where = str(path)
     if tip is None:

@@ -7,7 +7,7 @@ here rather than through a URDF library (yourdfpy, urdfdom-py): those turn every
 load, and symgen needs the literal text (0.333 stays 333/1000, an angle snaps to pi/2 exactly), and an
 error that names the element.  Every problem is one :class:`UrdfError` line.
 
-May import: NumPy, defusedxml and the standard library.
+May import: NumPy, defusedxml, the standard library and :mod:`symgen.description.files` (the bounded read).
 """
 
 from __future__ import annotations
@@ -20,10 +20,16 @@ from pathlib import Path
 
 import numpy as np
 
+from ..files import FileRefusedError, read_regular
+
 MAX_URDF_BYTES = 16 << 20
 MOVING = ("revolute", "continuous", "prismatic")
 KNOWN_TYPES = (*MOVING, "fixed")
 NUMBER_RE = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?\Z")
+# every URDF number is a length (m), angle (rad), mass (kg), inertia (kg m^2), damping, friction or effort in
+# SI units: beyond this it is a typo or an attack (1e200 overflows the parallel-axis rule to inf)
+MAX_MAGNITUDE = 1e6
+MIN_AXIS_NORM = 1e-6  # an axis is a direction: scaled to unit length, exactly, by the robot-file parser
 
 
 class UrdfError(ValueError):
@@ -60,11 +66,9 @@ class _Reader:
     def __init__(self, path: Path) -> None:
         self.path = path
         try:
-            raw = path.read_bytes()
-        except OSError as exc:
-            raise UrdfError(f"{path}: cannot read file ({exc.strerror})") from None
-        if len(raw) > MAX_URDF_BYTES:
-            raise UrdfError(f"{path}: file larger than {MAX_URDF_BYTES} bytes")
+            raw = read_regular(path, MAX_URDF_BYTES)
+        except FileRefusedError as exc:
+            raise UrdfError(f"{path}: {exc}") from None
         self.sha256 = hashlib.sha256(raw).hexdigest()
         root = self._parse(raw)
         if root.tag != "robot":
@@ -80,6 +84,8 @@ class _Reader:
         self.parent_joint: dict[str, _Joint] = {}
         for element in root.findall("joint"):
             joint = self._joint(element)
+            if joint.name in self.joints:  # a dict would keep the last one and drop the first one's subtree
+                raise UrdfError(f"{path}: joint '{joint.name}': defined twice (joint names must be unique)")
             if joint.child in self.parent_joint:
                 raise UrdfError(f"{path}: joint '{joint.name}': link '{joint.child}' already has parent joint "
                                 f"'{self.parent_joint[joint.child].name}' (closed loop: not a tree)")
@@ -110,7 +116,10 @@ class _Reader:
             raise UrdfError(f"{self.path}: {where}: expected {count} numbers, got {text!r}")
         if not all(math.isfinite(float(t)) for t in tokens):
             raise UrdfError(f"{self.path}: {where}: not finite")
-        return [t.lstrip("+") for t in tokens]
+        if any(abs(float(t)) > MAX_MAGNITUDE for t in tokens):
+            raise UrdfError(f"{self.path}: {where}: {text!r} is outside the accepted range "
+                            f"(|x| <= {MAX_MAGNITUDE:g} in SI units)")
+        return [canonical(t) for t in tokens]
 
     def _origin(self, element, where: str) -> tuple[list[str], list[str]]:  # noqa: ANN001
         origin = element.find("origin")
@@ -163,12 +172,17 @@ class _Reader:
         axis_element = element.find("axis")
         axis = self._numbers(axis_element.get("xyz") if axis_element is not None else None, f"{where} axis", 3,
                              "1 0 0")
+        if jtype != "fixed" and math.hypot(*(float(v) for v in axis)) < MIN_AXIS_NORM:
+            raise UrdfError(f"{self.path}: {where} axis: {' '.join(axis)} is no direction (length below "
+                            f"{MIN_AXIS_NORM:g})")
         limits, limit = None, element.find("limit")
         if limit is not None and jtype in ("revolute", "prismatic") and limit.get("lower") is not None \
                 and limit.get("upper") is not None:
             lower = self._numbers(limit.get("lower"), f"{where} limit lower", 1, "")[0]
             upper = self._numbers(limit.get("upper"), f"{where} limit upper", 1, "")[0]
-            if float(lower) < float(upper):
+            if float(lower) > float(upper):
+                raise UrdfError(f"{self.path}: {where}: limit lower {lower} above upper {upper}")
+            if float(lower) < float(upper):  # lower = upper (often both 0): no limits given, as urdfdom reads it
                 limits = (lower, upper)
         dynamics = element.find("dynamics")
         damping = friction = effort = None
@@ -223,6 +237,21 @@ class _Reader:
                 tips.append(link)
             stack += [(j.child, moved or j.type in MOVING) for j in below]
         return sorted(tips)
+
+
+def canonical(token: str) -> str:
+    """A URDF number literal as the decimal text every reader agrees on: no '+', no leading zeros
+    (YAML 1.1 reads `010` as 8, Pinocchio and YAML 1.2 as 10), a digit before the point."""
+    sign = "-" if token.startswith("-") else ""
+    body = token.lstrip("+-")
+    mantissa, exponent = (body.split("e", 1) if "e" in body else body.split("E", 1) if "E" in body else (body, None))
+    whole, point, fraction = mantissa.partition(".")
+    whole = whole.lstrip("0") or "0"
+    text = whole + (f".{fraction}" if point else "")
+    if exponent is not None:
+        exponent_sign = "-" if exponent.startswith("-") else ""
+        text += "e" + exponent_sign + (exponent.lstrip("+-").lstrip("0") or "0")
+    return sign + text
 
 
 def rpy_matrix(rpy: list[float]) -> np.ndarray:

@@ -1,9 +1,14 @@
 """The YAML writer: an imported :class:`~.chain.Chain` as a complete, commented robot file.
 
 Part of the description stage's URDF import (:mod:`symgen.description.urdf`).  Written by hand in
-YAML flow style, so that numbers keep their literal text and snapped angles are quoted ('pi/2').
+YAML flow style, so that numbers keep their literal text and snapped angles are quoted ('pi/2').  The URDF's
+own strings (its file name, link and joint names, the robot name) reach the file only in comments, and every
+line is escaped as a whole (:func:`symgen.errors.printable`: line breaks, including YAML 1.1's NEL, LS and PS,
+and control characters as ``\n``, ``\x85``): a name can add no line, hence no key.  The `name:` is derived
+(lower case, [a-z0-9_], at most the parser's 64 characters).
 
-May import: the standard library and :mod:`.chain`, :mod:`.start` (its own package).
+May import: the standard library, errors, :mod:`symgen.description.parser` (the name length) and :mod:`.chain`,
+:mod:`.start` (its own package).
 """
 
 from __future__ import annotations
@@ -11,6 +16,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+from ...errors import printable
+from ..parser import MAX_NAME_LENGTH
 from .chain import Chain
 from .start import DEFAULT_SUBSTEPS, HOLD_SHARE
 
@@ -36,6 +43,7 @@ def chain_yaml(chain: Chain, source: str, base: str, tip: str, tolerance: float,
     name = re.sub(r"[^a-z0-9_]", "_", chain.name.lower()).strip("_") or "arm"
     if not name[0].isalpha():
         name = "arm_" + name
+    name = name[:MAX_NAME_LENGTH].rstrip("_")
     lines = [
         f"# Imported by `symgen import` from {Path(source).name} (SHA-256 {chain.sha256}),",
         f"# chain {base} -> {tip}: {n} moving joints ({', '.join(chain.joint_names)}).",
@@ -96,4 +104,4 @@ def chain_yaml(chain: Chain, source: str, base: str, tip: str, tolerance: float,
         if start.substeps > DEFAULT_SUBSTEPS:
             lines.append(f"  substeps: {start.substeps}  # plant RK4 at dt/{start.substeps}: the damping's "
                          f"fastest mode F_d/M is {start.stiffness:.3g} /s")
-    return "\n".join(lines) + "\n"
+    return "\n".join(printable(line) for line in lines) + "\n"  # no text can break a line

@@ -1,0 +1,6 @@
+<?xml version="1.0"?>
+<!-- expect: link 'l1' inertial origin xyz: '1e200 0 0' is outside the accepted range -->
+<robot name="bad">
+<link name="base"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link> <link name="l1"><inertial><origin xyz="1e200 0 0"/><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/></joint>
+</robot>

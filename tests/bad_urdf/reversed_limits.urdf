@@ -1,0 +1,6 @@
+<?xml version="1.0"?>
+<!-- expect: joint 'j1': limit lower 1.5 above upper -1.5 -->
+<robot name="bad">
+<link name="base"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link> <link name="l1"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/><limit lower="1.5" upper="-1.5" effort="10" velocity="1"/></joint>
+</robot>
