@@ -14,7 +14,10 @@ Then each syntax removes what is special to it:
 * C comment: ``*/`` and ``/*`` (would end the comment / trip -Wcomment), ``??`` (a trigraph such
   as ``??/`` is a backslash in C99 and could splice lines);
 * C string: backslash, double quote and ``??`` escaped as C escapes;
-* Python comment: nothing more (no line break is left);
+* Python comment: ``coding:`` and ``coding=`` become ``coding\\:`` and ``coding\\=``, so that no
+  comment can be read as a PEP 263 encoding declaration (issue 26, item 1: a file named
+  ``x coding=unicode_escape\\nopen(...)`` turned the next escaped ``\\n`` into code); the
+  generated Python files also open with an explicit utf-8 coding line;
 * Python string and docstring: backslash and double quote escaped, so the string's value is the
   display text itself.
 
@@ -24,8 +27,11 @@ May import: the standard library and symgen.errors only.
 from __future__ import annotations
 
 import os
+import re
 
 from ...errors import printable
+
+CODING_RE = re.compile(r"coding([:=])")  # PEP 263: ^[ \t\f]*#.*?coding[:=][ \t]*([-\w.]+)
 
 
 def display_text(text: str) -> str:
@@ -49,8 +55,8 @@ def c_string(text: str) -> str:
 
 
 def py_comment(text: str) -> str:
-    """Text after ``#`` in Python."""
-    return display_text(text)
+    """Text after ``#`` in Python (never a PEP 263 encoding declaration)."""
+    return CODING_RE.sub(r"coding\\\1", display_text(text))
 
 
 def py_string(text: str) -> str:
