@@ -10,7 +10,7 @@ group or others; nothing is followed through a symbolic link (O_NOFOLLOW, checks
 open descriptor); an entry is written to a temporary name and renamed into place, so a
 concurrent or interrupted build never leaves half a library under the final name.
 
-May import: errors, the modules of its own package (compile); nothing else of symgen.
+May import: errors, the modules of its own package (compile, layout_check); nothing else of symgen.
 """
 
 from __future__ import annotations
@@ -24,12 +24,14 @@ import secrets
 import shutil
 import stat
 import tempfile
+import threading
 from pathlib import Path
 
 from ..errors import GenerationError, HostEnvironmentError
 from .compile import compile_flags, compile_library, find_compiler
+from .layout_check import layout_problem, name_problem
 
-CACHE_VERSION = "1"  # bump when the build recipe changes: old entries are then never matched
+CACHE_VERSION = "2"  # bump when the build recipe changes: old entries are then never matched
 
 
 class GeneratedFolderError(GenerationError):
@@ -62,6 +64,9 @@ def cached_library(folder: Path, optimisation: str) -> tuple[dict, Path, ctypes.
             _build_entry(directory, entry, sources, meta["robot"], compiler, flags)
             compiled = True
             fd = _open_entry(directory, entry)
+            if fd is None:
+                raise CacheError(f"{cache_folder() / entry}: the cache entry changed while it was built "
+                                 "(another symgen.load?); try again")
         handle = _dlopen(fd, cache_folder() / entry)
     finally:
         os.close(directory)
@@ -110,6 +115,9 @@ def _read_output_folder(folder: Path) -> tuple[dict, dict[str, bytes]]:
         raise GeneratedFolderError(f"{meta_path}: no {', '.join(missing)} (not symgen metadata, or written by an "
                                 "older symgen: regenerate with `symgen generate`)")
     name, files = meta["robot"], meta["files"]
+    if name_problem(name) or not isinstance(files, dict):  # before the name makes a path (issue 26, item 15)
+        raise GeneratedFolderError(f"{meta_path}: {name_problem(name) or 'files: expected a mapping'}; "
+                                   "not what symgen writes")
     sources = {}
     for file in (f"{name}.c", f"{name}.h"):
         path = folder / file
@@ -123,6 +131,9 @@ def _read_output_folder(folder: Path) -> tuple[dict, dict[str, bytes]]:
             raise GeneratedFolderError(f"{path}: does not match {meta_path.name} (SHA-256 differs): "
                                     "edited after generation; regenerate or restore it")
         sources[file] = data
+    problem = layout_problem(meta, sources[f"{name}.h"].decode("utf-8", "replace"))
+    if problem:
+        raise GeneratedFolderError(f"{meta_path}: {problem}; edited after generation? Regenerate it")
     return meta, sources
 
 
@@ -166,8 +177,37 @@ def _open_cache() -> int:
 
 
 def _open_entry(directory: int, entry: str) -> int | None:
-    """A descriptor of a cached library (None: not built yet), never through a symbolic link."""
-    return open_owned(directory, entry, cache_folder() / entry, "the cache entry")
+    """A descriptor of a cached library, never through a symbolic link, whose size and SHA-256 are
+    those its `.sha256` record says (issue 26, item 16: a truncated library gave SIGBUS in dlopen).
+    None: not built yet, or not what was built (truncated, edited, no record): build it again."""
+    fd = open_owned(directory, entry, cache_folder() / entry, "the cache entry")
+    if fd is None:
+        return None
+    record = open_owned(directory, entry + RECORD, cache_folder() / (entry + RECORD), "the cache record")
+    try:
+        if record is not None and os.read(record, 200).decode("ascii", "replace") == _record(_read_all(fd)):
+            return fd
+    finally:
+        if record is not None:
+            os.close(record)
+    os.close(fd)
+    return None
+
+
+RECORD = ".sha256"  # beside each entry: "<size> <sha256>\n" of the library as built
+
+
+def _record(data: bytes) -> str:
+    return f"{len(data)} {hashlib.sha256(data).hexdigest()}\n"
+
+
+def _read_all(fd: int) -> bytes:
+    """The whole file open as ``fd`` (from offset 0, without moving the descriptor's offset)."""
+    chunks, offset = [], 0
+    while chunk := os.pread(fd, 1 << 20, offset):
+        chunks.append(chunk)
+        offset += len(chunk)
+    return b"".join(chunks)
 
 
 def open_owned(directory: int, name: str, path: Path | str, kind: str, error: type[Exception] = CacheError,
@@ -203,29 +243,40 @@ def _build_entry(directory: int, entry: str, sources: dict[str, bytes], name: st
         library = Path(tmp) / f"lib{name}.so"
         compile_library(compiler, flags, Path(tmp) / f"{name}.c", library)
         data = library.read_bytes()
-    partial = f".{entry}.{os.getpid()}-{secrets.token_hex(4)}.tmp"
+    _write_atomically(directory, entry, data)  # the library first: a reader between the two renames rebuilds
+    _write_atomically(directory, entry + RECORD, _record(data).encode("ascii"))
+
+
+def _write_atomically(directory: int, name: str, data: bytes) -> None:
+    partial = f".{name}.{os.getpid()}-{secrets.token_hex(4)}.tmp"
     try:
         fd = os.open(partial, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o700, dir_fd=directory)
         with os.fdopen(fd, "wb") as out:
             out.write(data)
             out.flush()
             os.fsync(out.fileno())
-        os.replace(partial, entry, src_dir_fd=directory, dst_dir_fd=directory)
+        os.replace(partial, name, src_dir_fd=directory, dst_dir_fd=directory)
     except OSError as exc:
         try:
             os.unlink(partial, dir_fd=directory)
         except OSError:
             pass
-        raise CacheError(f"{cache_folder() / entry}: cannot write the cache entry ({exc.strerror})") from None
+        raise CacheError(f"{cache_folder() / name}: cannot write the cache entry ({exc.strerror})") from None
 
 
 _LOADED: dict[tuple[int, int], tuple[ctypes.CDLL, int]] = {}  # (device, inode) -> handle, its descriptor
+_LOADED_LOCK = threading.Lock()  # threads that each load (issue 26, item 14)
 
 
 def _dlopen(fd: int, path: Path) -> ctypes.CDLL:
     """Load the library the checked descriptor refers to (on Linux through /proc/self/fd, so the
     file cannot be swapped between the checks and the load).  The descriptor of each loaded
     library stays open, as the library stays loaded: its /proc name is never reused."""
+    with _LOADED_LOCK:
+        return _dlopen_locked(fd, path)
+
+
+def _dlopen_locked(fd: int, path: Path) -> ctypes.CDLL:
     info = os.fstat(fd)
     key = (info.st_dev, info.st_ino)
     if key in _LOADED:

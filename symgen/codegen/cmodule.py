@@ -7,7 +7,11 @@ the simulation.  The ctypes views come from the C API as <name>.json records it 
 function's arrays, `state`: the fields of `<name>_state`, see backends/c/config.py), not from a
 second, hand-written copy of the header.  `load_module` imports a generated NumPy module.
 
-May import: controller (status codes), the modules of its own package (cache); nothing else of symgen.
+Model functions refuse what the NumPy module refuses (cstate.py); each CModule has its own
+ctypes function objects, so several loads of one library (or threads that each load) never share
+argument types.
+
+May import: controller (status codes), the modules of its own package (cache, cstate); nothing else of symgen.
 """
 
 from __future__ import annotations
@@ -26,72 +30,13 @@ import numpy as np
 
 from ..controller import STATUS_CODES
 from .cache import GeneratedFolderError, cached_library
+from .cstate import fill, plain_state_structure, state_structure
 
-C_TYPES: dict[str, type] = {"double": ctypes.c_double, "float": ctypes.c_float, "int": ctypes.c_int,
-                            "unsigned long": ctypes.c_ulong}
+__all__ = ["CModule", "load", "load_module", "plain_state_structure", "state_structure"]
+
 DTYPES = {"double": np.float64, "float": np.float32}
 
-
-def plain_state_structure(state: Mapping[str, Any]) -> type[ctypes.Structure]:
-    """`<name>_state` from its recorded layout, as a plain ctypes structure.
-
-    ``state`` is <name>.json's "state": {"struct": name, "fields": [{"name", "type", "length"}]}.
-    """
-    fields = []
-    for f in state["fields"]:
-        base = C_TYPES[f["type"]]
-        fields.append((f["name"], base * int(f["length"]) if f["length"] is not None else base))
-    return type(f"{state['struct']}_fields", (ctypes.Structure,), {"_fields_": fields})
-
-
-def state_structure(state: Mapping[str, Any]) -> type[ctypes.Structure]:
-    """`<name>_state` whose array fields read as NumPy arrays, as in the generated NumPy module.
-
-    Reading ``s.phi`` gives a read-only copy (a history of ``s.phi`` values keeps each step's
-    values; ``s.phi[0] = x`` raises instead of silently changing a copy); ``s.phi = values``
-    writes the C memory (size checked).  Scalars read as Python numbers.
-    """
-    raw = plain_state_structure(state)
-    arrays = {name: _array_field(name, raw.__dict__[name]) for name, ctype in raw._fields_
-              if issubclass(ctype, ctypes.Array)}
-    return type(state["struct"], (raw,), {**arrays, "__repr__": _state_repr})
-
-
-def _array_field(name: str, field: Any) -> property:
-    def view(self: ctypes.Structure) -> np.ndarray:
-        return np.ctypeslib.as_array(field.__get__(self, type(self)))
-
-    def get(self: ctypes.Structure) -> np.ndarray:
-        values = view(self).copy()
-        values.flags.writeable = False
-        return values
-
-    def put(self: ctypes.Structure, value: Any) -> None:
-        target = view(self)
-        values = np.asarray(value, dtype=target.dtype).ravel()
-        if values.size != target.size:
-            raise ValueError(f"{name}: expected {target.size} entries, got {values.size}")
-        target[:] = values
-
-    return property(get, put, doc=f"{name}: a read-only copy; assign an array to change the C state")
-
-
-def _state_repr(self: ctypes.Structure) -> str:
-    return f"{type(self).__name__}(" + ", ".join(f"{name}={getattr(self, name)!r}" for name, _ in self._fields_) + ")"
-
-
 STEP_INPUTS = ("q", "qd", "xbar_d", "xbar_d_dot", "xbar_d_ddot")
-
-
-def _fill(buffer: np.ndarray, value: Any, label: str) -> None:
-    """Copy ``value`` (any shape with the right number of entries) into a flat buffer."""
-    if type(value) is np.ndarray and value.shape == buffer.shape:  # the usual case, kept cheap
-        buffer[:] = value
-        return
-    flat = np.asarray(value).ravel()
-    if flat.size != buffer.size:
-        raise ValueError(f"{label}: expected {buffer.size} entries, got {flat.size}")
-    buffer[:] = flat
 
 
 class CModule:
@@ -123,11 +68,13 @@ class CModule:
         self._init = self._symbol("init", None, [ctypes.POINTER(self.State)])
         self._step = self._symbol("step", ctypes.c_int, [ctypes.POINTER(self.State)] + [ctypes.c_void_p] * 6)
         self._check = (self._symbol("check", ctypes.c_int, [ctypes.POINTER(self.State)])
-                       if hasattr(self.lib, f"{self.prefix}_check") else None)  # None: C older than BAD_CONFIG
+                       if _has_symbol(self.lib, f"{self.prefix}_check") else None)  # None: C older than BAD_CONFIG
         self._step_buffers = threading.local()
 
     def _symbol(self, name: str, restype: Any, argtypes: list) -> Any:
-        function = getattr(self.lib, f"{self.prefix}_{name}")
+        """A function object of this CModule's own (issue 26, item 14: ``lib.name`` is one object per
+        library, shared by every load of it, so a second load's State class broke the first)."""
+        function = self.lib[f"{self.prefix}_{name}"]
         function.restype, function.argtypes = restype, argtypes
         return function
 
@@ -157,7 +104,7 @@ class CModule:
             except AttributeError:
                 ins, outs, pointers = per_thread.buffers = self._buffers(sizes, shapes)
             for buffer, value, label in zip(ins, arrays, labels):  # noqa: B905 (lengths checked above)
-                _fill(buffer, value, label)
+                fill(buffer, value, label, finite=True)
             c_function(*pointers)
             return outs[0].copy() if single else tuple(o.copy() for o in outs)
 
@@ -190,12 +137,20 @@ class CModule:
         except AttributeError:
             ins, outs, pointers = self._step_buffers.buffers = self._buffers([self.N] * 5, [(self.N,)])
         for buffer, value, label in zip(ins, (q, qd, xbar_d, xbar_d_dot, xbar_d_ddot), STEP_INPUTS):  # noqa: B905
-            _fill(buffer, value, label)
+            fill(buffer, value, label, finite=False)  # NaN/Inf: NONFINITE_INPUT, as the C says
         status = self._step(s, *pointers)
         return status, outs[0].copy()
 
     def __repr__(self) -> str:
         return f"<symgen.load {self.prefix} ({self.real}) from {self.library}>"
+
+
+def _has_symbol(lib: ctypes.CDLL, name: str) -> bool:
+    try:
+        lib[name]
+    except AttributeError:
+        return False
+    return True
 
 
 # -- symgen.load ---------------------------------------------------------------------------------

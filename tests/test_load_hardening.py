@@ -1,0 +1,185 @@
+"""`symgen.load`, issue 26 (third review), items 10, 14, 15, 16: the loader's boundary.
+
+* 10: the functions refuse what the NumPy module refuses (booleans, complex, text, None, dates),
+  and an integer state field refuses a value its C type cannot hold (2**40 wrapped to 0);
+* 14: two loads of one folder, and threads that each load, keep working side by side;
+* 15: an edited <name>.json (name, real, sizes, state, layout) is refused in one line before
+  anything is compiled or called;
+* 16: a truncated or edited cache entry is rebuilt, never dlopen'ed.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import shutil
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+from ccode import GENERATED, python_module
+
+import symgen
+from symgen.codegen.cache import GeneratedFolderError
+
+NOT_REAL = [True, 1 + 2j, "1.0", None, np.datetime64("2026-01-01"), object()]
+
+
+@pytest.fixture
+def private_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    return tmp_path / "xdg" / "symgen"
+
+
+@pytest.fixture(scope="module")
+def planar3(tmp_path_factory: pytest.TempPathFactory):
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("XDG_CACHE_HOME", str(tmp_path_factory.mktemp("xdg")))
+        yield symgen.load(GENERATED / "planar3")
+
+
+# -- item 10 --------------------------------------------------------------------------------------
+@pytest.mark.parametrize("bad", NOT_REAL, ids=lambda v: type(v).__name__)
+def test_functions_refuse_what_the_numpy_module_refuses(planar3, bad):
+    """Class: the C path accepting input the NumPy path refuses (None read as NaN, True as 1)."""
+    module = python_module("planar3")
+    q = [bad] * 3
+    for call in (planar3.jbar, module.jbar):
+        with pytest.raises(TypeError, match="q: expected real numbers"):
+            call(q)
+    with pytest.raises(TypeError, match="q: expected real numbers"):
+        planar3.step(planar3.init(), q, [0] * 3, [0] * 3, [0] * 3, [0] * 3)
+    s = planar3.init()
+    with pytest.raises(TypeError, match="state.alpha: expected real numbers"):
+        s.alpha = [bad] * 3
+
+
+def test_model_functions_refuse_nonfinite_and_step_reports_it(planar3):
+    for bad in (np.nan, np.inf):
+        with pytest.raises(ValueError, match="q: expected finite numbers"):
+            planar3.jbar([0.1, bad, 0.3])
+        status, tau = planar3.step(planar3.init(), [0.1, bad, 0.3], [0] * 3, [0] * 3, [0] * 3, [0] * 3)
+        assert status == planar3.NONFINITE_INPUT and not tau.any()
+
+
+@pytest.mark.parametrize(("field", "value"), [("adapt", 2**40), ("adapt", -(2**31) - 1), ("limit_torque", 2**32),
+                                              ("saturated", -1), ("init_marker", 2**64)])
+def test_integer_fields_are_range_checked(planar3, field, value):
+    """Class: a value that wraps in the C field (2**40 -> 0 switched adaptation off, silently)."""
+    s = planar3.init()
+    before = getattr(s, field)
+    with pytest.raises(ValueError, match=f"state.{field}: {value} does not fit the C field"):
+        setattr(s, field, value)
+    assert getattr(s, field) == before
+    with pytest.raises(TypeError, match=f"state.{field}: expected an integer"):
+        setattr(s, field, 0.5)
+    s.adapt = False  # a flag may be a bool, as in the NumPy module
+    assert s.adapt == 0 and planar3.check(s) == planar3.OK
+    s.adapt = 2  # in range: the C's own rule then says BAD_CONFIG
+    assert planar3.check(s) == planar3.BAD_CONFIG
+
+
+# -- item 14 --------------------------------------------------------------------------------------
+def test_two_loads_of_one_folder_both_work(private_cache: Path):
+    first, second = symgen.load(GENERATED / "planar3"), symgen.load(GENERATED / "planar3")
+    assert first.lib is second.lib  # one library, each load with its own function objects
+    for module in (first, second, first):
+        s = module.init()
+        status, tau = module.step(s, [0.1, 0.2, 0.3], [0] * 3, [1.0, 0.5, 0.2], [0] * 3, [0] * 3)
+        assert status == module.OK and np.isfinite(tau).all()
+
+
+def test_threads_that_each_load_all_work(private_cache: Path):
+    """Class: state shared between loads (ctypes prototypes, the loaded-library table)."""
+    results: list = []
+
+    def run() -> None:
+        try:
+            module = symgen.load(GENERATED / "planar3")
+            for _ in range(50):
+                status, _ = module.step(module.init(), [0.1, 0.2, 0.3], [0] * 3, [1.0, 0.5, 0.2], [0] * 3, [0] * 3)
+                assert status == module.OK
+            results.append(True)
+        except Exception as exc:  # noqa: BLE001 (reported by the assertion below)
+            results.append(exc)
+
+    threads = [threading.Thread(target=run) for _ in range(8)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert results == [True] * 8
+
+
+# -- item 15 --------------------------------------------------------------------------------------
+def _edits(meta: dict) -> dict[str, dict]:
+    def edited(change) -> dict:
+        copied = copy.deepcopy(meta)
+        change(copied)
+        return copied
+
+    return {
+        "longer state field": edited(lambda m: m["state"]["fields"][0].update(length=7000)),
+        "field type": edited(lambda m: m["state"]["fields"][9].update(type="double")),
+        "dropped field": edited(lambda m: m["state"]["fields"].pop(4)),
+        "real float": edited(lambda m: m["options"].update(real="float")),
+        "larger output": edited(lambda m: m["layout"]["M"]["outputs"].update(M=[30, 30])),
+        "reshaped output": edited(lambda m: m["layout"]["Y"]["outputs"].update(Y=[7, 3])),
+        "input as output": edited(lambda m: m["layout"]["G"].update(inputs={"q": [3]}, outputs={"phi": [7], "G": [3]})),
+        "unknown function": edited(lambda m: m["layout"].update(system={"inputs": {}, "outputs": {"x": [1]}})),
+        "n": edited(lambda m: m.update(n=30)),
+        "p": edited(lambda m: m.update(p=70)),
+    }
+
+
+@pytest.mark.parametrize("edit", list(_edits(json.loads((GENERATED / "planar3" / "planar3.json").read_text()))))
+def test_edited_layout_is_refused_before_loading(edit: str, tmp_path: Path, private_cache: Path):
+    """Class: ctypes views built from an editable file (segfault, garbage, writes past an array)."""
+    folder = tmp_path / "planar3"
+    shutil.copytree(GENERATED / "planar3", folder)
+    meta = json.loads((folder / "planar3.json").read_text())
+    (folder / "planar3.json").write_text(json.dumps(_edits(meta)[edit]))
+    with pytest.raises(GeneratedFolderError, match=r"planar3\.json: .*edited after generation\?") as e:
+        symgen.load(folder)
+    assert "\n" not in str(e.value) and not private_cache.exists()  # nothing built, nothing loaded
+
+
+@pytest.mark.parametrize("name", ["../x", "x/y", "Planar3", "", "a" * 300, 3])
+def test_metadata_name_is_a_c_identifier(name, tmp_path: Path, private_cache: Path):
+    """Class: a name from the json that becomes a path (../x.c written outside the build folder)."""
+    folder = tmp_path / "out" / "planar3"
+    shutil.copytree(GENERATED / "planar3", folder)
+    meta = json.loads((folder / "planar3.json").read_text())
+    (folder / "planar3.json").write_text(json.dumps({**meta, "robot": name}))
+    with pytest.raises(GeneratedFolderError, match="robot: expected a C identifier"):
+        symgen.load(folder)
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["planar3"] and not private_cache.exists()
+
+
+# -- item 16 --------------------------------------------------------------------------------------
+@pytest.mark.parametrize("damage", ["truncated", "flipped", "no record"])
+def test_damaged_cache_entry_is_rebuilt_not_loaded(damage: str, private_cache: Path):
+    """Class: dlopen of a file that is not what was built (a truncated .so gave SIGBUS)."""
+    first = symgen.load(GENERATED / "planar3")
+    entry = first.library
+    data = entry.read_bytes()
+    record = entry.with_name(entry.name + ".sha256")
+    assert record.read_text().split() == [str(len(data)), __import__("hashlib").sha256(data).hexdigest()]
+    if damage == "truncated":
+        entry.write_bytes(data[: len(data) // 3])
+    elif damage == "flipped":
+        entry.write_bytes(data[:-100] + bytes([data[-100] ^ 1]) + data[-99:])
+    else:
+        record.unlink()
+    # a fresh process: this one has the library loaded already
+    code = ("import symgen, sys; m = symgen.load(sys.argv[1]); "
+            "print(m.compiled, m.step(m.init(), [0.1, 0.2, 0.3], [0]*3, [1, .5, .2], [0]*3, [0]*3)[0])")
+    import os
+    import subprocess
+    import sys
+    result = subprocess.run([sys.executable, "-c", code, str(GENERATED / "planar3")], capture_output=True, text=True,
+                            env={**os.environ, "XDG_CACHE_HOME": str(private_cache.parent)}, check=False, timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.split() == ["True", "0"]
+    assert entry.read_bytes() == data or len(entry.read_bytes()) > len(data) // 3
