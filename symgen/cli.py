@@ -4,8 +4,8 @@ Exit status: 0 all good, 1 a check or the verification of generated code failed,
 2 invalid input (one line on stderr, nothing written), 3 an environment problem
 (no C compiler, output folder not writable).
 
-May import: api, checks, codegen, derivation, description, errors, gains, interrupt, outfile, output, parameters,
-plant, progress, simulation.
+May import: api, checks, codegen, derivation, description, errors, gains, interrupt, jsontext, outfile, output,
+parameters, plant, progress, simulation.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from collections.abc import Callable
 
 # Only light modules at the top: the heavy ones (SymPy, SymEngine, CasADi) are imported inside
 # `main`, where a Ctrl-C during start-up is one line too.
+from . import jsontext
 from .errors import GenerationError, HostEnvironmentError, RobotFileError, printable
 from .interrupt import run_interruptible
 from .outfile import OutputFileError
@@ -39,7 +40,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     findings = check_robot(robot, samples=args.samples)
     report = findings_as_data(robot, findings)
     if args.json:
-        print(json.dumps(report, indent=2, ensure_ascii=False))
+        print(jsontext.dumps(report, indent=2, ensure_ascii=False))
     else:
         form = "joint frames" if robot.convention == "frames" else f"{robot.convention} DH"
         print(f"symgen check {printable(robot.path)}  ({robot.name}, {form})")
@@ -59,7 +60,7 @@ def cmd_params(args: argparse.Namespace) -> int:
         raise RobotFileError(robot.path, "links", "missing required key (the parameterization needs link data)")
     data = report(Derivation(robot).parameterization)
     if args.json:
-        print(json.dumps(data, indent=2, ensure_ascii=False))
+        print(jsontext.dumps(data, indent=2, ensure_ascii=False))
         return EXIT_OK
     print(f"symgen params {printable(robot.path)}  ({robot.name}): {data['standard_count']} standard parameters, "
           f"{data['base_count']} base parameters ({'exact' if data['exact'] else 'floating-point'} groupings)")
@@ -287,7 +288,7 @@ def write_report(path, report: dict) -> None:
     """The measurements as JSON, written to a temporary file beside ``path`` and renamed over it."""
     import tempfile
 
-    text = json.dumps(report, indent=2, ensure_ascii=False) + "\n"
+    text = jsontext.dumps(report, indent=2, ensure_ascii=False) + "\n"
     try:
         handle, temporary = tempfile.mkstemp(prefix=".symgen-report-", dir=path.parent)
     except OSError as exc:

@@ -22,7 +22,7 @@ every step deterministically.
 
 A utility (codegen and simulation both write through it).
 
-May import: errors, interrupt; nothing else of symgen.
+May import: errors, interrupt, jsontext; nothing else of symgen.
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import interrupt
+from . import interrupt, jsontext
 from .errors import HostEnvironmentError, printable
 
 JOURNAL = ".symgen-journal"
@@ -360,7 +360,7 @@ def _write_locked(folder: Path, fd: int, locked: bool, files: Mapping[str, str |
             _stage(folder, token, name, text.encode("utf-8") if isinstance(text, str) else text, staged)
             _fault(f"stage {name}")
         journal = {"token": token, "robot": robot, "rename": plan.renames, "remove": plan.remove}
-        _stage(folder, token, JOURNAL, (json.dumps(journal, indent=1) + "\n").encode(), staged)
+        _stage(folder, token, JOURNAL, (jsontext.dumps(journal, indent=1) + "\n").encode(), staged)
         _fsync_folder(fd)
         _fault("journal staged")
     except (Exception, KeyboardInterrupt) as exc:  # not a (simulated) kill: nothing can clean up then

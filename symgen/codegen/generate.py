@@ -6,7 +6,6 @@ May import: every earlier stage (through `derivation`), output, and the codegen 
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 import tempfile
 import time
@@ -16,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import __version__, interrupt
+from .. import __version__, interrupt, jsontext
 from ..controller import ControllerSettings
 from ..derivation import Derivation
 from ..description import Robot
@@ -144,7 +143,7 @@ def generate(robot: Robot, options: GenerateOptions, derivation: Derivation | No
     metadata = build_metadata(meta, params, settings, kernels, programs, options, files)
     if target is not None:
         metadata["target"] = {key: value for key, value in target.items() if key != "footprint"}
-    files[f"{robot.name}.json"] = json.dumps(metadata, indent=2, ensure_ascii=False) + "\n"
+    files[f"{robot.name}.json"] = jsontext.dumps(metadata, indent=2, ensure_ascii=False) + "\n"
     seconds = {**stages.seconds, "total": time.perf_counter() - start}
     report = measurement_report(metadata, verification, target, seconds)
     return GeneratedCode(files, metadata, verification, seconds, report)

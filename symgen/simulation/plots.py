@@ -11,7 +11,7 @@ listed, with their SHA-256, in the manifest ``symgen-simulation.json``, and only
 replaced or removed (the plots of an earlier run that this run does not make are removed, a
 user's file beside them is not). A folder holding other files and no manifest is refused.
 
-May import: errors, output, the modules of its own package.
+May import: errors, jsontext, output, the modules of its own package.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import __version__
+from .. import __version__, jsontext
 from ..errors import HostEnvironmentError, printable
 from ..output import IGNORED_WHEN_EMPTY, JOURNAL, STAGING, OutputFolderError, check_output, replace_output
 from .analysis import SCALE
@@ -81,7 +81,7 @@ def write_outputs(result: SimulationResult, summary: dict, series: dict[str, np.
     the files of symgen's earlier simulation there (see the module's docstring)."""
     out = Path(out)
     check_out_folder(out)
-    files: dict[str, bytes] = {"summary.json": (json.dumps(summary, indent=2) + "\n").encode()}
+    files: dict[str, bytes] = {"summary.json": (jsontext.dumps(summary, indent=2) + "\n").encode()}
     buffer = io.BytesIO()
     np.savez_compressed(
         buffer, t=result.t, q=result.q, qd=result.qd, phi_hat=result.phi, tau=result.tau,
@@ -94,7 +94,7 @@ def write_outputs(result: SimulationResult, summary: dict, series: dict[str, np.
     manifest = {"generator": f"symgen {__version__} simulate", "robot": MANIFEST_STEM, "arm": result.robot.name,
                 "controller": result.controller,
                 "files": {name: hashlib.sha256(data).hexdigest() for name, data in sorted(files.items())}}
-    files[MANIFEST] = (json.dumps(manifest, indent=2) + "\n").encode()
+    files[MANIFEST] = (jsontext.dumps(manifest, indent=2) + "\n").encode()
     replace_output(out, files, MANIFEST_STEM)
     return [out / name for name in files]
 
