@@ -14,7 +14,8 @@ import pytest
 from ccode import REPO_ROOT
 
 PACKAGE = REPO_ROOT / "symgen"
-UTILITIES = {"errors", "expr", "progress", "interrupt", "numeric", "symbolic", "output", "outfile", "__version__"}
+UTILITIES = {"errors", "expr", "progress", "interrupt", "numeric", "symbolic", "output", "outfile", "jsontext",
+             "__version__"}
 # The flow (docs/architecture.md, "The map, one module per stage"), earliest first; equal ranks may not
 # import each other.
 RANK = {"description": 1, "kinematics": 2, "dynamics": 3,

@@ -1,6 +1,6 @@
 """`symgen generate`: derive, parameterize, collect, render, verify, and write the output folder atomically.
 
-May import: every earlier stage (through `derivation`), output, and the codegen modules beside it.
+May import: every earlier stage (through `derivation`), output, jsontext, and the codegen modules beside it.
 """
 
 from __future__ import annotations
