@@ -12383,10 +12383,10 @@ static void panda_saturate(panda_state *s, panda_real tau[7]) {
     for (i = 0; i < 7; ++i) {
         if (tau[i] > s->tau_max[i]) {
             tau[i] = s->tau_max[i];
-            s->saturated |= 1UL << i;
+            s->saturated |= i < 32 ? 1UL << i : 0UL;     /* unsigned long has 32 bits at least */
         } else if (tau[i] < -s->tau_max[i]) {
             tau[i] = -s->tau_max[i];
-            s->saturated |= 1UL << i;
+            s->saturated |= i < 32 ? 1UL << i : 0UL;
         }
     }
 }
@@ -12419,9 +12419,10 @@ static int panda_hold(panda_state *s, const panda_real q[7], const panda_real qd
     return PANDA_SINGULAR;
 }
 
-int panda_step(panda_state *s, const panda_real q[7], const panda_real qd[7],
-               const panda_real xbar_d[7], const panda_real xbar_d_dot[7],
-               const panda_real xbar_d_ddot[7], panda_real tau[7]) {
+/* The step into a local tau (see panda_step): the inputs are all read before tau is written. */
+static int panda_step_into(panda_state *s, const panda_real q[7], const panda_real qd[7],
+                          const panda_real xbar_d[7], const panda_real xbar_d_dot[7],
+                          const panda_real xbar_d_ddot[7], panda_real tau[7]) {
     panda_real xbar[7], Jbar[49], Jbar_dot[49], LU[9], inv_diag[3];
     panda_real sincos[14], e[7], b[7], qr_d[7], qr_dd[7], Ybar_phi[7];
     panda_real Ybar_T_r[50], phi_next[50], e_dot, acc;
@@ -12564,4 +12565,15 @@ int panda_step(panda_state *s, const panda_real q[7], const panda_real qd[7],
         s->phi[j] = phi_next[j];
     }
     return PANDA_OK;
+}
+
+int panda_step(panda_state *s, const panda_real q[7], const panda_real qd[7],
+               const panda_real xbar_d[7], const panda_real xbar_d_dot[7],
+               const panda_real xbar_d_ddot[7], panda_real tau[7]) {
+    panda_real result[7];                /* tau may be one of the inputs: written last */
+    int i, status = panda_step_into(s, q, qd, xbar_d, xbar_d_dot, xbar_d_ddot, result);
+    for (i = 0; i < 7; ++i) {
+        tau[i] = result[i];
+    }
+    return status;
 }

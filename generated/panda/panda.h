@@ -94,7 +94,7 @@ typedef struct {
     int limit_torque;           /* 1: saturate tau at tau_max */
     int project_parameters;     /* 1: clamp phi-hat to [phi_min, phi_max] after each update */
     int adapt;                  /* 0: phi-hat frozen (fixed-parameter controller) */
-    unsigned long saturated;    /* out: bit i set when tau_i was clipped in the last step */
+    unsigned long saturated;    /* out: bit i set when tau_i was clipped in the last step (i < 32) */
     unsigned long init_marker;  /* PANDA_INIT_MARKER once panda_init has run; do not write it */
 } panda_state;
 
@@ -103,6 +103,8 @@ typedef struct {
  * q and table must not overlap (the definition declares them restrict). */
 void panda_joint_sincos(const panda_real q[7], panda_real table[14]);
 
+/* The model functions: an output array must not overlap an input array (the outputs are written while the
+ * inputs are still being read); only panda_step allows it, for tau. */
 /* mass matrix M(q, φ) */
 void panda_M(const panda_real q[7], const panda_real phi[50], panda_real M[49]);
 
@@ -153,7 +155,9 @@ int panda_check(const panda_state *s);
  * qr_d = Jbar^-1 (xbar_d_dot + alpha e), qr_dd = Jbar^-1 (xbar_d_ddot + alpha e_dot - Jbar_dot qr_d),
  * r = qr_d - qd, tau = Ybar phi + K_r r + Jbar^T e, then phi += dt Gamma Ybar^T r.
  * Returns PANDA_OK, or a nonzero status with a finite fallback tau and phi-hat unchanged
- * (PANDA_BAD_CONFIG first, then PANDA_NONFINITE_INPUT, PANDA_SINGULAR, PANDA_NONFINITE_RESULT). */
+ * (PANDA_BAD_CONFIG first, then PANDA_NONFINITE_INPUT, PANDA_SINGULAR, PANDA_NONFINITE_RESULT).
+ * tau may be the same array as any input (q, qd, xbar_d, ...): the step reads them all before writing
+ * tau; tau must not overlap *s. Bit i of s->saturated is set for joints i < 32 only. */
 int panda_step(panda_state *s, const panda_real q[7], const panda_real qd[7],
                const panda_real xbar_d[7], const panda_real xbar_d_dot[7],
                const panda_real xbar_d_ddot[7], panda_real tau[7]);

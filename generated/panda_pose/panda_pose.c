@@ -13622,10 +13622,10 @@ static void panda_pose_saturate(panda_pose_state *s, panda_pose_real tau[7]) {
     for (i = 0; i < 7; ++i) {
         if (tau[i] > s->tau_max[i]) {
             tau[i] = s->tau_max[i];
-            s->saturated |= 1UL << i;
+            s->saturated |= i < 32 ? 1UL << i : 0UL;     /* unsigned long has 32 bits at least */
         } else if (tau[i] < -s->tau_max[i]) {
             tau[i] = -s->tau_max[i];
-            s->saturated |= 1UL << i;
+            s->saturated |= i < 32 ? 1UL << i : 0UL;
         }
     }
 }
@@ -13658,9 +13658,10 @@ static int panda_pose_hold(panda_pose_state *s, const panda_pose_real q[7], cons
     return PANDA_POSE_SINGULAR;
 }
 
-int panda_pose_step(panda_pose_state *s, const panda_pose_real q[7], const panda_pose_real qd[7],
-                    const panda_pose_real xbar_d[7], const panda_pose_real xbar_d_dot[7],
-                    const panda_pose_real xbar_d_ddot[7], panda_pose_real tau[7]) {
+/* The step into a local tau (see panda_pose_step): the inputs are all read before tau is written. */
+static int panda_pose_step_into(panda_pose_state *s, const panda_pose_real q[7], const panda_pose_real qd[7],
+                               const panda_pose_real xbar_d[7], const panda_pose_real xbar_d_dot[7],
+                               const panda_pose_real xbar_d_ddot[7], panda_pose_real tau[7]) {
     panda_pose_real xbar[7], Jbar[49], Jbar_dot[49], LU[36], inv_diag[6];
     panda_pose_real sincos[14], e[7], b[7], qr_d[7], qr_dd[7], Ybar_phi[7];
     panda_pose_real Ybar_T_r[50], phi_next[50], e_dot, acc;
@@ -13817,4 +13818,15 @@ int panda_pose_step(panda_pose_state *s, const panda_pose_real q[7], const panda
         s->phi[j] = phi_next[j];
     }
     return PANDA_POSE_OK;
+}
+
+int panda_pose_step(panda_pose_state *s, const panda_pose_real q[7], const panda_pose_real qd[7],
+                    const panda_pose_real xbar_d[7], const panda_pose_real xbar_d_dot[7],
+                    const panda_pose_real xbar_d_ddot[7], panda_pose_real tau[7]) {
+    panda_pose_real result[7];                /* tau may be one of the inputs: written last */
+    int i, status = panda_pose_step_into(s, q, qd, xbar_d, xbar_d_dot, xbar_d_ddot, result);
+    for (i = 0; i < 7; ++i) {
+        tau[i] = result[i];
+    }
+    return status;
 }

@@ -94,7 +94,7 @@ typedef struct {
     int limit_torque;                /* 1: saturate tau at tau_max */
     int project_parameters;          /* 1: clamp phi-hat to [phi_min, phi_max] after each update */
     int adapt;                       /* 0: phi-hat frozen (fixed-parameter controller) */
-    unsigned long saturated;         /* out: bit i set when tau_i was clipped in the last step */
+    unsigned long saturated;         /* out: bit i set when tau_i was clipped in the last step (i < 32) */
     unsigned long init_marker;       /* PANDA_POSE_INIT_MARKER once panda_pose_init has run; do not write it */
 } panda_pose_state;
 
@@ -103,6 +103,8 @@ typedef struct {
  * q and table must not overlap (the definition declares them restrict). */
 void panda_pose_joint_sincos(const panda_pose_real q[7], panda_pose_real table[14]);
 
+/* The model functions: an output array must not overlap an input array (the outputs are written while the
+ * inputs are still being read); only panda_pose_step allows it, for tau. */
 /* mass matrix M(q, φ) */
 void panda_pose_M(const panda_pose_real q[7], const panda_pose_real phi[50], panda_pose_real M[49]);
 
@@ -153,7 +155,9 @@ int panda_pose_check(const panda_pose_state *s);
  * qr_d = Jbar^-1 (xbar_d_dot + alpha e), qr_dd = Jbar^-1 (xbar_d_ddot + alpha e_dot - Jbar_dot qr_d),
  * r = qr_d - qd, tau = Ybar phi + K_r r + Jbar^T e, then phi += dt Gamma Ybar^T r.
  * Returns PANDA_POSE_OK, or a nonzero status with a finite fallback tau and phi-hat unchanged
- * (PANDA_POSE_BAD_CONFIG first, then PANDA_POSE_NONFINITE_INPUT, PANDA_POSE_SINGULAR, PANDA_POSE_NONFINITE_RESULT). */
+ * (PANDA_POSE_BAD_CONFIG first, then PANDA_POSE_NONFINITE_INPUT, PANDA_POSE_SINGULAR, PANDA_POSE_NONFINITE_RESULT).
+ * tau may be the same array as any input (q, qd, xbar_d, ...): the step reads them all before writing
+ * tau; tau must not overlap *s. Bit i of s->saturated is set for joints i < 32 only. */
 int panda_pose_step(panda_pose_state *s, const panda_pose_real q[7], const panda_pose_real qd[7],
                     const panda_pose_real xbar_d[7], const panda_pose_real xbar_d_dot[7],
                     const panda_pose_real xbar_d_ddot[7], panda_pose_real tau[7]);

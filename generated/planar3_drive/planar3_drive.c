@@ -1883,10 +1883,10 @@ static void planar3_drive_saturate(planar3_drive_state *s, planar3_drive_real ta
     for (i = 0; i < 3; ++i) {
         if (tau[i] > s->tau_max[i]) {
             tau[i] = s->tau_max[i];
-            s->saturated |= 1UL << i;
+            s->saturated |= i < 32 ? 1UL << i : 0UL;     /* unsigned long has 32 bits at least */
         } else if (tau[i] < -s->tau_max[i]) {
             tau[i] = -s->tau_max[i];
-            s->saturated |= 1UL << i;
+            s->saturated |= i < 32 ? 1UL << i : 0UL;
         }
     }
 }
@@ -1915,9 +1915,10 @@ static int planar3_drive_hold(planar3_drive_state *s, const planar3_drive_real q
     return PLANAR3_DRIVE_SINGULAR;
 }
 
-int planar3_drive_step(planar3_drive_state *s, const planar3_drive_real q[3], const planar3_drive_real qd[3],
-                       const planar3_drive_real xbar_d[3], const planar3_drive_real xbar_d_dot[3],
-                       const planar3_drive_real xbar_d_ddot[3], planar3_drive_real tau[3]) {
+/* The step into a local tau (see planar3_drive_step): the inputs are all read before tau is written. */
+static int planar3_drive_step_into(planar3_drive_state *s, const planar3_drive_real q[3], const planar3_drive_real qd[3],
+                                  const planar3_drive_real xbar_d[3], const planar3_drive_real xbar_d_dot[3],
+                                  const planar3_drive_real xbar_d_ddot[3], planar3_drive_real tau[3]) {
     planar3_drive_real xbar[3], Jbar[9], Jbar_dot[9], LU[9], inv_diag[3];
     planar3_drive_real sincos[6], e[3], b[3], qr_d[3], qr_dd[3], Ybar_phi[3];
     planar3_drive_real Ybar_T_r[12], phi_next[12], e_dot, acc;
@@ -2030,4 +2031,15 @@ int planar3_drive_step(planar3_drive_state *s, const planar3_drive_real q[3], co
         s->phi[j] = phi_next[j];
     }
     return PLANAR3_DRIVE_OK;
+}
+
+int planar3_drive_step(planar3_drive_state *s, const planar3_drive_real q[3], const planar3_drive_real qd[3],
+                       const planar3_drive_real xbar_d[3], const planar3_drive_real xbar_d_dot[3],
+                       const planar3_drive_real xbar_d_ddot[3], planar3_drive_real tau[3]) {
+    planar3_drive_real result[3];                /* tau may be one of the inputs: written last */
+    int i, status = planar3_drive_step_into(s, q, qd, xbar_d, xbar_d_dot, xbar_d_ddot, result);
+    for (i = 0; i < 3; ++i) {
+        tau[i] = result[i];
+    }
+    return status;
 }

@@ -56,7 +56,7 @@ typedef struct {
     int limit_torque;                   /* 1: saturate tau at tau_max */
     int project_parameters;             /* 1: clamp phi-hat to [phi_min, phi_max] after each update */
     int adapt;                          /* 0: phi-hat frozen (fixed-parameter controller) */
-    unsigned long saturated;            /* out: bit i set when tau_i was clipped in the last step */
+    unsigned long saturated;            /* out: bit i set when tau_i was clipped in the last step (i < 32) */
     unsigned long init_marker;          /* PLANAR3_DRIVE_INIT_MARKER once planar3_drive_init has run; do not write it */
 } planar3_drive_state;
 
@@ -65,6 +65,8 @@ typedef struct {
  * q and table must not overlap (the definition declares them restrict). */
 void planar3_drive_joint_sincos(const planar3_drive_real q[3], planar3_drive_real table[6]);
 
+/* The model functions: an output array must not overlap an input array (the outputs are written while the
+ * inputs are still being read); only planar3_drive_step allows it, for tau. */
 /* mass matrix M(q, φ) */
 void planar3_drive_M(const planar3_drive_real q[3], const planar3_drive_real phi[12], planar3_drive_real M[9]);
 
@@ -115,7 +117,9 @@ int planar3_drive_check(const planar3_drive_state *s);
  * qr_d = Jbar^-1 (xbar_d_dot + alpha e), qr_dd = Jbar^-1 (xbar_d_ddot + alpha e_dot - Jbar_dot qr_d),
  * r = qr_d - qd, tau = Ybar phi + K_r r + Jbar^T e, then phi += dt Gamma Ybar^T r.
  * Returns PLANAR3_DRIVE_OK, or a nonzero status with a finite fallback tau and phi-hat unchanged
- * (PLANAR3_DRIVE_BAD_CONFIG first, then PLANAR3_DRIVE_NONFINITE_INPUT, PLANAR3_DRIVE_SINGULAR, PLANAR3_DRIVE_NONFINITE_RESULT). */
+ * (PLANAR3_DRIVE_BAD_CONFIG first, then PLANAR3_DRIVE_NONFINITE_INPUT, PLANAR3_DRIVE_SINGULAR, PLANAR3_DRIVE_NONFINITE_RESULT).
+ * tau may be the same array as any input (q, qd, xbar_d, ...): the step reads them all before writing
+ * tau; tau must not overlap *s. Bit i of s->saturated is set for joints i < 32 only. */
 int planar3_drive_step(planar3_drive_state *s, const planar3_drive_real q[3], const planar3_drive_real qd[3],
                        const planar3_drive_real xbar_d[3], const planar3_drive_real xbar_d_dot[3],
                        const planar3_drive_real xbar_d_ddot[3], planar3_drive_real tau[3]);

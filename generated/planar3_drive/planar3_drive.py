@@ -1822,7 +1822,7 @@ def _saturate(s, c, tau):
         limit = c.tau_max[i]
         if tau[i] > limit or tau[i] < -limit:
             tau[i] = min(max(tau[i], -limit), limit)
-            s.saturated |= 1 << i
+            s.saturated |= 1 << i if i < 32 else 0  # as the C: unsigned long holds 32 bits at least
 
 
 def _hold(s, c, q, qd, tau):

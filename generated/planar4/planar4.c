@@ -2799,10 +2799,10 @@ static void planar4_saturate(planar4_state *s, planar4_real tau[4]) {
     for (i = 0; i < 4; ++i) {
         if (tau[i] > s->tau_max[i]) {
             tau[i] = s->tau_max[i];
-            s->saturated |= 1UL << i;
+            s->saturated |= i < 32 ? 1UL << i : 0UL;     /* unsigned long has 32 bits at least */
         } else if (tau[i] < -s->tau_max[i]) {
             tau[i] = -s->tau_max[i];
-            s->saturated |= 1UL << i;
+            s->saturated |= i < 32 ? 1UL << i : 0UL;
         }
     }
 }
@@ -2832,9 +2832,10 @@ static int planar4_hold(planar4_state *s, const planar4_real q[4], const planar4
     return PLANAR4_SINGULAR;
 }
 
-int planar4_step(planar4_state *s, const planar4_real q[4], const planar4_real qd[4],
-                 const planar4_real xbar_d[4], const planar4_real xbar_d_dot[4],
-                 const planar4_real xbar_d_ddot[4], planar4_real tau[4]) {
+/* The step into a local tau (see planar4_step): the inputs are all read before tau is written. */
+static int planar4_step_into(planar4_state *s, const planar4_real q[4], const planar4_real qd[4],
+                            const planar4_real xbar_d[4], const planar4_real xbar_d_dot[4],
+                            const planar4_real xbar_d_ddot[4], planar4_real tau[4]) {
     planar4_real xbar[4], Jbar[16], Jbar_dot[16], LU[9], inv_diag[3];
     planar4_real sincos[8], e[4], b[4], qr_d[4], qr_dd[4], Ybar_phi[4];
     planar4_real Ybar_T_r[10], phi_next[10], e_dot, acc;
@@ -2955,4 +2956,15 @@ int planar4_step(planar4_state *s, const planar4_real q[4], const planar4_real q
         s->phi[j] = phi_next[j];
     }
     return PLANAR4_OK;
+}
+
+int planar4_step(planar4_state *s, const planar4_real q[4], const planar4_real qd[4],
+                 const planar4_real xbar_d[4], const planar4_real xbar_d_dot[4],
+                 const planar4_real xbar_d_ddot[4], planar4_real tau[4]) {
+    planar4_real result[4];                /* tau may be one of the inputs: written last */
+    int i, status = planar4_step_into(s, q, qd, xbar_d, xbar_d_dot, xbar_d_ddot, result);
+    for (i = 0; i < 4; ++i) {
+        tau[i] = result[i];
+    }
+    return status;
 }

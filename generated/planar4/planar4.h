@@ -54,7 +54,7 @@ typedef struct {
     int limit_torque;             /* 1: saturate tau at tau_max */
     int project_parameters;       /* 1: clamp phi-hat to [phi_min, phi_max] after each update */
     int adapt;                    /* 0: phi-hat frozen (fixed-parameter controller) */
-    unsigned long saturated;      /* out: bit i set when tau_i was clipped in the last step */
+    unsigned long saturated;      /* out: bit i set when tau_i was clipped in the last step (i < 32) */
     unsigned long init_marker;    /* PLANAR4_INIT_MARKER once planar4_init has run; do not write it */
 } planar4_state;
 
@@ -63,6 +63,8 @@ typedef struct {
  * q and table must not overlap (the definition declares them restrict). */
 void planar4_joint_sincos(const planar4_real q[4], planar4_real table[8]);
 
+/* The model functions: an output array must not overlap an input array (the outputs are written while the
+ * inputs are still being read); only planar4_step allows it, for tau. */
 /* mass matrix M(q, φ) */
 void planar4_M(const planar4_real q[4], const planar4_real phi[10], planar4_real M[16]);
 
@@ -113,7 +115,9 @@ int planar4_check(const planar4_state *s);
  * qr_d = Jbar^-1 (xbar_d_dot + alpha e), qr_dd = Jbar^-1 (xbar_d_ddot + alpha e_dot - Jbar_dot qr_d),
  * r = qr_d - qd, tau = Ybar phi + K_r r + Jbar^T e, then phi += dt Gamma Ybar^T r.
  * Returns PLANAR4_OK, or a nonzero status with a finite fallback tau and phi-hat unchanged
- * (PLANAR4_BAD_CONFIG first, then PLANAR4_NONFINITE_INPUT, PLANAR4_SINGULAR, PLANAR4_NONFINITE_RESULT). */
+ * (PLANAR4_BAD_CONFIG first, then PLANAR4_NONFINITE_INPUT, PLANAR4_SINGULAR, PLANAR4_NONFINITE_RESULT).
+ * tau may be the same array as any input (q, qd, xbar_d, ...): the step reads them all before writing
+ * tau; tau must not overlap *s. Bit i of s->saturated is set for joints i < 32 only. */
 int planar4_step(planar4_state *s, const planar4_real q[4], const planar4_real qd[4],
                  const planar4_real xbar_d[4], const planar4_real xbar_d_dot[4],
                  const planar4_real xbar_d_ddot[4], planar4_real tau[4]);

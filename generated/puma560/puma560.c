@@ -9094,10 +9094,10 @@ static void puma560_saturate(puma560_state *s, puma560_real tau[6]) {
     for (i = 0; i < 6; ++i) {
         if (tau[i] > s->tau_max[i]) {
             tau[i] = s->tau_max[i];
-            s->saturated |= 1UL << i;
+            s->saturated |= i < 32 ? 1UL << i : 0UL;     /* unsigned long has 32 bits at least */
         } else if (tau[i] < -s->tau_max[i]) {
             tau[i] = -s->tau_max[i];
-            s->saturated |= 1UL << i;
+            s->saturated |= i < 32 ? 1UL << i : 0UL;
         }
     }
 }
@@ -9129,9 +9129,10 @@ static int puma560_hold(puma560_state *s, const puma560_real q[6], const puma560
     return PUMA560_SINGULAR;
 }
 
-int puma560_step(puma560_state *s, const puma560_real q[6], const puma560_real qd[6],
-                 const puma560_real xbar_d[6], const puma560_real xbar_d_dot[6],
-                 const puma560_real xbar_d_ddot[6], puma560_real tau[6]) {
+/* The step into a local tau (see puma560_step): the inputs are all read before tau is written. */
+static int puma560_step_into(puma560_state *s, const puma560_real q[6], const puma560_real qd[6],
+                            const puma560_real xbar_d[6], const puma560_real xbar_d_dot[6],
+                            const puma560_real xbar_d_ddot[6], puma560_real tau[6]) {
     puma560_real xbar[6], Jbar[36], Jbar_dot[36], LU[9], inv_diag[3];
     puma560_real sincos[12], e[6], b[6], qr_d[6], qr_dd[6], Ybar_phi[6];
     puma560_real Ybar_T_r[42], phi_next[42], e_dot, acc;
@@ -9266,4 +9267,15 @@ int puma560_step(puma560_state *s, const puma560_real q[6], const puma560_real q
         s->phi[j] = phi_next[j];
     }
     return PUMA560_OK;
+}
+
+int puma560_step(puma560_state *s, const puma560_real q[6], const puma560_real qd[6],
+                 const puma560_real xbar_d[6], const puma560_real xbar_d_dot[6],
+                 const puma560_real xbar_d_ddot[6], puma560_real tau[6]) {
+    puma560_real result[6];                /* tau may be one of the inputs: written last */
+    int i, status = puma560_step_into(s, q, qd, xbar_d, xbar_d_dot, xbar_d_ddot, result);
+    for (i = 0; i < 6; ++i) {
+        tau[i] = result[i];
+    }
+    return status;
 }

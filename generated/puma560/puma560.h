@@ -86,7 +86,7 @@ typedef struct {
     int limit_torque;             /* 1: saturate tau at tau_max */
     int project_parameters;       /* 1: clamp phi-hat to [phi_min, phi_max] after each update */
     int adapt;                    /* 0: phi-hat frozen (fixed-parameter controller) */
-    unsigned long saturated;      /* out: bit i set when tau_i was clipped in the last step */
+    unsigned long saturated;      /* out: bit i set when tau_i was clipped in the last step (i < 32) */
     unsigned long init_marker;    /* PUMA560_INIT_MARKER once puma560_init has run; do not write it */
 } puma560_state;
 
@@ -95,6 +95,8 @@ typedef struct {
  * q and table must not overlap (the definition declares them restrict). */
 void puma560_joint_sincos(const puma560_real q[6], puma560_real table[12]);
 
+/* The model functions: an output array must not overlap an input array (the outputs are written while the
+ * inputs are still being read); only puma560_step allows it, for tau. */
 /* mass matrix M(q, φ) */
 void puma560_M(const puma560_real q[6], const puma560_real phi[42], puma560_real M[36]);
 
@@ -145,7 +147,9 @@ int puma560_check(const puma560_state *s);
  * qr_d = Jbar^-1 (xbar_d_dot + alpha e), qr_dd = Jbar^-1 (xbar_d_ddot + alpha e_dot - Jbar_dot qr_d),
  * r = qr_d - qd, tau = Ybar phi + K_r r + Jbar^T e, then phi += dt Gamma Ybar^T r.
  * Returns PUMA560_OK, or a nonzero status with a finite fallback tau and phi-hat unchanged
- * (PUMA560_BAD_CONFIG first, then PUMA560_NONFINITE_INPUT, PUMA560_SINGULAR, PUMA560_NONFINITE_RESULT). */
+ * (PUMA560_BAD_CONFIG first, then PUMA560_NONFINITE_INPUT, PUMA560_SINGULAR, PUMA560_NONFINITE_RESULT).
+ * tau may be the same array as any input (q, qd, xbar_d, ...): the step reads them all before writing
+ * tau; tau must not overlap *s. Bit i of s->saturated is set for joints i < 32 only. */
 int puma560_step(puma560_state *s, const puma560_real q[6], const puma560_real qd[6],
                  const puma560_real xbar_d[6], const puma560_real xbar_d_dot[6],
                  const puma560_real xbar_d_ddot[6], puma560_real tau[6]);

@@ -1735,10 +1735,10 @@ static void scara_saturate(scara_state *s, scara_real tau[4]) {
     for (i = 0; i < 4; ++i) {
         if (tau[i] > s->tau_max[i]) {
             tau[i] = s->tau_max[i];
-            s->saturated |= 1UL << i;
+            s->saturated |= i < 32 ? 1UL << i : 0UL;     /* unsigned long has 32 bits at least */
         } else if (tau[i] < -s->tau_max[i]) {
             tau[i] = -s->tau_max[i];
-            s->saturated |= 1UL << i;
+            s->saturated |= i < 32 ? 1UL << i : 0UL;
         }
     }
 }
@@ -1768,9 +1768,10 @@ static int scara_hold(scara_state *s, const scara_real q[4], const scara_real qd
     return SCARA_SINGULAR;
 }
 
-int scara_step(scara_state *s, const scara_real q[4], const scara_real qd[4],
-               const scara_real xbar_d[4], const scara_real xbar_d_dot[4],
-               const scara_real xbar_d_ddot[4], scara_real tau[4]) {
+/* The step into a local tau (see scara_step): the inputs are all read before tau is written. */
+static int scara_step_into(scara_state *s, const scara_real q[4], const scara_real qd[4],
+                          const scara_real xbar_d[4], const scara_real xbar_d_dot[4],
+                          const scara_real xbar_d_ddot[4], scara_real tau[4]) {
     scara_real xbar[4], Jbar[16], Jbar_dot[16], LU[9], inv_diag[3];
     scara_real sincos[6], e[4], b[4], qr_d[4], qr_dd[4], Ybar_phi[4];
     scara_real Ybar_T_r[12], phi_next[12], e_dot, acc;
@@ -1887,4 +1888,15 @@ int scara_step(scara_state *s, const scara_real q[4], const scara_real qd[4],
         s->phi[j] = phi_next[j];
     }
     return SCARA_OK;
+}
+
+int scara_step(scara_state *s, const scara_real q[4], const scara_real qd[4],
+               const scara_real xbar_d[4], const scara_real xbar_d_dot[4],
+               const scara_real xbar_d_ddot[4], scara_real tau[4]) {
+    scara_real result[4];                /* tau may be one of the inputs: written last */
+    int i, status = scara_step_into(s, q, qd, xbar_d, xbar_d_dot, xbar_d_ddot, result);
+    for (i = 0; i < 4; ++i) {
+        tau[i] = result[i];
+    }
+    return status;
 }

@@ -56,7 +56,7 @@ typedef struct {
     int limit_torque;           /* 1: saturate tau at tau_max */
     int project_parameters;     /* 1: clamp phi-hat to [phi_min, phi_max] after each update */
     int adapt;                  /* 0: phi-hat frozen (fixed-parameter controller) */
-    unsigned long saturated;    /* out: bit i set when tau_i was clipped in the last step */
+    unsigned long saturated;    /* out: bit i set when tau_i was clipped in the last step (i < 32) */
     unsigned long init_marker;  /* SCARA_INIT_MARKER once scara_init has run; do not write it */
 } scara_state;
 
@@ -65,6 +65,8 @@ typedef struct {
  * q and table must not overlap (the definition declares them restrict). */
 void scara_joint_sincos(const scara_real q[4], scara_real table[8]);
 
+/* The model functions: an output array must not overlap an input array (the outputs are written while the
+ * inputs are still being read); only scara_step allows it, for tau. */
 /* mass matrix M(q, φ) */
 void scara_M(const scara_real q[4], const scara_real phi[12], scara_real M[16]);
 
@@ -115,7 +117,9 @@ int scara_check(const scara_state *s);
  * qr_d = Jbar^-1 (xbar_d_dot + alpha e), qr_dd = Jbar^-1 (xbar_d_ddot + alpha e_dot - Jbar_dot qr_d),
  * r = qr_d - qd, tau = Ybar phi + K_r r + Jbar^T e, then phi += dt Gamma Ybar^T r.
  * Returns SCARA_OK, or a nonzero status with a finite fallback tau and phi-hat unchanged
- * (SCARA_BAD_CONFIG first, then SCARA_NONFINITE_INPUT, SCARA_SINGULAR, SCARA_NONFINITE_RESULT). */
+ * (SCARA_BAD_CONFIG first, then SCARA_NONFINITE_INPUT, SCARA_SINGULAR, SCARA_NONFINITE_RESULT).
+ * tau may be the same array as any input (q, qd, xbar_d, ...): the step reads them all before writing
+ * tau; tau must not overlap *s. Bit i of s->saturated is set for joints i < 32 only. */
 int scara_step(scara_state *s, const scara_real q[4], const scara_real qd[4],
                const scara_real xbar_d[4], const scara_real xbar_d_dot[4],
                const scara_real xbar_d_ddot[4], scara_real tau[4]);

@@ -24,7 +24,7 @@ from ..output import WriteResult, replace_output
 from ..parameters import Parameterization, report
 from ..progress import Stages
 from .backends import RenderInput, render
-from .backends.c import function_layout, state_layout
+from .backends.c import function_layout, state_layout, symbol_clash
 from .backends.escape import display_text
 from .collect import collect_kernels, jbar_solve_plan
 from .digest import controller_sha256
@@ -100,6 +100,8 @@ def generate(robot: Robot, options: GenerateOptions, derivation: Derivation | No
     progress and time (silent by default)."""
     if robot.links is None:
         raise RobotFileError(robot.path, "links", "missing required key (code generation needs link data)")
+    if "c" in options.languages and symbol_clash(robot.name):
+        raise RobotFileError(robot.path, "name", symbol_clash(robot.name))
     derivation = derivation or Derivation(robot)
     stages = stages or Stages(enabled=False)
     start = time.perf_counter()

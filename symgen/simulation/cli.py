@@ -105,7 +105,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         print(f"error: --out: {exc}", file=sys.stderr)
         return 2
     print_summary(summary)
-    print(f"  wrote {', '.join(p.name for p in written)} to {out}/")
+    print(f"  wrote {', '.join(p.name for p in written)} to {printable(str(out))}/")  # one line (issue 26, item 29)
     if summary["verdict"] == CONVERGED:
         return 0
     where = printable(str(out))

@@ -3,7 +3,7 @@
 May import: the modules of its own package.
 """
 
-from .config import BACKEND, STATE_FIELDS, function_layout, state_layout
+from .config import BACKEND, STATE_FIELDS, function_layout, state_layout, symbol_clash
 from .printer import CPrinter
 
-__all__ = ["BACKEND", "STATE_FIELDS", "CPrinter", "function_layout", "state_layout"]
+__all__ = ["BACKEND", "STATE_FIELDS", "CPrinter", "function_layout", "state_layout", "symbol_clash"]

@@ -24,6 +24,23 @@ from .trig import joint_sincos_lines
 
 TEMPLATES = ((".h", "c/header.h.jinja"), (".c", "c/source.c.jinja"))
 
+# Every <name>_<rest> and <NAME>_<REST> of the generated files whose <rest> has an underscore: a robot named
+# <name>_<start> of such a rest (arm_step, with arm_step_kinematics) would define a symbol of <name>'s (issue 26,
+# item 28). tests/test_c_contract.py derives the set again from the generated files.
+CLASHING_WORDS = frozenset({"angle", "bad", "double", "gather", "init", "jbar", "joint", "lu", "nonfinite", "phi",
+                            "step", "task"})
+
+
+def symbol_clash(name: str) -> str | None:
+    """Why the C symbols of a robot named ``name`` can be those of another robot's, or None."""
+    parts = name.split("_")
+    for k in range(1, len(parts)):
+        base, tail = "_".join(parts[:-k]), "_".join(parts[-k:])
+        if tail in CLASHING_WORDS and base:
+            return (f"{name!r} ends in _{tail}: its C symbols can be those of a robot named {base!r} (such as "
+                    f"{base}_{tail}_...); choose a name that does not end in _{'/_'.join(sorted(CLASHING_WORDS))}")
+    return None
+
 # `<name>_state`, in order: (field, C type, length, comment).  "real" is the arm's real type; the
 # lengths "n" and "p" are the joint and base-parameter counts, None a scalar.  The header's struct
 # (`state_lines`), the json's `state` (`state_layout`) and so every loader's ctypes view come from
@@ -42,7 +59,7 @@ STATE_FIELDS = (
     ("limit_torque", "int", None, "1: saturate tau at tau_max"),
     ("project_parameters", "int", None, "1: clamp phi-hat to [phi_min, phi_max] after each update"),
     ("adapt", "int", None, "0: phi-hat frozen (fixed-parameter controller)"),
-    ("saturated", "unsigned long", None, "out: bit i set when tau_i was clipped in the last step"),
+    ("saturated", "unsigned long", None, "out: bit i set when tau_i was clipped in the last step (i < 32)"),
     ("init_marker", "unsigned long", None, "{PREFIX}_INIT_MARKER once {prefix}_init has run; do not write it"),
 )
 
