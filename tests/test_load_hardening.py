@@ -183,3 +183,17 @@ def test_damaged_cache_entry_is_rebuilt_not_loaded(damage: str, private_cache: P
     assert result.returncode == 0, result.stderr
     assert result.stdout.split() == ["True", "0"]
     assert entry.read_bytes() == data or len(entry.read_bytes()) > len(data) // 3
+
+
+# -- item 30 (the class of 1 and 29: a user string printed raw) -----------------------------------
+def test_load_errors_are_one_printable_line(tmp_path: Path, private_cache: Path):
+    folder = tmp_path / "gen\n\x1b[31mred"
+    with pytest.raises(GeneratedFolderError) as e:
+        symgen.load(folder)
+    assert str(e.value).isprintable() and "gen\\n\\x1b[31mred" in str(e.value)
+    folder.mkdir()
+    shutil.copytree(GENERATED / "planar3", folder / "planar3")
+    (folder / "planar3" / "planar3.c").write_text("int x;\n")
+    with pytest.raises(GeneratedFolderError, match="does not match") as e:
+        symgen.load(folder / "planar3")
+    assert str(e.value).isprintable()

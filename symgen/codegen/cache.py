@@ -27,7 +27,7 @@ import tempfile
 import threading
 from pathlib import Path
 
-from ..errors import GenerationError, HostEnvironmentError
+from ..errors import GenerationError, HostEnvironmentError, printable
 from .compile import compile_flags, compile_library, find_compiler
 from .layout_check import layout_problem, name_problem
 
@@ -35,11 +35,18 @@ CACHE_VERSION = "2"  # bump when the build recipe changes: old entries are then 
 
 
 class GeneratedFolderError(GenerationError):
-    """A folder of generated code is missing, incomplete, or not what its <name>.json describes."""
+    """A folder of generated code is missing, incomplete, or not what its <name>.json describes.
+    The message is one printable line (a folder name may hold a line break or an escape sequence)."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(printable(message))
 
 
 class CacheError(HostEnvironmentError):
-    """The per-user build cache is not safe to use (owner, permissions, symbolic link)."""
+    """The per-user build cache is not safe to use (owner, permissions, symbolic link); one printable line."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(printable(message))
 
 
 def cache_folder() -> Path:
