@@ -1,12 +1,11 @@
 """`symgen generate`: derive, parameterize, collect, render, verify, and write the output folder atomically.
 
-May import: every earlier stage (through `derivation`), output, and the codegen modules beside it.
+May import: every earlier stage (through `derivation`), output, jsontext, and the codegen modules beside it.
 """
 
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 import tempfile
 import time
@@ -16,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import __version__, interrupt
+from .. import __version__, interrupt, jsontext
 from ..controller import ControllerSettings
 from ..derivation import Derivation
 from ..description import Robot
@@ -25,7 +24,7 @@ from ..output import WriteResult, replace_output
 from ..parameters import Parameterization, report
 from ..progress import Stages
 from .backends import RenderInput, render
-from .backends.c import function_layout, state_layout
+from .backends.c import function_layout, state_layout, symbol_clash
 from .backends.escape import display_text
 from .collect import collect_kernels, jbar_solve_plan
 from .digest import controller_sha256
@@ -101,6 +100,8 @@ def generate(robot: Robot, options: GenerateOptions, derivation: Derivation | No
     progress and time (silent by default)."""
     if robot.links is None:
         raise RobotFileError(robot.path, "links", "missing required key (code generation needs link data)")
+    if "c" in options.languages and symbol_clash(robot.name):
+        raise RobotFileError(robot.path, "name", symbol_clash(robot.name))
     derivation = derivation or Derivation(robot)
     stages = stages or Stages(enabled=False)
     start = time.perf_counter()
@@ -144,7 +145,7 @@ def generate(robot: Robot, options: GenerateOptions, derivation: Derivation | No
     metadata = build_metadata(meta, params, settings, kernels, programs, options, files)
     if target is not None:
         metadata["target"] = {key: value for key, value in target.items() if key != "footprint"}
-    files[f"{robot.name}.json"] = json.dumps(metadata, indent=2, ensure_ascii=False) + "\n"
+    files[f"{robot.name}.json"] = jsontext.dumps(metadata, indent=2, ensure_ascii=False) + "\n"
     seconds = {**stages.seconds, "total": time.perf_counter() - start}
     report = measurement_report(metadata, verification, target, seconds)
     return GeneratedCode(files, metadata, verification, seconds, report)
