@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from oracles import example_robot_data_folder
 
 pin = pytest.importorskip("pinocchio")
 
@@ -31,15 +32,7 @@ REPO = Path(__file__).resolve().parents[1]
 FIXTURES = Path(__file__).parent / "urdf"
 
 
-def _robots_folder() -> Path | None:
-    for entry in map(Path, sys.path):
-        folder = entry / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
-        if folder.is_dir():
-            return folder
-    return None
-
-
-ROBOTS = _robots_folder()
+ROBOTS = example_robot_data_folder()
 ARMS = {  # name: (file, base, tip)
     "panda": ("panda_description/urdf/panda.urdf", "panda_link0", "panda_hand"),
     "g1_left_arm": ("g1_description/urdf/g1_29dof_rev_1_0.urdf", "torso_link", "left_wrist_yaw_link"),

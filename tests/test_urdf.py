@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 import symengine as se
 import yaml
+from oracles import example_robot_data_folder
 
 pin = pytest.importorskip("pinocchio")
 
@@ -33,17 +34,7 @@ from symgen.numeric import lambdify  # noqa: E402
 from symgen.parameters import parameterize  # noqa: E402
 from symgen.plant import UrdfReference, model_error  # noqa: E402
 
-
-def _robots_folder() -> Path | None:
-    """example-robot-data (PyPI, the test extra) installs its URDFs as data under site-packages."""
-    for entry in map(Path, sys.path):
-        folder = entry / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
-        if folder.is_dir():
-            return folder
-    return None
-
-
-ROBOTS = _robots_folder()
+ROBOTS = example_robot_data_folder()
 if ROBOTS is None:
     pytest.skip("example-robot-data is not installed (pip install -e '.[test]')", allow_module_level=True)
 REPO = Path(__file__).resolve().parents[1]
