@@ -324,6 +324,9 @@ def test_good_pass_section_forms(tmp_path: Path):
     ('["log(t)", 0.5]', "simulation.task[0]", "is not finite at t = 0 s"),
     ('[0.5, "1/(t - 0.01)"]', "simulation.task[1]", "is not finite at t = 0.01 s"),
     ('["sqrt(t)", 0.5]', "simulation.task[0]", "its first time derivative is not finite at t = 0 s"),
+    ('["sqrt(t - 1)", 0.5]', "simulation.task[0]", "is not finite at t = 0 s"),  # NaN before t = 1
+    ('["0.5 + 0.01*sin(1e300*t)", 0.5]', "simulation.task[0]",  # d²/dt² overflows a float: no traceback
+     "its second time derivative is not finite at t = 0 s"),
 ])
 def test_non_finite_trajectory_refused(tmp_path: Path, task: str, key: str, what: str,
                                        capsys: pytest.CaptureFixture[str]):

@@ -147,7 +147,11 @@ class DesiredTrajectory:
         with np.errstate(all="ignore"):  # a pole or a log(0) gives ±inf/NaN, refused by `desired_samples`
             for i, row in enumerate(self._functions):
                 for order, function in enumerate(row):
-                    out[order, :, i] = np.broadcast_to(np.asarray(function(times), dtype=float), times.shape)
+                    try:
+                        values = np.asarray(function(times), dtype=float)
+                    except (ArithmeticError, ValueError, TypeError):  # e.g. d²/dt² sin(1e300 t) beyond a float
+                        values = np.full(times.shape, np.inf)
+                    out[order, :, i] = np.broadcast_to(values, times.shape)
         return out[0], out[1], out[2]
 
 
