@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import copy
 import json
+import os
 import shutil
 import threading
 from pathlib import Path
@@ -166,16 +167,20 @@ def test_damaged_cache_entry_is_rebuilt_not_loaded(damage: str, private_cache: P
     data = entry.read_bytes()
     record = entry.with_name(entry.name + ".sha256")
     assert record.read_text().split() == [str(len(data)), __import__("hashlib").sha256(data).hexdigest()]
+    # damaged as a new file renamed over the entry: this process has the library mapped, and rewriting
+    # the mapped file in place would make this process (not the one under test) die of SIGBUS
+    damaged = entry.with_name(entry.name + ".damaged")
     if damage == "truncated":
-        entry.write_bytes(data[: len(data) // 3])
+        damaged.write_bytes(data[: len(data) // 3])
+        os.replace(damaged, entry)
     elif damage == "flipped":
-        entry.write_bytes(data[:-100] + bytes([data[-100] ^ 1]) + data[-99:])
+        damaged.write_bytes(data[:-100] + bytes([data[-100] ^ 1]) + data[-99:])
+        os.replace(damaged, entry)
     else:
         record.unlink()
     # a fresh process: this one has the library loaded already
     code = ("import symgen, sys; m = symgen.load(sys.argv[1]); "
             "print(m.compiled, m.step(m.init(), [0.1, 0.2, 0.3], [0]*3, [1, .5, .2], [0]*3, [0]*3)[0])")
-    import os
     import subprocess
     import sys
     result = subprocess.run([sys.executable, "-c", code, str(GENERATED / "planar3")], capture_output=True, text=True,
