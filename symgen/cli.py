@@ -287,23 +287,10 @@ def check_report_path(path, directory) -> None:
 
 
 def write_report(path, report: dict) -> None:
-    """The measurements as JSON, written to a temporary file beside ``path`` and renamed over it."""
-    import tempfile
+    """The measurements as JSON, written atomically (`outfile.write_atomically`)."""
+    from .outfile import write_atomically
 
-    text = jsontext.dumps(report, indent=2, ensure_ascii=False) + "\n"
-    try:
-        handle, temporary = tempfile.mkstemp(prefix=".symgen-report-", dir=path.parent)
-    except OSError as exc:
-        raise HostEnvironmentError(f"--report {printable(str(path))}: {exc.strerror or exc}") from None
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as file:
-            file.write(text)
-        os.replace(temporary, path)
-    except BaseException as exc:
-        os.unlink(temporary)
-        if isinstance(exc, OSError):
-            raise HostEnvironmentError(f"--report {printable(str(path))}: {exc.strerror or exc}") from None
-        raise
+    write_atomically(path, jsontext.dumps(report, indent=2, ensure_ascii=False) + "\n", option="--report")
 
 
 def add_progress_options(parser: argparse.ArgumentParser) -> None:

@@ -1,6 +1,7 @@
 """The `-o FILE` rule of every command that writes one file (import, tune): never an input, never a
 folder, never over an existing file unless ``--force``; written atomically (a temporary file beside
 it, checked, then renamed), so that an interruption or a failed check leaves the old file or none.
+`generate --report FILE` writes the same way.
 
 May import: errors (a utility: nothing of the stages).
 """
@@ -39,13 +40,14 @@ def refuse_output(output: Path, inputs: list[Path], force: bool) -> None:
         raise OutputFileError(f"-o {shown}: exists; not replaced (--force replaces it)")
 
 
-def write_atomically(output: Path, text: str, check: Callable[[Path], None] | None = None) -> None:
+def write_atomically(output: Path, text: str, check: Callable[[Path], None] | None = None,
+                     option: str = "-o") -> None:
     """``text`` to ``output`` by a temporary file beside it, ``check(temporary)`` (which may raise), then
-    a rename; an OSError is one `HostEnvironmentError` line (exit 3) naming the file."""
+    a rename; an OSError is one `HostEnvironmentError` line (exit 3) naming ``option`` and the file."""
     try:
         handle, temporary = tempfile.mkstemp(prefix=".symgen-", suffix=output.suffix, dir=output.parent)
     except OSError as exc:
-        raise HostEnvironmentError(f"-o {printable(str(output))}: {exc.strerror or exc}") from None
+        raise HostEnvironmentError(f"{option} {printable(str(output))}: {exc.strerror or exc}") from None
     try:
         with os.fdopen(handle, "w", encoding="utf-8", newline="") as file:
             file.write(text)
@@ -56,5 +58,5 @@ def write_atomically(output: Path, text: str, check: Callable[[Path], None] | No
         with contextlib.suppress(FileNotFoundError):
             os.unlink(temporary)
         if isinstance(exc, OSError):
-            raise HostEnvironmentError(f"-o {printable(str(output))}: {exc.strerror or exc}") from None
+            raise HostEnvironmentError(f"{option} {printable(str(output))}: {exc.strerror or exc}") from None
         raise
