@@ -39,12 +39,13 @@ class CommandInterrupted(KeyboardInterrupt):
 
 
 @contextlib.contextmanager
-def critical(note_after: str) -> Iterator[None]:
+def critical(note_after: str | None) -> Iterator[None]:
     """A section that Ctrl-C lets finish (keep it to microseconds); after it, an interruption
-    reports ``note_after`` (e.g. "the new output is complete")."""
+    reports ``note_after`` (e.g. "the new output is complete"; None: what it reported before)."""
     with _critical:
         yield
-        _state["note"] = note_after
+        if note_after is not None:
+            _state["note"] = note_after
 
 
 def run_interruptible(function: Callable[..., T], *args: Any) -> T:

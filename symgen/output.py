@@ -13,12 +13,21 @@ Commit protocol, inside the folder, under an exclusive ``flock`` on the folder i
   2. stage every new file as ``.symgen-<token>-<name>`` (written, fsynced);
   3. stage the journal (the renames and removals planned) and fsync the folder;
   4. rename the journal to ``.symgen-journal``: the commit point;
-  5. ``os.replace`` each staged file onto its name, unlink old files the new output lacks;
+  5. unlink old files the new output lacks, then ``os.replace`` each staged file onto its
+     name, the metadata last;
   6. unlink the journal.
 An interruption before 4 leaves the old output (plus staging litter that step 1 of the next
-run removes); after 4 the next run (or `settle`) completes the renames. SIGINT during 4–6
-is deferred until 6 is done. `_fault` is called between steps so tests can interrupt
-every step deterministically.
+run removes); after 4 the next run (or `settle`, or a reader through `settled`) completes the
+renames. SIGINT during 4–6 is deferred until 6 is done. `_fault` is called between steps so
+tests can interrupt every step deterministically.
+
+A journal is as untrusted as any file in a folder (a checkout can carry one), so rolling one
+forward does no more than a run for its robot could: it is applied only when it is this user's,
+in a folder that holds symgen output (or only what the journal itself renamed), and then only
+the renames of staging files that exist, onto absent names or files the robot's metadata lists,
+and only the removals of files that metadata lists with the journal's SHA-256 (`_journal_problem`,
+`_removable`); otherwise `JournalRefusedError`, nothing applied.  Staging litter is removed only in
+a folder that holds symgen output.
 
 A utility (codegen and simulation both write through it).
 
@@ -97,6 +106,14 @@ def _metadata(folder: Path, name: str) -> dict | None:
     return None
 
 
+def outputs_in(folder: Path, present: Iterable[str] | None = None) -> dict[str, dict]:
+    """The symgen metadata files of ``folder`` (``present``: its entries, when already listed), by
+    name.  A dotfile (a staging file, the journal) is never one; nor is any other JSON."""
+    names = os.listdir(folder) if present is None else present
+    return {n: data for n in sorted(names) if n.endswith(".json") and not n.startswith(".")
+            and (data := _metadata(folder, n))}
+
+
 def _owned(name: str, data: dict, present: set[str]) -> dict[str, str | None]:
     """The files of one earlier output: name -> the SHA-256 its metadata records (None: not recorded)."""
     robot = name[:-len(".json")]
@@ -115,6 +132,7 @@ def _owned(name: str, data: dict, present: set[str]) -> dict[str, str | None]:
 @dataclass
 class _Plan:
     folder: Path
+    robot: str
     renames: list[str]  # new file names
     remove: dict[str, str | None]  # old symgen files the new output lacks -> recorded SHA-256
     kept: list[str]
@@ -135,7 +153,7 @@ def _plan(folder: Path, robot: str, names: Iterable[str], journal_pending: bool 
     where = _describe(folder)
     present = set(os.listdir(folder))
     ours = {n for n in present if n == JOURNAL or STAGING.fullmatch(n)}
-    outputs = {n: data for n in sorted(present) if n.endswith(".json") and (data := _metadata(folder, n))}
+    outputs = outputs_in(folder, present)
     owned_by: dict[str, str] = {}
     for meta_name, data in outputs.items():
         for owned in _owned(meta_name, data, present):
@@ -170,7 +188,7 @@ def _plan(folder: Path, robot: str, names: Iterable[str], journal_pending: bool 
             kept.append(name)  # edited since symgen wrote it
         else:
             remove[name] = digest
-    return _Plan(folder, new, remove, kept)
+    return _Plan(folder, robot, new, remove, kept)
 
 
 def _open_folder(folder: Path, create: bool) -> int | None:
@@ -221,63 +239,174 @@ def _fsync_folder(fd: int) -> None:
 
 
 # -- recovery ----------------------------------------------------------------------------------
+class JournalRefusedError(OutputFolderError):
+    """A ``.symgen-journal`` that applying could touch what symgen did not write; nothing was applied."""
+
+
 def _read_journal(folder: Path) -> dict | None:
     path = folder / JOURNAL
-    if not path.exists():
-        return None
     try:
-        data = json.loads(path.read_bytes())
+        info = path.lstat()
+    except FileNotFoundError:
+        return None
+    except OSError as exc:
+        raise HostEnvironmentError(printable(f"{path}: cannot read the commit journal ({exc.strerror})")) from None
+    try:
+        data = json.loads(path.read_bytes()) if stat.S_ISREG(info.st_mode) else None
         token, renames, remove = data["token"], data["rename"], data["remove"]
         valid = (isinstance(token, str) and re.fullmatch(r"[0-9a-f]{16}", token) and isinstance(renames, list)
                  and all(_plain_name(n) for n in renames) and isinstance(remove, dict)
-                 and all(_plain_name(n) for n in remove))
+                 and all(_plain_name(n) for n in remove) and _plain_name(data.get("robot")))
     except (OSError, ValueError, KeyError, TypeError):
         valid = False
     if not valid:
-        raise HostEnvironmentError(printable(f"{path}: unreadable commit journal of an interrupted symgen run; "
-                                             f"inspect the folder and remove it"))
+        raise JournalRefusedError(printable(f"{path}: not a commit journal symgen writes; not applied: inspect the "
+                                       f"folder and remove it"))
     return data
 
 
+def _staged(folder: Path, token: str, name: str) -> bool:
+    """Whether the staging file of ``name`` exists: a regular file of this user's (a run of another
+    user, or a symbolic link, is never renamed onto an output name)."""
+    try:
+        info = (folder / f".symgen-{token}-{name}").lstat()
+    except FileNotFoundError:
+        return False
+    return stat.S_ISREG(info.st_mode) and info.st_uid == os.getuid()
+
+
+def _journal_problem(folder: Path, journal: dict) -> str | None:
+    """Why applying ``journal`` could touch what symgen did not write (None: it cannot).  It must be
+    this user's, in a folder that passes the test a run for the journal's robot passes (symgen
+    output, or nothing but what the journal itself renamed), and each rename whose staging file
+    exists must land on an absent name or on a file the robot's metadata lists."""
+    robot, token = journal["robot"], journal["token"]
+    if (folder / JOURNAL).lstat().st_uid != os.getuid():
+        return "it is another user's"
+    present = set(os.listdir(folder))
+    outputs = outputs_in(folder, present)
+    owned = {name for meta_name, data in outputs.items() for name in _owned(meta_name, data, present)}
+    pending = {name for name in journal["rename"] if _staged(folder, token, name)}
+    renamed = set(journal["rename"]) - pending  # renamed before the interruption
+    others = present - {n for n in present if n == JOURNAL or STAGING.fullmatch(n)} - IGNORED_WHEN_EMPTY \
+        - owned - renamed
+    if not outputs and others:
+        return ("the folder is a git checkout (it holds .git)" if ".git" in present else
+                f"the folder holds {len(others)} file{'s' if len(others) > 1 else ''} and no symgen output")
+    mine = f"{robot}.json"
+    listed = set(_owned(mine, outputs[mine], present)) if mine in outputs else set()
+    for name in sorted(pending & present):
+        if name not in listed or not stat.S_ISREG((folder / name).lstat().st_mode):
+            return f"it would replace {name}, which {mine} does not list"
+    return None
+
+
+def _refuse_unfit(folder: Path, journal: dict) -> None:
+    problem = _journal_problem(folder, journal)
+    if problem:
+        raise JournalRefusedError(printable(f"{folder / JOURNAL}: a commit journal that does not fit the folder "
+                                       f"({problem}); not applied: remove it if no symgen run was cut short "
+                                       f"here"))
+
+
+def _removable(folder: Path, name: str, digest: object, metadata: dict | None) -> bool:
+    """A journal's removal is applied only to a file that ``metadata`` (the robot's, before the
+    renames) lists with the journal's SHA-256, and that still has it: never by name alone."""
+    path = folder / name
+    listed = metadata.get("files") if metadata else None
+    if not (isinstance(digest, str) and isinstance(listed, dict) and listed.get(name) == digest):
+        return False
+    try:
+        return stat.S_ISREG(path.lstat().st_mode) and _sha256(path) == digest
+    except FileNotFoundError:
+        return False
+
+
 def _roll_forward(folder: Path, fd: int, journal: dict) -> None:
-    """Finish a committed run: every staged file onto its name, the planned removals, the journal."""
-    for name in journal["rename"]:
-        with contextlib.suppress(FileNotFoundError):  # already renamed before the interruption
-            os.replace(folder / f".symgen-{journal['token']}-{name}", folder / name)
-    _fsync_folder(fd)
+    """Finish a committed run in its order (the removals, then each staged file onto its name,
+    the metadata last), under the rules of `_journal_problem` and `_removable`; unlink the journal."""
+    _refuse_unfit(folder, journal)
+    robot, token = journal["robot"], journal["token"]
+    metadata = _metadata(folder, f"{robot}.json")
     for name, digest in journal["remove"].items():
-        path = folder / name
-        with contextlib.suppress(FileNotFoundError):
-            if stat.S_ISREG(path.lstat().st_mode) and (digest is None or _sha256(path) == digest):
-                path.unlink()
+        if name not in journal["rename"] and _removable(folder, name, digest, metadata):
+            with contextlib.suppress(FileNotFoundError):
+                (folder / name).unlink()
+    for name in _commit_order(journal["rename"], robot):
+        if _staged(folder, token, name):
+            os.replace(folder / f".symgen-{token}-{name}", folder / name)
+    _fsync_folder(fd)
     (folder / JOURNAL).unlink()
     _fsync_folder(fd)
 
 
-def _recover(folder: Path, fd: int, locked: bool) -> None:
-    """Complete an interrupted commit, then remove staging files of runs that are gone: with
-    the folder locked no live run can own one (a PID would not say so: containers reuse PIDs)."""
-    journal = _read_journal(folder)
-    if journal is not None:
-        _roll_forward(folder, fd, journal)
-    if not locked:
-        return  # another run may be staging right now
-    for name in os.listdir(folder):
+def _commit_order(names: Iterable[str], robot: str) -> list[str]:
+    """The renames with the metadata last: until it is renamed, the old metadata still lists the
+    old files (what a roll forward checks its removals against)."""
+    return sorted(names, key=lambda name: (name == f"{robot}.json", name))
+
+
+def _remove_litter(folder: Path) -> None:
+    """Staging files of runs that are gone: with the folder locked no live run can own one (a PID
+    would not say so: containers reuse PIDs).  Only in a folder that holds symgen output."""
+    present = os.listdir(folder)
+    if not outputs_in(folder, present):
+        return
+    for name in present:
         if STAGING.fullmatch(name) and stat.S_ISREG((folder / name).lstat().st_mode):
             with contextlib.suppress(FileNotFoundError):
                 (folder / name).unlink()
 
 
-def settle(directory: str | Path) -> None:
-    """Complete an interrupted commit in ``directory`` (for readers that find ``.symgen-journal``)."""
+def _recover(folder: Path, fd: int, locked: bool) -> bool:
+    """Complete an interrupted commit (True if there was one), then remove dead runs' staging files."""
+    journal = _read_journal(folder)
+    if journal is not None:
+        _roll_forward(folder, fd, journal)
+    if locked:  # else another run may be staging right now
+        _remove_litter(folder)
+    return journal is not None
+
+
+def settle(directory: str | Path) -> bool:
+    """Complete an interrupted commit in ``directory`` (for readers that find ``.symgen-journal``);
+    True if there was one.  `JournalRefusedError` when the journal does not fit the folder."""
     folder = Path(directory)
     fd = _open_folder(folder, create=False)
     if fd is None:
-        return
+        return False
     try:
-        _recover(folder, fd, _lock(fd))
+        return _recover(folder, fd, _lock(fd))
     finally:
         os.close(fd)
+
+
+@contextlib.contextmanager
+def settled(directory: str | Path) -> Iterator[bool]:
+    """``directory`` locked against commits for the block (a reader sees one whole output, never a
+    commit half done), with an interrupted commit completed first; yields whether there was one.
+    Raises `JournalRefusedError`, or `HostEnvironmentError` when the commit cannot be completed (an OS
+    error, e.g. a read-only folder).  A missing folder yields False (the reader reports it)."""
+    folder = Path(directory)
+    try:
+        fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
+    except OSError:
+        yield False
+        return
+    try:
+        locked = _lock(fd)
+        try:
+            with interrupt.critical(None), _sigint_deferred() as pending:
+                recovered = _recover(folder, fd, locked)
+        except OSError as exc:
+            raise HostEnvironmentError(printable(
+                f"{folder}: a symgen generate into it was cut short while committing, and completing its "
+                f"commit failed ({exc.strerror}); run symgen generate -o {folder} again")) from None
+        if pending:
+            raise KeyboardInterrupt
+        yield recovered
+    finally:
+        os.close(fd)  # releases the lock
 
 
 # -- writing -----------------------------------------------------------------------------------
@@ -324,14 +453,14 @@ def _commit(plan: _Plan, fd: int, token: str, journal_tmp: Path) -> None:
     os.replace(journal_tmp, folder / JOURNAL)
     _fsync_folder(fd)
     _fault("commit")
-    for name in plan.renames:
-        os.replace(folder / f".symgen-{token}-{name}", folder / name)
-        _fault(f"rename {name}")
-    _fsync_folder(fd)
-    for name in plan.remove:
+    for name in plan.remove:  # first, while the old metadata lists them (see `_roll_forward`)
         with contextlib.suppress(FileNotFoundError):
             (folder / name).unlink()
         _fault(f"remove {name}")
+    for name in _commit_order(plan.renames, plan.robot):
+        os.replace(folder / f".symgen-{token}-{name}", folder / name)
+        _fault(f"rename {name}")
+    _fsync_folder(fd)
     (folder / JOURNAL).unlink()
     _fsync_folder(fd)
     _fault("journal removed")
@@ -414,7 +543,10 @@ def check_output(directory: str | Path, robot: str, languages: Iterable[str]) ->
     os.close(fd)
     names = [f"{robot}.json"] + [robot + s for lang in languages for s in LANGUAGE_SUFFIXES.get(lang, ())]
     try:
-        _plan(folder, robot, names, journal_pending=(folder / JOURNAL).exists())
+        journal = _read_journal(folder)
+        if journal is not None:
+            _refuse_unfit(folder, journal)
+        _plan(folder, robot, names, journal_pending=journal is not None)
     except OSError as exc:
         raise HostEnvironmentError(printable(f"{_describe(folder)}: cannot read the output folder "
                                              f"({exc.strerror})")) from None

@@ -33,12 +33,12 @@ ROBOT = "arm"
 
 
 # -- helpers -----------------------------------------------------------------------------------
-def fake_output(tag: str, suffixes: tuple[str, ...] = (".h", ".c", ".py")) -> dict[str, str]:
+def fake_output(tag: str, suffixes: tuple[str, ...] = (".h", ".c", ".py"), robot: str = ROBOT) -> dict[str, str]:
     """An output as `generate` returns it: files, and metadata listing them with their SHA-256."""
-    files = {f"{ROBOT}{s}": f"/* {tag} {s} */\n" * 50 for s in suffixes}
-    meta = {"generator": "symgen test", "robot": ROBOT, "tag": tag,
+    files = {f"{robot}{s}": f"/* {tag} {s} */\n" * 50 for s in suffixes}
+    meta = {"generator": "symgen test", "robot": robot, "tag": tag,
             "files": {n: hashlib.sha256(t.encode()).hexdigest() for n, t in files.items()}}
-    return {**files, f"{ROBOT}.json": json.dumps(meta) + "\n"}
+    return {**files, f"{robot}.json": json.dumps(meta) + "\n"}
 
 
 OLD = fake_output("old")
@@ -102,7 +102,7 @@ def fault_at(step: str, action):
 
 
 STEP_NAMES = ["lock", "recover", "stage arm.c", "stage arm.h", "stage arm.json", "journal staged", "commit",
-              "rename arm.c", "rename arm.h", "rename arm.json", "remove arm.py", "journal removed"]
+              "remove arm.py", "rename arm.c", "rename arm.h", "rename arm.json", "journal removed"]
 COMMIT = STEP_NAMES.index("commit")
 
 
@@ -424,3 +424,114 @@ def test_absent_folder_created_with_umask_mode(tmp_path: Path):
         os.umask(old)
     assert (tmp_path / "a" / "b").stat().st_mode & 0o777 == 0o750
     assert snapshot(tmp_path / "a" / "b") == NEW
+
+
+# -- a journal found on disk (issue 26, item 3) --------------------------------------------------
+TOKEN = "0123456789abcdef"
+
+
+def plant_journal(folder: Path, rename: dict[str, str], remove: dict[str, str | None], robot: str = ROBOT) -> None:
+    """A `.symgen-journal` as a checkout could carry it, with a staging file for each rename."""
+    for name, text in rename.items():
+        (folder / f".symgen-{TOKEN}-{name}").write_text(text)
+    journal = {"token": TOKEN, "robot": robot, "rename": sorted(rename), "remove": remove}
+    (folder / JOURNAL).write_text(json.dumps(journal))
+
+
+def test_planted_journal_in_a_checkout_is_not_rolled_forward(tmp_path: Path):
+    """Was: `generate -o` a checkout holding a planted journal deleted main.c (a null digest) and
+    overwrote README (a rename) before refusing the folder."""
+    repo = tmp_path / "repo"
+    (repo / ".git").mkdir(parents=True)
+    (repo / "main.c").write_text("int main(void) { return 0; }\n")
+    (repo / "README").write_text("the project\n")
+    plant_journal(repo, {"README": "overwritten"}, {"main.c": None})
+    before = tree(repo)
+    assert_refused(run_cli(PLANAR3, "-o", str(repo)), "git checkout", JOURNAL, "not applied")
+    with pytest.raises(OutputFolderError, match="not applied"):
+        settle(repo)
+    with pytest.raises(OutputFolderError, match="not applied"):
+        replace_output(repo, NEW, ROBOT)
+    assert tree(repo) == before
+
+
+def _listed_digest(folder: Path, name: str) -> str:
+    return json.loads((folder / f"{ROBOT}.json").read_text())["files"][name]
+
+
+@pytest.mark.parametrize("case", ["foreign folder, rename", "foreign folder, removals only",
+                                  "rename onto a user file", "rename onto another robot's file",
+                                  "journal of another robot onto this one's files", "not a journal"])
+def test_a_journal_that_does_not_fit_is_not_applied(case: str, tmp_path: Path):
+    """Class: a journal applied where a run for its robot would have been refused, or onto files
+    that robot's metadata does not list.  Nothing is applied; every file stays as it was."""
+    folder = tmp_path / "out"
+    folder.mkdir()
+    if case.startswith("foreign"):
+        for name, text in USER.items():
+            (folder / name).write_text(text)
+    else:
+        folder = prepared(tmp_path / "p")
+        replace_output(folder, fake_output("other", robot="tool"), "tool")
+    plant = {
+        "foreign folder, rename": ({"notes.txt": "overwritten"}, {}),
+        "foreign folder, removals only": ({}, {"notes.txt": None, "arm.yaml": None}),
+        "rename onto a user file": ({"notes.txt": "overwritten", "arm.c": "x"}, {}),
+        "rename onto another robot's file": ({"tool.c": "overwritten"}, {}),
+        "journal of another robot onto this one's files": ({"arm.c": "overwritten"}, {}),
+        "not a journal": ({}, {}),
+    }[case]
+    plant_journal(folder, *plant, robot="tool" if case.startswith("journal of another") else ROBOT)
+    if case == "not a journal":
+        (folder / JOURNAL).write_text('{"token": "x", "rename": ["arm.c"], "remove": {}}')
+    before = tree(folder)
+    with pytest.raises(OutputFolderError, match="not applied"):
+        settle(folder)
+    with pytest.raises(OutputFolderError, match="not applied"):
+        replace_output(folder, NEW, ROBOT)
+    assert tree(folder) == before
+
+
+def test_journal_removals_need_the_metadata_and_its_digest(tmp_path: Path):
+    """Class: a journal's removal applied by name alone.  Only a file the robot's metadata lists
+    with the journal's SHA-256, and still has, is removed; a staging symlink is never renamed."""
+    folder = prepared(tmp_path)
+    outside = tmp_path / "secret"
+    outside.write_text("not symgen's\n")
+    os.symlink(outside, folder / f".symgen-{TOKEN}-arm.h")
+    edited = folder / "arm.c"
+    edited.write_text("edited by the user\n")
+    plant_journal(folder, {}, {
+        "notes.txt": None,  # a user's file: not listed
+        "arm.yaml": hashlib.sha256(USER["arm.yaml"].encode()).hexdigest(),  # its true digest, still not listed
+        "arm.c": _listed_digest(folder, "arm.c"),  # listed, but edited since
+        "arm.py": _listed_digest(folder, "arm.py"),  # listed, unchanged: the one removal that is symgen's
+    })
+    journal = json.loads((folder / JOURNAL).read_text())
+    (folder / JOURNAL).write_text(json.dumps({**journal, "rename": ["arm.h"]}))
+    assert settle(folder) is True
+    after = snapshot(folder)
+    assert "arm.py" not in after and after["arm.c"] == "edited by the user\n" and after["arm.h"] == OLD["arm.h"]
+    assert {n: after[n] for n in USER} == USER and outside.read_text() == "not symgen's\n"
+    assert not (folder / "arm.h").is_symlink() and JOURNAL not in after
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="giving a file to another user needs root")
+def test_journal_of_another_user_is_not_applied(tmp_path: Path):
+    folder = prepared(tmp_path)
+    plant_journal(folder, {"arm.c": "from another user"}, {})
+    os.chown(folder / JOURNAL, 65534, 65534)
+    before = tree(folder)
+    with pytest.raises(OutputFolderError, match="another user's"):
+        settle(folder)
+    assert tree(folder) == before
+
+
+def test_staging_litter_of_a_foreign_folder_is_left(tmp_path: Path):
+    """Class: symgen deleting by pattern in a folder it then refuses."""
+    repo = tmp_path / "repo"
+    (repo / ".git").mkdir(parents=True)
+    (repo / f".symgen-{TOKEN}-keep").write_text("a user's file\n")
+    with pytest.raises(OutputFolderError, match="git checkout"):
+        replace_output(repo, NEW, ROBOT)
+    assert (repo / f".symgen-{TOKEN}-keep").read_text() == "a user's file\n"

@@ -10,7 +10,8 @@ group or others; nothing is followed through a symbolic link (O_NOFOLLOW, checks
 open descriptor); an entry is written to a temporary name and renamed into place, so a
 concurrent or interrupted build never leaves half a library under the final name.
 
-May import: errors, the modules of its own package (compile, layout_check); nothing else of symgen.
+May import: errors, output (the folder lock and metadata test), the modules of its own package (compile,
+layout_check); nothing else of symgen.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ import threading
 from pathlib import Path
 
 from ..errors import GenerationError, HostEnvironmentError, printable
+from ..output import outputs_in, settled
 from .compile import compile_flags, compile_library, find_compiler
 from .layout_check import layout_problem, name_problem
 
@@ -103,15 +105,41 @@ def private_cache_folder(name: str) -> Path:
 
 
 def _read_output_folder(folder: Path) -> tuple[dict, dict[str, bytes]]:
-    """<name>.json and the C files it lists, each checked against its recorded SHA-256."""
+    """<name>.json and the C files it lists, each checked against its recorded SHA-256.  Read
+    with the folder locked against a concurrent `symgen generate`'s commit, after completing one
+    that a kill cut short (`output.settled`, under its rules for a journal found on disk)."""
     if not folder.is_dir():
         raise GeneratedFolderError(f"{folder}: no such folder of generated code")
-    candidates = [folder / f"{folder.name}.json"] if (folder / f"{folder.name}.json").is_file() else sorted(
-        folder.glob("*.json"))
-    if len(candidates) != 1:
-        what = "no <name>.json" if not candidates else "several .json files"
-        raise GeneratedFolderError(f"{folder}: {what}; not a symgen output folder")
-    meta_path = candidates[0]
+    try:
+        with settled(folder):
+            meta_path, meta, sources = _read_settled(folder)
+    except HostEnvironmentError as exc:  # a journal that does not fit the folder, or cannot be completed
+        raise GeneratedFolderError(str(exc)) from None
+    problem = layout_problem(meta, sources[f"{meta['robot']}.h"].decode("utf-8", "replace"))
+    if problem:
+        raise GeneratedFolderError(f"{meta_path}: {problem}; edited after generation? Regenerate it")
+    return meta, sources
+
+
+def _metadata_path(folder: Path) -> Path:
+    """The folder's symgen metadata: ``<folder name>.json`` if it is one, else the only one there
+    (dotfiles, such as a run's staging files, and other JSON files are not metadata)."""
+    outputs = outputs_in(folder)
+    if f"{folder.name}.json" in outputs:
+        return folder / f"{folder.name}.json"
+    if len(outputs) == 1:
+        return folder / next(iter(outputs))
+    if not outputs:
+        others = sorted(n for n in os.listdir(folder) if n.endswith(".json") and not n.startswith("."))
+        why = f" ({', '.join(others[:3])}{', ...' if len(others) > 3 else ''} not written by symgen)" if others else ""
+        raise GeneratedFolderError(f"{folder}: no <name>.json written by symgen{why}; not a symgen output folder")
+    raise GeneratedFolderError(f"{folder}: holds the output of {len(outputs)} robots "
+                               f"({', '.join(n[:-5] for n in list(outputs)[:3])}); symgen.load needs a folder "
+                               "named after one of them, or one output per folder")
+
+
+def _read_settled(folder: Path) -> tuple[Path, dict, dict[str, bytes]]:
+    meta_path = _metadata_path(folder)
     try:
         meta = json.loads(meta_path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, ValueError) as exc:
@@ -138,10 +166,7 @@ def _read_output_folder(folder: Path) -> tuple[dict, dict[str, bytes]]:
             raise GeneratedFolderError(f"{path}: does not match {meta_path.name} (SHA-256 differs): "
                                     "edited after generation; regenerate or restore it")
         sources[file] = data
-    problem = layout_problem(meta, sources[f"{name}.h"].decode("utf-8", "replace"))
-    if problem:
-        raise GeneratedFolderError(f"{meta_path}: {problem}; edited after generation? Regenerate it")
-    return meta, sources
+    return meta_path, meta, sources
 
 
 def _cache_key(sources: dict[str, bytes], compiler: str, flags: list[str]) -> str:

@@ -16,7 +16,8 @@ generator version, another ``controller_sha256`` (the parsed content the code de
 :mod:`symgen.codegen.digest`; editing only the `simulation:` section, comments or formatting keeps it),
 single precision, or a language missing.
 
-May import: codegen (cache's owner checks and GeneratedFolderError), errors, __version__; nothing else of symgen.
+May import: codegen (cache's owner checks and GeneratedFolderError), errors, output (the folder lock), __version__;
+nothing else of symgen.
 """
 
 from __future__ import annotations
@@ -30,7 +31,8 @@ from pathlib import Path
 
 from .. import __version__
 from ..codegen.cache import GeneratedFolderError, check_owned, open_owned
-from ..errors import printable
+from ..errors import HostEnvironmentError, printable
+from ..output import settled
 
 MAX_FILE_BYTES = 64 << 20  # no generated file is near this; a larger one is not symgen's
 HEX64 = re.compile(r"[0-9a-f]{64}")
@@ -47,8 +49,20 @@ class CheckedFolder:
 
 
 def checked_folder(folder: str | os.PathLike, name: str) -> CheckedFolder:
-    """``folder`` (the output of `symgen generate` for the arm ``name``) after the trust checks."""
+    """``folder`` (the output of `symgen generate` for the arm ``name``) after the trust checks, read
+    while no `symgen generate` commits into it (a commit a kill cut short is completed first, under
+    the journal rules of `output.settled`)."""
     folder = Path(folder)
+    try:
+        with settled(folder):
+            return _checked_folder(folder, name)
+    except GeneratedFolderError:
+        raise
+    except HostEnvironmentError as exc:  # a journal that does not fit the folder, or cannot be completed
+        raise GeneratedFolderError(str(exc)) from None
+
+
+def _checked_folder(folder: Path, name: str) -> CheckedFolder:
     where = printable(str(folder))
     try:
         directory = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
