@@ -5,12 +5,15 @@
 * 14: two loads of one folder, and threads that each load, keep working side by side;
 * 15: an edited <name>.json (name, real, sizes, state, layout) is refused in one line before
   anything is compiled or called;
-* 16: a truncated or edited cache entry is rebuilt, never dlopen'ed.
+* 16: a truncated or edited cache entry is rebuilt, never dlopen'ed;
+* 26: a valid folder loads during a concurrent generate, after a kill at any step of its commit,
+  and beside the user's other JSON files; what cannot be loaded says what happened.
 """
 
 from __future__ import annotations
 
 import copy
+import hashlib
 import json
 import os
 import shutil
@@ -22,7 +25,9 @@ import pytest
 from ccode import GENERATED, python_module
 
 import symgen
+from symgen import output
 from symgen.codegen.cache import GeneratedFolderError
+from symgen.output import JOURNAL, replace_output
 
 NOT_REAL = [True, 1 + 2j, "1.0", None, np.datetime64("2026-01-01"), object()]
 
@@ -202,3 +207,136 @@ def test_load_errors_are_one_printable_line(tmp_path: Path, private_cache: Path)
     with pytest.raises(GeneratedFolderError, match="does not match") as e:
         symgen.load(folder / "planar3")
     assert str(e.value).isprintable()
+
+
+# -- item 26 --------------------------------------------------------------------------------------
+def _variant(tag: str) -> dict[str, bytes]:
+    """planar3's output with a comment added to the C (so another library), its metadata updated."""
+    files = {n: (GENERATED / "planar3" / n).read_bytes() for n in ("planar3.c", "planar3.h", "planar3.py")}
+    files["planar3.c"] += f"/* variant {tag} */\n".encode()
+    meta = json.loads((GENERATED / "planar3" / "planar3.json").read_text())
+    meta["files"] = {n: hashlib.sha256(data).hexdigest() for n, data in sorted(files.items())}
+    return {**files, "planar3.json": (json.dumps(meta, indent=2) + "\n").encode()}
+
+
+@pytest.fixture(scope="module")
+def variants(tmp_path_factory: pytest.TempPathFactory):
+    """Two outputs of planar3 (different C), each already in the cache: (a, b, library of a, of b)."""
+    a, b = _variant("a"), _variant("b")
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("XDG_CACHE_HOME", str(tmp_path_factory.mktemp("xdg")))
+        libraries = []
+        for files in (a, b):
+            folder = tmp_path_factory.mktemp("variant") / "planar3"
+            replace_output(folder, files, "planar3")
+            libraries.append(symgen.load(folder).library)
+        yield a, b, *libraries
+
+
+def test_load_during_concurrent_generates(variants, tmp_path: Path):
+    """Was: 9 % of loads refused ("edited after generation", a staging file as a second .json) while
+    generate committed into the folder.  Loads now wait for a commit and see one whole output."""
+    a, b, library_a, library_b = variants
+    folder = tmp_path / "planar3"
+    replace_output(folder, a, "planar3")
+    done, commits = threading.Event(), []
+
+    def keep_generating() -> None:
+        while not done.is_set():
+            for files in (b, a):
+                replace_output(folder, files, "planar3")
+                commits.append(1)
+
+    writer = threading.Thread(target=keep_generating)
+    writer.start()
+    try:
+        seen = [symgen.load(folder).library for _ in range(40)]
+    finally:
+        done.set()
+        writer.join()
+    assert set(seen) <= {library_a, library_b} and len(commits) >= 10
+
+
+class Killed(BaseException):
+    """A kill: no cleanup handler runs."""
+
+
+STEPS = ["stage planar3.c", "stage planar3.h", "stage planar3.json", "stage planar3.py", "journal staged", "commit",
+         "rename planar3.c", "rename planar3.h", "rename planar3.py", "rename planar3.json"]
+
+
+@pytest.mark.parametrize("step", STEPS)
+def test_load_after_a_kill_at_every_commit_step(step: str, variants, tmp_path: Path,
+                                                monkeypatch: pytest.MonkeyPatch):
+    """Was: staging litter gave "several .json files", and a kill after the commit point gave "edited
+    after generation".  Now the old output loads before the commit point, the new one after it."""
+    a, b, library_a, library_b = variants
+    folder = tmp_path / "planar3"
+    replace_output(folder, a, "planar3")
+
+    def kill(name: str) -> None:
+        if name == step:
+            raise Killed
+
+    monkeypatch.setattr(output, "_fault", kill)
+    with pytest.raises(Killed):
+        replace_output(folder, b, "planar3")
+    monkeypatch.undo()
+    expected = library_a if STEPS.index(step) < STEPS.index("commit") else library_b
+    assert symgen.load(folder).library == expected
+    assert JOURNAL not in os.listdir(folder)
+
+
+def test_other_json_files_and_dotfiles_are_not_metadata(variants, tmp_path: Path):
+    """Was: "several .json files" for a folder with the user's own JSON, or a staging file, beside
+    the output (a folder not named after the robot)."""
+    a, _, library_a, _ = variants
+    folder = tmp_path / "controller"
+    replace_output(folder, a, "planar3")
+    (folder / "calibration.json").write_text('{"offsets": [0, 0, 0]}\n')
+    (folder / ".vscode.json").write_text("{}\n")
+    (folder / ".symgen-0123456789abcdef-planar3.json").write_bytes(a["planar3.json"])
+    assert symgen.load(folder).library == library_a
+    shutil.copy(folder / "planar3.json", folder / "planar3_copy.json")  # not the metadata of planar3_copy
+    assert symgen.load(folder).library == library_a
+    (folder / "planar3.json").unlink()
+    with pytest.raises(GeneratedFolderError, match="no <name>.json written by symgen .calibration.json"):
+        symgen.load(folder)
+
+
+def test_load_says_what_happened(variants, tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
+    """A commit that cannot be completed, a journal that does not fit, two outputs in one folder:
+    one line each saying so, not "edited after generation"."""
+    a, b, _, _ = variants
+    folder = tmp_path / "out"
+    replace_output(folder, a, "planar3")
+    replace_output(folder, {n.replace("planar3", "planar3b"): t.replace(b'"planar3"', b'"planar3b"')
+                            for n, t in a.items()}, "planar3b")
+    with pytest.raises(GeneratedFolderError, match="output of 2 robots .planar3, planar3b."):
+        symgen.load(folder)
+    folder = tmp_path / "planar3"
+    replace_output(folder, a, "planar3")
+
+    def kill(name: str) -> None:
+        if name == "commit":
+            raise Killed
+
+    monkeypatch.setattr(output, "_fault", kill)
+    with pytest.raises(Killed):
+        replace_output(folder, b, "planar3")
+    monkeypatch.undo()
+
+    def read_only(*args, **kwargs):
+        raise OSError(30, "Read-only file system")
+
+    with monkeypatch.context() as patch:
+        patch.setattr(output.os, "replace", read_only)
+        with pytest.raises(GeneratedFolderError, match="cut short while committing.*Read-only file system"):
+            symgen.load(folder)
+    (folder / "notes.txt").write_text("the user's\n")
+    journal = json.loads((folder / JOURNAL).read_text())
+    (folder / JOURNAL).write_text(json.dumps({**journal, "rename": [*journal["rename"], "notes.txt"]}))
+    (folder / f".symgen-{journal['token']}-notes.txt").write_text("overwritten\n")
+    with pytest.raises(GeneratedFolderError, match="does not fit the folder.*notes.txt.*not applied"):
+        symgen.load(folder)
+    assert (folder / "notes.txt").read_text() == "the user's\n"
