@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import sys
 from collections.abc import Callable
 
@@ -20,7 +21,7 @@ from collections.abc import Callable
 # `main`, where a Ctrl-C during start-up is one line too.
 from . import jsontext
 from .errors import GenerationError, HostEnvironmentError, RobotFileError, printable
-from .interrupt import run_interruptible
+from .interrupt import run_interruptible, terminating_signals_interrupt
 from .outfile import OutputFileError
 from .progress import Stages, close_open_line
 
@@ -371,7 +372,13 @@ def main(argv: list[str] | None = None, exit_on_interrupt: bool = False) -> int:
     """Run one command; the exit status.  Ctrl-C stops it within a fraction of a second, with one
     line and status 130, wherever it is (see `symgen.interrupt`); ``exit_on_interrupt`` (the
     console script) then ends the process at once instead of returning while the worker thread
-    is still inside a long SymEngine or compiler call."""
+    is still inside a long SymEngine or compiler call.  SIGTERM and SIGHUP act as Ctrl-C (status
+    128 + the signal's number), from the start."""
+    with terminating_signals_interrupt():
+        return _main(argv, exit_on_interrupt)
+
+
+def _main(argv: list[str] | None, exit_on_interrupt: bool) -> int:
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
@@ -389,13 +396,14 @@ def main(argv: list[str] | None = None, exit_on_interrupt: bool = False) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_ENVIRONMENT
     except KeyboardInterrupt as exc:
-        note = getattr(exc, "note", "")
+        note, signum = getattr(exc, "note", ""), getattr(exc, "signum", signal.SIGINT)
         close_open_line()
-        print("error: interrupted" + (f"; {note}" if note else ""), file=sys.stderr, flush=True)
+        by = "" if signum == signal.SIGINT else f" by {signal.Signals(signum).name}"
+        print(f"error: interrupted{by}" + (f"; {note}" if note else ""), file=sys.stderr, flush=True)
         if exit_on_interrupt:
             sys.stdout.flush()
-            os._exit(130)
-        return 130
+            os._exit(128 + signum)
+        return 128 + signum
 
 
 def entry() -> None:

@@ -38,11 +38,17 @@ sys.exit(main(sys.argv[1:], exit_on_interrupt=True))
 def _start(script: str, args: list[str], env: dict | None = None) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-c", script, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, env={**os.environ, **(env or {})},
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+                            preexec_fn=_default_signals)
 
 
-def _interrupt_when(process: subprocess.Popen, marker: str) -> tuple[int, str, float]:
-    """Wait for ``marker`` on stderr, send SIGINT, return (status, whole stderr, seconds to stop)."""
+def _default_signals() -> None:
+    """As in a terminal (a test runner may have started this one with SIGINT or SIGHUP ignored)."""
+    for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(signum, signal.SIG_DFL)
+
+
+def _interrupt_when(process: subprocess.Popen, marker: str, signum: int = signal.SIGINT) -> tuple[int, str, float]:
+    """Wait for ``marker`` on stderr, send ``signum``, return (status, whole stderr, seconds to stop)."""
     seen = ""
     deadline = time.monotonic() + 120
     while marker not in seen:
@@ -51,7 +57,7 @@ def _interrupt_when(process: subprocess.Popen, marker: str) -> tuple[int, str, f
         seen += char
     time.sleep(0.3)  # well inside the blocking call
     start = time.monotonic()
-    process.send_signal(signal.SIGINT)
+    process.send_signal(signum)
     _, rest = process.communicate(timeout=GRACE_SECONDS + 60)
     return process.returncode, seen + rest, time.monotonic() - start
 
@@ -97,6 +103,43 @@ def test_sigint_while_the_compiler_runs_stops_it(tmp_path: Path):
     leftovers = subprocess.run(["pgrep", "-f", str(fake)], capture_output=True, text=True).stdout.split()
     assert not leftovers, f"the compiler was left running: {leftovers}"
     assert not (tmp_path / "out").exists()
+
+
+def _hanging_compiler(tmp_path: Path) -> tuple[Path, Path]:
+    marker = tmp_path / "compiler-still-running"
+    fake = tmp_path / "fake-cc"
+    fake.write_text(f"#!/bin/sh\nsleep 60\ntouch {marker}\n")
+    fake.chmod(0o755)
+    return fake, marker
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP], ids=lambda s: signal.Signals(s).name)
+def test_sigterm_and_sighup_clean_up_as_sigint_does(signum: int, tmp_path: Path):
+    """Was: SIGTERM or SIGHUP during generate killed it at once, leaving its symgen-verify-* folder in
+    TMPDIR (and the compiler running).  Now: the compiler stopped, the folder removed, one line, and
+    status 128 + the signal's number."""
+    fake, _ = _hanging_compiler(tmp_path)
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    script = "import sys\nfrom symgen.cli import main\nsys.exit(main(sys.argv[1:], exit_on_interrupt=True))\n"
+    process = _start(script, ["generate", PLANAR3, "--progress", "-o", str(tmp_path / "out")],
+                     {"CC": str(fake), "TMPDIR": str(scratch)})
+    status, err, stopped = _interrupt_when(process, "compile ...", signum)
+    assert status == 128 + signum and stopped < GRACE_SECONDS, err
+    assert err.strip().splitlines()[-1] == f"error: interrupted by {signal.Signals(signum).name}", err
+    assert "Traceback" not in err
+    assert os.listdir(scratch) == [], "a temporary folder was left behind"
+    leftovers = subprocess.run(["pgrep", "-f", str(fake)], capture_output=True, text=True).stdout.split()
+    assert not leftovers, f"the compiler was left running: {leftovers}"
+
+
+def test_sigterm_inside_a_blocking_stage_of_check():
+    """Class: every command, not only generate (check blocked in a 60 s call)."""
+    script = BLOCKING_STAGE.format(attribute="model").replace(
+        "    time.sleep(60)", "    print('blocked', file=sys.stderr, flush=True)\n    time.sleep(60)")
+    status, err, stopped = _interrupt_when(_start(script, ["check", PLANAR3]), "blocked", signal.SIGTERM)
+    assert status == 143 and stopped < GRACE_SECONDS, err
+    assert err.strip().splitlines()[-1] == "error: interrupted by SIGTERM" and "Traceback" not in err
 
 
 def test_sigint_during_start_up_is_one_line(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch):

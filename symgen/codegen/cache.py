@@ -10,7 +10,7 @@ group or others; nothing is followed through a symbolic link (O_NOFOLLOW, checks
 open descriptor); an entry is written to a temporary name and renamed into place, so a
 concurrent or interrupted build never leaves half a library under the final name.
 
-May import: errors, output (the folder lock and metadata test), the modules of its own package (compile,
+May import: errors, interrupt, output (the folder lock and metadata test), the modules of its own package (compile,
 layout_check); nothing else of symgen.
 """
 
@@ -24,10 +24,10 @@ import os
 import secrets
 import shutil
 import stat
-import tempfile
 import threading
 from pathlib import Path
 
+from .. import interrupt
 from ..errors import GenerationError, HostEnvironmentError, printable
 from ..output import outputs_in, settled
 from .compile import compile_flags, compile_library, find_compiler
@@ -269,11 +269,11 @@ def open_owned(directory: int, name: str, path: Path | str, kind: str, error: ty
 def _build_entry(directory: int, entry: str, sources: dict[str, bytes], name: str, compiler: str,
                  flags: list[str]) -> None:
     """Compile the checked sources in a private folder, then rename the library into the cache."""
-    with tempfile.TemporaryDirectory(prefix="symgen-load-") as tmp:
+    with interrupt.scratch_folder("symgen-load-") as tmp:
         for file, data in sources.items():
-            Path(tmp, file).write_bytes(data)
-        library = Path(tmp) / f"lib{name}.so"
-        compile_library(compiler, flags, Path(tmp) / f"{name}.c", library)
+            (tmp / file).write_bytes(data)
+        library = tmp / f"lib{name}.so"
+        compile_library(compiler, flags, tmp / f"{name}.c", library)
         data = library.read_bytes()
     _write_atomically(directory, entry, data)  # the library first: a reader between the two renames rebuilds
     _write_atomically(directory, entry + RECORD, _record(data).encode("ascii"))

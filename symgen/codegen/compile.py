@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import interrupt
-from ..errors import GenerationError, HostEnvironmentError
+from ..errors import GenerationError, HostEnvironmentError, printable
 
 WARNING_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")  # the firmware's
 FLOAT_FLAGS = ("-Wdouble-promotion", "-Wfloat-conversion")
@@ -54,6 +54,15 @@ class Build:
     reduced: dict[str, str] = field(default_factory=dict)  # function -> the -O it was compiled at, below -O2
 
 
+def refuse_full_disk(compiler: str, stderr: str) -> None:
+    """A compiler that failed because the disk or quota is full (its temporary files go to TMPDIR)
+    is the machine's failure, not the C's: one `HostEnvironmentError` line (exit 3), not a BuildError."""
+    if interrupt.out_of_space(stderr):
+        line = next(x for x in stderr.splitlines() if interrupt.out_of_space(x))
+        raise HostEnvironmentError(printable(f"{Path(compiler).name}: {line.strip()} (TMPDIR or the build "
+                                             "folder is full: free space or set TMPDIR to another folder)"))
+
+
 def compile_split(source: Path, library: Path, real: str, functions: Mapping[str, str], *,
                   stack_usage: bool = False) -> Build:
     """``source`` compiled as several translation units in parallel, linked into one ``library``.
@@ -83,10 +92,12 @@ def compile_split(source: Path, library: Path, real: str, functions: Mapping[str
     with ThreadPoolExecutor(max(1, min(len(jobs), os.cpu_count() or 1))) as pool:
         errors = [e for e in pool.map(run, jobs) if e]
     if errors:
+        refuse_full_disk(compiler, "\n".join(errors))
         raise BuildError("the generated C does not compile cleanly:\n" + "\n".join(errors))
     objects = [f"{source.stem}.rest.o", *(f"{name}.o" for name in units)]
     result = interrupt.run([compiler, "-shared", "-o", str(library), *objects, "-lm"], cwd=workdir)
     if result.returncode != 0:
+        refuse_full_disk(compiler, result.stderr)
         raise BuildError(f"the generated C does not link:\n{result.stderr.strip()}")
     reduced = {name: level for name, level in functions.items() if level != "-O2"}
     stack = {f: b for f, b in read_stack_usage(workdir).items() if f not in reduced} if stack_usage else {}
@@ -125,4 +136,5 @@ def compile_library(compiler: str, flags: list[str], source: Path, library: Path
     command = [compiler, *flags, "-o", str(library), source.name, "-lm"]
     result = interrupt.run(command, cwd=source.parent)
     if result.returncode != 0:
+        refuse_full_disk(compiler, result.stderr)
         raise BuildError(f"{source.name} does not compile cleanly with {compiler}:\n{result.stderr.strip()}")

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import hashlib
 import os
-import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -128,7 +127,7 @@ def generate(robot: Robot, options: GenerateOptions, derivation: Derivation | No
         for language in LANGUAGES:
             if language in options.languages:
                 files.update(render(language, job))
-    with tempfile.TemporaryDirectory(prefix="symgen-verify-") as tmp, interrupt.temporary_folder(Path(tmp)):
+    with interrupt.scratch_folder("symgen-verify-") as tmp:
         for name, text in files.items():
             (Path(tmp) / name).write_text(text, encoding="utf-8")
         c_source = Path(tmp) / f"{robot.name}.c" if "c" in options.languages else None

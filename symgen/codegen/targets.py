@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import shutil
 import subprocess
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -51,7 +50,7 @@ def footprint(target: Target, source: Path, worst_stack) -> dict:  # noqa: ANN00
     compiler, size = f"{target.prefix}gcc", f"{target.prefix}size"
     if not (shutil.which(compiler) and shutil.which(size)):
         return {"measured": False, "reason": f"{compiler} not installed (Debian: gcc-arm-none-eabi)"}
-    with tempfile.TemporaryDirectory(prefix="symgen-target-") as tmp:
+    with interrupt.scratch_folder("symgen-target-") as tmp:
         obj = Path(tmp) / (source.stem + ".o")
         command = [compiler, *target.flags, "-fstack-usage", "-c", str(source), "-o", str(obj)]
         result = interrupt.run(command, cwd=tmp)
