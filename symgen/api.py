@@ -18,6 +18,7 @@ May import: checks, codegen, derivation, description, errors, gains, output, par
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -170,4 +171,4 @@ def robot_from_text(text: str, path: str) -> Robot:
     from .description.parser import RobotParser
     from .description.yaml_reader import read_yaml_text
 
-    return RobotParser(path).robot(read_yaml_text(text, path))
+    return dataclasses.replace(RobotParser(path).robot(read_yaml_text(text, path)), source_text=text)

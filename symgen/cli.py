@@ -182,7 +182,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
         print(f"  {STATUS_MARK[margin.status]}  {margin.line(proposal.report.dt)}")
     if output is not None:
         try:
-            write_tuned(Path(robot.path), output, proposal, force=args.force)
+            write_tuned(Path(robot.path), output, proposal, force=args.force, source_text=robot.source_text)
         except TuneFileError as exc:
             print(f"error: {printable(str(exc))}", file=sys.stderr)
             return EXIT_BAD_INPUT

@@ -1,6 +1,6 @@
 """Ctrl-C that works everywhere: the command runs in a worker thread, the main thread waits.
 
-A utility beside `errors` and `progress` (any stage may import it; it imports nothing of
+A utility beside `errors` and `progress` (any stage may import it; it imports only `errors` of
 symgen).  Python handles SIGINT only in the main thread and only between bytecodes, so a
 long SymEngine call (a Lambdify compile, a differentiation) or a wait on gcc would delay
 Ctrl-C for as long as it runs.  `run_interruptible` runs the command in a daemon thread and
@@ -15,7 +15,7 @@ status is then 128 + the signal's number, as a shell reports it.  `scratch_folde
 a command makes a temporary folder: removed after the block and on any of these signals, and an
 OS error inside it (a full or unwritable TMPDIR) is one `HostEnvironmentError` line (exit 3).
 
-A utility: imports only `errors` of symgen.
+May import: errors (a utility: nothing of the stages).
 """
 
 from __future__ import annotations

@@ -54,6 +54,7 @@ class CModule:
                  compiled: bool = False) -> None:
         self.library = Path(library)
         self.compiled = compiled  # True when this load compiled the library (False: taken from the cache)
+        self.metadata = metadata  # the <name>.json this library was checked against
         self.prefix, self.real = metadata["robot"], metadata["options"]["real"]
         self.N, self.TASK_DIM, self.P = metadata["n"], metadata["m"], metadata["p"]
         self.PARAMETERS = tuple(b["name"] for b in metadata.get("parameters", ()))

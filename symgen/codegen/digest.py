@@ -3,8 +3,8 @@
 `controller_sha256(robot)` is what <name>.json records as ``controller_sha256`` and what `symgen
 simulate` reuses generated code by (docs/cli.md).  It is computed from the parsed content, not the
 file's bytes (that is ``source_sha256``), so comments and formatting do not change it, and it leaves
-out what the generator does not read: the `simulation:` section, the file's path, and the paths and
-hashes of files read besides it (a URDF's content is already in the joints and links).
+out what the generator does not read: the `simulation:` section, the file's path and text, and the
+paths and hashes of files read besides it (a URDF's content is already in the joints and links).
 
 The canonical serialisation (version ``CONTENT_VERSION``), over the Robot's dataclass tree:
 
@@ -39,7 +39,7 @@ import symengine as se
 from ..description import Robot
 
 CONTENT_VERSION = 1  # bump when the serialisation changes (every digest changes with it)
-EXCLUDED_FIELDS = ("path", "simulation", "sources")  # Robot fields the generated code does not depend on
+EXCLUDED_FIELDS = ("path", "simulation", "sources", "source_text")  # Robot fields the generated code does not depend on
 COMMUTATIVE = ("Add", "Mul")
 
 

@@ -117,7 +117,7 @@ def generate(robot: Robot, options: GenerateOptions, derivation: Derivation | No
     with stages("render"):
         meta = {
             "version": __version__, "source": source_label(robot.path),
-            "source_sha256": hashlib.sha256(Path(robot.path).read_bytes()).hexdigest(),
+            "source_sha256": robot.source_sha256,  # of the bytes parsed, not of the file as it is now
             "controller_sha256": controller_sha256(robot), "robot": robot.name,
             "n": robot.n, "m": len(robot.task), "p": params.p, "real": options.real,
             "options_text": options.command_line(),

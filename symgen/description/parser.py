@@ -12,6 +12,7 @@ May import: the modules of its own package.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 from typing import Any
@@ -22,7 +23,7 @@ import symengine as se
 from .robot import HandModel, Joint, Link, Placement, Robot, compose_placements, joint_symbols
 from .sections import controller_section, simulation_section
 from .walker import FORBIDDEN_NAMES, IDENT_RE, NAME_RE, TASK_EULER, TASK_NAMES, Walker, is_joint_name
-from .yaml_reader import read_yaml
+from .yaml_reader import read_text, read_yaml_text
 
 # The name prefixes every C symbol (up to 45 more characters: <name>_double_constants_keep_double_precision)
 # and names files (lib<name>-<32 hex>.so, <name>-<16 hex>/ in the cache): 64 keeps every file name far
@@ -63,9 +64,11 @@ def angle_components(exprs: tuple[se.Basic, ...]) -> tuple[int, ...]:
 
 
 def load_robot(path: str | Path) -> Robot:
-    """Read and validate a robot file; raise :class:`RobotFileError` on any problem."""
+    """Read and validate a robot file; raise :class:`RobotFileError` on any problem.  The file is read
+    once: the Robot keeps the text it was parsed from (``source_text``, hashed as ``source_sha256``)."""
     path = str(path)
-    return RobotParser(path).robot(read_yaml(path))
+    text = read_text(path)
+    return dataclasses.replace(RobotParser(path).robot(read_yaml_text(text, path)), source_text=text)
 
 
 class RobotParser(Walker):

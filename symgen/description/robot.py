@@ -9,7 +9,8 @@ May import: the modules of its own package.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import hashlib
+from dataclasses import dataclass, field
 
 import symengine as se
 
@@ -133,6 +134,12 @@ class Robot:
     tool_rotation: se.DenseMatrix | None = None  # tool frame in the last link frame, None: the identity
     angle_components: tuple[int, ...] = ()  # rows of x̄ that are Euler angles (their error is wrapped)
     sources: tuple[tuple[str, str], ...] = ()  # (path, SHA-256) of the files read besides the robot file
+    source_text: str | None = field(default=None, repr=False)  # the text parsed (None: not from a file)
+
+    @property
+    def source_sha256(self) -> str | None:
+        """SHA-256 of the robot file's bytes as they were parsed (not as the file is now)."""
+        return None if self.source_text is None else hashlib.sha256(self.source_text.encode("utf-8")).hexdigest()
 
     @property
     def n(self) -> int:

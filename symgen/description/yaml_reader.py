@@ -100,15 +100,20 @@ _StrictLoader.add_constructor(REFUSED_TAG, _refused_number)
 
 def read_yaml(path: str) -> Any:
     """The YAML document of the file at ``path``, or a RobotFileError naming the file (and key path)."""
+    return read_yaml_text(read_text(path), path)
+
+
+def read_text(path: str) -> str:
+    """The text of the file at ``path``, read once (a caller that needs the text and what it parses
+    to, or its hash, keeps this text: reading the file again could see a later edit)."""
     try:
         raw_bytes = read_regular(path, MAX_FILE_BYTES)
     except FileRefusedError as exc:
         raise RobotFileError(path, "", str(exc)) from None
     try:
-        text = raw_bytes.decode("utf-8")
+        return raw_bytes.decode("utf-8")
     except UnicodeDecodeError:
         raise RobotFileError(path, "", "file is not UTF-8 text") from None
-    return read_yaml_text(text, path)
 
 
 def read_yaml_text(text: str, path: str) -> Any:

@@ -68,15 +68,19 @@ def tuned_text(text: str, values: dict[str, str]) -> str:
     return "".join(lines[:start + 1] + missing + out + lines[end:])
 
 
-def write_tuned(source: Path, output: Path, proposal: Proposal, force: bool = False) -> Robot:
+def write_tuned(source: Path, output: Path, proposal: Proposal, force: bool = False,
+                source_text: str | None = None) -> Robot:
     """Write the robot file ``source`` with ``proposal``'s gains to ``output`` (never ``source`` itself,
     never over an existing file unless ``force``), atomically (a temporary file beside it, renamed),
-    after loading the new text with the strict loader; returns the loaded robot.  OSError propagates."""
+    after loading the new text with the strict loader; returns the loaded robot.  OSError propagates.
+    ``source_text``: the text the proposal was computed from (`Robot.source_text`), so that an edit
+    saved meanwhile is not mixed with gains computed for the old text; None: read ``source`` now."""
     from ..description import load_robot
+    from ..description.yaml_reader import read_text
     from ..outfile import refuse_output, write_atomically
 
     refuse_output(output, [source], force)
-    text = tuned_text(source.read_text(encoding="utf-8"), proposal.yaml_values())
+    text = tuned_text(source_text if source_text is not None else read_text(str(source)), proposal.yaml_values())
     loaded: list[Robot] = []
 
     def reads_back(written: Path) -> None:  # what it writes must load, with the gains it claims
@@ -103,5 +107,5 @@ def tune(robot: Robot | str | os.PathLike, bandwidth_hz: float | None = None,
         raise TuneFileError("links: missing (the gains depend on the inertia)")
     proposal = propose(Derivation(loaded), bandwidth_hz, samples=samples)
     if output is not None:
-        write_tuned(Path(loaded.path), Path(output), proposal, force)
+        write_tuned(Path(loaded.path), Path(output), proposal, force, loaded.source_text)
     return proposal

@@ -41,15 +41,21 @@ def generated_folder(robot: Robot, folder: str | Path | None = None, log: Any = 
 
     A folder that fails the trust checks (another owner, writable by group or others, a file that
     does not match its <name>.json) is a `GeneratedFolderError`, never silently replaced."""
+    return checked_generated_folder(robot, folder, log).path
+
+
+def checked_generated_folder(robot: Robot, folder: str | Path | None = None, log: Any = None) -> CheckedFolder:
+    """`generated_folder`, with what was checked: `open_controller` then runs exactly that code."""
     from ..codegen import GenerateOptions, generate, write_output
 
     digest = controller_sha256(robot)
     cached = cache_entry(robot)
     why = None
     if folder is not None:
-        why = reuse_problem(checked_folder(folder, robot.name), digest)
+        checked = checked_folder(folder, robot.name)
+        why = reuse_problem(checked, digest)
         if why is None:
-            return Path(folder)
+            return checked
         why = f"{printable(str(folder))}/ {why}"
     if cached.exists():
         try:
@@ -58,7 +64,7 @@ def generated_folder(robot: Robot, folder: str | Path | None = None, log: Any = 
             raise GeneratedFolderError(f"{exc} (a cache entry: delete {cached}/ to regenerate it)") from None
         problem = reuse_problem(entry, digest)
         if problem is None:
-            return cached
+            return entry
         why = why or f"the cache entry {cached}/ {problem}"
     if log is not None:
         print(f"  {why or 'no generated code for this controller yet'}: generating it into {cached}/", file=log,
@@ -66,22 +72,35 @@ def generated_folder(robot: Robot, folder: str | Path | None = None, log: Any = 
     code = generate(robot, GenerateOptions(real="double", languages=("c", "python")))
     write_output(code, cached)
     make_private(cached, code.metadata)
-    return cached
+    return checked_folder(cached, robot.name)
 
 
-def open_controller(kind: str, folder: str | Path, name: str, optimisation: str = "-O2") -> tuple[Any, dict]:
+def open_controller(kind: str, folder: str | Path, name: str, optimisation: str = "-O2",
+                    expected: CheckedFolder | None = None) -> tuple[Any, dict]:
     """The generated controller in ``folder`` as a module-like object (``kind`` "c" or "python") and its
-    <name>.json; every file is checked first (:func:`.reuse.checked_folder`)."""
+    <name>.json; every file is checked first (:func:`.reuse.checked_folder`).  ``expected``: the folder
+    as an earlier check (the reuse decision) read it; the code run must be that code."""
     if kind not in LANGUAGE_FILES:
         raise ValueError(f"unknown controller {kind!r} (expected c or python)")
     checked = checked_folder(folder, name)
+    if expected is not None and checked.meta != expected.meta:
+        raise _changed(folder)
     missing = [f"{name}{suffix}" for suffix in LANGUAGE_FILES[kind] if f"{name}{suffix}" not in checked.files]
     if missing:
         raise GeneratedFolderError(f"{printable(str(folder))}: {name}.json lists no {', '.join(missing)} "
                                    f"(generated without --lang {kind}?)")
-    if kind == "c":  # symgen.load hashes the C it compiles against the same metadata
-        return load(folder, optimisation=optimisation), checked.meta
+    if kind == "c":  # symgen.load hashes the C it compiles against the metadata it reads: this one's?
+        module = load(folder, optimisation=optimisation)
+        if module.metadata.get("files") != checked.meta["files"]:
+            raise _changed(folder)
+        return module, checked.meta
     return _import_checked(checked, name), checked.meta
+
+
+def _changed(folder: str | Path) -> GeneratedFolderError:
+    """Each read of a folder is whole (`output.settled`), but two reads can see two outputs."""
+    return GeneratedFolderError(f"{printable(str(folder))}: its output changed while symgen read it (a concurrent "
+                                "symgen generate into it?); run again")
 
 
 def load_controller(kind: str, folder: Path, name: str, optimisation: str = "-O2") -> Any:

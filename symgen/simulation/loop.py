@@ -25,9 +25,10 @@ from tqdm import tqdm
 
 from ..description import Robot
 from ..description.sections import DEFAULT_DT
-from ..errors import RobotFileError
+from ..errors import RobotFileError, printable
 from ..plant import Plant
-from .controllers import generated_folder, open_controller
+from .controllers import checked_generated_folder, open_controller
+from .reuse import GeneratedFolderError
 from .spec import SimulationSpec, desired_samples, simulation_spec, task_values
 
 PROGRESS_EVERY = 200  # controller periods between progress updates (the bar is not free)
@@ -184,8 +185,12 @@ def simulate(robot: Robot, duration: float | None = None, controller: str = "c",
     if problem is not None:
         raise ValueError(f"duration: {problem}")
     desired = desired_samples(robot, spec, np.arange(int(round(duration / period)) + 1) * period)  # bad input first
-    source = Path(generated) if generated is not None else generated_folder(robot, folder, log)
-    module, meta = open_controller(controller, source, robot.name, optimisation)  # every file checked first
+    expected = None if generated is not None else checked_generated_folder(robot, folder, log)
+    source = Path(generated) if generated is not None else expected.path
+    module, meta = open_controller(controller, source, robot.name, optimisation, expected)  # every file checked
+    if (meta.get("n"), meta.get("m")) != (robot.n, robot.m):  # checked before, on another read of the folder
+        raise GeneratedFolderError(f"{printable(str(source))}: generated for n = {meta.get('n')}, m = "
+                                   f"{meta.get('m')}, not for {robot.name} (n = {robot.n}, m = {robot.m})")
     n, p = robot.n, int(meta["p"])
     state = module.init()
     limit = _configure(state, n, phi0, dt, gains, torque_limit)
