@@ -261,3 +261,54 @@ def test_generated_dir_runs_as_it_is_with_a_note_only_for_another_controller(
         assert "generating" not in out
         notes[label] = "(controller_sha256 differs); simulating the code in it as it is" in out
     assert notes == {"comments": False, "gain": True}
+
+
+MALFORMED = {
+    "not JSON": b"{\"robot\": ",
+    "not UTF-8": b"\xff\xfe{}",
+    "a list": b"[1, 2]",
+    "n and m of the wrong type": b'{"robot": "reuse3", "generator": "symgen x", "n": "three", "m": null, "p": {}}',
+    "files not a map": None,  # the real metadata, "files": []
+    "p not a number": None,  # the real metadata, "p": "seven" (the files still match)
+    "state not a mapping": None,  # the real metadata, "state": 5
+}
+
+
+def _malformed(folder: Path, case: str) -> None:
+    meta = json.loads((folder / "reuse3.json").read_text())
+    edits = {"files not a map": {"files": []}, "p not a number": {"p": "seven"}, "state not a mapping": {"state": 5}}
+    data = MALFORMED[case] if MALFORMED[case] is not None else json.dumps({**meta, **edits[case]}).encode()
+    (folder / "reuse3.json").write_bytes(data)
+
+
+def test_malformed_metadata_in_the_cwd_is_never_read(output: tuple[Path, Path], tmp_path: Path,
+                                                     monkeypatch: pytest.MonkeyPatch,
+                                                     capsys: pytest.CaptureFixture[str]):
+    """Was (before ./generated was no longer searched): a malformed ./generated/<name>/<name>.json
+    crashed `simulate` with a traceback.  Now it is never opened."""
+    robot, folder = output
+    work = tmp_path / "cwd"
+    planted = work / "generated" / "reuse3"
+    shutil.copytree(folder, planted)
+    _malformed(planted, "not JSON")
+    shutil.copy(robot, work / "arm.yaml")
+    monkeypatch.chdir(work)
+    status, _, err = run_cli(["simulate", "arm.yaml", "--controller", "python", "--no-plots", "--out", "sim",
+                              "--duration", "0.05"], capsys)
+    assert status in (0, 1) and "Traceback" not in err, err  # a verdict on the cached controller, not a crash
+    assert json.loads((work / "sim" / "summary.json").read_text())["generated_from"] != str(planted)
+
+
+@pytest.mark.parametrize("case", list(MALFORMED))
+def test_malformed_metadata_of_a_named_folder_is_one_line(case: str, output: tuple[Path, Path], tmp_path: Path,
+                                                          capsys: pytest.CaptureFixture[str]):
+    """Class: a <name>.json the user names (`--generated`, or the API's ``folder``) that is malformed in
+    any way: one line, exit 2 (the API: GeneratedFolderError), never a traceback."""
+    robot, folder = output
+    _malformed(folder, case)
+    for controller in ("python", "c"):
+        status, _, err = run_cli(["simulate", str(robot), "--generated", str(folder), "--controller", controller,
+                                  "--no-plots", "--out", str(tmp_path / "sim"), "--duration", "0.05"], capsys)
+        assert status == 2 and one_line(err) and err.startswith("error: --generated: "), err
+    with pytest.raises(GeneratedFolderError):
+        simulate(symgen.load_robot(robot), duration=0.05, folder=folder, controller="python")

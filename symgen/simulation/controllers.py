@@ -93,8 +93,15 @@ def open_controller(kind: str, folder: str | Path, name: str, optimisation: str 
         module = load(folder, optimisation=optimisation)
         if module.metadata.get("files") != checked.meta["files"]:
             raise _changed(folder)
-        return module, checked.meta
-    return _import_checked(checked, name), checked.meta
+    else:
+        module = _import_checked(checked, name)
+    meta = checked.meta
+    sizes = (getattr(module, "N", None), getattr(module, "TASK_DIM", None), getattr(module, "P", None),
+             tuple(getattr(module, "PARAMETERS", ())))
+    if sizes != (meta["n"], meta["m"], meta["p"], tuple(row["name"] for row in meta["parameters"])):
+        raise GeneratedFolderError(f"{printable(str(folder))}/{name}.json: n, m, p or the parameter names differ "
+                                   f"from the code's (edited after generation?); regenerate it")
+    return module, meta
 
 
 def _changed(folder: str | Path) -> GeneratedFolderError:

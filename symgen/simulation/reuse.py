@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 import re
 from dataclasses import dataclass
@@ -147,4 +148,28 @@ def _metadata(data: bytes, where: str, name: str) -> dict:
     if not isinstance(files, dict) or not all(isinstance(k, str) and isinstance(v, str) and HEX64.fullmatch(v)
                                               for k, v in files.items()):
         raise GeneratedFolderError(f"{label}: no valid \"files\" map (written by an older symgen? regenerate it)")
+    problem = _shape_problem(meta)
+    if problem:  # the json is not among the files it hashes: what simulate reads from it is checked here
+        raise GeneratedFolderError(f"{label}: {problem}: not what symgen writes (edited after generation?); "
+                                   "regenerate it")
     return meta
+
+
+def _count(value: object) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and value > 0
+
+
+def _shape_problem(meta: dict) -> str | None:
+    """The first key `simulate` relies on that is missing or of another form than symgen writes."""
+    for key in ("n", "m", "p"):
+        if not _count(meta.get(key)):
+            return f"{key}: expected a positive integer"
+    for key in ("state", "layout", "options"):
+        if not isinstance(meta.get(key), dict):
+            return f"{key}: expected a mapping"
+    parameters = meta.get("parameters")
+    if not (isinstance(parameters, list) and len(parameters) == meta["p"] and all(
+            isinstance(row, dict) and isinstance(row.get("name"), str) and isinstance(row.get("nominal"), (int, float))
+            and not isinstance(row.get("nominal"), bool) and math.isfinite(row["nominal"]) for row in parameters)):
+        return "parameters: expected p entries, each with a name and a finite nominal value"
+    return None
