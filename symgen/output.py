@@ -346,11 +346,12 @@ def _commit_order(names: Iterable[str], robot: str) -> list[str]:
     return sorted(names, key=lambda name: (name == f"{robot}.json", name))
 
 
-def _remove_litter(folder: Path) -> None:
+def _remove_litter(folder: Path, accepted: bool = False) -> None:
     """Staging files of runs that are gone: with the folder locked no live run can own one (a PID
-    would not say so: containers reuse PIDs).  Only in a folder that holds symgen output."""
+    would not say so: containers reuse PIDs).  Only in a folder that holds symgen output, or that
+    a run has just ``accepted`` (`_plan` passed: absent, empty but for symgen's names, or symgen's)."""
     present = os.listdir(folder)
-    if not outputs_in(folder, present):
+    if not accepted and not outputs_in(folder, present):
         return
     for name in present:
         if STAGING.fullmatch(name) and stat.S_ISREG((folder / name).lstat().st_mode):
@@ -484,6 +485,8 @@ def _write_locked(folder: Path, fd: int, locked: bool, files: Mapping[str, str |
             raise KeyboardInterrupt
         _fault("recover")
         plan = _plan(folder, robot, files)
+        if locked:
+            _remove_litter(folder, accepted=True)
         for name in plan.renames:
             text = files[name]
             _stage(folder, token, name, text.encode("utf-8") if isinstance(text, str) else text, staged)

@@ -300,7 +300,8 @@ def test_other_json_files_and_dotfiles_are_not_metadata(variants, tmp_path: Path
     shutil.copy(folder / "planar3.json", folder / "planar3_copy.json")  # not the metadata of planar3_copy
     assert symgen.load(folder).library == library_a
     (folder / "planar3.json").unlink()
-    with pytest.raises(GeneratedFolderError, match="no <name>.json written by symgen .calibration.json"):
+    with pytest.raises(GeneratedFolderError, match="no <name>.json written by symgen .calibration.json, "
+                                                   "planar3_copy.json are not symgen metadata"):
         symgen.load(folder)
 
 

@@ -535,3 +535,21 @@ def test_staging_litter_of_a_foreign_folder_is_left(tmp_path: Path):
     with pytest.raises(OutputFolderError, match="git checkout"):
         replace_output(repo, NEW, ROBOT)
     assert (repo / f".symgen-{TOKEN}-keep").read_text() == "a user's file\n"
+
+
+def test_litter_of_a_killed_first_run_is_removed_by_the_next(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
+    """A first run killed while staging leaves a folder with staging files only: the next run (which
+    accepts the folder) removes them, though there is no symgen metadata yet."""
+    folder = tmp_path / "out"
+
+    def kill(name: str) -> None:
+        if name == "stage arm.h":
+            raise Killed
+
+    monkeypatch.setattr(output, "_fault", kill)
+    with pytest.raises(Killed):
+        replace_output(folder, NEW, ROBOT)
+    monkeypatch.undo()
+    assert [n for n in os.listdir(folder) if n.startswith(".symgen-")]
+    replace_output(folder, NEW, ROBOT)
+    assert snapshot(folder) == NEW

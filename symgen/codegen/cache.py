@@ -122,20 +122,26 @@ def _read_output_folder(folder: Path) -> tuple[dict, dict[str, bytes]]:
 
 
 def _metadata_path(folder: Path) -> Path:
-    """The folder's symgen metadata: ``<folder name>.json`` if it is one, else the only one there
-    (dotfiles, such as a run's staging files, and other JSON files are not metadata)."""
-    outputs = outputs_in(folder)
-    if f"{folder.name}.json" in outputs:
+    """The folder's metadata: ``<folder name>.json``, else the only symgen metadata there, else the
+    only JSON file there (read for a precise message).  Dotfiles (such as a run's staging files) are
+    never metadata, and neither is the user's other JSON beside an output."""
+    if (folder / f"{folder.name}.json").is_file():
         return folder / f"{folder.name}.json"
-    if len(outputs) == 1:
+    outputs = outputs_in(folder)
+    if len(outputs) > 1:
+        raise GeneratedFolderError(f"{folder}: holds the output of {len(outputs)} robots "
+                                   f"({', '.join(n[:-5] for n in list(outputs)[:3])}); symgen.load needs a folder "
+                                   "named after one of them, or one output per folder")
+    if outputs:
         return folder / next(iter(outputs))
-    if not outputs:
-        others = sorted(n for n in os.listdir(folder) if n.endswith(".json") and not n.startswith("."))
-        why = f" ({', '.join(others[:3])}{', ...' if len(others) > 3 else ''} not written by symgen)" if others else ""
-        raise GeneratedFolderError(f"{folder}: no <name>.json written by symgen{why}; not a symgen output folder")
-    raise GeneratedFolderError(f"{folder}: holds the output of {len(outputs)} robots "
-                               f"({', '.join(n[:-5] for n in list(outputs)[:3])}); symgen.load needs a folder "
-                               "named after one of them, or one output per folder")
+    others = sorted(n for n in os.listdir(folder) if n.endswith(".json") and not n.startswith("."))
+    if len(others) == 1:
+        return folder / others[0]
+    if not others:
+        raise GeneratedFolderError(f"{folder}: no <name>.json; not a symgen output folder")
+    raise GeneratedFolderError(f"{folder}: no <name>.json written by symgen ({', '.join(others[:3])}"
+                               f"{', ...' if len(others) > 3 else ''} are not symgen metadata); not a symgen "
+                               "output folder")
 
 
 def _read_settled(folder: Path) -> tuple[Path, dict, dict[str, bytes]]:
