@@ -115,6 +115,8 @@ def _read_output_folder(folder: Path) -> tuple[dict, dict[str, bytes]]:
             meta_path, meta, sources = _read_settled(folder)
     except HostEnvironmentError as exc:  # a journal that does not fit the folder, or cannot be completed
         raise GeneratedFolderError(str(exc)) from None
+    except OSError as exc:  # the folder itself cannot be listed
+        raise GeneratedFolderError(f"{folder}: cannot read it ({exc.strerror})") from None
     problem = layout_problem(meta, sources[f"{meta['robot']}.h"].decode("utf-8", "replace"))
     if problem:
         raise GeneratedFolderError(f"{meta_path}: {problem}; edited after generation? Regenerate it")
