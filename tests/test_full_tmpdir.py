@@ -55,7 +55,7 @@ def _one_line(stderr: str, *words: str) -> None:
 
 
 @pytest.mark.skipif(not _can_mount(), reason="mounting a tmpfs needs root and unshare -m")
-@pytest.mark.parametrize("size", ["64k", "160k"])
+@pytest.mark.parametrize("size", ["64k", pytest.param("160k", marks=pytest.mark.slow)])
 def test_generate_in_a_full_tmpdir_is_exit_3(size: str, tmp_path: Path):
     """Was: an OSError traceback, exit 1.  64 KiB: the generated C does not fit; 160 KiB: it does, the
     files written after it do not."""

@@ -113,7 +113,8 @@ def _hanging_compiler(tmp_path: Path) -> tuple[Path, Path]:
     return fake, marker
 
 
-@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP], ids=lambda s: signal.Signals(s).name)
+@pytest.mark.parametrize("signum", [signal.SIGTERM, pytest.param(signal.SIGHUP, marks=pytest.mark.slow)],
+                         ids=lambda s: signal.Signals(s).name)
 def test_sigterm_and_sighup_clean_up_as_sigint_does(signum: int, tmp_path: Path):
     """Was: SIGTERM or SIGHUP during generate killed it at once, leaving its symgen-verify-* folder in
     TMPDIR (and the compiler running).  Now: the compiler stopped, the folder removed, one line, and
@@ -161,3 +162,18 @@ def test_importing_the_cli_is_light():
     code = f"import sys, symgen.cli; print(sorted(m for m in {heavy} if m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+@pytest.mark.slow
+def test_an_ignored_sighup_stays_ignored():
+    """`nohup symgen …` (SIGHUP ignored) keeps running when the terminal closes."""
+    def ignore_sighup() -> None:
+        _default_signals()
+        signal.signal(signal.SIGHUP, signal.SIG_IGN)
+
+    process = subprocess.Popen([sys.executable, "-m", "symgen.cli", "check", PLANAR3], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True, preexec_fn=ignore_sighup)
+    time.sleep(1.0)
+    process.send_signal(signal.SIGHUP)
+    out, err = process.communicate(timeout=120)
+    assert process.returncode == 0 and err == "" and out.strip().endswith("all checks passed"), err
