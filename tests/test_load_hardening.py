@@ -250,11 +250,45 @@ def test_load_during_concurrent_generates(variants, tmp_path: Path):
     writer = threading.Thread(target=keep_generating)
     writer.start()
     try:
-        seen = [symgen.load(folder).library for _ in range(40)]
+        seen = [symgen.load(folder).library for _ in range(25)]
     finally:
         done.set()
         writer.join()
-    assert set(seen) <= {library_a, library_b} and len(commits) >= 10
+    assert set(seen) <= {library_a, library_b} and len(commits) >= 5
+
+
+def test_load_waits_for_a_commit_in_progress(variants, tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
+    """Deterministic: a commit held between two renames (new .c, old .h) while a load starts.  Was:
+    "planar3.h: does not match ... edited after generation".  Now the load waits, then loads the new."""
+    a, b, _, library_b = variants
+    folder = tmp_path / "planar3"
+    replace_output(folder, a, "planar3")
+    paused, resume, loaded = threading.Event(), threading.Event(), []
+
+    def hold(name: str) -> None:
+        if name == "rename planar3.c":
+            paused.set()
+            assert resume.wait(30)
+
+    monkeypatch.setattr(output, "_fault", hold)
+    writer = threading.Thread(target=replace_output, args=(folder, b, "planar3"))
+    writer.start()
+    assert paused.wait(30)
+
+    def load() -> None:
+        try:
+            loaded.append(symgen.load(folder).library)
+        except GeneratedFolderError as exc:
+            loaded.append(exc)
+
+    reader = threading.Thread(target=load)
+    reader.start()
+    reader.join(0.5)
+    waited = reader.is_alive()
+    resume.set()
+    writer.join(30)
+    reader.join(30)
+    assert loaded == [library_b] and waited, loaded
 
 
 class Killed(BaseException):

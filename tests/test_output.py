@@ -438,7 +438,7 @@ def plant_journal(folder: Path, rename: dict[str, str], remove: dict[str, str | 
     (folder / JOURNAL).write_text(json.dumps(journal))
 
 
-def test_planted_journal_in_a_checkout_is_not_rolled_forward(tmp_path: Path):
+def test_planted_journal_in_a_checkout_is_not_rolled_forward(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
     """Was: `generate -o` a checkout holding a planted journal deleted main.c (a null digest) and
     overwrote README (a rename) before refusing the folder."""
     repo = tmp_path / "repo"
@@ -447,7 +447,10 @@ def test_planted_journal_in_a_checkout_is_not_rolled_forward(tmp_path: Path):
     (repo / "README").write_text("the project\n")
     plant_journal(repo, {"README": "overwritten"}, {"main.c": None})
     before = tree(repo)
-    assert_refused(run_cli(PLANAR3, "-o", str(repo)), "git checkout", JOURNAL, "not applied")
+    assert main(["generate", PLANAR3, "-o", str(repo), "--lang", "python"]) == 2
+    captured = capsys.readouterr()
+    assert_refused(subprocess.CompletedProcess([], 2, captured.out, captured.err), "git checkout", JOURNAL,
+                   "not applied")
     with pytest.raises(OutputFolderError, match="not applied"):
         settle(repo)
     with pytest.raises(OutputFolderError, match="not applied"):
