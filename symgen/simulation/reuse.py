@@ -16,13 +16,15 @@ generator version, another ``controller_sha256`` (the parsed content the code de
 :mod:`symgen.codegen.digest`; editing only the `simulation:` section, comments or formatting keeps it),
 single precision, or a language missing.
 
-May import: codegen (cache's owner checks and GeneratedFolderError), errors, __version__; nothing else of symgen.
+May import: codegen (cache's owner checks and GeneratedFolderError), errors, output (the folder lock), __version__;
+nothing else of symgen.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 import re
 from dataclasses import dataclass
@@ -30,7 +32,8 @@ from pathlib import Path
 
 from .. import __version__
 from ..codegen.cache import GeneratedFolderError, check_owned, open_owned
-from ..errors import printable
+from ..errors import HostEnvironmentError, printable
+from ..output import settled
 
 MAX_FILE_BYTES = 64 << 20  # no generated file is near this; a larger one is not symgen's
 HEX64 = re.compile(r"[0-9a-f]{64}")
@@ -47,8 +50,20 @@ class CheckedFolder:
 
 
 def checked_folder(folder: str | os.PathLike, name: str) -> CheckedFolder:
-    """``folder`` (the output of `symgen generate` for the arm ``name``) after the trust checks."""
+    """``folder`` (the output of `symgen generate` for the arm ``name``) after the trust checks, read
+    while no `symgen generate` commits into it (a commit a kill cut short is completed first, under
+    the journal rules of `output.settled`)."""
     folder = Path(folder)
+    try:
+        with settled(folder):
+            return _checked_folder(folder, name)
+    except GeneratedFolderError:
+        raise
+    except HostEnvironmentError as exc:  # a journal that does not fit the folder, or cannot be completed
+        raise GeneratedFolderError(str(exc)) from None
+
+
+def _checked_folder(folder: Path, name: str) -> CheckedFolder:
     where = printable(str(folder))
     try:
         directory = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
@@ -133,4 +148,28 @@ def _metadata(data: bytes, where: str, name: str) -> dict:
     if not isinstance(files, dict) or not all(isinstance(k, str) and isinstance(v, str) and HEX64.fullmatch(v)
                                               for k, v in files.items()):
         raise GeneratedFolderError(f"{label}: no valid \"files\" map (written by an older symgen? regenerate it)")
+    problem = _shape_problem(meta)
+    if problem:  # the json is not among the files it hashes: what simulate reads from it is checked here
+        raise GeneratedFolderError(f"{label}: {problem}: not what symgen writes (edited after generation?); "
+                                   "regenerate it")
     return meta
+
+
+def _count(value: object) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and value > 0
+
+
+def _shape_problem(meta: dict) -> str | None:
+    """The first key `simulate` relies on that is missing or of another form than symgen writes."""
+    for key in ("n", "m", "p"):
+        if not _count(meta.get(key)):
+            return f"{key}: expected a positive integer"
+    for key in ("state", "layout", "options"):
+        if not isinstance(meta.get(key), dict):
+            return f"{key}: expected a mapping"
+    parameters = meta.get("parameters")
+    if not (isinstance(parameters, list) and len(parameters) == meta["p"] and all(
+            isinstance(row, dict) and isinstance(row.get("name"), str) and isinstance(row.get("nominal"), (int, float))
+            and not isinstance(row.get("nominal"), bool) and math.isfinite(row["nominal"]) for row in parameters)):
+        return "parameters: expected p entries, each with a name and a finite nominal value"
+    return None
