@@ -1,7 +1,7 @@
 """symgen: symbolic code generation for the extended-Jacobian adaptive operational-space controller.
 
 One function per command-line verb (`symgen.api`): `check`, `params`, `generate`, `simulate`,
-`import_urdf`, `tune`; and `load` (alias `load_generated`: the generated C of an output folder),
+`import_urdf`, `import_mjcf`, `tune`; and `load` (alias `load_generated`: the generated C of an output folder),
 `load_robot` (a robot file), `derive` (the symbolic model).  The names are imported on first use
 (PEP 562), so that `import symgen` and the command line start in milliseconds and a Ctrl-C during
 start-up is handled by `symgen.cli`.
@@ -16,7 +16,7 @@ from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from .api import check, generate, import_urdf, params, simulate
+    from .api import check, generate, import_mjcf, import_urdf, params, simulate
     from .codegen.cmodule import CModule
     from .description import Robot, load_robot
     from .dynamics.model import Model, derive
@@ -24,11 +24,12 @@ if TYPE_CHECKING:
     from .gains import tune
 
 __version__ = "0.1.0"
-__all__ = ["Model", "Robot", "RobotFileError", "check", "derive", "generate", "import_urdf", "load",
+__all__ = ["Model", "Robot", "RobotFileError", "check", "derive", "generate", "import_mjcf", "import_urdf", "load",
            "load_generated", "load_robot", "params", "simulate", "tune", "__version__"]
 _LAZY = {"Robot": ".description", "load_robot": ".description", "RobotFileError": ".errors",
          "Model": ".dynamics.model", "derive": ".dynamics.model", "tune": ".gains",
-         **{verb: ".api" for verb in ("check", "params", "generate", "simulate", "import_urdf")}}
+         **{verb: ".api" for verb in ("check", "params", "generate", "simulate", "import_urdf",
+                                         "import_mjcf")}}
 
 
 def __getattr__(name: str) -> Any:

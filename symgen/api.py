@@ -6,7 +6,7 @@
 | `symgen params`   | `symgen.params(robot)`      | the base-parameter table (as `params --json`)         |
 | `symgen generate` | `symgen.generate(robot)`    | the verified files (`GeneratedCode`); written with ``output`` |
 | `symgen simulate` | `symgen.simulate(robot)`    | the run's summary, with its ``"verdict"``             |
-| `symgen import`   | `symgen.import_urdf(urdf, base)` | the robot file's text and Robot (`ImportedRobot`) |
+| `symgen import`   | `symgen.import_urdf(urdf, base)`, `symgen.import_mjcf(xml, base)` | the robot file's text and Robot (`ImportedRobot`) |
 | `symgen tune`     | `symgen.tune(robot)`        | the proposed gains (`gains.Proposal`)                 |
 
 `symgen.load(folder)` loads the generated C of an output folder; `symgen.load_robot(path)` reads a
@@ -125,9 +125,31 @@ def import_urdf(urdf: str | os.PathLike, base: str, tip: str | None = None, snap
     >>> imported.robot.n, imported.text.startswith("#")
     (7, True)
     """
-    from .description.urdf import chain_yaml, read_chain
+    from .description.urdf import read_chain
 
-    chain = read_chain(urdf, base, tip, snap_tolerance)
+    return _imported(read_chain(urdf, base, tip, snap_tolerance), str(urdf), base, snap_tolerance, output)
+
+
+def import_mjcf(mjcf: str | os.PathLike, base: str, tip: str | None = None,
+                output: str | None = None) -> ImportedRobot:
+    """`symgen import ARM.xml`: the chain base → tip of an MJCF model (bodies), read through MuJoCo's
+    compiler, as a commented robot file with proposed gains (as :func:`import_urdf`).
+
+    >>> imported = symgen.import_mjcf("jaco_arm.xml", base="b_base", tip="b_6")
+    >>> imported.robot.n
+    6
+    """
+    from .description.mjcf import MJCF_SNAP, read_mjcf_chain
+
+    chain, _ = read_mjcf_chain(mjcf, base, tip)
+    return _imported(chain, str(mjcf), base, MJCF_SNAP, output)
+
+
+def _imported(chain: Any, source: str, base: str, snap_tolerance: float, output: str | None) -> ImportedRobot:
+    """The imported chain as the robot file `symgen import` writes, with the proposed gains."""
+    from .description.urdf import chain_yaml
+
+    urdf = source
     text = chain_yaml(chain, str(urdf), base, chain.tip, snap_tolerance)
     robot = robot_from_text(text, output or "<import>")  # what it writes must load
     notes = []

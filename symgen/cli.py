@@ -194,11 +194,19 @@ def cmd_import(args: argparse.Namespace) -> int:
     one costs on stderr."""
     from pathlib import Path
 
-    from .api import import_urdf, robot_from_text
+    from .api import import_mjcf, import_urdf, robot_from_text
+    from .description.mjcf import MjcfError, is_mjcf
     from .description.urdf import UrdfError
     from .description.urdf.chain import MAX_SNAP_TOLERANCE
     from .outfile import refuse_output, write_atomically
 
+    mjcf = is_mjcf(args.urdf)
+    if mjcf and args.snap_tolerance is not None:
+        print("error: --snap-tolerance: MJCF numbers are MuJoCo's float64; only angles within 1e-9 rad of a "
+              "multiple of pi/12 are made exact", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.snap_tolerance is None:
+        args.snap_tolerance = 1e-4
     if not 0 <= args.snap_tolerance < MAX_SNAP_TOLERANCE:  # NaN and inf fail too
         print(f"error: --snap-tolerance: expected a finite angle from 0 to below pi/24 rad, got {args.snap_tolerance}",
               file=sys.stderr)
@@ -206,8 +214,9 @@ def cmd_import(args: argparse.Namespace) -> int:
     if args.output:  # refused before the work: never the URDF itself, nothing existing without --force
         refuse_output(Path(args.output), [Path(args.urdf)], args.force)
     try:
-        imported = import_urdf(args.urdf, args.base, args.tip, args.snap_tolerance, args.output)
-    except UrdfError as exc:
+        imported = (import_mjcf(args.urdf, args.base, args.tip, args.output) if mjcf else
+                    import_urdf(args.urdf, args.base, args.tip, args.snap_tolerance, args.output))
+    except (UrdfError, MjcfError) as exc:
         print(f"error: {printable(str(exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
     for note in imported.notes:
@@ -219,7 +228,14 @@ def cmd_import(args: argparse.Namespace) -> int:
               f"wrote {args.output}")
     else:
         sys.stdout.write(imported.text)
-    _report_snaps(args, imported.chain, imported.chain.tip)
+    if mjcf:
+        snaps = imported.chain.snaps
+        print(f"  {len(snaps)} angle(s) within 1e-9 rad of a multiple of pi/12 made exact" if snaps
+              else "  no angle snapped", file=sys.stderr)
+        for note in imported.chain.notes:
+            print(f"  not modelled: {note}", file=sys.stderr)
+    else:
+        _report_snaps(args, imported.chain, imported.chain.tip)
     return EXIT_OK
 
 
@@ -337,14 +353,15 @@ def build_parser() -> argparse.ArgumentParser:
                           "target footprint, times) as JSON to FILE, outside the output folder")
     add_progress_options(gen)
     gen.set_defaults(func=cmd_generate)
-    imp = sub.add_parser("import", help="URDF serial chain -> a symgen robot file")
-    imp.add_argument("urdf", help="the URDF file")
-    imp.add_argument("--base", required=True, help="the link the chain starts from (fixed)")
-    imp.add_argument("--tip", help="the link the chain ends at (default: the only leaf below --base)")
-    imp.add_argument("-o", "--output", help="robot file to write (default: stdout); never the URDF itself")
+    imp = sub.add_parser("import", help="URDF or MJCF serial chain -> a symgen robot file")
+    imp.add_argument("urdf", metavar="file", help="the URDF file, or the MJCF model (a <mujoco> root)")
+    imp.add_argument("--base", required=True, help="the link (MJCF: body) the chain starts from (fixed)")
+    imp.add_argument("--tip", help="the link (body) the chain ends at (default: the only leaf below --base)")
+    imp.add_argument("-o", "--output", help="robot file to write (default: stdout); never the input itself")
     imp.add_argument("--force", action="store_true", help="replace an existing -o file")
-    imp.add_argument("--snap-tolerance", type=float, default=1e-4,
-                     help="snap angles within this many rad of a multiple of pi/12 (default 1e-4; 0: literal)")
+    imp.add_argument("--snap-tolerance", type=float, default=None,
+                     help="URDF only: snap angles within this many rad of a multiple of pi/12 (default 1e-4; "
+                          "0: literal)")
     imp.set_defaults(func=cmd_import)
     tune = sub.add_parser("tune", help="propose alpha, Kr and Gamma for the controller's rate (docs/gains.md)")
     tune.add_argument("robot", help="robot description (YAML)")

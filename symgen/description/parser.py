@@ -31,7 +31,7 @@ from .yaml_reader import read_yaml
 MAX_NAME_LENGTH = 64
 
 TOP_KEYS = {
-    "name", "convention", "gravity", "constants", "joints", "links", "tool", "base", "urdf",
+    "name", "convention", "gravity", "constants", "joints", "links", "tool", "base", "urdf", "mjcf",
     "task", "subtasks", "model", "controller", "simulation", "description",
 }
 REQUIRED_TOP = ("name", "task")
@@ -41,6 +41,7 @@ FRAME_KEYS = {"origin", "axis", "offset"}
 JOINT_KEYS = {"type", "sign", "limits"} | DH_KEYS | FRAME_KEYS
 PLACEMENT_KEYS = {"xyz", "rpy"}
 URDF_KEYS = {"file", "base", "tip", "snap_tolerance"}
+MJCF_KEYS = {"file", "base", "tip"}
 LINK_KEYS = {"mass", "com", "inertia", "viscous", "coulomb", "armature", "rotor_inertia", "gear_ratio",
              "motor_torque_limit", "efficiency"}
 INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
@@ -86,8 +87,12 @@ class RobotParser(Walker):
         if len(name) > MAX_NAME_LENGTH:
             raise self.fail("name", f"expected at most {MAX_NAME_LENGTH} characters (it prefixes C symbols such as "
                                     f"<name>_kinematics and names files such as lib<name>-<hash>.so), got {len(name)}")
+        if "urdf" in data and "mjcf" in data:
+            raise self.fail("mjcf", "give urdf: or mjcf:, not both")
         if "urdf" in data:
             data = self.from_urdf(data)
+        if "mjcf" in data:
+            data = self.from_mjcf(data)
         self.required(data, "joints", "")
         self.parse_constants(data.get("constants", {}))
         convention = self.convention(data)
@@ -132,6 +137,26 @@ class RobotParser(Walker):
             chain = read_chain(file, spec["base"], spec["tip"], tolerance)
         except UrdfError as exc:
             raise self.fail("urdf", str(exc)) from None
+        self.sources.append((str(file), chain.sha256))
+        return {**data, **chain.description()}
+
+    def from_mjcf(self, data: dict) -> dict:
+        """`mjcf: {file, base, tip}`: the chain read through MuJoCo's compiler (the file stays the source
+        of truth), merged under the YAML's own keys as for `urdf:`.  Gravity is the robot file's."""
+        from .mjcf import MjcfError, read_mjcf_chain
+
+        spec = self.mapping(data["mjcf"], "mjcf", MJCF_KEYS)
+        for k in ("file", "base", "tip"):
+            if not isinstance(self.required(spec, k, "mjcf"), str):
+                raise self.fail(f"mjcf.{k}", "expected a string")
+        for k in ("joints", "links", "tool", "convention"):
+            if k in data:
+                raise self.fail(k, "not allowed beside mjcf: (the MJCF model gives the chain)")
+        file = Path(self.path).parent / spec["file"]
+        try:
+            chain, _ = read_mjcf_chain(file, spec["base"], spec["tip"])
+        except MjcfError as exc:
+            raise self.fail("mjcf", str(exc)) from None
         self.sources.append((str(file), chain.sha256))
         return {**data, **chain.description()}
 

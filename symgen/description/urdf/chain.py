@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from .placeholder import Placeholder, choose_task
-from .reader import MOVING, UrdfError, _Inertial, _Joint, _Reader, rpy_matrix
+from .reader import MOVING, Tree, UrdfError, _Inertial, _Joint, _Reader, rpy_matrix
 from .snap import SNAP_STEP, Snap, snap_angle
 from .start import Start, choose_start
 
@@ -54,6 +54,9 @@ class Chain:
     snaps: list[Snap] = field(default_factory=list)
     locked: list[str] = field(default_factory=list)  # moving joints off the chain, merged at q = 0
     merged: list[str] = field(default_factory=list)  # links merged into a chain link
+    kind: str = "URDF"  # the source format (URDF, MJCF): the file's comments name what each value came from
+    gravity: tuple[str, str, str] = ("0", "0", "-9.81")  # in the base link's frame
+    notes: list[str] = field(default_factory=list)  # what the import did not model (comments of the file)
 
     def description(self) -> dict:
         """The robot file's `joints`, `links` and `tool` for this chain."""
@@ -104,25 +107,32 @@ def read_chain(path: str | Path, base: str, tip: str | None, snap_tolerance: flo
     ``only_snap``: apply only that snap (by index in the full list), to measure its effect."""
     if not 0 <= snap_tolerance < MAX_SNAP_TOLERANCE:  # NaN fails too; at pi/24 every angle would snap
         raise UrdfError(f"snap tolerance: expected a finite angle from 0 to below pi/24 rad, got {snap_tolerance!r}")
-    reader = _Reader(Path(path))
-    where = str(path)
+    return chain_from_tree(_Reader(Path(path)), base, tip, snap_tolerance, only_snap)
+
+
+def chain_from_tree(reader: Tree, base: str, tip: str | None, snap_tolerance: float,
+                    only_snap: int | None = None, **extra: object) -> Chain:
+    """The chain base → tip of a kinematic tree (a URDF's, or an MJCF model's as :mod:`symgen.description.mjcf`
+    builds it); ``extra``: further :class:`Chain` fields (kind, gravity, notes)."""
+    where = str(reader.path)
+    kind = reader.kind_of_link
     if tip is None:
         if base not in reader.links:
-            raise UrdfError(f"{where}: no link '{base}' (--base); links: {', '.join(reader.links)}")
+            raise reader.fail(f"{where}: no {kind} '{base}' (--base); {kind}s: {', '.join(reader.links)}")
         tips = reader.candidate_tips(base)
         if not tips:
-            raise UrdfError(f"{where}: no moving joint below '{base}'")
+            raise reader.fail(f"{where}: no moving joint below '{base}'")
         if len(tips) != 1:
-            raise UrdfError(f"{where}: several tips below '{base}'; candidate tips: {', '.join(tips)} "
-                            "(choose one with --tip)")
+            raise reader.fail(f"{where}: several tips below '{base}'; candidate tips: {', '.join(tips)} "
+                              "(choose one with --tip)")
         tip = tips[0]
     joints = reader.chain_path(base, tip)
     moving = [j for j in joints if j.type in MOVING]
     if not moving:
-        raise UrdfError(f"{where}: no moving joint between '{base}' and '{tip}'")
+        raise reader.fail(f"{where}: no moving joint between '{base}' and '{tip}'")
     for joint in moving:
         if joint.mimic:
-            raise UrdfError(f"{where}: joint '{joint.name}': mimic joints are not supported")
+            raise reader.fail(f"{where}: joint '{joint.name}': mimic joints are not supported")
     snaps: list[Snap] = []
 
     def angle(literal: str, place: str) -> str:
@@ -146,6 +156,8 @@ def read_chain(path: str | Path, base: str, tip: str | None, snap_tolerance: flo
             continue
         row = {"type": "prismatic" if joint.type == "prismatic" else "revolute",
                "origin": pending if len(pending) > 1 else pending[0], "axis": list(joint.axis)}
+        if joint.offset is not None:  # MJCF's ref: q = ref is the pose of the file
+            row["offset"] = joint.offset
         if joint.limits is not None:
             row["limits"] = list(joint.limits)
         rows.append(row)
@@ -160,7 +172,7 @@ def read_chain(path: str | Path, base: str, tip: str | None, snap_tolerance: flo
             name, pose = stack.pop()
             inertial = reader.links[name]
             if inertial is not None and inertial.problem is not None:
-                raise UrdfError(inertial.problem)
+                raise reader.fail(inertial.problem)
             if inertial is not None and inertial.mass > 0:
                 body.add(inertial, pose)
             if name != link:
@@ -172,29 +184,33 @@ def read_chain(path: str | Path, base: str, tip: str | None, snap_tolerance: flo
                     locked.append(child.name)
                 stack.append((child.child, pose @ _pose(child)))
         if body.mass <= 0:
-            raise UrdfError(f"{where}: link '{link}': no inertial data (mass) on a moving link")
+            raise reader.fail(f"{where}: {kind} '{link}': no inertial data (mass) on a moving {kind}")
         data = body.link_data()
-        _check_body(data, f"{where}: link '{link}'")
+        _check_body(data, f"{where}: {kind} '{link}'", reader.error)
         if moving[k].damping is not None:
             data["viscous"] = moving[k].damping
         if moving[k].friction is not None:  # Coulomb friction F_c sgn(q̇) (the drive train's `coulomb`)
             data["coulomb"] = moving[k].friction
+        if moving[k].armature is not None:
+            data["armature"] = moving[k].armature
         links.append(data)
     tool = pending or [{"xyz": ["0", "0", "0"], "rpy": ["0", "0", "0"]}]
     placeholder = choose_task(rows, tool)
     efforts = [joint.effort for joint in moving]
-    return Chain(placeholder=placeholder, start=choose_start(rows, links, tool, placeholder, efforts), efforts=efforts,
+    gravity = np.array([float(g) for g in extra.get("gravity", ("0", "0", "-9.81"))])
+    return Chain(placeholder=placeholder, start=choose_start(rows, links, tool, placeholder, efforts, gravity=gravity),
+                 efforts=efforts,
                  name=reader.name, sha256=reader.sha256, base=base, tip=tip,
                  joints=rows, links=links, tool=tool,
                  joint_names=names, continuous=continuous, snaps=snaps, locked=sorted(locked),
-                 merged=sorted(set(merged)))
+                 merged=sorted(set(merged)), **extra)
 
 
-def _check_body(data: dict, where: str) -> None:
+def _check_body(data: dict, where: str, error: type[ValueError] = UrdfError) -> None:
     """The merged link must be a rigid body symgen accepts (positive definite about its COM)."""
     i = data["inertia"]
     xx, yy, zz, xy, xz, yz = (float(i[k]) for k in ("xx", "yy", "zz", "xy", "xz", "yz"))
     moments = np.linalg.eigvalsh(np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]))
     if moments[0] <= 1e-12 * max(abs(moments).max(), 1e-300):
-        raise UrdfError(f"{where}: zero or non-physical inertia (principal moments "
+        raise error(f"{where}: zero or non-physical inertia (principal moments "
                         f"{', '.join(f'{m:.3g}' for m in moments)})")

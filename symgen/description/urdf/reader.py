@@ -50,6 +50,8 @@ class _Joint:
     mimic: bool
     friction: str | None = None  # <dynamics friction>: Coulomb friction, N·m (N)
     effort: str | None = None  # <limit effort>: the joint-side torque (force) limit
+    armature: str | None = None  # reflected rotor inertia (MJCF's armature; URDF has none)
+    offset: str | None = None  # the motion at q = 0 (MJCF: −ref, the reference position; URDF: none)
 
 
 @dataclass
@@ -60,8 +62,68 @@ class _Inertial:
     problem: str | None = None  # why the data is not physical (an error once the link is used)
 
 
-class _Reader:
+class Tree:
+    """A kinematic tree as URDF describes one: links (their inertial data in the link frame) and the
+    joints between them (origin in the parent link's frame, axis in the child's).  The URDF reader
+    fills it from the file, :mod:`symgen.description.mjcf` from MuJoCo's compiled model."""
+
+    path: Path
+    name: str
+    sha256: str
+    links: dict[str, _Inertial | None]
+    joints: dict[str, _Joint]
+    parent_joint: dict[str, _Joint]
+    error: type[ValueError] = ValueError
+
+    def fail(self, message: str) -> ValueError:
+        return self.error(message)
+
+    def _check_acyclic(self) -> None:
+        for start in self.parent_joint:
+            seen, link = set(), start
+            while link in self.parent_joint:
+                if link in seen:
+                    raise self.fail(f"{self.path}: joint '{self.parent_joint[link].name}': closed loop")
+                seen.add(link)
+                link = self.parent_joint[link].parent
+
+    # -- the tree -----------------------------------------------------------------------------
+    def children(self, link: str) -> list[_Joint]:
+        return [j for j in self.joints.values() if j.parent == link]
+
+    def chain_path(self, base: str, tip: str) -> list[_Joint]:
+        """Joints from base down to tip."""
+        for name, kind in ((base, "base"), (tip, "tip")):
+            if name not in self.links:
+                raise self.fail(f"{self.path}: no {self.kind_of_link} '{name}' (--{kind}); "
+                                f"{self.kind_of_link}s: {', '.join(self.links)}")
+        joints, link = [], tip
+        while link != base:
+            if link not in self.parent_joint:
+                raise self.fail(f"{self.path}: {self.kind_of_link} '{tip}' is not below {self.kind_of_link} "
+                                f"'{base}'; candidate tips: {', '.join(self.candidate_tips(base)) or 'none'}")
+            joints.append(self.parent_joint[link])
+            link = joints[-1].parent
+        return joints[::-1]
+
+    def candidate_tips(self, base: str) -> list[str]:
+        """Leaves below ``base`` reached through at least one moving joint."""
+        tips, stack = [], [(base, False)]
+        while stack:
+            link, moved = stack.pop()
+            below = self.children(link)
+            if not below and moved:
+                tips.append(link)
+            stack += [(j.child, moved or j.type in MOVING) for j in below]
+        return sorted(tips)
+
+    kind_of_link = "link"
+
+
+class _Reader(Tree):
     """One URDF file's links and joints, checked as they are read."""
+
+    error = UrdfError
 
     def __init__(self, path: Path) -> None:
         self.path = path
@@ -199,44 +261,6 @@ class _Reader:
             effort = effort if float(effort) > 0 else None  # effort 0 (common) means "not given"
         return _Joint(name, jtype, links[0], links[1], xyz, rpy, axis, limits, damping,
                       element.find("mimic") is not None, friction, effort)
-
-    def _check_acyclic(self) -> None:
-        for start in self.parent_joint:
-            seen, link = set(), start
-            while link in self.parent_joint:
-                if link in seen:
-                    raise UrdfError(f"{self.path}: joint '{self.parent_joint[link].name}': closed loop")
-                seen.add(link)
-                link = self.parent_joint[link].parent
-
-    # -- the tree -----------------------------------------------------------------------------
-    def children(self, link: str) -> list[_Joint]:
-        return [j for j in self.joints.values() if j.parent == link]
-
-    def chain_path(self, base: str, tip: str) -> list[_Joint]:
-        """Joints from base down to tip."""
-        for name, kind in ((base, "base"), (tip, "tip")):
-            if name not in self.links:
-                raise UrdfError(f"{self.path}: no link '{name}' (--{kind}); links: {', '.join(self.links)}")
-        joints, link = [], tip
-        while link != base:
-            if link not in self.parent_joint:
-                raise UrdfError(f"{self.path}: link '{tip}' is not below link '{base}'; candidate tips: "
-                                f"{', '.join(self.candidate_tips(base)) or 'none'}")
-            joints.append(self.parent_joint[link])
-            link = joints[-1].parent
-        return joints[::-1]
-
-    def candidate_tips(self, base: str) -> list[str]:
-        """Leaves below ``base`` reached through at least one moving joint."""
-        tips, stack = [], [(base, False)]
-        while stack:
-            link, moved = stack.pop()
-            below = self.children(link)
-            if not below and moved:
-                tips.append(link)
-            stack += [(j.child, moved or j.type in MOVING) for j in below]
-        return sorted(tips)
 
 
 def canonical(token: str) -> str:

@@ -17,8 +17,8 @@ data (no derivation):
   damping (TIAGo's arm_7: F_d = 1 N·m·s, 4e-6 kg·m² about its axis, F_d/M = 2.5e5 /s) is a stiff
   mode beyond RK4's real-axis stability bound (|hλ| ≤ 2.78) at dt/10 = 1e-4 s: the plant itself
   blows up in its first period.  substeps = ⌈dt·λ_max(M⁻¹F_d)/2⌉ (at least the default), λ_max over
-  the sample; M from the links' mass, COM and inertia (the joint-space mass matrix, no armature:
-  `symgen import` writes none).
+  the sample; M from the links' mass, COM and inertia, plus the armature where the file has one
+  (MJCF's: a light wrist link with a heavy rotor is not stiff).
 
 May import: NumPy, the standard library, numeric, and the modules of its own package (:mod:`.placeholder`).
 """
@@ -52,6 +52,10 @@ class Start:
     stiffness: float  # λ_max(M⁻¹F_d) over the sample, 1/s
 
 
+def _armature(links: list[dict]) -> np.ndarray:
+    return np.array([float(link.get("armature", 0)) for link in links])
+
+
 def _links(links: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     mass = np.array([float(link["mass"]) for link in links])
     com = np.array([[float(c) for c in link["com"]] for link in links])
@@ -61,8 +65,10 @@ def _links(links: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.nd
     return mass, com, inertia, damping
 
 
-def gravity_and_mass(rows: list[dict], links: list[dict], q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(G, M) at the N × n configurations: the holding torque G (N × n) and the mass matrix (N × n × n)."""
+def gravity_and_mass(rows: list[dict], links: list[dict], q: np.ndarray,
+                     gravity: np.ndarray = GRAVITY) -> tuple[np.ndarray, np.ndarray]:
+    """(G, M) at the N × n configurations: the holding torque G (N × n) and the mass matrix with the
+    armature (N × n × n)."""
     mass, com, inertia, _ = _links(links)
     poses, axes, points = frames(rows, q)
     count, n = poses.shape[:2]
@@ -75,14 +81,15 @@ def gravity_and_mass(rows: list[dict], links: list[dict], q: np.ndarray) -> tupl
         angular = np.swapaxes(np.where(revolute[None, :, None], axes, 0.0), 1, 2).copy()
         angular[:, :, j + 1:] = 0.0
         world_inertia = rotation @ inertia[j] @ np.swapaxes(rotation, 1, 2)
-        g_torque += -mass[j] * np.einsum("k,nki->ni", GRAVITY, linear)
+        g_torque += -mass[j] * np.einsum("k,nki->ni", gravity, linear)
         m_matrix += mass[j] * np.swapaxes(linear, 1, 2) @ linear
         m_matrix += np.swapaxes(angular, 1, 2) @ world_inertia @ angular
-    return g_torque, m_matrix
+    return g_torque, m_matrix + np.diag(_armature(links))
 
 
 def choose_start(rows: list[dict], links: list[dict], tool: list[dict], place: Placeholder,
-                 efforts: list[str | None], dt: float = 1e-3, seed: int = 1) -> Start:
+                 efforts: list[str | None], dt: float = 1e-3, seed: int = 1,
+                 gravity: np.ndarray = GRAVITY) -> Start:
     """The start and the substeps of the chain (module docstring)."""
     bounds = limits(rows)
     centre = middle(rows)
@@ -91,7 +98,7 @@ def choose_start(rows: list[dict], links: list[dict], tool: list[dict], place: P
     sample = random_configurations([row["type"] for row in rows], CANDIDATES, np.random.default_rng(seed), inner)
     candidates = np.vstack([centre, sample])
     effort = np.array([float(e) if e is not None else math.inf for e in efforts])
-    g_torque, m_matrix = gravity_and_mass(rows, links, candidates)
+    g_torque, m_matrix = gravity_and_mass(rows, links, candidates, gravity)
     share = np.max(np.abs(g_torque) / effort, axis=1)
     cond = conditions(position_jacobian(rows, tool, candidates), place.rows, place.held)
     span = np.array([b[1] - b[0] if b is not None and b[1] > b[0] else 2 * math.pi for b in bounds])

@@ -44,23 +44,39 @@ def chain_yaml(chain: Chain, source: str, base: str, tip: str, tolerance: float,
     if not name[0].isalpha():
         name = "arm_" + name
     name = name[:MAX_NAME_LENGTH].rstrip("_")
+    mjcf = chain.kind == "MJCF"
     lines = [
         f"# Imported by `symgen import` from {Path(source).name} (SHA-256 {chain.sha256}),",
         f"# chain {base} -> {tip}: {n} moving joints ({', '.join(chain.joint_names)}).",
-        "# Joint frames as in URDF: joint i's frame is its child link's frame (origin, then the motion about axis);",
-        "# inertial data in that frame, about the COM; fixed links merged into their parent (parallel-axis rule).",
     ]
+    if mjcf:
+        lines += ["# Read through MuJoCo's compiler: joint i's frame is its body's frame moved to the joint's pos",
+                  "# (origin, then the motion about axis); inertial data in that frame, about the COM; bodies",
+                  "# without joints merged into their parent (parallel-axis rule); armature, damping, frictionloss",
+                  "# -> armature, viscous, coulomb (MuJoCo's frictionloss is a dry-friction constraint, symgen's",
+                  "# coulomb the force F_c sgn(qd))."]
+    else:
+        lines += ["# Joint frames as in URDF: joint i's frame is its child link's frame (origin, then the motion "
+                  "about axis);",
+                  "# inertial data in that frame, about the COM; fixed links merged into their parent "
+                  "(parallel-axis rule)."]
+    lines += [f"# not modelled: {note}" for note in chain.notes]
     if chain.merged:
         lines.append(f"# merged into chain links: {', '.join(chain.merged)}")
     if chain.locked:
         lines.append(f"# moving joints off the chain, locked at q = 0 and merged: {', '.join(chain.locked)}")
-    if chain.snaps:
+    if chain.snaps and mjcf:
+        lines.append(f"# angles within {tolerance:g} rad of a multiple of pi/12 (MuJoCo's float64 of it) made exact:")
+        lines += [f"#   {snap.line()}" for snap in chain.snaps]
+    elif chain.snaps:
         lines.append(f"# angles snapped to exact multiples of pi/12 (tolerance {tolerance:g} rad; "
                      "--snap-tolerance 0 keeps the literal values):")
         lines += [f"#   {snap.line()}" for snap in chain.snaps]
     else:
         lines.append(f"# no angle snapped (tolerance {tolerance:g} rad)")
-    lines += ["", f"name: {name}", "gravity: [0, 0, -9.81]  # world frame (the base link's frame): z up", "joints:"]
+    gravity = ("gravity: [" + ", ".join(chain.gravity) + "]  # MuJoCo's option gravity, in the base body's frame"
+               if mjcf else "gravity: [0, 0, -9.81]  # world frame (the base link's frame): z up")
+    lines += ["", f"name: {name}", gravity, "joints:"]
     for urdf_name, row, cont in zip(chain.joint_names, chain.joints, chain.continuous, strict=True):
         note = f"  # {urdf_name}" + (" (continuous)" if cont else "")
         lines.append(f"  - {_flow(row)}{note}")
@@ -87,7 +103,8 @@ def chain_yaml(chain: Chain, source: str, base: str, tip: str, tolerance: float,
     controller = []
     if any(effort is not None for effort in chain.efforts):
         limits = ", ".join(effort if effort is not None else "null" for effort in chain.efforts)
-        controller.append(f"  torque_limit: [{limits}]  # URDF <limit effort>, joint side (null: none given)")
+        origin = "MJCF actuators: |gear| x force bound (ctrlrange or forcerange)" if mjcf else "URDF <limit effort>"
+        controller.append(f"  torque_limit: [{limits}]  # {origin}, joint side (null: none given)")
     if gains:
         if gains_note:
             controller.append(f"  # {gains_note}")

@@ -1,0 +1,202 @@
+"""The files of one MJCF model, read before MuJoCo sees any: the XML, its <include>s and its assets.
+
+Part of the description stage's MJCF import (:mod:`symgen.description.mjcf`).  MuJoCo's compiler
+opens the files a model names itself (includes, meshes, textures, height fields, skins), anywhere on
+the file system, and would block on a FIFO or read /dev/zero without end.  So symgen reads them
+first, with the same rules as every file it reads (:func:`symgen.description.files.read_regular`:
+regular files only, bounded), and hands MuJoCo one XML text and a dictionary of assets (its virtual
+file system) under names symgen chose:
+
+* the XML (each file parsed by `defusedxml`: no DTDs, entities or external references) has every
+  `<include file>` replaced by the children of the included file's root, as MuJoCo does (paths
+  relative to the main file's folder, as MuJoCo resolves them; an include within an include too);
+* every file an element names (`<mesh file>`, `<hfield file>`, `<skin file>`) is resolved as MuJoCo
+  would (the compiler's `meshdir`, `assetdir`), read, and renamed to `asset<k><suffix>`; the
+  compiler's folders are removed.  Texture images change nothing of the dynamics and are not read:
+  a `<texture file>` becomes a flat 1 x 1 texture;
+* a file outside the main file's folder (after symbolic links), a special file, one beyond the size
+  limits, an include cycle, or an element naming a file symgen does not know (`<model file>`) is
+  refused with one line naming the file and the element.
+
+MuJoCo then finds every name in the dictionary and opens nothing itself.
+
+May import: defusedxml, the standard library and :mod:`symgen.description.files` (the bounded read).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..files import FileRefusedError, read_regular
+
+MAX_XML_BYTES = 16 << 20  # one XML file
+MAX_ASSET_BYTES = 64 << 20  # one mesh, texture, ...
+MAX_TOTAL_BYTES = 256 << 20  # everything one model reads
+MAX_FILES = 1000  # includes and assets together
+MAX_INCLUDE_DEPTH = 16
+FILE_ATTRIBUTES = {  # element -> (its file attributes, the compiler folder it is relative to)
+    "mesh": (("file",), "meshdir"),
+    "skin": (("file",), "meshdir"),
+    "hfield": (("file",), "assetdir"),
+}
+TEXTURE_FILES = ("file", "fileright", "fileleft", "fileup", "filedown", "filefront", "fileback")
+FOLDERS = ("meshdir", "texturedir", "assetdir")
+SUFFIX_RE = re.compile(r"\.[A-Za-z0-9]{1,8}\Z")
+
+
+class MjcfError(ValueError):
+    """An MJCF problem, one line, naming the file and the element."""
+
+
+@dataclass
+class ModelFiles:
+    """What MuJoCo compiles: the XML text (includes expanded), the assets by the names it uses."""
+
+    path: Path
+    xml: str
+    assets: dict[str, bytes] = field(default_factory=dict)
+    sha256: str = ""  # of every file read, in order
+    read: list[str] = field(default_factory=list)  # the files read, relative to the folder
+    name: str = "robot"  # <mujoco model>
+
+
+class _Files:
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.folder = path.resolve().parent
+        self.total = 0
+        self.digest = hashlib.sha256()
+        self.read: list[str] = []
+
+    def where(self, source: Path) -> str:
+        return str(self.path) if source == self.path else f"{self.path} (included {source.name})"
+
+    def inside(self, name: str, base: Path, source: Path, element: str) -> Path:
+        """``name`` relative to ``base``, refused unless it stays inside the model's folder."""
+        if not name or "\x00" in name:
+            raise MjcfError(f"{self.where(source)}: <{element}>: empty file name")
+        candidate = (base / name).resolve()
+        if not candidate.is_relative_to(self.folder):
+            raise MjcfError(f"{self.where(source)}: <{element}> file '{name}': outside the model's folder "
+                            f"{self.folder} (refused)")
+        return candidate
+
+    def bytes_of(self, file: Path, limit: int, source: Path, element: str) -> bytes:
+        if len(self.read) >= MAX_FILES:
+            raise MjcfError(f"{self.where(source)}: <{element}>: more than {MAX_FILES} files (refused)")
+        try:
+            raw = read_regular(file, min(limit, MAX_TOTAL_BYTES - self.total))
+        except FileRefusedError as exc:
+            raise MjcfError(f"{self.where(source)}: <{element}> file '{file.relative_to(self.folder)}': {exc}") \
+                from None
+        self.total += len(raw)
+        self.digest.update(hashlib.sha256(raw).digest())
+        self.read.append(str(file.relative_to(self.folder)))
+        return raw
+
+    def parse(self, raw: bytes, source: Path):  # noqa: ANN201 - an Element
+        from defusedxml import DefusedXmlException
+        from defusedxml import ElementTree as SafeXml
+
+        try:
+            return SafeXml.fromstring(raw, forbid_dtd=True, forbid_entities=True, forbid_external=True)
+        except DefusedXmlException as exc:
+            raise MjcfError(f"{self.where(source)}: refused: {type(exc).__name__} (no DTDs or entities in MJCF)") \
+                from None
+        except SafeXml.ParseError as exc:
+            raise MjcfError(f"{self.where(source)}: malformed XML: {exc}") from None
+
+    def expand(self, element, source: Path, stack: tuple[Path, ...]) -> None:  # noqa: ANN001
+        """Replace every <include> below ``element`` by the children of the included file's root."""
+        for child in list(element):
+            if not isinstance(child.tag, str):
+                continue
+            if child.tag != "include":
+                self.expand(child, source, stack)
+                continue
+            file = self.inside(child.get("file", ""), self.folder, source, "include")
+            if file in stack:
+                raise MjcfError(f"{self.where(source)}: <include> file '{child.get('file')}': includes itself "
+                                "(cycle)")
+            if len(stack) >= MAX_INCLUDE_DEPTH:
+                raise MjcfError(f"{self.where(source)}: <include>: nested deeper than {MAX_INCLUDE_DEPTH}")
+            root = self.parse(self.bytes_of(file, MAX_XML_BYTES, source, "include"), file)
+            self.expand(root, file, (*stack, file))
+            position = list(element).index(child)
+            element.remove(child)
+            for offset, item in enumerate(list(root)):
+                element.insert(position + offset, item)
+
+    def assets(self, root) -> dict[str, bytes]:  # noqa: ANN001
+        """Read every file an element names; rename it in the XML to its key in the returned dict."""
+        folders = {name: "" for name in FOLDERS}
+        strip = False
+        for compiler in root.iter("compiler"):
+            for name in FOLDERS:
+                if compiler.get(name) is not None:
+                    folders[name] = compiler.attrib.pop(name)
+            if compiler.get("strippath") is not None:
+                strip = compiler.get("strippath") == "true"
+        out: dict[str, bytes] = {}
+        for element in root.iter():
+            if not isinstance(element.tag, str):
+                continue
+            named = [a for a in element.attrib if a.startswith("file")]
+            if not named:
+                continue
+            if element.tag == "texture" and all(a in TEXTURE_FILES for a in named):
+                for attribute in named:
+                    del element.attrib[attribute]
+                element.attrib.update(builtin="flat", width="1", height="1")
+                continue
+            if element.tag not in FILE_ATTRIBUTES or any(a not in FILE_ATTRIBUTES[element.tag][0] for a in named):
+                raise MjcfError(f"{self.path}: <{element.tag}> {named[0]}='{element.get(named[0])}': files named by "
+                                f"<{element.tag}> are not supported (refused)")
+            folder = folders[FILE_ATTRIBUTES[element.tag][1]] or folders["assetdir"]
+            for attribute in named:
+                name = element.get(attribute, "")
+                if strip:
+                    name = Path(name).name
+                file = self.inside(name, self.folder / folder, self.path, element.tag)
+                key = f"asset{len(out)}" + (SUFFIX_RE.search(name).group(0).lower() if SUFFIX_RE.search(name) else "")
+                out[key] = self.bytes_of(file, MAX_ASSET_BYTES, self.path, element.tag)
+                element.set(attribute, key)
+        return out
+
+
+def read_model_files(path: Path) -> ModelFiles:
+    """The model at ``path`` as MuJoCo will compile it (module docstring)."""
+    from xml.etree import ElementTree
+
+    files = _Files(path)
+    try:
+        raw = read_regular(path, MAX_XML_BYTES)
+    except FileRefusedError as exc:
+        raise MjcfError(f"{path}: {exc}") from None
+    files.digest.update(hashlib.sha256(raw).digest())
+    root = files.parse(raw, path)
+    if root.tag != "mujoco":
+        raise MjcfError(f"{path}: <{root.tag}>: expected a <mujoco> root element")
+    has_files = any(isinstance(e.tag, str) and (e.tag == "include" or any(a.startswith("file") for a in e.attrib)
+                                                 or any(a in FOLDERS for a in e.attrib)) for e in root.iter())
+    if not has_files:  # MuJoCo reads the text as written: its messages' line numbers are the file's
+        text = raw.decode("utf-8", errors="replace")
+        return ModelFiles(path, text, {}, files.digest.hexdigest(), [], root.get("model") or "robot")
+    files.expand(root, path, (path.resolve(),))
+    assets = files.assets(root)
+    text = ElementTree.tostring(root, encoding="unicode")
+    return ModelFiles(path, text, assets, files.digest.hexdigest(), files.read, root.get("model") or "robot")
+
+
+def is_mjcf(path: str | Path) -> bool:
+    """Whether ``path`` is an MJCF file (a <mujoco> root); False for anything unreadable (the URDF
+    reader then reports it)."""
+    try:
+        raw = read_regular(Path(path), MAX_XML_BYTES)
+    except (FileRefusedError, OSError):
+        return False
+    head = raw[:4096].lstrip()
+    return bool(re.match(rb"(<\?xml[^>]*\?>\s*)?(<!--.*?-->\s*)*<mujoco[\s>/]", head, re.DOTALL))
