@@ -6,7 +6,8 @@
 | `symgen params`   | `symgen.params(robot)`      | the base-parameter table (as `params --json`)         |
 | `symgen generate` | `symgen.generate(robot)`    | the verified files (`GeneratedCode`); written with ``output`` |
 | `symgen simulate` | `symgen.simulate(robot)`    | the run's summary, with its ``"verdict"``             |
-| `symgen import`   | `symgen.import_urdf(urdf, base)`, `symgen.import_mjcf(xml, base)` | the robot file's text and Robot (`ImportedRobot`) |
+| `symgen import`   | `symgen.import_urdf(urdf, base)` | the robot file's text and Robot (`ImportedRobot`) |
+| (an MJCF model)   | `symgen.import_mjcf(xml, base)` | the same, read through MuJoCo's compiler           |
 | `symgen tune`     | `symgen.tune(robot)`        | the proposed gains (`gains.Proposal`)                 |
 
 `symgen.load(folder)` loads the generated C of an output folder; `symgen.load_robot(path)` reads a

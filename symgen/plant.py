@@ -171,6 +171,8 @@ def pinocchio_model(robot: Robot, link_frames: bool = False):  # noqa: ANN201 - 
 class Plant:
     """Forward dynamics, mass matrix and end-effector point of ``robot`` through Pinocchio."""
 
+    name = "pinocchio"
+
     def __init__(self, robot: Robot) -> None:
         if robot.links is None:
             raise RobotFileError(robot.path, "links", "missing required key (the simulated plant needs link data)")

@@ -108,6 +108,7 @@ def summarize(result: SimulationResult) -> tuple[dict, dict[str, np.ndarray]]:
         "verdict": verdict.verdict, "verdict_detail": verdict.detail,
         "final_task_error": float(np.linalg.norm(error[-1, :m])),
         "duration": float(result.t[-1]), "dt": result.dt, "plant_step": result.dt / result.spec.substeps,
+        "plant": result.plant.name,
         "integrator": "RK4 (fixed step), zero-order hold on tau", "steps": len(result.tau),
         "settle_time": float(settle),
         "reference": "simulation.task" if robot.simulation is not None and robot.simulation.task is not None

@@ -84,14 +84,15 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         except GeneratedFolderError as exc:
             print(f"error: --generated: {exc}", file=sys.stderr)
             return 2
-    print(f"symgen simulate {printable(robot.path)}  ({robot.name}: {duration:g} s, {args.controller} controller)")
+    print(f"symgen simulate {printable(robot.path)}  ({robot.name}: {duration:g} s, {args.controller} controller, "
+          f"{args.plant} plant)")
     if generated is not None and _stale(robot, generated):
         print(f"  note: {printable(str(generated))}/ was generated from other controller content than "
               f"{printable(robot.path)} (controller_sha256 differs); simulating the code in it as it is", flush=True)
     tty = sys.stderr if sys.stderr.isatty() else None
     try:
         result = simulate(robot, duration=duration, controller=args.controller, torque_limit=torque_limit,
-                          progress=tty, log=sys.stdout, generated=generated)
+                          progress=tty, log=sys.stdout, generated=generated, plant=args.plant)
     except DivergenceError as exc:
         print(f"error: {exc}; verdict diverged (nothing written)", file=sys.stderr)
         return 1
@@ -164,7 +165,8 @@ def _stale(robot: Robot, folder: Path) -> bool:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add `symgen simulate` to the command line (hooked in through cli.EXTRA_COMMANDS)."""
-    sim = sub.add_parser("simulate", help="run the generated controller in closed loop against a Pinocchio plant")
+    sim = sub.add_parser("simulate",
+                         help="run the generated controller in closed loop against a Pinocchio (or MuJoCo) plant")
     sim.add_argument("robot", help="robot description (YAML) with a simulation: section")
     sim.add_argument("--duration", type=float,
                      help="simulated seconds (default: simulation.duration); at least dt, and the whole time "
@@ -173,6 +175,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                                    "symgen simulation (only the files its symgen-simulation.json lists are replaced)")
     sim.add_argument("--controller", choices=("c", "python"), default="c",
                      help="generated C through ctypes (default) or the generated Python module")
+    sim.add_argument("--plant", choices=("pinocchio", "mujoco"), default="pinocchio",
+                     help="the simulated arm: Pinocchio's dynamics (default) or MuJoCo's (frictionloss as MuJoCo's "
+                          "dry-friction constraint); both built from the robot file, RK4 at dt/substeps")
     sim.add_argument("--torque-limit",
                      help="override controller.torque_limit: one value or n comma-separated values [N m]")
     sim.add_argument("--no-plots", action="store_true", help="write summary.json and timeseries.npz only")

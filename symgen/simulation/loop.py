@@ -5,9 +5,11 @@ its siblings :mod:`.spec` and :mod:`.controllers`.  The controller is the genera
 (any module-like object, see :mod:`.controllers`), called once per controller period dt with
 zero-order hold on τ, exactly as on a rig.  The plant (:mod:`symgen.plant`) is Pinocchio's forward
 dynamics of a model built from the robot file by code that shares nothing with symgen's derivation,
-integrated with a fixed-step RK4 at dt/`substeps`.
+integrated with a fixed-step RK4 at dt/`substeps`; or, with ``plant="mujoco"``, MuJoCo's
+(:mod:`symgen.mujoco_plant`: the same arm, its RK4 at the same step, frictionloss as MuJoCo's
+dry-friction constraint).
 
-May import: description, errors, plant, the modules of its own package.
+May import: description, errors, plant, mujoco_plant, the modules of its own package.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from tqdm import tqdm
 from ..description import Robot
 from ..description.sections import DEFAULT_DT
 from ..errors import RobotFileError
+from ..mujoco_plant import make_plant
 from ..plant import Plant
 from .controllers import generated_folder, open_controller
 from .spec import SimulationSpec, desired_samples, simulation_spec, task_values
@@ -62,7 +65,7 @@ class SimulationResult:
     wall_time: float
     dt: float
     module: Any  # the module-like controller that ran (its kinematics serve the analysis)
-    plant: Plant
+    plant: Plant  # or a MujocoPlant (the same interface)
     source: Path  # the folder of the generated code
     diverged_at: float | None = None  # when the loop stopped: a non-finite plant state or a joint too fast
     diverged_reason: str | None = None  # why it stopped, one phrase
@@ -154,7 +157,8 @@ def duration_problem(duration: float, dt: float, n: int, p: int) -> str | None:
 def simulate(robot: Robot, duration: float | None = None, controller: str = "c", torque_limit: Any = None,
              phi0: np.ndarray | None = None, folder: str | Path | None = None, progress: Any = None,
              log: Any = None, optimisation: str = "-O2", dt: float | None = None,
-             gains: dict[str, Any] | None = None, generated: str | Path | None = None) -> SimulationResult:
+             gains: dict[str, Any] | None = None, generated: str | Path | None = None,
+             plant: str = "pinocchio") -> SimulationResult:
     """Run the closed loop for ``duration`` s (default: the file's `simulation.duration`).
 
     ``torque_limit`` overrides `controller.torque_limit` (a number or n numbers; ``math.inf``
@@ -166,7 +170,7 @@ def simulate(robot: Robot, duration: float | None = None, controller: str = "c",
     looked up relative to the current folder.  ``generated``: a folder written by `symgen generate -o`,
     used as it is (loaded by `symgen.load`, or imported for the Python controller), whatever its digest.
     Either folder is checked before any of its code is compiled or imported (owner, mode, every file's
-    SHA-256: `GeneratedFolderError`, see :mod:`.reuse`).
+    SHA-256: `GeneratedFolderError`, see :mod:`.reuse`).  ``plant``: "pinocchio" (default) or "mujoco".
 
     The loop stops early when the plant state is not finite or a joint speed exceeds
     `simulation.pass.max_joint_speed` (``diverged_at``, ``diverged_reason``); a desired trajectory
@@ -176,7 +180,8 @@ def simulate(robot: Robot, duration: float | None = None, controller: str = "c",
     duration = spec.duration if duration is None else float(duration)
     if not (math.isfinite(duration) and duration > 0):
         raise ValueError(f"duration: expected a positive finite number of seconds, got {duration!r}")
-    plant = Plant(robot)
+    plant_kind = plant
+    plant = make_plant(robot, plant_kind)
     if spec.held:  # no simulation.task: hold x̄(q0), from the plant's tool frame
         spec = spec.hold(task_values(robot, plant, spec.q0[None, :])[0], robot.m)
     period = float(dt) if dt is not None else robot.controller.dt if robot.controller is not None else DEFAULT_DT
