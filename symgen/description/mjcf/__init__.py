@@ -32,6 +32,10 @@ def read_mjcf_chain(path: str | Path, base: str, tip: str | None = None) -> tupl
     tree = MjcfTree(Path(path))
     if base not in tree.links:
         raise MjcfError(f"{path}: no body '{base}' (--base); bodies: {', '.join(tree.links)}")
+    if tip is not None:
+        tree.check_chain(base, tip)
+    elif not tree.candidate_tips(base):
+        tree.check_below(base)
     chain = chain_from_tree(tree, base, tip, MJCF_SNAP, kind="MJCF", gravity=tree.gravity_in(base))
     tree.check_chain(base, chain.tip)
     chain.notes = tree.not_modelled(chain.joint_names)

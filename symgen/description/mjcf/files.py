@@ -199,4 +199,4 @@ def is_mjcf(path: str | Path) -> bool:
     except (FileRefusedError, OSError):
         return False
     head = raw[:4096].lstrip()
-    return bool(re.match(rb"(<\?xml[^>]*\?>\s*)?(<!--.*?-->\s*)*<mujoco[\s>/]", head, re.DOTALL))
+    return bool(re.match(rb"(<\?xml[^>]*\?>\s*)?(<!--.*?-->\s*)*<mujoco(include)?[\s>/]", head, re.DOTALL))

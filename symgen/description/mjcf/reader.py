@@ -214,6 +214,15 @@ class MjcfTree(Tree):
             if joint.child in self.refused:
                 raise MjcfError(f"{self.path}: {self.refused[joint.child]}")
 
+    def check_below(self, base: str) -> None:
+        """A body below ``base`` that cannot be a chain body is the reason no chain is found."""
+        stack = [base]
+        while stack:
+            body = stack.pop()
+            if body in self.refused:
+                raise MjcfError(f"{self.path}: {self.refused[body]}")
+            stack += [j.child for j in self.children(body)]
+
     def not_modelled(self, joint_names: list[str]) -> list[str]:
         """What MuJoCo models on the chain's joints and symgen does not (comments of the imported file)."""
         model, notes = self.model, []
