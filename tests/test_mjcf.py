@@ -247,3 +247,18 @@ def test_mujoco_plant_carries_the_drive_train():
     assert list(model.dof_frictionloss) == [float(link.coulomb or 0) for link in robot.links]
     assert list(model.dof_damping) == [float(link.viscous or 0) for link in robot.links]
     assert list(model.dof_armature) == [float(link.armature or 0) for link in robot.links]
+
+
+def test_closed_loop_in_both_plants_is_the_same_without_dry_friction():
+    """`simulate(plant="mujoco")`: the paper's planar4 case (no friction) for 0.4 s gives
+    the Pinocchio plant's q, τ and φ̂ to 1e-9; the summary names the plant."""
+    from symgen.simulation import simulate, summarize
+
+    robot = load_robot(REPO / "robots" / "planar4.yaml")
+    assert not any(link.coulomb for link in robot.links)
+    ours = simulate(robot, duration=0.4, plant="mujoco")
+    theirs = simulate(robot, duration=0.4)
+    assert np.abs(ours.q - theirs.q).max() < 1e-9
+    assert np.abs(ours.tau - theirs.tau).max() < 1e-9 * max(1.0, np.abs(theirs.tau).max())
+    assert np.abs(ours.phi - theirs.phi).max() < 1e-9
+    assert summarize(ours)[0]["plant"] == "mujoco" and summarize(theirs)[0]["plant"] == "pinocchio"
