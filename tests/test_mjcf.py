@@ -262,3 +262,54 @@ def test_closed_loop_in_both_plants_is_the_same_without_dry_friction():
     assert np.abs(ours.tau - theirs.tau).max() < 1e-9 * max(1.0, np.abs(theirs.tau).max())
     assert np.abs(ours.phi - theirs.phi).max() < 1e-9
     assert summarize(ours)[0]["plant"] == "mujoco" and summarize(theirs)[0]["plant"] == "pinocchio"
+
+
+SYNTHETIC = """<mujoco model="ref arm">
+  <compiler angle="degree" eulerseq="zyx"/>
+  <option gravity="0 -3 -9"/>
+  <default><joint damping="0.2" armature="0.05"/><default class="light"><geom density="500"/></default></default>
+  <worldbody>
+    <body name="base" pos="0.1 0 0" euler="10 20 30">
+      <body name="a" pos="0 0 0.2" quat="0.9 0.1 0.3 0.2">
+        <joint name="ja" axis="0 1 1" pos="0.05 0 0.02" ref="30" range="-90 120"/>
+        <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.04"/>
+        <body name="b" pos="0.3 0 0" euler="90 0 45">
+          <joint name="jb" type="slide" axis="1 0 0" ref="0.1" pos="0 0.02 0"/>
+          <geom type="box" size="0.05 0.03 0.1" class="light"/>
+          <body name="c" pos="0 0 0.2">
+            <joint name="jc" axis="0 0 1" frictionloss="0.3"/>
+            <geom type="sphere" size="0.05" pos="0.1 0 0"/>
+            <body name="side" pos="0 0.1 0"><joint name="locked" axis="1 0 0" ref="15"/>
+              <geom type="sphere" size="0.02" pos="0 0.05 0"/></body>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <actuator><motor joint="ja" gear="50" ctrlrange="-1 2"/><position joint="jb" kp="10" forcerange="-7 7"/></actuator>
+</mujoco>
+"""
+
+
+def test_ref_joint_pos_slide_degrees_and_euler_mean_what_mujoco_says(tmp_path: Path):
+    """A model with `ref` (hinge and slide), a joint `pos` off the body origin, `compiler angle="degree"`,
+    an euler sequence, defaults classes, inertia from geoms, a locked off-chain joint with a ref and a
+    tilted gravity: M, Vm·q̇ + G and G against MuJoCo ≤ 1e-9; the actuators' bounds (motor: gear 50 ×
+    the smaller side of ctrlrange [−1, 2]; position servo: its forcerange 7) and the offsets −ref."""
+    (tmp_path / "arm.xml").write_text(SYNTHETIC)
+    chain, tree = read_mjcf_chain(tmp_path / "arm.xml", "base", "c")
+    robot = RobotParser("arm.yaml").robot(yaml.safe_load(chain_yaml(chain, "arm.xml", "base", "c", 1e-9)))
+    assert chain.efforts == ["50.0", "7.0", None] and chain.locked == ["locked"]
+    assert [row.get("offset") for row in chain.joints] == [repr(-np.pi / 6), "-0.1", None]
+    assert robot.joints[0].limits == pytest.approx((-np.pi / 2, 2 * np.pi / 3), abs=1e-15)
+    derivation = Derivation(robot)
+    mass, gravity, coriolis = (derivation.function(k) for k in ("M", "G", "Vm"))
+    reference = MujocoReference(tree, chain.joint_names)
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        q, qd = rng.uniform(-1, 1, 3), rng.normal(size=3)
+        theirs = reference.at(q, qd)
+        g = gravity(q, qd).ravel()
+        assert relative(mass(q, qd), theirs["M"]) <= 1e-9
+        assert relative(coriolis(q, qd) @ qd + g, theirs["bias"]) <= 1e-9
+        assert relative(g, theirs["G"]) <= 1e-9
