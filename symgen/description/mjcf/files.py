@@ -15,8 +15,9 @@ file system) under names symgen chose:
   compiler's folders are removed.  Texture images change nothing of the dynamics and are not read:
   a `<texture file>` becomes a flat 1 x 1 texture;
 * a file outside the main file's folder (after symbolic links), a special file, one beyond the size
-  limits, an include cycle, or an element naming a file symgen does not know (`<model file>`) is
-  refused with one line naming the file and the element.
+  limits, an include cycle, an element naming a file symgen does not know (`<model file>`), or
+  `<replicate>`s that would make more than 1e4 copies, is refused with one line naming the file
+  and the element.
 
 MuJoCo then finds every name in the dictionary and opens nothing itself.
 
@@ -37,6 +38,7 @@ MAX_ASSET_BYTES = 64 << 20  # one mesh, texture, ...
 MAX_TOTAL_BYTES = 256 << 20  # everything one model reads
 MAX_FILES = 1000  # includes and assets together
 MAX_INCLUDE_DEPTH = 16
+MAX_COPIES = 10_000  # bodies <replicate> may make, nested counts multiplied (an arm has tens)
 FILE_ATTRIBUTES = {  # element -> (its file attributes, the compiler folder it is relative to)
     "mesh": (("file",), "meshdir"),
     "skin": (("file",), "meshdir"),
@@ -167,6 +169,20 @@ class _Files:
         return out
 
 
+def _check_copies(element, path: Path, factor: int = 1) -> None:  # noqa: ANN001
+    """<replicate count> nests multiply: 1e4 copies at most, before MuJoCo expands them."""
+    for child in element:
+        if not isinstance(child.tag, str):
+            continue
+        count = factor
+        if child.tag == "replicate":
+            text = child.get("count", "1").strip()
+            if not text.isdigit() or factor * int(text) > MAX_COPIES:
+                raise MjcfError(f"{path}: <replicate> count='{text}': more than {MAX_COPIES} copies (refused)")
+            count = factor * int(text)
+        _check_copies(child, path, count)
+
+
 def read_model_files(path: Path) -> ModelFiles:
     """The model at ``path`` as MuJoCo will compile it (module docstring)."""
     from xml.etree import ElementTree
@@ -182,10 +198,12 @@ def read_model_files(path: Path) -> ModelFiles:
         raise MjcfError(f"{path}: <{root.tag}>: expected a <mujoco> root element")
     has_files = any(isinstance(e.tag, str) and (e.tag == "include" or any(a.startswith("file") for a in e.attrib)
                                                  or any(a in FOLDERS for a in e.attrib)) for e in root.iter())
+    _check_copies(root, path)
     if not has_files:  # MuJoCo reads the text as written: its messages' line numbers are the file's
         text = raw.decode("utf-8", errors="replace")
         return ModelFiles(path, text, {}, files.digest.hexdigest(), [], root.get("model") or "robot")
     files.expand(root, path, (path.resolve(),))
+    _check_copies(root, path)  # the included files' too
     assets = files.assets(root)
     text = ElementTree.tostring(root, encoding="unicode")
     return ModelFiles(path, text, assets, files.digest.hexdigest(), files.read, root.get("model") or "robot")
