@@ -313,3 +313,30 @@ def test_ref_joint_pos_slide_degrees_and_euler_mean_what_mujoco_says(tmp_path: P
         assert relative(mass(q, qd), theirs["M"]) <= 1e-9
         assert relative(coriolis(q, qd) @ qd + g, theirs["bias"]) <= 1e-9
         assert relative(g, theirs["G"]) <= 1e-9
+
+
+def test_mujoco_plant_of_a_urdf_arm_equals_pinocchios_urdf_parser():
+    """--plant mujoco on a URDF-described arm (UR5 of example-robot-data, its Kinova Jaco with continuous
+    joints): the MuJoCo model built from the imported description has the M (mj_fullM) and the tool frame
+    of Pinocchio's own parser on the URDF (`UrdfReference`) at random states, ≤ 1e-10 relative."""
+    from oracles import example_robot_data_folder
+
+    from symgen.description.urdf import read_chain
+    from symgen.plant import UrdfReference
+
+    robots = example_robot_data_folder()
+    if robots is None:
+        pytest.skip("example-robot-data is not installed (pip install -e '.[test]')")
+    for file, base, tip in (("ur_description/urdf/ur5_robot.urdf", "base_link", "tool0"),
+                            ("kinova_description/robots/kinova.urdf", "base", "j2s6s200_end_effector")):
+        chain = read_chain(robots / file, base, tip, 0.0)
+        robot = RobotParser("arm.yaml").robot(yaml.safe_load(chain_yaml(chain, file, base, tip, 0.0)))
+        reference = UrdfReference(str(robots / file), base, tip, chain.joint_names, np.array([0, 0, -9.81]))
+        plant = MujocoPlant(robot)
+        rng = np.random.default_rng(8)
+        for _ in range(10):
+            q = rng.uniform(-np.pi, np.pi, robot.n)
+            assert relative(plant.mass_matrix(q), reference.dynamics(q, q * 0, q * 0)["M"]) <= 1e-10
+            point, rotation = plant.tool_frame(q)
+            tip_pose = reference.tip_pose(q)
+            assert np.abs(point - tip_pose[:3, 3]).max() <= 1e-12 and np.abs(rotation - tip_pose[:3, :3]).max() <= 1e-12
