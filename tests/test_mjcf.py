@@ -123,8 +123,7 @@ class MujocoReference:
         return {"M": full[np.ix_(self.dof, self.dof)], "bias": bias, "G": data.qfrc_bias[self.dof].copy()}
 
 
-@pytest.mark.parametrize("name", [pytest.param(name, marks=pytest.mark.slow) if name in ("panda", "pusher") else name
-                                  for name in ARMS])
+@pytest.mark.parametrize("name", list(ARMS))
 def test_dynamics_equal_mujoco_on_the_same_file(name: str, imported):  # noqa: ANN001
     """M (with armature) = mj_fullM, Vm·q̇ + G = qfrc_bias, G = qfrc_bias(q̇ = 0), ≤ 1e-9 relative."""
     robot, chain, tree = imported(name)
