@@ -78,13 +78,14 @@ def quat_matrix(quat: np.ndarray) -> np.ndarray:
 
 
 def matrix_rpy(rotation: np.ndarray) -> tuple[float, float, float]:
-    """(roll, pitch, yaw) with rotation = Rz(yaw)·Ry(pitch)·Rx(roll) (the robot file's rpy)."""
-    sine = -rotation[2, 0]
-    if abs(sine) >= 1.0 - 1e-12:  # pitch ±π/2: only yaw − roll (or yaw + roll) is determined; roll = 0
-        pitch = math.copysign(math.pi / 2, sine)
+    """(roll, pitch, yaw) with rotation = Rz(yaw)·Ry(pitch)·Rx(roll) (the robot file's rpy).  The pitch
+    from atan2 (well conditioned at ±π/2, where asin is not); at ±π/2 itself only yaw ∓ roll is
+    determined, and roll = 0 (the rotation is then exact to the size of cos(pitch), below 1e-12)."""
+    cosine = math.hypot(rotation[0, 0], rotation[1, 0])
+    pitch = math.atan2(-rotation[2, 0], cosine)
+    if cosine < 1e-12:
         return 0.0, pitch, math.atan2(-rotation[0, 1], rotation[1, 1])
-    return (math.atan2(rotation[2, 1], rotation[2, 2]), math.asin(max(-1.0, min(1.0, sine))),
-            math.atan2(rotation[1, 0], rotation[0, 0]))
+    return math.atan2(rotation[2, 1], rotation[2, 2]), pitch, math.atan2(rotation[1, 0], rotation[0, 0])
 
 
 class MjcfTree(Tree):
