@@ -339,3 +339,24 @@ def test_mujoco_plant_of_a_urdf_arm_equals_pinocchios_urdf_parser():
             point, rotation = plant.tool_frame(q)
             tip_pose = reference.tip_pose(q)
             assert np.abs(point - tip_pose[:3, 3]).max() <= 1e-12 and np.abs(rotation - tip_pose[:3, :3]).max() <= 1e-12
+
+
+def test_quaternions_become_rpy_that_give_mujocos_rotation():
+    """quat -> rpy (Rz·Ry·Rx) reproduces MuJoCo's own mju_quat2Mat to 1e-12, at random and at and near
+    pitch ±π/2 (gimbal lock), where asin would lose 1e-6 rad."""
+    from symgen.description.mjcf.reader import matrix_rpy, quat_matrix
+    from symgen.description.urdf.reader import rpy_matrix
+
+    rng = np.random.default_rng(9)
+    quats = [q / np.linalg.norm(q) for q in rng.normal(size=(300, 4))]
+    for pitch in (np.pi / 2, -np.pi / 2, np.pi / 2 - 1e-9, -np.pi / 2 + 1e-13):  # R = Ry(pitch)·Rx(0.3) as a quat
+        half = [np.array([np.cos(pitch / 2), 0, np.sin(pitch / 2), 0]), np.array([np.cos(0.15), np.sin(0.15), 0, 0])]
+        product = np.zeros(4)
+        mujoco.mju_mulQuat(product, half[0], half[1])
+        quats.append(product)
+    for quat in quats:
+        theirs = np.zeros(9)
+        mujoco.mju_quat2Mat(theirs, quat)
+        theirs = theirs.reshape(3, 3)
+        assert np.abs(quat_matrix(quat) - theirs).max() <= 1e-15
+        assert np.abs(rpy_matrix(list(matrix_rpy(theirs))) - theirs).max() <= 1e-12

@@ -79,13 +79,16 @@ def quat_matrix(quat: np.ndarray) -> np.ndarray:
 
 def matrix_rpy(rotation: np.ndarray) -> tuple[float, float, float]:
     """(roll, pitch, yaw) with rotation = Rz(yaw)·Ry(pitch)·Rx(roll) (the robot file's rpy).  The pitch
-    from atan2 (well conditioned at ±π/2, where asin is not); at ±π/2 itself only yaw ∓ roll is
-    determined, and roll = 0 (the rotation is then exact to the size of cos(pitch), below 1e-12)."""
+    by atan2 (well conditioned at ±π/2, where asin is not); near ±π/2 the roll is poorly determined (its
+    entries scale with cos(pitch)), so the yaw is fitted to the roll found, from Rz(yaw) = R·(Ry·Rx)ᵀ:
+    the rotation is reproduced to round-off at and near gimbal lock too."""
     cosine = math.hypot(rotation[0, 0], rotation[1, 0])
     pitch = math.atan2(-rotation[2, 0], cosine)
-    if cosine < 1e-12:
-        return 0.0, pitch, math.atan2(-rotation[0, 1], rotation[1, 1])
-    return math.atan2(rotation[2, 1], rotation[2, 2]), pitch, math.atan2(rotation[1, 0], rotation[0, 0])
+    roll = math.atan2(rotation[2, 1], rotation[2, 2]) if cosine > 0 else math.atan2(-rotation[1, 2], rotation[1, 1])
+    cp, sp, cr, sr = math.cos(pitch), math.sin(pitch), math.cos(roll), math.sin(roll)
+    turn = np.array([[cp, sp * sr, sp * cr], [0.0, cr, -sr], [-sp, cp * sr, cp * cr]])  # Ry(pitch)·Rx(roll)
+    yaw_matrix = rotation @ turn.T
+    return roll, pitch, math.atan2(yaw_matrix[1, 0], yaw_matrix[0, 0])
 
 
 class MjcfTree(Tree):
