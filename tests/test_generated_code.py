@@ -63,7 +63,8 @@ def relative(actual: np.ndarray, reference: np.ndarray) -> float:
 # -- against Pinocchio ------------------------------------------------------------------------
 @pytest.mark.parametrize("name", SHIPPED)
 def test_c_matches_pinocchio(name: str, libraries: dict, rng: np.random.Generator):
-    """M = crba, Vm·q̇ = rnea(q, q̇, 0) − G, G = computeGeneralizedGravity, Y·φ = τ = rnea + F_d q̇."""
+    """M = crba, Vm·q̇ = rnea(q, q̇, 0) − G, G = computeGeneralizedGravity, Y·φ = τ = rnea + F_d q̇,
+    h = nonLinearEffects + F_d q̇ + F_c sgn(q̇)."""
     robot = symgen.load_robot(GENERATED.parent / "robots" / f"{name}.yaml")
     model, data = pinocchio_model(robot)
     c = library(libraries, name)
@@ -76,11 +77,13 @@ def test_c_matches_pinocchio(name: str, libraries: dict, rng: np.random.Generato
         (g,) = c("G", q, phi)
         (y,) = c("Y", q, qd, qdd)
         (tau,) = c("tau", q, qd, qdd, phi)
+        (h,) = c("bias", q, qd, phi)
         assert relative(m, mass_matrix(model, data, q)) < 1e-10
         assert relative(vm @ qd, pin.rnea(model, data, q, qd, np.zeros(robot.n)) - gravity) < 1e-10
         assert np.abs(g - gravity).max() <= 1e-10 * max(1.0, np.abs(gravity).max())
         assert relative(y @ phi, inverse_dynamics(model, data, robot, q, qd, qdd)) < 1e-10
         assert relative(tau, inverse_dynamics(model, data, robot, q, qd, qdd)) < 1e-10
+        assert relative(h, pin.nonLinearEffects(model, data, q, qd) + friction_torque(robot, qd)) < 1e-10
         assert relative(y @ phi - friction_torque(robot, qd), pin.rnea(model, data, q, qd, qdd)) < 1e-10
 
 
@@ -89,13 +92,13 @@ def test_python_matches_c(name: str, libraries: dict, rng: np.random.Generator):
     c = library(libraries, name)
     py = python_module(name)
     n, p = c.n, c.p
-    python_names = {"M": py.m, "Vm": py.vm, "G": py.g, "tau": py.tau, "Y": py.y, "Ybar": py.ybar, "xbar": py.xbar,
-                    "Jbar": py.jbar, "Jbar_dot": py.jbar_dot}
+    python_names = {"M": py.m, "Vm": py.vm, "G": py.g, "tau": py.tau, "bias": py.bias, "Y": py.y, "Ybar": py.ybar,
+                    "xbar": py.xbar, "Jbar": py.jbar, "Jbar_dot": py.jbar_dot}
     for _ in range(10):
         q, qd, qdd, extra = rng.uniform(-3, 3, n), rng.normal(size=n), rng.normal(size=n), rng.normal(size=n)
         phi = nominal_phi(c.meta) * rng.uniform(0.5, 1.5, p)
-        arguments = {"M": (q, phi), "Vm": (q, qd, phi), "G": (q, phi), "tau": (q, qd, qdd, phi), "Y": (q, qd, qdd),
-                     "Ybar": (q, qd, extra, qdd), "xbar": (q,), "Jbar": (q,), "Jbar_dot": (q, qd)}
+        arguments = {"M": (q, phi), "Vm": (q, qd, phi), "G": (q, phi), "tau": (q, qd, qdd, phi), "bias": (q, qd, phi),
+                     "Y": (q, qd, qdd), "Ybar": (q, qd, extra, qdd), "xbar": (q,), "Jbar": (q,), "Jbar_dot": (q, qd)}
         for function, args in arguments.items():
             (expected,) = c(function, *args)
             got = np.asarray(python_names[function](*args)).reshape(expected.shape)

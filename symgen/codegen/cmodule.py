@@ -42,7 +42,7 @@ STEP_INPUTS = ("q", "qd", "xbar_d", "xbar_d_dot", "xbar_d_ddot")
 class CModule:
     """The generated C of one arm, with the functions of the generated NumPy module.
 
-    `m`, `vm`, `g`, `tau`, `y`, `ybar`, `xbar`, `jbar`, `jbar_dot`, `kinematics` take arrays
+    `m`, `vm`, `g`, `tau`, `bias`, `y`, `ybar`, `xbar`, `jbar`, `jbar_dot`, `kinematics` take arrays
     (any shape with the right number of entries) and return new arrays shaped as the NumPy
     module's (vectors (n,), matrices (rows, cols), a tuple for several outputs); `init()` gives
     the ctypes state with the robot file's defaults; `step(s, q, qd, xbar_d, xbar_d_dot,

@@ -15,7 +15,7 @@ import symengine as se
 
 from ..controller import SolvePlan, solve_plan
 from ..derivation import Derivation
-from ..dynamics.printed_model import base_regressors, printed_dynamics, step_terms
+from ..dynamics.printed_model import base_regressors, bias_forces, printed_dynamics, step_terms
 from .kernel import Array, Kernel, casadi_function, substitute_matrices, trig_symbols
 from .task_graph import TASK_KERNELS, TaskDerivatives
 
@@ -48,8 +48,9 @@ def collect_kernels(derivation: Derivation) -> list[Kernel]:
     phi = phi_symbols(p)
     kin, geometry = derivation.task, derivation.geometry
     y, ybar = base_regressors(robot, geometry, q, qd, sym["qdd"], sym["qr_d"], sym["qr_dd"], params.kept_columns)
-    mass, coriolis, gravity, torque = printed_dynamics(robot, geometry, q, qd, sym["qdd"],
-                                                       params.standard_in_base(phi))
+    phi_std = params.standard_in_base(phi)
+    mass, coriolis, gravity, torque = printed_dynamics(robot, geometry, q, qd, sym["qdd"], phi_std)
+    bias = bias_forces(robot, geometry, q, qd, phi_std)
     # Coulomb friction (sgn(q̇), sgn(0) = 0) named where the robot has it; otherwise the docs stay as they were
     friction = "F_d q̇ + F_c sgn(q̇)" if any(link.coulomb is not None for link in robot.links) else "F_d q̇"
 
@@ -65,6 +66,8 @@ def collect_kernels(derivation: Derivation) -> list[Kernel]:
         Kernel("Vm", "Coriolis/centripetal matrix from Christoffel symbols (Ṁ − 2Vm skew)",
                [a_q, a_qd, a_phi], [Array("Vm", n, n, "Vm")], [q, qd, phi], [coriolis]),
         Kernel("G", "gravity vector G(q, φ)", [a_q, a_phi], [Array("G", n, 1, "G")], [q, phi], [gravity]),
+        Kernel("bias", f"bias forces h = Vm q̇ + G + {friction}: τ at q̈ = 0 (one Newton–Euler pass)",
+               [a_q, a_qd, a_phi], [Array("h", n, 1, "h")], [q, qd, phi], [bias]),
         Kernel("tau", f"inverse dynamics τ = M q̈ + Vm q̇ + G + {friction} (recursive Newton–Euler)",
                [a_q, a_qd, a_qdd, a_phi], [Array("tau", n, 1, "tau")], [q, qd, sym["qdd"], phi], [torque]),
         Kernel("Y", f"regressor: Y φ = M q̈ + Vm q̇ + G + {friction}", [a_q, a_qd, a_qdd],

@@ -213,8 +213,8 @@ def _direct_model_errors(derivation: Derivation, kernels, c, py, rng, joint_type
 
 
 def _regressor_errors(derivation: Derivation, kernels, c, py, rng, joint_types) -> dict[str, dict[str, float]]:
-    """Y, Ȳ and τ (printed from the Newton–Euler graph) against the Lagrangian Y, Ȳ and Y·φ, all
-    read off the one compiled Lagrangian Ȳ_std (Y = Ȳ at q̇_r = q̇, q̈_r = q̈)."""
+    """Y, Ȳ, τ and h (printed from the Newton–Euler graph) against the Lagrangian Y, Ȳ, Y·φ and
+    Y(q, q̇, 0)·φ, all read off the one compiled Lagrangian Ȳ_std (Y = Ȳ at q̇_r = q̇, q̈_r = q̈)."""
     params = derivation.parameterization
     by_name = {k.name: k for k in kernels}
     kept = params.kept_columns
@@ -222,12 +222,15 @@ def _regressor_errors(derivation: Derivation, kernels, c, py, rng, joint_types) 
     def reference(name: str, arrays: list[np.ndarray]) -> np.ndarray:
         if name == "Ybar":
             return derivation.lagrangian_standard(*arrays)[:, kept].ravel()
+        if name == "bias":  # h = Y(q, q̇, 0) φ = Vm q̇ + G + friction
+            q, qd, phi = arrays
+            return derivation.lagrangian_standard(q, qd, qd, np.zeros_like(q))[:, kept] @ phi
         q, qd, qdd = arrays[:3]
         y = derivation.lagrangian_standard(q, qd, qd, qdd)[:, kept]
         return y.ravel() if name == "Y" else y @ arrays[3]
 
     errors = {}
-    for name in ("Y", "Ybar", "tau"):
+    for name in ("Y", "Ybar", "tau", "bias"):
         kernel = by_name[name]
         samples = [random_inputs(kernel, joint_types, params.nominal, rng) for _ in range(SAMPLES)]
         errors[f"{name}_vs_derived"] = _errors(kernel, samples, [reference(name, s) for s in samples], c, py)

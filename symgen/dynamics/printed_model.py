@@ -1,7 +1,7 @@
 """The dynamics the generated code prints, assembled from the recursions: which algorithm computes
 each printed quantity, with the per-joint terms (viscous and Coulomb friction, armature) added once.
 
-M by the composite-rigid-body algorithm (`crba`); Vm, G, τ by Newton–Euler with φ folded into the
+M by the composite-rigid-body algorithm (`crba`); Vm, G, τ and the bias forces h by Newton–Euler with φ folded into the
 link wrenches (`rnea`); Y and Ȳ as the kept columns of the Newton–Euler regressor; and the step's
 Ȳφ and Ȳᵀr without forming Ȳ.  Every function takes the parameters as φ_std, the standard
 parameters as expressions of the base parameters (`parameters.standard_in_base`), and works on one
@@ -64,6 +64,15 @@ def joint_torques(robot: Robot, geometry: Geometry, q: list, qd: list, qr_d: lis
     torque = rnea_torques(robot, q, qd, qr_d, qr_dd, phi_std, gravity=True, geometry=geometry)
     return se.DenseMatrix([torque[i] + joint["FV"].get(i, 0) * qd[i] + joint["FC"].get(i, 0) * se.sign(qd[i])
                            + joint["IA"].get(i, 0) * qr_dd[i] for i in range(robot.n)])
+
+
+def bias_forces(robot: Robot, geometry: Geometry, q: list, qd: list, phi_std: list[se.Basic]) -> se.DenseMatrix:
+    """h(q, q̇, φ) = Vm(q, q̇) q̇ + G(q) + F_d q̇ + F_c sgn(q̇): the inverse dynamics at q̈ = 0, one
+    Newton–Euler pass (Pinocchio's nonLinearEffects plus friction).  Vm q̇ is the same vector for every
+    factorisation of the Coriolis terms (Eq. 1), so no symmetrised product is needed; the armature
+    term I_a q̈ vanishes at q̈ = 0."""
+    zero = [se.Integer(0)] * robot.n
+    return joint_torques(robot, geometry, q, qd, qd, zero, phi_std)
 
 
 def printed_dynamics(robot: Robot, geometry: Geometry, q: list, qd: list, qdd: list,
