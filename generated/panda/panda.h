@@ -114,6 +114,9 @@ void panda_Vm(const panda_real q[7], const panda_real qd[7], const panda_real ph
 /* gravity vector G(q, φ) */
 void panda_G(const panda_real q[7], const panda_real phi[50], panda_real G[7]);
 
+/* bias forces h = Vm q̇ + G + F_d q̇: τ at q̈ = 0 (one Newton–Euler pass) */
+void panda_bias(const panda_real q[7], const panda_real qd[7], const panda_real phi[50], panda_real h[7]);
+
 /* inverse dynamics τ = M q̈ + Vm q̇ + G + F_d q̇ (recursive Newton–Euler) */
 void panda_tau(const panda_real q[7], const panda_real qd[7], const panda_real qdd[7], const panda_real phi[50], panda_real tau[7]);
 

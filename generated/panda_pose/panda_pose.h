@@ -114,6 +114,9 @@ void panda_pose_Vm(const panda_pose_real q[7], const panda_pose_real qd[7], cons
 /* gravity vector G(q, φ) */
 void panda_pose_G(const panda_pose_real q[7], const panda_pose_real phi[50], panda_pose_real G[7]);
 
+/* bias forces h = Vm q̇ + G + F_d q̇: τ at q̈ = 0 (one Newton–Euler pass) */
+void panda_pose_bias(const panda_pose_real q[7], const panda_pose_real qd[7], const panda_pose_real phi[50], panda_pose_real h[7]);
+
 /* inverse dynamics τ = M q̈ + Vm q̇ + G + F_d q̇ (recursive Newton–Euler) */
 void panda_pose_tau(const panda_pose_real q[7], const panda_pose_real qd[7], const panda_pose_real qdd[7], const panda_pose_real phi[50], panda_pose_real tau[7]);
 

@@ -71,6 +71,9 @@ void planar3_Vm(const planar3_real q[3], const planar3_real qd[3], const planar3
 /* gravity vector G(q, φ) */
 void planar3_G(const planar3_real q[3], const planar3_real phi[7], planar3_real G[3]);
 
+/* bias forces h = Vm q̇ + G + F_d q̇: τ at q̈ = 0 (one Newton–Euler pass) */
+void planar3_bias(const planar3_real q[3], const planar3_real qd[3], const planar3_real phi[7], planar3_real h[3]);
+
 /* inverse dynamics τ = M q̈ + Vm q̇ + G + F_d q̇ (recursive Newton–Euler) */
 void planar3_tau(const planar3_real q[3], const planar3_real qd[3], const planar3_real qdd[3], const planar3_real phi[7], planar3_real tau[3]);
 

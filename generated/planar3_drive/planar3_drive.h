@@ -76,6 +76,9 @@ void planar3_drive_Vm(const planar3_drive_real q[3], const planar3_drive_real qd
 /* gravity vector G(q, φ) */
 void planar3_drive_G(const planar3_drive_real q[3], const planar3_drive_real phi[12], planar3_drive_real G[3]);
 
+/* bias forces h = Vm q̇ + G + F_d q̇ + F_c sgn(q̇): τ at q̈ = 0 (one Newton–Euler pass) */
+void planar3_drive_bias(const planar3_drive_real q[3], const planar3_drive_real qd[3], const planar3_drive_real phi[12], planar3_drive_real h[3]);
+
 /* inverse dynamics τ = M q̈ + Vm q̇ + G + F_d q̇ + F_c sgn(q̇) (recursive Newton–Euler) */
 void planar3_drive_tau(const planar3_drive_real q[3], const planar3_drive_real qd[3], const planar3_drive_real qdd[3], const planar3_drive_real phi[12], planar3_drive_real tau[3]);
 

@@ -315,6 +315,130 @@ def _g(q, phi):
     return np.array(out_G)
 
 
+def bias(q, qd, phi):
+    """bias forces h = Vm q̇ + G + F_d q̇ + F_c sgn(q̇): τ at q̈ = 0 (one Newton–Euler pass)"""
+    return _bias(_vector(q, 3, "q"), _vector(qd, 3, "qd"), _vector(phi, 12, "phi"))
+
+
+def _bias(q, qd, phi):
+    out_h = [0.0] * 3
+    a0 = q[2]
+    a1 = cos(a0)
+    a2 = q[0]
+    a3 = cos(a2)
+    a4 = a3*a3
+    a5 = 0.127
+    a6 = qd[0]
+    a7 = a6*a6
+    a7 = a5*a7
+    a4 = a4*a7
+    a2 = sin(a2)
+    a8 = a2*a2
+    a7 = a7*a8
+    a4 = a4 + a7
+    a7 = qd[1]
+    a8 = a6 + a7
+    a9 = a8*a8
+    a10 = q[1]
+    a11 = cos(a10)
+    a12 = a5*a11
+    a13 = a9*a12
+    a4 = a4 + a13
+    a10 = sin(a10)
+    a14 = a4*a10
+    a13 = a10*a13
+    a14 = a14 - a13
+    a0 = sin(a0)
+    a13 = qd[2]
+    a8 = a8 + a13
+    a8 = a8*a8
+    a15 = a5*a8
+    a16 = a0*a15
+    a16 = a14 - a16
+    a17 = a1*a16
+    a18 = -0.127
+    a19 = a18*a9
+    a20 = a10*a10
+    a19 = a19*a20
+    a4 = a11*a4
+    a19 = a19 - a4
+    a15 = a1*a15
+    a15 = a19 - a15
+    a4 = a0*a15
+    a17 = a17 - a4
+    a4 = phi[7]
+    a17 = a17*a4
+    a15 = a1*a15
+    a16 = a0*a16
+    a15 = a15 + a16
+    a16 = phi[8]
+    a15 = a15*a16
+    a17 = a17 - a15
+    a15 = a18*a0
+    a16 = a8*a16
+    a20 = a16*a0
+    a8 = a8*a4
+    a4 = a1*a8
+    a20 = a20 - a4
+    a15 = a15*a20
+    a4 = a5*a1
+    a8 = a8*a0
+    a1 = a1*a16
+    a8 = a8 + a1
+    a4 = a4*a8
+    a15 = a15 - a4
+    a17 = a17 + a15
+    a15 = phi[3]
+    a19 = a19*a15
+    a19 = a17 - a19
+    a4 = phi[2]
+    a14 = a14*a4
+    a4 = a9*a4
+    a20 = a20 - a4
+    a4 = a11*a20
+    a9 = a9*a15
+    a8 = a8 + a9
+    a9 = a10*a8
+    a4 = a4 + a9
+    a9 = a18*a4
+    a9 = a9*a10
+    a14 = a14 + a9
+    a19 = a19 + a14
+    a20 = a20*a10
+    a11 = a11*a8
+    a20 = a20 - a11
+    a12 = a20*a12
+    a19 = a19 + a12
+    a18 = a18*a2
+    a12 = a3*a4
+    a11 = a20*a2
+    a12 = a12 - a11
+    a18 = a18*a12
+    a18 = a19 + a18
+    a6 = float((a6 > 0) - (a6 < 0))
+    a12 = phi[1]
+    a6 = a6*a12
+    a5 = a5*a3
+    a4 = a4*a2
+    a3 = a3*a20
+    a4 = a4 + a3
+    a5 = a5*a4
+    a6 = a6 + a5
+    a18 = a18 + a6
+    out_h[0] = a18
+    a7 = float((a7 > 0) - (a7 < 0))
+    a18 = phi[5]
+    a7 = a7*a18
+    a19 = a19 + a7
+    out_h[1] = a19
+    a13 = float((a13 > 0) - (a13 < 0))
+    a19 = phi[10]
+    a13 = a13*a19
+    a17 = a17 + a13
+    out_h[2] = a17
+    return np.array(out_h)
+
+
 def tau(q, qd, qdd, phi):
     """inverse dynamics τ = M q̈ + Vm q̇ + G + F_d q̇ + F_c sgn(q̇) (recursive Newton–Euler)"""
     return _tau(_vector(q, 3, "q"), _vector(qd, 3, "qd"), _vector(qdd, 3, "qdd"), _vector(phi, 12, "phi"))

@@ -311,6 +311,119 @@ def _g(q, phi):
     return np.array(out_G)
 
 
+def bias(q, qd, phi):
+    """bias forces h = Vm q̇ + G + F_d q̇: τ at q̈ = 0 (one Newton–Euler pass)"""
+    return _bias(_vector(q, 3, "q"), _vector(qd, 3, "qd"), _vector(phi, 7, "phi"))
+
+
+def _bias(q, qd, phi):
+    out_h = [0.0] * 3
+    a0 = q[2]
+    a1 = sin(a0)
+    a2 = q[1]
+    a3 = cos(a2)
+    a4 = q[0]
+    a5 = cos(a4)
+    a6 = a5*a5
+    a7 = 0.127
+    a8 = qd[0]
+    a9 = a8*a8
+    a9 = a7*a9
+    a6 = a6*a9
+    a4 = sin(a4)
+    a10 = a4*a4
+    a10 = a10*a9
+    a6 = a6 + a10
+    a10 = qd[1]
+    a8 = a8 + a10
+    a10 = a8*a8
+    a9 = a7*a10
+    a11 = a3*a9
+    a6 = a6 + a11
+    a11 = a3*a6
+    a2 = sin(a2)
+    a12 = a2*a2
+    a12 = a12*a9
+    a11 = a11 + a12
+    a0 = cos(a0)
+    a12 = qd[2]
+    a8 = a8 + a12
+    a8 = a8*a8
+    a12 = a7*a8
+    a9 = a0*a12
+    a9 = a11 + a9
+    a13 = a1*a9
+    a6 = a6*a2
+    a14 = a7*a2
+    a15 = a10*a14
+    a15 = a3*a15
+    a6 = a6 - a15
+    a12 = a1*a12
+    a12 = a6 - a12
+    a15 = a0*a12
+    a13 = a13 + a15
+    a15 = phi[4]
+    a13 = a13*a15
+    a12 = a1*a12
+    a9 = a0*a9
+    a12 = a12 - a9
+    a9 = phi[5]
+    a12 = a12*a9
+    a13 = a13 - a12
+    a12 = -0.127
+    a16 = a12*a1
+    a9 = a8*a9
+    a17 = a9*a1
+    a8 = a8*a15
+    a15 = a0*a8
+    a17 = a17 - a15
+    a16 = a16*a17
+    a15 = a7*a0
+    a8 = a8*a1
+    a0 = a0*a9
+    a8 = a8 + a0
+    a15 = a15*a8
+    a16 = a16 - a15
+    a13 = a13 + a16
+    a16 = phi[2]
+    a11 = a11*a16
+    a11 = a13 + a11
+    a15 = phi[1]
+    a6 = a6*a15
+    a15 = a10*a15
+    a17 = a17 - a15
+    a15 = a3*a17
+    a10 = a10*a16
+    a8 = a8 + a10
+    a10 = a2*a8
+    a15 = a15 + a10
+    a14 = a14*a15
+    a6 = a6 - a14
+    a11 = a11 + a6
+    a6 = a7*a3
+    a17 = a17*a2
+    a3 = a3*a8
+    a17 = a17 - a3
+    a6 = a6*a17
+    a11 = a11 + a6
+    a12 = a12*a4
+    a6 = a5*a15
+    a3 = a4*a17
+    a6 = a6 - a3
+    a12 = a12*a6
+    a12 = a11 + a12
+    a7 = a7*a5
+    a4 = a4*a15
+    a5 = a5*a17
+    a4 = a4 + a5
+    a7 = a7*a4
+    a12 = a12 + a7
+    out_h[0] = a12
+    out_h[1] = a11
+    out_h[2] = a13
+    return np.array(out_h)
+
+
 def tau(q, qd, qdd, phi):
     """inverse dynamics τ = M q̈ + Vm q̇ + G + F_d q̇ (recursive Newton–Euler)"""
     return _tau(_vector(q, 3, "q"), _vector(qd, 3, "qd"), _vector(qdd, 3, "qdd"), _vector(phi, 7, "phi"))

@@ -74,6 +74,9 @@ void planar4_Vm(const planar4_real q[4], const planar4_real qd[4], const planar4
 /* gravity vector G(q, φ) */
 void planar4_G(const planar4_real q[4], const planar4_real phi[10], planar4_real G[4]);
 
+/* bias forces h = Vm q̇ + G + F_d q̇: τ at q̈ = 0 (one Newton–Euler pass) */
+void planar4_bias(const planar4_real q[4], const planar4_real qd[4], const planar4_real phi[10], planar4_real h[4]);
+
 /* inverse dynamics τ = M q̈ + Vm q̇ + G + F_d q̇ (recursive Newton–Euler) */
 void planar4_tau(const planar4_real q[4], const planar4_real qd[4], const planar4_real qdd[4], const planar4_real phi[10], planar4_real tau[4]);
 

@@ -106,6 +106,9 @@ void puma560_Vm(const puma560_real q[6], const puma560_real qd[6], const puma560
 /* gravity vector G(q, φ) */
 void puma560_G(const puma560_real q[6], const puma560_real phi[42], puma560_real G[6]);
 
+/* bias forces h = Vm q̇ + G + F_d q̇: τ at q̈ = 0 (one Newton–Euler pass) */
+void puma560_bias(const puma560_real q[6], const puma560_real qd[6], const puma560_real phi[42], puma560_real h[6]);
+
 /* inverse dynamics τ = M q̈ + Vm q̇ + G + F_d q̇ (recursive Newton–Euler) */
 void puma560_tau(const puma560_real q[6], const puma560_real qd[6], const puma560_real qdd[6], const puma560_real phi[42], puma560_real tau[6]);
 

@@ -76,6 +76,9 @@ void scara_Vm(const scara_real q[4], const scara_real qd[4], const scara_real ph
 /* gravity vector G(q, φ) */
 void scara_G(const scara_real q[4], const scara_real phi[12], scara_real G[4]);
 
+/* bias forces h = Vm q̇ + G + F_d q̇: τ at q̈ = 0 (one Newton–Euler pass) */
+void scara_bias(const scara_real q[4], const scara_real qd[4], const scara_real phi[12], scara_real h[4]);
+
 /* inverse dynamics τ = M q̈ + Vm q̇ + G + F_d q̇ (recursive Newton–Euler) */
 void scara_tau(const scara_real q[4], const scara_real qd[4], const scara_real qdd[4], const scara_real phi[12], scara_real tau[4]);
 

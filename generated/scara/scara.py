@@ -360,6 +360,130 @@ def _g(q, phi):
     return np.array(out_G)
 
 
+def bias(q, qd, phi):
+    """bias forces h = Vm q̇ + G + F_d q̇: τ at q̈ = 0 (one Newton–Euler pass)"""
+    return _bias(_vector(q, 4, "q"), _vector(qd, 4, "qd"), _vector(phi, 12, "phi"))
+
+
+def _bias(q, qd, phi):
+    out_h = [0.0] * 4
+    a0 = 0.3
+    a1 = q[1]
+    a2 = cos(a1)
+    a3 = a0*a2
+    a1 = sin(a1)
+    a4 = q[3]
+    a5 = sin(a4)
+    a6 = qd[3]
+    a7 = qd[0]
+    a8 = qd[1]
+    a9 = a7 + a8
+    a10 = a6 - a9
+    a10 = a10*a10
+    a11 = phi[9]
+    a12 = a10*a11
+    a13 = a5*a12
+    a14 = q[0]
+    a15 = cos(a14)
+    a16 = a15*a15
+    a17 = 0.4
+    a18 = a7*a7
+    a18 = a17*a18
+    a16 = a16*a18
+    a14 = sin(a14)
+    a19 = a14*a14
+    a18 = a18*a19
+    a16 = a16 + a18
+    a9 = a9*a9
+    a0 = a0*a9
+    a18 = a2*a0
+    a16 = a16 + a18
+    a19 = a2*a16
+    a20 = a1*a1
+    a20 = a20*a0
+    a19 = a19 + a20
+    a20 = phi[6]
+    a0 = a19*a20
+    a13 = a13 - a0
+    a0 = phi[8]
+    a10 = a10*a0
+    a4 = cos(a4)
+    a21 = a10*a4
+    a22 = phi[2]
+    a23 = a9*a22
+    a21 = a21 + a23
+    a13 = a13 - a21
+    a21 = a1*a13
+    a18 = a1*a18
+    a16 = a1*a16
+    a18 = a18 - a16
+    a16 = a18*a20
+    a23 = phi[3]
+    a9 = a9*a23
+    a16 = a16 - a9
+    a10 = a10*a5
+    a12 = a12*a4
+    a10 = a10 + a12
+    a16 = a16 - a10
+    a10 = a2*a16
+    a21 = a21 - a10
+    a3 = a3*a21
+    a10 = -0.3
+    a10 = a10*a1
+    a2 = a2*a13
+    a1 = a1*a16
+    a2 = a2 + a1
+    a10 = a10*a2
+    a3 = a3 + a10
+    a10 = a5*a19
+    a1 = a4*a18
+    a10 = a10 + a1
+    a10 = a10*a0
+    a5 = a5*a18
+    a4 = a4*a19
+    a5 = a5 - a4
+    a5 = a5*a11
+    a10 = a10 - a5
+    a18 = a18*a22
+    a18 = a10 + a18
+    a19 = a19*a23
+    a18 = a18 + a19
+    a3 = a3 - a18
+    a18 = -0.4
+    a19 = a15*a2
+    a23 = a14*a21
+    a19 = a19 - a23
+    a18 = a18*a19
+    a18 = a18*a14
+    a18 = a3 + a18
+    a14 = a14*a2
+    a21 = a15*a21
+    a14 = a14 + a21
+    a17 = a17*a14
+    a17 = a17*a15
+    a15 = phi[1]
+    a7 = a7*a15
+    a17 = a17 + a7
+    a18 = a18 + a17
+    out_h[0] = a18
+    a18 = phi[5]
+    a8 = a8*a18
+    a3 = a3 + a8
+    out_h[1] = a3
+    a3 = -9.81
+    a3 = a3*a20
+    a20 = qd[2]
+    a8 = phi[7]
+    a20 = a20*a8
+    a3 = a3 + a20
+    out_h[2] = a3
+    a3 = phi[11]
+    a6 = a6*a3
+    a10 = a10 + a6
+    out_h[3] = a10
+    return np.array(out_h)
+
+
 def tau(q, qd, qdd, phi):
     """inverse dynamics τ = M q̈ + Vm q̇ + G + F_d q̇ (recursive Newton–Euler)"""
     return _tau(_vector(q, 4, "q"), _vector(qd, 4, "qd"), _vector(qdd, 4, "qdd"), _vector(phi, 12, "phi"))
