@@ -53,6 +53,7 @@ ROWS = (
     ("ID_tau", "inverse dynamics", "<name>_tau (one function)", "rnea + F_d q̇"),
     ("ID_Yphi", "inverse dynamics", "<name>_Y, then Y·φ", "rnea + F_d q̇"),
     ("ID_MVG", "inverse dynamics", "M, Vm, G, then M q̈ + Vm q̇ + G + F_d q̇", "rnea + F_d q̇"),
+    ("bias", "bias forces h", "<name>_bias", "nonLinearEffects + F_d q̇"),
     ("Y", "regressor", "<name>_Y", "computeJointTorqueRegressor"),
     ("step", "controller step", "<name>_step", "assembled step (docs/performance.md)"),
     ("Ybar", "regressor Ȳ (no counterpart)", "<name>_Ybar", ""),
@@ -253,10 +254,11 @@ def print_table(flags: str, arms: dict) -> None:
 
 
 # -- the docs' tables (benchmarks/tables.py rewrites them between marker comments) -----------------------
-FUNCTION_ROWS = ("M", "Vm", "G", "ID_tau", "Y", "step")
+FUNCTION_ROWS = ("M", "Vm", "G", "ID_tau", "bias", "Y", "step")
 # callgrind kernels: (label, generated, Pinocchio)
 CALLGRIND_ROWS = (("M / crba", "gen_M", "pin_crba"), ("Vm / computeCoriolisMatrix", "gen_Vm", "pin_coriolis"),
                   ("G / computeGeneralizedGravity", "gen_G", "pin_gravity"), ("tau / rnea", "gen_id_tau", "pin_rnea"),
+                  ("h / nonLinearEffects", "gen_bias", "pin_nle"),
                   ("Y / computeJointTorqueRegressor", "gen_Y", "pin_regressor"),
                   ("step / assembled step", "gen_step", "pin_step"),
                   ("Y·φ (composite) / rnea", "gen_id_Y", "pin_rnea"),
@@ -267,12 +269,20 @@ def _ratio(row: dict) -> str:
     return f"{row['ratio']:.2f} ({row['min_ratio']:.2f})"
 
 
+def measured_rows(result: dict, labels: tuple[str, ...]) -> tuple[str, ...]:
+    """The rows of ``labels`` that every arm of every flag set measured (results written before a
+    row existed lack it)."""
+    return tuple(label for label in labels if all(label in res["ns_per_call"] for arms in result["runs"].values()
+                                                  for res in arms.values()))
+
+
 def summary_table(result: dict, flags: str = "-O2") -> str:
     """One row per arm: generated / Pinocchio ns per call (ratio; ratio of the fastest batches)."""
-    lines = ["| arm | " + " | ".join(FUNCTION_ROWS) + " |", "| --- |" + " ---: |" * len(FUNCTION_ROWS)]
+    rows = measured_rows(result, FUNCTION_ROWS)
+    lines = ["| arm | " + " | ".join(rows) + " |", "| --- |" + " ---: |" * len(rows)]
     for arm, res in result["runs"][flags].items():
         cells = [f"{r['generated_ns']:.0f} / {r['pinocchio_ns']:.0f} ({r['ratio']:.2f}; {r['min_ratio']:.2f})"
-                 for r in (res["ns_per_call"][label] for label in FUNCTION_ROWS)]
+                 for r in (res["ns_per_call"][label] for label in rows)]
         lines.append(f"| {arm} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -283,7 +293,7 @@ def full_table(result: dict) -> str:
     head = "| arm | row | " + " | ".join(f"{f} gen | {f} Pin | {f} ratio (min)" for f in flag_sets) + " |"
     lines = [head, "| --- | --- |" + " ---: | ---: | ---: |" * len(flag_sets)]
     for arm in result["runs"][flag_sets[0]]:
-        for label in (*FUNCTION_ROWS, *COMPOSITES):
+        for label in measured_rows(result, (*FUNCTION_ROWS, *COMPOSITES)):
             cells = []
             for flags in flag_sets:
                 row = result["runs"][flags][arm]["ns_per_call"][label]
@@ -299,6 +309,8 @@ def callgrind_table(result: dict, flags: str = "-O2") -> str:
             if "Ir" in next(iter(res.get("callgrind_per_call", {"": {}}).values()), {})}
     lines = ["| kernel, generated / Pinocchio | " + " | ".join(arms) + " |", "| --- |" + " ---: |" * len(arms)]
     for label, gen, pin in CALLGRIND_ROWS:
+        if not all(gen in counts for counts in arms.values()):
+            continue  # counted before the row existed
         cells = [f"{counts[gen]['Ir']:.0f} / {counts[pin]['Ir']:.0f}" for counts in arms.values()]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     return "\n".join(lines)

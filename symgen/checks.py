@@ -18,7 +18,7 @@ from .derivation import Derivation
 from .description import Robot, joint_symbols
 from .dynamics.lagrange import christoffel_coriolis
 from .dynamics.model import Model
-from .dynamics.rnea import rnea_coriolis_matrix
+from .dynamics.printed_model import coriolis_matrix
 from .gains import LABEL, MAX_POSES, WARN_FACTOR, margins
 from .gains import cos_pitch as tool_cos_pitch
 from .kinematics import EULER_NEAR_SINGULAR, time_derivative, uses_euler_angles
@@ -97,15 +97,15 @@ def _factor(value: float) -> str:
 def derived_property2(derivation: Derivation, model: Model | None, rng: np.random.Generator,
                       samples: int = 100) -> Finding:
     """Property 2 (Eq. 3) for the derived model: numerically, Ṁ of the Lagrangian (the energy
-    formulation, `symgen.dynamics.energy`) against Vm + Vmᵀ with the Vm the generated code computes (Newton–
-    Euler, nominal parameters), at ``samples`` random states; for n ≤ SYMBOLIC_MAX_N also as an exact
-    identity on the symbolic Lagrangian (``model``).  Neither needs the expanded symbolic form
-    for large n, so this scales to hyper-redundant arms."""
+    formulation, `symgen.dynamics.energy`) against Vm + Vmᵀ with the Vm the generated code computes
+    (`printed_model.coriolis_matrix`, nominal parameters), at ``samples`` random states; for
+    n ≤ SYMBOLIC_MAX_N also as an exact identity on the symbolic Lagrangian (``model``).  Neither needs
+    the expanded symbolic form for large n, so this scales to hyper-redundant arms."""
     robot, q, qd = derivation.robot, derivation.q, derivation.qd
     phi_std = standard_nominal_exact(robot)
     phi_numbers = np.array([float(v) for v in phi_std])
     coriolis = derivation.compiled(list(q) + list(qd),
-                                   rnea_coriolis_matrix(robot, q, qd, phi_std, derivation.geometry))
+                                   coriolis_matrix(robot, derivation.geometry, list(qd), phi_std))
     data: dict = {}
     nonzero: list[str] = []
     if model is not None and robot.n <= SYMBOLIC_MAX_N:

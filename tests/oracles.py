@@ -367,6 +367,19 @@ def rnea_mass_matrix(robot, q: list, phi_std: list, geometry=None) -> se.DenseMa
     return se.DenseMatrix(n, n, [columns[c][r] for r in range(n) for c in range(n)])
 
 
+def rnea_coriolis_matrix(robot, q: list, qd: list, phi_std: list, geometry=None) -> se.DenseMatrix:
+    """Vm(q, q̇) column by column by symgen's symmetrised Newton–Euler: Vm e_j = B(q̇, e_j), the velocity
+    terms alone (what the generated Vm computed before the composite sweep).  Not independent of symgen
+    (its recursion), but of the composite sweep it cross-checks."""
+    from symgen.dynamics.rnea import link_geometry, rnea_torques
+
+    n, geometry = robot.n, geometry or link_geometry(robot, q)
+    zero = [se.Integer(0)] * n
+    columns = [rnea_torques(robot, q, qd, [se.Integer(int(i == j)) for i in range(n)], zero, phi_std, False,
+                            geometry) for j in range(n)]
+    return se.DenseMatrix(n, n, [columns[c][r] for r in range(n) for c in range(n)])
+
+
 def geometric_extended_jacobian(robot, frames, q: list) -> se.DenseMatrix:
     """J̄ by the geometric chain rule (`kinematics.pose_name_rates`) in SymEngine: the sum the code
     generator builds on CasADi's graph (`codegen.task_graph`), here on symgen's kinematics to compare

@@ -1,19 +1,23 @@
 """The symbolic composite-rigid-body M (symgen/dynamics/crba.py) against Pinocchio's crba and against the
-Newton–Euler M it replaced, on every shipped and random arm (both DH conventions, prismatic joints)."""
+Newton–Euler M it replaced, and the composite Christoffel Vm against Pinocchio's computeCoriolisMatrix, the
+Lagrangian's Christoffel Vm and the Newton–Euler Vm it replaced, on every shipped and random arm (both DH
+conventions, prismatic joints)."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import symengine as se
 from conftest import Arm
 from oracles import mass_matrix as mass_matrix_oracle
-from oracles import random_state, rnea_mass_matrix
+from oracles import random_state, rnea_coriolis_matrix, rnea_mass_matrix
 
 from symgen.codegen.collect import phi_symbols
 from symgen.derivation import Derivation
 from symgen.description import joint_symbols
-from symgen.dynamics.crba import crba_mass_matrix
+from symgen.dynamics.crba import christoffel_coriolis_matrix, crba_mass_matrix
 from symgen.dynamics.lagrange import standard_parameter_names
+from symgen.dynamics.rnea import link_velocities
 from symgen.kinematics import local_transforms
 from symgen.numeric import lambdify
 from symgen.parameters import standard_nominal_values
@@ -43,6 +47,43 @@ def test_crba_equals_newton_euler_on_symbolic_parameters(arm: Arm, rng: np.rando
         qv, _, _ = random_state(rng, robot)
         values = rng.normal(size=len(phi))
         check("CRBA M symbolic", crba(qv, values), rnea(qv, values), 1e-10, 1e-12)
+
+
+def composite_vm(robot, q: list, qd: list, phi: list) -> se.DenseMatrix:  # noqa: ANN001
+    local = local_transforms(robot, q)
+    return christoffel_coriolis_matrix(robot, phi, local, link_velocities(robot, local, list(qd)))
+
+
+def test_composite_vm_matches_pinocchio(arm: Arm, rng: np.random.Generator, check):  # noqa: ANN001
+    """Standard parameters as numbers: the composite Vm is Pinocchio's computeCoriolisMatrix, the
+    Christoffel-consistent factorisation, matrix against matrix (not only Vm q̇).  (Against the
+    Lagrangian's Christoffel Vm: `generate`'s verification, Vm_vs_derived.)"""
+    import pinocchio as pin
+
+    q, qd = joint_symbols(arm.n)
+    phi = [se.sympify(v) for v in standard_nominal_values(arm.robot)]
+    vm_fn = lambdify(list(q) + list(qd), composite_vm(arm.robot, q, qd, phi))
+    model, data = arm.pin
+    for _ in range(5):
+        qv, qdv, _ = random_state(rng, arm.robot)
+        vm = vm_fn(qv, qdv)
+        check("composite Vm", vm, pin.computeCoriolisMatrix(model, data, qv, qdv), 1e-10, 1e-12)
+
+
+@pytest.mark.parametrize("arm", ["shipped-puma560", "random-standard-4", "random-modified-5"], indirect=True)
+def test_composite_vm_equals_newton_euler_on_symbolic_parameters(arm: Arm, rng: np.random.Generator,
+                                                                 check):  # noqa: ANN001
+    """With every standard parameter a symbol, the composite sweep and the symmetrised Newton–Euler
+    pass per column give the same Vm(q, q̇, φ_std) at random states and random (not physical) φ_std."""
+    robot, (q, qd) = arm.robot, joint_symbols(arm.n)
+    phi = [se.Symbol(name) for name in standard_parameter_names(robot)]
+    args = list(q) + list(qd) + phi
+    composite = lambdify(args, composite_vm(robot, q, qd, phi))
+    rnea = lambdify(args, rnea_coriolis_matrix(robot, q, qd, phi))
+    for _ in range(3):
+        qv, qdv, _ = random_state(rng, robot)
+        values = rng.normal(size=len(phi))
+        check("composite Vm symbolic", composite(qv, qdv, values), rnea(qv, qdv, values), 1e-10, 1e-12)
 
 
 def test_crba_on_base_parameters_is_smaller_and_equal():

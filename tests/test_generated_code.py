@@ -63,8 +63,8 @@ def relative(actual: np.ndarray, reference: np.ndarray) -> float:
 # -- against Pinocchio ------------------------------------------------------------------------
 @pytest.mark.parametrize("name", SHIPPED)
 def test_c_matches_pinocchio(name: str, libraries: dict, rng: np.random.Generator):
-    """M = crba, Vm·q̇ = rnea(q, q̇, 0) − G, G = computeGeneralizedGravity, Y·φ = τ = rnea + F_d q̇,
-    h = nonLinearEffects + F_d q̇ + F_c sgn(q̇)."""
+    """M = crba, Vm·q̇ = rnea(q, q̇, 0) − G and Vm = computeCoriolisMatrix, G = computeGeneralizedGravity,
+    Y·φ = τ = rnea + F_d q̇, h = nonLinearEffects + F_d q̇ + F_c sgn(q̇)."""
     robot = symgen.load_robot(GENERATED.parent / "robots" / f"{name}.yaml")
     model, data = pinocchio_model(robot)
     c = library(libraries, name)
@@ -80,6 +80,7 @@ def test_c_matches_pinocchio(name: str, libraries: dict, rng: np.random.Generato
         (h,) = c("bias", q, qd, phi)
         assert relative(m, mass_matrix(model, data, q)) < 1e-10
         assert relative(vm @ qd, pin.rnea(model, data, q, qd, np.zeros(robot.n)) - gravity) < 1e-10
+        assert relative(vm, pin.computeCoriolisMatrix(model, data, q, qd)) < 1e-10  # both Christoffel's
         assert np.abs(g - gravity).max() <= 1e-10 * max(1.0, np.abs(gravity).max())
         assert relative(y @ phi, inverse_dynamics(model, data, robot, q, qd, qdd)) < 1e-10
         assert relative(tau, inverse_dynamics(model, data, robot, q, qd, qdd)) < 1e-10

@@ -75,9 +75,9 @@ def test_folded_parameters_match_pinocchio_and_christoffel(arm: Arm, rng: np.ran
     """M, Vm, G of `dynamics.rnea` (φ folded into the wrenches) with the nominal standard
     parameters: M = crba, Vm q̇ = rnea(q, q̇, 0) − G, G = computeGeneralizedGravity, and Vm equal
     to the Christoffel Vm of the Lagrangian derivation (so Property 2 holds for it)."""
-    from oracles import rnea_mass_matrix
+    from oracles import rnea_coriolis_matrix, rnea_mass_matrix
 
-    from symgen.dynamics.rnea import rnea_coriolis_matrix, rnea_torques
+    from symgen.dynamics.rnea import rnea_torques
 
     n = arm.n
     q, qd = joint_symbols(n)

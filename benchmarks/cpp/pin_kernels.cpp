@@ -131,6 +131,15 @@ double pk_rnea(pk_robot *pk, const double *q, const double *qd, const double *qd
   return tau(n - 1);
 }
 
+double pk_nle(pk_robot *pk, const double *q, const double *qd) {
+  const int n = pk->n;
+  const ConstVec v(qd, n);
+  Eigen::VectorXd &h = pk->data->nle;
+  pinocchio::nonLinearEffects(pk->model, *pk->data, ConstVec(q, n), v);
+  h.array() += pk->viscous.array() * v.array();  // as pk_rnea: Pinocchio has no viscous friction
+  return h(n - 1);
+}
+
 double pk_regressor(pk_robot *pk, const double *q, const double *qd, const double *qdd) {
   const int n = pk->n;
   const Eigen::MatrixXd &Y =
@@ -197,6 +206,8 @@ void pk_get_C(const pk_robot *pk, double *C) { Eigen::Map<RowMatrix>(C, pk->n, p
 void pk_get_g(const pk_robot *pk, double *g) { Eigen::Map<Eigen::VectorXd>(g, pk->n) = pk->data->g; }
 
 void pk_get_tau(const pk_robot *pk, double *tau) { Eigen::Map<Eigen::VectorXd>(tau, pk->n) = pk->data->tau; }
+
+void pk_get_nle(const pk_robot *pk, double *h) { Eigen::Map<Eigen::VectorXd>(h, pk->n) = pk->data->nle; }
 
 void pk_get_regressor(const pk_robot *pk, double *Y) {
   Eigen::Map<RowMatrix>(Y, pk->n, 10 * pk->n) = pk->data->jointTorqueRegressor;

@@ -39,6 +39,7 @@ double pk_crba(pk_robot *pk, const double *q);
 double pk_coriolis(pk_robot *pk, const double *q, const double *qd);
 double pk_gravity(pk_robot *pk, const double *q);
 double pk_rnea(pk_robot *pk, const double *q, const double *qd, const double *qdd); /* + F_d q̇ */
+double pk_nle(pk_robot *pk, const double *q, const double *qd); /* nonLinearEffects + F_d q̇ */
 double pk_regressor(pk_robot *pk, const double *q, const double *qd, const double *qdd);
 /* one controller period assembled from Pinocchio calls; phi_std[10 n] is updated (Eq. 21 stand-in) */
 int pk_step(pk_robot *pk, pk_kinematics_fn kinematics, double *phi_std, const double *q, const double *qd,
@@ -49,6 +50,7 @@ void pk_get_M(const pk_robot *pk, double *M);
 void pk_get_C(const pk_robot *pk, double *C);
 void pk_get_g(const pk_robot *pk, double *g);
 void pk_get_tau(const pk_robot *pk, double *tau);
+void pk_get_nle(const pk_robot *pk, double *h);
 void pk_get_regressor(const pk_robot *pk, double *Y);
 
 #ifdef __cplusplus

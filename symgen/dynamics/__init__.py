@@ -7,10 +7,10 @@
 | `model`         | `lagrange` assembled into a `Model` with x̄, J̄, J̄̇   | the user API (`derive`, `Model.sympy`)        |
 | `energy`        | the same Lagrangian as numbers, from compiled      | the in-product *oracle*: what `generate`      |
 |                 | link Jacobians (scales to n = 20)                  | verifies the printed code against             |
-| `rnea`          | symbolic recursive Newton–Euler: Y_std, Ȳ_std      | what the C *prints* for Vm, G, τ, Y, Ȳ, and   |
-|                 | (Eq. 19), Vm, G, τ with φ folded into the wrenches | the input of the base-parameter search        |
-| `crba`          | symbolic composite-rigid-body algorithm            | what the C *prints* for M (~4x fewer          |
-|                 |                                                    | operations than one RNEA pass per column)     |
+| `rnea`          | symbolic recursive Newton–Euler: Y_std, Ȳ_std      | what the C *prints* for G, τ, h, Y, Ȳ, and    |
+|                 | (Eq. 19), G, τ with φ folded into the wrenches     | the input of the base-parameter search        |
+| `crba`          | symbolic composite-rigid-body algorithm; Vm from   | what the C *prints* for M (~4x fewer          |
+|                 | the composite inertias, their rates and momenta    | operations than one RNEA pass per column), Vm |
 | `printed_model` | which of the above computes each printed quantity, | the kernels' content (`codegen.collect`)      |
 |                 | plus the per-joint terms (FV, FC, IA) added once   |                                               |
 

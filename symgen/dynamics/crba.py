@@ -12,6 +12,10 @@ and YY): SymEngine drops the terms they multiply, so the composite inertia needs
 where the mass is zero, and the exact 0/±1 of the DH α rotations stay exact.  Only the upper
 triangle of each symmetric 3×3 is formed; the lower one mirrors it.
 
+The Christoffel Vm comes from the same composites (`christoffel_coriolis_matrix`): with the composite
+inertia's rate and momentum, one tip-to-base sweep and three spatial forces per column carried back,
+instead of one Newton–Euler pass per column.
+
 The joint's motion enters only through `joint_axis` (the unit axis in the frame it is fixed in)
 and `motion_subspace` (that axis seen from the link frame's origin).
 
@@ -138,3 +142,83 @@ def crba_mass_matrix(robot: Robot, phi_std: list, local: list) -> se.DenseMatrix
             mass[i, j] = _dot(angular, moment) + _dot(linear, force)
             mass[j, i] = mass[i, j]
     return mass
+
+
+# -- the Christoffel Coriolis matrix from composite quantities -------------------------------------
+def _carry(moment: Vector, force: Vector, rot: se.DenseMatrix, pos: Vector) -> tuple[Vector, Vector]:
+    """A spatial force (moment about the origin, force) from frame i+1 to frame i: f' = R f, n' = R n + p × f'."""
+    force = rot * force
+    return rot * moment + _cross(pos, force), force
+
+
+def _motion_cross(w: Vector, u: Vector, s: tuple[Vector, Vector]) -> tuple[Vector, Vector]:
+    """The spatial motion cross product (ω, u) × (s_ω, s_u) = (ω × s_ω, u × s_ω + ω × s_u)."""
+    return _cross(w, s[0]), _cross(u, s[0]) + _cross(w, s[1])
+
+
+def _force_cross(s: tuple[Vector, Vector], moment: Vector, force: Vector) -> tuple[Vector, Vector]:
+    """The spatial cross product of a motion with a force, s ×* (n, f) = (s_ω × n + s_u × f, s_ω × f)."""
+    return _cross(s[0], moment) + _cross(s[1], force), _cross(s[0], force)
+
+
+def _pair(s: tuple[Vector, Vector], moment: Vector, force: Vector) -> se.Basic:
+    """A motion paired with a force: s_ω·n + s_u·f."""
+    return _dot(s[0], moment) + _dot(s[1], force)
+
+
+def inertia_rate(inertia: SpatialInertia, w: Vector, u: Vector) -> SpatialInertia:
+    """d/dt of a body's spatial inertia moving at (ω, u of the origin), in the body's frame:
+    v×* I − I v×, again a spatial inertia (of mass 0): ḣ = ω × h + m u,
+    İ_o = ω× I_o − I_o ω× + 2(u·h) 1 − u hᵀ − h uᵀ."""
+    h, io = inertia.h, inertia.inertia
+    skew = se.DenseMatrix([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+    left = skew * io
+    entries = {}
+    for r in range(3):
+        for c in range(r, 3):
+            value = left[r, c] + left[c, r] - u[r] * h[c] - h[r] * u[c]  # I_o ω× = −(ω× I_o)ᵀ
+            entries[(r, c)] = value + 2 * _dot(u, h) if r == c else value
+    return SpatialInertia(se.Integer(0), _cross(w, h) + u * inertia.m, _symmetric(entries))
+
+
+def christoffel_coriolis_matrix(robot: Robot, phi_std: list, local: list,
+                                velocities: list[tuple[Vector, Vector]]) -> se.DenseMatrix:
+    """Vm(q, q̇) from composite quantities, one CRBA-like sweep (the Christoffel-consistent factorisation
+    C = Σ_k J_kᵀ(I_k J̇_k + B_k J_k), B = ½[v×*I − I v× + (I v)×̄*], of Echeandia and Wensing, 2021).
+
+    With the composite inertia I^c_a, its rate İ^c_a and momentum h^c_a of links a…n (frame a), and
+    Ṡ_b = v_b × S_b: Vm_ab = S_aᵀ(I^c_m Ṡ_b + ½ İ^c_m S_b + ½ S_b ×* h^c_m), m = max(a, b).  For a ≥ b
+    that is F_a·Ṡ_b + S_b·K_a with F_a = I^c_a S_a, K_a = ½(İ^c_a S_a − S_a ×* h^c_a) carried to frame b;
+    for a < b it is S_a·g_b, g_b = I^c_b Ṡ_b + ½ İ^c_b S_b + ½ S_b ×* h^c_b carried to frame a.
+    ``velocities`` are (v_o, ω) of every link at q̇ (`rnea.link_velocities`)."""
+    n = robot.n
+    inertias = link_inertias(robot, phi_std)
+    composite = list(inertias)
+    rates = [inertia_rate(inertia, w, v) for inertia, (v, w) in zip(inertias, velocities, strict=True)]
+    momenta = [inertia.times(w, v) for inertia, (v, w) in zip(inertias, velocities, strict=True)]
+    for j in range(n - 2, -1, -1):  # composites of links j…n in frame j
+        composite[j] = composite[j] + composite[j + 1].to_parent(*local[j + 1])
+        rates[j] = rates[j] + rates[j + 1].to_parent(*local[j + 1])
+        carried = _carry(*momenta[j + 1], *local[j + 1])
+        momenta[j] = (momenta[j][0] + carried[0], momenta[j][1] + carried[1])
+    subspaces = [motion_subspace(robot, i, local) for i in range(n)]
+    rates_of_axes = [_motion_cross(w, v, s) for (v, w), s in zip(velocities, subspaces, strict=True)]
+    half = se.Rational(1, 2)
+    coriolis = se.zeros(n, n)
+    for a in range(n):
+        s = subspaces[a]
+        f_moment, f_force = composite[a].times(*s)
+        r_moment, r_force = rates[a].times(*s)
+        x_moment, x_force = _force_cross(s, *momenta[a])
+        k_moment, k_force = (r_moment - x_moment) * half, (r_force - x_force) * half
+        s_dot = rates_of_axes[a]
+        g_moment, g_force = composite[a].times(*s_dot)
+        g_moment, g_force = g_moment + (r_moment + x_moment) * half, g_force + (r_force + x_force) * half
+        for b in range(a, -1, -1):
+            if b < a:
+                f_moment, f_force = _carry(f_moment, f_force, *local[b + 1])
+                k_moment, k_force = _carry(k_moment, k_force, *local[b + 1])
+                g_moment, g_force = _carry(g_moment, g_force, *local[b + 1])
+                coriolis[b, a] = _pair(subspaces[b], g_moment, g_force)
+            coriolis[a, b] = _pair(rates_of_axes[b], f_moment, f_force) + _pair(subspaces[b], k_moment, k_force)
+    return coriolis

@@ -1,11 +1,13 @@
 """The dynamics the generated code prints, assembled from the recursions: which algorithm computes
 each printed quantity, with the per-joint terms (viscous and Coulomb friction, armature) added once.
 
-M by the composite-rigid-body algorithm (`crba`); Vm, G, τ and the bias forces h by Newton–Euler with φ folded into the
-link wrenches (`rnea`); Y and Ȳ as the kept columns of the Newton–Euler regressor; and the step's
-Ȳφ and Ȳᵀr without forming Ȳ.  Every function takes the parameters as φ_std, the standard
-parameters as expressions of the base parameters (`parameters.standard_in_base`), and works on one
-set of joint transforms and link Jacobians (``geometry``), so the kernels share them.
+M by the composite-rigid-body algorithm (`crba`), and Vm from the same composite inertias with
+their rates and momenta (`crba.christoffel_coriolis_matrix`); G, τ and the bias forces h by
+Newton–Euler with φ folded into the link wrenches (`rnea`); Y and Ȳ as the kept columns of the
+Newton–Euler regressor; and the step's Ȳφ and Ȳᵀr without forming Ȳ.  Every function takes the
+parameters as φ_std, the standard parameters as expressions of the base parameters
+(`parameters.standard_in_base`), and works on one set of joint transforms and link Jacobians
+(``geometry``), so the kernels share them.
 
 May import: description, and the modules of its own package.
 """
@@ -15,14 +17,13 @@ from __future__ import annotations
 import symengine as se
 
 from ..description import Robot
-from .crba import crba_mass_matrix
+from .crba import christoffel_coriolis_matrix, crba_mass_matrix
 from .lagrange import PARAMETER_KINDS, joint_parameter_values
 from .rnea import (
     Geometry,
     link_motions,
     link_velocities,
     link_wrench_columns,
-    rnea_coriolis_matrix,
     rnea_regressor,
     rnea_torques,
 )
@@ -75,10 +76,17 @@ def bias_forces(robot: Robot, geometry: Geometry, q: list, qd: list, phi_std: li
     return joint_torques(robot, geometry, q, qd, qd, zero, phi_std)
 
 
+def coriolis_matrix(robot: Robot, geometry: Geometry, qd: list, phi_std: list[se.Basic]) -> se.DenseMatrix:
+    """The Christoffel Vm(q, q̇, φ) by one composite sweep on the link velocities at q̇: panda 1736
+    operations after CSE against 2986 for one symmetrised Newton–Euler pass per column, which at -O2
+    was 38 KiB of machine code, more than the 32 KiB L1 instruction cache (23 KiB now)."""
+    return christoffel_coriolis_matrix(robot, phi_std, geometry.local, link_velocities(robot, geometry.local, qd))
+
+
 def printed_dynamics(robot: Robot, geometry: Geometry, q: list, qd: list, qdd: list,
                      phi_std: list[se.Basic]) -> tuple[se.DenseMatrix, ...]:
-    """M(q, φ) by the composite-rigid-body algorithm; Vm(q, q̇, φ), G(q, φ) and the inverse dynamics
-    τ(q, q̇, q̈, φ) by Newton–Euler with φ folded into the link wrenches."""
+    """M(q, φ) by the composite-rigid-body algorithm, Vm(q, q̇, φ) by its composite sweep (`coriolis_matrix`);
+    G(q, φ) and the inverse dynamics τ(q, q̇, q̈, φ) by Newton–Euler with φ folded into the link wrenches."""
     n = robot.n
     zero = [se.Integer(0)] * n
     gravity = rnea_torques(robot, q, zero, zero, zero, phi_std, gravity=True, geometry=geometry)
@@ -86,7 +94,7 @@ def printed_dynamics(robot: Robot, geometry: Geometry, q: list, qd: list, qdd: l
     mass = crba_mass_matrix(robot, phi_std, geometry.local)  # 4x fewer operations than n RNEA passes
     for i, value in per_joint_parameters(robot, phi_std)["IA"].items():  # M + diag(I_a)
         mass[i, i] = mass[i, i] + value
-    return mass, rnea_coriolis_matrix(robot, q, qd, phi_std, geometry), gravity, torque
+    return mass, coriolis_matrix(robot, geometry, list(qd), phi_std), gravity, torque
 
 
 def step_terms(robot: Robot, geometry: Geometry, q: list, qd: list, qr_d: list, qr_dd: list,

@@ -221,7 +221,7 @@ def rnea_torques(robot: Robot, q: list, qd: list, qr_d: list, qr_dd: list, phi_s
                  gravity: bool = True, geometry: Geometry | None = None) -> se.DenseMatrix:
     """Ȳ_std(q, q̇, q̇_r, q̈_r)·φ_std without friction, with the parameters folded into each link's
     wrench before it is projected (what an inverse-dynamics routine does): far fewer operations
-    than the regressor times φ when several such evaluations are needed (M, Vm column by column)."""
+    than the regressor times φ when several such evaluations are needed."""
     geometry = geometry or link_geometry(robot, q)
     wrenches, offset = [], 0
     motions = link_motions(robot, q, qd, qr_d, qr_dd, gravity, geometry.local)
@@ -261,19 +261,6 @@ def _along_axis(kind: str, axis: Vector, force: Vector, moment: Vector) -> se.Ba
     """The generalised force of a revolute (moment) or prismatic (force) joint along its unit axis."""
     carried = moment if kind == "revolute" else force
     return sum((axis[a] * carried[a] for a in range(3) if axis[a] != 0), se.Integer(0))
-
-
-def rnea_coriolis_matrix(robot: Robot, q: list, qd: list, phi_std: list,
-                         geometry: Geometry | None = None) -> se.DenseMatrix:
-    """Vm(q, q̇) column by column: Vm e_j = B(q̇, e_j), the symmetrised velocity terms alone."""
-    n, geometry = robot.n, geometry or link_geometry(robot, q)
-    zero = [se.Integer(0)] * n
-    return _from_columns([rnea_torques(robot, q, qd, _unit(n, j), zero, phi_std, False, geometry)
-                          for j in range(n)], n)
-
-
-def _unit(n: int, j: int) -> list[se.Basic]:
-    return [se.Integer(int(i == j)) for i in range(n)]
 
 
 def _from_columns(columns: list, rows: int) -> se.DenseMatrix:
