@@ -1,4 +1,5 @@
-"""codegen.schedule: the register-pressure order computes what CasADi's order computes, bit for bit.
+"""codegen.schedule: the register-pressure and the depth-first orders compute what CasADi's order computes,
+bit for bit.
 
 Oracle: CasADi's own numeric evaluation of the function; both programs are run by a small
 interpreter over their instructions (written here, independent of the printers), so a wrong
@@ -13,7 +14,7 @@ import pytest
 from oracles import run_program
 
 from symgen.codegen.program import read_program
-from symgen.codegen.schedule import schedule_for_registers
+from symgen.codegen.schedule import schedule_depth_first, schedule_for_registers, sweep_rank
 
 
 def random_function(rng: np.random.Generator, size: int) -> ca.Function:
@@ -28,12 +29,18 @@ def random_function(rng: np.random.Generator, size: int) -> ca.Function:
     return ca.Function("f", [x, y], [ca.vertcat(*(pool[int(k)] for k in picks[:4])), ca.vertcat(*pool[-2:])])
 
 
+SCHEDULES = {"registers": schedule_for_registers,
+             "depth first, outputs reversed": lambda program: schedule_depth_first(program, lambda i: -i),
+             "depth first, sweep of a 2 x 2": lambda program: schedule_depth_first(program, sweep_rank(2))}
+
+
 @pytest.mark.parametrize("seed", range(8))
-def test_scheduled_program_matches_casadi_bit_for_bit(seed: int):
+@pytest.mark.parametrize("schedule", SCHEDULES)
+def test_scheduled_program_matches_casadi_bit_for_bit(seed: int, schedule: str):
     rng = np.random.default_rng(seed)
     function = random_function(rng, 60 + 40 * seed)
     original = read_program(function)
-    scheduled = schedule_for_registers(original)
+    scheduled = SCHEDULES[schedule](original)
     assert sorted(i.op for i in scheduled.instructions) == sorted(i.op for i in original.instructions)
     for _ in range(5):
         inputs = [rng.uniform(-2, 2, 4), rng.uniform(-2, 2, 3)]
@@ -49,3 +56,9 @@ def test_schedule_is_deterministic_and_not_the_identity():
     first, second = (schedule_for_registers(read_program(function)) for _ in range(2))
     assert first == second
     assert first.instructions != read_program(function).instructions
+
+
+def test_sweep_rank_orders_vm_link_by_link_from_the_tip():
+    """3 × 3: link 2's row (2,2), (2,1), (2,0), then its column (1,2), (0,2); then link 1's, then (0,0)."""
+    order = sorted(range(9), key=sweep_rank(3))
+    assert [divmod(i, 3) for i in order] == [(2, 2), (2, 1), (2, 0), (1, 2), (0, 2), (1, 1), (1, 0), (0, 1), (0, 0)]

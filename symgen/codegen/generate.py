@@ -29,7 +29,7 @@ from .backends.escape import display_text
 from .collect import collect_kernels, jbar_solve_plan
 from .digest import controller_sha256
 from .program import read_program
-from .schedule import REGISTER_SCHEDULED, schedule_for_registers
+from .schedule import schedule_program
 from .targets import TARGETS, footprint
 from .verify import (
     SAMPLES,
@@ -114,7 +114,7 @@ def generate(robot: Robot, options: GenerateOptions, derivation: Derivation | No
     with stages("collect"):
         kernels = collect_kernels(derivation)
         programs = [read_program(k.function) for k in kernels]
-        programs = [schedule_for_registers(p) if p.name in REGISTER_SCHEDULED else p for p in programs]
+        programs = [schedule_program(p) for p in programs]
     with stages("render"):
         meta = {
             "version": __version__, "source": source_label(robot.path),

@@ -1,5 +1,8 @@
 """Reorder a `Program` for register pressure, then give its values work registers again.
 
+Two orders: a greedy list schedule (M), and depth first from the outputs taken in the order of the
+algorithm that built them (Vm's composite sweep, `SWEEP_SCHEDULED`).
+
 CasADi prints a function in its depth-first order.  For the composite-rigid-body M that order
 keeps many partial sums alive at once, and gcc spills them: a list schedule that always runs the
 ready instruction which frees the most registers (then the one that continues the latest chain,
@@ -16,11 +19,62 @@ May import: the modules of its own package.
 from __future__ import annotations
 
 import heapq
+import math
+from collections.abc import Callable
 from dataclasses import replace
+from typing import Any
 
 from .program import Instruction, Program
 
 REGISTER_SCHEDULED = frozenset({"M"})
+# Vm (n × n, row-major) of `crba.christoffel_coriolis_matrix` is built link by link from the tip: for link a
+# the entries (a, b), b ≤ a, then (b, a), b < a, each b descending, from three spatial forces carried back.
+# Depth first from the entries in that order keeps one link's forces live instead of CasADi's row-major
+# walk over all of them: panda 106-117 work registers instead of 247, -O2 machine code 21.3 KiB instead of
+# 22.6 KiB (xarm7 21.5 instead of 23.3, puma560 17.3 instead of 19.0).
+SWEEP_SCHEDULED = frozenset({"Vm"})
+
+
+def sweep_rank(n: int) -> Callable[[int], tuple[int, bool, int]]:
+    """The rank of row-major entry index i of an n × n Vm in the composite sweep: link a = max(row, col)
+    from the tip, its row before its column, the other joint from a down."""
+    def rank(i: int) -> tuple[int, bool, int]:
+        row, col = divmod(i, n)
+        return -max(row, col), row < col, -min(row, col)
+    return rank
+
+
+def schedule_program(program: Program) -> Program:
+    """The order each printed kernel is emitted in: `REGISTER_SCHEDULED`, `SWEEP_SCHEDULED`, else CasADi's."""
+    if program.name in REGISTER_SCHEDULED:
+        return schedule_for_registers(program)
+    if program.name in SWEEP_SCHEDULED:
+        entries = sum(1 for ins in program.instructions if ins.op == "output")
+        return schedule_depth_first(program, sweep_rank(math.isqrt(entries)))
+    return program
+
+
+def schedule_depth_first(program: Program, rank: Callable[[int], Any]) -> Program:
+    """The same computation, each output's operands computed depth first just before it, the outputs
+    (by their element index) in the order ``rank`` gives, registers reallocated."""
+    operands, _ = value_graph(program.instructions)
+    outputs = sorted((k for k, ins in enumerate(program.instructions) if ins.op == "output"),
+                     key=lambda k: (rank(program.instructions[k].index), k))
+    done = [False] * len(operands)
+    order: list[int] = []
+    for root in outputs:
+        stack = [(root, False)]
+        while stack:  # iterative post-order: an instruction after all of its operands
+            k, expanded = stack.pop()
+            if expanded:
+                order.append(k)
+            elif not done[k]:
+                done[k] = True
+                stack.append((k, True))
+                stack.extend((a, False) for a in reversed(operands[k]) if not done[a])
+    if len(order) != len(operands):  # an instruction no output reads: keep it, after the rest
+        order += [k for k in range(len(operands)) if not done[k]]
+    return allocate_registers(program, order, operands)
 
 
 def schedule_for_registers(program: Program) -> Program:
