@@ -134,10 +134,8 @@ def crba_mass_matrix(robot: Robot, phi_std: list, local: list) -> se.DenseMatrix
     for j in range(n):
         moment, force = composite[j].times(*subspaces[j])
         for i in range(j, -1, -1):
-            if i < j:  # carry F from frame i+1 to frame i: f' = R f, n' = R n + p × f'
-                rot, pos = local[i + 1]
-                force = rot * force
-                moment = rot * moment + _cross(pos, force)
+            if i < j:  # carry F from frame i+1 to frame i
+                moment, force = _carry(moment, force, *local[i + 1])
             angular, linear = subspaces[i]
             mass[i, j] = _dot(angular, moment) + _dot(linear, force)
             mass[j, i] = mass[i, j]
