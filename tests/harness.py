@@ -66,7 +66,7 @@ def run_harness(binary: Path, label: str, calls: int = CALLS, wrapper: tuple[str
 def check_counts(counts: dict[str, int], name: str) -> None:
     assert counts["calls"] == CALLS
     assert counts["violations"] == 0
-    functions = ("M", "Vm", "G", "tau", "Y", "Ybar", "xbar", "Jbar", "Jbar_dot", "kinematics")
+    functions = ("M", "Vm", "G", "tau", "bias", "Y", "Ybar", "xbar", "Jbar", "Jbar_dot", "kinematics")
     assert counts["step"] + sum(counts[f] for f in functions) == CALLS
     assert all(counts[f] > 0 for f in functions)
     # every branch of step was exercised

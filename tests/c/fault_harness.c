@@ -366,9 +366,9 @@ static void configure(state_t *s, int *gains_corrupted) {
 }
 
 /* ---- the model functions ---------------------------------------------------------- */
-enum { F_M, F_VM, F_G, F_TAU, F_Y, F_YBAR, F_XBAR, F_JBAR, F_JBAR_DOT, F_KINEMATICS, F_STEP, FUNCTIONS };
-static const char *function_name[FUNCTIONS] = {"M", "Vm", "G", "tau", "Y", "Ybar", "xbar", "Jbar", "Jbar_dot",
-                                               "kinematics", "step"};
+enum { F_M, F_VM, F_G, F_TAU, F_BIAS, F_Y, F_YBAR, F_XBAR, F_JBAR, F_JBAR_DOT, F_KINEMATICS, F_STEP, FUNCTIONS };
+static const char *function_name[FUNCTIONS] = {"M", "Vm", "G", "tau", "bias", "Y", "Ybar", "xbar", "Jbar",
+                                               "Jbar_dot", "kinematics", "step"};
 static long function_calls[FUNCTIONS];
 static long nonfinite_outputs[FUNCTIONS]; /* finite moderate inputs, non-finite output */
 
@@ -391,6 +391,7 @@ static void call_model(struct buffers *b, long call) {
     case F_VM: FN(_Vm)(b->q, b->qd, b->phi, b->out_nn); size = NJ * NJ; break;
     case F_G: FN(_G)(b->q, b->phi, b->out_n); out = b->out_n; size = NJ; break;
     case F_TAU: FN(_tau)(b->q, b->qd, b->v1, b->phi, b->out_n); out = b->out_n; size = NJ; break;
+    case F_BIAS: FN(_bias)(b->q, b->qd, b->phi, b->out_n); out = b->out_n; size = NJ; break;
     case F_Y: FN(_Y)(b->q, b->qd, b->v1, b->out_np); out = b->out_np; size = NJ * NP; break;
     case F_YBAR: FN(_Ybar)(b->q, b->qd, b->v1, b->v2, b->out_np); out = b->out_np; size = NJ * NP; break;
     case F_XBAR: FN(_xbar)(b->q, b->out_n); out = b->out_n; size = NJ; break;
