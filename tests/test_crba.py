@@ -114,3 +114,24 @@ def test_crba_on_base_parameters_is_smaller_and_equal():
     for _ in range(5):
         qv = rng.uniform(-3, 3, robot.n)
         np.testing.assert_allclose(crba(qv, params.nominal), rnea(qv, params.nominal), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["planar3", "scara"])
+def test_composite_vm_equals_christoffel_exactly(name: str):
+    """With every standard parameter a symbol, the composite Vm minus the Lagrangian's Christoffel Vm
+    (Model.Vm, from the symbols of the first kind) is identically zero: the same matrix, not only the same Vm q̇."""
+    from conftest import ROBOTS_DIR
+
+    import symgen
+    from symgen.symbolic import trig_normal_form
+
+    robot = symgen.load_robot(ROBOTS_DIR / f"{name}.yaml")
+    q, qd = joint_symbols(robot.n)
+    model = symgen.derive(robot, symbolic_inertia=True)
+    phi = [se.Symbol(name) for name in standard_parameter_names(robot)]
+    composite = composite_vm(robot, q, qd, phi)
+    q_sympy = [s._sympy_() for s in q]
+    for r in range(robot.n):
+        for c in range(robot.n):
+            difference = se.expand(composite[r, c] - model.Vm[r, c])
+            assert trig_normal_form(difference._sympy_(), q_sympy) == 0, (r, c)
