@@ -147,7 +147,10 @@ def verify(derivation: Derivation, kernels: list[Kernel], code: BuiltCode, real:
         result.errors[kernel.name] = _errors(kernel, samples, reference, c, py)
     result.errors.update(_direct_model_errors(derivation, kernels, c, py, rng, joint_types))
     result.errors.update(_regressor_errors(derivation, kernels, c, py, rng, joint_types))
-    result.errors.update(_step_errors(symbolic, params, derivation.controller, c, py, rng, joint_types))
+    # the step's states from a generator of their own: how many samples the kernels above draw (one more
+    # kernel, another output) does not move them
+    step_rng = np.random.default_rng([seed, 1])
+    result.errors.update(_step_errors(symbolic, params, derivation.controller, c, py, step_rng, joint_types))
     worst = result.worst()
     if worst > TOLERANCE[real]:
         bad = {f: e for f, e in result.errors.items() if max(e.values(), default=0) > TOLERANCE[real]}
