@@ -86,14 +86,16 @@ def cmd_generate(args: argparse.Namespace) -> int:
     if unknown or not languages:
         print(f"error: --lang: expected a comma-separated list of {', '.join(LANGUAGES)}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    if args.target is not None and args.real not in (None, TARGETS[args.target].real):
-        print(f"error: --real {args.real}: target {args.target} uses {TARGETS[args.target].real}", file=sys.stderr)
+    target = TARGETS[args.target] if args.target is not None else None
+    if target is not None and args.real not in (None, *target.reals):
+        print(f"error: --real {args.real}: target {args.target} uses {' or '.join(target.reals)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     from .derivation import Derivation
 
     robot = load_robot(args.robot)
     derivation = Derivation(robot)
-    options = GenerateOptions(real=args.real or "double", languages=languages, target=args.target)
+    options = GenerateOptions(real=args.real or (target.real if target else "double"), languages=languages,
+                              target=args.target)
     directory = Path(args.output) if args.output else default_output(robot, options)
     report_path = Path(args.report) if args.report else None
     stages = Stages(enabled=show_progress(args))
@@ -328,8 +330,10 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("robot", help="robot description (YAML)")
     gen.add_argument("-o", "--output", help="output folder (default: generated/<name>/, generated/<name>_float/)")
     gen.add_argument("--real", choices=("double", "float"), help="C floating-point type (default double)")
-    gen.add_argument("--target", choices=("cortex-m4f",),
-                     help="embedded target: sets the real type, records its flags in the metadata and prints the "
+    # the names of codegen.targets.TARGETS (not imported here: `symgen --help` stays quick)
+    gen.add_argument("--target", choices=("cortex-m4f", "cortex-m7"),
+                     help="embedded target: sets the real type (cortex-m4f: float; cortex-m7: double, or float "
+                          "with --real float), records its flags in the metadata and prints the "
                           "footprint measured with its cross compiler")
     gen.add_argument("--lang", default="c,python", help="targets, comma-separated (default: c,python)")
     gen.add_argument("--report", metavar="FILE",

@@ -1,12 +1,13 @@
 """The generated controller on an emulated Cortex-M, equal to the host (examples/firmware, issue 8).
 
 For each arm, examples/firmware/Makefile builds (once per session, in a temporary folder) the
-bare-metal demo twice: the float variant (`symgen generate --target cortex-m4f`) for a Cortex-M4F with
-hardware single precision, run on QEMU's mps2-an386, and the committed double variant for a
-Cortex-M3 with soft float, run on mps2-an385; plus a host build of the same program with gcc.
+bare-metal demo four times: the float variant (`symgen generate --target cortex-m4f`) for a Cortex-M4F with
+hardware single precision, run on QEMU's mps2-an386; the committed double variant for a
+Cortex-M3 with soft float, run on mps2-an385; and both for a Cortex-M7 with the double-precision FPU
+FPv5-D16 (`--target cortex-m7`), run on mps2-an500; plus a host build of the same program with gcc.
 Every torque of every step, every status and the final φ̂ printed by the target (as exact bit
 patterns, through semihosting) are compared with the host build: float within 1e-4, double
-within 1e-12 (vector-relative, see examples/firmware/compare.py).  The double run is also
+within 1e-12 (vector-relative, see examples/firmware/compare.py).  The double runs are also
 compared with the generated NumPy module on the same inputs.
 
 Skipped, with the reason, only where make, the cross toolchain (gcc-arm-none-eabi and
@@ -28,8 +29,8 @@ pytestmark = pytest.mark.toolchain  # the ARM cross toolchain with newlib, and Q
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 FIRMWARE = REPO_ROOT / "examples" / "firmware"
-VARIANTS = ("float", "double")
-TOLERANCE = {"float": 1e-4, "double": 1e-12}
+VARIANTS = ("float", "double", "m7double", "m7float")
+TOLERANCE = {"float": 1e-4, "double": 1e-12, "m7double": 1e-12, "m7float": 1e-4}
 ARMS = ["planar3", pytest.param("panda", marks=pytest.mark.slow)]
 
 
@@ -104,10 +105,11 @@ def test_target_equals_host(arm: str, variant: str, firmware_root: Path) -> None
     assert target.stack is not None and target.stack > 0
 
 
+@pytest.mark.parametrize("variant", ["double", "m7double"])
 @pytest.mark.parametrize("arm", ARMS)
-def test_double_target_equals_numpy_module(arm: str, firmware_root: Path) -> None:
-    """The M3 run against the generated NumPy module (an independent path) on the same inputs."""
-    folder = built(arm, firmware_root) / f"{arm}-double"
+def test_double_target_equals_numpy_module(arm: str, variant: str, firmware_root: Path) -> None:
+    """The M3 and M7 double runs against the generated NumPy module (an independent path) on the same inputs."""
+    folder = built(arm, firmware_root) / f"{arm}-{variant}"
     target, _ = outputs(folder)
     inputs = _load("make_inputs")
     data = inputs.trajectory(arm, len(target.tau))
@@ -123,7 +125,7 @@ def test_double_target_equals_numpy_module(arm: str, firmware_root: Path) -> Non
 
 
 @pytest.mark.parametrize("arm", ARMS)
-def test_float_build_uses_the_fpu_and_double_build_does_not(arm: str, firmware_root: Path) -> None:
+def test_each_build_uses_its_fpu(arm: str, firmware_root: Path) -> None:
     root = built(arm, firmware_root)
     disassembly = {}
     for variant in VARIANTS:
@@ -133,3 +135,6 @@ def test_float_build_uses_the_fpu_and_double_build_does_not(arm: str, firmware_r
     assert "vmul.f32" in disassembly["float"] and "__aeabi_fmul" not in disassembly["float"]
     assert ".f64" not in disassembly["float"]  # no double arithmetic leaked into the float build
     assert "__aeabi_dmul" in disassembly["double"] and "vmul" not in disassembly["double"]
+    # the M7: double on the FPU (no libgcc soft float), float in single precision as on the M4F
+    assert "vmul.f64" in disassembly["m7double"] and "__aeabi_d" not in disassembly["m7double"]
+    assert "vmul.f32" in disassembly["m7float"] and ".f64" not in disassembly["m7float"]

@@ -114,10 +114,58 @@ def test_target_cortex_m4f_records_flags_and_footprint(tmp_path: Path):
     assert undefined <= LIBM, undefined
 
 
+@pytest.mark.toolchain
+def test_target_cortex_m7_is_double_on_the_double_precision_fpu(tmp_path: Path):
+    """--target cortex-m7: double code (the committed generated/ C but for the regenerate line), the
+    FPv5-D16 flags, and an object whose double arithmetic is the FPU's (vmul.f64), not libgcc's."""
+    import json
+    import subprocess
+
+    from ccode import LIBM, have
+    from test_golden import version_mismatches
+
+    out = tmp_path / "m7"
+    assert main(["generate", PLANAR3, "-o", str(out), "--target", "cortex-m7", "--lang", "c"]) == 0
+    meta = json.loads((out / "planar3.json").read_text())
+    assert meta["options"]["real"] == "double" and "-mfpu=fpv5-d16" in meta["target"]["compiler_flags"]
+    def code(path: Path) -> list[str]:  # the C without its "Regenerate with: symgen generate ..." line
+        return [line for line in path.read_text().splitlines() if "Regenerate with:" not in line]
+
+    assert any("Regenerate with:" in line and "--target cortex-m7" in line
+               for line in (out / "planar3.c").read_text().splitlines())
+    if not version_mismatches():  # the golden files' generator: the same code as the plain double build
+        assert code(out / "planar3.c") == code(REPO_ROOT / "generated" / "planar3" / "planar3.c")
+    if not have("arm-none-eabi-gcc"):
+        pytest.skip("arm-none-eabi-gcc is not installed (.ci/run installs gcc-arm-none-eabi)")
+    obj = tmp_path / "planar3.o"
+    subprocess.run(["arm-none-eabi-gcc", *meta["target"]["compiler_flags"], "-c", str(out / "planar3.c"), "-o",
+                    str(obj)], check=True)
+    disassembly = subprocess.run(["arm-none-eabi-objdump", "-dr", str(obj)], capture_output=True, text=True,
+                                 check=True).stdout
+    assert "vmul.f64" in disassembly and "vdiv.f64" in disassembly and "__aeabi_d" not in disassembly
+    undefined = set(subprocess.run(["arm-none-eabi-nm", "-u", str(obj)], capture_output=True, text=True,
+                                   check=True).stdout.split()) - {"U"}
+    assert undefined <= LIBM, undefined
+
+
+def test_cortex_m7_takes_float_when_asked():
+    """The M7 computes both reals in hardware: --real float is accepted, named in the regenerate
+    command and in the default folder; the M4F's single-precision FPU keeps float only."""
+    from symgen.codegen.generate import GenerateOptions
+
+    m7_float = GenerateOptions(real="float", target="cortex-m7")
+    assert m7_float.real == "float" and m7_float.command_line() == " --target cortex-m7 --real float"
+    assert GenerateOptions(real="double", target="cortex-m7").command_line() == " --target cortex-m7"
+    assert GenerateOptions(real="double", target="cortex-m4f").real == "float"
+
+
 def test_target_and_conflicting_real_is_a_usage_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
     assert main(["generate", PLANAR3, "-o", str(tmp_path / "x"), "--target", "cortex-m4f", "--real", "double"]) == 2
     assert "uses float" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+    assert main(["generate", PLANAR3, "-o", str(tmp_path / "y"), "--target", "cortex-m7", "--real", "float",
+                 "--lang", "nothing"]) == 2  # --real float is accepted for the M7: the usage error is --lang's
+    assert "--lang" in capsys.readouterr().err
 
 
 def test_progress_names_every_stage_with_its_time(tmp_path: Path, capsys: pytest.CaptureFixture[str]):

@@ -5,7 +5,8 @@
 #   make -C examples/firmware all       build only
 #
 # One configuration is ARM-VARIANT: the float variant runs on a Cortex-M4F with hardware single
-# precision (QEMU mps2-an386), the double variant on a Cortex-M3 with soft float (mps2-an385).
+# precision (QEMU mps2-an386), the double variant on a Cortex-M3 with soft float (mps2-an385), and
+# m7double / m7float on a Cortex-M7 with the double-precision FPU FPv5-D16 (mps2-an500).
 # The float C is generated into $(BUILD)/src/ by `symgen generate --target cortex-m4f`; the double C is
 # the committed generated/<arm>/.  Everything this Makefile writes is under $(BUILD)/ (default build/).
 #
@@ -15,7 +16,7 @@
 
 PYTHON ?= python3
 ARMS ?= planar3 panda
-VARIANTS ?= float double
+VARIANTS ?= float double m7double m7float
 CONFIGS := $(foreach arm,$(ARMS),$(foreach variant,$(VARIANTS),$(arm)-$(variant)))
 
 BUILD ?= build
@@ -38,6 +39,8 @@ $(BUILD)/%/out: $(BUILD)/%/all FORCE
 	+$(MAKE) --no-print-directory -f config.mk CONFIG=$* out
 $(BUILD)/%/run: $(BUILD)/%/all FORCE
 	+$(MAKE) --no-print-directory -f config.mk CONFIG=$* run
+# m7float compiles the C that <arm>-float generates: after that configuration, never beside it
+$(foreach arm,$(ARMS),$(eval $(BUILD)/$(arm)-m7float/all: $(BUILD)/$(arm)-float/all))
 
 clean:
 	rm -rf $(BUILD)

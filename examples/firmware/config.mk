@@ -1,4 +1,4 @@
-# One configuration of the firmware demo: make -f config.mk CONFIG=<arm>-<float|double> [all|image|host|out|run]
+# One configuration of the firmware demo: make -f config.mk CONFIG=<arm>-<float|double|m7double|m7float> [all|image|host|out|run]
 # (normally through the Makefile).  Outputs in $(BUILD)/<arm>-<variant>/, float C in $(BUILD)/src/.
 
 CONFIG ?= planar3-float
@@ -21,17 +21,35 @@ OPT ?= -Os
 HOST_OPT ?= -O0
 
 WARN := -std=c99 -Wall -Wextra -Werror -pedantic
+# FPv5-D16 of the Cortex-M7 (QEMU's mps2-an500) has double precision in hardware: both reals run on it
+M7 := -mcpu=cortex-m7 -mthumb -mfloat-abi=hard -mfpu=fpv5-d16
 ifeq ($(VARIANT),float)
 SRC := $(BUILD)/src/$(ARM)_float
 MACHINE := mps2-an386
 ARCH := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
 WARN += -Wdouble-promotion -Wfloat-conversion
+REAL := float
 else ifeq ($(VARIANT),double)
 SRC := $(ROOT)/generated/$(ARM)
 MACHINE := mps2-an385
 ARCH := -mcpu=cortex-m3 -mthumb -mfloat-abi=soft
+REAL := double
+else ifeq ($(VARIANT),m7double)
+# the committed double C: the code `symgen generate --target cortex-m7` writes (tests/test_generate_cli.py)
+SRC := $(ROOT)/generated/$(ARM)
+MACHINE := mps2-an500
+ARCH := $(M7)
+WARN += -Wdouble-promotion -Wfloat-conversion
+REAL := double
+else ifeq ($(VARIANT),m7float)
+# the float configuration's C (the Makefile builds that configuration first)
+SRC := $(BUILD)/src/$(ARM)_float
+MACHINE := mps2-an500
+ARCH := $(M7)
+WARN += -Wdouble-promotion -Wfloat-conversion
+REAL := float
 else
-$(error CONFIG=$(CONFIG): expected <arm>-float or <arm>-double)
+$(error CONFIG=$(CONFIG): expected <arm>-float, <arm>-double, <arm>-m7double or <arm>-m7float)
 endif
 
 CFLAGS := $(WARN) $(ARCH) $(OPT) -ffunction-sections -fdata-sections -fstack-usage
@@ -64,13 +82,13 @@ $(B)/target.out: $(B)/fw.elf
 $(B) $(B)/host:
 	mkdir -p $@
 
-ifeq ($(VARIANT),float)
+ifeq ($(REAL),float)
 $(SRC)/$(ARM).c $(SRC)/$(ARM).h &: $(ROOT)/robots/$(ARM).yaml $(SYMGEN_DEPS)
 	$(SYMGEN) generate $< --target cortex-m4f --lang c -o $(SRC)
 endif
 
 $(B)/inputs.h: make_inputs.py $(ROOT)/generated/$(ARM)/$(ARM).py | $(B)
-	$(PYTHON) make_inputs.py $(ARM) $(VARIANT) $@ --steps $(STEPS)
+	$(PYTHON) make_inputs.py $(ARM) $(REAL) $@ --steps $(STEPS)
 
 # target
 $(B)/$(ARM).o: $(SRC)/$(ARM).c $(SRC)/$(ARM).h | $(B)

@@ -56,15 +56,16 @@ STEP_CALLS = {
 class GenerateOptions:
     real: str = "double"
     languages: tuple[str, ...] = LANGUAGES
-    target: str | None = None  # a key of targets.TARGETS; fixes `real`
+    target: str | None = None  # a key of targets.TARGETS; `real` must be one of its reals, else its default
 
     def __post_init__(self) -> None:
-        if self.target is not None:
+        if self.target is not None and self.real not in TARGETS[self.target].reals:
             object.__setattr__(self, "real", TARGETS[self.target].real)
 
     def command_line(self) -> str:
         if self.target is not None:
-            text = f" --target {self.target}"
+            default = TARGETS[self.target].real
+            text = f" --target {self.target}" + ("" if self.real == default else f" --real {self.real}")
         else:
             text = "" if self.real == "double" else f" --real {self.real}"
         return text + ("" if self.languages == LANGUAGES else " --lang " + ",".join(self.languages))
@@ -80,9 +81,11 @@ class GeneratedCode:
 
 
 def default_output(robot: Robot, options: GenerateOptions) -> Path:
-    """generated/<name>/, generated/<name>_float/ or generated/<name>_<target>/."""
+    """generated/<name>/, generated/<name>_float/, generated/<name>_<target>/ or, with a real that is not
+    the target's default, generated/<name>_<target>_<real>/."""
     if options.target is not None:
-        return Path("generated") / f"{robot.name}_{options.target.replace('-', '_')}"
+        real = "" if options.real == TARGETS[options.target].real else f"_{options.real}"
+        return Path("generated") / f"{robot.name}_{options.target.replace('-', '_')}{real}"
     return Path("generated") / (robot.name if options.real == "double" else f"{robot.name}_{options.real}")
 
 
