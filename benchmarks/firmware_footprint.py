@@ -3,10 +3,11 @@
     python benchmarks/firmware_footprint.py [--arms planar3,panda] [--count planar3,panda] [--json out.json]
     python benchmarks/firmware_footprint.py --table [--json benchmarks/results/firmware.json]   # no measuring
 
-For every arm in generated/ and both variants (float: Cortex-M4F, -mfloat-abi=hard
+For every arm in generated/ and every variant (float: Cortex-M4F, -mfloat-abi=hard
 -mfpu=fpv4-sp-d16, the C of `symgen generate --target cortex-m4f`; double: Cortex-M3, soft float, the
-committed generated/<arm>/<arm>.c) the object is built by examples/firmware/config.mk with the
-firmware flags (-Os, -ffunction-sections) and measured:
+committed generated/<arm>/<arm>.c; m7double and m7float: the same two C files on a Cortex-M7,
+-mfloat-abi=hard -mfpu=fpv5-d16, the double-precision FPU of `--target cortex-m7`) the object is
+built by examples/firmware/config.mk with the firmware flags (-Os, -ffunction-sections) and measured:
 
 * .text / .rodata / .data / .bss of the generated code alone (arm-none-eabi-size -A on its
   object, all functions; the sections of each kind summed);
@@ -20,8 +21,8 @@ firmware flags (-Os, -ffunction-sections) and measured:
   run under QEMU with one guest instruction per translation block (-singlestep) and
   `-d exec,nochain`, streamed through a FIFO: the instructions executed between
   fw_probe_begin and fw_probe_end (one step in steady state, ~10 instructions of call
-  overhead included) are the count, and the cycle proxy at 1 kHz on a 168 MHz part is that
-  count against 168 000 cycles per period.
+  overhead included) are the count, and the cycle proxy at 1 kHz is that count against the
+  cycles of one period: 168 000 on a 168 MHz M3/M4 part, 216 000 on a 216 MHz M7 (STM32F7).
 
 Measurements only (run by hand; `--json benchmarks/results/firmware.json` keeps them, and the tables of
 docs/firmware.md are printed from that file: `--table`, or `python benchmarks/tables.py`).
@@ -42,9 +43,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 FIRMWARE = ROOT / "examples" / "firmware"
-VARIANTS = ("float", "double")
-MACHINE = {"float": "mps2-an386", "double": "mps2-an385"}
+VARIANTS = ("float", "double", "m7double", "m7float")
+MACHINE = {"float": "mps2-an386", "double": "mps2-an385", "m7double": "mps2-an500", "m7float": "mps2-an500"}
 CPU_HZ, LOOP_HZ = 168_000_000, 1000
+CPU_HZ_BY_VARIANT = {"float": CPU_HZ, "double": CPU_HZ, "m7double": 216_000_000, "m7float": 216_000_000}
 CLONE = re.compile(r"\.(part|constprop|isra|cold|lto_priv)(\.\d+)?")
 
 
@@ -130,7 +132,7 @@ def count_step(elf: Path, machine: str, workdir: Path) -> tuple[int, Counter, st
 
 
 # -- the docs' tables (benchmarks/tables.py rewrites them between marker comments) -----------------------
-VARIANT_LABELS = {"float": "float (M4F)", "double": "double (M3)"}
+VARIANT_LABELS = {"float": "float (M4F)", "double": "double (M3)", "m7double": "double (M7)", "m7float": "float (M7)"}
 
 
 def footprint_row(config: str, row: dict) -> str:
@@ -153,15 +155,18 @@ def footprint_table(result: dict) -> str:
 
 def budget_table(result: dict) -> str:
     """Instructions per step against the cycles of one period (one cycle per instruction as the proxy)."""
-    budget = result["cpu_hz"] // result["loop_hz"]
-    lines = [f"| arm, variant | instructions per step | share of a {result['loop_hz'] // 1000} kHz period at "
-             f"{result['cpu_hz'] // 1_000_000} MHz | left |", "| --- | --: | --: | --: |"]
+    clocks = result.get("cpu_hz_by_variant", {})
+    lines = [f"| arm, variant | instructions per step | clock | share of a {result['loop_hz'] // 1000} kHz period "
+             "| left |", "| --- | --: | --: | --: | --: |"]
     for config, row in result["results"].items():
         if "instructions_step" in row:
             arm, variant = config.rsplit("-", 1)
+            hz = clocks.get(variant, result["cpu_hz"])
+            budget = hz // result["loop_hz"]
             count = row["instructions_step"]
             left = f"{budget - count:,} cycles" if count <= budget else "none: over the period"
-            lines.append(f"| {arm} {VARIANT_LABELS[variant]} | {count:,} | {100 * count / budget:.1f} % | {left} |")
+            lines.append(f"| {arm} {VARIANT_LABELS[variant]} | {count:,} | {hz // 1_000_000} MHz "
+                         f"| {100 * count / budget:.1f} % | {left} |")
     return "\n".join(lines)
 
 
@@ -226,17 +231,20 @@ def main() -> int:
                 row["linked_generated_bytes"] = linked_sizes(build / config / "fw.map", build / config / f"{arm}.o")
             results[config] = row
             print(footprint_row(config, row), flush=True)
-    budget = CPU_HZ // LOOP_HZ
     for config, row in results.items():
         if "instructions_step" in row:
+            hz = CPU_HZ_BY_VARIANT[config.rsplit("-", 1)[1]]
+            budget = hz // LOOP_HZ
             count = row["instructions_step"]
             top = ", ".join(f"{name} {n:,}" for name, n in row["instructions_by_function"].items())
             print(f"\n{config}: {count:,} instructions per step = {100 * count / budget:.1f} % of the {budget:,} "
-                  f"cycles of a 1 kHz period at 168 MHz (if 1 cycle per instruction), {budget - count:,} left\n"
+                  f"cycles of a 1 kHz period at {hz // 1_000_000} MHz (if 1 cycle per instruction), "
+                  f"{budget - count:,} left\n"
                   f"  by function: {top}\n  demo image: {row['image']} (stack not included), of which "
                   f"{row['linked_generated_bytes']:,} bytes are generated code (step and its callees)")
     if args.json:
-        Path(args.json).write_text(json.dumps({"cpu_hz": CPU_HZ, "loop_hz": LOOP_HZ, "results": results},
+        Path(args.json).write_text(json.dumps({"cpu_hz": CPU_HZ, "cpu_hz_by_variant": CPU_HZ_BY_VARIANT,
+                                               "loop_hz": LOOP_HZ, "results": results},
                                               indent=2) + "\n")
     return 0
 
