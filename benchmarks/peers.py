@@ -368,7 +368,9 @@ def callgrind(exe: Path, calls: int) -> dict[str, float]:
     result = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out_file}", str(exe), "count",
                              str(calls)], capture_output=True, text=True)
     if result.returncode:  # valgrind may not decode every -march=native instruction
-        return {"error": f"valgrind exit status {result.returncode}"}
+        reason = next((line for line in result.stderr.splitlines() if "unhandled instruction" in line
+                       or "Illegal" in line), result.stderr.strip().splitlines()[-1:] or "")
+        return {"error": f"valgrind exit status {result.returncode}: {reason}"}
     text = run(["callgrind_annotate", "--inclusive=yes", "--threshold=100", str(out_file)]).stdout
     counts = {}
     for line in text.splitlines():
@@ -427,13 +429,14 @@ def _cell(run_: dict, row: str, entrant: str) -> str:
     if timing is None:
         return "-"
     instructions = run_["instructions_per_call"].get(f"{row} {entrant}")
-    return f"{timing['ns']:,.0f}" + (f" / {instructions:,.0f}" if instructions is not None else "")
+    return f"{timing['min_ns']:,.0f}" + (f" / {instructions:,.0f}" if instructions is not None else "")
 
 
 def peers_table(result: dict) -> str:
-    """Per arm and function: ns per call / instructions per call for each flag set, and operations."""
+    """Per arm and function: ns per call (fastest batch) / instructions per call for each flag set, and
+    operations."""
     flag_sets = result["flag_sets"]
-    head = ("| arm | function | entrant | " + " | ".join(f"{f}: ns / instructions" for f in flag_sets)
+    head = ("| arm | function | entrant | " + " | ".join(f"{f}: ns (fastest batch) / instructions" for f in flag_sets)
             + " | operations |")
     lines = [head, "| --- | --- | --- |" + " ---: |" * (len(flag_sets) + 1)]
     for arm, res in result["arms"].items():
@@ -450,27 +453,40 @@ def peers_table(result: dict) -> str:
     return "\n".join(lines)
 
 
+def _ratios(timing: dict, row: str) -> str:
+    """symgen ÷ the best peer (φ baked); φ-baked symgen ÷ it; symgen ÷ Pinocchio CasADi with φ input."""
+    peers = {e: timing[f"{row} {e}"] for e in ("pin", "adam", "u2c") if f"{row} {e}" in timing}
+    mine = timing.get(f"{row} symgen")
+    if mine is None or not peers:
+        return "-"
+    best = min(peers, key=peers.get)
+    phi_input = f"{mine / timing[f'{row} pin_phi']:.2f}" if f"{row} pin_phi" in timing else "-"
+    baked = timing[f"{row} symgen_baked"] / peers[best]
+    return f"{mine / peers[best]:.2f} ({ENTRANT_LABELS[best]}); {baked:.2f}; {phi_input}"
+
+
 def ratio_table(result: dict) -> str:
-    """symgen ÷ the fastest peer (φ baked), median ns per call; φ-baked symgen ÷ the same peer; symgen ÷
-    Pinocchio CasADi with φ as input (both take parameters at run time)."""
-    flag_sets = result["flag_sets"]
-    lines = ["| arm | function | " + " | ".join(f"{f}: symgen ÷ fastest peer; φ baked ÷ it; symgen ÷ Pinocchio "
-                                                "φ input" for f in flag_sets) + " |",
-             "| --- | --- |" + " ---: |" * len(flag_sets)]
+    """Per flag set, ns per call of the fastest batches and, where callgrind ran, instructions per call:
+    symgen ÷ the best peer (these bake φ in); φ-baked symgen ÷ that peer; symgen ÷ Pinocchio CasADi with
+    φ as input (both take the parameters at run time)."""
+    columns = []
+    for flags in result["flag_sets"]:
+        columns.append((f"{flags}, ns", flags, "ns"))
+        runs = [res["runs"][flags]["instructions_per_call"] for res in result["arms"].values()]
+        if any("error" not in counts for counts in runs):
+            columns.append((f"{flags}, instructions", flags, "instructions"))
+    lines = ["| arm | function | " + " | ".join(label for label, _, _ in columns) + " |",
+             "| --- | --- |" + " ---: |" * len(columns)]
     for arm, res in result["arms"].items():
         for row in ROWS:
             cells = []
-            for flags in flag_sets:
-                timing = {key: value["ns"] for key, value in res["runs"][flags]["ns_per_call"].items()}
-                peers = {e: timing[f"{row} {e}"] for e in ("pin", "adam", "u2c") if f"{row} {e}" in timing}
-                mine = timing.get(f"{row} symgen")
-                if mine is None or not peers:
-                    cells.append("-")
-                    continue
-                fastest = min(peers, key=peers.get)
-                phi_input = f"{mine / timing[f'{row} pin_phi']:.2f}" if f"{row} pin_phi" in timing else "-"
-                cells.append(f"{mine / peers[fastest]:.2f} ({ENTRANT_LABELS[fastest]}); "
-                             f"{timing[f'{row} symgen_baked'] / peers[fastest]:.2f}; {phi_input}")
+            for _, flags, kind in columns:
+                run_ = res["runs"][flags]
+                if kind == "ns":
+                    timing = {key: value["min_ns"] for key, value in run_["ns_per_call"].items()}
+                else:
+                    timing = {key: value for key, value in run_["instructions_per_call"].items() if key != "error"}
+                cells.append(_ratios(timing, row))
             lines.append(f"| {arm} | {ROW_LABELS[row]} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
