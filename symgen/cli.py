@@ -1,11 +1,12 @@
-"""Command line: `symgen check|params|generate|simulate|tune ROBOT.yaml`, `symgen import ARM.urdf`.
+"""Command line: `symgen check|params|generate|simulate|tune|excite ROBOT.yaml`, `symgen import ARM.urdf`,
+`symgen identify ROBOT.yaml LOG.csv`.
 
 Exit status: 0 all good, 1 a check or the verification of generated code failed,
 2 invalid input (one line on stderr, nothing written), 3 an environment problem
 (no C compiler, output folder not writable).
 
-May import: api, checks, codegen, derivation, description, errors, gains, interrupt, jsontext, outfile, output,
-parameters, plant, progress, simulation.
+May import: api, checks, codegen, derivation, description, errors, gains, identification, interrupt, jsontext,
+outfile, output, parameters, plant, progress, simulation.
 """
 
 from __future__ import annotations
@@ -258,6 +259,70 @@ def _report_snaps(args: argparse.Namespace, chain, tip: str) -> None:  # noqa: A
               "(relative, 50 random states)", file=sys.stderr)
 
 
+def _side_files(output, suffixes: tuple[str, ...]) -> list:  # noqa: ANN001 - Path
+    """The files written beside ``output`` (same stem): TRAJ.json and TRAJ.png beside TRAJ.csv."""
+    return [output.with_suffix(suffix) for suffix in suffixes]
+
+
+def cmd_excite(args: argparse.Namespace) -> int:
+    """Design the Fourier excitation trajectory (`identification.excitation`); write CSV, JSON, plot."""
+    from pathlib import Path
+
+    from .description import load_robot
+    from .identification.excitation import csv_text, design, samples
+    from .identification.model import identification_model
+    from .identification.report import save_figure, trajectory_plot
+    from .outfile import refuse_output, write_atomically
+
+    for option, value in (("--duration", args.duration), ("--period", args.period)):
+        if value is not None and not (0 < value < float("inf")):
+            print(f"error: {option}: expected a positive number of seconds, got {value}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+    if not 2 <= args.harmonics <= 20:
+        print(f"error: --harmonics: expected a whole number from 2 to 20, got {args.harmonics}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    robot = load_robot(args.robot)
+    period = args.period or 10.0
+    duration = args.duration or period
+    if abs(duration / period - round(duration / period)) > 1e-9 or round(duration / period) < 1:
+        print(f"error: --duration {duration:g}: expected a whole number of periods ({period:g} s), so that the "
+              "trajectory ends at rest", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    output = Path(args.output)
+    side = _side_files(output, (".json", ".png"))
+    for target in (output, *side):  # refused before the work: never the robot file, nothing over a file
+        refuse_output(target, [Path(robot.path)], args.force)
+    if output.suffix.lower() != ".csv":
+        print(f"error: -o {printable(args.output)}: expected a .csv file (the JSON and the plot go beside it)",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
+    stages = Stages(enabled=show_progress(args))
+    if stages.enabled:
+        print(f"symgen excite {printable(robot.path)}: {robot.name}, n = {robot.n}", file=sys.stderr)
+    with stages("regressor (generated C, cached)"):
+        model = identification_model(robot)
+    with stages(f"optimise {args.harmonics} harmonics per joint"):
+        excitation = design(model, robot, period=period, harmonics=args.harmonics, seed=args.seed)
+    dt = robot.controller.dt if robot.controller is not None else 0.001
+    t, q, qd, qdd = samples(excitation.trajectory, duration, dt)
+    data = {"generator": "symgen excite", "robot": robot.name, "duration": duration, "dt": dt,
+            "harmonics": args.harmonics, "trajectory": excitation.trajectory.as_data(),
+            "condition_number": excitation.condition,
+            "random_condition_numbers": excitation.random_conditions, "base_parameters": model.names}
+    with stages("write"):
+        write_atomically(output, csv_text(t, q, qd, qdd))
+        write_atomically(side[0], jsontext.dumps(data, indent=2) + "\n")
+        plotted = not args.no_plots and save_figure(side[1], trajectory_plot(t, q, qd))
+    print(f"symgen excite {printable(robot.path)}  ({robot.name}: {duration:g} s, period {period:g} s, "
+          f"{args.harmonics} harmonics, p = {model.p})")
+    print(f"  condition number of the base regressor: {excitation.condition:.4g} "
+          f"(random trajectories of the same class: median {excitation.random_condition:.4g}, "
+          f"best {min(excitation.random_conditions):.4g} of {len(excitation.random_conditions)})")
+    written = [output, side[0]] + ([side[1]] if plotted else [])
+    print(f"  wrote {', '.join(printable(str(p)) for p in written)}")
+    return EXIT_OK
+
+
 def print_footprint(target: str, found: dict) -> None:
     if not found["measured"]:
         print(f"  {target}: footprint not measured: {found['reason']}")
@@ -353,6 +418,18 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("-o", "--output", help="write a new robot file with the proposed gains (never the input)")
     tune.add_argument("--force", action="store_true", help="replace an existing -o file")
     tune.set_defaults(func=cmd_tune)
+    excite = sub.add_parser("excite", help="design an excitation trajectory for identification "
+                                           "(docs/identification.md)")
+    excite.add_argument("robot", help="robot description (YAML)")
+    excite.add_argument("-o", "--output", required=True, help="trajectory CSV to write (TRAJ.json and TRAJ.png beside)")
+    excite.add_argument("--force", action="store_true", help="replace existing output files")
+    excite.add_argument("--duration", type=float, help="seconds, a whole number of periods (default: one period)")
+    excite.add_argument("--period", type=float, help="period of the Fourier series in s (default 10)")
+    excite.add_argument("--harmonics", type=int, default=5, help="harmonics per joint (2 to 20, default 5)")
+    excite.add_argument("--seed", type=int, default=0, help="seed of the random starts (default 0)")
+    excite.add_argument("--no-plots", action="store_true", help="no TRAJ.png")
+    add_progress_options(excite)
+    excite.set_defaults(func=cmd_excite)
     for register in EXTRA_COMMANDS:
         register(sub)
     return parser

@@ -62,6 +62,7 @@ class CModule:
         self.dtype = DTYPES[self.real]
         self.lib = handle if handle is not None else ctypes.CDLL(str(library))
         self.State = state_structure(metadata["state"])
+        self._metadata_layout = metadata["layout"]
         self._calls = {name: self._function(name, spec) for name, spec in metadata["layout"].items()}
         for name, function in self._calls.items():
             setattr(self, name.lower(), function)  # the NumPy module's snake_case names
@@ -112,6 +113,32 @@ class CModule:
         call.__doc__ = (f"{self.prefix}_{name}({', '.join(labels)}) -> "
                         + ", ".join(f"{o} {tuple(s)}" for o, s in spec["outputs"].items()))
         return call
+
+    def batch(self, name: str, *arrays: Any) -> np.ndarray:
+        """`<prefix>_<name>` (C name of a one-output model function, e.g. "Y") at K points at once: each
+        array has K rows (row k the k-th point's input); the outputs stacked, shape (K, *output shape).
+
+        The C is called once per row on pointers into the arrays themselves (no copy per call, about
+        1 µs of ctypes each: `symgen identify` stacks 10⁵ regressor rows this way)."""
+        spec = self._metadata_layout[name]
+        sizes = [int(np.prod(shape)) for shape in spec["inputs"].values()]
+        shapes = [tuple(shape) for shape in spec["outputs"].values()]
+        if len(shapes) != 1 or len(arrays) != len(sizes):
+            raise TypeError(f"batch({name!r}): a function of {len(sizes)} inputs and one output")
+        rows = [np.ascontiguousarray(np.asarray(a, dtype=self.dtype).reshape(len(a), -1)) for a in arrays]
+        count = len(rows[0])
+        for row, size, label in zip(rows, sizes, spec["inputs"], strict=True):
+            if row.shape != (count, size):
+                raise ValueError(f"{label}: expected {count} rows of {size} entries, got {row.shape}")
+            if not np.isfinite(row).all():
+                raise ValueError(f"{label}: not finite")
+        out = np.zeros((count, *shapes[0]), self.dtype)
+        c_function = self._symbol(name, None, [ctypes.c_void_p] * (len(sizes) + 1))
+        bases = [a.ctypes.data for a in (*rows, out)]
+        steps = [a.strides[0] for a in (*rows, out)]
+        for k in range(count):
+            c_function(*[base + k * step for base, step in zip(bases, steps, strict=True)])
+        return out
 
     def call(self, name: str, *arrays: Any) -> list[np.ndarray]:
         """`<prefix>_<name>` (C name, e.g. "Jbar_dot"): its outputs as a list, shaped as the layout says."""

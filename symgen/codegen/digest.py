@@ -3,8 +3,9 @@
 `controller_sha256(robot)` is what <name>.json records as ``controller_sha256`` and what `symgen
 simulate` reuses generated code by (docs/cli.md).  It is computed from the parsed content, not the
 file's bytes (that is ``source_sha256``), so comments and formatting do not change it, and it leaves
-out what the generator does not read: the `simulation:` section, the file's path, and the paths and
-hashes of files read besides it (a URDF's content is already in the joints and links).
+out what the generator does not read: the `simulation:` section, the file's path, the paths and
+hashes of files read besides it (a URDF's content is already in the joints and links), and the joints'
+`velocity_limit` and `acceleration_limit` (read by `symgen excite` only).
 
 The canonical serialisation (version ``CONTENT_VERSION``), over the Robot's dataclass tree:
 
@@ -40,6 +41,9 @@ from ..description import Robot
 
 CONTENT_VERSION = 1  # bump when the serialisation changes (every digest changes with it)
 EXCLUDED_FIELDS = ("path", "simulation", "sources")  # Robot fields the generated code does not depend on
+# Fields of the parts the generator does not read either: the joint's speed and acceleration bounds are
+# `symgen excite`'s only (left out, a file that gains them keeps its controller and its digest).
+EXCLUDED_PART_FIELDS = {"Joint": ("velocity_limit", "acceleration_limit")}
 COMMUTATIVE = ("Add", "Mul")
 
 
@@ -75,8 +79,9 @@ class _Serializer:
         if isinstance(value, se.Basic):
             return f"e:{self.expression(value)}"
         if dataclasses.is_dataclass(value) and not isinstance(value, type):
+            skipped = EXCLUDED_FIELDS if top else EXCLUDED_PART_FIELDS.get(type(value).__name__, ())
             fields = {f.name: self.value(getattr(value, f.name)) for f in dataclasses.fields(value)
-                      if not (top and f.name in EXCLUDED_FIELDS)}
+                      if f.name not in skipped}
             return {"__class__": type(value).__name__, **fields}
         if isinstance(value, (tuple, list)):
             return [self.value(v) for v in value]

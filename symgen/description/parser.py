@@ -38,7 +38,7 @@ REQUIRED_TOP = ("name", "task")
 GRAVITY_RANGE = (1e-3, 1e3)  # m/s²: from a tilted bench to a centrifuge
 DH_KEYS = {"a", "alpha", "d", "theta"}
 FRAME_KEYS = {"origin", "axis", "offset"}
-JOINT_KEYS = {"type", "sign", "limits"} | DH_KEYS | FRAME_KEYS
+JOINT_KEYS = {"type", "sign", "limits", "velocity_limit", "acceleration_limit"} | DH_KEYS | FRAME_KEYS
 PLACEMENT_KEYS = {"xyz", "rpy"}
 URDF_KEYS = {"file", "base", "tip", "snap_tolerance"}
 LINK_KEYS = {"mass", "com", "inertia", "viscous", "coulomb", "armature", "rotor_inertia", "gear_ratio",
@@ -180,7 +180,8 @@ class RobotParser(Walker):
 
     def parse_joint(self, item: Any, key: str, convention: str) -> Joint:
         """A DH row {type, a, alpha, d, theta} or a joint frame {type, origin, axis, offset}; both may
-        have `sign` (±1: the direction q counts in) and `limits` [lower, upper]."""
+        have `sign` (±1: the direction q counts in), `limits` [lower, upper], `velocity_limit` and
+        `acceleration_limit` (> 0, finite)."""
         item = self.mapping(item, key, JOINT_KEYS)
         jtype = self.required(item, "type", key)
         if jtype not in ("revolute", "prismatic"):
@@ -189,6 +190,8 @@ class RobotParser(Walker):
         if sign not in (1, -1) or isinstance(sign, bool):
             raise self.fail(f"{key}.sign", "expected 1 or -1")
         limits = self.limits(item["limits"], f"{key}.limits") if "limits" in item else None
+        rates = {name: self.real(item[name], f"{key}.{name}", positive=True) if name in item else None
+                 for name in ("velocity_limit", "acceleration_limit")}
         frame = FRAME_KEYS & set(item)
         if frame:
             mixed = sorted(DH_KEYS & set(item))
@@ -202,12 +205,13 @@ class RobotParser(Walker):
             offset = self.constant_value(item.get("offset", 0), f"{key}.offset")
             theta, d = (offset, se.Integer(0)) if jtype == "revolute" else (se.Integer(0), offset)
             return Joint(type=jtype, a=se.Integer(0), alpha=se.Integer(0), d=d * sign, theta=theta * sign,
-                         form="frame", axis=tuple(c * sign for c in axis), origin=placements, limits=limits)
+                         form="frame", axis=tuple(c * sign for c in axis), origin=placements, limits=limits,
+                         **rates)
         row = {k: self.constant_value(item.get(k, 0), f"{key}.{k}") for k in ("a", "alpha", "d", "theta")}
         if sign == -1:  # Rz(θ − q) = Rot(−z, q − θ): the axis turns round, the offset changes sign
             row["theta" if jtype == "revolute" else "d"] = -row["theta" if jtype == "revolute" else "d"]
         return Joint(type=jtype, form=convention, axis=(se.Integer(0), se.Integer(0), se.Integer(sign)),
-                     limits=limits, **row)
+                     limits=limits, **rates, **row)
 
     def unit_axis(self, value: Any, key: str) -> tuple[se.Basic, se.Basic, se.Basic]:
         """The axis scaled to unit length, exactly (sqrt of a rational stays symbolic)."""

@@ -66,7 +66,9 @@ class Joint:
     The motion turns by q + ``theta`` about ``axis`` and slides by ``d`` along it (revolute), or turns by
     ``theta`` and slides by q + ``d`` (prismatic).  ``axis`` is an exact unit vector with the joint's
     ``sign`` folded in (a sign of −1 turns the axis round and negates the offset), so q counts the
-    vendor's way.  ``limits``: [lower, upper] of q (rad or m), None where not given.
+    vendor's way.  ``limits``: [lower, upper] of q (rad or m), None where not given;
+    ``velocity_limit``, ``acceleration_limit``: the bound on |q̇| (rad/s or m/s) and |q̈| (rad/s², m/s²),
+    None where not given (`symgen excite` keeps the trajectory within them).
     """
 
     type: str
@@ -78,6 +80,8 @@ class Joint:
     axis: tuple[se.Basic, se.Basic, se.Basic] = (se.Integer(0), se.Integer(0), se.Integer(1))
     origin: tuple[Placement, ...] = ()
     limits: tuple[float, float] | None = None
+    velocity_limit: float | None = None
+    acceleration_limit: float | None = None
 
     @property
     def constant_angles(self) -> tuple[se.Basic, ...]:

@@ -10,9 +10,9 @@ that hang off a chain link through fixed joints, or through moving joints off th
 q = 0, as Pinocchio's reduced model does), are merged into it with the parallel-axis rule; the fixed
 joints after the last moving joint give the tool frame.  `<dynamics damping>` is the viscous friction,
 `<dynamics friction>` the Coulomb friction (`coulomb`), `<limit effort>` the joint-side torque limit
-(`controller.torque_limit` of the imported file),
-`<limit lower upper>` the joint limits.  Angles within the snap tolerance of a multiple of π/12 are
-replaced by the exact multiple, and every snap is listed.  The placeholder task (the tip's position
+(`controller.torque_limit` of the imported file), `<limit lower upper>` the joint limits, `<limit
+velocity>` (where positive) the joint's `velocity_limit`.  Angles within the snap tolerance of a multiple
+of π/12 are replaced by the exact multiple, and every snap is listed.  The placeholder task (the tip's position
 rows and the joints its subtasks hold) is the one that keeps J̄ best conditioned over the sample
 (:func:`.placeholder.choose_task`); the simulation start and substeps are :func:`.start.choose_start`'s.
 
@@ -148,6 +148,8 @@ def read_chain(path: str | Path, base: str, tip: str | None, snap_tolerance: flo
                "origin": pending if len(pending) > 1 else pending[0], "axis": list(joint.axis)}
         if joint.limits is not None:
             row["limits"] = list(joint.limits)
+        if joint.velocity is not None:
+            row["velocity_limit"] = joint.velocity
         rows.append(row)
         names.append(joint.name)
         continuous.append(joint.type == "continuous")

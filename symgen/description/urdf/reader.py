@@ -50,6 +50,7 @@ class _Joint:
     mimic: bool
     friction: str | None = None  # <dynamics friction>: Coulomb friction, N·m (N)
     effort: str | None = None  # <limit effort>: the joint-side torque (force) limit
+    velocity: str | None = None  # <limit velocity>: the joint speed limit, rad/s (m/s)
 
 
 @dataclass
@@ -197,8 +198,12 @@ class _Reader:
         if limit is not None and limit.get("effort") is not None:
             effort = self._numbers(limit.get("effort"), f"{where} limit effort", 1, "")[0]
             effort = effort if float(effort) > 0 else None  # effort 0 (common) means "not given"
+        velocity = None
+        if limit is not None and limit.get("velocity") is not None:
+            velocity = self._numbers(limit.get("velocity"), f"{where} limit velocity", 1, "")[0]
+            velocity = velocity if float(velocity) > 0 else None  # velocity 0, as effort 0: not given
         return _Joint(name, jtype, links[0], links[1], xyz, rpy, axis, limits, damping,
-                      element.find("mimic") is not None, friction, effort)
+                      element.find("mimic") is not None, friction, effort, velocity)
 
     def _check_acyclic(self) -> None:
         for start in self.parent_joint:
