@@ -22,7 +22,7 @@ from collections.abc import Callable
 from . import jsontext
 from .errors import GenerationError, HostEnvironmentError, RobotFileError, printable
 from .interrupt import run_interruptible
-from .outfile import OutputFileError
+from .outfile import OutputFileError, refuse_output, write_atomically
 from .progress import Stages, close_open_line
 
 EXIT_OK, EXIT_CHECK_FAILED, EXIT_BAD_INPUT, EXIT_ENVIRONMENT = 0, 1, 2, 3
@@ -323,6 +323,40 @@ def cmd_excite(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_identify(args: argparse.Namespace) -> int:
+    """Base parameters from logs (OLS, WLS, physically consistent); a new robot file and a report."""
+    import time
+    from pathlib import Path
+
+    from .api import robot_from_text
+    from .description import load_robot
+    from .identification import run
+
+    output = Path(args.output)
+    report_path = output.with_name(output.stem + ".report.json")
+    inputs = [Path(args.robot), *map(Path, args.logs), *map(Path, args.validate or [])]
+    for target in (output, report_path):  # refused before the work
+        refuse_output(target, inputs, args.force)
+    robot = load_robot(args.robot)
+    stages = Stages(enabled=show_progress(args))
+    start = time.perf_counter()
+    try:
+        result = run.identify(robot, args.logs, args.validate or [], args.method, stages)
+    except run.BadLogError as exc:
+        print(f"error: {printable(str(exc))}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    text = result.robot_text
+    with stages("write"):
+        write_atomically(output, text, lambda written: robot_from_text(written.read_text(encoding="utf-8"),
+                                                                       args.output))
+        result.report["seconds"]["total"] = time.perf_counter() - start
+        write_atomically(report_path, jsontext.dumps(result.report, indent=2, ensure_ascii=False) + "\n")
+        plots = [] if args.no_plots else run.write_plots(result, output)
+    run.print_summary(result, args, sys.stdout)
+    print(f"  wrote {', '.join(printable(str(p)) for p in [output, report_path, *plots])}")
+    return EXIT_OK if result.valid else EXIT_CHECK_FAILED
+
+
 def print_footprint(target: str, found: dict) -> None:
     if not found["measured"]:
         print(f"  {target}: footprint not measured: {found['reason']}")
@@ -430,6 +464,18 @@ def build_parser() -> argparse.ArgumentParser:
     excite.add_argument("--no-plots", action="store_true", help="no TRAJ.png")
     add_progress_options(excite)
     excite.set_defaults(func=cmd_excite)
+    ident = sub.add_parser("identify", help="identify the base parameters from logs; write an identified robot file "
+                                            "(docs/identification.md)")
+    ident.add_argument("robot", help="the prior robot description (YAML)")
+    ident.add_argument("logs", nargs="+", help="CSV logs: t, q1..qn, tau1..taun (qd*, qdd* optional)")
+    ident.add_argument("-o", "--output", required=True, help="identified robot file to write (never the prior)")
+    ident.add_argument("--force", action="store_true", help="replace existing output files")
+    ident.add_argument("--validate", action="append", metavar="LOG", help="a log to validate on (not fitted)")
+    ident.add_argument("--method", choices=("ols", "wls", "physical"), default="physical",
+                       help="estimator (default physical: valid inertias, friction and armature >= 0)")
+    ident.add_argument("--no-plots", action="store_true", help="no torque plots")
+    add_progress_options(ident)
+    ident.set_defaults(func=cmd_identify)
     for register in EXTRA_COMMANDS:
         register(sub)
     return parser

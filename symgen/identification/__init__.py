@@ -13,6 +13,7 @@ regressor Y through the generated C).  One module per step, data flowing one way
 | `physical.py` | the LMI estimate (Wensing et al. 2017): pseudo-inertias ⪰ 0, friction and armature ≥ 0 |
 | `robot_file.py` | the identified robot file: links, friction, `controller.phi0` and `parameter_bounds` |
 | `report.py` | residuals, validation and plots of measured against predicted torque |
+| `run.py` | `symgen identify`'s steps in order |
 
 May import: the modules of its own package.
 """

@@ -1,0 +1,102 @@
+"""Ordinary and weighted least squares on the base parameters; σ, relative σ; identifiability.
+
+Part of the identification stage.  W φ = b with W the stacked regressor (K·n × p, rows ordered sample
+by sample) and b the stacked torques.
+
+* OLS: φ = argmin ‖Wφ − b‖, σ_ρ² = ‖b − Wφ‖² / (K·n − p), cov(φ) = σ_ρ² (WᵀW)⁻¹.
+* WLS (Gautier and Poignet 2001): each joint's rows weighted by 1/σ_j, σ_j² the OLS residual variance
+  of joint j; cov(φ) = (Wᵀ Σ⁻¹ W)⁻¹.
+* relative σ: 100 σ_i / |φ_i| %.  Filtered, oversampled residuals are correlated, so these σ are
+  optimistic; `confidence_bounds` widens the 3σ interval to at least `MIN_RELATIVE_HALF_WIDTH` of |φ_i|.
+
+A base parameter the data cannot tell apart is named (`IdentifiabilityError`): with W's columns scaled to
+unit norm, a singular value below `IDENTIFIABLE` times the largest marks a direction the excitation does
+not see, and the parameters with the largest components of its singular vector are listed.
+
+May import: the modules of its own package.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+IDENTIFIABLE = 1e-6  # smallest singular value of the column-scaled W, relative to the largest
+MIN_RELATIVE_HALF_WIDTH = 0.1
+CONFIDENCE_SIGMAS = 3.0
+
+
+class IdentifiabilityError(ValueError):
+    """The excitation does not identify the named base parameters (exit 2)."""
+
+    def __init__(self, names: list[str], ratio: float) -> None:
+        self.names = names
+        super().__init__(f"excitation too poor to identify {', '.join(names)} (smallest relative singular value "
+                         f"of the scaled regressor {ratio:.1e} < {IDENTIFIABLE:g}): excite those joints more "
+                         "(symgen excite)")
+
+
+@dataclass
+class Estimate:
+    method: str
+    phi: np.ndarray
+    sigma: np.ndarray
+    joint_sigma: np.ndarray  # per joint residual standard deviation (N m)
+    condition: float  # cond(W)
+
+    @property
+    def relative_sigma(self) -> np.ndarray:
+        return 100 * self.sigma / np.maximum(np.abs(self.phi), 1e-300)
+
+
+def check_identifiable(W: np.ndarray, names: list[str]) -> None:
+    norms = np.linalg.norm(W, axis=0)
+    dead = [names[i] for i in np.flatnonzero(norms == 0)]
+    if dead:
+        raise IdentifiabilityError(dead, 0.0)
+    _, singular, vt = np.linalg.svd(W / norms, full_matrices=False)
+    ratios = singular / singular[0]
+    weak = np.flatnonzero(ratios < IDENTIFIABLE)
+    if weak.size:
+        involved = sorted({i for k in weak for i in np.flatnonzero(np.abs(vt[k]) > 0.3)} or
+                          {int(np.argmax(np.abs(vt[weak[0]])))})
+        raise IdentifiabilityError([names[i] for i in involved], float(ratios[-1]))
+
+
+def ordinary(W: np.ndarray, b: np.ndarray, n: int) -> Estimate:
+    phi, *_ = np.linalg.lstsq(W, b, rcond=None)
+    residual = b - W @ phi
+    dof = max(len(b) - W.shape[1], 1)
+    variance = residual @ residual / dof
+    covariance = variance * np.linalg.inv(W.T @ W)
+    joint = np.sqrt(np.mean(residual.reshape(-1, n) ** 2, axis=0))
+    return Estimate("ols", phi, np.sqrt(np.diag(covariance)), joint, _condition(W))
+
+
+def weighted(W: np.ndarray, b: np.ndarray, n: int) -> Estimate:
+    first = ordinary(W, b, n)
+    weights = np.tile(1 / np.maximum(first.joint_sigma, 1e-12 * first.joint_sigma.max()), len(b) // n)
+    Ww, bw = W * weights[:, None], b * weights
+    phi, *_ = np.linalg.lstsq(Ww, bw, rcond=None)
+    covariance = np.linalg.inv(Ww.T @ Ww)
+    residual = b - W @ phi
+    joint = np.sqrt(np.mean(residual.reshape(-1, n) ** 2, axis=0))
+    return Estimate("wls", phi, np.sqrt(np.diag(covariance)), joint, _condition(W))
+
+
+def row_weights(estimate: Estimate, rows: int) -> np.ndarray:
+    """The WLS weights 1/σ_j of ``rows`` stacked rows (joint j = row mod n)."""
+    n = len(estimate.joint_sigma)
+    return np.tile(1 / np.maximum(estimate.joint_sigma, 1e-12 * estimate.joint_sigma.max()), rows // n)
+
+
+def confidence_bounds(phi: np.ndarray, sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    half = np.maximum(CONFIDENCE_SIGMAS * sigma, MIN_RELATIVE_HALF_WIDTH * np.abs(phi))
+    half = np.maximum(half, 1e-9 * np.abs(phi).max())
+    return phi - half, phi + half
+
+
+def _condition(W: np.ndarray) -> float:
+    singular = np.linalg.svd(W, compute_uv=False)
+    return float(singular[0] / singular[-1]) if singular[-1] > 0 else float("inf")

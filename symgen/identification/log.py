@@ -1,0 +1,123 @@
+"""A rig's log: a CSV file with a header, SI units, joint-side torque, read and checked.
+
+Part of the identification stage.  Required columns: `t`, `q1..qn`, `tau1..taun`; optional `qd1..qdn`
+and `qdd1..qddn` (all of a kind or none); other columns are ignored.  Every problem is one
+:class:`LogError` line naming the file and the column (and the row where there is one): a missing
+column, a cell that is not a number, NaN or infinity, a time that does not increase, a sampling that is
+not uniform (within `UNIFORM_TOLERANCE`: zero-phase filtering needs a fixed rate), fewer than
+`MIN_SAMPLES` rows.  The file is read as text and parsed by `float` only (nothing evaluated).
+
+May import: errors, the modules of its own package.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import printable
+
+MIN_SAMPLES = 200
+UNIFORM_TOLERANCE = 0.01  # largest |Δt − median Δt| / median Δt
+MAX_LOG_BYTES = 2 << 30
+
+
+class LogError(ValueError):
+    """A log `symgen identify` refuses (exit 2, nothing written): ``str`` is the one line."""
+
+    def __init__(self, path: str | os.PathLike, column: str | None, message: str) -> None:
+        where = f"{printable(str(path))}: " + (f"column {printable(column)}: " if column else "")
+        super().__init__(where + message)
+
+
+@dataclass
+class Log:
+    path: str
+    t: np.ndarray  # (K,)
+    q: np.ndarray  # (K, n)
+    tau: np.ndarray  # (K, n)
+    qd: np.ndarray | None = None
+    qdd: np.ndarray | None = None
+
+    @property
+    def dt(self) -> float:
+        return float(np.median(np.diff(self.t)))
+
+
+def read_log(path: str | os.PathLike, n: int) -> Log:
+    """The log at ``path`` for an arm of ``n`` joints, checked (see the module docstring)."""
+    header, rows = _read_rows(Path(path))
+    columns = {name.strip(): k for k, name in enumerate(header)}
+    required = ["t"] + [f"q{i}" for i in range(1, n + 1)] + [f"tau{i}" for i in range(1, n + 1)]
+    for name in required:
+        if name not in columns:
+            raise LogError(path, name, f"missing (a log needs t, q1..q{n}, tau1..tau{n})")
+    optional = {}
+    for kind in ("qd", "qdd"):
+        names = [f"{kind}{i}" for i in range(1, n + 1)]
+        present = [name for name in names if name in columns]
+        if present and len(present) != n:
+            missing = next(name for name in names if name not in columns)
+            raise LogError(path, missing, f"missing ({', '.join(present)} given: all of {kind}1..{kind}{n} or none)")
+        if present:
+            optional[kind] = names
+    if len(rows) < MIN_SAMPLES:
+        raise LogError(path, None, f"{len(rows)} samples; identification needs at least {MIN_SAMPLES}")
+
+    def column(name: str) -> np.ndarray:
+        k = columns[name]
+        values = np.empty(len(rows))
+        for r, row in enumerate(rows):
+            cell = row[k].strip() if k < len(row) else ""
+            try:
+                values[r] = float(cell)
+            except ValueError:
+                raise LogError(path, name, f"row {r + 2}: {printable(cell[:40])!r} is not a number") from None
+            if not math.isfinite(values[r]):
+                raise LogError(path, name, f"row {r + 2}: {cell} (NaN or infinite)")
+        return values
+
+    t = column("t")
+    steps = np.diff(t)
+    if (steps <= 0).any():
+        r = int(np.argmax(steps <= 0))
+        raise LogError(path, "t", f"row {r + 3}: t = {t[r + 1]:g} does not increase (after {t[r]:g})")
+    median = float(np.median(steps))
+    if np.abs(steps - median).max() > UNIFORM_TOLERANCE * median:
+        r = int(np.argmax(np.abs(steps - median)))
+        raise LogError(path, "t", f"row {r + 3}: not uniformly sampled (Δt = {steps[r]:g} s, median {median:g} s; "
+                                  "resample the log to a fixed rate)")
+
+    def block(kind: str) -> np.ndarray:
+        return np.column_stack([column(f"{kind}{i}") for i in range(1, n + 1)])
+
+    return Log(str(path), t, block("q"), block("tau"), block("qd") if "qd" in optional else None,
+               block("qdd") if "qdd" in optional else None)
+
+
+def _read_rows(path: Path) -> tuple[list[str], list[list[str]]]:
+    try:
+        if not path.is_file():
+            raise LogError(path, None, "not a regular file")
+        if path.stat().st_size > MAX_LOG_BYTES:
+            raise LogError(path, None, f"larger than {MAX_LOG_BYTES >> 30} GiB")
+        with open(path, encoding="utf-8", newline="") as file:
+            reader = csv.reader(file)
+            header = next(reader, None)
+            if header is None:
+                raise LogError(path, None, "empty (expected a header line: t, q1.., tau1..)")
+            rows = [row for row in reader if row]
+    except UnicodeDecodeError:
+        raise LogError(path, None, "not UTF-8 text (expected a CSV file)") from None
+    except csv.Error as exc:
+        raise LogError(path, None, f"not a CSV file ({exc})") from None
+    except FileNotFoundError:
+        raise LogError(path, None, "no such file") from None
+    except OSError as exc:
+        raise LogError(path, None, exc.strerror or str(exc)) from None
+    return header, rows
