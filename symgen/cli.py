@@ -278,6 +278,9 @@ def cmd_excite(args: argparse.Namespace) -> int:
         if value is not None and not (0 < value < float("inf")):
             print(f"error: {option}: expected a positive number of seconds, got {value}", file=sys.stderr)
             return EXIT_BAD_INPUT
+    if not 0 <= args.iterations <= 10_000:
+        print(f"error: --iterations: expected a whole number from 0 to 10000, got {args.iterations}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     if not 2 <= args.harmonics <= 20:
         print(f"error: --harmonics: expected a whole number from 2 to 20, got {args.harmonics}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -302,7 +305,8 @@ def cmd_excite(args: argparse.Namespace) -> int:
     with stages("regressor (generated C, cached)"):
         model = identification_model(robot)
     with stages(f"optimise {args.harmonics} harmonics per joint"):
-        excitation = design(model, robot, period=period, harmonics=args.harmonics, seed=args.seed)
+        excitation = design(model, robot, period=period, harmonics=args.harmonics, seed=args.seed,
+                            iterations=args.iterations)
     dt = robot.controller.dt if robot.controller is not None else 0.001
     t, q, qd, qdd = samples(excitation.trajectory, duration, dt)
     data = {"generator": "symgen excite", "robot": robot.name, "duration": duration, "dt": dt,
@@ -461,6 +465,8 @@ def build_parser() -> argparse.ArgumentParser:
     excite.add_argument("--period", type=float, help="period of the Fourier series in s (default 10)")
     excite.add_argument("--harmonics", type=int, default=5, help="harmonics per joint (2 to 20, default 5)")
     excite.add_argument("--seed", type=int, default=0, help="seed of the random starts (default 0)")
+    excite.add_argument("--iterations", type=int, default=40,
+                        help="optimiser (L-BFGS) iterations (default 40; 0: the best random start)")
     excite.add_argument("--no-plots", action="store_true", help="no TRAJ.png")
     add_progress_options(excite)
     excite.set_defaults(func=cmd_excite)

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-IDENTIFIABLE = 1e-6  # smallest singular value of the column-scaled W, relative to the largest
+IDENTIFIABLE = 2e-3  # smallest singular value of the column-scaled W, relative to the largest (cond 500)
 MIN_RELATIVE_HALF_WIDTH = 0.1
 CONFIDENCE_SIGMAS = 3.0
 
@@ -32,8 +32,8 @@ class IdentifiabilityError(ValueError):
 
     def __init__(self, names: list[str], ratio: float) -> None:
         self.names = names
-        super().__init__(f"excitation too poor to identify {', '.join(names)} (smallest relative singular value "
-                         f"of the scaled regressor {ratio:.1e} < {IDENTIFIABLE:g}): excite those joints more "
+        super().__init__(f"excitation too poor to identify {', '.join(names)} (relative singular value "
+                         f"of the column-scaled regressor {ratio:.1e} < {IDENTIFIABLE:g}): excite those joints more "
                          "(symgen excite)")
 
 

@@ -37,6 +37,7 @@ DEFAULT_VELOCITY = {"revolute": 2.0, "prismatic": 0.5}
 DEFAULT_ACCELERATION = {"revolute": 10.0, "prismatic": 2.0}
 LIMIT_MARGIN = 0.05  # of the joint range, kept free at each end
 RANDOM_DRAWS = 10
+BOUND_MARGIN = 0.005  # kept free below each kinematic bound
 
 
 @dataclass(frozen=True)
@@ -137,6 +138,10 @@ class Designer:
         self.bounds = joint_bounds(robot)
         self.basis = rest_basis(harmonics, 2 * math.pi / period)
         self.times = np.arange(SAMPLES_PER_PERIOD) * period / SAMPLES_PER_PERIOD
+        # the kinematic bounds are enforced on a finer grid (≥ 50 points per period of the highest
+        # harmonic, so a peak between points exceeds the grid's by < 0.2 %), less `BOUND_MARGIN`
+        fine = max(50 * harmonics, 1000)
+        self.fine_times = np.arange(fine) * period / fine
         self.phi = model.prior_base
         self.evaluations = 0
 
@@ -145,10 +150,10 @@ class Designer:
         n, K = self.model.n, self.harmonics
         coefficients = z.reshape(n, -1) @ self.basis.T  # n × 2K
         raw = FourierTrajectory(self.period, self.bounds.center, coefficients[:, :K], coefficients[:, K:])
-        q, qd, qdd = raw.evaluate(self.times)
+        q, qd, qdd = raw.evaluate(self.fine_times)
         peaks = [np.abs(q - self.bounds.center).max(0) / self.bounds.half_range,
                  np.abs(qd).max(0) / self.bounds.velocity, np.abs(qdd).max(0) / self.bounds.acceleration]
-        factors = 1 / np.maximum(np.max(peaks, axis=0), 1e-12)
+        factors = (1 - BOUND_MARGIN) / np.maximum(np.max(peaks, axis=0), 1e-12)
         trajectory = raw.scaled(factors)
         if np.isfinite(self.bounds.torque).any():
             trajectory = self._within_torque(trajectory)

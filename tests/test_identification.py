@@ -1,0 +1,148 @@
+"""symgen excite and identify on logs of the independent Pinocchio plant (tests/plant_logs.py).
+
+Oracles: the true arm's inverse dynamics by Pinocchio (rnea with its friction and armature) on an
+unseen trajectory, finite differences of the excitation's positions, NumPy's SVD for the condition
+numbers, the eigenvalues of each identified link's inertia about its COM, and `symgen check`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import plant_logs
+import pytest
+from ccode import REPO_ROOT
+
+from symgen.cli import main
+from symgen.derivation import Derivation
+from symgen.description import load_robot
+
+pytest.importorskip("scipy")
+pytest.importorskip("cvxpy")
+
+BAD_LOGS = REPO_ROOT / "tests" / "bad_logs"
+EXPECTED = {  # file -> what its one line says (after "error: <file>: ")
+    "missing_column.csv": "column tau3: missing",
+    "non_monotonic_t.csv": "column t: row 202: t = 0.198 does not increase",
+    "nan_value.csv": "column tau2: row 236: nan (NaN or infinite)",
+    "not_a_number.csv": "column q2: row 12: '0.5rad' is not a number",
+    "not_utf8.csv": "not UTF-8 text",
+    "nonuniform_t.csv": "column t: row 102: not uniformly sampled",
+    "partial_velocities.csv": "column qd3: missing",
+    "too_few_samples.csv": "150 samples; identification needs at least 200",
+    "poor_excitation.csv": "excitation too poor to identify FV2, FC2, FV3, FC3",
+    "short_log.csv": "excitation too poor to identify FV1, MX2R, ZZ2R",
+}
+
+
+def test_every_bad_log_has_its_expected_line():
+    assert sorted(p.name for p in BAD_LOGS.iterdir()) == sorted(EXPECTED)
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_bad_log_is_refused_with_one_line(name: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    path = BAD_LOGS / name
+    status = main(["identify", str(REPO_ROOT / "robots" / "planar3.yaml"), str(path), "-o", str(tmp_path / "x.yaml")])
+    out, err = capsys.readouterr()
+    assert status == 2
+    assert out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith(f"error: {path}: {EXPECTED[name]}"), lines[0]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_excite_writes_a_trajectory_at_rest_at_both_ends_within_the_limits(tmp_path: Path,
+                                                                          capsys: pytest.CaptureFixture[str]):
+    text = (REPO_ROOT / "robots" / "planar3.yaml").read_text()
+    text = text.replace("- {type: revolute, a: l2, alpha: 0, d: 0, theta: 0}",
+                        "- {type: revolute, a: l2, alpha: 0, d: 0, theta: 0, velocity_limit: 1.5, "
+                        "acceleration_limit: 8, limits: [0.3, 2.5]}")
+    robot = tmp_path / "planar3.yaml"
+    robot.write_text(text)
+    out = tmp_path / "traj.csv"
+    args = ["excite", str(robot), "-o", str(out), "--period", "2", "--harmonics", "3", "--iterations", "3",
+            "--no-plots", "-q"]
+    assert main(args) == 0
+    printed = capsys.readouterr().out
+    assert "condition number of the base regressor" in printed
+    assert main(args) == 2 and "exists" in capsys.readouterr().err  # not replaced without --force
+    data = np.loadtxt(out, delimiter=",", skiprows=1)
+    t, q, qd, qdd = data[:, 0], data[:, 1:4], data[:, 4:7], data[:, 7:10]
+    assert np.allclose(np.diff(t), 0.001) and t[-1] == pytest.approx(2.0)
+    for rows in (qd[[0, -1]], qdd[[0, -1]]):
+        assert np.abs(rows).max() < 1e-9
+    assert np.allclose(q[0], q[-1], atol=1e-12)
+    # the velocities and accelerations are the derivatives of the positions (central differences)
+    assert np.abs(np.gradient(q, t, axis=0)[1:-1] - qd[1:-1]).max() < 1e-4 * np.abs(qd).max()
+    assert np.abs(np.gradient(qd, t, axis=0)[1:-1] - qdd[1:-1]).max() < 1e-3 * np.abs(qdd).max()
+    assert np.abs(qd[:, 1]).max() <= 1.5 + 1e-9 and np.abs(qdd[:, 1]).max() <= 8 + 1e-9
+    assert 0.3 < q[:, 1].min() and q[:, 1].max() < 2.5
+    assert (tmp_path / "traj.json").is_file()
+
+
+def _identified_arm(arm: str, tmp_path: Path) -> dict:
+    """Excite the wrong prior, log the true plant along it, identify; what the checks need."""
+    from symgen.identification.excitation import Designer, design
+    from symgen.identification.model import identification_model
+
+    true = load_robot(REPO_ROOT / "robots" / f"{arm}.yaml")
+    prior_path = tmp_path / "prior.yaml"
+    prior_path.write_text(plant_logs.wrong_prior((REPO_ROOT / "robots" / f"{arm}.yaml").read_text()))
+    prior = load_robot(prior_path)
+    model = identification_model(prior)
+    excitation = design(model, prior, period=4.0, harmonics=4, iterations=15, evaluations=400)
+    t = np.arange(8001) * 0.001
+    log = tmp_path / "log.csv"
+    log.write_text(plant_logs.csv_text(plant_logs.record(true, t, *excitation.trajectory.evaluate(t), seed=1)))
+    out = tmp_path / "identified.yaml"
+    assert main(["identify", str(prior_path), str(log), "-o", str(out), "--no-plots", "-q"]) == 0
+    designer = Designer(model, prior, 4.0, 4)
+    rng = np.random.default_rng(12345)
+    unseen = designer.trajectory(designer.random(rng))
+    randoms = [designer.trajectory(designer.random(rng)) for _ in range(5)]
+    return {"true": true, "model": model, "excitation": excitation, "designer": designer, "out": out,
+            "unseen": unseen, "randoms": randoms}
+
+
+def _check_identified(case: dict):
+    from symgen import check
+
+    true, model, out = case["true"], case["model"], case["out"]
+    identified = load_robot(out)  # the strict loader: PD inertia about the COM, triangle inequality
+    settings = Derivation(identified)
+    assert settings.parameterization.names == model.names
+    phi = settings.controller.phi0
+    # the true torque (Pinocchio, with friction and armature) on an unseen trajectory
+    t = np.arange(0, 4, 0.002)
+    q, qd, qdd = case["unseen"].evaluate(t)
+    measured = plant_logs.true_torque(true, q, qd, qdd)
+    predicted = model.torque(phi, q, qd, qdd)
+    error = np.sqrt(np.mean((predicted - measured) ** 2, axis=0) / np.mean(measured**2, axis=0))
+    assert (error < 0.03).all(), error
+    for link in identified.links:  # physically valid, recomputed here
+        m = float(link.mass)
+        xx, yy, zz, xy, xz, yz = (float(v) for v in link.inertia)
+        moments = np.linalg.eigvalsh(np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]))
+        assert m > 0 and moments[0] > 0 and moments[0] + moments[1] >= moments[2] * (1 - 1e-9)
+        assert float(link.viscous) >= 0 and float(link.coulomb) >= 0
+        assert link.armature is None or float(link.armature) >= 0
+    assert check(identified, samples=100)["passed"]
+    # the excitation beats random trajectories of its class (NumPy's SVD, fresh draws)
+    designer = case["designer"]
+
+    def condition(trajectory) -> float:  # noqa: ANN001
+        return float(np.linalg.cond(model.regressor(*trajectory.evaluate(designer.times)).reshape(-1, model.p)))
+
+    assert condition(case["excitation"].trajectory) < np.median([condition(r) for r in case["randoms"]])
+
+
+def test_identify_a_drive_train_arm_from_plant_logs(tmp_path: Path):
+    _check_identified(_identified_arm("planar3_drive", tmp_path))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("arm", ["planar3", "planar4", "scara"])
+def test_identify_from_plant_logs(arm: str, tmp_path: Path):
+    _check_identified(_identified_arm(arm, tmp_path))
