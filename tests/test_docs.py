@@ -68,6 +68,7 @@ def test_corpus_counts_in_docs_match_the_repository():
     """Counts of the bad-input corpora are written in prose; they must be the number of files."""
     robots = len(list((REPO_ROOT / "tests" / "bad_robots").iterdir()))
     urdfs = len(list((REPO_ROOT / "tests" / "bad_urdf").iterdir()))
+    logs = len(list((REPO_ROOT / "tests" / "bad_logs").iterdir()))
     found = 0
     for path in DOCUMENTS:
         text = path.read_text(encoding="utf-8")
@@ -76,6 +77,9 @@ def test_corpus_counts_in_docs_match_the_repository():
             found += 1
         for count in re.findall(r"(\d+) broken URDFs", text):
             assert int(count) == urdfs, f"{path.name}: {count} broken URDFs, tests/bad_urdf has {urdfs}"
+            found += 1
+        for count in re.findall(r"(\d+) broken logs", text):
+            assert int(count) == logs, f"{path.name}: {count} broken logs, tests/bad_logs has {logs}"
             found += 1
         for count in re.findall(r"`tests/bad_robots/`, `tests/test_bad_input.py` \| (\d+) files", text):
             assert int(count) == robots, f"{path.name}: {count} files, tests/bad_robots has {robots}"

@@ -7,6 +7,7 @@ numbers, the eigenvalues of each identified link's inertia about its COM, and `s
 
 from __future__ import annotations
 
+import importlib.util
 from pathlib import Path
 
 import numpy as np
@@ -18,8 +19,8 @@ from symgen.cli import main
 from symgen.derivation import Derivation
 from symgen.description import load_robot
 
-pytest.importorskip("scipy")
-pytest.importorskip("cvxpy")
+pytestmark = pytest.mark.skipif(not all(importlib.util.find_spec(m) for m in ("scipy", "cvxpy")),
+                                reason="needs scipy and cvxpy (the ident extra, in test)")
 
 BAD_LOGS = REPO_ROOT / "tests" / "bad_logs"
 EXPECTED = {  # file -> what its one line says (after "error: <file>: ")
@@ -146,3 +147,40 @@ def test_identify_a_drive_train_arm_from_plant_logs(tmp_path: Path):
 @pytest.mark.parametrize("arm", ["planar3", "planar4", "scara"])
 def test_identify_from_plant_logs(arm: str, tmp_path: Path):
     _check_identified(_identified_arm(arm, tmp_path))
+
+
+URDF = """<robot name="two">
+  <link name="base"/>
+  <link name="a"><inertial><mass value="1"/><origin xyz="0.1 0 0"/>
+    <inertia ixx="0.001" iyy="0.002" izz="0.002" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="b"><inertial><mass value="0.5"/><origin xyz="0.1 0 0"/>
+    <inertia ixx="0.001" iyy="0.002" izz="0.002" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="a"/><axis xyz="0 0 1"/>
+    <limit lower="-2" upper="2" effort="10" velocity="2.5"/></joint>
+  <joint name="j2" type="revolute"><parent link="a"/><child link="b"/><origin xyz="0.2 0 0"/>
+    <axis xyz="0 0 1"/><limit lower="-2" upper="2" effort="10" velocity="0"/></joint>
+</robot>
+"""
+
+
+def test_import_reads_the_urdf_velocity_limit(tmp_path: Path):
+    from symgen.api import import_urdf
+
+    urdf = tmp_path / "two.urdf"
+    urdf.write_text(URDF)
+    robot = import_urdf(urdf, "base").robot
+    assert [j.velocity_limit for j in robot.joints] == [2.5, None]  # velocity 0: not given, as effort 0
+    assert robot.joints[0].acceleration_limit is None
+
+
+def test_the_rate_limits_leave_the_controller_digest_unchanged(tmp_path: Path):
+    from symgen.codegen.digest import controller_sha256
+
+    text = (REPO_ROOT / "robots" / "planar3.yaml").read_text()
+    limited = tmp_path / "planar3.yaml"
+    limited.write_text(text.replace("- {type: revolute, a: l1, alpha: 0, d: 0, theta: 0}",
+                                    "- {type: revolute, a: l1, alpha: 0, d: 0, theta: 0, velocity_limit: 3, "
+                                    "acceleration_limit: 30}"))
+    robot = load_robot(limited)
+    assert (robot.joints[0].velocity_limit, robot.joints[0].acceleration_limit) == (3.0, 30.0)
+    assert controller_sha256(robot) == controller_sha256(load_robot(REPO_ROOT / "robots" / "planar3.yaml"))
