@@ -61,7 +61,8 @@ def identify_arm(arm: str, folder: Path, long_log: bool = False) -> dict:
     row = {"arm": arm, "n": true.n, "p": model.p, "condition_excite": excitation.condition,
            "condition_random_median": excitation.random_condition,
            "condition_random_best": min(excitation.random_conditions), "excite_seconds": excite_seconds,
-           "regressor_seconds": regressor_seconds, "methods": {}}
+           "regressor_seconds": regressor_seconds, "methods": {},
+           "trajectory": excitation.trajectory.as_data(), "unseen": unseen.as_data()}
     for method in METHODS:
         out = folder / f"{arm}_{method}.yaml"
         start = time.perf_counter()

@@ -33,6 +33,8 @@ SOURCES = {
     "firmware_footprint": "firmware.json",
     "generate_scaling": "scaling.json",
     "urdf_generate": "urdf_generate.json",
+    "identification": "identification.json",
+    "figaroh_compare": "figaroh.json",
 }
 MARKER = re.compile(r"<!-- table: (?P<name>[a-z0-9_]+) -->(?P<body>.*?)<!-- end table -->", re.S)
 

@@ -16,7 +16,7 @@ from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from .api import check, generate, import_urdf, params, simulate
+    from .api import check, excite, generate, identify, import_urdf, params, simulate
     from .codegen.cmodule import CModule
     from .description import Robot, load_robot
     from .dynamics.model import Model, derive
@@ -24,11 +24,13 @@ if TYPE_CHECKING:
     from .gains import tune
 
 __version__ = "0.1.0"
-__all__ = ["Model", "Robot", "RobotFileError", "check", "derive", "generate", "import_urdf", "load",
+__all__ = ["Model", "Robot", "RobotFileError", "check", "derive", "excite", "generate", "identify", "import_urdf",
+           "load",
            "load_generated", "load_robot", "params", "simulate", "tune", "__version__"]
 _LAZY = {"Robot": ".description", "load_robot": ".description", "RobotFileError": ".errors",
          "Model": ".dynamics.model", "derive": ".dynamics.model", "tune": ".gains",
-         **{verb: ".api" for verb in ("check", "params", "generate", "simulate", "import_urdf")}}
+         **{verb: ".api" for verb in ("check", "params", "generate", "simulate", "import_urdf", "excite",
+                                       "identify")}}
 
 
 def __getattr__(name: str) -> Any:

@@ -8,12 +8,15 @@
 | `symgen simulate` | `symgen.simulate(robot)`    | the run's summary, with its ``"verdict"``             |
 | `symgen import`   | `symgen.import_urdf(urdf, base)` | the robot file's text and Robot (`ImportedRobot`) |
 | `symgen tune`     | `symgen.tune(robot)`        | the proposed gains (`gains.Proposal`)                 |
+| `symgen excite`   | `symgen.excite(robot)`      | the trajectory and its condition numbers (`Excitation`) |
+| `symgen identify` | `symgen.identify(robot, logs)` | the estimates, the file's text, the report (`Identification`) |
 
 `symgen.load(folder)` loads the generated C of an output folder; `symgen.load_robot(path)` reads a
 robot file; `symgen.derive(robot)` the symbolic model.  Errors are the command line's: a bad file
 raises `RobotFileError` (the CLI's exit 2), a failed verification `GenerationError` (exit 1).
 
-May import: checks, codegen, derivation, description, errors, gains, output, parameters, simulation.
+May import: checks, codegen, derivation, description, errors, gains, identification, output, parameters,
+simulation.
 """
 
 from __future__ import annotations
@@ -163,6 +166,33 @@ def proposed_gains(robot: Robot) -> tuple[dict[str, str] | None, str]:
     return proposal.yaml_values(), (f"alpha, Kr, Gamma: proposed by `symgen tune` for dt = {dt:g} s (bandwidth "
                                     f"{proposal.bandwidth_hz:.3g} Hz; each gain holds up to {margin:.3g}x; "
                                     "docs/gains.md)")
+
+
+def excite(robot: RobotLike, period: float = 10.0, harmonics: int = 5, seed: int = 0, iterations: int = 40) -> Any:
+    """`symgen excite`: the Fourier excitation of ``robot``'s base parameters (``.trajectory``, whose
+    ``evaluate(t)`` gives q, q̇, q̈; ``.condition`` and ``.random_conditions``).  Writes nothing."""
+    from .identification.excitation import design
+    from .identification.model import identification_model
+
+    robot = _robot(robot)
+    return design(identification_model(robot), robot, period=period, harmonics=harmonics, seed=seed,
+                  iterations=iterations)
+
+
+def identify(robot: RobotLike, logs: list[str | os.PathLike], validate: tuple = (), method: str = "physical") -> Any:
+    """`symgen identify`: the estimates from the CSV ``logs`` (``.ols``, ``.wls``, ``.physical``, ``.phi``,
+    ``.bounds``), the identified robot file's text (``.robot_text``) and the report (``.report``).  Writes
+    nothing; a bad log raises `identification.run.BadLogError` (the command's exit 2).
+
+    >>> result = symgen.identify("robots/planar3.yaml", ["log.csv"])
+    >>> result.report["physical"]["valid_links"]
+    True
+    """
+    from .identification.run import identify as run_identify
+    from .progress import Stages
+
+    return run_identify(_robot(robot), [str(p) for p in logs], [str(p) for p in validate], method,
+                        Stages(enabled=False))
 
 
 def robot_from_text(text: str, path: str) -> Robot:

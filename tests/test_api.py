@@ -59,8 +59,11 @@ def test_import_urdf_is_the_commands_file(tmp_path: Path):
 
 
 def test_every_verb_has_its_function():
-    parser_verbs = {"check", "params", "generate", "simulate", "import", "tune"}
+    from symgen.cli import build_parser
+
+    parser_verbs = set(build_parser()._subparsers._group_actions[0].choices)
     functions = {"check": symgen.check, "params": symgen.params, "generate": symgen.generate,
-                 "simulate": symgen.simulate, "import": symgen.import_urdf, "tune": symgen.tune}
+                 "simulate": symgen.simulate, "import": symgen.import_urdf, "tune": symgen.tune,
+                 "excite": symgen.excite, "identify": symgen.identify}
     assert set(functions) == parser_verbs and all(callable(f) and f.__doc__ for f in functions.values())
     assert symgen.load_generated is symgen.load
