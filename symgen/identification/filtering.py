@@ -52,7 +52,10 @@ class Filtered:
         """The regressor (K, n, p) at every sample, filtered column by column and kept like τ."""
         from scipy.signal import sosfiltfilt
 
-        return sosfiltfilt(self.sos, Y, axis=0)[self.keep]
+        kept = Y[self.keep].copy()
+        for j in range(Y.shape[2]):  # one column at a time: filtfilt's temporaries stay (K, n)
+            kept[:, :, j] = sosfiltfilt(self.sos, Y[:, :, j], axis=0)[self.keep]
+        return kept
 
 
 def signal_band(q: np.ndarray, dt: float, share: float = BAND_SHARE) -> float:

@@ -13,7 +13,6 @@ May import: errors, the modules of its own package.
 from __future__ import annotations
 
 import csv
-import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -71,15 +70,14 @@ def read_log(path: str | os.PathLike, n: int) -> Log:
 
     def column(name: str) -> np.ndarray:
         k = columns[name]
-        values = np.empty(len(rows))
-        for r, row in enumerate(rows):
-            cell = row[k].strip() if k < len(row) else ""
-            try:
-                values[r] = float(cell)
-            except ValueError:
-                raise LogError(path, name, f"row {r + 2}: {printable(cell[:40])!r} is not a number") from None
-            if not math.isfinite(values[r]):
-                raise LogError(path, name, f"row {r + 2}: {cell} (NaN or infinite)")
+        try:  # the fast path: NumPy parses the whole column
+            values = np.array([row[k] for row in rows], dtype=float)
+        except (ValueError, IndexError):
+            values = _slow_column(path, name, k, rows)  # finds the cell and names it
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            r = int(bad[0])
+            raise LogError(path, name, f"row {r + 2}: {rows[r][k].strip()} (NaN or infinite)")
         return values
 
     t = column("t")
@@ -98,6 +96,17 @@ def read_log(path: str | os.PathLike, n: int) -> Log:
 
     return Log(str(path), t, block("q"), block("tau"), block("qd") if "qd" in optional else None,
                block("qdd") if "qdd" in optional else None)
+
+
+def _slow_column(path: str | os.PathLike, name: str, k: int, rows: list[list[str]]) -> np.ndarray:
+    values = np.empty(len(rows))
+    for r, row in enumerate(rows):
+        cell = row[k].strip() if k < len(row) else ""
+        try:
+            values[r] = float(cell)
+        except ValueError:
+            raise LogError(path, name, f"row {r + 2}: {printable(cell[:40])!r} is not a number") from None
+    return values
 
 
 def _read_rows(path: Path) -> tuple[list[str], list[list[str]]]:
