@@ -124,8 +124,9 @@ def task_error(result) -> np.ndarray:  # noqa: ANN001
     return np.linalg.norm(result.xbar_d[::5, :m] - xbar[:, :m], axis=1)
 
 
-def long_run(arm: str, folder: Path) -> dict:
-    """10⁵ samples (100 s at 1 kHz) of the arm's excitation, identified by each method; wall times."""
+def long_run(arm: str, folder: Path, trajectory_data: dict) -> dict:
+    """10⁵ samples (100 s at 1 kHz) of the arm's excitation (its coefficients from the arm's row),
+    identified by each method; wall times."""
     import plant_logs
 
     from symgen.cli import main
@@ -134,15 +135,10 @@ def long_run(arm: str, folder: Path) -> dict:
 
     true = load_robot(ROOT / "robots" / f"{arm}.yaml")
     prior_path = folder / f"{arm}_prior.yaml"
-    data = json.loads((folder / f"{arm}_traj.json").read_text())["trajectory"] if (folder / f"{arm}_traj.json")\
-        .exists() else None
-    from symgen.identification.excitation import design
-    from symgen.identification.model import identification_model
-
-    prior = load_robot(prior_path)
-    model = identification_model(prior)
-    trajectory = design(model, prior).trajectory if data is None else FourierTrajectory(
-        data["period"], np.array(data["center"]), np.array(data["a"]), np.array(data["b"]))
+    prior_path.write_text(plant_logs.wrong_prior((ROOT / "robots" / f"{arm}.yaml").read_text()))
+    data = trajectory_data
+    trajectory = FourierTrajectory(data["period"], np.array(data["center"]), np.array(data["a"]),
+                                   np.array(data["b"]))
     t = np.arange(100_000) * 0.001
     log = folder / f"{arm}_long.csv"
     start = time.perf_counter()
@@ -196,19 +192,24 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--table", action="store_true", help="print the tables from the committed results")
     parser.add_argument("--arms", default=",".join(ARMS))
+    parser.add_argument("--long-only", action="store_true",
+                        help="redo only the 10^5-sample run, from the committed results' panda trajectory")
     args = parser.parse_args()
     if args.table:
         from tables import print_tables
 
         return print_tables(markdown_tables, RESULTS)
     results = {"machine": platform.platform(), "python": platform.python_version(), "arms": [], "long": []}
+    if args.long_only:
+        results = json.loads(RESULTS.read_text())
     with tempfile.TemporaryDirectory() as folder:
-        for arm in args.arms.split(","):
+        for arm in [] if args.long_only else args.arms.split(","):
             print(f"{arm} ...", file=sys.stderr, flush=True)
             results["arms"].append(identify_arm(arm, Path(folder)))
             print(json.dumps(results["arms"][-1]), file=sys.stderr, flush=True)
-        if "panda" in args.arms.split(","):
-            results["long"].append(long_run("panda", Path(folder)))
+        panda = [row for row in results["arms"] if row["arm"] == "panda"]
+        if panda:
+            results["long"] = [long_run("panda", Path(folder), panda[0]["trajectory"])]
     RESULTS.write_text(json.dumps(results, indent=2) + "\n")
     for table in markdown_tables(results).values():
         print(table + "\n")

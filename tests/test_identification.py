@@ -184,3 +184,18 @@ def test_the_rate_limits_leave_the_controller_digest_unchanged(tmp_path: Path):
     robot = load_robot(limited)
     assert (robot.joints[0].velocity_limit, robot.joints[0].acceleration_limit) == (3.0, 30.0)
     assert controller_sha256(robot) == controller_sha256(load_robot(REPO_ROOT / "robots" / "planar3.yaml"))
+
+
+def test_a_urdf_prior_is_written_out_inline(tmp_path: Path):
+    from symgen.api import robot_from_text
+    from symgen.identification.robot_file import identified_text, prior_data
+
+    (tmp_path / "two.urdf").write_text(URDF)
+    prior = tmp_path / "two.yaml"
+    prior.write_text("name: two\nurdf: {file: two.urdf, base: base, tip: b}\ngravity: [0, 0, 0]\ntask: [ee_x]\n"
+                     "subtasks:\n  - {name: elbow, expr: \"q2\"}\n")
+    data = prior_data(load_robot(prior))
+    assert "urdf" not in data and len(data["joints"]) == 2 and data["links"][1]["mass"] == "0.5"
+    inline = robot_from_text(identified_text(data, ["a header\nwith a line break"]), "inline.yaml")
+    original = load_robot(prior)
+    assert inline.joints == original.joints and inline.links == original.links
