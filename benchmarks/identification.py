@@ -108,20 +108,25 @@ def closed_loop(true, prior, model, identified: Path) -> dict:  # noqa: ANN001
         phi0 = np.array([estimate.get(name, 0.0) for name in true_names])
         start = time.perf_counter()
         result = simulate(true, phi0=phi0, duration=window)  # the transient: up to the settling time
-        error = task_error(result)
-        early = slice(None)
-        out[label] = {"max_task_error_mm": 1e3 * float(np.abs(error[early]).max()),
-                      "rms_task_error_mm": 1e3 * float(np.sqrt(np.mean(error[early] ** 2))),
+        error, excess = task_error(result)
+        out[label] = {"max_task_error_mm": 1e3 * float(error.max()),
+                      "rms_task_error_mm": 1e3 * float(np.sqrt(np.mean(error**2))),
+                      "max_excess_mm": 1e3 * float(excess.max()), "phi0": phi0.tolist(),
                       "window_s": window, "seconds": time.perf_counter() - start,
                       "diverged": result.diverged_at is not None}
     return out
 
 
-def task_error(result) -> np.ndarray:  # noqa: ANN001
-    """|x_d − x| of the task rows (not the subtasks), per sample."""
+def task_error(result) -> tuple[np.ndarray, np.ndarray]:  # noqa: ANN001
+    """|x_d − x| of the task rows (not the subtasks) per sample, and how far the task error strays from
+    the decay e(0)·exp(−α t) that an exact model gives (ė = −α e, Eq. 16 with r = 0): the part of the
+    transient that the estimate's error causes."""
     m = result.robot.m
     xbar = np.array([result.module.xbar(q) for q in result.q[::5]])
-    return np.linalg.norm(result.xbar_d[::5, :m] - xbar[:, :m], axis=1)
+    error = result.xbar_d[::5, :m] - xbar[:, :m]
+    alpha = np.broadcast_to(np.asarray(result.alpha, dtype=float), (result.robot.n,))[:m]
+    ideal = error[0] * np.exp(-np.outer(result.t[::5], alpha))
+    return np.linalg.norm(error, axis=1), np.linalg.norm(error - ideal, axis=1)
 
 
 def long_run(arm: str, folder: Path, trajectory_data: dict) -> dict:
@@ -170,12 +175,13 @@ def markdown_tables(results: dict) -> dict[str, str]:
                      f"{cells(m['ols']['validation_percent'])} | {cells(m['wls']['validation_percent'])} | "
                      f"{cells(m['physical']['validation_percent'])} | "
                      f"{'yes' if m['physical']['valid_links'] else 'no'} |")
-    loop = ["| arm | window [s] | max task error, prior φ̂(0) [mm] | identified φ̂(0) [mm] | "
-            "RMS, prior [mm] | RMS, identified [mm] |", "| --- | --- | --- | --- | --- | --- |"]
+    loop = ["| arm | window [s] | RMS task error, prior φ̂(0) [mm] | identified φ̂(0) [mm] | "
+            "largest excess over e(0)·exp(−αt), prior [mm] | identified [mm] |",
+            "| --- | --- | --- | --- | --- | --- |"]
     for row in results["arms"]:
         p, i = row["loop"]["prior"], row["loop"]["identified"]
-        loop.append(f"| {row['arm']} | {p['window_s']:g} | {p['max_task_error_mm']:.3g} | "
-                    f"{i['max_task_error_mm']:.3g} | {p['rms_task_error_mm']:.3g} | {i['rms_task_error_mm']:.3g} |")
+        loop.append(f"| {row['arm']} | {p['window_s']:g} | {p['rms_task_error_mm']:.3g} | "
+                    f"{i['rms_task_error_mm']:.3g} | {p['max_excess_mm']:.3g} | {i['max_excess_mm']:.3g} |")
     times = ["| arm | samples | method | total [s] | regressor (C, cached) | filter and stack | least squares | "
              "physical (cvxpy) |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for run in results.get("long", []):
