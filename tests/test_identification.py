@@ -199,3 +199,31 @@ def test_a_urdf_prior_is_written_out_inline(tmp_path: Path):
     inline = robot_from_text(identified_text(data, ["a header\nwith a line break"]), "inline.yaml")
     original = load_robot(prior)
     assert inline.joints == original.joints and inline.links == original.links
+
+
+def test_ctrl_c_during_the_optimisation_is_one_line_and_writes_nothing(tmp_path: Path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "traj.csv"
+    planar3 = str(REPO_ROOT / "robots" / "planar3.yaml")
+    process = subprocess.Popen([sys.executable, "-m", "symgen.cli", "excite", planar3, "-o", str(out), "--progress",
+                                "--iterations", "10000"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               env=dict(os.environ))
+    seen = ""
+    deadline = time.monotonic() + 120
+    while "optimise" not in seen:
+        char = process.stderr.read(1)
+        assert char and time.monotonic() < deadline, seen
+        seen += char
+    time.sleep(0.5)
+    start = time.monotonic()
+    process.send_signal(signal.SIGINT)
+    _, rest = process.communicate(timeout=60)
+    assert process.returncode == 130, seen + rest
+    assert time.monotonic() - start < 10
+    assert (seen + rest).strip().splitlines()[-1] == "error: interrupted"
+    assert list(tmp_path.iterdir()) == []
