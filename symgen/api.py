@@ -15,7 +15,7 @@
 robot file; `symgen.derive(robot)` the symbolic model.  Errors are the command line's: a bad file
 raises `RobotFileError` (the CLI's exit 2), a failed verification `GenerationError` (exit 1).
 
-May import: checks, codegen, derivation, description, errors, gains, identification, output, parameters,
+May import: checks, codegen, derivation, description, errors, gains, identification, output, parameters, progress,
 simulation.
 """
 
