@@ -55,7 +55,7 @@ def check_identifiable(W: np.ndarray, names: list[str]) -> None:
     dead = [names[i] for i in np.flatnonzero(norms == 0)]
     if dead:
         raise IdentifiabilityError(dead, 0.0)
-    _, singular, vt = np.linalg.svd(W / norms, full_matrices=False)
+    singular, vt = scaled_singular(W / norms)
     ratios = singular / singular[0]
     weak = np.flatnonzero(ratios < IDENTIFIABLE)
     if weak.size:
@@ -64,25 +64,47 @@ def check_identifiable(W: np.ndarray, names: list[str]) -> None:
         raise IdentifiabilityError([names[i] for i in involved], float(ratios[-1]))
 
 
+def gram_factor(W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(R, d): the upper triangular R with RᵀR = D WᵀW D, D = diag(d) the inverse column norms of W.
+    The normal equations of the column-scaled W: its condition number is at most 1/`IDENTIFIABLE`
+    (500, or the data is refused), so the squared one loses no digit that matters, and forming WᵀW is
+    one pass over W (a QR of the tall W costs 10-100 times more on a busy machine)."""
+    d = 1 / np.linalg.norm(W, axis=0)
+    gram = (W.T @ W) * np.outer(d, d)
+    return np.linalg.cholesky(gram).T, d
+
+
+def scaled_singular(W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Singular values (descending) and right singular vectors (rows) of W, from WᵀW's eigenpairs."""
+    eigenvalues, vectors = np.linalg.eigh(W.T @ W)
+    order = np.argsort(eigenvalues)[::-1]
+    return np.sqrt(np.maximum(eigenvalues[order], 0)), vectors[:, order].T
+
+
+def _least_squares(W: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """φ = argmin ‖Wφ − b‖ and the factor F with (WᵀW)⁻¹ = F Fᵀ (F = D R⁻¹)."""
+    R, d = gram_factor(W)
+    F = d[:, None] * np.linalg.inv(R)
+    return F @ (F.T @ (W.T @ b)), F
+
+
 def ordinary(W: np.ndarray, b: np.ndarray, n: int) -> Estimate:
-    phi, *_ = np.linalg.lstsq(W, b, rcond=None)
+    phi, F = _least_squares(W, b)
     residual = b - W @ phi
     dof = max(len(b) - W.shape[1], 1)
     variance = residual @ residual / dof
-    covariance = variance * np.linalg.inv(W.T @ W)
+    sigma = np.sqrt(variance * np.sum(F**2, axis=1))  # diag(σ² (WᵀW)⁻¹)
     joint = np.sqrt(np.mean(residual.reshape(-1, n) ** 2, axis=0))
-    return Estimate("ols", phi, np.sqrt(np.diag(covariance)), joint, _condition(W))
+    return Estimate("ols", phi, sigma, joint, _condition(W))
 
 
 def weighted(W: np.ndarray, b: np.ndarray, n: int) -> Estimate:
     first = ordinary(W, b, n)
     weights = np.tile(1 / np.maximum(first.joint_sigma, 1e-12 * first.joint_sigma.max()), len(b) // n)
-    Ww, bw = W * weights[:, None], b * weights
-    phi, *_ = np.linalg.lstsq(Ww, bw, rcond=None)
-    covariance = np.linalg.inv(Ww.T @ Ww)
+    phi, F = _least_squares(W * weights[:, None], b * weights)
     residual = b - W @ phi
     joint = np.sqrt(np.mean(residual.reshape(-1, n) ** 2, axis=0))
-    return Estimate("wls", phi, np.sqrt(np.diag(covariance)), joint, _condition(W))
+    return Estimate("wls", phi, np.sqrt(np.sum(F**2, axis=1)), joint, first.condition)
 
 
 def row_weights(estimate: Estimate, rows: int) -> np.ndarray:
@@ -98,5 +120,5 @@ def confidence_bounds(phi: np.ndarray, sigma: np.ndarray) -> tuple[np.ndarray, n
 
 
 def _condition(W: np.ndarray) -> float:
-    singular = np.linalg.svd(W, compute_uv=False)
+    singular, _ = scaled_singular(W)
     return float(singular[0] / singular[-1]) if singular[-1] > 0 else float("inf")

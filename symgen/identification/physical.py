@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import HostEnvironmentError
+from .estimation import gram_factor
 from .model import IdentificationModel, link_slices
 
 MARGIN = 1e-3
@@ -73,8 +74,9 @@ def solve(model: IdentificationModel, W: np.ndarray, b: np.ndarray, weights: np.
         raise HostEnvironmentError("symgen identify --method physical needs cvxpy (pip install 'symgen[ident]')") \
             from None
     Ww, bw = W * weights[:, None], b * weights
-    Q, R = np.linalg.qr(Ww)
-    target = Q.T @ bw
+    scaled, d = gram_factor(Ww)  # Ww = Q R with R = scaled · diag(1/d); Qᵀbw = R⁻ᵀ Wwᵀ bw
+    R = scaled / d[None, :]
+    target = np.linalg.solve(R.T, Ww.T @ bw)
     noise = max(float(bw @ bw - target @ target), 1e-30 * float(bw @ bw))  # ‖least-squares residual‖²
     prior = model.prior_standard
     spread = _scales(model)
