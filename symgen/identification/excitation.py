@@ -182,7 +182,7 @@ class Designer:
 
 
 def design(model: IdentificationModel, robot: Robot, period: float = 10.0, harmonics: int = 5, seed: int = 0,
-           iterations: int = 40, evaluations: int = 1500) -> Excitation:
+           iterations: int = 40, evaluations: int | None = None) -> Excitation:
     """The optimised trajectory and the random baseline's condition numbers (``RANDOM_DRAWS`` draws)."""
     from scipy.optimize import minimize
 
@@ -191,6 +191,9 @@ def design(model: IdentificationModel, robot: Robot, period: float = 10.0, harmo
     starts = [designer.random(rng) for _ in range(RANDOM_DRAWS)]
     baseline = [designer.condition(designer.trajectory(z)) for z in starts]
     best = starts[int(np.argmin(baseline))]
+    # a finite-difference gradient costs dim + 1 evaluations, and the line search of this non-smooth
+    # objective about three gradients per iteration
+    evaluations = evaluations or 4 * (len(best) + 1) * max(iterations, 1)
     options = {"maxiter": iterations, "maxfun": evaluations, "eps": 1e-4}
     result = minimize(designer.objective, best, method="L-BFGS-B", options=options)
     z = result.x if result.fun <= designer.objective(best) else best
