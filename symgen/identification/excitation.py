@@ -8,7 +8,8 @@ with Σ_k k a_ik = 0 and Σ_k k² b_ik = 0, so q̇_i = q̈_i = 0 at every multip
 trajectory starts and ends at rest (the duration is a whole number of periods).  The criterion is the
 condition number of the stacked base regressor W = [Y(q(t_j), q̇(t_j), q̈(t_j))]_j at `SAMPLES_PER_PERIOD`
 times per period, minimised over the coefficients by L-BFGS (scipy), starting from the best of a few
-random draws.  Each candidate is made feasible by scaling joint i's oscillation about c_i into the
+random draws, then by a (1+1) evolution strategy (`refine`) where the objective's kinks stop L-BFGS.
+Each candidate is made feasible by scaling joint i's oscillation about c_i into the
 position range, `velocity_limit` and `acceleration_limit` (scaling by s scales q − c, q̇, q̈ alike), and the
 whole trajectory down until the prior's torque Y φ stays within `controller.torque_limit`, so the
 optimiser sees no constraint.  The same class drawn at random (and made feasible the same way) is the
@@ -197,8 +198,24 @@ def design(model: IdentificationModel, robot: Robot, period: float = 10.0, harmo
     options = {"maxiter": iterations, "maxfun": evaluations, "eps": 1e-4}
     result = minimize(designer.objective, best, method="L-BFGS-B", options=options)
     z = result.x if result.fun <= designer.objective(best) else best
+    z = refine(designer, z, 20 * (len(z) + 1), rng)
     trajectory = designer.trajectory(z)
     return Excitation(trajectory, designer.condition(trajectory), baseline, designer.evaluations)
+
+
+def refine(designer: Designer, z: np.ndarray, budget: int, rng: np.random.Generator) -> np.ndarray:
+    """A (1+1) evolution strategy with the 1/5 success rule (Rechenberg) after L-BFGS: the objective
+    has kinks (the peaks that scale a joint, singular values that cross), where a finite-difference
+    line search can stop at once (panda's did); random steps that are kept only when better do not."""
+    value, step = designer.objective(z), 0.3
+    for _ in range(budget):
+        candidate = z + step * rng.normal(size=z.shape)
+        trial = designer.objective(candidate)
+        if trial < value:
+            z, value, step = candidate, trial, min(step * 1.5, 3.0)
+        else:
+            step *= 0.9
+    return z
 
 
 def condition_number(W: np.ndarray) -> float:
