@@ -227,3 +227,16 @@ def test_ctrl_c_during_the_optimisation_is_one_line_and_writes_nothing(tmp_path:
     assert time.monotonic() - start < 10
     assert (seen + rest).strip().splitlines()[-1] == "error: interrupted"
     assert list(tmp_path.iterdir()) == []
+
+
+def test_batch_is_the_per_call_function_row_by_row():
+    import symgen
+
+    arm = symgen.load(REPO_ROOT / "generated" / "planar3")
+    rng = np.random.default_rng(3)
+    q, qd, qdd = (rng.normal(size=(40, 3)) for _ in range(3))
+    stacked = arm.batch("Y", q, qd, qdd)
+    assert stacked.shape == (40, 3, arm.P)
+    assert all(np.array_equal(stacked[k], arm.y(q[k], qd[k], qdd[k])) for k in range(40))
+    with pytest.raises(ValueError, match="not finite"):
+        arm.batch("Y", np.full((2, 3), np.nan), qd[:2], qdd[:2])
