@@ -34,6 +34,8 @@ SOURCES = {
     "generate_scaling": "scaling.json",
     "urdf_generate": "urdf_generate.json",
     "peers": "peers.json",
+    "identification": "identification.json",
+    "figaroh_compare": "figaroh.json",
 }
 MARKER = re.compile(r"<!-- table: (?P<name>[a-z0-9_]+) -->(?P<body>.*?)<!-- end table -->", re.S)
 

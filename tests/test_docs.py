@@ -69,6 +69,7 @@ def test_corpus_counts_in_docs_match_the_repository():
     robots = len(list((REPO_ROOT / "tests" / "bad_robots").iterdir()))
     urdfs = len(list((REPO_ROOT / "tests" / "bad_urdf").iterdir()))
     mjcfs = len(list((REPO_ROOT / "tests" / "bad_mjcf").iterdir()))
+    logs = len(list((REPO_ROOT / "tests" / "bad_logs").iterdir()))
     found = 0
     for path in DOCUMENTS:
         text = path.read_text(encoding="utf-8")
@@ -80,6 +81,8 @@ def test_corpus_counts_in_docs_match_the_repository():
             found += 1
         for count in re.findall(r"(\d+) broken MJCF (?:files|models)", text):
             assert int(count) == mjcfs, f"{path.name}: {count} broken MJCF files, tests/bad_mjcf has {mjcfs}"
+        for count in re.findall(r"(\d+) broken logs", text):
+            assert int(count) == logs, f"{path.name}: {count} broken logs, tests/bad_logs has {logs}"
             found += 1
         for count in re.findall(r"`tests/bad_robots/`, `tests/test_bad_input.py` \| (\d+) files", text):
             assert int(count) == robots, f"{path.name}: {count} files, tests/bad_robots has {robots}"

@@ -52,6 +52,7 @@ class _Joint:
     effort: str | None = None  # <limit effort>: the joint-side torque (force) limit
     armature: str | None = None  # reflected rotor inertia (MJCF's armature; URDF has none)
     offset: str | None = None  # the motion at q = 0 (MJCF: −ref, the reference position; URDF: none)
+    velocity: str | None = None  # <limit velocity>: the joint speed limit, rad/s (m/s)
 
 
 @dataclass
@@ -259,8 +260,12 @@ class _Reader(Tree):
         if limit is not None and limit.get("effort") is not None:
             effort = self._numbers(limit.get("effort"), f"{where} limit effort", 1, "")[0]
             effort = effort if float(effort) > 0 else None  # effort 0 (common) means "not given"
+        velocity = None
+        if limit is not None and limit.get("velocity") is not None:
+            velocity = self._numbers(limit.get("velocity"), f"{where} limit velocity", 1, "")[0]
+            velocity = velocity if float(velocity) > 0 else None  # velocity 0, as effort 0: not given
         return _Joint(name, jtype, links[0], links[1], xyz, rpy, axis, limits, damping,
-                      element.find("mimic") is not None, friction, effort)
+                      element.find("mimic") is not None, friction, effort, velocity=velocity)
 
 
 def canonical(token: str) -> str:

@@ -1,0 +1,242 @@
+"""symgen excite and identify on logs of the independent Pinocchio plant (tests/plant_logs.py).
+
+Oracles: the true arm's inverse dynamics by Pinocchio (rnea with its friction and armature) on an
+unseen trajectory, finite differences of the excitation's positions, NumPy's SVD for the condition
+numbers, the eigenvalues of each identified link's inertia about its COM, and `symgen check`.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import plant_logs
+import pytest
+from ccode import REPO_ROOT
+
+from symgen.cli import main
+from symgen.derivation import Derivation
+from symgen.description import load_robot
+
+pytestmark = pytest.mark.skipif(not all(importlib.util.find_spec(m) for m in ("scipy", "cvxpy")),
+                                reason="needs scipy and cvxpy (the ident extra, in test)")
+
+BAD_LOGS = REPO_ROOT / "tests" / "bad_logs"
+EXPECTED = {  # file -> what its one line says (after "error: <file>: ")
+    "missing_column.csv": "column tau3: missing",
+    "non_monotonic_t.csv": "column t: row 202: t = 0.198 does not increase",
+    "nan_value.csv": "column tau2: row 236: nan (NaN or infinite)",
+    "not_a_number.csv": "column q2: row 12: '0.5rad' is not a number",
+    "not_utf8.csv": "not UTF-8 text",
+    "nonuniform_t.csv": "column t: row 102: not uniformly sampled",
+    "partial_velocities.csv": "column qd3: missing",
+    "too_few_samples.csv": "150 samples; identification needs at least 200",
+    "poor_excitation.csv": "excitation too poor to identify FV2, FC2, FV3, FC3",
+    "short_log.csv": "excitation too poor to identify FV1, MX2R, ZZ2R",
+}
+
+
+def test_every_bad_log_has_its_expected_line():
+    assert sorted(p.name for p in BAD_LOGS.iterdir()) == sorted(EXPECTED)
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_bad_log_is_refused_with_one_line(name: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    path = BAD_LOGS / name
+    status = main(["identify", str(REPO_ROOT / "robots" / "planar3.yaml"), str(path), "-o", str(tmp_path / "x.yaml")])
+    out, err = capsys.readouterr()
+    assert status == 2
+    assert out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith(f"error: {path}: {EXPECTED[name]}"), lines[0]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_excite_writes_a_trajectory_at_rest_at_both_ends_within_the_limits(tmp_path: Path,
+                                                                          capsys: pytest.CaptureFixture[str]):
+    text = (REPO_ROOT / "robots" / "planar3.yaml").read_text()
+    text = text.replace("- {type: revolute, a: l2, alpha: 0, d: 0, theta: 0}",
+                        "- {type: revolute, a: l2, alpha: 0, d: 0, theta: 0, velocity_limit: 1.5, "
+                        "acceleration_limit: 8, limits: [0.3, 2.5]}")
+    robot = tmp_path / "planar3.yaml"
+    robot.write_text(text)
+    out = tmp_path / "traj.csv"
+    args = ["excite", str(robot), "-o", str(out), "--period", "2", "--harmonics", "3", "--iterations", "3",
+            "--no-plots", "-q"]
+    assert main(args) == 0
+    printed = capsys.readouterr().out
+    assert "condition number of the base regressor" in printed
+    assert main(args) == 2 and "exists" in capsys.readouterr().err  # not replaced without --force
+    data = np.loadtxt(out, delimiter=",", skiprows=1)
+    t, q, qd, qdd = data[:, 0], data[:, 1:4], data[:, 4:7], data[:, 7:10]
+    assert np.allclose(np.diff(t), 0.001) and t[-1] == pytest.approx(2.0)
+    for rows in (qd[[0, -1]], qdd[[0, -1]]):
+        assert np.abs(rows).max() < 1e-9
+    assert np.allclose(q[0], q[-1], atol=1e-12)
+    # the velocities and accelerations are the derivatives of the positions (central differences)
+    assert np.abs(np.gradient(q, t, axis=0)[1:-1] - qd[1:-1]).max() < 1e-4 * np.abs(qd).max()
+    assert np.abs(np.gradient(qd, t, axis=0)[1:-1] - qdd[1:-1]).max() < 1e-3 * np.abs(qdd).max()
+    assert np.abs(qd[:, 1]).max() <= 1.5 + 1e-9 and np.abs(qdd[:, 1]).max() <= 8 + 1e-9
+    assert 0.3 < q[:, 1].min() and q[:, 1].max() < 2.5
+    assert (tmp_path / "traj.json").is_file()
+
+
+def _identified_arm(arm: str, tmp_path: Path) -> dict:
+    """Excite the wrong prior, log the true plant along it, identify; what the checks need."""
+    from symgen.identification.excitation import Designer, design
+    from symgen.identification.model import identification_model
+
+    true = load_robot(REPO_ROOT / "robots" / f"{arm}.yaml")
+    prior_path = tmp_path / "prior.yaml"
+    prior_path.write_text(plant_logs.wrong_prior((REPO_ROOT / "robots" / f"{arm}.yaml").read_text()))
+    prior = load_robot(prior_path)
+    model = identification_model(prior)
+    excitation = design(model, prior, period=4.0, harmonics=4, iterations=15, evaluations=400)
+    t = np.arange(8001) * 0.001
+    log = tmp_path / "log.csv"
+    log.write_text(plant_logs.csv_text(plant_logs.record(true, t, *excitation.trajectory.evaluate(t), seed=1)))
+    out = tmp_path / "identified.yaml"
+    assert main(["identify", str(prior_path), str(log), "-o", str(out), "--no-plots", "-q"]) == 0
+    designer = Designer(model, prior, 4.0, 4)
+    rng = np.random.default_rng(12345)
+    unseen = designer.trajectory(designer.random(rng))
+    randoms = [designer.trajectory(designer.random(rng)) for _ in range(5)]
+    return {"true": true, "model": model, "excitation": excitation, "designer": designer, "out": out,
+            "unseen": unseen, "randoms": randoms}
+
+
+def _check_identified(case: dict):
+    from symgen import check
+
+    true, model, out = case["true"], case["model"], case["out"]
+    identified = load_robot(out)  # the strict loader: PD inertia about the COM, triangle inequality
+    settings = Derivation(identified)
+    assert settings.parameterization.names == model.names
+    phi = settings.controller.phi0
+    # the true torque (Pinocchio, with friction and armature) on an unseen trajectory
+    t = np.arange(0, 4, 0.002)
+    q, qd, qdd = case["unseen"].evaluate(t)
+    measured = plant_logs.true_torque(true, q, qd, qdd)
+    predicted = model.torque(phi, q, qd, qdd)
+    error = np.sqrt(np.mean((predicted - measured) ** 2, axis=0) / np.mean(measured**2, axis=0))
+    assert (error < 0.03).all(), error
+    for link in identified.links:  # physically valid, recomputed here
+        m = float(link.mass)
+        xx, yy, zz, xy, xz, yz = (float(v) for v in link.inertia)
+        moments = np.linalg.eigvalsh(np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]))
+        assert m > 0 and moments[0] > 0 and moments[0] + moments[1] >= moments[2] * (1 - 1e-9)
+        assert float(link.viscous) >= 0 and float(link.coulomb) >= 0
+        assert link.armature is None or float(link.armature) >= 0
+    assert check(identified, samples=100)["passed"]
+    # the excitation beats random trajectories of its class (NumPy's SVD, fresh draws)
+    designer = case["designer"]
+
+    def condition(trajectory) -> float:  # noqa: ANN001
+        return float(np.linalg.cond(model.regressor(*trajectory.evaluate(designer.times)).reshape(-1, model.p)))
+
+    assert condition(case["excitation"].trajectory) < np.median([condition(r) for r in case["randoms"]])
+
+
+def test_identify_a_drive_train_arm_from_plant_logs(tmp_path: Path):
+    _check_identified(_identified_arm("planar3_drive", tmp_path))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("arm", ["planar3", "planar4", "scara"])
+def test_identify_from_plant_logs(arm: str, tmp_path: Path):
+    _check_identified(_identified_arm(arm, tmp_path))
+
+
+URDF = """<robot name="two">
+  <link name="base"/>
+  <link name="a"><inertial><mass value="1"/><origin xyz="0.1 0 0"/>
+    <inertia ixx="0.001" iyy="0.002" izz="0.002" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="b"><inertial><mass value="0.5"/><origin xyz="0.1 0 0"/>
+    <inertia ixx="0.001" iyy="0.002" izz="0.002" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="a"/><axis xyz="0 0 1"/>
+    <limit lower="-2" upper="2" effort="10" velocity="2.5"/></joint>
+  <joint name="j2" type="revolute"><parent link="a"/><child link="b"/><origin xyz="0.2 0 0"/>
+    <axis xyz="0 0 1"/><limit lower="-2" upper="2" effort="10" velocity="0"/></joint>
+</robot>
+"""
+
+
+def test_import_reads_the_urdf_velocity_limit(tmp_path: Path):
+    from symgen.api import import_urdf
+
+    urdf = tmp_path / "two.urdf"
+    urdf.write_text(URDF)
+    robot = import_urdf(urdf, "base").robot
+    assert [j.velocity_limit for j in robot.joints] == [2.5, None]  # velocity 0: not given, as effort 0
+    assert robot.joints[0].acceleration_limit is None
+
+
+def test_the_rate_limits_leave_the_controller_digest_unchanged(tmp_path: Path):
+    from symgen.codegen.digest import controller_sha256
+
+    text = (REPO_ROOT / "robots" / "planar3.yaml").read_text()
+    limited = tmp_path / "planar3.yaml"
+    limited.write_text(text.replace("- {type: revolute, a: l1, alpha: 0, d: 0, theta: 0}",
+                                    "- {type: revolute, a: l1, alpha: 0, d: 0, theta: 0, velocity_limit: 3, "
+                                    "acceleration_limit: 30}"))
+    robot = load_robot(limited)
+    assert (robot.joints[0].velocity_limit, robot.joints[0].acceleration_limit) == (3.0, 30.0)
+    assert controller_sha256(robot) == controller_sha256(load_robot(REPO_ROOT / "robots" / "planar3.yaml"))
+
+
+def test_a_urdf_prior_is_written_out_inline(tmp_path: Path):
+    from symgen.api import robot_from_text
+    from symgen.identification.robot_file import identified_text, prior_data
+
+    (tmp_path / "two.urdf").write_text(URDF)
+    prior = tmp_path / "two.yaml"
+    prior.write_text("name: two\nurdf: {file: two.urdf, base: base, tip: b}\ngravity: [0, 0, 0]\ntask: [ee_x]\n"
+                     "subtasks:\n  - {name: elbow, expr: \"q2\"}\n")
+    data = prior_data(load_robot(prior))
+    assert "urdf" not in data and len(data["joints"]) == 2 and data["links"][1]["mass"] == "0.5"
+    inline = robot_from_text(identified_text(data, ["a header\nwith a line break"]), "inline.yaml")
+    original = load_robot(prior)
+    assert inline.joints == original.joints and inline.links == original.links
+
+
+def test_ctrl_c_during_the_optimisation_is_one_line_and_writes_nothing(tmp_path: Path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "traj.csv"
+    planar3 = str(REPO_ROOT / "robots" / "planar3.yaml")
+    process = subprocess.Popen([sys.executable, "-m", "symgen.cli", "excite", planar3, "-o", str(out), "--progress",
+                                "--iterations", "10000"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               env=dict(os.environ))
+    seen = ""
+    deadline = time.monotonic() + 120
+    while "optimise" not in seen:
+        char = process.stderr.read(1)
+        assert char and time.monotonic() < deadline, seen
+        seen += char
+    time.sleep(0.5)
+    start = time.monotonic()
+    process.send_signal(signal.SIGINT)
+    _, rest = process.communicate(timeout=60)
+    assert process.returncode == 130, seen + rest
+    assert time.monotonic() - start < 10
+    assert (seen + rest).strip().splitlines()[-1] == "error: interrupted"
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_batch_is_the_per_call_function_row_by_row():
+    import symgen
+
+    arm = symgen.load(REPO_ROOT / "generated" / "planar3")
+    rng = np.random.default_rng(3)
+    q, qd, qdd = (rng.normal(size=(40, 3)) for _ in range(3))
+    stacked = arm.batch("Y", q, qd, qdd)
+    assert stacked.shape == (40, 3, arm.P)
+    assert all(np.array_equal(stacked[k], arm.y(q[k], qd[k], qdd[k])) for k in range(40))
+    with pytest.raises(ValueError, match="not finite"):
+        arm.batch("Y", np.full((2, 3), np.nan), qd[:2], qdd[:2])
