@@ -20,7 +20,7 @@ import numpy as np
 import symengine as se
 
 from .description import ControllerSection, Robot
-from .errors import RobotFileError
+from .errors import RobotFileError, listing
 from .parameters import Parameterization
 
 # LU pivot below PIVOT_TOLERANCE · max|B_ij| counts as singular (per real type), B the block of J̄
@@ -159,7 +159,7 @@ def _named(robot: Robot, mapping: dict, key: str, names: list[str]) -> dict:
     """``mapping`` whose keys must all be base-parameter names."""
     for name in mapping:
         if name not in names:
-            expected = ", ".join(sorted(names))
+            expected = listing(sorted(names))
             raise RobotFileError(robot.path, f"{key}.{name}", f"unknown key (expected one of {expected})")
     return mapping
 

@@ -5,12 +5,25 @@ May import: nothing of symgen.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 
 def printable(text: str) -> str:
     """``text`` with line breaks and control characters escaped (``\\n``, ``\\x1b``): a key
     or value from an untrusted file can neither break the one-line message nor reach the
     terminal as an escape sequence."""
     return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in text)
+
+
+MAX_LISTED = 8  # alternatives named in one error line
+
+
+def listing(names: Iterable[str], limit: int = MAX_LISTED) -> str:
+    """``a, b, c`` for an error line, at most ``limit`` names and then ``… (N more)``: the names may come
+    from the file (constants, URDF links), and a line listing all of them ran to 309 KB."""
+    names = list(names)
+    shown = ", ".join(names[:limit])
+    return shown + (f", … ({len(names) - limit} more)" if len(names) > limit else "")
 
 
 class RobotFileError(Exception):

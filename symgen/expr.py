@@ -12,6 +12,8 @@ May import: nothing of symgen.
 from __future__ import annotations
 
 import ast
+import math
+import re
 import warnings
 from collections.abc import Mapping
 from fractions import Fraction
@@ -22,6 +24,12 @@ MAX_LENGTH = 2000  # characters in one expression
 MAX_DEPTH = 60  # nesting depth of the syntax tree
 MAX_EXPONENT = 64  # |n| for a numeric power, so 9**9**9 cannot hang the parser
 MAX_MAGNITUDE = 1e300  # numeric results beyond this are refused ((2**64)**64 ...)
+# Terms of the fully expanded expression (an upper bound, `expanded_terms`): the exact proofs of `check`
+# expand model entries, and (7 trig terms)**16 (74 613 terms) already took minutes, **64 aborted in GMP.
+MAX_EXPANDED_TERMS = 10_000
+# A number in an expression is spelled as YAML 1.2's core schema spells a decimal (the form an unquoted
+# value must have, description/yaml_reader.py): Python's 0x1F, 0o17, 0b1, 1_0 and 00 are refused.
+DECIMAL_LITERAL = re.compile(r"(0|[1-9][0-9]*)\Z|([0-9]+\.[0-9]*|\.[0-9]+|[0-9]+(?=[eE]))([eE][-+]?[0-9]+)?\Z")
 
 FUNCTIONS = {
     "sin": se.sin,
@@ -70,12 +78,72 @@ def parse(text: str, names: Mapping[str, se.Basic]) -> se.Basic:
             tree = ast.parse(text.strip(), mode="eval")
     except (SyntaxError, SyntaxWarning, ValueError, MemoryError, RecursionError):
         raise ExpressionError(f"not a valid expression: {text!r}") from None
-    return _Builder(names).build(tree.body)
+    value = _Builder(names, text.strip()).build(tree.body)
+    terms = expanded_terms(value, MAX_EXPANDED_TERMS)
+    if terms > MAX_EXPANDED_TERMS:
+        raise ExpressionError(f"expression too large: more than {MAX_EXPANDED_TERMS} terms when expanded "
+                              "(a power of a long sum?); write it as a product of smaller factors or a constant")
+    return value
+
+
+def expanded_terms(expr: se.Basic, limit: int = MAX_EXPANDED_TERMS) -> int:
+    """An upper bound on the terms of ``expr`` with every product and positive integer power of a sum
+    multiplied out (function calls, symbols and numbers count as one term each); values above ``limit``
+    are reported as ``limit + 1``.  One pass over the expression's shared subtrees (linear in its
+    distinct nodes), so it is cheap where expanding is not."""
+    memo: dict[se.Basic, int] = {}
+    stack: list[tuple[se.Basic, bool]] = [(expr, False)]
+    while stack:
+        node, children_done = stack.pop()
+        if node in memo:
+            continue
+        compound = isinstance(node, se.Add | se.Mul | se.Pow)
+        if compound and not children_done:
+            stack.append((node, True))
+            stack += [(arg, False) for arg in node.args if arg not in memo]
+            continue
+        memo[node] = min(_terms_of(node, memo, limit) if compound else 1, limit + 1)
+    return memo[expr]
+
+
+def tree_size(expr: se.Basic, limit: int) -> int:
+    """The nodes of ``expr`` written out as a tree (a shared subtree counted each time it is used), or
+    ``limit + 1`` when above ``limit``; linear in the distinct nodes.  A constant defined from the one
+    before it, used twice, doubles this size with every definition (`description`'s constants)."""
+    memo: dict[se.Basic, int] = {}
+    stack: list[tuple[se.Basic, bool]] = [(expr, False)]
+    while stack:
+        node, children_done = stack.pop()
+        if node in memo:
+            continue
+        if node.args and not children_done:
+            stack.append((node, True))
+            stack += [(arg, False) for arg in node.args if arg not in memo]
+            continue
+        memo[node] = min(1 + sum(memo[arg] for arg in node.args), limit + 1)
+    return memo[expr]
+
+
+def _terms_of(node: se.Basic, memo: dict[se.Basic, int], limit: int) -> int:
+    args = node.args
+    if isinstance(node, se.Add):
+        return sum(memo[arg] for arg in args)
+    if isinstance(node, se.Mul):
+        product = 1
+        for arg in args:
+            product = min(product * memo[arg], limit + 1)
+        return product
+    base, exponent = args
+    if not (exponent.is_Integer and int(exponent) > 1):
+        return 1  # a root or a reciprocal is not multiplied out
+    count, power = memo[base], int(exponent)
+    return math.comb(count + power - 1, power) if count <= limit else limit + 1  # monomials of degree power
 
 
 class _Builder:
-    def __init__(self, names: Mapping[str, se.Basic]) -> None:
+    def __init__(self, names: Mapping[str, se.Basic], text: str) -> None:
         self.names = names
+        self.text = text
 
     def build(self, node: ast.AST, depth: int = 0) -> se.Basic:
         if depth > MAX_DEPTH:
@@ -88,6 +156,10 @@ class _Builder:
     def _Constant(self, node: ast.Constant, depth: int) -> se.Basic:
         if isinstance(node.value, bool) or not isinstance(node.value, int | float):
             raise ExpressionError(f"constant {node.value!r} is not a number")
+        spelling = ast.get_source_segment(self.text, node) or ""
+        if not DECIMAL_LITERAL.match(spelling):
+            raise ExpressionError(f"number form {spelling!r} is not allowed: write a plain decimal such as 10 or 0.5 "
+                                  "(Python's hex, octal, binary and underscore forms are not robot-file numbers)")
         return exact_number(node.value)
 
     def _Name(self, node: ast.Name, depth: int) -> se.Basic:

@@ -30,7 +30,7 @@ from sympy.polys.matrices import DomainMatrix
 from .description import Robot, joint_symbols
 from .dynamics.lagrange import joint_parameter_values, link_parameters, standard_parameter_names
 from .dynamics.rnea import Geometry, rnea_regressor
-from .errors import GenerationError, RobotFileError
+from .errors import GenerationError, RobotFileError, listing
 from .numeric import lambdify
 
 # Preference within a link: a parameter earlier in this list is kept, later ones are grouped into it.
@@ -337,7 +337,7 @@ def known_parameters(robot: Robot, result: Parameterization) -> dict[str, sympy.
     for name, value in given.items():
         if name not in nominal:
             raise RobotFileError(robot.path, f"controller.known_parameters.{name}",
-                                 f"not a base parameter (base parameters: {', '.join(nominal)})")
+                                 f"not a base parameter (base parameters: {listing(nominal)})")
         known[name] = nominal[name] if value is None else value._sympy_()
     return known
 

@@ -7,7 +7,7 @@ only NumPy, SymEngine, :mod:`symgen.errors` and its siblings (:mod:`.yaml_reader
 through the whitelist parser of :mod:`symgen.expr`.  Each problem is reported as one
 :class:`~symgen.errors.RobotFileError` naming the file and the key path.
 
-May import: the modules of its own package.
+May import: errors, expr, the modules of its own package.
 """
 
 from __future__ import annotations
@@ -19,10 +19,16 @@ from typing import Any
 import numpy as np
 import symengine as se
 
+from ..expr import exact_number, tree_size
 from .robot import HandModel, Joint, Link, Placement, Robot, compose_placements, joint_symbols
 from .sections import controller_section, simulation_section
 from .walker import FORBIDDEN_NAMES, IDENT_RE, NAME_RE, TASK_EULER, TASK_NAMES, Walker, is_joint_name
 from .yaml_reader import read_yaml
+
+# A constant whose exact value has more nodes than this (written out as a tree) is kept as its double
+# value, an exact rational: a chain of constants each using the one before twice doubles the tree with
+# every definition, and every later stage (differentiation, printing, evaluation) walks it written out.
+MAX_CONSTANT_NODES = 200
 
 # The name prefixes every C symbol (up to 45 more characters: <name>_double_constants_keep_double_precision)
 # and names files (lib<name>-<32 hex>.so, <name>-<16 hex>/ in the cache): 64 keeps every file name far
@@ -170,7 +176,10 @@ class RobotParser(Walker):
             key = f"constants.{cname}"
             if not IDENT_RE.match(cname) or cname in FORBIDDEN_NAMES or is_joint_name(cname):
                 raise self.fail(key, "expected an identifier that is not a reserved name")
-            self.constants[cname] = self.constant_value(cvalue, key)
+            value = self.constant_value(cvalue, key)
+            if tree_size(value, MAX_CONSTANT_NODES) > MAX_CONSTANT_NODES:
+                value = exact_number(float(value))  # evaluated once; later constants build on the number
+            self.constants[cname] = value
 
     def parse_joints(self, value: Any, convention: str) -> tuple[Joint, ...]:
         items = self.sequence(value, "joints")

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import symengine as se
 
-from ..errors import RobotFileError
+from ..errors import RobotFileError, listing
 from ..expr import FUNCTIONS, ExpressionError, exact_number, parse
 
 NAME_RE = re.compile(r"[a-z][a-z0-9_]*\Z")
@@ -45,7 +45,7 @@ class Walker:
             if not isinstance(k, str):
                 raise self.fail(key, f"keys must be strings, got {k!r}")
             if allowed is not None and k not in allowed:
-                raise self.fail(join(key, k), f"unknown key (expected one of {', '.join(sorted(allowed))})")
+                raise self.fail(join(key, k), f"unknown key (expected one of {listing(sorted(allowed))})")
         return value
 
     def sequence(self, value: Any, key: str, length: int | None = None) -> list:
@@ -73,7 +73,7 @@ class Walker:
             message = str(exc)
             if message.startswith("unknown name"):  # say what is allowed here
                 allowed = sorted({*self.constants, *(names or {})}, key=_natural)
-                message += f" (allowed: {', '.join(allowed) or 'numbers only'}, pi)"
+                message += f" (allowed: {listing([*allowed, 'pi']) if allowed else 'numbers only, pi'})"
             raise self.fail(key, message) from None
 
     def constant_value(self, value: Any, key: str) -> se.Basic:

@@ -26,7 +26,7 @@ import symengine as se
 
 from ..description import TASK_EULER, TASK_NAMES, TASK_POINT, TASK_ROTATION, Robot
 from ..description.sections import DEFAULT_DURATION, DEFAULT_SUBSTEPS, TIME, PassCriteria
-from ..errors import RobotFileError
+from ..errors import RobotFileError, listing
 
 
 @dataclass(frozen=True)
@@ -63,7 +63,7 @@ def simulation_spec(robot: Robot) -> SimulationSpec:
     q0_given = section is not None and section.q0 is not None
     if not q0_given and None in limits:
         unlimited = [str(i + 1) for i, lim in enumerate(limits) if lim is None]
-        which = f"joint {unlimited[0]} has" if len(unlimited) == 1 else f"joints {', '.join(unlimited)} have"
+        which = f"joint {unlimited[0]} has" if len(unlimited) == 1 else f"joints {listing(unlimited)} have"
         raise RobotFileError(robot.path, "simulation.q0", f"missing required key (symgen simulate starts there; "
                              f"without it the start is the middle of the joint limits, but {which} no limits)")
     # without q0, the arm starts in the middle of its joint limits

@@ -16,8 +16,8 @@ replaced by the exact multiple, and every snap is listed.  The placeholder task 
 rows and the joints its subtasks hold) is the one that keeps J̄ best conditioned over the sample
 (:func:`.placeholder.choose_task`); the simulation start and substeps are :func:`.start.choose_start`'s.
 
-May import: NumPy, the standard library and the modules of its own package (:mod:`.reader`, :mod:`.snap`,
-:mod:`.placeholder`, :mod:`.start`).
+May import: NumPy, the standard library, :mod:`symgen.errors` and the modules of its own package (:mod:`.reader`,
+:mod:`.snap`, :mod:`.placeholder`, :mod:`.start`).
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ...errors import listing
 from .placeholder import Placeholder, choose_task
 from .reader import MOVING, UrdfError, _Inertial, _Joint, _Reader, rpy_matrix
 from .snap import SNAP_STEP, Snap, snap_angle
@@ -108,12 +109,12 @@ def read_chain(path: str | Path, base: str, tip: str | None, snap_tolerance: flo
     where = str(path)
     if tip is None:
         if base not in reader.links:
-            raise UrdfError(f"{where}: no link '{base}' (--base); links: {', '.join(reader.links)}")
+            raise UrdfError(f"{where}: no link '{base}' (--base); links: {listing(reader.links)}")
         tips = reader.candidate_tips(base)
         if not tips:
             raise UrdfError(f"{where}: no moving joint below '{base}'")
         if len(tips) != 1:
-            raise UrdfError(f"{where}: several tips below '{base}'; candidate tips: {', '.join(tips)} "
+            raise UrdfError(f"{where}: several tips below '{base}'; candidate tips: {listing(tips)} "
                             "(choose one with --tip)")
         tip = tips[0]
     joints = reader.chain_path(base, tip)

@@ -7,7 +7,8 @@ here rather than through a URDF library (yourdfpy, urdfdom-py): those turn every
 load, and symgen needs the literal text (0.333 stays 333/1000, an angle snaps to pi/2 exactly), and an
 error that names the element.  Every problem is one :class:`UrdfError` line.
 
-May import: NumPy, defusedxml, the standard library and :mod:`symgen.description.files` (the bounded read).
+May import: NumPy, defusedxml, the standard library, :mod:`symgen.errors` and :mod:`symgen.description.files` (the
+bounded read).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ...errors import listing
 from ..files import FileRefusedError, read_regular
 
 MAX_URDF_BYTES = 16 << 20
@@ -217,12 +219,12 @@ class _Reader:
         """Joints from base down to tip."""
         for name, kind in ((base, "base"), (tip, "tip")):
             if name not in self.links:
-                raise UrdfError(f"{self.path}: no link '{name}' (--{kind}); links: {', '.join(self.links)}")
+                raise UrdfError(f"{self.path}: no link '{name}' (--{kind}); links: {listing(self.links)}")
         joints, link = [], tip
         while link != base:
             if link not in self.parent_joint:
                 raise UrdfError(f"{self.path}: link '{tip}' is not below link '{base}'; candidate tips: "
-                                f"{', '.join(self.candidate_tips(base)) or 'none'}")
+                                f"{listing(self.candidate_tips(base)) or 'none'}")
             joints.append(self.parent_joint[link])
             link = joints[-1].parent
         return joints[::-1]
