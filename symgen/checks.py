@@ -3,7 +3,7 @@
 Reads the run's `Derivation` (kinematics, dynamics, parameterization, controller);
 reports results as data (:class:`Finding`), so the CLI prints them and tests read them.
 
-May import: description, kinematics, dynamics, parameters, derivation, gains, numeric, symbolic.
+May import: description, kinematics, dynamics, parameters, derivation, gains, numeric, symbolic, expr, progress.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from .description import Robot, joint_symbols
 from .dynamics.lagrange import christoffel_coriolis
 from .dynamics.model import Model
 from .dynamics.rnea import rnea_coriolis_matrix
+from .expr import expanded_terms
 from .gains import LABEL, MAX_POSES, WARN_FACTOR, margins
 from .gains import cos_pitch as tool_cos_pitch
 from .kinematics import EULER_NEAR_SINGULAR, time_derivative, uses_euler_angles
@@ -31,9 +32,14 @@ from .numeric import (
     skeel_condition,
 )
 from .parameters import standard_nominal_exact
+from .progress import Stages
 from .symbolic import trig_normal_form
 
 SYMBOLIC_MAX_N = 4  # exact proofs where they are cheap
+# ... and only while the expansion they need is bounded: the terms of the expanded entries (an upper bound,
+# `expr.expanded_terms`), summed over the matrix.  planar4's Property-2 test has 5.4e6 (0.8 s); a 4-joint
+# arm with general float joint frames has 1.9e10 and ran past 400 s and 4.7 GB.
+SYMBOLIC_MAX_TERMS = 10**7
 PROPERTY2_TOLERANCE = 1e-9  # relative residual of a numeric Property-2 check
 
 
@@ -46,25 +52,38 @@ class Finding:
 
 
 def check_robot(robot: Robot, samples: int = 1000, seed: int = 0,
-                derivation: Derivation | None = None) -> list[Finding]:
-    """Every check that applies to ``robot``; deterministic for a given seed."""
+                derivation: Derivation | None = None, stages: Stages | None = None) -> list[Finding]:
+    """Every check that applies to ``robot``; deterministic for a given seed.  ``stages`` prints each
+    stage as it runs (`symgen check` on a terminal); the default prints nothing."""
     rng = np.random.default_rng(seed)
     derivation = derivation or Derivation(robot)
+    stage = stages or Stages(enabled=False)
     findings = [_dimensions(robot)]
     # the symbolic Lagrangian only where it is read: the exact proof (small arms), a hand-written model
     symbolic = derivation.has_links and (robot.n <= SYMBOLIC_MAX_N or robot.model is not None)
-    model = derivation.model if symbolic else None
-    findings.append(jbar_rank(robot, derivation, samples, rng))
+    with stage("kinematics"):
+        derivation.task  # noqa: B018 - forced here, so that its time is this stage's
+    model = None
+    if symbolic:
+        with stage("symbolic model"):
+            model = derivation.model
+    with stage("J̄ rank"):
+        findings.append(jbar_rank(robot, derivation, samples, rng))
     if uses_euler_angles(robot):
-        findings.append(euler_singularity(robot, derivation, samples, rng))
+        with stage("Euler angles"):
+            findings.append(euler_singularity(robot, derivation, samples, rng))
     if derivation.has_links:
-        findings.append(derived_property2(derivation, model, rng))
+        with stage("property 2"):
+            findings.append(derived_property2(derivation, model, rng))
     if robot.model is not None:
-        findings += hand_model_checks(robot, model, rng)
+        with stage("hand-written model"):
+            findings += hand_model_checks(robot, model, rng)
     if derivation.has_links and robot.controller:
-        findings.append(controller_section(derivation))
+        with stage("parameters"):
+            findings.append(controller_section(derivation))
     if derivation.has_links:
-        findings.append(sampled_data(derivation, samples, seed))
+        with stage("gain margins"):
+            findings.append(sampled_data(derivation, samples, seed))
     return findings
 
 
@@ -110,9 +129,7 @@ def derived_property2(derivation: Derivation, model: Model | None, rng: np.rando
     nonzero: list[str] = []
     if model is not None and robot.n <= SYMBOLIC_MAX_N:
         skew_test = time_derivative(model.M, q, qd) - 2 * model.Vm
-        nonzero = nonzero_entries(skew_test + skew_test.T, q)
-        data["symbolic"] = "holds exactly" if not nonzero else "fails"
-        data["nonzero_entries"] = nonzero
+        nonzero = _symbolic_test(skew_test + skew_test.T, q, data, "nonzero_entries")
     worst = 0.0
     joints = robot.joints
     for qv in random_configurations([j.type for j in joints], samples, rng, [j.limits for j in joints]):
@@ -241,9 +258,7 @@ def property2(mass: se.DenseMatrix, coriolis: se.DenseMatrix, q: list, qd: list,
     data: dict = {}
     nonzero: list[str] = []
     if len(q) <= SYMBOLIC_MAX_N:
-        nonzero = nonzero_entries(symmetric, q)
-        data["symbolic"] = "holds exactly" if not nonzero else "fails"
-        data["nonzero_entries"] = nonzero
+        nonzero = _symbolic_test(symmetric, q, data, "nonzero_entries")
     mdot = lambdify(list(q) + list(qd), time_derivative(mass, q, qd))
     sym_num = lambdify(list(q) + list(qd), symmetric)
     worst = 0.0
@@ -260,6 +275,22 @@ def property2(mass: se.DenseMatrix, coriolis: se.DenseMatrix, q: list, qd: list,
     if nonzero:
         text += "; nonzero entries of (Ṁ − 2Vm) + (Ṁ − 2Vm)ᵀ: " + "; ".join(nonzero)
     return Finding(name, "pass" if ok else "fail", text, data)
+
+
+def _symbolic_test(matrix: se.DenseMatrix, q: list, data: dict, key: str, upper_only: bool = True) -> list[str]:
+    """The exact test that ``matrix`` vanishes, recorded in ``data`` (`symbolic`, ``key``): the entries
+    found non-zero, or none when the test holds or was not attempted because its expansion would be too
+    large (`data["symbolic"]` then says so, and the numeric test alone decides)."""
+    terms = sum(expanded_terms(matrix[r, c], SYMBOLIC_MAX_TERMS) for r in range(matrix.rows)
+                for c in range(r if upper_only else 0, matrix.cols))
+    if terms > SYMBOLIC_MAX_TERMS:
+        data["symbolic"] = (f"not attempted (expands to more than {SYMBOLIC_MAX_TERMS:.0e} terms; the numeric "
+                            "test decides)")
+        return []
+    nonzero = nonzero_entries(matrix, q, upper_only)
+    data["symbolic"] = "holds exactly" if not nonzero else "fails"
+    data[key] = nonzero
+    return nonzero
 
 
 def nonzero_entries(matrix: se.DenseMatrix, q: list, upper_only: bool = True) -> list[str]:
@@ -295,7 +326,7 @@ def christoffel(mass: se.DenseMatrix, coriolis: se.DenseMatrix, q: list, qd: lis
     difference = coriolis - reference
     data: dict = {}
     if len(q) <= SYMBOLIC_MAX_N:
-        data["differing_entries"] = nonzero_entries(difference, q, upper_only=False)
+        _symbolic_test(difference, q, data, "differing_entries", upper_only=False)
     diff_num = lambdify(list(q) + list(qd), difference)
     ref_num = lambdify(list(q) + list(qd), reference)
     worst = 0.0
@@ -305,6 +336,8 @@ def christoffel(mass: se.DenseMatrix, coriolis: se.DenseMatrix, q: list, qd: lis
     data["numeric_max_relative_difference"] = worst
     ok = worst <= PROPERTY2_TOLERANCE and not data.get("differing_entries")
     text = f"Vm vs the Christoffel form of M: max relative difference {worst:.3g}"
+    if "symbolic" in data:
+        text += f"; symbolic: {data['symbolic']}"
     if data.get("differing_entries"):
         text += "; entries Vm − Vm_christoffel ≠ 0: " + "; ".join(data["differing_entries"])
     return Finding("hand_christoffel", "pass" if ok else "fail", text, data)

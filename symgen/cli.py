@@ -37,7 +37,10 @@ def cmd_check(args: argparse.Namespace) -> int:
         print(f"error: --samples: expected a whole number from 1 to {MAX_SAMPLES}, got {args.samples}", file=sys.stderr)
         return EXIT_BAD_INPUT
     robot = load_robot(args.robot)
-    findings = check_robot(robot, samples=args.samples)
+    stages = Stages(enabled=show_progress(args))
+    if stages.enabled:
+        print(f"symgen check {printable(robot.path)}: {robot.name}, n = {robot.n}", file=sys.stderr)
+    findings = check_robot(robot, samples=args.samples, stages=stages)
     report = findings_as_data(robot, findings)
     if args.json:
         print(jsontext.dumps(report, indent=2, ensure_ascii=False))
@@ -319,6 +322,7 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--json", action="store_true", help="print the report as JSON")
     check.add_argument("--samples", type=int, default=1000,
                        help=f"random configurations for the J̄ rank check (1 to {MAX_SAMPLES}, default 1000)")
+    add_progress_options(check)
     check.set_defaults(func=cmd_check)
     params = sub.add_parser("params", help="base (minimal) parameters of the dynamics")
     params.add_argument("robot", help="robot description (YAML)")
