@@ -20,7 +20,17 @@ import numpy as np
 import symengine as se
 
 from ..expr import exact_number, tree_size
-from .robot import HandModel, Joint, Link, Placement, Robot, compose_placements, joint_symbols
+from .robot import (
+    MAX_JOINTS,
+    HandModel,
+    Joint,
+    Link,
+    Placement,
+    Robot,
+    compose_placements,
+    joint_symbols,
+    too_many_joints,
+)
 from .sections import controller_section, simulation_section
 from .walker import FORBIDDEN_NAMES, IDENT_RE, NAME_RE, TASK_EULER, TASK_NAMES, Walker, is_joint_name
 from .yaml_reader import read_yaml
@@ -185,6 +195,8 @@ class RobotParser(Walker):
         items = self.sequence(value, "joints")
         if not items:
             raise self.fail("joints", "expected at least one joint")
+        if len(items) > MAX_JOINTS:
+            raise self.fail("joints", too_many_joints(len(items)))
         return tuple(self.parse_joint(item, f"joints[{i}]", convention) for i, item in enumerate(items))
 
     def parse_joint(self, item: Any, key: str, convention: str) -> Joint:

@@ -47,6 +47,18 @@ def rpy_rotation(rpy: tuple[se.Basic, se.Basic, se.Basic]) -> se.DenseMatrix:
     return rotation
 
 
+# The joints symgen supports: the tested and measured range (docs/performance.md: n = 20 generates in about
+# 2 minutes and 0.8 GB, checks in 15-20 s).  Beyond it the cost grows fast (n = 40: `check` past 600 s;
+# n = 60: `generate` past 5 GB, then std::bad_alloc), so a larger arm is refused while it is read.
+MAX_JOINTS = 20
+
+
+def too_many_joints(count: int) -> str:
+    """The refusal of an arm above MAX_JOINTS (the robot file's joints, a URDF chain's moving joints)."""
+    return (f"{count} joints: symgen supports at most {MAX_JOINTS} (the tested range; time and memory grow fast "
+            "beyond it, docs/performance.md)")
+
+
 def compose_placements(placements: tuple[Placement, ...]) -> tuple[se.DenseMatrix, se.DenseMatrix]:
     """(R, p) of the placements applied in order: (R1 R2, p1 + R1 p2), exact."""
     rotation, position = se.eye(3), se.zeros(3, 1)

@@ -17,7 +17,7 @@ rows and the joints its subtasks hold) is the one that keeps J̄ best conditione
 (:func:`.placeholder.choose_task`); the simulation start and substeps are :func:`.start.choose_start`'s.
 
 May import: NumPy, the standard library, :mod:`symgen.errors` and the modules of its own package (:mod:`.reader`,
-:mod:`.snap`, :mod:`.placeholder`, :mod:`.start`).
+:mod:`.snap`, :mod:`.placeholder`, :mod:`.start`) and :mod:`..robot` (the joint limit).
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import listing
+from ..robot import MAX_JOINTS, too_many_joints
 from .placeholder import Placeholder, choose_task
 from .reader import MOVING, UrdfError, _Inertial, _Joint, _Reader, rpy_matrix
 from .snap import SNAP_STEP, Snap, snap_angle
@@ -121,6 +122,8 @@ def read_chain(path: str | Path, base: str, tip: str | None, snap_tolerance: flo
     moving = [j for j in joints if j.type in MOVING]
     if not moving:
         raise UrdfError(f"{where}: no moving joint between '{base}' and '{tip}'")
+    if len(moving) > MAX_JOINTS:  # refused before the placeholder task and the start (n³ in the mass matrix)
+        raise UrdfError(f"{where}: chain '{base}' -> '{tip}' has {too_many_joints(len(moving))}")
     for joint in moving:
         if joint.mimic:
             raise UrdfError(f"{where}: joint '{joint.name}': mimic joints are not supported")

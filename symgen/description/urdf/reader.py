@@ -93,6 +93,9 @@ class _Reader:
                                 f"'{self.parent_joint[joint.child].name}' (closed loop: not a tree)")
             self.joints[joint.name] = joint
             self.parent_joint[joint.child] = joint
+        self.child_joints: dict[str, list[_Joint]] = {}  # link -> the joints below it, in file order
+        for joint in self.joints.values():
+            self.child_joints.setdefault(joint.parent, []).append(joint)
         self._check_acyclic()
 
     def _parse(self, raw: bytes):  # noqa: ANN202 - an Element
@@ -203,17 +206,22 @@ class _Reader:
                       element.find("mimic") is not None, friction, effort)
 
     def _check_acyclic(self) -> None:
+        """Every link reaches a root through its parents.  Each link is walked once: a walk stops at a
+        link an earlier walk proved rooted (the tree of a long chain took quadratic time before)."""
+        rooted: set[str] = set()
         for start in self.parent_joint:
-            seen, link = set(), start
-            while link in self.parent_joint:
-                if link in seen:
+            path, on_path, link = [], set(), start
+            while link in self.parent_joint and link not in rooted:
+                if link in on_path:
                     raise UrdfError(f"{self.path}: joint '{self.parent_joint[link].name}': closed loop")
-                seen.add(link)
+                path.append(link)
+                on_path.add(link)
                 link = self.parent_joint[link].parent
+            rooted.update(path)
 
     # -- the tree -----------------------------------------------------------------------------
     def children(self, link: str) -> list[_Joint]:
-        return [j for j in self.joints.values() if j.parent == link]
+        return self.child_joints.get(link, [])
 
     def chain_path(self, base: str, tip: str) -> list[_Joint]:
         """Joints from base down to tip."""
