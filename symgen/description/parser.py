@@ -220,11 +220,11 @@ class RobotParser(Walker):
             placements = tuple(self.placement(o, f"{key}.origin" + (f"[{k}]" if isinstance(origin, list) else ""))
                                for k, o in enumerate(origins))
             axis = self.unit_axis(self.required(item, "axis", key), f"{key}.axis")
-            offset = self.constant_value(item.get("offset", 0), f"{key}.offset")
+            offset = self.quantity(item.get("offset", 0), f"{key}.offset")
             theta, d = (offset, se.Integer(0)) if jtype == "revolute" else (se.Integer(0), offset)
             return Joint(type=jtype, a=se.Integer(0), alpha=se.Integer(0), d=d * sign, theta=theta * sign,
                          form="frame", axis=tuple(c * sign for c in axis), origin=placements, limits=limits)
-        row = {k: self.constant_value(item.get(k, 0), f"{key}.{k}") for k in ("a", "alpha", "d", "theta")}
+        row = {k: self.quantity(item.get(k, 0), f"{key}.{k}") for k in ("a", "alpha", "d", "theta")}
         if sign == -1:  # Rz(θ − q) = Rot(−z, q − θ): the axis turns round, the offset changes sign
             row["theta" if jtype == "revolute" else "d"] = -row["theta" if jtype == "revolute" else "d"]
         return Joint(type=jtype, form=convention, axis=(se.Integer(0), se.Integer(0), se.Integer(sign)),
@@ -253,14 +253,14 @@ class RobotParser(Walker):
 
     def parse_link(self, item: Any, key: str) -> Link:
         item = self.mapping(item, key, LINK_KEYS)
-        mass = self.constant_value(self.required(item, "mass", key), f"{key}.mass")
+        mass = self.quantity(self.required(item, "mass", key), f"{key}.mass")
         if float(mass) <= 0:
             raise self.fail(f"{key}.mass", "mass must be positive")
         com = self.vector3(self.required(item, "com", key), f"{key}.com")
         inertia_raw = self.mapping(self.required(item, "inertia", key), f"{key}.inertia", set(INERTIA_KEYS))
         for k in INERTIA_KEYS:
             self.required(inertia_raw, k, f"{key}.inertia")
-        inertia = tuple(self.constant_value(inertia_raw[k], f"{key}.inertia.{k}") for k in INERTIA_KEYS)
+        inertia = tuple(self.quantity(inertia_raw[k], f"{key}.inertia.{k}") for k in INERTIA_KEYS)
         self.check_inertia(inertia, f"{key}.inertia")
         viscous = self.optional_nonnegative(item, "viscous", key, "viscous friction")
         coulomb = self.optional_nonnegative(item, "coulomb", key, "Coulomb friction")
@@ -270,7 +270,7 @@ class RobotParser(Walker):
         """An optional coefficient: absent = not modelled (None), present (even 0) = modelled."""
         if name not in item:
             return None
-        value = self.constant_value(item[name], f"{key}.{name}")
+        value = self.quantity(item[name], f"{key}.{name}")
         if float(value) < 0:
             raise self.fail(f"{key}.{name}", f"{what} must be non-negative")
         return value
@@ -282,7 +282,7 @@ class RobotParser(Walker):
         rotor = self.optional_nonnegative(item, "rotor_inertia", key, "rotor inertia")
         ratio = None
         if "gear_ratio" in item:
-            ratio = self.constant_value(item["gear_ratio"], f"{key}.gear_ratio")
+            ratio = self.quantity(item["gear_ratio"], f"{key}.gear_ratio")
             if float(ratio) <= 0:
                 raise self.fail(f"{key}.gear_ratio", "gear ratio must be positive (motor turns per joint unit)")
         efficiency = self.real(item.get("efficiency", 1), f"{key}.efficiency", positive=True)
@@ -296,7 +296,9 @@ class RobotParser(Walker):
             armature = rotor * ratio**2
         motor_limit = None
         if "motor_torque_limit" in item:
-            motor_limit = self.real(item["motor_torque_limit"], f"{key}.motor_torque_limit", positive=True)
+            motor_limit = float(self.quantity(item["motor_torque_limit"], f"{key}.motor_torque_limit"))
+            if motor_limit <= 0:
+                raise self.fail(f"{key}.motor_torque_limit", f"expected a positive number, got {motor_limit:g}")
             if ratio is None:
                 raise self.fail(f"{key}.motor_torque_limit", "motor_torque_limit needs gear_ratio "
                                                              "(joint-side limit = efficiency·gear_ratio·limit)")
@@ -357,7 +359,7 @@ class RobotParser(Walker):
             key = f"model.parameters.{pname}"
             if not IDENT_RE.match(pname) or pname in self.constants or is_joint_name(pname):
                 raise self.fail(key, "expected an identifier that is not a constant or joint name")
-            params[pname] = self.constant_value(pvalue, key)
+            params[pname] = self.quantity(pvalue, key)
         q, qd = joint_symbols(n)
         names = {s.name: s for s in q + qd} | {p: se.Symbol(p) for p in params}
 

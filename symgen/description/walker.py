@@ -25,6 +25,10 @@ TASK_ROTATION = tuple(f"ee_r{r}{c}" for r in (1, 2, 3) for c in (1, 2, 3))  # to
 TASK_EULER = ("ee_roll", "ee_pitch", "ee_yaw")  # R = Rz(yaw)·Ry(pitch)·Rx(roll), URDF's rpy
 TASK_NAMES = TASK_POINT + TASK_ROTATION + TASK_EULER
 FORBIDDEN_NAMES = set(TASK_NAMES) | {"pi", "t"} | set(FUNCTIONS)
+# The range of every physical quantity of an arm, in SI units: lengths, angles, masses, first moments,
+# inertias, friction, drive-train data (robot files and URDFs alike).  Beyond it a value is a typo or an
+# attack: inertias or damping of 1e308 passed `check` and overflowed `generate`'s products to inf.
+MAX_PHYSICAL = 1e6
 
 
 class Walker:
@@ -88,6 +92,14 @@ class Walker:
             raise self.fail(key, "value is not finite")
         return result
 
+    def quantity(self, value: Any, key: str) -> se.Basic:
+        """A physical constant (a length, mass, inertia, friction, ...): exact, |x| <= MAX_PHYSICAL."""
+        result = self.constant_value(value, key)
+        if abs(float(result)) > MAX_PHYSICAL:
+            raise self.fail(key, f"{float(result):.3g} is outside the range of a physical quantity "
+                                 f"(|x| <= {MAX_PHYSICAL:g} in SI units: m, rad, kg, kg m², N m s, ...)")
+        return result
+
     def real(self, value: Any, key: str, positive: bool = False) -> float:
         """A finite constant as a float (gains, periods, bounds); ``positive``: strictly above 0."""
         result = float(self.constant_value(value, key))
@@ -106,7 +118,7 @@ class Walker:
 
     def vector3(self, value: Any, key: str) -> tuple[se.Basic, se.Basic, se.Basic]:
         items = self.sequence(value, key, 3)
-        return tuple(self.constant_value(v, f"{key}[{i}]") for i, v in enumerate(items))
+        return tuple(self.quantity(v, f"{key}[{i}]") for i, v in enumerate(items))
 
     def smooth(self, expr: se.Basic, key: str) -> se.Basic:
         """An expression symgen differentiates twice (J̄ and J̄̇, or ẋ̄_d and ẍ̄_d) must have derivatives

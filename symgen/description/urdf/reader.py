@@ -7,8 +7,8 @@ here rather than through a URDF library (yourdfpy, urdfdom-py): those turn every
 load, and symgen needs the literal text (0.333 stays 333/1000, an angle snaps to pi/2 exactly), and an
 error that names the element.  Every problem is one :class:`UrdfError` line.
 
-May import: NumPy, defusedxml, the standard library, :mod:`symgen.errors` and :mod:`symgen.description.files` (the
-bounded read).
+May import: NumPy, defusedxml, the standard library, :mod:`symgen.errors`, :mod:`symgen.description.files` (the
+bounded read) and :mod:`symgen.description.walker` (the range of a physical quantity).
 """
 
 from __future__ import annotations
@@ -23,14 +23,16 @@ import numpy as np
 
 from ...errors import listing
 from ..files import FileRefusedError, read_regular
+from ..walker import MAX_PHYSICAL
 
 MAX_URDF_BYTES = 16 << 20
 MOVING = ("revolute", "continuous", "prismatic")
 KNOWN_TYPES = (*MOVING, "fixed")
 NUMBER_RE = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?\Z")
 # every URDF number is a length (m), angle (rad), mass (kg), inertia (kg m^2), damping, friction or effort in
-# SI units: beyond this it is a typo or an attack (1e200 overflows the parallel-axis rule to inf)
-MAX_MAGNITUDE = 1e6
+# SI units: beyond this it is a typo or an attack (1e200 overflows the parallel-axis rule to inf); the range
+# robot files have too
+MAX_MAGNITUDE = MAX_PHYSICAL
 MIN_AXIS_NORM = 1e-6  # an axis is a direction: scaled to unit length, exactly, by the robot-file parser
 
 
