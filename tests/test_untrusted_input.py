@@ -11,6 +11,7 @@
 * What a path may name (item 20): a device, a FIFO, a folder, for the robot file, the `urdf:` key's
   file and `symgen import`'s URDF: one line, exit 2, within seconds.
 * Options of `import` (item 12): a non-finite or too large snap tolerance.
+* Number spellings in a quoted expression: the same property through `symgen.expr`.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from symgen.api import robot_from_text
 from symgen.description.urdf import chain_yaml, read_chain
 from symgen.description.yaml_reader import read_yaml_text
 from symgen.errors import RobotFileError
+from symgen.expr import ExpressionError, parse
 
 REPO = Path(__file__).resolve().parents[1]
 BAD_ROBOT = REPO / "tests" / "bad_robots" / "boolean_number.yaml"
@@ -86,6 +88,20 @@ def test_yaml_number_spellings_are_refused_or_read_as_yaml_1_2(text: str):
         return
     assert core is not None and ours == core, (text, ours, core)
     assert not isinstance(old, int | float) or isinstance(old, bool) or old == ours, (text, ours, old)
+
+
+@settings(max_examples=600, deadline=None, derandomize=True, database=None)
+@given(spellings)
+def test_quoted_number_spellings_are_refused_or_read_as_yaml_1_2(text: str):
+    """The same spellings quoted, i.e. read by `symgen.expr` (Python reads 0x1F as 31, 1_0 as 10): refused,
+    or the value YAML 1.2's core schema gives the unquoted text, never another one."""
+    try:
+        value = parse(text, {})
+    except ExpressionError as exc:
+        assert "\n" not in str(exc)
+        return
+    core = core_value(text)
+    assert core is not None and float(value) == core, (text, value, core)
 
 
 def test_merge_key_is_refused_at_any_depth():
