@@ -213,13 +213,13 @@ def cmd_import(args: argparse.Namespace) -> int:
     except UrdfError as exc:
         print(f"error: {printable(str(exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    for note in imported.notes:
-        print(f"note: {note}", file=sys.stderr)
+    for note in imported.notes:  # notes name URDF links and joints: escaped, one line each
+        print(f"note: {printable(note)}", file=sys.stderr)
     if args.output:  # loaded with the strict loader before it replaces anything
         write_atomically(Path(args.output), imported.text,
                          lambda written: robot_from_text(written.read_text(encoding="utf-8"), args.output))
-        print(f"symgen import {args.urdf}: {args.base} -> {imported.chain.tip}, n = {imported.robot.n}; "
-              f"wrote {args.output}")
+        print(printable(f"symgen import {args.urdf}: {args.base} -> {imported.chain.tip}, n = {imported.robot.n}; "
+                        f"wrote {args.output}"))
     else:
         sys.stdout.write(imported.text)
     _report_snaps(args, imported.chain, imported.chain.tip)
@@ -254,7 +254,7 @@ def _report_snaps(args: argparse.Namespace, chain, tip: str) -> None:  # noqa: A
             errors = model_error(one, reference)
             cost = f"; model error vs the unsnapped URDF: M {errors['M']:.1e}, G {errors['G']:.1e}, " \
                    f"tip pose {errors['pose']:.1e}"
-        print(f"    {snap.line()}{cost}", file=sys.stderr)
+        print(f"    {printable(snap.line())}{cost}", file=sys.stderr)
     if reference is not None:
         errors = model_error(robot, reference)
         print(f"  all snaps together: M {errors['M']:.1e}, G {errors['G']:.1e}, tip pose {errors['pose']:.1e} "

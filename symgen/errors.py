@@ -15,7 +15,7 @@ def printable(text: str) -> str:
     return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in text)
 
 
-MAX_LISTED = 8  # alternatives named in one error line
+MAX_LISTED = 16  # alternatives named in one error line (the 15 top-level keys fit)
 
 
 def listing(names: Iterable[str], limit: int = MAX_LISTED) -> str:

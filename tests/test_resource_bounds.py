@@ -321,14 +321,15 @@ def test_placeholder_of_a_twenty_joint_chain(tmp_path: Path):
 def test_listed_alternatives_are_capped():
     """3000 constants and an unknown name: one short line (listing every allowed name gave 309 KB)."""
     assert listing(["a", "b"]) == "a, b"
-    assert listing([f"n{i}" for i in range(10_000)]) == "n0, n1, n2, n3, n4, n5, n6, n7, … (9992 more)"
+    assert listing([f"n{i}" for i in range(10_000)], 3) == "n0, n1, n2, … (9997 more)"
+    assert listing([f"n{i}" for i in range(10_000)]).endswith("n15, … (9984 more)")
     extra = "".join(f"  c{i}: {i}\n" for i in range(3_000))
     text = PLANAR3.replace("constants:\n", "constants:\n" + extra, 1)
     text = text.replace('expr: "l1/2 + l2*cos(q2) + l3*cos(q2 + q3)"', 'expr: "nowhere"')
     with pytest.raises(RobotFileError) as info:
         robot_from_text(text, "robot.yaml")
     assert str(info.value).startswith("robot.yaml: subtasks[0].expr: unknown name 'nowhere' (allowed: c0, c1,")
-    assert str(info.value).endswith("more))") and len(str(info.value)) < 200
+    assert str(info.value).endswith("more))") and len(str(info.value)) < 250
 
 
 if __name__ == "__main__":

@@ -73,10 +73,16 @@ def write_tuned(source: Path, output: Path, proposal: Proposal, force: bool = Fa
     never over an existing file unless ``force``), atomically (a temporary file beside it, renamed),
     after loading the new text with the strict loader; returns the loaded robot.  OSError propagates."""
     from ..description import load_robot
+    from ..description.files import FileRefusedError, read_regular
+    from ..description.yaml_reader import MAX_FILE_BYTES
     from ..outfile import refuse_output, write_atomically
 
     refuse_output(output, [source], force)
-    text = tuned_text(source.read_text(encoding="utf-8"), proposal.yaml_values())
+    try:  # read as the loader reads it: a regular file within the size limit, never a FIFO or a device
+        original = read_regular(source, MAX_FILE_BYTES).decode("utf-8")
+    except (FileRefusedError, UnicodeDecodeError) as exc:
+        raise TuneFileError(f"{source}: {exc}") from None
+    text = tuned_text(original, proposal.yaml_values())
     loaded: list[Robot] = []
 
     def reads_back(written: Path) -> None:  # what it writes must load, with the gains it claims

@@ -1,4 +1,4 @@
-# expect: subtasks[0].expr: unknown name 'q_elbow' (allowed: c0, c1, c2, c3, c4, c5, c6, c7, … (2012 more))
+# expect: subtasks[0].expr: unknown name 'q_elbow' (allowed: c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12, c13, c14, c15, … (2004 more))
 name: bad
 convention: standard
 gravity: [0, 0, 0]
