@@ -213,3 +213,21 @@ def test_snap_tolerance_must_be_finite_and_below_half_the_grid(tolerance: str, t
     with pytest.raises(ValueError, match="snap tolerance"):
         read_chain(urdf, "base", "l2", float(tolerance))
     assert math.isfinite(0.1)
+
+
+def test_import_prints_urdf_names_escaped(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    """A link named with a line break and a terminal escape (`&#10;`, `&#27;` is not XML, so U+009B, the
+    one-character CSI): the summary line and the snap lines name it escaped, each on one line."""
+    from symgen.cli import main
+
+    tip = "tip\n\u009b31mred"
+    path = tmp_path / "arm.urdf"
+    path.write_bytes(urdf_text("arm", ["base", "l1", tip], ["j1\n\u009b2J", "j2"]))
+    out = tmp_path / "arm.yaml"
+    assert main(["import", str(path), "--base", "base", "-o", str(out)]) == 0
+    captured = capsys.readouterr()
+    for line in (captured.out + captured.err).splitlines():
+        assert "\u009b" not in line
+    summary = [line for line in captured.out.splitlines() if line.startswith("symgen import")]
+    assert len(summary) == 1 and "tip\\n\\x9b31mred" in summary[0]
+    assert any("j1\\n\\x9b2J" in line for line in captured.err.splitlines())  # the snap of its rpy 1.5708
