@@ -4,7 +4,7 @@ Part of the description stage (the first of the flow); imports only SymEngine an
 :mod:`.sections` (the typed `controller:` and `simulation:` sections).  Expressions are SymEngine,
 numbers exact; nothing here reads a file (see :mod:`.parser`).
 
-May import: the modules of its own package.
+May import: expr, the modules of its own package.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import symengine as se
 
+from ..expr import exact_number, tree_size
 from .sections import ControllerSection, SimulationSection
 
 
@@ -59,13 +60,26 @@ def too_many_joints(count: int) -> str:
             "beyond it, docs/performance.md)")
 
 
+# A composed placement whose exact entries grow past this many nodes written out is kept as its double
+# values (exact rationals): each product of rotations multiplies the tree, and a URDF can list thousands
+# of fixed joints (every later stage walks the entries written out).
+MAX_PLACEMENT_NODES = 200
+
+
 def compose_placements(placements: tuple[Placement, ...]) -> tuple[se.DenseMatrix, se.DenseMatrix]:
-    """(R, p) of the placements applied in order: (R1 R2, p1 + R1 p2), exact."""
+    """(R, p) of the placements applied in order: (R1 R2, p1 + R1 p2), exact while small (above)."""
     rotation, position = se.eye(3), se.zeros(3, 1)
     for placement in placements:
         position = position + rotation * se.DenseMatrix(list(placement.xyz))
         rotation = rotation * placement.rotation()
+        if any(tree_size(entry, MAX_PLACEMENT_NODES) > MAX_PLACEMENT_NODES for entry in (*rotation, *position)):
+            rotation, position = _as_numbers(rotation), _as_numbers(position)
     return rotation, position
+
+
+def _as_numbers(matrix: se.DenseMatrix) -> se.DenseMatrix:
+    """The matrix with every entry its double value, as an exact rational (evaluated once)."""
+    return se.DenseMatrix(matrix.rows, matrix.cols, [exact_number(float(entry)) for entry in matrix])
 
 
 @dataclass(frozen=True)
