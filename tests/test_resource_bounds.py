@@ -137,6 +137,25 @@ def test_small_constants_stay_exact():
     assert robot.constants["l1"] == se.sqrt(2) / 2 + se.pi / 4
 
 
+def test_a_long_list_of_placements_stays_small():
+    """300 tool placements (a URDF's fixed joints after the last moving one): the composed frame against
+    NumPy's product of the same rotations, and no entry larger than the bound."""
+    from symgen.description.robot import MAX_PLACEMENT_NODES
+    from symgen.description.urdf.reader import rpy_matrix
+
+    rng = np.random.default_rng(2)
+    angles = np.round(rng.uniform(-1, 1, (300, 3)), 3)
+    tool = "\n".join(f"  - {{xyz: [0.01, 0, 0], rpy: [{r}, {p}, {y}]}}" for r, p, y in angles)
+    robot = robot_from_text(PLANAR3.replace("task: [ee_x, ee_y]", f"tool:\n{tool}\ntask: [ee_x, ee_y]", 1),
+                            "robot.yaml")
+    expected = np.eye(3)
+    for r, p, y in angles:
+        expected = expected @ rpy_matrix([r, p, y])
+    rotation = np.array([[float(robot.tool_rotation[i, j]) for j in range(3)] for i in range(3)])
+    assert np.allclose(rotation, expected, rtol=0, atol=1e-12)
+    assert all(tree_size(entry, 10**6) <= 20 * MAX_PLACEMENT_NODES for entry in robot.tool_rotation)
+
+
 # -- the exact proofs (item 23) ------------------------------------------------------------------------
 def general_frames_arm(n: int) -> str:
     lines = [f"name: frames{n}", "gravity: [0, 0, -9.81]", "joints:"]
