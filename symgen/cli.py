@@ -39,7 +39,10 @@ def cmd_check(args: argparse.Namespace) -> int:
         print(f"error: --samples: expected a whole number from 1 to {MAX_SAMPLES}, got {args.samples}", file=sys.stderr)
         return EXIT_BAD_INPUT
     robot = load_robot(args.robot)
-    findings = check_robot(robot, samples=args.samples)
+    stages = Stages(enabled=show_progress(args))
+    if stages.enabled:
+        print(f"symgen check {printable(robot.path)}: {robot.name}, n = {robot.n}", file=sys.stderr)
+    findings = check_robot(robot, samples=args.samples, stages=stages)
     report = findings_as_data(robot, findings)
     if args.json:
         print(jsontext.dumps(report, indent=2, ensure_ascii=False))
@@ -223,13 +226,13 @@ def cmd_import(args: argparse.Namespace) -> int:
     except (UrdfError, MjcfError) as exc:
         print(f"error: {printable(str(exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    for note in imported.notes:
-        print(f"note: {note}", file=sys.stderr)
+    for note in imported.notes:  # notes name URDF links and joints: escaped, one line each
+        print(f"note: {printable(note)}", file=sys.stderr)
     if args.output:  # loaded with the strict loader before it replaces anything
         write_atomically(Path(args.output), imported.text,
                          lambda written: robot_from_text(written.read_text(encoding="utf-8"), args.output))
-        print(f"symgen import {args.urdf}: {args.base} -> {imported.chain.tip}, n = {imported.robot.n}; "
-              f"wrote {args.output}")
+        print(printable(f"symgen import {args.urdf}: {args.base} -> {imported.chain.tip}, n = {imported.robot.n}; "
+                        f"wrote {args.output}"))
     else:
         sys.stdout.write(imported.text)
     if mjcf:
@@ -271,7 +274,7 @@ def _report_snaps(args: argparse.Namespace, chain, tip: str) -> None:  # noqa: A
             errors = model_error(one, reference)
             cost = f"; model error vs the unsnapped URDF: M {errors['M']:.1e}, G {errors['G']:.1e}, " \
                    f"tip pose {errors['pose']:.1e}"
-        print(f"    {snap.line()}{cost}", file=sys.stderr)
+        print(f"    {printable(snap.line())}{cost}", file=sys.stderr)
     if reference is not None:
         errors = model_error(robot, reference)
         print(f"  all snaps together: M {errors['M']:.1e}, G {errors['G']:.1e}, tip pose {errors['pose']:.1e} "
@@ -441,6 +444,7 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--json", action="store_true", help="print the report as JSON")
     check.add_argument("--samples", type=int, default=1000,
                        help=f"random configurations for the J̄ rank check (1 to {MAX_SAMPLES}, default 1000)")
+    add_progress_options(check)
     check.set_defaults(func=cmd_check)
     params = sub.add_parser("params", help="base (minimal) parameters of the dynamics")
     params.add_argument("robot", help="robot description (YAML)")

@@ -11,6 +11,7 @@
 * What a path may name (item 20): a device, a FIFO, a folder, for the robot file, the `urdf:` key's
   file and `symgen import`'s URDF: one line, exit 2, within seconds.
 * Options of `import` (item 12): a non-finite or too large snap tolerance.
+* Number spellings in a quoted expression: the same property through `symgen.expr`.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from symgen.api import robot_from_text
 from symgen.description.urdf import chain_yaml, read_chain
 from symgen.description.yaml_reader import read_yaml_text
 from symgen.errors import RobotFileError
+from symgen.expr import ExpressionError, parse
 
 REPO = Path(__file__).resolve().parents[1]
 BAD_ROBOT = REPO / "tests" / "bad_robots" / "boolean_number.yaml"
@@ -86,6 +88,20 @@ def test_yaml_number_spellings_are_refused_or_read_as_yaml_1_2(text: str):
         return
     assert core is not None and ours == core, (text, ours, core)
     assert not isinstance(old, int | float) or isinstance(old, bool) or old == ours, (text, ours, old)
+
+
+@settings(max_examples=600, deadline=None, derandomize=True, database=None)
+@given(spellings)
+def test_quoted_number_spellings_are_refused_or_read_as_yaml_1_2(text: str):
+    """The same spellings quoted, i.e. read by `symgen.expr` (Python reads 0x1F as 31, 1_0 as 10): refused,
+    or the value YAML 1.2's core schema gives the unquoted text, never another one."""
+    try:
+        value = parse(text, {})
+    except ExpressionError as exc:
+        assert "\n" not in str(exc)
+        return
+    core = core_value(text)
+    assert core is not None and float(value) == core, (text, value, core)
 
 
 def test_merge_key_is_refused_at_any_depth():
@@ -197,3 +213,21 @@ def test_snap_tolerance_must_be_finite_and_below_half_the_grid(tolerance: str, t
     with pytest.raises(ValueError, match="snap tolerance"):
         read_chain(urdf, "base", "l2", float(tolerance))
     assert math.isfinite(0.1)
+
+
+def test_import_prints_urdf_names_escaped(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    """A link named with a line break and a terminal escape (`&#10;`, `&#27;` is not XML, so U+009B, the
+    one-character CSI): the summary line and the snap lines name it escaped, each on one line."""
+    from symgen.cli import main
+
+    tip = "tip\n\u009b31mred"
+    path = tmp_path / "arm.urdf"
+    path.write_bytes(urdf_text("arm", ["base", "l1", tip], ["j1\n\u009b2J", "j2"]))
+    out = tmp_path / "arm.yaml"
+    assert main(["import", str(path), "--base", "base", "-o", str(out)]) == 0
+    captured = capsys.readouterr()
+    for line in (captured.out + captured.err).splitlines():
+        assert "\u009b" not in line
+    summary = [line for line in captured.out.splitlines() if line.startswith("symgen import")]
+    assert len(summary) == 1 and "tip\\n\\x9b31mred" in summary[0]
+    assert any("j1\\n\\x9b2J" in line for line in captured.err.splitlines())  # the snap of its rpy 1.5708

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import symengine as se
 
-from ..errors import RobotFileError
+from ..errors import RobotFileError, listing
 from ..expr import FUNCTIONS, ExpressionError, exact_number, parse
 
 NAME_RE = re.compile(r"[a-z][a-z0-9_]*\Z")
@@ -25,6 +25,10 @@ TASK_ROTATION = tuple(f"ee_r{r}{c}" for r in (1, 2, 3) for c in (1, 2, 3))  # to
 TASK_EULER = ("ee_roll", "ee_pitch", "ee_yaw")  # R = Rz(yaw)·Ry(pitch)·Rx(roll), URDF's rpy
 TASK_NAMES = TASK_POINT + TASK_ROTATION + TASK_EULER
 FORBIDDEN_NAMES = set(TASK_NAMES) | {"pi", "t"} | set(FUNCTIONS)
+# The range of every physical quantity of an arm, in SI units: lengths, angles, masses, first moments,
+# inertias, friction, drive-train data (robot files and URDFs alike).  Beyond it a value is a typo or an
+# attack: inertias or damping of 1e308 passed `check` and overflowed `generate`'s products to inf.
+MAX_PHYSICAL = 1e6
 
 
 class Walker:
@@ -45,7 +49,7 @@ class Walker:
             if not isinstance(k, str):
                 raise self.fail(key, f"keys must be strings, got {k!r}")
             if allowed is not None and k not in allowed:
-                raise self.fail(join(key, k), f"unknown key (expected one of {', '.join(sorted(allowed))})")
+                raise self.fail(join(key, k), f"unknown key (expected one of {listing(sorted(allowed))})")
         return value
 
     def sequence(self, value: Any, key: str, length: int | None = None) -> list:
@@ -73,7 +77,7 @@ class Walker:
             message = str(exc)
             if message.startswith("unknown name"):  # say what is allowed here
                 allowed = sorted({*self.constants, *(names or {})}, key=_natural)
-                message += f" (allowed: {', '.join(allowed) or 'numbers only'}, pi)"
+                message += f" (allowed: {listing([*allowed, 'pi']) if allowed else 'numbers only, pi'})"
             raise self.fail(key, message) from None
 
     def constant_value(self, value: Any, key: str) -> se.Basic:
@@ -86,6 +90,14 @@ class Walker:
             raise self.fail(key, "value is not a real number") from None
         if not np.isfinite(number):
             raise self.fail(key, "value is not finite")
+        return result
+
+    def quantity(self, value: Any, key: str) -> se.Basic:
+        """A physical constant (a length, mass, inertia, friction, ...): exact, |x| <= MAX_PHYSICAL."""
+        result = self.constant_value(value, key)
+        if abs(float(result)) > MAX_PHYSICAL:
+            raise self.fail(key, f"{float(result):.3g} is outside the range of a physical quantity "
+                                 f"(|x| <= {MAX_PHYSICAL:g} in SI units: m, rad, kg, kg m², N m s, ...)")
         return result
 
     def real(self, value: Any, key: str, positive: bool = False) -> float:
@@ -106,7 +118,7 @@ class Walker:
 
     def vector3(self, value: Any, key: str) -> tuple[se.Basic, se.Basic, se.Basic]:
         items = self.sequence(value, key, 3)
-        return tuple(self.constant_value(v, f"{key}[{i}]") for i, v in enumerate(items))
+        return tuple(self.quantity(v, f"{key}[{i}]") for i, v in enumerate(items))
 
     def smooth(self, expr: se.Basic, key: str) -> se.Basic:
         """An expression symgen differentiates twice (J̄ and J̄̇, or ẋ̄_d and ẍ̄_d) must have derivatives

@@ -16,8 +16,8 @@ of π/12 are replaced by the exact multiple, and every snap is listed.  The plac
 rows and the joints its subtasks hold) is the one that keeps J̄ best conditioned over the sample
 (:func:`.placeholder.choose_task`); the simulation start and substeps are :func:`.start.choose_start`'s.
 
-May import: NumPy, the standard library and the modules of its own package (:mod:`.reader`, :mod:`.snap`,
-:mod:`.placeholder`, :mod:`.start`).
+May import: NumPy, the standard library, :mod:`symgen.errors` and the modules of its own package (:mod:`.reader`,
+:mod:`.snap`, :mod:`.placeholder`, :mod:`.start`) and :mod:`..robot` (the joint limit).
 """
 
 from __future__ import annotations
@@ -27,6 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ...errors import listing
+from ..robot import MAX_JOINTS, too_many_joints
 from .placeholder import Placeholder, choose_task
 from .reader import MOVING, Tree, UrdfError, _Inertial, _Joint, _Reader, rpy_matrix
 from .snap import SNAP_STEP, Snap, snap_angle
@@ -118,18 +120,20 @@ def chain_from_tree(reader: Tree, base: str, tip: str | None, snap_tolerance: fl
     kind = reader.kind_of_link
     if tip is None:
         if base not in reader.links:
-            raise reader.fail(f"{where}: no {kind} '{base}' (--base); {kind}s: {', '.join(reader.links)}")
+            raise reader.fail(f"{where}: no {kind} '{base}' (--base); {kind}s: {listing(reader.links)}")
         tips = reader.candidate_tips(base)
         if not tips:
             raise reader.fail(f"{where}: no moving joint below '{base}'")
         if len(tips) != 1:
-            raise reader.fail(f"{where}: several tips below '{base}'; candidate tips: {', '.join(tips)} "
+            raise reader.fail(f"{where}: several tips below '{base}'; candidate tips: {listing(tips)} "
                               "(choose one with --tip)")
         tip = tips[0]
     joints = reader.chain_path(base, tip)
     moving = [j for j in joints if j.type in MOVING]
     if not moving:
         raise reader.fail(f"{where}: no moving joint between '{base}' and '{tip}'")
+    if len(moving) > MAX_JOINTS:  # refused before the placeholder task and the start (n³ in the mass matrix)
+        raise reader.fail(f"{where}: chain '{base}' -> '{tip}' has {too_many_joints(len(moving))}")
     for joint in moving:
         if joint.mimic:
             raise reader.fail(f"{where}: joint '{joint.name}': mimic joints are not supported")

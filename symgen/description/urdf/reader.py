@@ -7,7 +7,8 @@ here rather than through a URDF library (yourdfpy, urdfdom-py): those turn every
 load, and symgen needs the literal text (0.333 stays 333/1000, an angle snaps to pi/2 exactly), and an
 error that names the element.  Every problem is one :class:`UrdfError` line.
 
-May import: NumPy, defusedxml, the standard library and :mod:`symgen.description.files` (the bounded read).
+May import: NumPy, defusedxml, the standard library, :mod:`symgen.errors`, :mod:`symgen.description.files` (the
+bounded read) and :mod:`symgen.description.walker` (the range of a physical quantity).
 """
 
 from __future__ import annotations
@@ -20,15 +21,18 @@ from pathlib import Path
 
 import numpy as np
 
+from ...errors import listing
 from ..files import FileRefusedError, read_regular
+from ..walker import MAX_PHYSICAL
 
 MAX_URDF_BYTES = 16 << 20
 MOVING = ("revolute", "continuous", "prismatic")
 KNOWN_TYPES = (*MOVING, "fixed")
 NUMBER_RE = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?\Z")
 # every URDF number is a length (m), angle (rad), mass (kg), inertia (kg m^2), damping, friction or effort in
-# SI units: beyond this it is a typo or an attack (1e200 overflows the parallel-axis rule to inf)
-MAX_MAGNITUDE = 1e6
+# SI units: beyond this it is a typo or an attack (1e200 overflows the parallel-axis rule to inf); the range
+# robot files have too
+MAX_MAGNITUDE = MAX_PHYSICAL
 MIN_AXIS_NORM = 1e-6  # an axis is a direction: scaled to unit length, exactly, by the robot-file parser
 
 
@@ -80,29 +84,39 @@ class Tree:
         return self.error(message)
 
     def _check_acyclic(self) -> None:
+        """Every link reaches a root through its parents.  Each link is walked once: a walk stops at a
+        link an earlier walk proved rooted (the tree of a long chain took quadratic time before)."""
+        rooted: set[str] = set()
         for start in self.parent_joint:
-            seen, link = set(), start
-            while link in self.parent_joint:
-                if link in seen:
+            path, on_path, link = [], set(), start
+            while link in self.parent_joint and link not in rooted:
+                if link in on_path:
                     raise self.fail(f"{self.path}: joint '{self.parent_joint[link].name}': closed loop")
-                seen.add(link)
+                path.append(link)
+                on_path.add(link)
                 link = self.parent_joint[link].parent
+            rooted.update(path)
 
     # -- the tree -----------------------------------------------------------------------------
     def children(self, link: str) -> list[_Joint]:
-        return [j for j in self.joints.values() if j.parent == link]
+        """The joints below ``link``, in file order (an index built once: a scan per link was quadratic)."""
+        if getattr(self, "_child_joints", None) is None:
+            self._child_joints: dict[str, list[_Joint]] = {}
+            for joint in self.joints.values():
+                self._child_joints.setdefault(joint.parent, []).append(joint)
+        return self._child_joints.get(link, [])
 
     def chain_path(self, base: str, tip: str) -> list[_Joint]:
         """Joints from base down to tip."""
         for name, kind in ((base, "base"), (tip, "tip")):
             if name not in self.links:
                 raise self.fail(f"{self.path}: no {self.kind_of_link} '{name}' (--{kind}); "
-                                f"{self.kind_of_link}s: {', '.join(self.links)}")
+                                f"{self.kind_of_link}s: {listing(self.links)}")
         joints, link = [], tip
         while link != base:
             if link not in self.parent_joint:
                 raise self.fail(f"{self.path}: {self.kind_of_link} '{tip}' is not below {self.kind_of_link} "
-                                f"'{base}'; candidate tips: {', '.join(self.candidate_tips(base)) or 'none'}")
+                                f"'{base}'; candidate tips: {listing(self.candidate_tips(base)) or 'none'}")
             joints.append(self.parent_joint[link])
             link = joints[-1].parent
         return joints[::-1]
