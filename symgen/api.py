@@ -115,7 +115,7 @@ class ImportedRobot:
     notes: list[str] = field(default_factory=list)
 
 
-def import_urdf(urdf: str | os.PathLike, base: str, tip: str | None = None, snap_tolerance: float = 1e-4,
+def import_urdf(urdf: str | os.PathLike, base: str, tip: str | None = None, snap_tolerance: float | None = None,
                 output: str | None = None) -> ImportedRobot:
     """`symgen import`: the chain base → tip of a URDF as a commented robot file, with the gains
     `symgen tune` proposes for it (none, and a note saying why, when the proposal fails).  ``output``
@@ -130,7 +130,7 @@ def import_urdf(urdf: str | os.PathLike, base: str, tip: str | None = None, snap
     chain = read_chain(urdf, base, tip, snap_tolerance)
     text = chain_yaml(chain, str(urdf), base, chain.tip, snap_tolerance)
     robot = robot_from_text(text, output or "<import>")  # what it writes must load
-    notes = []
+    notes = [f"accepted (as Pinocchio loads it): {what}" for what in chain.accepted]
     gains, note = proposed_gains(robot)
     if gains is not None:
         text = chain_yaml(chain, str(urdf), base, chain.tip, snap_tolerance, gains, note)

@@ -16,6 +16,7 @@ import sympy
 
 from .derivation import Derivation
 from .description import Robot, joint_symbols
+from .description.parser import inertia_matrix
 from .dynamics.lagrange import christoffel_coriolis
 from .dynamics.model import Model
 from .dynamics.rnea import rnea_coriolis_matrix
@@ -34,6 +35,7 @@ from .parameters import standard_nominal_exact
 from .symbolic import trig_normal_form
 
 SYMBOLIC_MAX_N = 4  # exact proofs where they are cheap
+SINGULAR_M = 1e-12  # λ_min/λ_max of M(q) below this: singular (round-off of a zero eigenvalue is ~1e-16)
 PROPERTY2_TOLERANCE = 1e-9  # relative residual of a numeric Property-2 check
 
 
@@ -58,6 +60,7 @@ def check_robot(robot: Robot, samples: int = 1000, seed: int = 0,
     if uses_euler_angles(robot):
         findings.append(euler_singularity(robot, derivation, samples, rng))
     if derivation.has_links:
+        findings.append(mass_matrix_definite(derivation, rng))
         findings.append(derived_property2(derivation, model, rng))
     if robot.model is not None:
         findings += hand_model_checks(robot, model, rng)
@@ -92,6 +95,35 @@ def sampled_data(derivation: Derivation, samples: int, seed: int) -> Finding:
 
 def _factor(value: float) -> str:
     return "any factor" if not np.isfinite(value) else f"{value:.3g}×"
+
+
+def mass_matrix_definite(derivation: Derivation, rng: np.random.Generator, samples: int = 100) -> Finding:
+    """Property 1: M(q) (with armature) positive definite.  Every link's inertia is positive
+    semidefinite by the loader, but point masses and rods (published URDFs have them) leave M
+    positive definite only through the other links or the armature: a joint that moves no mass
+    (a point mass on its own axis, nothing beyond) makes M singular everywhere, which no controller
+    inverts.  Fails when the smallest eigenvalue is below SINGULAR_M of the largest anywhere."""
+    robot = derivation.robot
+    phi = np.array([float(v) for v in standard_nominal_exact(robot)])
+    joints = robot.joints
+    worst, where = np.inf, None
+    for qv in random_configurations([j.type for j in joints], samples, rng, [j.limits for j in joints]):
+        mass = derivation.lagrangian_dynamics("M", qv, np.zeros(robot.n), phi)
+        values, vectors = np.linalg.eigh(mass)
+        ratio = values[0] / max(values[-1], 1e-300)
+        if ratio < worst:
+            worst, where = ratio, vectors[:, 0]
+    degenerate = [f"links[{i}]" for i, link in enumerate(robot.links)
+                  if np.linalg.eigvalsh(inertia_matrix(link.inertia))[0] <= 0]
+    note = f"; degenerate link inertias (point mass or rod): {', '.join(degenerate)}" if degenerate else ""
+    data = {"min_relative_eigenvalue": float(worst), "samples": samples, "degenerate_links": degenerate}
+    if worst <= SINGULAR_M:
+        joint = int(np.argmax(np.abs(where)))
+        return Finding("mass_matrix", "fail", f"M(q) is singular (smallest eigenvalue {worst:.2g} of the largest "
+                       f"over {samples} configurations; mostly q{joint + 1}): a joint moves no mass or inertia; give "
+                       f"the links beyond it an inertia or the joint an armature{note}", data)
+    return Finding("mass_matrix", "pass", f"M(q) positive definite: smallest eigenvalue ≥ {worst:.2g} of the largest "
+                   f"({samples} configurations, with armature){note}", data)
 
 
 def derived_property2(derivation: Derivation, model: Model | None, rng: np.random.Generator,

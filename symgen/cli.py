@@ -199,7 +199,7 @@ def cmd_import(args: argparse.Namespace) -> int:
     from .description.urdf.chain import MAX_SNAP_TOLERANCE
     from .outfile import refuse_output, write_atomically
 
-    if not 0 <= args.snap_tolerance < MAX_SNAP_TOLERANCE:  # NaN and inf fail too
+    if args.snap_tolerance is not None and not 0 <= args.snap_tolerance < MAX_SNAP_TOLERANCE:  # NaN, inf too
         print(f"error: --snap-tolerance: expected a finite angle from 0 to below pi/24 rad, got {args.snap_tolerance}",
               file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -228,7 +228,7 @@ def _report_snaps(args: argparse.Namespace, chain, tip: str) -> None:  # noqa: A
     import numpy as np
 
     from .api import robot_from_text
-    from .description.urdf import chain_yaml, read_chain
+    from .description.urdf import chain_yaml, read_chain, snap_rule
 
     if not chain.snaps:
         print("  no angle snapped", file=sys.stderr)
@@ -241,7 +241,8 @@ def _report_snaps(args: argparse.Namespace, chain, tip: str) -> None:  # noqa: A
                                   np.array([float(g) for g in robot.gravity]))
     except HostEnvironmentError:
         reference = None
-    print(f"  {len(chain.snaps)} angle(s) snapped to multiples of pi/12 (--snap-tolerance 0 keeps them):",
+    print(f"  {len(chain.snaps)} angle(s) snapped to multiples of pi/12 ({snap_rule(args.snap_tolerance)}; "
+          "--snap-tolerance 0 keeps them):",
           file=sys.stderr)
     for k, snap in enumerate(chain.snaps):
         cost = ""
@@ -343,8 +344,9 @@ def build_parser() -> argparse.ArgumentParser:
     imp.add_argument("--tip", help="the link the chain ends at (default: the only leaf below --base)")
     imp.add_argument("-o", "--output", help="robot file to write (default: stdout); never the URDF itself")
     imp.add_argument("--force", action="store_true", help="replace an existing -o file")
-    imp.add_argument("--snap-tolerance", type=float, default=1e-4,
-                     help="snap angles within this many rad of a multiple of pi/12 (default 1e-4; 0: literal)")
+    imp.add_argument("--snap-tolerance", type=float, default=None,
+                     help="snap angles within this many rad of a multiple of pi/12 (default: only literals "
+                          "printed as one, 1.5708, or within 1e-9 of one; 0: none)")
     imp.set_defaults(func=cmd_import)
     tune = sub.add_parser("tune", help="propose alpha, Kr and Gamma for the controller's rate (docs/gains.md)")
     tune.add_argument("robot", help="robot description (YAML)")

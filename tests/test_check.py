@@ -72,3 +72,30 @@ def test_singular_everywhere_is_a_failure(tmp_path: Path):
     findings = by_name(check_robot(load_robot(path), samples=100))
     assert findings["jbar_rank"].status == "fail"
     assert findings["jbar_rank"].data["fraction_singular"] == 1.0
+
+
+POINT_MASS_ON_AXIS = """name: pm
+gravity: [0, 0, -9.81]
+joints:
+  - {type: revolute, origin: {xyz: [0, 0, 0], rpy: [0, 0, 0]}, axis: [0, 0, 1]}
+  - {type: revolute, origin: {xyz: [0.3, 0, 0], rpy: [0, 0, 0]}, axis: [0, 0, 1]}
+links:
+  - {mass: 1, com: [0.15, 0, 0], inertia: {xx: 0.01, yy: 0.01, zz: 0.01, xy: 0, xz: 0, yz: 0}}
+  - {mass: 1, com: [0, 0, 0], inertia: {xx: 0, yy: 0, zz: 0, xy: 0, xz: 0, yz: 0}ARMATURE}
+task: [ee_x]
+subtasks: [{name: s, expr: q2}]
+"""
+
+
+@pytest.mark.parametrize("armature", ["", ", armature: 0.002"])
+def test_point_mass_on_its_joint_axis_leaves_m_singular(tmp_path: Path, armature: str):
+    """A point mass (accepted: Pinocchio loads it) on joint 2's own axis: M(q)'s second row is
+    [M12, 0] with M12 = 0 too, so M is singular everywhere and `mass_matrix` fails naming q2; an
+    armature on joint 2 makes M positive definite again (smallest eigenvalue known: M22 = 0.002)."""
+    path = tmp_path / "pm.yaml"
+    path.write_text(POINT_MASS_ON_AXIS.replace("ARMATURE", armature))
+    finding = by_name(check_robot(load_robot(path), samples=20))["mass_matrix"]
+    if armature:
+        assert finding.status == "pass" and "links[1]" in finding.message
+    else:
+        assert finding.status == "fail" and "mostly q2" in finding.message

@@ -55,6 +55,11 @@ ARMS = {
     "baxter_left_arm": ("baxter_description/urdf/baxter.urdf", "torso", "left_wrist"),
     "tiago_arm": ("tiago_description/robots/tiago_no_hand.urdf", "torso_lift_link", "arm_7_link"),
 }
+# published URDFs that needed hand edits before: iCub's point masses and round-off inertias, G1's small angle
+PUBLISHED = {
+    "icub_left_arm_torso": ("icub_description/robots/icub.urdf", "root_link", "l_hand"),
+    "g1_left_arm": ("g1_description/urdf/g1_29dof_rev_1_0.urdf", "torso_link", "left_wrist_yaw_link"),
+}
 DEFAULT = ("ur5", "so101", "kinova", "talos_left_arm")
 PARAMS_DEFAULT = ("ur5", "so101")
 
@@ -64,8 +69,8 @@ def arm_params(names: tuple[str, ...] = DEFAULT) -> list:
             for name in ARMS]
 
 
-def imported(name: str, tolerance: float = 0.0):  # noqa: ANN201 - (Robot, Chain, UrdfReference)
-    file, base, tip = ARMS[name]
+def imported(name: str, tolerance: float | None = 0.0):  # noqa: ANN201 - (Robot, Chain, UrdfReference)
+    file, base, tip = {**ARMS, **PUBLISHED}[name]
     chain = read_chain(ROBOTS / file, base, tip, tolerance)
     robot = RobotParser(f"{name}.yaml").robot(yaml.safe_load(chain_yaml(chain, file, base, tip, tolerance)))
     return robot, chain, UrdfReference(str(ROBOTS / file), base, tip, chain.joint_names, GRAVITY)
@@ -134,9 +139,9 @@ def test_base_parameter_count_is_pinocchio_regressor_rank(name: str):
 
 @pytest.mark.parametrize("name", ["panda", "ur5", "z1", "talos_left_arm"])
 def test_snapping_error_is_reported_and_small(name: str):
-    """Default snapping (1e-4 rad): every snap listed; the snapped model stays within what the
-    rounding of the URDF's numbers allows (1e-4 relative) of Pinocchio on the unsnapped file."""
-    robot, chain, reference = imported(name, tolerance=1e-4)
+    """Default snapping (literals printed as kπ/12): every snap listed; the snapped model stays within
+    what the rounding of the URDF's numbers allows (1e-4 relative) of Pinocchio on the unsnapped file."""
+    robot, chain, reference = imported(name, tolerance=None)
     errors = model_error(robot, reference)
     for snap in chain.snaps:
         assert abs(float(snap.literal) - snap_value(snap.exact)) <= 1e-4
@@ -145,7 +150,74 @@ def test_snapping_error_is_reported_and_small(name: str):
     assert max(model_error(literal, reference).values()) < 1e-12
 
 
-def test_snap_rule():
+@pytest.mark.parametrize("tolerance", [0.0, None], ids=["unsnapped", "snapped"])
+def test_icub_imports_unmodified(tolerance: float | None):
+    """iCub's left arm with torso (10 joints) as published: point-mass links (l_wrist_1: mass 0.1, zero
+    inertia) and an off-chain head whose only inertia entry is ixz = 2.4e-35 (principal moments
+    ±2.4e-35) are accepted and reported, the loader accepts what the import writes, and the plant of
+    the written file equals Pinocchio's own parse of the unmodified file (M, G, tip pose)."""
+    robot, chain, reference = imported("icub_left_arm_torso", tolerance=tolerance)
+    assert robot.n == 10
+    accepted = "\n".join(chain.accepted)
+    assert "link 'l_wrist_1' inertial: point mass (zero inertia)" in accepted
+    assert "link 'head' inertial: point mass (principal moments -2.41e-35, 0, 2.41e-35 taken as 0)" in accepted
+    errors = model_error(robot, reference)
+    assert max(errors.values()) < (1e-12 if tolerance == 0 else 1e-4), errors
+
+
+def test_degenerate_inertias_derive_as_pinocchio(tmp_path: Path):
+    """tests/urdf/point_masses.urdf (a point-mass link, a rod, a round-off-only merged link): the derived
+    M, G, Vm·q̇ equal Pinocchio's on the same file; `check` finds M positive definite and names the
+    degenerate links; the import's stderr lists what it accepted."""
+    from symgen.checks import check_robot
+
+    path = REPO / "tests" / "urdf" / "point_masses.urdf"
+    chain = read_chain(path, "base", "tip", 0.0)
+    robot = RobotParser("pm.yaml").robot(yaml.safe_load(chain_yaml(chain, str(path), "base", "tip", 0.0)))
+    reference = UrdfReference(str(path), "base", "tip", chain.joint_names, GRAVITY)
+    derivation = Derivation(robot)
+    mass, gravity, coriolis = (derivation.function(k) for k in ("M", "G", "Vm"))
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        q, qd = rng.uniform(-np.pi, np.pi, 3), rng.normal(size=3)
+        theirs = reference.dynamics(q, qd, np.zeros(3))
+        assert relative(mass(q, qd), theirs["M"]) < 1e-12
+        assert relative(gravity(q, qd).ravel(), theirs["G"]) < 1e-12
+        assert relative(coriolis(q, qd) @ qd, theirs["Vm_qd"]) < 1e-12
+    assert [link.inertia for link in robot.links][1] == (0,) * 6  # l2, the point mass, exactly
+    finding = next(f for f in check_robot(robot, samples=50, derivation=derivation) if f.check == "mass_matrix")
+    assert finding.status == "pass" and "links[1], links[2]" in finding.message
+    out = tmp_path / "pm.yaml"
+    done = subprocess.run([sys.executable, "-m", "symgen.cli", "import", str(path), "--base", "base", "--tip", "tip",
+                           "-o", str(out)], capture_output=True, text=True, cwd=REPO)
+    assert done.returncode == 0, done.stderr
+    assert "accepted (as Pinocchio loads it): link 'l2' inertial: point mass (zero inertia)" in done.stderr
+    assert "link 'sensor' inertial: point mass (principal moments -2.4e-35" in out.read_text()
+
+
+def test_g1_small_angle_is_kept():
+    """G1's shoulder mount rpy 5.4949E-05 rad is a vendor's number, not a rounded 0: the default keeps
+    it (the model then equals Pinocchio's to round-off); an explicit --snap-tolerance 1e-4 snaps it."""
+    robot, chain, reference = imported("g1_left_arm", tolerance=None)
+    assert not any(float(snap.literal) == 5.4949e-05 for snap in chain.snaps)
+    assert max(model_error(robot, reference).values()) < 1e-12
+    _, old, _ = imported("g1_left_arm", tolerance=1e-4)
+    assert any(float(snap.literal) == 5.4949e-05 for snap in old.snaps)
+
+
+def test_snap_rule_keeps_vendors_numbers():
+    """The default: kπ/12 rounded (or truncated) to the literal's own last digit, at least 3 significant
+    digits, or within 1e-9 of kπ/12; never a genuine small angle."""
+    assert [snap_angle(t) for t in ("1.5708", "3.14159", "-0.7854", "1.309", "1.5707", "1.57", "2.0944")] == \
+        ["pi/2", "pi", "-pi/4", "5*pi/12", "pi/2", "pi/2", "2*pi/3"]
+    assert [snap_angle(t) for t in ("1.57079632679", "6.12323e-17", "-1.11022e-16", "1.5708e0")] == \
+        ["pi/2", "0", "0", "pi/2"]
+    # G1's 5.4949E-05 rad, 0.5 rad (π/6 to one digit only), 1.5709 (neither rounded nor truncated π/2)
+    assert [snap_angle(t) for t in ("5.4949E-05", "0.5", "1", "3", "1.5709", "0.0001", "0", "0.27931")] == [None] * 8
+    assert snap_angle("5.4949E-05", 1e-4) == "0"  # an explicit tolerance still snaps it
+
+
+def test_snap_rule_with_a_tolerance():
     assert snap_angle("1.5708", 1e-4) == "pi/2"
     assert snap_angle("1.57079632679", 1e-4) == "pi/2"
     assert snap_angle("-3.14159", 1e-4) == "-pi"
@@ -157,7 +229,7 @@ def test_snap_rule():
 
 def test_snapped_rpy_is_exact():
     """rpy = pi/2 gives entries exactly 0 and ±1 in the joint transform."""
-    robot, _, _ = imported("panda", tolerance=1e-4)
+    robot, _, _ = imported("panda", tolerance=None)
     rotation = Derivation(robot).local[1][0].subs({se.Symbol("q2"): 0})
     assert all(entry in (0, 1, -1) for entry in rotation)
 
@@ -170,7 +242,7 @@ def test_urdf_key_in_the_robot_file(tmp_path: Path):
                           f"tip: {tip}}}\ntask: [ee_x, ee_y, ee_z]\nsubtasks: [{{name: roll, expr: q5}}, "
                           "{name: wrist, expr: q4}]\n")
     robot = load_robot(robot_file)
-    literal, _, _ = imported("so101", tolerance=1e-4)
+    literal, _, _ = imported("so101", tolerance=None)  # the key's default is the command's
     assert robot.joints == literal.joints and robot.links == literal.links
     assert robot.sources[0][1] == read_chain(ROBOTS / file, base, tip).sha256
     out = tmp_path / "out"

@@ -45,7 +45,6 @@ LINK_KEYS = {"mass", "com", "inertia", "viscous", "coulomb", "armature", "rotor_
              "motor_torque_limit", "efficiency"}
 INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
 MODEL_KEYS = {"parameters", "M", "Vm", "G"}
-DEFAULT_SNAP = 1e-4  # rad: URDF angles this close to a multiple of π/12 are taken as exact
 
 
 def angle_components(exprs: tuple[se.Basic, ...]) -> tuple[int, ...]:
@@ -60,6 +59,12 @@ def angle_components(exprs: tuple[se.Basic, ...]) -> tuple[int, ...]:
             if se.diff(expr, symbol) in (1, -1):
                 rows.append(k)
     return tuple(rows)
+
+
+def inertia_matrix(inertia: tuple[se.Basic, ...]) -> np.ndarray:
+    """The 3x3 float matrix of (xx, yy, zz, xy, xz, yz)."""
+    xx, yy, zz, xy, xz, yz = (float(v) for v in inertia)
+    return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
 
 
 def load_robot(path: str | Path) -> Robot:
@@ -126,7 +131,7 @@ class RobotParser(Walker):
         for k in ("joints", "links", "tool", "convention"):
             if k in data:
                 raise self.fail(k, "not allowed beside urdf: (the URDF gives the chain)")
-        tolerance = self.real(spec.get("snap_tolerance", DEFAULT_SNAP), "urdf.snap_tolerance")
+        tolerance = None if "snap_tolerance" not in spec else self.real(spec["snap_tolerance"], "urdf.snap_tolerance")
         file = Path(self.path).parent / spec["file"]
         try:
             chain = read_chain(file, spec["base"], spec["tip"], tolerance)
@@ -228,7 +233,9 @@ class RobotParser(Walker):
 
     def parse_links(self, value: Any, n: int) -> tuple[Link, ...]:
         items = self.sequence(value, "links", n)
-        return tuple(self.parse_link(item, f"links[{i}]") for i, item in enumerate(items))
+        links = tuple(self.parse_link(item, f"links[{i}]") for i, item in enumerate(items))
+        self.check_inertias(links)
+        return links
 
     def parse_link(self, item: Any, key: str) -> Link:
         item = self.mapping(item, key, LINK_KEYS)
@@ -240,7 +247,6 @@ class RobotParser(Walker):
         for k in INERTIA_KEYS:
             self.required(inertia_raw, k, f"{key}.inertia")
         inertia = tuple(self.constant_value(inertia_raw[k], f"{key}.inertia.{k}") for k in INERTIA_KEYS)
-        self.check_inertia(inertia, f"{key}.inertia")
         viscous = self.optional_nonnegative(item, "viscous", key, "viscous friction")
         coulomb = self.optional_nonnegative(item, "coulomb", key, "Coulomb friction")
         return Link(mass=mass, com=com, inertia=inertia, viscous=viscous, coulomb=coulomb, **self.drive(item, key))
@@ -284,16 +290,18 @@ class RobotParser(Walker):
         joint_limit = None if motor_limit is None else efficiency * float(ratio) * motor_limit
         return {"armature": armature, "gear_ratio": ratio, "joint_torque_limit": joint_limit}
 
-    def check_inertia(self, inertia: tuple[se.Basic, ...], key: str) -> None:
-        xx, yy, zz, xy, xz, yz = (float(v) for v in inertia)
-        matrix = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
-        moments = np.linalg.eigvalsh(matrix)
-        scale = max(abs(moments).max(), 1e-300)
-        if moments[0] <= 1e-12 * scale:
-            raise self.fail(key, "inertia about the COM must be positive definite")
-        slack = 1e-9 * scale
-        if moments[0] + moments[1] < moments[2] - slack:
-            raise self.fail(key, "principal moments violate the triangle inequality")
+    def check_inertias(self, links: tuple[Link, ...]) -> None:
+        """Each inertia about its COM is a rigid body's: positive semidefinite (a point mass, a rod, as
+        `symgen import` writes them from published URDFs and Pinocchio accepts), a moment within
+        ZERO_MOMENT of the robot's largest taken as 0, and the triangle inequality."""
+        from .urdf.reader import inertia_verdict
+
+        moments = [np.linalg.eigvalsh(inertia_matrix(link.inertia)) for link in links]
+        scale = max((abs(m).max() for m in moments), default=0.0)
+        for i, values in enumerate(moments):
+            physical, verdict = inertia_verdict(values, scale)
+            if not physical:
+                raise self.fail(f"links[{i}].inertia", verdict)
 
     def gravity(self, value: Any) -> tuple[se.Basic, se.Basic, se.Basic]:
         """Zero, or a physical magnitude: the base-parameter analysis tells gravity columns from

@@ -1,4 +1,4 @@
-# expect: links[0].inertia: inertia about the COM must be positive definite
+# expect: links[0].inertia: inertia about the COM must be positive semidefinite
 name: bad
 convention: standard
 gravity: [0, 0, 0]

@@ -1,4 +1,4 @@
-# expect: links[1].inertia: principal moments violate the triangle inequality
+# expect: links[1].inertia: principal moments 0.001, 0.001, 0.005 violate the triangle inequality
 name: bad
 convention: standard
 gravity: [0, 0, 0]

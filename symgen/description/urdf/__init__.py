@@ -15,8 +15,8 @@ from __future__ import annotations
 from .chain import Chain, read_chain
 from .placeholder import Placeholder, choose_task
 from .reader import UrdfError, rpy_matrix
-from .snap import Snap, snap_angle
+from .snap import Snap, snap_angle, snap_rule
 from .to_yaml import chain_yaml
 
 __all__ = ["Chain", "Placeholder", "Snap", "UrdfError", "chain_yaml", "choose_task", "read_chain", "rpy_matrix",
-           "snap_angle"]
+           "snap_angle", "snap_rule"]

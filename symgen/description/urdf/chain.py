@@ -16,7 +16,7 @@ replaced by the exact multiple, and every snap is listed.  The placeholder task 
 rows and the joints its subtasks hold) is the one that keeps J̄ best conditioned over the sample
 (:func:`.placeholder.choose_task`); the simulation start and substeps are :func:`.start.choose_start`'s.
 
-May import: NumPy, the standard library and the modules of its own package (:mod:`.reader`, :mod:`.snap`,
+May import: NumPy, the standard library, numeric and the modules of its own package (:mod:`.reader`, :mod:`.snap`,
 :mod:`.placeholder`, :mod:`.start`).
 """
 
@@ -27,11 +27,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .placeholder import Placeholder, choose_task
-from .reader import MOVING, UrdfError, _Inertial, _Joint, _Reader, rpy_matrix
+from ...numeric import random_configurations
+from .placeholder import Placeholder, choose_task, limits
+from .reader import MOVING, ZERO_MOMENT, UrdfError, _Inertial, _Joint, _Reader, inertia_verdict, rpy_matrix
 from .snap import SNAP_STEP, Snap, snap_angle
-from .start import Start, choose_start
+from .start import Start, choose_start, gravity_and_mass
 
+SINGULAR_M = 1e-12  # M(q) relative to its largest entry: an eigenvalue or diagonal entry below is zero
 MAX_SNAP_TOLERANCE = SNAP_STEP / 2  # half the grid: every angle is within it of some multiple of pi/12
 
 
@@ -54,6 +56,7 @@ class Chain:
     snaps: list[Snap] = field(default_factory=list)
     locked: list[str] = field(default_factory=list)  # moving joints off the chain, merged at q = 0
     merged: list[str] = field(default_factory=list)  # links merged into a chain link
+    accepted: list[str] = field(default_factory=list)  # degenerate inertias accepted (point masses, round-off)
 
     def description(self) -> dict:
         """The robot file's `joints`, `links` and `tool` for this chain."""
@@ -83,9 +86,13 @@ class _Body:
         # parallel-axis rule: I_o = I_c + m (cᵀc E − c cᵀ)
         self.inertia += about_com + inertial.mass * (com @ com * np.eye(3) - np.outer(com, com))
 
-    def link_data(self) -> dict:
+    def link_data(self, scale: float) -> dict:
+        """The robot file's link data; an inertia about the COM that is all round-off (a point mass
+        moved by the parallel-axis rule: moments ~1e-18) is written as exact zeros."""
         com = self.h / self.mass
         about_com = self.inertia - self.mass * (com @ com * np.eye(3) - np.outer(com, com))
+        if np.all(abs(np.linalg.eigvalsh(about_com)) <= ZERO_MOMENT * scale):
+            about_com = np.zeros((3, 3))
         return {"mass": _real(self.mass), "com": [_real(c) for c in com],
                 "inertia": {"xx": _real(about_com[0, 0]), "yy": _real(about_com[1, 1]), "zz": _real(about_com[2, 2]),
                             "xy": _real(about_com[0, 1]), "xz": _real(about_com[0, 2]),
@@ -98,11 +105,13 @@ def _real(value: float) -> str:
     return "0" if value == 0 else repr(value)
 
 
-def read_chain(path: str | Path, base: str, tip: str | None, snap_tolerance: float = 1e-4,
+def read_chain(path: str | Path, base: str, tip: str | None, snap_tolerance: float | None = None,
                only_snap: int | None = None) -> Chain:
     """The chain base → tip of the URDF at ``path`` (``tip`` None: the only candidate tip).
+    ``snap_tolerance``: None snaps the angles printed as multiples of π/12 (:mod:`.snap`), a number
+    every angle within it of one (0: none).
     ``only_snap``: apply only that snap (by index in the full list), to measure its effect."""
-    if not 0 <= snap_tolerance < MAX_SNAP_TOLERANCE:  # NaN fails too; at pi/24 every angle would snap
+    if snap_tolerance is not None and not 0 <= snap_tolerance < MAX_SNAP_TOLERANCE:  # NaN fails; pi/24 snaps all
         raise UrdfError(f"snap tolerance: expected a finite angle from 0 to below pi/24 rad, got {snap_tolerance!r}")
     reader = _Reader(Path(path))
     where = str(path)
@@ -139,7 +148,7 @@ def read_chain(path: str | Path, base: str, tip: str | None, snap_tolerance: flo
     chain_links = [j.child for j in moving]
     on_path = {j.name for j in joints}
     rows, links, names, continuous, pending = [], [], [], [], []
-    locked, merged = [], []
+    locked, merged, accepted = [], [], []
     for joint in joints:
         pending.append(placement(joint))
         if joint.type not in MOVING:
@@ -154,15 +163,18 @@ def read_chain(path: str | Path, base: str, tip: str | None, snap_tolerance: flo
         pending = []
     # the bodies of each chain link: the link, and everything below it that is not the next chain joint
     for k, link in enumerate(chain_links):
-        body = _Body()
+        body, bodies = _Body(), 0
         stack = [(link, np.eye(4))]
         while stack:
             name, pose = stack.pop()
             inertial = reader.links[name]
             if inertial is not None and inertial.problem is not None:
                 raise UrdfError(inertial.problem)
+            if inertial is not None and inertial.accepted is not None:
+                accepted.append(inertial.accepted)
             if inertial is not None and inertial.mass > 0:
                 body.add(inertial, pose)
+                bodies += 1
             if name != link:
                 merged.append(name)
             for child in reader.children(name):
@@ -173,28 +185,54 @@ def read_chain(path: str | Path, base: str, tip: str | None, snap_tolerance: flo
                 stack.append((child.child, pose @ _pose(child)))
         if body.mass <= 0:
             raise UrdfError(f"{where}: link '{link}': no inertial data (mass) on a moving link")
-        data = body.link_data()
-        _check_body(data, f"{where}: link '{link}'")
+        data = body.link_data(reader.inertia_scale)
+        verdict = _check_body(data, f"{where}: link '{link}'", reader.inertia_scale)
+        own = reader.links[link]
+        if verdict and (bodies > 1 or own is None or own.accepted is None):  # else said above
+            accepted.append(f"chain link '{link}' (with the links merged into it): {verdict}")
         if moving[k].damping is not None:
             data["viscous"] = moving[k].damping
         if moving[k].friction is not None:  # Coulomb friction F_c sgn(q̇) (the drive train's `coulomb`)
             data["coulomb"] = moving[k].friction
         links.append(data)
     tool = pending or [{"xyz": ["0", "0", "0"], "rpy": ["0", "0", "0"]}]
+    _check_mass_matrix(rows, links, names, where)
     placeholder = choose_task(rows, tool)
     efforts = [joint.effort for joint in moving]
     return Chain(placeholder=placeholder, start=choose_start(rows, links, tool, placeholder, efforts), efforts=efforts,
                  name=reader.name, sha256=reader.sha256, base=base, tip=tip,
                  joints=rows, links=links, tool=tool,
                  joint_names=names, continuous=continuous, snaps=snaps, locked=sorted(locked),
-                 merged=sorted(set(merged)))
+                 merged=sorted(set(merged)), accepted=list(dict.fromkeys(accepted)))
 
 
-def _check_body(data: dict, where: str) -> None:
-    """The merged link must be a rigid body symgen accepts (positive definite about its COM)."""
+def _check_body(data: dict, where: str, scale: float) -> str:
+    """The merged link must be a rigid body (positive semidefinite about its COM, the triangle inequality,
+    moments within the tolerance of zero taken as 0: what the robot-file loader accepts); what was
+    accepted beyond positive definite, or ''."""
     i = data["inertia"]
     xx, yy, zz, xy, xz, yz = (float(i[k]) for k in ("xx", "yy", "zz", "xy", "xz", "yz"))
-    moments = np.linalg.eigvalsh(np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]))
-    if moments[0] <= 1e-12 * max(abs(moments).max(), 1e-300):
-        raise UrdfError(f"{where}: zero or non-physical inertia (principal moments "
-                        f"{', '.join(f'{m:.3g}' for m in moments)})")
+    physical, verdict = inertia_verdict(np.linalg.eigvalsh(np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])),
+                                        scale)
+    if not physical:
+        raise UrdfError(f"{where}: non-physical inertia: {verdict}")
+    return verdict
+
+
+def _check_mass_matrix(rows: list[dict], links: list[dict], names: list[str], where: str) -> None:
+    """M(q) must be positive definite: point masses and degenerate inertias are accepted link by link,
+    but a joint that moves none of them (a point mass on its own axis, nothing beyond) leaves M
+    singular everywhere, and no controller inverts it (Pinocchio loads such a file all the same)."""
+    sample = random_configurations([row["type"] for row in rows], 20, np.random.default_rng(0), limits(rows))
+    matrices = gravity_and_mass(rows, links, sample)[1]
+    scale = np.abs(matrices).max(axis=(1, 2), keepdims=True)
+    # Cholesky-free test per joint: the diagonal entry M_jj = 0 means joint j moves no mass (M PSD)
+    diagonal = np.diagonal(matrices / np.maximum(scale, 1e-300), axis1=1, axis2=2)
+    for j, name in enumerate(names):
+        if np.all(diagonal[:, j] <= SINGULAR_M):
+            raise UrdfError(f"{where}: joint '{name}': moves no mass or inertia (the links beyond it are point "
+                            "masses on its axis): M(q) is singular; give the link an inertia or a mass off the axis")
+    smallest = np.linalg.eigvalsh(matrices / np.maximum(scale, 1e-300))[:, 0]
+    if np.all(smallest <= SINGULAR_M):
+        raise UrdfError(f"{where}: M(q) is singular at every sampled configuration (the links' masses and "
+                        "inertias leave some joint combination without inertia)")

@@ -15,7 +15,7 @@ from __future__ import annotations
 import hashlib
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +29,9 @@ NUMBER_RE = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?\Z")
 # every URDF number is a length (m), angle (rad), mass (kg), inertia (kg m^2), damping, friction or effort in
 # SI units: beyond this it is a typo or an attack (1e200 overflows the parallel-axis rule to inf)
 MAX_MAGNITUDE = 1e6
+# a principal moment within this of the robot's largest one is round-off, taken as 0 (relative)
+ZERO_MOMENT = 1e-9
+TRIANGLE_SLACK = 1e-6  # relative slack of I1 + I2 >= I3 (vendors print 6 digits)
 MIN_AXIS_NORM = 1e-6  # an axis is a direction: scaled to unit length, exactly, by the robot-file parser
 
 
@@ -58,6 +61,9 @@ class _Inertial:
     com: np.ndarray  # in the link frame
     inertia: np.ndarray  # about the COM, in the link frame
     problem: str | None = None  # why the data is not physical (an error once the link is used)
+    moments: np.ndarray = field(default_factory=lambda: np.zeros(3))  # principal moments, ascending
+    where: str = ""  # "link 'name' inertial"
+    accepted: str | None = None  # a degenerate inertia accepted (reported once the link is used)
 
 
 class _Reader:
@@ -80,6 +86,7 @@ class _Reader:
             if name in self.links:
                 raise UrdfError(f"{path}: link '{name}': defined twice")
             self.links[name] = self._inertial(element, name)
+        self._judge_inertias()
         self.joints: dict[str, _Joint] = {}
         self.parent_joint: dict[str, _Joint] = {}
         for element in root.findall("joint"):
@@ -144,15 +151,26 @@ class _Reader:
         matrix = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
         xyz, rpy = self._origin(inertial, where)
         problem = None  # reported only for the links a chain uses (a tree may hold broken unused ones)
-        moments = np.linalg.eigvalsh(matrix)
-        scale = max(abs(moments).max(), 1e-300)
         if mass < 0 or (mass == 0 and np.any(matrix != 0)):
             problem = f"{self.path}: {where}: non-physical mass {mass:g}"
-        elif moments[0] < -1e-12 * scale or moments[0] + moments[1] < moments[2] - 1e-6 * scale:
-            problem = (f"{self.path}: {where}: non-physical inertia (principal moments "
-                       f"{', '.join(f'{m:.3g}' for m in moments)})")
         rotation = rpy_matrix([float(v) for v in rpy])
-        return _Inertial(mass, np.array([float(v) for v in xyz]), rotation @ matrix @ rotation.T, problem)
+        return _Inertial(mass, np.array([float(v) for v in xyz]), rotation @ matrix @ rotation.T, problem,
+                         np.linalg.eigvalsh(matrix), where)
+
+    def _judge_inertias(self) -> None:
+        """Degenerate but physical inertias are accepted, as Pinocchio accepts them (a point mass, a rod);
+        a principal moment within ZERO_MOMENT of the file's largest moment is round-off, taken as 0
+        (iCub's head: ixz = 2.4e-35 alone, principal moments ±2.4e-35).  Non-physical data stays refused."""
+        scale = max((abs(i.moments).max() for i in self.links.values() if i is not None), default=0.0)
+        self.inertia_scale = scale  # the largest principal moment of the file: what "round-off" is relative to
+        for inertial in self.links.values():
+            if inertial is None or inertial.problem is not None:
+                continue
+            physical, verdict = inertia_verdict(inertial.moments, scale)
+            if not physical:
+                inertial.problem = f"{self.path}: {inertial.where}: non-physical inertia: {verdict}"
+            elif verdict and inertial.mass > 0:
+                inertial.accepted = f"{inertial.where}: {verdict}"
 
     def _joint(self, element) -> _Joint:  # noqa: ANN001
         name = self._name(element, "joint")
@@ -237,6 +255,28 @@ class _Reader:
                 tips.append(link)
             stack += [(j.child, moved or j.type in MOVING) for j in below]
         return sorted(tips)
+
+
+def inertia_verdict(moments: np.ndarray, scale: float) -> tuple[bool, str]:
+    """(True, '') for a positive definite inertia (principal moments ``moments``, ascending); (True, what
+    is accepted) for a degenerate one ('point mass (zero inertia)', 'degenerate inertia ...'); (False,
+    why) for what no rigid body has.  A moment within ZERO_MOMENT·``scale`` of zero (``scale``: the
+    largest moment of the whole robot, so that a link's own round-off, 1e-35 beside a real 1e-2, counts
+    as zero) is 0."""
+    shown = ", ".join(f"{m:.3g}" for m in moments)
+    floor = ZERO_MOMENT * max(scale, abs(moments).max())
+    if moments[0] < -floor:
+        return False, f"inertia about the COM must be positive semidefinite (principal moments {shown})"
+    cleaned = np.where(abs(moments) <= floor, 0.0, moments)
+    if cleaned[0] + cleaned[1] < cleaned[2] * (1 - TRIANGLE_SLACK):
+        return False, f"principal moments {shown} violate the triangle inequality"
+    if cleaned[0] > 0:
+        return True, ""
+    if not cleaned.any():
+        return True, "point mass (zero inertia)" if not moments.any() else \
+            f"point mass (principal moments {shown} taken as 0)"
+    return True, (f"degenerate inertia (principal moments {shown}: {int((cleaned == 0).sum())} taken as 0; "
+                  "positive semidefinite)")
 
 
 def canonical(token: str) -> str:

@@ -8,7 +8,7 @@ and control characters as ``\n``, ``\x85``): a name can add no line, hence no ke
 (lower case, [a-z0-9_], at most the parser's 64 characters).
 
 May import: the standard library, errors, :mod:`symgen.description.parser` (the name length) and :mod:`.chain`,
-:mod:`.start` (its own package).
+:mod:`.start`, :mod:`.snap` (its own package).
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from pathlib import Path
 from ...errors import printable
 from ..parser import MAX_NAME_LENGTH
 from .chain import Chain
+from .snap import snap_rule
 from .start import DEFAULT_SUBSTEPS, HOLD_SHARE
 
 
@@ -35,7 +36,7 @@ def _flow(value: object) -> str:
     return _token(str(value))
 
 
-def chain_yaml(chain: Chain, source: str, base: str, tip: str, tolerance: float,
+def chain_yaml(chain: Chain, source: str, base: str, tip: str, tolerance: float | None,
                gains: dict[str, str] | None = None, gains_note: str = "") -> str:
     """A complete, commented robot file for ``chain``; ``gains``: the `controller:` values of alpha, Kr
     and Gamma as YAML flow text (`symgen.gains.Proposal.yaml_values`), with ``gains_note`` as a comment."""
@@ -54,12 +55,16 @@ def chain_yaml(chain: Chain, source: str, base: str, tip: str, tolerance: float,
         lines.append(f"# merged into chain links: {', '.join(chain.merged)}")
     if chain.locked:
         lines.append(f"# moving joints off the chain, locked at q = 0 and merged: {', '.join(chain.locked)}")
+    if chain.accepted:
+        lines.append("# degenerate inertias accepted (positive semidefinite; moments within 1e-9 of the largest taken "
+                     "as 0):")
+        lines += [f"#   {what}" for what in chain.accepted]
     if chain.snaps:
-        lines.append(f"# angles snapped to exact multiples of pi/12 (tolerance {tolerance:g} rad; "
+        lines.append(f"# angles snapped to exact multiples of pi/12 ({snap_rule(tolerance)}; "
                      "--snap-tolerance 0 keeps the literal values):")
         lines += [f"#   {snap.line()}" for snap in chain.snaps]
     else:
-        lines.append(f"# no angle snapped (tolerance {tolerance:g} rad)")
+        lines.append(f"# no angle snapped ({snap_rule(tolerance)})")
     lines += ["", f"name: {name}", "gravity: [0, 0, -9.81]  # world frame (the base link's frame): z up", "joints:"]
     for urdf_name, row, cont in zip(chain.joint_names, chain.joints, chain.continuous, strict=True):
         note = f"  # {urdf_name}" + (" (continuous)" if cont else "")
