@@ -116,7 +116,7 @@ class ImportedRobot:
 
 
 def import_urdf(urdf: str | os.PathLike, base: str, tip: str | None = None, snap_tolerance: float | None = None,
-                output: str | None = None) -> ImportedRobot:
+                output: str | None = None, strict: bool = False) -> ImportedRobot:
     """`symgen import`: the chain base → tip of a URDF as a commented robot file, with the gains
     `symgen tune` proposes for it (none, and a note saying why, when the proposal fails).  ``output``
     only names the file in messages; nothing is written.
@@ -127,7 +127,7 @@ def import_urdf(urdf: str | os.PathLike, base: str, tip: str | None = None, snap
     """
     from .description.urdf import chain_yaml, read_chain
 
-    chain = read_chain(urdf, base, tip, snap_tolerance)
+    chain = read_chain(urdf, base, tip, snap_tolerance, strict=strict)
     text = chain_yaml(chain, str(urdf), base, chain.tip, snap_tolerance)
     robot = robot_from_text(text, output or "<import>")  # what it writes must load
     notes = [f"accepted (as Pinocchio loads it): {what}" for what in chain.accepted]

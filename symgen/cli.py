@@ -29,14 +29,24 @@ MAX_SAMPLES = 100_000  # `check --samples`: one J̄ and its SVD each (time measu
 STATUS_MARK = {"pass": "PASS", "fail": "FAIL", "warn": "WARN", "info": "    "}
 
 
+def load_warned(args: argparse.Namespace):  # noqa: ANN201 - a Robot
+    """The robot file through the loader, with --strict; each warning (a radian value that looks like
+    degrees) one line on stderr."""
+    from .description import load_robot
+
+    robot = load_robot(args.robot, strict=args.strict)
+    for warning in robot.warnings:
+        print(f"warning: {printable(warning)} (--strict: an error)", file=sys.stderr)
+    return robot
+
+
 def cmd_check(args: argparse.Namespace) -> int:
     from .checks import check_robot, findings_as_data
-    from .description import load_robot
 
     if not 1 <= args.samples <= MAX_SAMPLES:
         print(f"error: --samples: expected a whole number from 1 to {MAX_SAMPLES}, got {args.samples}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    robot = load_robot(args.robot)
+    robot = load_warned(args)
     findings = check_robot(robot, samples=args.samples)
     report = findings_as_data(robot, findings)
     if args.json:
@@ -78,7 +88,6 @@ def cmd_generate(args: argparse.Namespace) -> int:
     from .codegen import GenerateOptions, generate, write_output
     from .codegen.generate import LANGUAGES, default_output
     from .codegen.targets import TARGETS
-    from .description import load_robot
     from .output import OutputFolderError, OutputInterrupted, check_output
 
     languages = tuple(lang.strip() for lang in args.lang.split(",") if lang.strip())
@@ -91,7 +100,7 @@ def cmd_generate(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
     from .derivation import Derivation
 
-    robot = load_robot(args.robot)
+    robot = load_warned(args)
     derivation = Derivation(robot)
     options = GenerateOptions(real=args.real or "double", languages=languages, target=args.target)
     directory = Path(args.output) if args.output else default_output(robot, options)
@@ -206,10 +215,12 @@ def cmd_import(args: argparse.Namespace) -> int:
     if args.output:  # refused before the work: never the URDF itself, nothing existing without --force
         refuse_output(Path(args.output), [Path(args.urdf)], args.force)
     try:
-        imported = import_urdf(args.urdf, args.base, args.tip, args.snap_tolerance, args.output)
+        imported = import_urdf(args.urdf, args.base, args.tip, args.snap_tolerance, args.output, args.strict)
     except UrdfError as exc:
         print(f"error: {printable(str(exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    for warning in imported.chain.degree_warnings:
+        print(f"warning: {printable(warning)} (--strict: an error)", file=sys.stderr)
     for note in imported.notes:
         print(f"note: {note}", file=sys.stderr)
     if args.output:  # loaded with the strict loader before it replaces anything
@@ -309,6 +320,9 @@ def show_progress(args: argparse.Namespace) -> bool:
     return args.progress or sys.stderr.isatty()
 
 
+STRICT_HELP = "an angle above 2*pi or a revolute limit beyond +-2*pi (degrees?) is an error (exit 2), not a warning"
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
@@ -318,6 +332,7 @@ def build_parser() -> argparse.ArgumentParser:
     check = sub.add_parser("check", help="validate a robot file and check the model's properties")
     check.add_argument("robot", help="robot description (YAML)")
     check.add_argument("--json", action="store_true", help="print the report as JSON")
+    check.add_argument("--strict", action="store_true", help=STRICT_HELP)
     check.add_argument("--samples", type=int, default=1000,
                        help=f"random configurations for the J̄ rank check (1 to {MAX_SAMPLES}, default 1000)")
     check.set_defaults(func=cmd_check)
@@ -336,6 +351,7 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--report", metavar="FILE",
                      help="also write what this machine measured (verification errors, compiler, stack bytes, "
                           "target footprint, times) as JSON to FILE, outside the output folder")
+    gen.add_argument("--strict", action="store_true", help=STRICT_HELP)
     add_progress_options(gen)
     gen.set_defaults(func=cmd_generate)
     imp = sub.add_parser("import", help="URDF serial chain -> a symgen robot file")
@@ -347,6 +363,7 @@ def build_parser() -> argparse.ArgumentParser:
     imp.add_argument("--snap-tolerance", type=float, default=None,
                      help="snap angles within this many rad of a multiple of pi/12 (default: only literals "
                           "printed as one, 1.5708, or within 1e-9 of one; 0: none)")
+    imp.add_argument("--strict", action="store_true", help=STRICT_HELP)
     imp.set_defaults(func=cmd_import)
     tune = sub.add_parser("tune", help="propose alpha, Kr and Gamma for the controller's rate (docs/gains.md)")
     tune.add_argument("robot", help="robot description (YAML)")

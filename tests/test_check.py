@@ -99,3 +99,37 @@ def test_point_mass_on_its_joint_axis_leaves_m_singular(tmp_path: Path, armature
         assert finding.status == "pass" and "links[1]" in finding.message
     else:
         assert finding.status == "fail" and "mostly q2" in finding.message
+
+
+DEGREES = """name: deg
+convention: standard
+gravity: [0, 0, -9.81]
+joints:
+  - {type: revolute, a: 0.3, alpha: -90, d: 0, theta: 0, limits: [-170, 170]}
+  - {type: revolute, a: 0.2, alpha: 0, d: 0, theta: 0}
+links:
+  - {mass: 1.0, com: [-0.15, 0, 0], inertia: {xx: 0.001, yy: 0.008, zz: 0.008, xy: 0, xz: 0, yz: 0}}
+  - {mass: 0.5, com: [-0.1, 0, 0], inertia: {xx: 0.001, yy: 0.002, zz: 0.002, xy: 0, xz: 0, yz: 0}}
+task: [ee_x]
+subtasks: [{name: elbow, expr: q2}]
+"""
+
+
+def test_dh_file_in_degrees_warns_and_strict_refuses(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    """`alpha: -90` and limits ±170 (degrees): a warning per value naming the key (check still runs,
+    exit 0); with --strict one error line naming the file and the first key, exit 2.  alpha = pi/2
+    and limits ±2.9 give no warning."""
+    path = tmp_path / "deg.yaml"
+    path.write_text(DEGREES)
+    assert main(["check", str(path), "--samples", "20"]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert [line.split(": ")[2] for line in err if line.startswith("warning:")] == \
+        ["joints[0].limits[0]", "joints[0].limits[1]", "joints[0].alpha"]
+    assert all("write pi/2" in line for line in err if line.startswith("warning:"))
+    assert main(["check", str(path), "--strict"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"error: {path}: joints[0].limits[0]: -170 is wider than ±2π")
+    radians = tmp_path / "rad.yaml"
+    radians.write_text(DEGREES.replace("alpha: -90", "alpha: -pi/2").replace("[-170, 170]", "[-2.9, 2.9]"))
+    assert main(["check", str(radians), "--samples", "20", "--strict"]) == 0
+    assert "warning" not in capsys.readouterr().err

@@ -205,6 +205,27 @@ def test_g1_small_angle_is_kept():
     assert any(float(snap.literal) == 5.4949e-05 for snap in old.snaps)
 
 
+def test_urdf_in_degrees_warns_and_strict_refuses(tmp_path: Path):
+    """A URDF written in degrees (rpy 90, limits ±150): `import` warns naming each joint and key and
+    still writes; --strict is one error line naming the file and joint, exit 2, nothing written."""
+    path = tmp_path / "deg.urdf"
+    text = (REPO / "tests" / "urdf" / "point_masses.urdf").read_text()
+    path.write_text(text.replace('rpy="1.5708 0 0"', 'rpy="90 0 0"').replace('lower="-2.5" upper="2.5"',
+                                                                              'lower="-150" upper="150"', 1))
+    out = tmp_path / "deg.yaml"
+    command = [sys.executable, "-m", "symgen.cli", "import", str(path), "--base", "base", "--tip", "tip",
+               "-o", str(out)]
+    strict = subprocess.run([*command, "--strict"], capture_output=True, text=True, cwd=REPO)
+    assert strict.returncode == 2 and not out.exists()
+    assert strict.stderr.strip() == (f"error: {path}: joint 'j1' limit lower: -150 is wider than ±2π: degrees? angles "
+                                     "are radians (write pi/2 for 90°) (--strict)")
+    done = subprocess.run(command, capture_output=True, text=True, cwd=REPO)
+    assert done.returncode == 0 and out.exists()
+    warnings = [line for line in done.stderr.splitlines() if line.startswith("warning:")]
+    assert [line.split(": ")[2] for line in warnings] == \
+        ["joint 'j1' limit lower", "joint 'j1' limit upper", "joint 'j2' origin rpy[0]"]
+
+
 def test_snap_rule_keeps_vendors_numbers():
     """The default: kπ/12 rounded (or truncated) to the literal's own last digit, at least 3 significant
     digits, or within 1e-9 of kπ/12; never a genuine small angle."""

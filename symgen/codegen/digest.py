@@ -39,7 +39,7 @@ import symengine as se
 from ..description import Robot
 
 CONTENT_VERSION = 1  # bump when the serialisation changes (every digest changes with it)
-EXCLUDED_FIELDS = ("path", "simulation", "sources")  # Robot fields the generated code does not depend on
+EXCLUDED_FIELDS = ("path", "simulation", "sources", "warnings")  # Robot fields the generated code does not depend on
 COMMUTATIVE = ("Add", "Mul")
 
 

@@ -67,18 +67,34 @@ def inertia_matrix(inertia: tuple[se.Basic, ...]) -> np.ndarray:
     return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
 
 
-def load_robot(path: str | Path) -> Robot:
-    """Read and validate a robot file; raise :class:`RobotFileError` on any problem."""
+def load_robot(path: str | Path, strict: bool = False) -> Robot:
+    """Read and validate a robot file; raise :class:`RobotFileError` on any problem.  Radian values
+    that look like degrees are :attr:`Robot.warnings` (``strict``: errors)."""
     path = str(path)
-    return RobotParser(path).robot(read_yaml(path))
+    return RobotParser(path, strict).robot(read_yaml(path))
 
 
 class RobotParser(Walker):
     """Walks the loaded YAML of one robot file into a :class:`Robot`."""
 
-    def __init__(self, path: str) -> None:
+    def __init__(self, path: str, strict: bool = False) -> None:
         super().__init__(path)
         self.sources: list[tuple[str, str]] = []  # files read besides the robot file (the URDF)
+        self.strict = strict  # a value that looks like degrees is an error (--strict), else a warning
+        self.warnings: list[str] = []
+        self.urdf_chain = False  # joints read from `urdf:` (their degree warnings name the URDF's joints)
+
+    def radians(self, value: float | se.Basic, key: str, what: str = "angle") -> None:
+        """An angle above 2π in magnitude, or a revolute limit beyond ±2π, is most likely degrees
+        (`alpha: -90`, limits ±170): a warning, or with --strict an error (exit 2)."""
+        from .urdf.reader import degrees_suspect  # not at the top: the urdf package imports this module
+
+        if self.urdf_chain and key.startswith("joints"):
+            return  # `urdf:`: the chain's values were judged in the URDF, named by its joints
+        if text := degrees_suspect(float(value), what):
+            if self.strict:
+                raise self.fail(key, text + " (--strict)")
+            self.warnings.append(f"{self.path}: {key}: {text}")
 
     # -- sections -------------------------------------------------------------------
     def robot(self, data: Any) -> Robot:
@@ -116,6 +132,7 @@ class RobotParser(Walker):
             controller=controller_section(self, data.get("controller", {}), n),
             simulation=simulation_section(self, data.get("simulation", {}), n, len(task)),
             base=base, tool_rotation=tool_rotation, angle_components=angle_components(task + subtasks),
+            warnings=tuple(self.warnings),
             sources=tuple(self.sources),
         )
 
@@ -134,9 +151,11 @@ class RobotParser(Walker):
         tolerance = None if "snap_tolerance" not in spec else self.real(spec["snap_tolerance"], "urdf.snap_tolerance")
         file = Path(self.path).parent / spec["file"]
         try:
-            chain = read_chain(file, spec["base"], spec["tip"], tolerance)
+            chain = read_chain(file, spec["base"], spec["tip"], tolerance, strict=self.strict)
         except UrdfError as exc:
             raise self.fail("urdf", str(exc)) from None
+        self.warnings += chain.degree_warnings
+        self.urdf_chain = True
         self.sources.append((str(file), chain.sha256))
         return {**data, **chain.description()}
 
@@ -156,8 +175,10 @@ class RobotParser(Walker):
     def placement(self, value: Any, key: str) -> Placement:
         """{xyz, rpy} (each optional, default 0): translation, then Rz(yaw)·Ry(pitch)·Rx(roll)."""
         item = self.mapping(value, key, PLACEMENT_KEYS)
-        return Placement(xyz=self.vector3(item.get("xyz", [0, 0, 0]), f"{key}.xyz"),
-                         rpy=self.vector3(item.get("rpy", [0, 0, 0]), f"{key}.rpy"))
+        rpy = self.vector3(item.get("rpy", [0, 0, 0]), f"{key}.rpy")
+        for k, angle in enumerate(rpy):
+            self.radians(angle, f"{key}.rpy[{k}]")
+        return Placement(xyz=self.vector3(item.get("xyz", [0, 0, 0]), f"{key}.xyz"), rpy=rpy)
 
     def tool(self, value: Any) -> tuple[tuple, se.DenseMatrix | None]:
         """The tool point [x, y, z], or a full tool frame {xyz, rpy} (or a list of them, applied in
@@ -194,6 +215,9 @@ class RobotParser(Walker):
         if sign not in (1, -1) or isinstance(sign, bool):
             raise self.fail(f"{key}.sign", "expected 1 or -1")
         limits = self.limits(item["limits"], f"{key}.limits") if "limits" in item else None
+        if limits is not None and jtype == "revolute":
+            for k, bound in enumerate(limits):
+                self.radians(bound, f"{key}.limits[{k}]", "limit")
         frame = FRAME_KEYS & set(item)
         if frame:
             mixed = sorted(DH_KEYS & set(item))
@@ -209,6 +233,8 @@ class RobotParser(Walker):
             return Joint(type=jtype, a=se.Integer(0), alpha=se.Integer(0), d=d * sign, theta=theta * sign,
                          form="frame", axis=tuple(c * sign for c in axis), origin=placements, limits=limits)
         row = {k: self.constant_value(item.get(k, 0), f"{key}.{k}") for k in ("a", "alpha", "d", "theta")}
+        for k in ("alpha", "theta") if jtype == "revolute" else ("alpha",):  # a prismatic θ is an angle too,
+            self.radians(row[k], f"{key}.{k}")  # but the spec names the revolute row; alpha always is
         if sign == -1:  # Rz(θ − q) = Rot(−z, q − θ): the axis turns round, the offset changes sign
             row["theta" if jtype == "revolute" else "d"] = -row["theta" if jtype == "revolute" else "d"]
         return Joint(type=jtype, form=convention, axis=(se.Integer(0), se.Integer(0), se.Integer(sign)),

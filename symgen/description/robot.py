@@ -133,6 +133,7 @@ class Robot:
     tool_rotation: se.DenseMatrix | None = None  # tool frame in the last link frame, None: the identity
     angle_components: tuple[int, ...] = ()  # rows of x̄ that are Euler angles (their error is wrapped)
     sources: tuple[tuple[str, str], ...] = ()  # (path, SHA-256) of the files read besides the robot file
+    warnings: tuple[str, ...] = ()  # "file: key: ..." lines for stderr (radian values that look like degrees)
 
     @property
     def n(self) -> int:

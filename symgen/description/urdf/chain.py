@@ -57,6 +57,7 @@ class Chain:
     locked: list[str] = field(default_factory=list)  # moving joints off the chain, merged at q = 0
     merged: list[str] = field(default_factory=list)  # links merged into a chain link
     accepted: list[str] = field(default_factory=list)  # degenerate inertias accepted (point masses, round-off)
+    degree_warnings: list[str] = field(default_factory=list)  # radian values on the path that look like degrees
 
     def description(self) -> dict:
         """The robot file's `joints`, `links` and `tool` for this chain."""
@@ -106,11 +107,12 @@ def _real(value: float) -> str:
 
 
 def read_chain(path: str | Path, base: str, tip: str | None, snap_tolerance: float | None = None,
-               only_snap: int | None = None) -> Chain:
+               only_snap: int | None = None, strict: bool = False) -> Chain:
     """The chain base → tip of the URDF at ``path`` (``tip`` None: the only candidate tip).
     ``snap_tolerance``: None snaps the angles printed as multiples of π/12 (:mod:`.snap`), a number
     every angle within it of one (0: none).
-    ``only_snap``: apply only that snap (by index in the full list), to measure its effect."""
+    ``only_snap``: apply only that snap (by index in the full list), to measure its effect.
+    ``strict``: an angle or revolute limit that looks like degrees (above 2π) is an error, not a warning."""
     if snap_tolerance is not None and not 0 <= snap_tolerance < MAX_SNAP_TOLERANCE:  # NaN fails; pi/24 snaps all
         raise UrdfError(f"snap tolerance: expected a finite angle from 0 to below pi/24 rad, got {snap_tolerance!r}")
     reader = _Reader(Path(path))
@@ -127,6 +129,9 @@ def read_chain(path: str | Path, base: str, tip: str | None, snap_tolerance: flo
         tip = tips[0]
     joints = reader.chain_path(base, tip)
     moving = [j for j in joints if j.type in MOVING]
+    degree_warnings = [line for j in joints for line in reader.degree_warnings.get(j.name, [])]
+    if strict and degree_warnings:
+        raise UrdfError(degree_warnings[0] + " (--strict)")
     if not moving:
         raise UrdfError(f"{where}: no moving joint between '{base}' and '{tip}'")
     for joint in moving:
@@ -203,7 +208,8 @@ def read_chain(path: str | Path, base: str, tip: str | None, snap_tolerance: flo
                  name=reader.name, sha256=reader.sha256, base=base, tip=tip,
                  joints=rows, links=links, tool=tool,
                  joint_names=names, continuous=continuous, snaps=snaps, locked=sorted(locked),
-                 merged=sorted(set(merged)), accepted=list(dict.fromkeys(accepted)))
+                 merged=sorted(set(merged)), accepted=list(dict.fromkeys(accepted)),
+                 degree_warnings=degree_warnings)
 
 
 def _check_body(data: dict, where: str, scale: float) -> str:

@@ -76,6 +76,7 @@ class _Reader:
         except FileRefusedError as exc:
             raise UrdfError(f"{path}: {exc}") from None
         self.sha256 = hashlib.sha256(raw).hexdigest()
+        self.degree_warnings: dict[str, list[str]] = {}  # joint name -> radian values that look like degrees
         root = self._parse(raw)
         if root.tag != "robot":
             raise UrdfError(f"{path}: <{root.tag}>: expected a <robot> root element")
@@ -187,6 +188,8 @@ class _Reader:
                 raise UrdfError(f"{self.path}: {where}: <{tag}> names no link of the file ({link!r})")
             links.append(link)
         xyz, rpy = self._origin(element, where)
+        suspects = [f"{self.path}: {where} origin rpy[{k}]: {text}" for k, v in enumerate(rpy)
+                    if (text := degrees_suspect(float(v), "angle"))]
         axis_element = element.find("axis")
         axis = self._numbers(axis_element.get("xyz") if axis_element is not None else None, f"{where} axis", 3,
                              "1 0 0")
@@ -202,6 +205,9 @@ class _Reader:
                 raise UrdfError(f"{self.path}: {where}: limit lower {lower} above upper {upper}")
             if float(lower) < float(upper):  # lower = upper (often both 0): no limits given, as urdfdom reads it
                 limits = (lower, upper)
+            if jtype == "revolute":
+                suspects += [f"{self.path}: {where} limit {side}: {text}" for side, v in (("lower", lower),
+                             ("upper", upper)) if (text := degrees_suspect(float(v), "limit"))]
         dynamics = element.find("dynamics")
         damping = friction = effort = None
         if dynamics is not None and dynamics.get("damping") is not None:
@@ -215,6 +221,8 @@ class _Reader:
         if limit is not None and limit.get("effort") is not None:
             effort = self._numbers(limit.get("effort"), f"{where} limit effort", 1, "")[0]
             effort = effort if float(effort) > 0 else None  # effort 0 (common) means "not given"
+        if suspects:
+            self.degree_warnings[name] = suspects
         return _Joint(name, jtype, links[0], links[1], xyz, rpy, axis, limits, damping,
                       element.find("mimic") is not None, friction, effort)
 
@@ -255,6 +263,15 @@ class _Reader:
                 tips.append(link)
             stack += [(j.child, moved or j.type in MOVING) for j in below]
         return sorted(tips)
+
+
+def degrees_suspect(value: float, what: str) -> str | None:
+    """A radian quantity that looks like degrees: an angle above 2π in magnitude (``what`` 'angle'),
+    or a revolute range reaching beyond ±2π ('limit'); the message, or None."""
+    if abs(value) <= 2 * math.pi:
+        return None
+    kind = "wider than ±2π" if what == "limit" else "above 2π in magnitude"
+    return f"{value:g} is {kind}: degrees? angles are radians (write pi/2 for 90°)"
 
 
 def inertia_verdict(moments: np.ndarray, scale: float) -> tuple[bool, str]:
