@@ -258,7 +258,8 @@ def _report_snaps(args: argparse.Namespace, chain, tip: str) -> None:  # noqa: A
     for k, snap in enumerate(chain.snaps):
         cost = ""
         if reference is not None:
-            single = read_chain(args.urdf, args.base, tip, args.snap_tolerance, only_snap=k)
+            single = read_chain(args.urdf, args.base, tip, args.snap_tolerance, only_snap=k, choose=False)
+            single.placeholder = chain.placeholder  # the file's task: the snap changes only the frames
             one = robot_from_text(chain_yaml(single, args.urdf, args.base, tip, args.snap_tolerance), "<import>")
             errors = model_error(one, reference)
             cost = f"; model error vs the unsnapped URDF: M {errors['M']:.1e}, G {errors['G']:.1e}, " \

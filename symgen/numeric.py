@@ -57,6 +57,21 @@ SINGULAR = 1e9  # cond(J̄) above this (or no inverse): numerically singular
 MIN_WELL_CONDITIONED_FRACTION = 0.05  # below this share of random configurations, J̄ is unusable
 
 
+def skeel_conditions(matrices: np.ndarray) -> np.ndarray:
+    """`skeel_condition` of each matrix of a stack (N × n × n), in one batched inverse: the URDF
+    import scores ~150 candidate tasks at 200 configurations each (the per-matrix calls were 60 % of
+    iCub's import).  A stack with a singular matrix falls back to one inverse per matrix."""
+    finite = np.isfinite(matrices).all(axis=(1, 2))
+    safe = np.where(finite[:, None, None], matrices, 0.0)
+    try:
+        inverse = np.linalg.inv(safe)
+    except np.linalg.LinAlgError:
+        return np.array([skeel_condition(matrix) for matrix in matrices])
+    with np.errstate(all="ignore"):
+        values = (np.abs(inverse) @ np.abs(safe)).sum(axis=2).max(axis=1)
+    return np.where(finite & np.isfinite(values), values, np.inf)
+
+
 def skeel_condition(matrix: np.ndarray) -> float:
     """‖ |A⁻¹| |A| ‖_∞ (inf for a singular or non-finite A)."""
     if not np.isfinite(matrix).all():

@@ -18,7 +18,7 @@ import pytest
 from ccode import REPO_ROOT
 
 from symgen.cli import main
-from symgen.numeric import skeel_condition
+from symgen.numeric import skeel_condition, skeel_conditions
 
 PLANAR3 = (REPO_ROOT / "robots" / "planar3.yaml").read_text()
 
@@ -77,3 +77,17 @@ def test_a_subtask_repeating_the_task_is_refused_by_both(tmp_path: Path, capsys:
     err = capsys.readouterr().err
     assert "J̄ is well conditioned" in err and "at only 0 of 1000" in err and err.count("\n") == 1
     assert not (tmp_path / "out").exists()
+
+
+def test_batched_skeel_condition_equals_the_definition():
+    """skeel_conditions (one batched inverse) = ‖ |A⁻¹| |A| ‖∞ with NumPy's inverse of each matrix;
+    inf for a singular or non-finite one, in a stack that holds some (the per-matrix fallback)."""
+    rng = np.random.default_rng(7)
+    stack = rng.normal(size=(40, 5, 5))
+    expected = [np.abs(np.abs(np.linalg.inv(a)) @ np.abs(a)).sum(axis=1).max() for a in stack]
+    assert np.allclose(skeel_conditions(stack), expected, rtol=1e-12, atol=0)
+    stack[3], stack[7, 1, 2] = 0.0, np.inf
+    values = skeel_conditions(stack)
+    assert np.isinf(values[[3, 7]]).all()
+    keep = [k for k in range(40) if k not in (3, 7)]
+    assert np.allclose(values[keep], np.array(expected)[keep], rtol=1e-12, atol=0)

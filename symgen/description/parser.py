@@ -151,7 +151,7 @@ class RobotParser(Walker):
         tolerance = None if "snap_tolerance" not in spec else self.real(spec["snap_tolerance"], "urdf.snap_tolerance")
         file = Path(self.path).parent / spec["file"]
         try:
-            chain = read_chain(file, spec["base"], spec["tip"], tolerance, strict=self.strict)
+            chain = read_chain(file, spec["base"], spec["tip"], tolerance, strict=self.strict, choose=False)
         except UrdfError as exc:
             raise self.fail("urdf", str(exc)) from None
         self.warnings += chain.degree_warnings

@@ -107,12 +107,14 @@ def _real(value: float) -> str:
 
 
 def read_chain(path: str | Path, base: str, tip: str | None, snap_tolerance: float | None = None,
-               only_snap: int | None = None, strict: bool = False) -> Chain:
+               only_snap: int | None = None, strict: bool = False, choose: bool = True) -> Chain:
     """The chain base → tip of the URDF at ``path`` (``tip`` None: the only candidate tip).
     ``snap_tolerance``: None snaps the angles printed as multiples of π/12 (:mod:`.snap`), a number
     every angle within it of one (0: none).
     ``only_snap``: apply only that snap (by index in the full list), to measure its effect.
-    ``strict``: an angle or revolute limit that looks like degrees (above 2π) is an error, not a warning."""
+    ``strict``: an angle or revolute limit that looks like degrees (above 2π) is an error, not a warning.
+    ``choose`` False: no placeholder task and start (what `urdf:` in a robot file and the snap costs
+    need: the chain alone; choosing them is most of an import's time on a 10-joint arm)."""
     if snap_tolerance is not None and not 0 <= snap_tolerance < MAX_SNAP_TOLERANCE:  # NaN fails; pi/24 snaps all
         raise UrdfError(f"snap tolerance: expected a finite angle from 0 to below pi/24 rad, got {snap_tolerance!r}")
     reader = _Reader(Path(path))
@@ -202,9 +204,10 @@ def read_chain(path: str | Path, base: str, tip: str | None, snap_tolerance: flo
         links.append(data)
     tool = pending or [{"xyz": ["0", "0", "0"], "rpy": ["0", "0", "0"]}]
     _check_mass_matrix(rows, links, names, where)
-    placeholder = choose_task(rows, tool)
+    placeholder = choose_task(rows, tool) if choose else None
     efforts = [joint.effort for joint in moving]
-    return Chain(placeholder=placeholder, start=choose_start(rows, links, tool, placeholder, efforts), efforts=efforts,
+    start = choose_start(rows, links, tool, placeholder, efforts) if choose else None
+    return Chain(placeholder=placeholder, start=start, efforts=efforts,
                  name=reader.name, sha256=reader.sha256, base=base, tip=tip,
                  joints=rows, links=links, tool=tool,
                  joint_names=names, continuous=continuous, snaps=snaps, locked=sorted(locked),

@@ -23,7 +23,7 @@ from itertools import combinations
 
 import numpy as np
 
-from ...numeric import WELL_CONDITIONED, random_configurations, skeel_condition
+from ...numeric import WELL_CONDITIONED, random_configurations, skeel_conditions
 from .reader import rpy_matrix
 from .snap import _value
 
@@ -124,7 +124,7 @@ def conditions(jacobian: np.ndarray, task_rows: tuple[int, ...], held: tuple[int
     for k, j in enumerate(held):
         jbar[:, len(task_rows) + k, j] = 1.0
     with np.errstate(all="ignore"):
-        return np.array([skeel_condition(matrix) for matrix in jbar])
+        return skeel_conditions(jbar)
 
 
 def choose_task(rows: list[dict], tool: list[dict], samples: int = SAMPLES, seed: int = 0) -> Placeholder:
