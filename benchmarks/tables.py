@@ -33,6 +33,7 @@ SOURCES = {
     "firmware_footprint": "firmware.json",
     "generate_scaling": "scaling.json",
     "urdf_generate": "urdf_generate.json",
+    "published_arms": "published_arms.json",
 }
 MARKER = re.compile(r"<!-- table: (?P<name>[a-z0-9_]+) -->(?P<body>.*?)<!-- end table -->", re.S)
 
