@@ -29,7 +29,12 @@ BACKEND = {"backend": "llvm", "opt_level": 0} if _has_llvm() else {"backend": "l
 def lambdify(args: Sequence[se.Symbol], matrix: se.DenseMatrix) -> Callable[..., np.ndarray]:
     """f(*arrays) -> ndarray of the matrix's shape; the arrays are concatenated into ``args``."""
     evaluate = lambdify_many(args, [matrix])
-    return lambda *arrays: evaluate(*arrays)[0]
+
+    def single(*arrays: np.ndarray) -> np.ndarray:
+        return evaluate(*arrays)[0]
+
+    single.batch = evaluate.batch  # type: ignore[attr-defined]  # N × len(args) -> N × (entries)
+    return single
 
 
 def lambdify_many(args: Sequence[se.Symbol], matrices: Sequence[se.DenseMatrix]) -> Callable[..., tuple]:
@@ -45,6 +50,8 @@ def lambdify_many(args: Sequence[se.Symbol], matrices: Sequence[se.DenseMatrix])
         return tuple(values[start:stop].reshape(shape)
                      for start, stop, shape in zip(bounds[:-1], bounds[1:], shapes, strict=True))
 
+    # N states at once: an N × len(args) array -> N × (all entries, row-major, the matrices in order)
+    evaluate.batch = lambda stacked: np.asarray(lam(np.asarray(stacked, dtype=float)), dtype=float)  # type: ignore
     return evaluate
 
 

@@ -19,7 +19,7 @@ import symengine as se
 from ..derivation import Derivation
 from ..description import Robot
 from ..kinematics import EULER_NEAR_SINGULAR, tool_rotation, uses_euler_angles
-from ..numeric import BACKEND, WELL_CONDITIONED, random_configurations, skeel_condition
+from ..numeric import WELL_CONDITIONED, random_configurations, skeel_condition
 
 FD_STEP = 1e-6  # rad (m): central differences of the gravity regressor
 
@@ -60,12 +60,13 @@ class RegressorEvaluator:
 
     def __init__(self, derivation: Derivation) -> None:
         params = derivation.parameterization
-        symbols = derivation.regressor_symbols
         self.n, self.p = derivation.robot.n, params.p
-        args = list(derivation.q) + list(derivation.qd) + list(symbols["qr_d"]) + list(symbols["qr_dd"])
-        ybar = params.Ybar
-        entries = [ybar[i, j] for i in range(ybar.rows) for j in range(ybar.cols)]
-        self._lam = se.Lambdify(args, entries, cse=True, **BACKEND)
+        # Ȳ = Ȳ_std[:, kept_columns]: the parameterization's compiled Ȳ_std (same arguments q, q̇, q̇_r,
+        # q̈_r), not a second compile of the symbolic Ȳ (on iCub's unsnapped 10-joint chain that
+        # compile was most of `import`, `check` and `generate`)
+        self._batch = params.regressors.evaluate_ybar.batch
+        self._standard = params.regressors.ybar.cols
+        self._kept = np.asarray(params.kept_columns)
         self.names = params.names
         self.nominal = params.nominal.astype(float)
         for i, name in enumerate(self.names):
@@ -75,7 +76,7 @@ class RegressorEvaluator:
     def __call__(self, q: np.ndarray, qd: np.ndarray, qr_d: np.ndarray, qr_dd: np.ndarray) -> np.ndarray:
         """N × n × p for N × n inputs."""
         batch = np.concatenate([q, qd, qr_d, qr_dd], axis=1)
-        return np.asarray(self._lam(batch), dtype=float).reshape(len(q), self.n, self.p)
+        return self._batch(batch).reshape(len(q), self.n, self._standard)[:, :, self._kept]
 
     def coulomb_free(self, phi: np.ndarray) -> np.ndarray:
         """φ with the Coulomb parameters (FC…) zeroed: sgn(q̇) has no linearisation at q̇ = 0."""
