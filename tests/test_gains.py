@@ -224,3 +224,19 @@ def test_the_margins_leave_out_the_euler_singularity_band():
     assert (conditioned & (cosines < 0.05)).any()  # the sample does reach the band
     assert len(kept) == int((conditioned & (cosines >= 0.05)).sum())
     assert (cos_pitch(derivation, kept) >= 0.05).all()
+
+
+def test_regressor_evaluator_is_the_lagrangian_regressor_in_the_base_columns():
+    """The batched Ȳ the margins linearise (the parameterization's compiled Newton–Euler Ȳ_std, kept
+    columns) = the energy formulation's Ȳ_std (Lagrangian, independent of Newton–Euler) in the same
+    columns, at random states of planar3_drive (armature, viscous and Coulomb columns included)."""
+    from symgen.gains import RegressorEvaluator
+
+    derivation = Derivation(symgen.load_robot(REPO_ROOT / "robots" / "planar3_drive.yaml"))
+    evaluator, kept = RegressorEvaluator(derivation), derivation.parameterization.kept_columns
+    rng = np.random.default_rng(11)
+    q, qd, qr_d, qr_dd = (rng.normal(size=(6, 3)) for _ in range(4))
+    ours = evaluator(q, qd, qr_d, qr_dd)
+    for k in range(6):
+        theirs = derivation.lagrangian_standard(q[k], qd[k], qr_d[k], qr_dd[k])[:, kept]
+        assert np.abs(ours[k] - theirs).max() <= 1e-12 * np.abs(theirs).max()
