@@ -230,8 +230,6 @@ def test_regressor_evaluator_is_the_lagrangian_regressor_in_the_base_columns():
     """The batched Ȳ the margins linearise (the parameterization's compiled Newton–Euler Ȳ_std, kept
     columns) = the energy formulation's Ȳ_std (Lagrangian, independent of Newton–Euler) in the same
     columns, at random states of planar3_drive (armature, viscous and Coulomb columns included)."""
-    from symgen.gains import RegressorEvaluator
-
     derivation = Derivation(symgen.load_robot(REPO_ROOT / "robots" / "planar3_drive.yaml"))
     evaluator, kept = RegressorEvaluator(derivation), derivation.parameterization.kept_columns
     rng = np.random.default_rng(11)
