@@ -36,6 +36,7 @@ SOURCES = {
     "peers": "peers.json",
     "identification": "identification.json",
     "figaroh_compare": "figaroh.json",
+    "published_arms": "published_arms.json",
 }
 MARKER = re.compile(r"<!-- table: (?P<name>[a-z0-9_]+) -->(?P<body>.*?)<!-- end table -->", re.S)
 

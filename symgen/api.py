@@ -120,8 +120,8 @@ class ImportedRobot:
     notes: list[str] = field(default_factory=list)
 
 
-def import_urdf(urdf: str | os.PathLike, base: str, tip: str | None = None, snap_tolerance: float = 1e-4,
-                output: str | None = None) -> ImportedRobot:
+def import_urdf(urdf: str | os.PathLike, base: str, tip: str | None = None, snap_tolerance: float | None = None,
+                output: str | None = None, strict: bool = False) -> ImportedRobot:
     """`symgen import`: the chain base → tip of a URDF as a commented robot file, with the gains
     `symgen tune` proposes for it (none, and a note saying why, when the proposal fails).  ``output``
     only names the file in messages; nothing is written.
@@ -132,7 +132,8 @@ def import_urdf(urdf: str | os.PathLike, base: str, tip: str | None = None, snap
     """
     from .description.urdf import read_chain
 
-    return _imported(read_chain(urdf, base, tip, snap_tolerance), str(urdf), base, snap_tolerance, output)
+    chain = read_chain(urdf, base, tip, snap_tolerance, strict=strict)
+    return _imported(chain, str(urdf), base, snap_tolerance, output)
 
 
 def import_mjcf(mjcf: str | os.PathLike, base: str, tip: str | None = None,
@@ -157,7 +158,7 @@ def _imported(chain: Any, source: str, base: str, snap_tolerance: float, output:
     urdf = source
     text = chain_yaml(chain, str(urdf), base, chain.tip, snap_tolerance)
     robot = robot_from_text(text, output or "<import>")  # what it writes must load
-    notes = []
+    notes = [f"accepted (as Pinocchio loads it): {what}" for what in chain.accepted]
     gains, note = proposed_gains(robot)
     if gains is not None:
         text = chain_yaml(chain, str(urdf), base, chain.tip, snap_tolerance, gains, note)

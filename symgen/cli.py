@@ -31,14 +31,24 @@ MAX_SAMPLES = 100_000  # `check --samples`: one J̄ and its SVD each (time measu
 STATUS_MARK = {"pass": "PASS", "fail": "FAIL", "warn": "WARN", "info": "    "}
 
 
+def load_warned(args: argparse.Namespace):  # noqa: ANN201 - a Robot
+    """The robot file through the loader, with --strict; each warning (a radian value that looks like
+    degrees) one line on stderr."""
+    from .description import load_robot
+
+    robot = load_robot(args.robot, strict=args.strict)
+    for warning in robot.warnings:
+        print(f"warning: {printable(warning)} (--strict: an error)", file=sys.stderr)
+    return robot
+
+
 def cmd_check(args: argparse.Namespace) -> int:
     from .checks import check_robot, findings_as_data
-    from .description import load_robot
 
     if not 1 <= args.samples <= MAX_SAMPLES:
         print(f"error: --samples: expected a whole number from 1 to {MAX_SAMPLES}, got {args.samples}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    robot = load_robot(args.robot)
+    robot = load_warned(args)
     stages = Stages(enabled=show_progress(args))
     if stages.enabled:
         print(f"symgen check {printable(robot.path)}: {robot.name}, n = {robot.n}", file=sys.stderr)
@@ -83,7 +93,6 @@ def cmd_generate(args: argparse.Namespace) -> int:
     from .codegen import GenerateOptions, generate, write_output
     from .codegen.generate import LANGUAGES, default_output
     from .codegen.targets import TARGETS
-    from .description import load_robot
     from .output import OutputFolderError, OutputInterrupted, check_output
 
     languages = tuple(lang.strip() for lang in args.lang.split(",") if lang.strip())
@@ -97,7 +106,7 @@ def cmd_generate(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
     from .derivation import Derivation
 
-    robot = load_robot(args.robot)
+    robot = load_warned(args)
     derivation = Derivation(robot)
     options = GenerateOptions(real=args.real or (target.real if target else "double"), languages=languages,
                               target=args.target)
@@ -212,9 +221,7 @@ def cmd_import(args: argparse.Namespace) -> int:
         print("error: --snap-tolerance: MJCF numbers are MuJoCo's float64; only angles within 1e-9 rad of a "
               "multiple of pi/12 are made exact", file=sys.stderr)
         return EXIT_BAD_INPUT
-    if args.snap_tolerance is None:
-        args.snap_tolerance = 1e-4
-    if not 0 <= args.snap_tolerance < MAX_SNAP_TOLERANCE:  # NaN and inf fail too
+    if args.snap_tolerance is not None and not 0 <= args.snap_tolerance < MAX_SNAP_TOLERANCE:  # NaN, inf too
         print(f"error: --snap-tolerance: expected a finite angle from 0 to below pi/24 rad, got {args.snap_tolerance}",
               file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -222,10 +229,12 @@ def cmd_import(args: argparse.Namespace) -> int:
         refuse_output(Path(args.output), [Path(args.urdf)], args.force)
     try:
         imported = (import_mjcf(args.urdf, args.base, args.tip, args.output) if mjcf else
-                    import_urdf(args.urdf, args.base, args.tip, args.snap_tolerance, args.output))
+                    import_urdf(args.urdf, args.base, args.tip, args.snap_tolerance, args.output, args.strict))
     except (UrdfError, MjcfError) as exc:
         print(f"error: {printable(str(exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    for warning in imported.chain.degree_warnings:
+        print(f"warning: {printable(warning)} (--strict: an error)", file=sys.stderr)
     for note in imported.notes:  # notes name URDF links and joints: escaped, one line each
         print(f"note: {printable(note)}", file=sys.stderr)
     if args.output:  # loaded with the strict loader before it replaces anything
@@ -251,7 +260,7 @@ def _report_snaps(args: argparse.Namespace, chain, tip: str) -> None:  # noqa: A
     import numpy as np
 
     from .api import robot_from_text
-    from .description.urdf import chain_yaml, read_chain
+    from .description.urdf import chain_yaml, read_chain, snap_rule
 
     if not chain.snaps:
         print("  no angle snapped", file=sys.stderr)
@@ -264,12 +273,14 @@ def _report_snaps(args: argparse.Namespace, chain, tip: str) -> None:  # noqa: A
                                   np.array([float(g) for g in robot.gravity]))
     except HostEnvironmentError:
         reference = None
-    print(f"  {len(chain.snaps)} angle(s) snapped to multiples of pi/12 (--snap-tolerance 0 keeps them):",
+    print(f"  {len(chain.snaps)} angle(s) snapped to multiples of pi/12 ({snap_rule(args.snap_tolerance)}; "
+          "--snap-tolerance 0 keeps them):",
           file=sys.stderr)
     for k, snap in enumerate(chain.snaps):
         cost = ""
         if reference is not None:
-            single = read_chain(args.urdf, args.base, tip, args.snap_tolerance, only_snap=k)
+            single = read_chain(args.urdf, args.base, tip, args.snap_tolerance, only_snap=k, choose=False)
+            single.placeholder = chain.placeholder  # the file's task: the snap changes only the frames
             one = robot_from_text(chain_yaml(single, args.urdf, args.base, tip, args.snap_tolerance), "<import>")
             errors = model_error(one, reference)
             cost = f"; model error vs the unsnapped URDF: M {errors['M']:.1e}, G {errors['G']:.1e}, " \
@@ -433,6 +444,9 @@ def show_progress(args: argparse.Namespace) -> bool:
     return args.progress or sys.stderr.isatty()
 
 
+STRICT_HELP = "an angle above 2*pi or a revolute limit beyond +-2*pi (degrees?) is an error (exit 2), not a warning"
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
@@ -442,6 +456,7 @@ def build_parser() -> argparse.ArgumentParser:
     check = sub.add_parser("check", help="validate a robot file and check the model's properties")
     check.add_argument("robot", help="robot description (YAML)")
     check.add_argument("--json", action="store_true", help="print the report as JSON")
+    check.add_argument("--strict", action="store_true", help=STRICT_HELP)
     check.add_argument("--samples", type=int, default=1000,
                        help=f"random configurations for the J̄ rank check (1 to {MAX_SAMPLES}, default 1000)")
     add_progress_options(check)
@@ -463,6 +478,7 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--report", metavar="FILE",
                      help="also write what this machine measured (verification errors, compiler, stack bytes, "
                           "target footprint, times) as JSON to FILE, outside the output folder")
+    gen.add_argument("--strict", action="store_true", help=STRICT_HELP)
     add_progress_options(gen)
     gen.set_defaults(func=cmd_generate)
     imp = sub.add_parser("import", help="URDF or MJCF serial chain -> a symgen robot file")
@@ -472,8 +488,9 @@ def build_parser() -> argparse.ArgumentParser:
     imp.add_argument("-o", "--output", help="robot file to write (default: stdout); never the input itself")
     imp.add_argument("--force", action="store_true", help="replace an existing -o file")
     imp.add_argument("--snap-tolerance", type=float, default=None,
-                     help="URDF only: snap angles within this many rad of a multiple of pi/12 (default 1e-4; "
-                          "0: literal)")
+                     help="URDF only: snap angles within this many rad of a multiple of pi/12 (default: only "
+                          "literals printed as one, 1.5708, or within 1e-9 of one; 0: none)")
+    imp.add_argument("--strict", action="store_true", help=STRICT_HELP)
     imp.set_defaults(func=cmd_import)
     tune = sub.add_parser("tune", help="propose alpha, Kr and Gamma for the controller's rate (docs/gains.md)")
     tune.add_argument("robot", help="robot description (YAML)")

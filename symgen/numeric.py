@@ -29,7 +29,12 @@ BACKEND = {"backend": "llvm", "opt_level": 0} if _has_llvm() else {"backend": "l
 def lambdify(args: Sequence[se.Symbol], matrix: se.DenseMatrix) -> Callable[..., np.ndarray]:
     """f(*arrays) -> ndarray of the matrix's shape; the arrays are concatenated into ``args``."""
     evaluate = lambdify_many(args, [matrix])
-    return lambda *arrays: evaluate(*arrays)[0]
+
+    def single(*arrays: np.ndarray) -> np.ndarray:
+        return evaluate(*arrays)[0]
+
+    single.batch = evaluate.batch  # type: ignore[attr-defined]  # N × len(args) -> N × (entries)
+    return single
 
 
 def lambdify_many(args: Sequence[se.Symbol], matrices: Sequence[se.DenseMatrix]) -> Callable[..., tuple]:
@@ -45,6 +50,8 @@ def lambdify_many(args: Sequence[se.Symbol], matrices: Sequence[se.DenseMatrix])
         return tuple(values[start:stop].reshape(shape)
                      for start, stop, shape in zip(bounds[:-1], bounds[1:], shapes, strict=True))
 
+    # N states at once: an N × len(args) array -> N × (all entries, row-major, the matrices in order)
+    evaluate.batch = lambda stacked: np.asarray(lam(np.asarray(stacked, dtype=float)), dtype=float)  # type: ignore
     return evaluate
 
 
@@ -55,6 +62,21 @@ def lambdify_many(args: Sequence[se.Symbol], matrices: Sequence[se.DenseMatrix])
 WELL_CONDITIONED = 1e3  # the step is verified at states with cond(J̄) at most this
 SINGULAR = 1e9  # cond(J̄) above this (or no inverse): numerically singular
 MIN_WELL_CONDITIONED_FRACTION = 0.05  # below this share of random configurations, J̄ is unusable
+
+
+def skeel_conditions(matrices: np.ndarray) -> np.ndarray:
+    """`skeel_condition` of each matrix of a stack (N × n × n), in one batched inverse: the URDF
+    import scores ~150 candidate tasks at 200 configurations each (the per-matrix calls were 60 % of
+    iCub's import).  A stack with a singular matrix falls back to one inverse per matrix."""
+    finite = np.isfinite(matrices).all(axis=(1, 2))
+    safe = np.where(finite[:, None, None], matrices, 0.0)
+    try:
+        inverse = np.linalg.inv(safe)
+    except np.linalg.LinAlgError:
+        return np.array([skeel_condition(matrix) for matrix in matrices])
+    with np.errstate(all="ignore"):
+        values = (np.abs(inverse) @ np.abs(safe)).sum(axis=2).max(axis=1)
+    return np.where(finite & np.isfinite(values), values, np.inf)
 
 
 def skeel_condition(matrix: np.ndarray) -> float:

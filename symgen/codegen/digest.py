@@ -40,7 +40,8 @@ import symengine as se
 from ..description import Robot
 
 CONTENT_VERSION = 1  # bump when the serialisation changes (every digest changes with it)
-EXCLUDED_FIELDS = ("path", "simulation", "sources", "source_text")  # Robot fields the generated code does not depend on
+# Robot fields the generated code does not depend on
+EXCLUDED_FIELDS = ("path", "simulation", "sources", "source_text", "warnings")
 # Fields of the parts the generator does not read either: the joint's speed and acceleration bounds are
 # `symgen excite`'s only (left out, a file that gains them keeps its controller and its digest).
 EXCLUDED_PART_FIELDS = {"Joint": ("velocity_limit", "acceleration_limit")}

@@ -63,7 +63,6 @@ LINK_KEYS = {"mass", "com", "inertia", "viscous", "coulomb", "armature", "rotor_
              "motor_torque_limit", "efficiency"}
 INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
 MODEL_KEYS = {"parameters", "M", "Vm", "G"}
-DEFAULT_SNAP = 1e-4  # rad: URDF angles this close to a multiple of π/12 are taken as exact
 
 
 def angle_components(exprs: tuple[se.Basic, ...]) -> tuple[int, ...]:
@@ -80,20 +79,42 @@ def angle_components(exprs: tuple[se.Basic, ...]) -> tuple[int, ...]:
     return tuple(rows)
 
 
-def load_robot(path: str | Path) -> Robot:
+def inertia_matrix(inertia: tuple[se.Basic, ...]) -> np.ndarray:
+    """The 3x3 float matrix of (xx, yy, zz, xy, xz, yz)."""
+    xx, yy, zz, xy, xz, yz = (float(v) for v in inertia)
+    return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+
+
+def load_robot(path: str | Path, strict: bool = False) -> Robot:
     """Read and validate a robot file; raise :class:`RobotFileError` on any problem.  The file is read
-    once: the Robot keeps the text it was parsed from (``source_text``, hashed as ``source_sha256``)."""
+    once: the Robot keeps the text it was parsed from (``source_text``, hashed as ``source_sha256``).
+    Radian values that look like degrees are :attr:`Robot.warnings` (``strict``: errors)."""
     path = str(path)
     text = read_text(path)
-    return dataclasses.replace(RobotParser(path).robot(read_yaml_text(text, path)), source_text=text)
+    return dataclasses.replace(RobotParser(path, strict).robot(read_yaml_text(text, path)), source_text=text)
 
 
 class RobotParser(Walker):
     """Walks the loaded YAML of one robot file into a :class:`Robot`."""
 
-    def __init__(self, path: str) -> None:
+    def __init__(self, path: str, strict: bool = False) -> None:
         super().__init__(path)
         self.sources: list[tuple[str, str]] = []  # files read besides the robot file (the URDF)
+        self.strict = strict  # a value that looks like degrees is an error (--strict), else a warning
+        self.warnings: list[str] = []
+        self.urdf_chain = False  # joints read from `urdf:` (their degree warnings name the URDF's joints)
+
+    def radians(self, value: float | se.Basic, key: str, what: str = "angle") -> None:
+        """An angle above 2π in magnitude, or a revolute limit beyond ±2π, is most likely degrees
+        (`alpha: -90`, limits ±170): a warning, or with --strict an error (exit 2)."""
+        from .urdf.reader import degrees_suspect  # not at the top: the urdf package imports this module
+
+        if self.urdf_chain and key.startswith("joints"):
+            return  # `urdf:`: the chain's values were judged in the URDF, named by its joints
+        if text := degrees_suspect(float(value), what):
+            if self.strict:
+                raise self.fail(key, text + " (--strict)")
+            self.warnings.append(f"{self.path}: {key}: {text}")
 
     # -- sections -------------------------------------------------------------------
     def robot(self, data: Any) -> Robot:
@@ -135,6 +156,7 @@ class RobotParser(Walker):
             controller=controller_section(self, data.get("controller", {}), n),
             simulation=simulation_section(self, data.get("simulation", {}), n, len(task)),
             base=base, tool_rotation=tool_rotation, angle_components=angle_components(task + subtasks),
+            warnings=tuple(self.warnings),
             sources=tuple(self.sources),
         )
 
@@ -150,12 +172,14 @@ class RobotParser(Walker):
         for k in ("joints", "links", "tool", "convention"):
             if k in data:
                 raise self.fail(k, "not allowed beside urdf: (the URDF gives the chain)")
-        tolerance = self.real(spec.get("snap_tolerance", DEFAULT_SNAP), "urdf.snap_tolerance")
+        tolerance = None if "snap_tolerance" not in spec else self.real(spec["snap_tolerance"], "urdf.snap_tolerance")
         file = Path(self.path).parent / spec["file"]
         try:
-            chain = read_chain(file, spec["base"], spec["tip"], tolerance)
+            chain = read_chain(file, spec["base"], spec["tip"], tolerance, strict=self.strict, choose=False)
         except UrdfError as exc:
             raise self.fail("urdf", str(exc)) from None
+        self.warnings += chain.degree_warnings
+        self.urdf_chain = True
         self.sources.append((str(file), chain.sha256))
         return {**data, **chain.description()}
 
@@ -195,8 +219,10 @@ class RobotParser(Walker):
     def placement(self, value: Any, key: str) -> Placement:
         """{xyz, rpy} (each optional, default 0): translation, then Rz(yaw)·Ry(pitch)·Rx(roll)."""
         item = self.mapping(value, key, PLACEMENT_KEYS)
-        return Placement(xyz=self.vector3(item.get("xyz", [0, 0, 0]), f"{key}.xyz"),
-                         rpy=self.vector3(item.get("rpy", [0, 0, 0]), f"{key}.rpy"))
+        rpy = self.vector3(item.get("rpy", [0, 0, 0]), f"{key}.rpy")
+        for k, angle in enumerate(rpy):
+            self.radians(angle, f"{key}.rpy[{k}]")
+        return Placement(xyz=self.vector3(item.get("xyz", [0, 0, 0]), f"{key}.xyz"), rpy=rpy)
 
     def tool(self, value: Any) -> tuple[tuple, se.DenseMatrix | None]:
         """The tool point [x, y, z], or a full tool frame {xyz, rpy} (or a list of them, applied in
@@ -241,6 +267,9 @@ class RobotParser(Walker):
         limits = self.limits(item["limits"], f"{key}.limits") if "limits" in item else None
         rates = {name: self.real(item[name], f"{key}.{name}", positive=True) if name in item else None
                  for name in ("velocity_limit", "acceleration_limit")}
+        if limits is not None and jtype == "revolute":
+            for k, bound in enumerate(limits):
+                self.radians(bound, f"{key}.limits[{k}]", "limit")
         frame = FRAME_KEYS & set(item)
         if frame:
             mixed = sorted(DH_KEYS & set(item))
@@ -257,6 +286,8 @@ class RobotParser(Walker):
                          form="frame", axis=tuple(c * sign for c in axis), origin=placements, limits=limits,
                          **rates)
         row = {k: self.quantity(item.get(k, 0), f"{key}.{k}") for k in ("a", "alpha", "d", "theta")}
+        for k in ("alpha", "theta") if jtype == "revolute" else ("alpha",):  # a prismatic θ is an angle too,
+            self.radians(row[k], f"{key}.{k}")  # but the spec names the revolute row; alpha always is
         if sign == -1:  # Rz(θ − q) = Rot(−z, q − θ): the axis turns round, the offset changes sign
             row["theta" if jtype == "revolute" else "d"] = -row["theta" if jtype == "revolute" else "d"]
         return Joint(type=jtype, form=convention, axis=(se.Integer(0), se.Integer(0), se.Integer(sign)),
@@ -281,7 +312,9 @@ class RobotParser(Walker):
 
     def parse_links(self, value: Any, n: int) -> tuple[Link, ...]:
         items = self.sequence(value, "links", n)
-        return tuple(self.parse_link(item, f"links[{i}]") for i, item in enumerate(items))
+        links = tuple(self.parse_link(item, f"links[{i}]") for i, item in enumerate(items))
+        self.check_inertias(links)
+        return links
 
     def parse_link(self, item: Any, key: str) -> Link:
         item = self.mapping(item, key, LINK_KEYS)
@@ -293,7 +326,6 @@ class RobotParser(Walker):
         for k in INERTIA_KEYS:
             self.required(inertia_raw, k, f"{key}.inertia")
         inertia = tuple(self.quantity(inertia_raw[k], f"{key}.inertia.{k}") for k in INERTIA_KEYS)
-        self.check_inertia(inertia, f"{key}.inertia")
         viscous = self.optional_nonnegative(item, "viscous", key, "viscous friction")
         coulomb = self.optional_nonnegative(item, "coulomb", key, "Coulomb friction")
         return Link(mass=mass, com=com, inertia=inertia, viscous=viscous, coulomb=coulomb, **self.drive(item, key))
@@ -339,16 +371,18 @@ class RobotParser(Walker):
         joint_limit = None if motor_limit is None else efficiency * float(ratio) * motor_limit
         return {"armature": armature, "gear_ratio": ratio, "joint_torque_limit": joint_limit}
 
-    def check_inertia(self, inertia: tuple[se.Basic, ...], key: str) -> None:
-        xx, yy, zz, xy, xz, yz = (float(v) for v in inertia)
-        matrix = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
-        moments = np.linalg.eigvalsh(matrix)
-        scale = max(abs(moments).max(), 1e-300)
-        if moments[0] <= 1e-12 * scale:
-            raise self.fail(key, "inertia about the COM must be positive definite")
-        slack = 1e-9 * scale
-        if moments[0] + moments[1] < moments[2] - slack:
-            raise self.fail(key, "principal moments violate the triangle inequality")
+    def check_inertias(self, links: tuple[Link, ...]) -> None:
+        """Each inertia about its COM is a rigid body's: positive semidefinite (a point mass, a rod, as
+        `symgen import` writes them from published URDFs and Pinocchio accepts), a moment within
+        ZERO_MOMENT of the robot's largest taken as 0, and the triangle inequality."""
+        from .urdf.reader import inertia_verdict
+
+        moments = [np.linalg.eigvalsh(inertia_matrix(link.inertia)) for link in links]
+        scale = max((abs(m).max() for m in moments), default=0.0)
+        for i, values in enumerate(moments):
+            physical, verdict = inertia_verdict(values, scale)
+            if not physical:
+                raise self.fail(f"links[{i}].inertia", verdict)
 
     def gravity(self, value: Any) -> tuple[se.Basic, se.Basic, se.Basic]:
         """Zero, or a physical magnitude: the base-parameter analysis tells gravity columns from

@@ -16,7 +16,7 @@ from __future__ import annotations
 import hashlib
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +33,9 @@ NUMBER_RE = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?\Z")
 # SI units: beyond this it is a typo or an attack (1e200 overflows the parallel-axis rule to inf); the range
 # robot files have too
 MAX_MAGNITUDE = MAX_PHYSICAL
+# a principal moment within this of the robot's largest one is round-off, taken as 0 (relative)
+ZERO_MOMENT = 1e-9
+TRIANGLE_SLACK = 1e-6  # relative slack of I1 + I2 >= I3 (vendors print 6 digits)
 MIN_AXIS_NORM = 1e-6  # an axis is a direction: scaled to unit length, exactly, by the robot-file parser
 
 
@@ -65,6 +68,9 @@ class _Inertial:
     com: np.ndarray  # in the link frame
     inertia: np.ndarray  # about the COM, in the link frame
     problem: str | None = None  # why the data is not physical (an error once the link is used)
+    moments: np.ndarray = field(default_factory=lambda: np.zeros(3))  # principal moments, ascending
+    where: str = ""  # "link 'name' inertial"
+    accepted: str | None = None  # a degenerate inertia accepted (reported once the link is used)
 
 
 class Tree:
@@ -79,6 +85,8 @@ class Tree:
     joints: dict[str, _Joint]
     parent_joint: dict[str, _Joint]
     error: type[ValueError] = ValueError
+    inertia_scale: float = 0.0  # the largest principal moment (what round-off is relative to); 0: exact zeros only
+    degree_warnings: dict[str, list[str]] = {}  # joint name -> radian values that look like degrees (read only)
 
     def fail(self, message: str) -> ValueError:
         return self.error(message)
@@ -147,6 +155,7 @@ class _Reader(Tree):
         except FileRefusedError as exc:
             raise UrdfError(f"{path}: {exc}") from None
         self.sha256 = hashlib.sha256(raw).hexdigest()
+        self.degree_warnings: dict[str, list[str]] = {}  # joint name -> radian values that look like degrees
         root = self._parse(raw)
         if root.tag != "robot":
             raise UrdfError(f"{path}: <{root.tag}>: expected a <robot> root element")
@@ -157,6 +166,7 @@ class _Reader(Tree):
             if name in self.links:
                 raise UrdfError(f"{path}: link '{name}': defined twice")
             self.links[name] = self._inertial(element, name)
+        self._judge_inertias()
         self.joints: dict[str, _Joint] = {}
         self.parent_joint: dict[str, _Joint] = {}
         for element in root.findall("joint"):
@@ -221,15 +231,26 @@ class _Reader(Tree):
         matrix = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
         xyz, rpy = self._origin(inertial, where)
         problem = None  # reported only for the links a chain uses (a tree may hold broken unused ones)
-        moments = np.linalg.eigvalsh(matrix)
-        scale = max(abs(moments).max(), 1e-300)
         if mass < 0 or (mass == 0 and np.any(matrix != 0)):
             problem = f"{self.path}: {where}: non-physical mass {mass:g}"
-        elif moments[0] < -1e-12 * scale or moments[0] + moments[1] < moments[2] - 1e-6 * scale:
-            problem = (f"{self.path}: {where}: non-physical inertia (principal moments "
-                       f"{', '.join(f'{m:.3g}' for m in moments)})")
         rotation = rpy_matrix([float(v) for v in rpy])
-        return _Inertial(mass, np.array([float(v) for v in xyz]), rotation @ matrix @ rotation.T, problem)
+        return _Inertial(mass, np.array([float(v) for v in xyz]), rotation @ matrix @ rotation.T, problem,
+                         np.linalg.eigvalsh(matrix), where)
+
+    def _judge_inertias(self) -> None:
+        """Degenerate but physical inertias are accepted, as Pinocchio accepts them (a point mass, a rod);
+        a principal moment within ZERO_MOMENT of the file's largest moment is round-off, taken as 0
+        (iCub's head: ixz = 2.4e-35 alone, principal moments ±2.4e-35).  Non-physical data stays refused."""
+        scale = max((abs(i.moments).max() for i in self.links.values() if i is not None), default=0.0)
+        self.inertia_scale = scale  # the largest principal moment of the file: what "round-off" is relative to
+        for inertial in self.links.values():
+            if inertial is None or inertial.problem is not None:
+                continue
+            physical, verdict = inertia_verdict(inertial.moments, scale)
+            if not physical:
+                inertial.problem = f"{self.path}: {inertial.where}: non-physical inertia: {verdict}"
+            elif verdict and inertial.mass > 0:
+                inertial.accepted = f"{inertial.where}: {verdict}"
 
     def _joint(self, element) -> _Joint:  # noqa: ANN001
         name = self._name(element, "joint")
@@ -246,6 +267,8 @@ class _Reader(Tree):
                 raise UrdfError(f"{self.path}: {where}: <{tag}> names no link of the file ({link!r})")
             links.append(link)
         xyz, rpy = self._origin(element, where)
+        suspects = [f"{self.path}: {where} origin rpy[{k}]: {text}" for k, v in enumerate(rpy)
+                    if (text := degrees_suspect(float(v), "angle"))]
         axis_element = element.find("axis")
         axis = self._numbers(axis_element.get("xyz") if axis_element is not None else None, f"{where} axis", 3,
                              "1 0 0")
@@ -261,6 +284,9 @@ class _Reader(Tree):
                 raise UrdfError(f"{self.path}: {where}: limit lower {lower} above upper {upper}")
             if float(lower) < float(upper):  # lower = upper (often both 0): no limits given, as urdfdom reads it
                 limits = (lower, upper)
+            if jtype == "revolute":
+                suspects += [f"{self.path}: {where} limit {side}: {text}" for side, v in (("lower", lower),
+                             ("upper", upper)) if (text := degrees_suspect(float(v), "limit"))]
         dynamics = element.find("dynamics")
         damping = friction = effort = None
         if dynamics is not None and dynamics.get("damping") is not None:
@@ -278,8 +304,41 @@ class _Reader(Tree):
         if limit is not None and limit.get("velocity") is not None:
             velocity = self._numbers(limit.get("velocity"), f"{where} limit velocity", 1, "")[0]
             velocity = velocity if float(velocity) > 0 else None  # velocity 0, as effort 0: not given
+        if suspects:
+            self.degree_warnings[name] = suspects
         return _Joint(name, jtype, links[0], links[1], xyz, rpy, axis, limits, damping,
                       element.find("mimic") is not None, friction, effort, velocity=velocity)
+
+
+def degrees_suspect(value: float, what: str) -> str | None:
+    """A radian quantity that looks like degrees: an angle above 2π in magnitude (``what`` 'angle'),
+    or a revolute range reaching beyond ±2π ('limit'); the message, or None."""
+    if abs(value) <= 2 * math.pi:
+        return None
+    kind = "wider than ±2π" if what == "limit" else "above 2π in magnitude"
+    return f"{value:g} is {kind}: degrees? angles are radians (write pi/2 for 90°)"
+
+
+def inertia_verdict(moments: np.ndarray, scale: float) -> tuple[bool, str]:
+    """(True, '') for a positive definite inertia (principal moments ``moments``, ascending); (True, what
+    is accepted) for a degenerate one ('point mass (zero inertia)', 'degenerate inertia ...'); (False,
+    why) for what no rigid body has.  A moment within ZERO_MOMENT·``scale`` of zero (``scale``: the
+    largest moment of the whole robot, so that a link's own round-off, 1e-35 beside a real 1e-2, counts
+    as zero) is 0."""
+    shown = ", ".join(f"{m:.3g}" for m in moments)
+    floor = ZERO_MOMENT * max(scale, abs(moments).max())
+    if moments[0] < -floor:
+        return False, f"inertia about the COM must be positive semidefinite (principal moments {shown})"
+    cleaned = np.where(abs(moments) <= floor, 0.0, moments)
+    if cleaned[0] + cleaned[1] < cleaned[2] * (1 - TRIANGLE_SLACK):
+        return False, f"principal moments {shown} violate the triangle inequality"
+    if cleaned[0] > 0:
+        return True, ""
+    if not cleaned.any():
+        return True, "point mass (zero inertia)" if not moments.any() else \
+            f"point mass (principal moments {shown} taken as 0)"
+    return True, (f"degenerate inertia (principal moments {shown}: {int((cleaned == 0).sum())} taken as 0; "
+                  "positive semidefinite)")
 
 
 def canonical(token: str) -> str:
