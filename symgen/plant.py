@@ -17,9 +17,20 @@ before joint 1) and the body of link i (given in link frame i) at ``L_i`` in joi
 Plant equation (paper, Eq. 1, with F_d the diagonal viscous friction of the file, F_c its Coulomb
 friction and I_a the joints' reflected rotor inertias, Pinocchio's ``model.armature``):
 ``(M(q) + diag(I_a)) q̈ + Vm(q, q̇) q̇ + G(q) + F_d q̇ + F_c sgn(q̇) = τ``, i.e.
-``q̈ = aba(q, q̇, τ − F_d q̇ − F_c sgn(q̇))``, integrated with the classical fixed-step Runge–Kutta
-method (τ held constant).  Coulomb friction is the plain sgn (NumPy's, sgn(0) = 0), re-evaluated at
-every stage: no stiction model, so a joint at rest with |τ| below F_c is not held.
+``q̈ = aba(q, q̇, τ − F_d q̇ − F_c sgn(q̇))``, τ held constant over a controller period.
+
+* **No Coulomb friction** in the file: the classical fixed-step Runge–Kutta method (RK4), the friction
+  term F_d q̇ re-evaluated at every stage.
+* **Coulomb friction** on some joint: dry friction is the set-valued force −F_c Sgn(q̇) (any value in
+  [−F_c, F_c] at q̇ = 0: stick-slip), which RK4 cannot integrate (sgn(q̇) explicitly integrated
+  chatters at q̇ = 0 by F_c·h/M_ii per step).  Each step is a time-stepping (Moreau-type) step: the
+  joint friction (viscous and Coulomb) is implicit in the end velocity v⁺ of the step, found by the
+  box-constrained problem :func:`friction_velocity`,
+  ``(M + h F_d) v⁺ = M ṽ − h F_c s``, ``s_i = sgn(v⁺_i)`` where v⁺_i ≠ 0, ``s_i ∈ [−1, 1]`` where it is 0,
+  with ṽ = q̇ + h·aba(q, q̇, τ) the frictionless prediction; the friction force f = −F_d v⁺ − F_c s is
+  then held over the step and the rest of the dynamics integrated by RK4 (q̈ = aba(q, q̇, τ + f)); a
+  joint that sticks (v⁺_i = 0, |s_i| ≤ 1) keeps its q_i and ends at q̇_i = 0.  docs/simulation.md,
+  "The plant's friction".
 
 May import: description, errors.
 """
@@ -182,6 +193,8 @@ class Plant:
         self.viscous = viscous_vector(robot)
         self.coulomb = coulomb_vector(robot)
         self.has_friction = bool(self.viscous.any() or self.coulomb.any())
+        self._lower = np.tril_indices(self.n, -1)
+        self._pattern: tuple[np.ndarray, np.ndarray] | None = None  # stick/slip of the last dry-friction step
 
     def friction(self, qd: np.ndarray) -> np.ndarray:
         return friction_torque(self.viscous, self.coulomb, qd)
@@ -208,7 +221,12 @@ class Plant:
 
     def advance(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, h: float,
                 steps: int) -> tuple[np.ndarray, np.ndarray]:
-        """``steps`` classical RK4 steps of size h with τ held constant (zero-order hold)."""
+        """``steps`` steps of size h with τ held constant (zero-order hold): classical RK4, or, with
+        Coulomb friction, the time-stepping step of :meth:`_dry_friction_step` (module docstring)."""
+        if self.coulomb.any():
+            for _ in range(steps):
+                q, qd = self._dry_friction_step(q, qd, tau, h)
+            return q, qd
         aba, model, data = self.pin.aba, self.model, self.data
         fv, fc, friction = self.viscous, self.coulomb, self.has_friction
         half, sixth = 0.5 * h, h / 6.0
@@ -224,6 +242,83 @@ class Plant:
             q = q + sixth * (qd + 2.0 * (v2 + v3) + v4)
             qd = qd + sixth * (k1v + 2.0 * (k2v + k3v) + k4v)
         return q, qd
+
+    def _dry_friction_step(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray,
+                           h: float) -> tuple[np.ndarray, np.ndarray]:
+        """One step with the joint friction implicit in the end velocity (module docstring)."""
+        aba, model, data = self.pin.aba, self.model, self.data
+        free = aba(model, data, q, qd, tau)  # q̈ without friction
+        mass = self.pin.crba(model, data, q)  # upper triangle only: mirrored
+        mass[self._lower] = mass.T[self._lower]
+        v_end, sign, stuck = friction_velocity(mass + np.diag(h * self.viscous), mass @ (qd + h * free),
+                                               h * self.coulomb, self._pattern)
+        self._pattern = (stuck, np.where(stuck, 0.0, np.sign(v_end)) * (self.coulomb > 0))
+        force = -self.viscous * v_end - self.coulomb * sign  # the friction, held over the step
+        half, sixth = 0.5 * h, h / 6.0
+        k1v = (v_end - qd) / h  # = free + M⁻¹ force, what the box problem solved for
+        v2 = qd + half * k1v
+        k2v = aba(model, data, q + half * qd, v2, tau + force)
+        v3 = qd + half * k2v
+        k3v = aba(model, data, q + half * v2, v3, tau + force)
+        v4 = qd + h * k3v
+        k4v = aba(model, data, q + h * v3, v4, tau + force)
+        q_end = q + sixth * (qd + 2.0 * (v2 + v3) + v4)
+        qd_end = qd + sixth * (k1v + 2.0 * (k2v + k3v) + k4v)
+        if stuck.any():  # static friction holds these joints for the whole step
+            q_end[stuck], qd_end[stuck] = q[stuck], 0.0
+        return q_end, qd_end
+
+
+MAX_PIVOTS = 50  # block pivoting first, then one joint at a time (finite for an SPD matrix)
+
+
+def friction_velocity(matrix: np.ndarray, rhs: np.ndarray, coulomb: np.ndarray,
+                      guess: tuple[np.ndarray, np.ndarray] | None = None
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The end velocity v of a time-stepping step with dry friction: A v = b − c∘s with s_i = sgn(v_i)
+    where v_i ≠ 0 and s_i ∈ [−1, 1] where v_i = 0 (joints with c_i = 0: no constraint).
+
+    ``matrix`` A = M + h F_d (symmetric positive definite), ``rhs`` b = M ṽ, ``coulomb`` c = h F_c;
+    ``guess``: (stuck, sign) of the previous step, where the search starts.  The unique solution of
+    the strictly convex problem min ½vᵀAv − bᵀv + Σ c_i|v_i|, by an active-set search over the
+    sticking joints S and the signs σ of the sliding ones: for a pattern, u = A⁻¹(b − c∘σ) (σ_S = 0),
+    and the stuck joints' friction y = c_S∘s_S solves (A⁻¹)_SS y = u_S so that v = u − (A⁻¹)_{:S} y
+    has v_S = 0; the pattern holds when every sliding joint keeps its sign and every |s_S| ≤ 1, else
+    the joints that violate it switch (block pivoting, then the least index: Murty's rule, finite for
+    this P-matrix problem).  Exact to round-off.  Returns (v, s, stuck)."""
+    n = len(rhs)
+    dry = coulomb > 0
+    inverse = np.linalg.inv(matrix)
+    if guess is None:
+        unconstrained = inverse @ rhs
+        stuck, sign = dry & (unconstrained == 0.0), np.where(dry, np.sign(unconstrained), 0.0)
+    else:
+        stuck, sign = guess[0].copy(), guess[1].copy()
+    for pivot in range(MAX_PIVOTS * n):
+        sign[stuck] = 0.0
+        v = inverse @ (rhs - coulomb * sign)
+        s = sign.copy()
+        if stuck.any():
+            cross = inverse[:, stuck]
+            held = np.linalg.solve(cross[stuck], v[stuck])  # c_S∘s_S
+            v = v - cross @ held
+            v[stuck] = 0.0
+            s[stuck] = held / coulomb[stuck]
+        reversed_ = dry & ~stuck & (v * sign < 0)  # a sliding joint whose velocity crossed 0: it sticks
+        unsigned = dry & ~stuck & (sign == 0)  # a new guess for a joint: its sign is its velocity's
+        breaks = stuck & (np.abs(s) > 1.0)  # static friction cannot hold it: it slides that way
+        if unsigned.any():
+            sign = np.where(unsigned, np.sign(v), sign)
+            stuck = stuck | (unsigned & (v == 0.0))
+            continue
+        violated = reversed_ | breaks
+        if not violated.any():
+            return v, s, stuck
+        if pivot >= MAX_PIVOTS:  # one joint at a time, the least index (Murty's rule)
+            violated = np.arange(n) == int(np.flatnonzero(violated)[0])
+        sign = np.where(violated & breaks, np.sign(s), sign)
+        stuck = (stuck | (violated & reversed_)) & ~(violated & breaks)
+    raise ArithmeticError("the dry-friction step found no consistent stick/slip pattern")
 
 
 class UrdfReference:

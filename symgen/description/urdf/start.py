@@ -18,7 +18,9 @@ data (no derivation):
   mode beyond RK4's real-axis stability bound (|hλ| ≤ 2.78) at dt/10 = 1e-4 s: the plant itself
   blows up in its first period.  substeps = ⌈dt·λ_max(M⁻¹F_d)/2⌉ (at least the default), λ_max over
   the sample; M from the links' mass, COM and inertia (the joint-space mass matrix, no armature:
-  `symgen import` writes none).
+  `symgen import` writes none).  A chain with Coulomb friction on some joint (`<dynamics friction>`)
+  keeps the default: there the plant's step is implicit in the joint friction (viscous included),
+  which has no such bound (:mod:`symgen.plant`, docs/simulation.md).
 
 May import: NumPy, the standard library, numeric, and the modules of its own package (:mod:`.placeholder`).
 """
@@ -49,7 +51,7 @@ class Start:
     hold_share: float  # the largest |G_i(q0)| / effort_i (0 without effort limits)
     condition: float  # Skeel's cond(J̄) at q0
     substeps: int
-    stiffness: float  # λ_max(M⁻¹F_d) over the sample, 1/s
+    stiffness: float  # λ_max(M⁻¹F_d) over the sample, 1/s (0 with Coulomb friction: implicit in the plant)
 
 
 def _links(links: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -104,6 +106,8 @@ def choose_start(rows: list[dict], links: list[dict], tool: list[dict], place: P
         pool = conditioned if len(conditioned) else np.arange(len(candidates))
         index = int(pool[np.argmin(share[pool])])
     damping = _links(links)[3]
+    if any(float(link.get("coulomb", 0)) > 0 for link in links):
+        damping = np.zeros_like(damping)  # the dry-friction step treats F_d implicitly: no RK4 bound
     with np.errstate(all="ignore"):
         rates = np.linalg.eigvals(np.linalg.solve(m_matrix, np.broadcast_to(np.diag(damping), m_matrix.shape)))
     stiffness = float(np.nanmax(np.abs(rates))) if damping.any() else 0.0
