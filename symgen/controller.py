@@ -284,7 +284,7 @@ def _control_law(f: KinematicsFunctions, settings: ControllerSettings, phi: np.n
     qr_d = np.linalg.solve(jbar, xbar_d_dot + settings.alpha * e)  # Eq. (16): r = q̇_r − q̇
     qr_dd = np.linalg.solve(jbar, xbar_d_ddot + settings.alpha * e_dot - f.Jbar_dot(q, qd) @ qr_d)
     r = qr_d - qd
-    ybar = f.Ybar(q, qd, qr_d, qr_dd)  # Eq. (19); its Coulomb columns are sgn(q̇) of the measured q̇, sgn(0) = 0
+    ybar = f.Ybar(q, qd, qr_d, qr_dd)  # Eq. (19), friction at q̇_r: F_d q̇_r, F_c sgn(q̇_r) (docs/gains.md)
     tau = ybar @ phi + settings.Kr * r + jbar.T @ e  # Eq. (20)
     if not settings.adapt:
         return tau, phi.copy()

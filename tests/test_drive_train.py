@@ -208,8 +208,9 @@ TINY = (0.0, -0.0, 5e-324, -5e-324, 1e-300, -1e-300, 1e-12, -1e-12)
 
 @pytest.mark.parametrize("tiny", TINY)
 def test_coulomb_column_at_rest_and_tiny_velocity(drive_c, tiny: float):  # noqa: ANN001
-    """Ȳ's Coulomb columns are sgn(q̇) of the measured q̇: exactly 0 at q̇ = ±0, ±1 for any nonzero q̇
-    (the smallest subnormal included), in the C, the generated Python and the NumPy reference alike."""
+    """Ȳ's Coulomb columns are sgn(q̇_r) of the reference velocity (docs/gains.md): exactly 0 at q̇_r = ±0,
+    ±1 for any nonzero q̇_r (the smallest subnormal included), in the C, the generated Python and the
+    NumPy reference alike, whatever the measured q̇ (here 1)."""
     robot = symgen.load_robot(DRIVE)
     derivation = Derivation(robot)
     params = derivation.parameterization
@@ -217,8 +218,8 @@ def test_coulomb_column_at_rest_and_tiny_velocity(drive_c, tiny: float):  # noqa
     columns = {name: k for k, name in enumerate(params.names) if name.startswith("FC")}
     assert len(columns) == 3
     q = np.array([0.1, 1.2, 0.9])
-    qd = np.full(3, tiny)
-    args = (q, qd, np.ones(3), np.ones(3))
+    qr_d = np.full(3, tiny)
+    args = (q, np.ones(3), qr_d, np.ones(3))
     ybar_c = np.asarray(drive_c.call("Ybar", *args)[0]).reshape(3, params.p)
     ybar_py = np.asarray(python.ybar(*args)).reshape(3, params.p)
     ybar_ref = derivation.lagrangian_standard(*args)[:, params.kept_columns]

@@ -101,7 +101,7 @@ class EnergyModel:
         for p, joint in enumerate(t.joint_kind):  # F_v q̇ + F_c sgn(q̇), sgn(0) = 0
             if joint is not None and joint[0] in ("FV", "FC"):
                 kind, i = joint
-                static[i, p] += qd[i] if kind == "FV" else np.sign(qd[i])
+                static[i, p] += qr_d[i] if kind == "FV" else np.sign(qr_d[i])
         return {"inertial": inertial, "coriolis": coriolis, "static": static}
 
     def dynamics(self, name: str, q: np.ndarray, qd: np.ndarray, phi_std: np.ndarray) -> np.ndarray:

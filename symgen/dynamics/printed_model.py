@@ -58,11 +58,11 @@ def per_joint_parameters(robot: Robot, phi_std: list[se.Basic]) -> dict[str, dic
 
 def joint_torques(robot: Robot, geometry: Geometry, q: list, qd: list, qr_d: list, qr_dd: list,
                   phi_std: list[se.Basic]) -> se.DenseMatrix:
-    """Ȳ_std(q, q̇, q̇_r, q̈_r)·φ_std with gravity and the per-joint terms F_V,i q̇_i + F_C,i sgn(q̇_i) +
+    """Ȳ_std(q, q̇, q̇_r, q̈_r)·φ_std with gravity and the per-joint terms F_V,i q̇_r,i + F_C,i sgn(q̇_r,i) +
     I_a,i q̈_r,i (the inverse dynamics τ when q̇_r = q̇ and q̈_r = q̈)."""
     joint = per_joint_parameters(robot, phi_std)
     torque = rnea_torques(robot, q, qd, qr_d, qr_dd, phi_std, gravity=True, geometry=geometry)
-    return se.DenseMatrix([torque[i] + joint["FV"].get(i, 0) * qd[i] + joint["FC"].get(i, 0) * se.sign(qd[i])
+    return se.DenseMatrix([torque[i] + joint["FV"].get(i, 0) * qr_d[i] + joint["FC"].get(i, 0) * se.sign(qr_d[i])
                            + joint["IA"].get(i, 0) * qr_dd[i] for i in range(robot.n)])
 
 
@@ -98,6 +98,6 @@ def step_terms(robot: Robot, geometry: Geometry, q: list, qd: list, qr_d: list, 
     for k, (motion, link, (v, w)) in enumerate(zip(motions, robot.links, velocities, strict=True)):
         for force, moment in link_wrench_columns(motion):
             gradient.append(sum((v[a] * force[a] + w[a] * moment[a] for a in range(3)), se.Integer(0)))
-        per_joint = {"FV": qd[k], "FC": se.sign(qd[k]), "IA": qr_dd[k]}  # the columns of `rnea_regressor`
+        per_joint = {"FV": qr_d[k], "FC": se.sign(qr_d[k]), "IA": qr_dd[k]}  # the columns of `rnea_regressor`
         gradient += [per_joint[kind] * r[k] for kind, value in joint_parameter_values(link) if value is not None]
     return torque, se.DenseMatrix([gradient[c] for c in kept_columns])

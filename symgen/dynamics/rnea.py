@@ -199,8 +199,8 @@ def rnea_regressor(robot: Robot, q: list, qd: list, qr_d: list, qr_dd: list,
     """Ȳ_std(q, q̇, q̇_r, q̈_r), n × (standard parameters); Y_std when qr_d is qd and qr_dd is q̈.
 
     τ_i = Σ_{k ≥ i} J_v,k[:, i]·f_k + J_ω,k[:, i]·n_k (virtual work; Jacobians in frame k),
-    plus the per-joint columns where modelled: F_V,i q̇_i, F_C,i sgn(q̇_i) (sgn(0) = 0, the
-    measured velocity, also in Ȳ) and the armature I_a,i q̈_r,i (q̈_i in Y).
+    plus the per-joint columns where modelled: F_V,i q̇_r,i, F_C,i sgn(q̇_r,i) (sgn(0) = 0; at the
+    reference velocity in Ȳ, so q̇ in Y; docs/gains.md) and the armature I_a,i q̈_r,i (q̈_i in Y).
     """
     n = robot.n
     geometry = geometry or link_geometry(robot, q)
@@ -210,7 +210,7 @@ def rnea_regressor(robot: Robot, q: list, qd: list, qr_d: list, qr_dd: list,
         for force, moment in link_wrench_columns(motion):
             columns.append([(jv[:, i].T * force)[0, 0] + (jw[:, i].T * moment)[0, 0] if i <= k else se.Integer(0)
                             for i in range(n)])
-        per_joint = {"FV": qd[k], "FC": se.sign(qd[k]), "IA": qr_dd[k]}
+        per_joint = {"FV": qr_d[k], "FC": se.sign(qr_d[k]), "IA": qr_dd[k]}
         for kind, value in joint_parameter_values(link):
             if value is not None:
                 columns.append([per_joint[kind] if i == k else se.Integer(0) for i in range(n)])

@@ -77,8 +77,9 @@ class LinearMap:
         count, n = m.q.shape
         jbar = m.Jbar
         a = np.linalg.solve(jbar, alpha[:, None] * jbar)  # A = J̄⁻¹ α J̄ (Eq. 16 with e = −J̄ δq)
-        k_q = m.KGhat - Kr[:, None] * a - np.swapaxes(jbar, 1, 2) @ jbar  # Eq. (20): ∂Ĝ/∂q, K_r r, J̄ᵀe
-        k_v = -m.Mhat @ a + m.Fdhat - np.diag(Kr)  # Eq. (20): M̂ q̈_r (q̈_r = −A v), F̂_d q̇, −K_r v
+        # Eq. (20): ∂Ĝ/∂q, F̂_d q̇_r (q̇_r = −A δq; Ȳ's friction columns are at q̇_r), K_r r, J̄ᵀe
+        k_q = m.KGhat - m.Fdhat @ a - Kr[:, None] * a - np.swapaxes(jbar, 1, 2) @ jbar
+        k_v = -m.Mhat @ a - np.diag(Kr)  # Eq. (20): M̂ q̈_r (q̈_r = −A v), −K_r v
         h = (m.YG * Gamma) @ np.swapaxes(m.YG, 1, 2)  # Y_G Γ Y_Gᵀ (Eq. 21 at the pose)
         projector = range_projector(h)
         out = np.zeros((count, 3 * n, 3 * n))

@@ -98,13 +98,13 @@ def pose_models(derivation: Derivation, configurations: np.ndarray,
             estimates = {"nominal": ev.nominal}
     y_g = ev(q, zeros, zeros, zeros)  # Eq. (19) at the pose: G only
     inertial = np.empty((n, count, n, ev.p))  # column j of M: Ȳ(q, 0, 0, e_j) − Y_G (Ȳ is linear in q̈_r)
-    friction = np.empty((n, count, n, ev.p))  # F_d e_j (+ F_c sgn): Ȳ(q, e_j, 0, 0) − Y_G (q̇_r = 0: no Vm)
+    friction = np.empty((n, count, n, ev.p))  # F_d e_j (+ F_c sgn): Ȳ(q, 0, e_j, 0) − Y_G (q̇ = 0: no Vm)
     gravity_rate = np.empty((n, count, n, ev.p))
     for j in range(n):
         unit = np.zeros((count, n))
         unit[:, j] = 1.0
         inertial[j] = ev(q, zeros, zeros, unit) - y_g
-        friction[j] = ev(q, unit, zeros, zeros) - y_g
+        friction[j] = ev(q, zeros, unit, zeros) - y_g  # Ȳ's friction columns are at q̇_r (Eq. 19)
         step = FD_STEP * unit
         gravity_rate[j] = (ev(q + step, zeros, zeros, zeros) - ev(q - step, zeros, zeros, zeros)) / (2 * FD_STEP)
 
