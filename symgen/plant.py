@@ -293,7 +293,7 @@ def friction_velocity(matrix: np.ndarray, rhs: np.ndarray, coulomb: np.ndarray,
         unconstrained = inverse @ rhs
         stuck, sign = dry & (unconstrained == 0.0), np.where(dry, np.sign(unconstrained), 0.0)
     else:
-        stuck, sign = guess[0].copy(), guess[1].copy()
+        stuck, sign = guess[0] & dry, np.where(dry, guess[1], 0.0)
     for pivot in range(MAX_PIVOTS * n):
         sign[stuck] = 0.0
         v = inverse @ (rhs - coulomb * sign)
