@@ -168,21 +168,14 @@ def test_check_names_kr_1e5_at_1khz_on_an_imported_7dof_arm(tmp_path: Path):
 
 
 # --- item 2 / Done when: the 2 cm step converges in simulate (Pinocchio plant) ------------------------
-FRICTION = ("TIAGo's and TALOS's URDFs give every joint Coulomb friction 1 N·m (and damping 1 N·m·s); the "
-            "controller compensates F̂_c sgn(q̇) at the sampled q̇, which the gains' linearisation leaves out, "
-            "and a light wrist joint drifts (V grows); with <dynamics friction> 0 both converge")
-
-
 @needs_robots
 @pytest.mark.slow
-@pytest.mark.parametrize("name", [
-    "panda", "g1_left_arm",
-    pytest.param("talos_left_arm", marks=pytest.mark.xfail(reason=FRICTION, strict=True)),
-    pytest.param("tiago_arm", marks=pytest.mark.xfail(reason=FRICTION, strict=True)),
-])
+@pytest.mark.parametrize("name", ["panda", "g1_left_arm", "talos_left_arm", "tiago_arm"])
 def test_imported_arm_converges_from_a_2cm_step(name: str, tmp_path: Path):
     """import -> check passes -> simulate a 2 cm step on ee_x: verdict converged, exit 0, final task error
-    below 1 mm after 3 s."""
+    below 1 mm after 3 s.  TALOS's and TIAGo's URDFs give every joint Coulomb friction 1 N·m and
+    damping 1 N·m·s: the plant's dry friction sticks (docs/simulation.md), and the controller's Ȳ
+    takes its friction columns at q̇_r, which breaks that stiction (docs/gains.md)."""
     out, _ = import_real(name, tmp_path)
     stepped = with_step(out, tmp_path / f"{name}_step.yaml")
     assert symgen("check", str(stepped)).returncode == 0
