@@ -45,7 +45,8 @@ def test_regressors_match_pinocchio(arm: Arm, rng: np.random.Generator, check): 
         gravity = pin.computeGeneralizedGravity(model, data, q)
         plus, minus = (pin.rnea(model, data, q, v, np.zeros(arm.n)) for v in (qd + qr_d, qd - qr_d))
         coriolis = (plus - minus) / 4  # polarization of h(v) = rnea(q, v, 0) − G
-        expected = mass_matrix_oracle(model, data, q) @ qr_dd + coriolis + gravity + friction_torque(arm.robot, qd)
+        # Ȳ's friction columns are at the reference velocity (docs/gains.md, "Friction in Ȳ")
+        expected = mass_matrix_oracle(model, data, q) @ qr_dd + coriolis + gravity + friction_torque(arm.robot, qr_d)
         check("NE Ybar phi", ybar_fn(q, qd, qr_d, qr_dd) @ phi, expected, 1e-10, 1e-12)
 
 
@@ -60,7 +61,9 @@ def test_newton_euler_equals_lagrangian_exactly(name: str):
     sym = regressor_symbols(n)
     model = symgen.derive(robot, symbolic_inertia=True)
     # Eq. (19) differentiated w.r.t. every standard parameter: the Lagrangian Ȳ_std
-    torque = model.M * se.DenseMatrix(sym["qr_dd"]) + model.Vm * se.DenseMatrix(sym["qr_d"]) + model.G + model.F
+    # Eq. (19) with its friction at q̇_r (docs/gains.md, "Friction in Ȳ"): F(q̇) with q̇ → q̇_r
+    friction = model.F.subs(dict(zip(qd, sym["qr_d"], strict=True)))
+    torque = model.M * se.DenseMatrix(sym["qr_dd"]) + model.Vm * se.DenseMatrix(sym["qr_d"]) + model.G + friction
     params = [se.Symbol(name) for name in standard_parameter_names(robot)]
     lagrangian = se.DenseMatrix(n, len(params), [se.diff(torque[i], p) for i in range(n) for p in params])
     newton_euler = rnea_regressor(robot, q, qd, sym["qr_d"], sym["qr_dd"])

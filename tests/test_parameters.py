@@ -113,7 +113,7 @@ def test_ybar_is_slotine_li_torque(path: Path):
         q, qd, qr_d = random_state(rng, robot)
         qr_dd = rng.normal(size=robot.n)
         reference = (mass_matrix(pmodel, pdata, q) @ qr_dd + vm(q, qd) @ qr_d
-                     + pin.computeGeneralizedGravity(pmodel, pdata, q) + f(q, qd).ravel())
+                     + pin.computeGeneralizedGravity(pmodel, pdata, q) + f(q, qr_d).ravel())  # Ȳ's friction at q̇_r (docs/gains.md)
         assert relative(ybar(q, qd, qr_d, qr_dd) @ result.nominal, reference) <= 1e-10
 
 
