@@ -112,8 +112,9 @@ def test_ybar_is_slotine_li_torque(path: Path):
     for _ in range(STATES):
         q, qd, qr_d = random_state(rng, robot)
         qr_dd = rng.normal(size=robot.n)
+        # Ȳ's friction columns at q̇_r (docs/gains.md)
         reference = (mass_matrix(pmodel, pdata, q) @ qr_dd + vm(q, qd) @ qr_d
-                     + pin.computeGeneralizedGravity(pmodel, pdata, q) + f(q, qr_d).ravel())  # Ȳ's friction at q̇_r (docs/gains.md)
+                     + pin.computeGeneralizedGravity(pmodel, pdata, q) + f(q, qr_d).ravel())
         assert relative(ybar(q, qd, qr_d, qr_dd) @ result.nominal, reference) <= 1e-10
 
 
