@@ -108,7 +108,9 @@ def summarize(result: SimulationResult) -> tuple[dict, dict[str, np.ndarray]]:
         "verdict": verdict.verdict, "verdict_detail": verdict.detail,
         "final_task_error": float(np.linalg.norm(error[-1, :m])),
         "duration": float(result.t[-1]), "dt": result.dt, "plant_step": result.dt / result.spec.substeps,
-        "integrator": "RK4 (fixed step), zero-order hold on tau", "steps": len(result.tau),
+        "integrator": ("time-stepping with set-valued dry friction, RK4 for the rest (fixed step)"
+                       if result.plant.coulomb.any() else "RK4 (fixed step)") + ", zero-order hold on tau",
+        "steps": len(result.tau),
         "settle_time": float(settle),
         "reference": "simulation.task" if robot.simulation is not None and robot.simulation.task is not None
                      else "x̄(q0) held (no simulation.task)",
