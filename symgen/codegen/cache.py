@@ -10,7 +10,8 @@ group or others; nothing is followed through a symbolic link (O_NOFOLLOW, checks
 open descriptor); an entry is written to a temporary name and renamed into place, so a
 concurrent or interrupted build never leaves half a library under the final name.
 
-May import: errors, the modules of its own package (compile, layout_check); nothing else of symgen.
+May import: errors, interrupt, output (the folder lock and metadata test), the modules of its own package (compile,
+layout_check); nothing else of symgen.
 """
 
 from __future__ import annotations
@@ -23,11 +24,12 @@ import os
 import secrets
 import shutil
 import stat
-import tempfile
 import threading
 from pathlib import Path
 
+from .. import interrupt
 from ..errors import GenerationError, HostEnvironmentError, printable
+from ..output import outputs_in, settled
 from .compile import compile_flags, compile_library, find_compiler
 from .layout_check import layout_problem, name_problem
 
@@ -103,15 +105,49 @@ def private_cache_folder(name: str) -> Path:
 
 
 def _read_output_folder(folder: Path) -> tuple[dict, dict[str, bytes]]:
-    """<name>.json and the C files it lists, each checked against its recorded SHA-256."""
+    """<name>.json and the C files it lists, each checked against its recorded SHA-256.  Read
+    with the folder locked against a concurrent `symgen generate`'s commit, after completing one
+    that a kill cut short (`output.settled`, under its rules for a journal found on disk)."""
     if not folder.is_dir():
         raise GeneratedFolderError(f"{folder}: no such folder of generated code")
-    candidates = [folder / f"{folder.name}.json"] if (folder / f"{folder.name}.json").is_file() else sorted(
-        folder.glob("*.json"))
-    if len(candidates) != 1:
-        what = "no <name>.json" if not candidates else "several .json files"
-        raise GeneratedFolderError(f"{folder}: {what}; not a symgen output folder")
-    meta_path = candidates[0]
+    try:
+        with settled(folder):
+            meta_path, meta, sources = _read_settled(folder)
+    except HostEnvironmentError as exc:  # a journal that does not fit the folder, or cannot be completed
+        raise GeneratedFolderError(str(exc)) from None
+    except OSError as exc:  # the folder itself cannot be listed
+        raise GeneratedFolderError(f"{folder}: cannot read it ({exc.strerror})") from None
+    problem = layout_problem(meta, sources[f"{meta['robot']}.h"].decode("utf-8", "replace"))
+    if problem:
+        raise GeneratedFolderError(f"{meta_path}: {problem}; edited after generation? Regenerate it")
+    return meta, sources
+
+
+def _metadata_path(folder: Path) -> Path:
+    """The folder's metadata: ``<folder name>.json``, else the only symgen metadata there, else the
+    only JSON file there (read for a precise message).  Dotfiles (such as a run's staging files) are
+    never metadata, and neither is the user's other JSON beside an output."""
+    if (folder / f"{folder.name}.json").is_file():
+        return folder / f"{folder.name}.json"
+    outputs = outputs_in(folder)
+    if len(outputs) > 1:
+        raise GeneratedFolderError(f"{folder}: holds the output of {len(outputs)} robots "
+                                   f"({', '.join(n[:-5] for n in list(outputs)[:3])}); symgen.load needs a folder "
+                                   "named after one of them, or one output per folder")
+    if outputs:
+        return folder / next(iter(outputs))
+    others = sorted(n for n in os.listdir(folder) if n.endswith(".json") and not n.startswith("."))
+    if len(others) == 1:
+        return folder / others[0]
+    if not others:
+        raise GeneratedFolderError(f"{folder}: no <name>.json; not a symgen output folder")
+    raise GeneratedFolderError(f"{folder}: no <name>.json written by symgen ({', '.join(others[:3])}"
+                               f"{', ...' if len(others) > 3 else ''} are not symgen metadata); not a symgen "
+                               "output folder")
+
+
+def _read_settled(folder: Path) -> tuple[Path, dict, dict[str, bytes]]:
+    meta_path = _metadata_path(folder)
     try:
         meta = json.loads(meta_path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, ValueError) as exc:
@@ -138,10 +174,7 @@ def _read_output_folder(folder: Path) -> tuple[dict, dict[str, bytes]]:
             raise GeneratedFolderError(f"{path}: does not match {meta_path.name} (SHA-256 differs): "
                                     "edited after generation; regenerate or restore it")
         sources[file] = data
-    problem = layout_problem(meta, sources[f"{name}.h"].decode("utf-8", "replace"))
-    if problem:
-        raise GeneratedFolderError(f"{meta_path}: {problem}; edited after generation? Regenerate it")
-    return meta, sources
+    return meta_path, meta, sources
 
 
 def _cache_key(sources: dict[str, bytes], compiler: str, flags: list[str]) -> str:
@@ -244,11 +277,11 @@ def open_owned(directory: int, name: str, path: Path | str, kind: str, error: ty
 def _build_entry(directory: int, entry: str, sources: dict[str, bytes], name: str, compiler: str,
                  flags: list[str]) -> None:
     """Compile the checked sources in a private folder, then rename the library into the cache."""
-    with tempfile.TemporaryDirectory(prefix="symgen-load-") as tmp:
+    with interrupt.scratch_folder("symgen-load-") as tmp:
         for file, data in sources.items():
-            Path(tmp, file).write_bytes(data)
-        library = Path(tmp) / f"lib{name}.so"
-        compile_library(compiler, flags, Path(tmp) / f"{name}.c", library)
+            (tmp / file).write_bytes(data)
+        library = tmp / f"lib{name}.so"
+        compile_library(compiler, flags, tmp / f"{name}.c", library)
         data = library.read_bytes()
     _write_atomically(directory, entry, data)  # the library first: a reader between the two renames rebuilds
     _write_atomically(directory, entry + RECORD, _record(data).encode("ascii"))
