@@ -26,6 +26,11 @@ INERTIA = IZZ + MASS * COM**2  # about the joint axis (parallel axes): 0.135 kgÂ
 
 def arm(n: int = 1, coulomb: float | list[float] = 1.0, viscous: float = 0.0,
         gravity: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> Plant:
+    return Plant(arm_robot(n, coulomb, viscous, gravity))
+
+
+def arm_robot(n: int = 1, coulomb: float | list[float] = 1.0, viscous: float = 0.0,
+              gravity: tuple[float, float, float] = (0.0, 0.0, 0.0)):  # noqa: ANN201 - symgen.Robot
     """n equal links in the x-y plane (joint axes z); gravity in that plane makes a pendulum."""
     coulombs = coulomb if isinstance(coulomb, list) else [coulomb] * n
     links = [{"mass": MASS, "com": [-(LENGTH - COM), 0, 0],
@@ -35,7 +40,7 @@ def arm(n: int = 1, coulomb: float | list[float] = 1.0, viscous: float = 0.0,
             "joints": [{"type": "revolute", "a": LENGTH, "alpha": 0, "d": 0, "theta": 0}] * n,
             "links": links, "task": ["ee_x"],
             **({"subtasks": [{"name": f"s{i}", "expr": f"q{i}"} for i in range(2, n + 1)]} if n > 1 else {})}
-    return Plant(RobotParser("dry.yaml").robot(data))
+    return RobotParser("dry.yaml").robot(data)
 
 
 def test_a_joint_sticks_below_coulomb_and_slides_above():
@@ -161,3 +166,27 @@ def test_the_box_problem_against_an_exhaustive_search():
             assert np.allclose(v, expected, rtol=1e-8, atol=1e-10 * np.abs(expected).max(initial=1.0)), trial
             assert np.allclose(matrix @ v, rhs - coulomb * s, rtol=1e-8, atol=1e-9 * np.abs(rhs).max())
             assert np.all(np.abs(s[coulomb > 0]) <= 1 + 1e-12) and np.all(v[stuck] == 0)
+
+
+def test_dry_friction_against_mujocos_frictionloss():
+    """MuJoCo's frictionloss (an independent dry-friction model, a soft constraint): a joint above F_c
+    slides the same to 1e-9; the 3-joint pendulum with dry and viscous friction follows the same path
+    within 0.03 rad over 3 s (observed 0.020 rad: MuJoCo's constraint is regularised, a joint held at
+    half of F_c creeps 1.9 mrad in 0.5 s there, none here)."""
+    pytest.importorskip("mujoco")
+    from symgen.mujoco_plant import MujocoPlant
+
+    single = arm_robot(1, coulomb=1.0)
+    ours, theirs = Plant(single), MujocoPlant(single)
+    for plant in (ours, theirs):
+        q, qd = plant.advance(np.zeros(1), np.zeros(1), np.array([1.5]), 1e-3, 500)
+        assert q[0] == pytest.approx(0.5 / INERTIA * 0.5**2 / 2, rel=1e-9)
+    robot = arm_robot(3, coulomb=[0.3, 0.0, 0.05], viscous=0.02, gravity=(9.81, 0.0, 0.0))
+    ours, theirs = Plant(robot), MujocoPlant(robot)
+    state = [(np.array([1.2, -0.8, 0.5]), np.zeros(3))] * 2
+    worst = 0.0
+    for _ in range(3000):
+        state = [plant.advance(q, qd, np.zeros(3), 1e-3, 1)
+                 for plant, (q, qd) in zip((ours, theirs), state, strict=True)]
+        worst = max(worst, float(np.abs(state[0][0] - state[1][0]).max()))
+    assert worst < 0.03
