@@ -217,4 +217,6 @@ def is_mjcf(path: str | Path) -> bool:
     except (FileRefusedError, OSError):
         return False
     head = raw[:4096].lstrip()
-    return bool(re.match(rb"(<\?xml[^>]*\?>\s*)?(<!--.*?-->\s*)*<mujoco(include)?[\s>/]", head, re.DOTALL))
+    # a comment's body cannot hold "-->", so each comment matches one way (".*?" backtracked
+    # exponentially over TALOS's leading comments: the import hung)
+    return bool(re.match(rb"(<\?xml[^>]*\?>\s*)?(<!--(?:[^-]|-(?!->))*-->\s*)*<mujoco(include)?[\s>/]", head))
