@@ -49,7 +49,11 @@ BUILTIN_NAMES = {"pi": se.pi}
 
 
 class ExpressionError(ValueError):
-    """The text is not an expression of the robot-file language."""
+    """The text is not an expression of the robot-file language (``name``: the unknown name, if that is why)."""
+
+    def __init__(self, message: str, name: str | None = None) -> None:
+        super().__init__(message)
+        self.name = name
 
 
 def exact_number(value: float | int) -> se.Basic:
@@ -169,7 +173,7 @@ class _Builder:
             return self.names[node.id]
         if node.id in BUILTIN_NAMES:
             return BUILTIN_NAMES[node.id]
-        raise ExpressionError(f"unknown name {node.id!r}")
+        raise ExpressionError(f"unknown name {node.id!r}", name=node.id)
 
     def _UnaryOp(self, node: ast.UnaryOp, depth: int) -> se.Basic:
         operand = self.build(node.operand, depth)

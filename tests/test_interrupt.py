@@ -58,8 +58,13 @@ def _interrupt_when(process: subprocess.Popen, marker: str, signum: int = signal
     time.sleep(0.3)  # well inside the blocking call
     start = time.monotonic()
     process.send_signal(signum)
-    _, rest = process.communicate(timeout=GRACE_SECONDS + 60)
-    return process.returncode, seen + rest, time.monotonic() - start
+    process.wait(timeout=GRACE_SECONDS + 60)
+    stopped = time.monotonic() - start
+    # read the rest through the same text stream: communicate() reads the file descriptor and would drop
+    # what read(1) has already buffered (the newline after the marker, say)
+    rest = process.stderr.read()
+    process.stdout.read()
+    return process.returncode, seen + rest, stopped
 
 
 @pytest.mark.parametrize(("command", "attribute", "marker"), [

@@ -27,7 +27,7 @@ from symgen.checks import check_robot
 from symgen.codegen.cmodule import load_module
 from symgen.controller import wrap_angle
 from symgen.derivation import Derivation
-from symgen.errors import RobotFileError
+from symgen.errors import MAX_LISTED, RobotFileError
 from symgen.kinematics import local_transforms
 
 REPO = Path(__file__).resolve().parents[1]
@@ -141,9 +141,13 @@ def test_unknown_name_lists_the_allowed_ones(tmp_path: Path):
     with pytest.raises(RobotFileError) as info:
         symgen.load_robot(write(tmp_path, text))
     message = str(info.value)
-    assert "task[3]: unknown name 'ee_rol' (allowed: " in message
-    for name in ("q1", "q4", "ee_x", "ee_r11", "ee_r33", "ee_roll", "ee_pitch", "ee_yaw"):
-        assert name in message
+    # the nearest names first (the listing stops after errors.MAX_LISTED), then the rest in order
+    assert "task[3]: unknown name 'ee_rol' (allowed: ee_roll, " in message
+    allowed = ["q1", "q2", "q3", "q4", "ee_x", "ee_y", "ee_z", "ee_roll", "ee_pitch", "ee_yaw",
+               *(f"ee_r{i}{j}" for i in (1, 2, 3) for j in (1, 2, 3)), "pi"]
+    shown = message.split("(allowed: ")[1].split(", … (")[0].split(", ")
+    assert set(shown) <= set(allowed) and len(shown) == MAX_LISTED
+    assert f"… ({len(allowed) - MAX_LISTED} more)" in message
 
 
 TWO_Z = """

@@ -9,6 +9,7 @@ May import: errors, expr, the modules of its own package.
 
 from __future__ import annotations
 
+import difflib
 import re
 from typing import Any
 
@@ -76,8 +77,11 @@ class Walker:
         except ExpressionError as exc:
             message = str(exc)
             if message.startswith("unknown name"):  # say what is allowed here
-                allowed = sorted({*self.constants, *(names or {})}, key=_natural)
-                message += f" (allowed: {listing([*allowed, 'pi']) if allowed else 'numbers only, pi'})"
+                allowed = [*sorted({*self.constants, *(names or {})}, key=_natural), "pi"]
+                # the names nearest the typo first: the listing stops after a few (errors.listing)
+                near = difflib.get_close_matches(exc.name or "", allowed, n=len(allowed), cutoff=0.6)
+                ordered = near + [name for name in allowed if name not in near]
+                message += f" (allowed: {listing(ordered) if len(allowed) > 1 else 'numbers only, pi'})"
             raise self.fail(key, message) from None
 
     def constant_value(self, value: Any, key: str) -> se.Basic:
