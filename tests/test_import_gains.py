@@ -38,6 +38,8 @@ ARMS = {  # name: (file, base, tip)
     "g1_left_arm": ("g1_description/urdf/g1_29dof_rev_1_0.urdf", "torso_link", "left_wrist_yaw_link"),
     "talos_left_arm": ("talos_data/robots/talos_reduced.urdf", "torso_2_link", "arm_left_7_link"),
     "tiago_arm": ("tiago_description/robots/tiago_no_hand.urdf", "torso_lift_link", "arm_7_link"),
+    # the left arm with the three torso joints (n = 10): point-mass links, a head of ±2.4e-35 moments
+    "icub_left_arm_torso": ("icub_description/robots/icub.urdf", "root_link", "l_hand"),
 }
 needs_robots = pytest.mark.skipif(ROBOTS is None, reason="example-robot-data is not installed")
 
@@ -170,7 +172,7 @@ def test_check_names_kr_1e5_at_1khz_on_an_imported_7dof_arm(tmp_path: Path):
 # --- item 2 / Done when: the 2 cm step converges in simulate (Pinocchio plant) ------------------------
 @needs_robots
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["panda", "g1_left_arm", "talos_left_arm", "tiago_arm"])
+@pytest.mark.parametrize("name", ["panda", "g1_left_arm", "talos_left_arm", "tiago_arm", "icub_left_arm_torso"])
 def test_imported_arm_converges_from_a_2cm_step(name: str, tmp_path: Path):
     """import -> check passes -> simulate a 2 cm step on ee_x: verdict converged, exit 0, final task error
     below 1 mm after 3 s.  TALOS's and TIAGo's URDFs give every joint Coulomb friction 1 N·m and
