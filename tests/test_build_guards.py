@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from ccode import GENERATED, STRICT, have
 
-MAX_SAMPLES = 100_000  # symgen.cli.MAX_SAMPLES, checked in test_check_samples_out_of_range
+MAX_SAMPLES = 100_000  # symgen.cli.check.MAX_SAMPLES, checked in test_check_samples_out_of_range
 
 
 # -- builds that would break the guarantees fail at compile time ---------------------------

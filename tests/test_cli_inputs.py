@@ -16,16 +16,16 @@ from ccode import PLANAR3, PLANAR4, one_line, robot_variant
 import symgen
 from symgen.cli import main
 
-MAX_SAMPLES = 100_000  # symgen.cli.MAX_SAMPLES, checked in test_check_samples_out_of_range
+MAX_SAMPLES = 100_000  # symgen.cli.check.MAX_SAMPLES, checked in test_check_samples_out_of_range
 
 
 # -- options and names validated at load; a singular start ----------------------------
 @pytest.mark.parametrize("samples", ["0", "-5", str(MAX_SAMPLES + 1)])
 def test_check_samples_out_of_range(samples: str, capsys: pytest.CaptureFixture[str]):
     """Class: an option value that crashes (traceback) instead of exit 2."""
-    import symgen.cli
+    import symgen.cli.check
 
-    assert symgen.cli.MAX_SAMPLES == MAX_SAMPLES
+    assert symgen.cli.check.MAX_SAMPLES == MAX_SAMPLES
     assert main(["check", str(PLANAR3), "--samples", samples]) == 2
     err = capsys.readouterr().err
     assert one_line(err) and err.startswith("error: --samples:")

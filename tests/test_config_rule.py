@@ -16,7 +16,7 @@ from ccode import GENERATED, PAPER, GeneratedLibrary, compile_shared, metadata, 
 
 import symgen
 
-MAX_SAMPLES = 100_000  # symgen.cli.MAX_SAMPLES, checked in test_check_samples_out_of_range
+MAX_SAMPLES = 100_000  # symgen.cli.check.MAX_SAMPLES, checked in test_check_samples_out_of_range
 BAD_CONFIG, NONFINITE_INPUT = 4, 2
 
 

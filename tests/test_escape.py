@@ -18,7 +18,7 @@ import pytest
 from ccode import PLANAR3, STRICT, compile_shared, have
 
 PEP263 = re.compile(r"^[ \t\f]*#.*?coding[:=][ \t]*([-_.a-zA-Z0-9]+)")  # the tokenizer's, from PEP 263
-MAX_SAMPLES = 100_000  # symgen.cli.MAX_SAMPLES, checked in test_check_samples_out_of_range
+MAX_SAMPLES = 100_000  # symgen.cli.check.MAX_SAMPLES, checked in test_check_samples_out_of_range
 NASTY = ['x\nopen("PWNED","w")\n#', 'x coding=unicode_escape\nopen("PWNED","w")\n# coding: latin-1',
          "a*/b/*c", 'q"""r', "back\\slash\\", "tri??/graph", "tab\there\r",
          "\x1b[31mred", "line\u2028sep", "nul\x00byte", "ünïcødé φ", os.fsdecode(b"bytes\xff\xfe")]

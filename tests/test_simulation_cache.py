@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-MAX_SAMPLES = 100_000  # symgen.cli.MAX_SAMPLES, checked in test_check_samples_out_of_range
+MAX_SAMPLES = 100_000  # symgen.cli.check.MAX_SAMPLES, checked in test_check_samples_out_of_range
 
 
 # -- the simulation's generated code lives in the private per-user cache -----------------
