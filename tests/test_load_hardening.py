@@ -25,9 +25,9 @@ import pytest
 from ccode import GENERATED, python_module
 
 import symgen
-from symgen import output
 from symgen.codegen.cache import GeneratedFolderError
-from symgen.output import JOURNAL, replace_output
+from symgen.output import JOURNAL, commit, replace_output
+from symgen.output import journal as output_journal
 
 NOT_REAL = [True, 1 + 2j, "1.0", None, np.datetime64("2026-01-01"), object()]
 
@@ -270,7 +270,7 @@ def test_load_waits_for_a_commit_in_progress(variants, tmp_path: Path, monkeypat
             paused.set()
             assert resume.wait(30)
 
-    monkeypatch.setattr(output, "_fault", hold)
+    monkeypatch.setattr(commit, "_fault", hold)
     writer = threading.Thread(target=replace_output, args=(folder, b, "planar3"))
     writer.start()
     assert paused.wait(30)
@@ -312,7 +312,7 @@ def test_load_after_a_kill_at_every_commit_step(step: str, variants, tmp_path: P
         if name == step:
             raise Killed
 
-    monkeypatch.setattr(output, "_fault", kill)
+    monkeypatch.setattr(commit, "_fault", kill)
     with pytest.raises(Killed):
         replace_output(folder, b, "planar3")
     monkeypatch.undo()
@@ -356,7 +356,7 @@ def test_load_says_what_happened(variants, tmp_path: Path, monkeypatch: pytest.M
         if name == "commit":
             raise Killed
 
-    monkeypatch.setattr(output, "_fault", kill)
+    monkeypatch.setattr(commit, "_fault", kill)
     with pytest.raises(Killed):
         replace_output(folder, b, "planar3")
     monkeypatch.undo()
@@ -365,7 +365,7 @@ def test_load_says_what_happened(variants, tmp_path: Path, monkeypatch: pytest.M
         raise OSError(30, "Read-only file system")
 
     with monkeypatch.context() as patch:
-        patch.setattr(output.os, "replace", read_only)
+        patch.setattr(output_journal.os, "replace", read_only)
         with pytest.raises(GeneratedFolderError, match="cut short while committing.*Read-only file system"):
             symgen.load(folder)
     (folder / "notes.txt").write_text("the user's\n")

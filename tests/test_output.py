@@ -1,4 +1,4 @@
-"""The output write protocol (symgen/output.py): symgen replaces only what it wrote.
+"""The output write protocol (symgen/output/): symgen replaces only what it wrote.
 
 Interruptions are injected between the protocol's steps (its `_fault` hook), not timed:
 SIGINT (raised, or a real signal sent to this process), a simulated kill (an exception
@@ -24,9 +24,8 @@ from pathlib import Path
 import pytest
 from ccode import REPO_ROOT
 
-from symgen import output
 from symgen.cli import main
-from symgen.output import JOURNAL, OutputFolderError, OutputInterrupted, replace_output, settle
+from symgen.output import JOURNAL, OutputFolderError, OutputInterrupted, commit, replace_output, settle
 
 PLANAR3 = str(REPO_ROOT / "robots" / "planar3.yaml")
 ROBOT = "arm"
@@ -70,7 +69,7 @@ def steps(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> list[str]:
     """The protocol's steps, as one old -> new replacement calls `_fault`."""
     seen: list[str] = []
     folder = prepared(tmp_path / "record")
-    monkeypatch.setattr(output, "_fault", seen.append)
+    monkeypatch.setattr(commit, "_fault", seen.append)
     replace_output(folder, NEW, ROBOT)
     monkeypatch.undo()
     return seen
@@ -118,7 +117,7 @@ def test_sigint_at_every_step(step: str, tmp_path: Path, monkeypatch: pytest.Mon
     left behind; from it on SIGINT waits for the commit, and the message says the new one is in."""
     folder = prepared(tmp_path)
     before = identity(folder)
-    monkeypatch.setattr(output, "_fault", fault_at(step, sigint_to_main_thread))
+    monkeypatch.setattr(commit, "_fault", fault_at(step, sigint_to_main_thread))
     with pytest.raises(OutputInterrupted) as caught:
         replace_output(folder, NEW, ROBOT)
     expected = OLD if STEP_NAMES.index(step) < COMMIT else NEW
@@ -136,7 +135,7 @@ def test_keyboard_interrupt_before_commit_leaves_old_output(step: str, tmp_path:
     def interrupt() -> None:
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(output, "_fault", fault_at(step, interrupt))
+    monkeypatch.setattr(commit, "_fault", fault_at(step, interrupt))
     with pytest.raises(OutputInterrupted, match="old output is unchanged"):
         replace_output(folder, NEW, ROBOT)
     assert snapshot(folder) == {**OLD, **USER}
@@ -152,7 +151,7 @@ def test_kill_at_every_step_then_recovery(step: str, tmp_path: Path, monkeypatch
     def kill() -> None:
         raise Killed
 
-    monkeypatch.setattr(output, "_fault", fault_at(step, kill))
+    monkeypatch.setattr(commit, "_fault", fault_at(step, kill))
     with pytest.raises(Killed):
         replace_output(folder, NEW, ROBOT)
     monkeypatch.undo()
@@ -168,11 +167,11 @@ def test_kill_at_every_step_then_recovery(step: str, tmp_path: Path, monkeypatch
 
 KILL_DRIVER = """
 import os, sys
-from symgen import output
+from symgen.output import commit
 step = sys.argv[2]
-output._fault = lambda name: os._exit(137) if name == step else None
+commit._fault = lambda name: os._exit(137) if name == step else None
 files = {n: open(os.path.join(sys.argv[3], n)).read() for n in os.listdir(sys.argv[3])}
-output.replace_output(sys.argv[1], files, "arm")
+commit.replace_output(sys.argv[1], files, "arm")
 """
 
 
@@ -202,13 +201,13 @@ def test_cli_interrupt_messages_and_status(tmp_path: Path, monkeypatch: pytest.M
     def interrupt() -> None:
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(output, "_fault", fault_at("stage planar3.py", interrupt))
+    monkeypatch.setattr(commit, "_fault", fault_at("stage planar3.py", interrupt))
     capsys.readouterr()
     assert main(["generate", PLANAR3, "-o", str(out), "--lang", "c,python"]) == 130
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "interrupted" in err and "old output is unchanged" in err
     assert snapshot(out) == old
-    monkeypatch.setattr(output, "_fault", fault_at("rename planar3.h", sigint_to_main_thread))
+    monkeypatch.setattr(commit, "_fault", fault_at("rename planar3.h", sigint_to_main_thread))
     assert main(["generate", PLANAR3, "-o", str(out), "--lang", "c,python"]) == 130
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "new output is complete" in err
@@ -549,7 +548,7 @@ def test_litter_of_a_killed_first_run_is_removed_by_the_next(tmp_path: Path, mon
         if name == "stage arm.h":
             raise Killed
 
-    monkeypatch.setattr(output, "_fault", kill)
+    monkeypatch.setattr(commit, "_fault", kill)
     with pytest.raises(Killed):
         replace_output(folder, NEW, ROBOT)
     monkeypatch.undo()

@@ -266,5 +266,5 @@ def jbar_solve_data(kernels) -> dict:
 
 
 def write_output(code: GeneratedCode, directory: Path) -> WriteResult:
-    """Replace symgen's earlier output of this arm in ``directory``, nothing else (see symgen/output.py)."""
+    """Replace symgen's earlier output of this arm in ``directory``, nothing else (see symgen/output/)."""
     return replace_output(directory, code.files, code.metadata["robot"])
