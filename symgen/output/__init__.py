@@ -18,7 +18,7 @@ Commit protocol, inside the folder, under an exclusive ``flock`` on the folder i
   6. unlink the journal.
 An interruption before 4 leaves the old output (plus staging litter that step 1 of the next
 run removes); after 4 the next run (or `settle`, or a reader through `settled`) completes the
-renames. SIGINT during 4–6 is deferred until 6 is done. `_fault` is called between steps so
+renames. SIGINT during 4–6 is deferred until 6 is done. `commit._fault` is called between steps so
 tests can interrupt every step deterministically.
 
 A journal is as untrusted as any file in a folder (a checkout can carry one), so rolling one
