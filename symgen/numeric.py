@@ -104,3 +104,30 @@ def random_configurations(joint_types: Sequence[str], count: int, rng: np.random
         if bounds is not None:
             q[:, i] = rng.uniform(bounds[0], bounds[1], size=count)
     return q
+
+
+
+def equilibrated_conditions(matrices: np.ndarray) -> np.ndarray:
+    """The 2-norm condition κ₂(R A_k C) of each matrix of a stack (N × n × n), with one pair of positive
+    diagonal scalings for the whole stack: R makes the median over the stack of each row's 2-norm 1,
+    then C the median of each column's (of R A_k).  A fixed scaling of a row (the units of a task
+    coordinate: mm for m) is absorbed by R exactly, and the columns (rad of a revolute, m of a
+    prismatic joint) are put on one footing by C; yet, unlike Skeel's condition, which is invariant
+    to the row scaling of each matrix on its own, the score sees a row that shrinks at one
+    configuration of the stack against the others: a task coordinate the arm can barely move there
+    (the stretched arm).  inf for a non-finite or singular matrix."""
+    matrices = np.asarray(matrices, dtype=float)
+    finite = np.isfinite(matrices).all(axis=(1, 2))
+    if not finite.any():
+        return np.full(len(matrices), np.inf)
+    safe = np.where(finite[:, None, None], matrices, 0.0)
+
+    def unit(scales: np.ndarray) -> np.ndarray:  # 1 / the median norm; a row or column that is 0: 1
+        return np.where(scales > 0, 1.0 / np.where(scales > 0, scales, 1.0), 1.0)
+
+    rows = unit(np.median(np.linalg.norm(safe[finite], axis=2), axis=0))
+    scaled = safe * rows[:, None]
+    scaled = scaled * unit(np.median(np.linalg.norm(scaled[finite], axis=1), axis=0))
+    with np.errstate(all="ignore"):
+        values = np.linalg.cond(scaled)
+    return np.where(finite & np.isfinite(values), values, np.inf)

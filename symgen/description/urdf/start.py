@@ -8,8 +8,12 @@ data (no derivation):
   pose whose gravity torque exceeds the URDF's `<limit effort>` (TALOS's left shoulder at the
   middle of its limits needs 23 N·m, limit 22.3 N·m: the arm sags, the step does not converge).
   The start is the middle of the limits when there every joint's gravity torque G_i(q) is at most
-  ``HOLD_SHARE`` of its effort and J̄ (the placeholder task's) has Skeel's condition at most
-  ``START_CONDITION``; otherwise the configuration of the sample (drawn within the inner
+  ``HOLD_SHARE`` of its effort and J̄ (the placeholder task's) has an equilibrated condition at most
+  ``START_CONDITION`` (:func:`symgen.numeric.equilibrated_conditions` over the candidates: κ₂ of J̄
+  with each row and column scaled by its median size over the candidates; not Skeel's condition,
+  which is blind to a row that shrinks at one pose: the Jaco's stretched pose at the middle of its
+  limits has position rows of 1e-7 m/rad and Skeel's condition 6.5, the equilibrated one 1e7);
+  otherwise the configuration of the sample (drawn within the inner
   ``INNER`` share of each joint's range, so that a step has room) closest to the middle, in units of
   each joint's range, that meets both; if none does, the well-conditioned one with the smallest
   largest share G_i/effort_i.
@@ -33,12 +37,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...numeric import random_configurations
-from .placeholder import Placeholder, conditions, frames, limits, middle, point_jacobian, position_jacobian
+from ...numeric import equilibrated_conditions, random_configurations
+from .placeholder import Placeholder, frames, limits, middle, point_jacobian, position_jacobian
 
 GRAVITY = np.array([0.0, 0.0, -9.81])  # the imported file's gravity (world = the base link's frame)
 HOLD_SHARE = 0.5  # the gravity torque at q0 stays below this share of each joint's effort limit
-START_CONDITION = 100.0  # Skeel's cond(J̄) at q0 at most this
+START_CONDITION = 10.0  # the equilibrated κ₂(J̄) at q0 at most this (the arms' candidates: median 2.8-7.3)
 INNER = 0.6  # candidate starts: within the middle 60 % of each joint's range
 CANDIDATES = 400
 DEFAULT_SUBSTEPS = 10  # simulate's default (simulation.substeps)
@@ -50,7 +54,7 @@ class Start:
     q0: tuple[float, ...]
     middle: bool  # q0 is the middle of the limits
     hold_share: float  # the largest |G_i(q0)| / effort_i (0 without effort limits)
-    condition: float  # Skeel's cond(J̄) at q0
+    condition: float  # the equilibrated κ₂(J̄) at q0 (numeric.equilibrated_conditions over the candidates)
     substeps: int
     stiffness: float  # λ_max(M⁻¹F_d) over the sample, 1/s (0 with Coulomb friction: implicit in the plant)
 
@@ -90,6 +94,16 @@ def gravity_and_mass(rows: list[dict], links: list[dict], q: np.ndarray,
     return g_torque, m_matrix + np.diag(_armature(links))
 
 
+def placeholder_jbar(jacobian: np.ndarray, place: Placeholder) -> np.ndarray:
+    """J̄ of the placeholder task, N × n × n: its rows of the position Jacobian (N × 3 × n), then the
+    unit rows e_j of the held joints."""
+    count, _, n = jacobian.shape
+    out = np.zeros((count, n, n))
+    out[:, :len(place.rows)] = jacobian[:, list(place.rows)]
+    out[:, np.arange(len(place.rows), n), list(place.held)] = 1.0
+    return out
+
+
 def choose_start(rows: list[dict], links: list[dict], tool: list[dict], place: Placeholder,
                  efforts: list[str | None], dt: float = 1e-3, seed: int = 1,
                  gravity: np.ndarray = GRAVITY) -> Start:
@@ -103,7 +117,7 @@ def choose_start(rows: list[dict], links: list[dict], tool: list[dict], place: P
     effort = np.array([float(e) if e is not None else math.inf for e in efforts])
     g_torque, m_matrix = gravity_and_mass(rows, links, candidates, gravity)
     share = np.max(np.abs(g_torque) / effort, axis=1)
-    cond = conditions(position_jacobian(rows, tool, candidates), place.rows, place.held)
+    cond = equilibrated_conditions(placeholder_jbar(position_jacobian(rows, tool, candidates), place))
     span = np.array([b[1] - b[0] if b is not None and b[1] > b[0] else 2 * math.pi for b in bounds])
     distance = np.abs((candidates - centre) / span).max(axis=1)
     good = (share <= HOLD_SHARE) & (cond <= START_CONDITION)

@@ -121,7 +121,7 @@ def chain_yaml(chain: Chain, source: str, base: str, tip: str, tolerance: float 
         where = "the middle of the joint limits" if start.middle else "the pose nearest the middle of the limits"
         lines += ["simulation:",
                   f"  # q0: {where} where gravity needs at most {HOLD_SHARE:g} of each effort limit "
-                  f"({start.hold_share:.2f}) and Skeel's cond(J̄) is {start.condition:.3g}",
+                  f"({start.hold_share:.2f}) and J̄'s equilibrated condition is {start.condition:.3g}",
                   f"  q0: [{', '.join(repr(round(v, 6)) for v in start.q0)}]"]
         if start.substeps > DEFAULT_SUBSTEPS:
             lines.append(f"  substeps: {start.substeps}  # plant RK4 at dt/{start.substeps}: the damping's "
