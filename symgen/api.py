@@ -137,9 +137,10 @@ def import_urdf(urdf: str | os.PathLike, base: str, tip: str | None = None, snap
 
 
 def import_mjcf(mjcf: str | os.PathLike, base: str, tip: str | None = None,
-                output: str | None = None) -> ImportedRobot:
+                output: str | None = None, asset_dirs: tuple[str | os.PathLike, ...] = ()) -> ImportedRobot:
     """`symgen import ARM.xml`: the chain base → tip of an MJCF model (bodies), read through MuJoCo's
-    compiler, as a commented robot file with proposed gains (as :func:`import_urdf`).
+    compiler, as a commented robot file with proposed gains (as :func:`import_urdf`).  ``asset_dirs``:
+    folders outside the model's own from which its meshes may be read (`--asset-dir`).
 
     >>> imported = symgen.import_mjcf("jaco_arm.xml", base="b_base", tip="b_6")
     >>> imported.robot.n
@@ -147,7 +148,7 @@ def import_mjcf(mjcf: str | os.PathLike, base: str, tip: str | None = None,
     """
     from .description.mjcf import MJCF_SNAP, read_mjcf_chain
 
-    chain, _ = read_mjcf_chain(mjcf, base, tip)
+    chain, _ = read_mjcf_chain(mjcf, base, tip, tuple(asset_dirs))
     return _imported(chain, str(mjcf), base, MJCF_SNAP, output)
 
 

@@ -221,6 +221,9 @@ def cmd_import(args: argparse.Namespace) -> int:
         print("error: --snap-tolerance: MJCF numbers are MuJoCo's float64; only angles within 1e-9 rad of a "
               "multiple of pi/12 are made exact", file=sys.stderr)
         return EXIT_BAD_INPUT
+    if args.asset_dir and not mjcf:
+        print("error: --asset-dir: only for an MJCF model (a URDF's meshes are not read)", file=sys.stderr)
+        return EXIT_BAD_INPUT
     if args.snap_tolerance is not None and not 0 <= args.snap_tolerance < MAX_SNAP_TOLERANCE:  # NaN, inf too
         print(f"error: --snap-tolerance: expected a finite angle from 0 to below pi/24 rad, got {args.snap_tolerance}",
               file=sys.stderr)
@@ -228,7 +231,7 @@ def cmd_import(args: argparse.Namespace) -> int:
     if args.output:  # refused before the work: never the URDF itself, nothing existing without --force
         refuse_output(Path(args.output), [Path(args.urdf)], args.force)
     try:
-        imported = (import_mjcf(args.urdf, args.base, args.tip, args.output) if mjcf else
+        imported = (import_mjcf(args.urdf, args.base, args.tip, args.output, args.asset_dir) if mjcf else
                     import_urdf(args.urdf, args.base, args.tip, args.snap_tolerance, args.output, args.strict))
     except (UrdfError, MjcfError) as exc:
         print(f"error: {printable(str(exc))}", file=sys.stderr)
@@ -491,6 +494,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="URDF only: snap angles within this many rad of a multiple of pi/12 (default: only "
                           "literals printed as one, 1.5708, or within 1e-9 of one; 0: none)")
     imp.add_argument("--strict", action="store_true", help=STRICT_HELP)
+    imp.add_argument("--asset-dir", action="append", default=[], metavar="DIR",
+                     help="MJCF only: also read meshes from DIR (outside the model's folder); repeatable")
     imp.set_defaults(func=cmd_import)
     tune = sub.add_parser("tune", help="propose alpha, Kr and Gamma for the controller's rate (docs/gains.md)")
     tune.add_argument("robot", help="robot description (YAML)")

@@ -58,7 +58,7 @@ FRAME_KEYS = {"origin", "axis", "offset"}
 JOINT_KEYS = {"type", "sign", "limits", "velocity_limit", "acceleration_limit"} | DH_KEYS | FRAME_KEYS
 PLACEMENT_KEYS = {"xyz", "rpy"}
 URDF_KEYS = {"file", "base", "tip", "snap_tolerance"}
-MJCF_KEYS = {"file", "base", "tip"}
+MJCF_KEYS = {"file", "base", "tip", "asset_dir"}
 LINK_KEYS = {"mass", "com", "inertia", "viscous", "coulomb", "armature", "rotor_inertia", "gear_ratio",
              "motor_torque_limit", "efficiency"}
 INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
@@ -184,8 +184,9 @@ class RobotParser(Walker):
         return {**data, **chain.description()}
 
     def from_mjcf(self, data: dict) -> dict:
-        """`mjcf: {file, base, tip}`: the chain read through MuJoCo's compiler (the file stays the source
-        of truth), merged under the YAML's own keys as for `urdf:`.  Gravity is the robot file's."""
+        """`mjcf: {file, base, tip, asset_dir}`: the chain read through MuJoCo's compiler (the file stays the
+        source of truth), merged under the YAML's own keys as for `urdf:`.  Gravity is the robot file's.
+        `asset_dir` (optional): a folder outside the model's from which its meshes may be read."""
         from .mjcf import MjcfError, read_mjcf_chain
 
         spec = self.mapping(data["mjcf"], "mjcf", MJCF_KEYS)
@@ -195,9 +196,12 @@ class RobotParser(Walker):
         for k in ("joints", "links", "tool", "convention"):
             if k in data:
                 raise self.fail(k, "not allowed beside mjcf: (the MJCF model gives the chain)")
+        if "asset_dir" in spec and not isinstance(spec["asset_dir"], str):
+            raise self.fail("mjcf.asset_dir", "expected a string (a folder, relative to this file)")
         file = Path(self.path).parent / spec["file"]
+        assets = (Path(self.path).parent / spec["asset_dir"],) if "asset_dir" in spec else ()
         try:
-            chain, _ = read_mjcf_chain(file, spec["base"], spec["tip"])
+            chain, _ = read_mjcf_chain(file, spec["base"], spec["tip"], assets)
         except MjcfError as exc:
             raise self.fail("mjcf", str(exc)) from None
         self.sources.append((str(file), chain.sha256))

@@ -26,10 +26,12 @@ from .reader import MjcfTree
 MJCF_SNAP = 1e-9  # rad
 
 
-def read_mjcf_chain(path: str | Path, base: str, tip: str | None = None) -> tuple[Chain, MjcfTree]:
+def read_mjcf_chain(path: str | Path, base: str, tip: str | None = None,
+                    asset_dirs: tuple[str | Path, ...] = ()) -> tuple[Chain, MjcfTree]:
     """The chain base → tip of the MJCF model at ``path`` (``tip`` None: the only candidate tip), and the
-    compiled tree (its MuJoCo model: the reference the import is checked against)."""
-    tree = MjcfTree(Path(path))
+    compiled tree (its MuJoCo model: the reference the import is checked against); ``asset_dirs``:
+    folders outside the model's own from which its meshes may be read (`--asset-dir`)."""
+    tree = MjcfTree(Path(path), tuple(Path(d) for d in asset_dirs))
     if base not in tree.links:
         raise MjcfError(f"{path}: no body '{base}' (--base); bodies: {', '.join(tree.links)}")
     if tip is not None:

@@ -14,10 +14,17 @@ file system) under names symgen chose:
   would (the compiler's `meshdir`, `assetdir`), read, and renamed to `asset<k><suffix>`; the
   compiler's folders are removed.  Texture images change nothing of the dynamics and are not read:
   a `<texture file>` becomes a flat 1 x 1 texture;
-* a file outside the main file's folder (after symbolic links), a special file, one beyond the size
-  limits, an include cycle, an element naming a file symgen does not know (`<model file>`), or
-  `<replicate>`s that would make more than 1e4 copies, is refused with one line naming the file
-  and the element.
+* a mesh file outside the main file's folder (after symbolic links) and outside every folder the
+  user allowed (`--asset-dir DIR`) is not read.  When the dynamics do not need it (every body whose
+  geoms use the mesh has an explicit `<inertial>`, and `<compiler inertiafromgeom>` is not "true";
+  or it is "false"), its `file` is replaced by a 1 cm tetrahedron (`vertex`): MuJoCo compiles, the
+  bodies keep their `<inertial>` data, and the import lists the meshes it did not read
+  (gymnasium-robotics' Fetch: `meshdir="../stls/fetch"`).  When a body takes its inertia from
+  it, the model is refused, one line naming the mesh, its file and where it resolves;
+* an include outside the main file's folder, any other file outside the allowed folders, a special
+  file, one beyond the size limits, an include cycle, an element naming a file symgen does not know
+  (`<model file>`), or `<replicate>`s that would make more than 1e4 copies, is refused with one
+  line naming the file and the element.
 
 MuJoCo then finds every name in the dictionary and opens nothing itself.
 
@@ -27,6 +34,7 @@ May import: defusedxml, the standard library and :mod:`symgen.description.files`
 from __future__ import annotations
 
 import hashlib
+import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -47,6 +55,9 @@ FILE_ATTRIBUTES = {  # element -> (its file attributes, the compiler folder it i
 TEXTURE_FILES = ("file", "fileright", "fileleft", "fileup", "filedown", "filefront", "fileback")
 FOLDERS = ("meshdir", "texturedir", "assetdir")
 SUFFIX_RE = re.compile(r"\.[A-Za-z0-9]{1,8}\Z")
+# the stand-in of a mesh not read: a tetrahedron of 1 cm edges (MuJoCo needs a volume; no body's
+# inertia comes from it, see _needs_mesh)
+STAND_IN_VERTICES = "0 0 0  0.01 0 0  0 0.01 0  0 0 0.01"
 
 
 class MjcfError(ValueError):
@@ -63,15 +74,18 @@ class ModelFiles:
     sha256: str = ""  # of every file read, in order
     read: list[str] = field(default_factory=list)  # the files read, relative to the folder
     name: str = "robot"  # <mujoco model>
+    unread: list[str] = field(default_factory=list)  # mesh files outside the allowed folders, stood in for
 
 
 class _Files:
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, asset_dirs: tuple[Path, ...] = ()) -> None:
         self.path = path
         self.folder = path.resolve().parent
+        self.asset_dirs = tuple(Path(d).resolve() for d in asset_dirs)  # where assets may also be read from
         self.total = 0
         self.digest = hashlib.sha256()
         self.read: list[str] = []
+        self.unread: list[str] = []
 
     def where(self, source: Path) -> str:
         return str(self.path) if source == self.path else f"{self.path} (included {source.name})"
@@ -92,12 +106,24 @@ class _Files:
         try:
             raw = read_regular(file, min(limit, MAX_TOTAL_BYTES - self.total))
         except FileRefusedError as exc:
-            raise MjcfError(f"{self.where(source)}: <{element}> file '{file.relative_to(self.folder)}': {exc}") \
+            raise MjcfError(f"{self.where(source)}: <{element}> file '{self.shown(file)}': {exc}") \
                 from None
         self.total += len(raw)
         self.digest.update(hashlib.sha256(raw).digest())
-        self.read.append(str(file.relative_to(self.folder)))
+        self.read.append(self.shown(file))
         return raw
+
+    def shown(self, file: Path) -> str:
+        """A file as messages name it: relative to the model's folder, else its full path."""
+        return str(file.relative_to(self.folder)) if file.is_relative_to(self.folder) else str(file)
+
+    def asset(self, name: str, base: Path, element: str) -> tuple[Path, bool]:
+        """``name`` relative to ``base`` (after symbolic links), and whether it may be read: inside the
+        model's folder or a folder the user allowed (--asset-dir)."""
+        if not name or "\x00" in name:
+            raise MjcfError(f"{self.path}: <{element}>: empty file name")
+        candidate = (base / name).resolve()
+        return candidate, any(candidate.is_relative_to(f) for f in (self.folder, *self.asset_dirs))
 
     def parse(self, raw: bytes, source: Path):  # noqa: ANN201 - an Element
         from defusedxml import DefusedXmlException
@@ -143,6 +169,7 @@ class _Files:
             if compiler.get("strippath") is not None:
                 strip = compiler.get("strippath") == "true"
         out: dict[str, bytes] = {}
+        outside: list = []  # (mesh element, file name, compiler folder, resolved path) not allowed
         for element in root.iter():
             if not isinstance(element.tag, str):
                 continue
@@ -162,11 +189,71 @@ class _Files:
                 name = element.get(attribute, "")
                 if strip:
                     name = Path(name).name
-                file = self.inside(name, self.folder / folder, self.path, element.tag)
+                file, allowed = self.asset(name, self.folder / folder, element.tag)
+                if not allowed and element.tag == "mesh":
+                    outside.append((element, name, folder, file))
+                    continue
+                if not allowed:
+                    raise MjcfError(f"{self.path}: <{element.tag}> file '{name}': {file} is outside the model's "
+                                    f"folder {self.folder} (refused; --asset-dir DIR allows a folder)")
                 key = f"asset{len(out)}" + (SUFFIX_RE.search(name).group(0).lower() if SUFFIX_RE.search(name) else "")
                 out[key] = self.bytes_of(file, MAX_ASSET_BYTES, self.path, element.tag)
                 element.set(attribute, key)
+        if outside:
+            self.stand_in(root, outside)
         return out
+
+    def stand_in(self, root, outside: list) -> None:  # noqa: ANN001
+        """The meshes outside the allowed folders: refused when a body's inertia comes from one, else
+        each replaced by a small tetrahedron (module docstring)."""
+        names = {mesh.get("name") or Path(name).stem: (mesh, name, folder, file)
+                 for mesh, name, folder, file in outside}
+        needed = _needs_mesh(root, set(names))
+        if needed:
+            body, mesh_name, why = needed
+            mesh, name, folder, file = names[mesh_name]
+            via = f" (meshdir '{folder}')" if folder else ""
+            raise MjcfError(f"{self.path}: <mesh name='{mesh_name}'> file '{name}'{via}: {file} is outside the "
+                            f"model's folder {self.folder}, and body '{body}' takes its inertia from it ({why}): "
+                            "--asset-dir DIR lets symgen read meshes from DIR (refused)")
+        for mesh, _, _, _ in outside:
+            for attribute in [a for a in mesh.attrib if a.startswith("file") or a == "content_type"]:
+                del mesh.attrib[attribute]
+            mesh.set("vertex", STAND_IN_VERTICES)
+        folders = sorted({os.path.relpath(file.parent, self.folder) for _, _, _, file in outside})
+        self.unread.append(f"the geometry of {len(outside)} mesh(es) outside the model's folder "
+                           f"({', '.join(folders)}): not read, since every body using them has its own <inertial> (--asset-dir DIR reads them)")
+
+
+def _needs_mesh(root, meshes: set[str]) -> tuple[str, str, str] | None:  # noqa: ANN001
+    """(body, mesh, why) of a body whose inertia MuJoCo's compiler takes from one of ``meshes`` (a geom of it
+    uses the mesh, and the body has no <inertial> or <compiler inertiafromgeom="true">), or None.  A
+    mesh that <default> geoms name counts as needed by every body that has no <inertial>."""
+    mode = "auto"
+    for compiler in root.iter("compiler"):
+        mode = compiler.get("inertiafromgeom", mode)
+    if mode == "false":
+        return None
+    defaults = {g.get("mesh") for d in root.iter("default") for g in d.findall("geom")} & meshes
+    for body in root.iter("body"):
+        if mode != "true" and body.find("inertial") is not None:
+            continue
+        used = [g.get("mesh") for g in _own_geoms(body) if g.get("mesh") in meshes]
+        if used or (defaults and any(g.get("mesh") is None for g in _own_geoms(body))):
+            why = '<compiler inertiafromgeom="true">' if mode == "true" else "no <inertial>"
+            return body.get("name") or "(unnamed)", used[0] if used else sorted(defaults)[0], why
+    return None
+
+
+def _own_geoms(body):  # noqa: ANN001, ANN202 - Elements
+    """The geoms of ``body`` itself (in <frame>s too), not those of the bodies below it."""
+    for child in body:
+        if not isinstance(child.tag, str) or child.tag == "body":
+            continue
+        if child.tag == "geom":
+            yield child
+        else:
+            yield from _own_geoms(child)
 
 
 def _check_copies(element, path: Path, factor: int = 1) -> None:  # noqa: ANN001
@@ -183,11 +270,15 @@ def _check_copies(element, path: Path, factor: int = 1) -> None:  # noqa: ANN001
         _check_copies(child, path, count)
 
 
-def read_model_files(path: Path) -> ModelFiles:
-    """The model at ``path`` as MuJoCo will compile it (module docstring)."""
+def read_model_files(path: Path, asset_dirs: tuple[Path, ...] = ()) -> ModelFiles:
+    """The model at ``path`` as MuJoCo will compile it (module docstring); ``asset_dirs``: folders
+    outside the model's from which its meshes, skins and height fields may also be read."""
     from xml.etree import ElementTree
 
-    files = _Files(path)
+    for folder in asset_dirs:
+        if not Path(folder).is_dir():
+            raise MjcfError(f"{path}: --asset-dir {folder}: not a folder")
+    files = _Files(path, asset_dirs)
     try:
         raw = read_regular(path, MAX_XML_BYTES)
     except FileRefusedError as exc:
@@ -206,7 +297,8 @@ def read_model_files(path: Path) -> ModelFiles:
     _check_copies(root, path)  # the included files' too
     assets = files.assets(root)
     text = ElementTree.tostring(root, encoding="unicode")
-    return ModelFiles(path, text, assets, files.digest.hexdigest(), files.read, root.get("model") or "robot")
+    return ModelFiles(path, text, assets, files.digest.hexdigest(), files.read, root.get("model") or "robot",
+                      files.unread)
 
 
 def is_mjcf(path: str | Path) -> bool:

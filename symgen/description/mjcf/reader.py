@@ -97,8 +97,8 @@ class MjcfTree(Tree):
     error = MjcfError
     kind_of_link = "body"
 
-    def __init__(self, path: Path) -> None:
-        files = read_model_files(path)
+    def __init__(self, path: Path, asset_dirs: tuple[Path, ...] = ()) -> None:
+        files = read_model_files(path, asset_dirs)
         self.path, self.sha256, self.files = path, files.sha256, files
         mujoco = self.mujoco = _mujoco()
         model = self.model = compile_model(files)
@@ -168,7 +168,13 @@ class MjcfTree(Tree):
         ref = float(self._checked(model.qpos0[model.jnt_qposadr[j]], f"{where} ref"))
 
         def positive(value: float, key: str) -> str | None:
-            value = float(self._checked(value, f"{where} {key}"))
+            # the drive train matters only on the chain: a value out of range refuses the body as a chain
+            # body (check_chain), not the model (Fetch's torso lift, above the arm, has damping 1e7)
+            try:
+                value = float(self._checked(value, f"{where} {key}"))
+            except MjcfError as exc:
+                self.refused.setdefault(self.body_names[body], str(exc).removeprefix(f"{self.path}: "))
+                return None
             return text(value) if value > 0 else None
 
         return _Joint(name, "revolute" if model.jnt_type[j] == HINGE else "prismatic",
@@ -240,7 +246,7 @@ class MjcfTree(Tree):
             notes.append(f"{model.ntendon} tendon(s) of the model")
         if np.any(model.body_gravcomp != 0):
             notes.append("gravity compensation (gravcomp) of some bodies")
-        return notes
+        return notes + self.files.unread
 
 
 def _symmetric(bounds: np.ndarray) -> float:
