@@ -222,7 +222,8 @@ class _Files:
             mesh.set("vertex", STAND_IN_VERTICES)
         folders = sorted({os.path.relpath(file.parent, self.folder) for _, _, _, file in outside})
         self.unread.append(f"the geometry of {len(outside)} mesh(es) outside the model's folder "
-                           f"({', '.join(folders)}): not read, since every body using them has its own <inertial> (--asset-dir DIR reads them)")
+                           f"({', '.join(folders)}): not read, since every body using them has its own <inertial> "
+                           "(--asset-dir DIR reads them)")
 
 
 def _needs_mesh(root, meshes: set[str]) -> tuple[str, str, str] | None:  # noqa: ANN001
