@@ -91,3 +91,33 @@ def test_batched_skeel_condition_equals_the_definition():
     assert np.isinf(values[[3, 7]]).all()
     keep = [k for k in range(40) if k not in (3, 7)]
     assert np.allclose(values[keep], np.array(expected)[keep], rtol=1e-12, atol=0)
+
+
+def test_equilibrated_condition_is_blind_to_units_but_not_to_a_shrinking_row():
+    """The import's start score (`numeric.equilibrated_conditions`): a fixed scaling of a row (a task
+    coordinate in mm) changes no score, so no choice; a row that shrinks at one matrix of the stack (a
+    coordinate the arm can barely move there) raises that matrix's score as its 2-norm condition does,
+    while Skeel's condition of it does not move (its row-scaling invariance, per matrix)."""
+    from symgen.numeric import equilibrated_conditions
+
+    rng = np.random.default_rng(7)
+    stack = rng.normal(size=(60, 5, 5))
+    scores = equilibrated_conditions(stack)
+    for row in range(5):
+        scaled = stack.copy()
+        scaled[:, row] *= 1000.0
+        np.testing.assert_allclose(equilibrated_conditions(scaled), scores, rtol=1e-10)
+        assert int(np.argmin(equilibrated_conditions(scaled))) == int(np.argmin(scores))
+    best = int(np.argmin(scores))
+    shrunk = stack.copy()
+    shrunk[best, 2] *= 1e-6
+    after = equilibrated_conditions(shrunk)
+    assert skeel_condition(shrunk[best]) == pytest.approx(skeel_condition(stack[best]), rel=1e-9)
+    assert after[best] >= 1e5 * scores[best] / 10  # κ₂ grows like 1/the shrink (oracle: np.linalg.cond)
+    assert np.linalg.cond(shrunk[best]) >= 1e5 * np.linalg.cond(stack[best]) / 10
+    assert int(np.argmin(after)) != best
+    singular = stack.copy()
+    singular[4, 1] = singular[4, 0]
+    singular[5, 0, 0] = np.nan
+    values = equilibrated_conditions(singular)
+    assert values[5] == np.inf and values[4] > 1e12

@@ -360,3 +360,162 @@ def test_quaternions_become_rpy_that_give_mujocos_rotation():
         theirs = theirs.reshape(3, 3)
         assert np.abs(quat_matrix(quat) - theirs).max() <= 1e-15
         assert np.abs(rpy_matrix(list(matrix_rpy(theirs))) - theirs).max() <= 1e-12
+
+
+# --- the import's start pose: J̄'s equilibrated condition, not Skeel's ----------------------------------
+def mujoco_jbar(tree, chain, q: np.ndarray) -> np.ndarray:  # noqa: ANN001
+    """J̄ of the placeholder task from MuJoCo's own Jacobian of the tip body (base frame), other joints at qpos0."""
+    model, data = tree.model, mujoco.MjData(tree.model)
+    ids = [model.joint(name).id for name in chain.joint_names]
+    data.qpos[:] = model.qpos0
+    data.qpos[[model.jnt_qposadr[j] for j in ids]] = q
+    mujoco.mj_forward(model, data)
+    point = np.zeros((3, model.nv))
+    mujoco.mj_jacBody(model, data, point, None, model.body(chain.tip).id)
+    base = data.xmat[model.body(chain.base).id].reshape(3, 3)
+    rows = (base.T @ point)[:, [model.jnt_dofadr[j] for j in ids]]
+    place, n = chain.placeholder, len(ids)
+    out = np.zeros((n, n))
+    out[:len(place.rows)] = rows[list(place.rows)]
+    out[np.arange(len(place.rows), n), list(place.held)] = 1.0
+    return out
+
+
+@pytest.mark.parametrize("name", ["jaco", "manipulator"])
+def test_the_start_pose_is_away_from_the_stretched_arm(name: str, imported):  # noqa: ANN001
+    """The Jaco's middle of its limits is its stretched pose (joints 2 and 3 at π: two of its position
+    rows vanish, 1e-7 m/rad, Skeel's condition 6.5); the manipulator's old q0 stood 9 mm below its
+    reach.  The q0 the import writes now asks, by MuJoCo's own Jacobian, at most 0.25 rad of any
+    joint for a 2 cm step along any task row (|J̄⁻¹| · 0.02 m): the step is small motion, not a
+    reach through a singularity (the stretched Jaco: 3e5 rad; the manipulator's old q0: 0.64 rad)."""
+    _, chain, tree = imported(name)
+    q0 = np.array(chain.start.q0)
+    assert np.abs(np.linalg.inv(mujoco_jbar(tree, chain, q0))).max() * 0.02 <= 0.25
+    if name == "jaco":
+        middle = np.array([np.mean([float(v) for v in row["limits"]]) if "limits" in row else 0.0
+                           for row in chain.joints])
+        assert np.linalg.svd(mujoco_jbar(tree, chain, middle)[:3], compute_uv=False)[-1] < 1e-6
+
+
+def test_a_task_row_in_other_units_gives_the_same_start(imported, monkeypatch):  # noqa: ANN001
+    """Class test: the start's score is invariant to a fixed scaling of a task row (ee_x in mm: the
+    row × 1000), so the chosen q0 is the same; on the Jaco and the manipulator."""
+    from symgen.description.urdf import start
+
+    for name in ("jaco", "manipulator"):
+        _, chain, _ = imported(name)
+        args = (chain.joints, chain.links, chain.tool, chain.placeholder, chain.efforts)
+        plain = start.choose_start(*args)
+        original = start.position_jacobian
+
+        def in_mm(*a, original=original):  # noqa: ANN002, ANN202
+            out = original(*a).copy()
+            out[:, chain.placeholder.rows[0]] *= 1000.0
+            return out
+
+        monkeypatch.setattr(start, "position_jacobian", in_mm)
+        assert start.choose_start(*args).q0 == plain.q0
+        monkeypatch.setattr(start, "position_jacobian", original)
+
+
+@pytest.mark.slow
+def test_the_imported_manipulator_converges_in_closed_loop(tmp_path: Path):
+    """dm_control's manipulator, imported as it comes (damping F_d/M = 2.2e4 /s, proposed gains): a step of
+    2 cm on ee_x and ee_z and 0.1 rad on the held joints from the written q0, 5 s, Pinocchio plant:
+    converged, exit 0.  From the old q0 the same step put the tip 1.7 cm beyond the arm's reach and
+    diverged in both plants at any substeps; the gains were never the cause (docs/robot-file.md)."""
+    import json
+    import subprocess
+    import sys
+
+    sys.path.insert(0, str(REPO / "benchmarks"))
+    from mjcf_arms import with_step
+
+    out = tmp_path / "manip.yaml"
+    assert main(["import", str(arm_file("manipulator", None)), "--base", "world", "--tip", "hand", "-o", str(out)]) == 0
+    with_step(out)
+    done = subprocess.run([sys.executable, "-m", "symgen.cli", "simulate", str(out), "--out", str(tmp_path / "sim"),
+                           "--no-plots"], capture_output=True, text=True, cwd=REPO)
+    summary = json.loads((tmp_path / "sim" / "summary.json").read_text())
+    assert done.returncode == 0 and summary["verdict"] == "converged", done.stderr
+    assert summary["final_task_error"] < 1e-4
+
+
+# --- gymnasium-robotics' Fetch: meshes outside the model's folder ----------------------------------------
+def fetch_file() -> Path:
+    folder = package_folder("gymnasium_robotics")
+    path = folder / "envs/assets/fetch/reach.xml" if folder else None
+    if path is None or not path.is_file():
+        pytest.skip("gymnasium-robotics is not installed (pip install -e '.[test]')")
+    return path
+
+
+FETCH = ("robot0:torso_lift_link", "robot0:gripper_link")
+
+
+def test_fetch_imports_as_it_comes_without_reading_its_meshes(tmp_path: Path):
+    """reach.xml names its meshes by `meshdir="../stls/fetch"`, outside its folder: they are not read
+    (every body has its own <inertial>), and the imported chain's plant (Pinocchio, built from the
+    robot file) equals MuJoCo's own compile of the file, meshes read by MuJoCo: M with the armature
+    against mj_fullM, the bias against qfrc_bias, ≤ 1e-9.  With `asset_dirs` (--asset-dir) the 18
+    meshes are read, and the chain is the same."""
+    from symgen.plant import Plant
+
+    path = fetch_file()
+    chain, tree = read_mjcf_chain(path, *FETCH)
+    assert not any(name.endswith(".stl") for name in tree.files.read)
+    assert any("18 mesh(es) outside the model's folder (../stls/fetch): not read" in n for n in chain.notes)
+    robot = RobotParser("fetch.yaml").robot(yaml.safe_load(chain_yaml(chain, "reach.xml", FETCH[0], chain.tip, 1e-9)))
+    model = mujoco.MjModel.from_xml_path(str(path))  # MuJoCo opens the real meshes itself: the oracle
+    data = mujoco.MjData(model)
+    dofs = [int(model.joint(name).dofadr[0]) for name in chain.joint_names]
+    qpos = [int(model.joint(name).qposadr[0]) for name in chain.joint_names]
+    plant = Plant(robot)
+    base = model.body(FETCH[0]).id
+    rng = np.random.default_rng(2)
+    for _ in range(10):
+        q, qd = rng.uniform(-1.5, 1.5, robot.n), rng.normal(size=robot.n)
+        data.qpos[:], data.qvel[:] = model.qpos0, 0.0
+        data.qpos[qpos], data.qvel[dofs] = q, qd
+        mujoco.mj_forward(model, data)
+        full = np.zeros((model.nv, model.nv))
+        mujoco.mj_fullM(model, data, full)
+        assert relative(plant.mass_matrix(q), full[np.ix_(dofs, dofs)]) <= 1e-9
+        # gravity in the base body's frame (the robot file's world) is MuJoCo's gravity there
+        rotation = data.xmat[base].reshape(3, 3)
+        assert np.allclose(rotation.T @ model.opt.gravity, [float(g) for g in robot.gravity], atol=1e-12)
+        bias = plant.pin.rnea(plant.model, plant.data, q, qd, np.zeros(robot.n))
+        assert relative(bias, data.qfrc_bias[dofs]) <= 1e-9
+    read, read_tree = read_mjcf_chain(path, *FETCH, asset_dirs=(path.parent.parent,))
+    assert sum(name.endswith(".stl") for name in read_tree.files.read) == 18
+    assert read.links == chain.links and read.joints == chain.joints
+    assert not any("not read" in n for n in read.notes)
+    (tmp_path / "fetch.yaml").write_text(
+        f"name: fetch\ngravity: [0, 0, -9.81]\nmjcf: {{file: '{path}', base: '{FETCH[0]}', tip: '{FETCH[1]}', "
+        f"asset_dir: '{path.parent.parent}'}}\ntask: [ee_x, ee_y, ee_z]\n"
+        "subtasks: [{name: s1, expr: q1}, {name: s3, expr: q3}, {name: s5, expr: q5}, {name: s7, expr: q7}]\n")
+    assert load_robot(tmp_path / "fetch.yaml").links == robot.links
+
+
+def test_asset_dir_allows_only_that_folder(tmp_path: Path, capsys):  # noqa: ANN001
+    """--asset-dir DIR: a mesh inside DIR is read; one resolving outside it (a symbolic link out) is not,
+    and refused when a body's inertia comes from it; a DIR that is no folder, or a URDF, exit 2."""
+    (tmp_path / "model").mkdir()
+    (tmp_path / "meshes").mkdir()
+    tetra = b"solid t\nendsolid t\n"  # never compiled: the symbolic link is refused first
+    (tmp_path / "meshes" / "out.stl").symlink_to(REPO / "tests" / "bad_mjcf" / "malformed.xml")
+    (tmp_path / "other.stl").write_bytes(tetra)
+    arm = ('<mujoco><compiler meshdir="../meshes"/><asset><mesh name="m" file="out.stl"/></asset><worldbody>'
+           '<body name="base"><body name="l1"><joint/><geom type="mesh" mesh="m"/></body></body></worldbody></mujoco>')
+    (tmp_path / "model" / "arm.xml").write_text(arm)
+    with pytest.raises(MjcfError, match=r"<mesh name='m'> file 'out.stl' \(meshdir '../meshes'\): .*malformed.xml is "
+                                         r"outside the model's folder .*body 'l1' takes its inertia from it"):
+        read_mjcf_chain(tmp_path / "model" / "arm.xml", "base", asset_dirs=(tmp_path / "meshes",))
+    out = tmp_path / "robot.yaml"
+    assert main(["import", str(tmp_path / "model" / "arm.xml"), "--base", "base", "--asset-dir",
+                 str(tmp_path / "other.stl"), "-o", str(out)]) == 2
+    assert main(["import", str(REPO / "tests" / "urdf" / "pendulum2.urdf"), "--base", "base", "--asset-dir",
+                 str(tmp_path), "-o", str(out)]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 2 and "not a folder" in lines[0] and "only for an MJCF model" in lines[1], lines
+    assert not out.exists()
