@@ -4,8 +4,8 @@ Run by hand (minutes; never timed in tests): ``python benchmarks/mjcf_arms.py [W
 it runs ``symgen import`` / ``check`` / ``generate`` under ``/usr/bin/time -v`` (wall time, peak
 memory), then gives the imported file's ``simulation:`` a step (the tool point 2 cm away from x̄(q0),
 the held joints 0.1 rad; 5 s, settled after 3 s) and runs ``symgen simulate`` with ``--plant pinocchio``
-and ``--plant mujoco`` (and, for the Jaco, the same arm without its frictionloss).  The Jaco's ``q0`` is
-set by hand: the import's (the middle of its limits) is its stretched, singular pose.  Prints a
+and ``--plant mujoco`` (and, for the Jaco, the same arm without its frictionloss), from the ``q0`` the
+import wrote (no hand edit: the start is scored by J̄'s equilibrated condition).  Prints a
 Markdown table (docs/robot-file.md "From MJCF", docs/simulation.md "The MuJoCo plant").
 
 May import: symgen's public API and the test suite's arm list (tests/test_mjcf.py's files).
@@ -25,7 +25,6 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 SYMGEN = [sys.executable, "-m", "symgen.cli"]
-JACO_Q0 = "[0.0, 2.6, 2.2, 0.5, 0.5, 0.5]"
 STEP = {"ee_x": 0.02, "ee_y": -0.02, "ee_z": 0.02}
 
 
@@ -98,7 +97,7 @@ def main() -> None:
         if status != 0:
             print(f"| {name} | | import exit {status} | | | | |", flush=True)
             continue
-        with_step(robot, JACO_Q0 if name == "jaco" else None)
+        with_step(robot)
         cells = [name, str(load_robot(robot).n), f"{seconds:.0f}, {peak / 1024:.0f}", *stages(name, robot, work)]
         print("| " + " | ".join(cells) + " |", flush=True)
         if name == "jaco":  # the same arm without its frictionloss (controller and plants)

@@ -408,9 +408,9 @@ def test_a_task_row_in_other_units_gives_the_same_start(imported, monkeypatch): 
         plain = start.choose_start(*args)
         original = start.position_jacobian
 
-        def in_mm(*a, original=original):  # noqa: ANN002, ANN202
+        def in_mm(*a, original=original, row=chain.placeholder.rows[0]):  # noqa: ANN002, ANN202
             out = original(*a).copy()
-            out[:, chain.placeholder.rows[0]] *= 1000.0
+            out[:, row] *= 1000.0
             return out
 
         monkeypatch.setattr(start, "position_jacobian", in_mm)
