@@ -11,7 +11,7 @@ compiled model of the same file: M against `mj_fullM`, Vm·q̇ + G against `qfrc
 | Franka Panda (7) | gymnasium-robotics 1.4.2 | kitchen_franka/franka_assets/ (3 files) | panda0_link0 -> panda0_link7 |
 | PR2-like pusher arm (7) | gymnasium 1.4.0 | gymnasium/envs/mujoco/assets/pusher_v5.xml | world -> tips_arm |
 | planar manipulator (4) | dm-control 1.0.54 | dm_control/suite/manipulator.xml | world -> hand |
-| Fetch (7) | gymnasium-robotics 1.4.2 | gymnasium_robotics/envs/assets/fetch/reach.xml | robot0:torso_lift_link -> robot0:gripper_link |
+| Fetch (7) | gymnasium-robotics 1.4.2 | envs/assets/fetch/reach.xml | robot0:torso_lift_link -> robot0:gripper_link |
 
 The Panda's files are `<mujocoinclude>` fragments: the test copies the folder and adds a five-line top
 file that includes them (the kitchen's own top file includes them from a sibling folder, which symgen
