@@ -62,6 +62,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="URDF only: snap angles within this many rad of a multiple of pi/12 (default: only "
                           "literals printed as one, 1.5708, or within 1e-9 of one; 0: none)")
     imp.add_argument("--strict", action="store_true", help=STRICT_HELP)
+    imp.add_argument("--asset-dir", action="append", default=[], metavar="DIR",
+                     help="MJCF only: also read meshes from DIR (outside the model's folder); repeatable")
     imp.set_defaults(func=cmd_import)
     tune = sub.add_parser("tune", help="propose alpha, Kr and Gamma for the controller's rate (docs/gains.md)")
     tune.add_argument("robot", help="robot description (YAML)")
