@@ -205,6 +205,10 @@ class Plant:
         """q̈ = (M + diag(I_a))⁻¹(τ − F_d q̇ − F_c sgn(q̇) − Vm q̇ − G) by the articulated-body algorithm."""
         return self.pin.aba(self.model, self.data, q, qd, tau - self.friction(qd))
 
+    def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """τ = (M + diag(I_a)) q̈ + Vm q̇ + G + F_d q̇ + F_c sgn(q̇), by Pinocchio's rnea (Eq. 1)."""
+        return self.pin.rnea(self.model, self.data, q, qd, qdd) + self.friction(qd)
+
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """M(q) from crba, which fills only the upper triangle: mirrored here."""
         upper = np.triu(self.pin.crba(self.model, self.data, q))
@@ -403,6 +407,57 @@ def model_error(robot: Robot, reference: UrdfReference, samples: int = 50, seed:
             scale = max(np.abs(theirs).max(), 1e-12)
             errors[key] = max(errors[key], float(np.abs(ours - theirs).max() / scale))
     return errors
+
+
+def _chain_frames(robot: Robot, q: np.ndarray) -> tuple[list[tuple[str, np.ndarray, np.ndarray]], np.ndarray]:
+    """Per joint at ``q``: its type, its axis and a point on the axis line in the world frame; and the
+    tool frame (4x4) in the world frame.  What the kinematics are, whatever wrote them (DH rows, joint
+    frames, a URDF or MJCF chain): the link frames themselves are a convention and are not compared."""
+    frame = np.eye(4) if robot.base is None else _placement_matrix(robot.base.xyz, robot.base.rpy)
+    joints = []
+    for joint, angle in zip(robot.joints, q, strict=True):
+        head, tail = split_row(joint)
+        at = frame @ head
+        axis = joint_axis(joint)
+        joints.append((joint.type, at[:3, :3] @ axis, at[:3, 3]))
+        motion = _axis_rotation(axis, angle) if joint.type == "revolute" else _shift(*(axis * angle))
+        frame = at @ motion @ tail
+    tool = _shift(*(float(v) for v in robot.tool))
+    if robot.tool_rotation is not None:
+        tool[:3, :3] = np.array([[float(robot.tool_rotation[r, c]) for c in range(3)] for r in range(3)])
+    return joints, frame @ tool
+
+
+def kinematic_difference(robot: Robot, other: Robot, samples: int = 5,
+                         tolerance: float = 1e-9) -> tuple[str, str] | None:
+    """Where ``other``'s kinematics differ from ``robot``'s: (key path in ``other``, what differs), or None
+    when both files describe the same chain (n, each joint's type, axis line and sense, and the tool frame,
+    in the world frame at ``samples`` random configurations; lengths to ``tolerance`` times the arm's size).
+    `symgen simulate --plant-file` runs one file's controller on the other's plant only then."""
+    if other.n != robot.n:
+        return "joints", f"{other.n} joints, not n = {robot.n} as in {robot.path}"
+    for i, (a, b) in enumerate(zip(robot.joints, other.joints, strict=True)):
+        if a.type != b.type:
+            return f"joints[{i}]", f"a {b.type} joint where {robot.path} has a {a.type} one"
+    rng = np.random.default_rng(0)
+    for k in range(samples):
+        q = np.zeros(robot.n) if k == 0 else sample_configuration(robot, rng)
+        ours, our_tool = _chain_frames(robot, q)
+        theirs, their_tool = _chain_frames(other, q)
+        size = 1.0 + max(np.abs(point).max() for _, _, point in ours) + np.abs(our_tool[:3, 3]).max()
+        for i, ((kind, axis, point), (_, other_axis, other_point)) in enumerate(zip(ours, theirs, strict=True)):
+            if np.abs(axis - other_axis).max() > tolerance:
+                return f"joints[{i}]", f"the joint's axis differs from {robot.path}'s at q = {_listed(q)}"
+            # a slide has a direction, not a line; a turn's line is any point on it plus the axis
+            if kind == "revolute" and np.linalg.norm(np.cross(other_point - point, axis)) > tolerance * size:
+                return f"joints[{i}]", f"the joint's axis line differs from {robot.path}'s at q = {_listed(q)}"
+        if np.abs(our_tool - their_tool).max() > tolerance * size:
+            return "tool", f"the tool frame differs from {robot.path}'s at q = {_listed(q)}"
+    return None
+
+
+def _listed(values: np.ndarray) -> str:
+    return "[" + ", ".join(f"{v:.4g}" for v in values) + "]"
 
 
 def sample_configuration(robot: Robot, rng: np.random.Generator) -> np.ndarray:

@@ -109,6 +109,10 @@ def summarize(result: SimulationResult) -> tuple[dict, dict[str, np.ndarray]]:
         "final_task_error": float(np.linalg.norm(error[-1, :m])),
         "duration": float(result.t[-1]), "dt": result.dt, "plant_step": result.dt / result.spec.substeps,
         "plant": result.plant.name,
+        "plant_file": None if result.plant_robot is None else result.plant_robot.path,
+        "phi_true_from": ("the robot file's nominal values" if result.plant_phi is None else
+                          "the plant file's dynamics, least squares through Y (relative residual "
+                          f"{result.plant_phi_residual:.2g})"),
         "integrator": ("time-stepping with set-valued dry friction, RK4 for the rest (fixed step)"
                        if result.plant.name == "pinocchio" and result.plant.coulomb.any() else "RK4 (fixed step)")
                       + ", zero-order hold on tau",

@@ -66,6 +66,13 @@ def cmd_simulate(args: argparse.Namespace) -> int:
             raise RobotFileError(robot.path, "simulation.duration", problem)
         print(f"error: --duration: {problem}", file=sys.stderr)
         return 2
+    plant_robot = None
+    if args.plant_file is not None:
+        plant_robot = load_robot(args.plant_file)  # a bad file: one line naming it, exit 2
+        problem = _plant_file_problem(robot, plant_robot)
+        if problem is not None:
+            print(f"error: --plant-file: {problem}", file=sys.stderr)
+            return 2
     out = Path(args.out) if args.out else Path("simulation") / robot.name
     try:
         check_out_folder(out)  # before the run: a folder symgen must not touch, or cannot write
@@ -84,15 +91,17 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         except GeneratedFolderError as exc:
             print(f"error: --generated: {exc}", file=sys.stderr)
             return 2
+    plant_from = "" if plant_robot is None else f" from {printable(plant_robot.path)}"
     print(f"symgen simulate {printable(robot.path)}  ({robot.name}: {duration:g} s, {args.controller} controller, "
-          f"{args.plant} plant)")
+          f"{args.plant} plant{plant_from})")
     if generated is not None and _stale(robot, generated):
         print(f"  note: {printable(str(generated))}/ was generated from other controller content than "
               f"{printable(robot.path)} (controller_sha256 differs); simulating the code in it as it is", flush=True)
     tty = sys.stderr if sys.stderr.isatty() else None
     try:
         result = simulate(robot, duration=duration, controller=args.controller, torque_limit=torque_limit,
-                          progress=tty, log=sys.stdout, generated=generated, plant=args.plant)
+                          progress=tty, log=sys.stdout, generated=generated, plant=args.plant,
+                          plant_robot=plant_robot)
     except DivergenceError as exc:
         print(f"error: {exc}; verdict diverged (nothing written)", file=sys.stderr)
         return 1
@@ -120,6 +129,19 @@ def cmd_simulate(args: argparse.Namespace) -> int:
               + (f" (also failed: {', '.join(also)})" if also else "")
               + f"; the results are in {where}/ (summary.json)", file=sys.stderr)
     return 1
+
+
+def _plant_file_problem(robot: Robot, plant_robot: Robot) -> str | None:
+    """Why ``plant_robot`` cannot be the plant of ``robot``'s controller (None: it can): no link data, or
+    another chain (n, joint types, axes, tool frame: `symgen.plant.kinematic_difference`)."""
+    from ..plant import kinematic_difference
+
+    if plant_robot.links is None:
+        return f"{printable(plant_robot.path)}: links: missing required key (the plant needs link data)"
+    difference = kinematic_difference(robot, plant_robot)
+    if difference is None:
+        return None
+    return str(RobotFileError(plant_robot.path, *difference))
 
 
 def _generated_problem(robot: Robot, folder: Path, controller: str) -> str | None:
@@ -178,6 +200,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     sim.add_argument("--plant", choices=("pinocchio", "mujoco"), default="pinocchio",
                      help="the simulated arm: Pinocchio's dynamics (default) or MuJoCo's (frictionloss as MuJoCo's "
                           "dry-friction constraint); both built from the robot file, RK4 at dt/substeps")
+    sim.add_argument("--plant-file", metavar="FILE",
+                     help="build the plant from FILE, another robot file of the same chain (n, joints, axes and tool "
+                          "frame; refused otherwise): e.g. the controller of an identified file against the arm it "
+                          "was identified from; the controller, reference and verdict stay ROBOT's")
     sim.add_argument("--torque-limit",
                      help="override controller.torque_limit: one value or n comma-separated values [N m]")
     sim.add_argument("--no-plots", action="store_true", help="write summary.json and timeseries.npz only")

@@ -29,7 +29,7 @@ from ..description import Robot
 from ..description.sections import DEFAULT_DT
 from ..errors import RobotFileError, printable
 from ..mujoco_plant import make_plant
-from ..plant import Plant
+from ..plant import Plant, kinematic_difference, sample_configuration
 from .controllers import checked_generated_folder, open_controller
 from .reuse import GeneratedFolderError
 from .spec import SimulationSpec, desired_samples, simulation_spec, task_values
@@ -70,6 +70,9 @@ class SimulationResult:
     source: Path  # the folder of the generated code
     diverged_at: float | None = None  # when the loop stopped: a non-finite plant state or a joint too fast
     diverged_reason: str | None = None  # why it stopped, one phrase
+    plant_robot: Robot | None = None  # the file the plant was built from, when not ``robot`` (--plant-file)
+    plant_phi: np.ndarray | None = None  # that plant's base parameters in the controller's (`plant_parameters`)
+    plant_phi_residual: float | None = None  # the relative residual of their fit (0: the plant is in the model class)
 
     @property
     def names(self) -> list[str]:
@@ -77,7 +80,10 @@ class SimulationResult:
 
     @property
     def phi_true(self) -> np.ndarray:
-        """The true base parameters: the nominal values of the robot file (generated metadata)."""
+        """The true base parameters: the plant file's (`plant_parameters`) when the plant was built from
+        another file, else the nominal values of the robot file (generated metadata)."""
+        if self.plant_phi is not None:
+            return self.plant_phi
         return np.array([p["nominal"] for p in self.meta["parameters"]], dtype=float)
 
 
@@ -159,7 +165,7 @@ def simulate(robot: Robot, duration: float | None = None, controller: str = "c",
              phi0: np.ndarray | None = None, folder: str | Path | None = None, progress: Any = None,
              log: Any = None, optimisation: str = "-O2", dt: float | None = None,
              gains: dict[str, Any] | None = None, generated: str | Path | None = None,
-             plant: str = "pinocchio") -> SimulationResult:
+             plant: str = "pinocchio", plant_robot: Robot | None = None) -> SimulationResult:
     """Run the closed loop for ``duration`` s (default: the file's `simulation.duration`).
 
     ``torque_limit`` overrides `controller.torque_limit` (a number or n numbers; ``math.inf``
@@ -172,6 +178,10 @@ def simulate(robot: Robot, duration: float | None = None, controller: str = "c",
     used as it is (loaded by `symgen.load`, or imported for the Python controller), whatever its digest.
     Either folder is checked before any of its code is compiled or imported (owner, mode, every file's
     SHA-256: `GeneratedFolderError`, see :mod:`.reuse`).  ``plant``: "pinocchio" (default) or "mujoco".
+    ``plant_robot``: build the plant from this file instead of ``robot`` (the controller, the reference and
+    the verdict stay ``robot``'s): the same chain (`symgen.plant.kinematic_difference`, else a
+    `RobotFileError` naming ``plant_robot``'s key) with other dynamics, e.g. the controller of an
+    identified file against the arm it was identified from.
 
     The loop stops early when the plant state is not finite or a joint speed exceeds
     `simulation.pass.max_joint_speed` (``diverged_at``, ``diverged_reason``); a desired trajectory
@@ -182,7 +192,11 @@ def simulate(robot: Robot, duration: float | None = None, controller: str = "c",
     if not (math.isfinite(duration) and duration > 0):
         raise ValueError(f"duration: expected a positive finite number of seconds, got {duration!r}")
     plant_kind = plant
-    plant = make_plant(robot, plant_kind)
+    if plant_robot is not None:
+        difference = kinematic_difference(robot, plant_robot)
+        if difference is not None:
+            raise RobotFileError(plant_robot.path, *difference)
+    plant = make_plant(robot if plant_robot is None else plant_robot, plant_kind)
     if spec.held:  # no simulation.task: hold x̄(q0), from the plant's tool frame
         spec = spec.hold(task_values(robot, plant, spec.q0[None, :])[0], robot.m)
     period = float(dt) if dt is not None else robot.controller.dt if robot.controller is not None else DEFAULT_DT
@@ -197,6 +211,11 @@ def simulate(robot: Robot, duration: float | None = None, controller: str = "c",
         raise GeneratedFolderError(f"{printable(str(source))}: generated for n = {meta.get('n')}, m = "
                                    f"{meta.get('m')}, not for {robot.name} (n = {robot.n}, m = {robot.m})")
     n, p = robot.n, int(meta["p"])
+    plant_phi, residual = (None, None) if plant_robot is None else plant_parameters(module, plant_robot, p)
+    if residual is not None and residual > 1e-9 and log is not None:
+        print(f"  note: the plant of {printable(plant_robot.path)} is not in {printable(robot.path)}'s model class "
+              f"(relative residual {residual:.2g} of its torque through Y); phi_true and V use its least-squares "
+              "fit", file=log)
     state = module.init()
     limit = _configure(state, n, phi0, dt, gains, torque_limit)
     if module.check(state) != module.OK:
@@ -225,7 +244,30 @@ def simulate(robot: Robot, duration: float | None = None, controller: str = "c",
         alpha=field_value(state, "alpha"), Gamma=field_value(state, "Gamma"), adapt=bool(int(state.adapt)),
         torque_limit=limit, wall_time=run.wall, dt=dt, module=module, plant=plant, source=source,
         diverged_at=run.diverged_at, diverged_reason=run.diverged_reason,
+        plant_robot=plant_robot, plant_phi=plant_phi, plant_phi_residual=residual,
     )
+
+
+def plant_parameters(module: Any, plant_robot: Robot, p: int, seed: int = 0) -> tuple[np.ndarray, float]:
+    """The plant file's base parameters in the controller's parameterization, and the fit's relative residual.
+
+    The least-squares φ of Y(q, q̇, q̈) φ = τ (Eq. 4, Y the controller's generated regressor) over random
+    states, τ the plant file's inverse dynamics by Pinocchio (friction and armature included): exact
+    (residual at round-off) when the plant is in the controller's model class, since Y has full column
+    rank in the base parameters; otherwise its projection, and the residual says how far it is.  Read
+    from the dynamics, not from the files' parameter names, so link frames written differently (a DH
+    row, a URDF joint frame) give the same φ."""
+    n = plant_robot.n
+    truth = Plant(plant_robot)
+    rng = np.random.default_rng(seed)
+    rows, torques = [], []
+    for _ in range(max(20, 4 * p // n + 1)):
+        q, qd, qdd = sample_configuration(plant_robot, rng), rng.normal(size=n), rng.normal(size=n)
+        rows.append(np.asarray(module.y(q, qd, qdd), dtype=float).reshape(n, p))
+        torques.append(truth.inverse_dynamics(q, qd, qdd))
+    Y, tau = np.concatenate(rows), np.concatenate(torques)
+    phi = np.linalg.lstsq(Y, tau, rcond=None)[0]
+    return phi, float(np.linalg.norm(Y @ phi - tau) / max(np.linalg.norm(tau), 1e-300))
 
 
 def _refuse_singular_start(robot: Robot, module: Any, state: Any, spec: SimulationSpec,
