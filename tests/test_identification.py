@@ -104,6 +104,7 @@ def _identified_arm(arm: str, tmp_path: Path) -> dict:
     unseen = designer.trajectory(designer.random(rng))
     randoms = [designer.trajectory(designer.random(rng)) for _ in range(5)]
     return {"true": true, "model": model, "excitation": excitation, "designer": designer, "out": out,
+            "prior": prior_path,
             "unseen": unseen, "randoms": randoms}
 
 
@@ -130,6 +131,14 @@ def _check_identified(case: dict):
         assert float(link.viscous) >= 0 and float(link.coulomb) >= 0
         assert link.armature is None or float(link.armature) >= 0
     assert check(identified, samples=100)["passed"]
+    # Γ per base parameter from the bounds' half-widths, squared, the widest at the prior's Γ
+    gamma, known = settings.controller.Gamma, set(settings.parameterization.known)
+    low, high = settings.controller.phi_min, settings.controller.phi_max
+    free = [j for j, name in enumerate(model.names) if name not in known]
+    half = (high - low) / 2
+    prior_gamma = Derivation(load_robot(case["prior"])).controller.Gamma.max()
+    assert np.allclose(gamma[free], prior_gamma * (half[free] / half[free].max()) ** 2, rtol=1e-12, atol=0)
+    assert all(gamma[j] == 0 for j, name in enumerate(model.names) if name in known)
     # the excitation beats random trajectories of its class (NumPy's SVD, fresh draws)
     designer = case["designer"]
 
@@ -240,3 +249,53 @@ def test_batch_is_the_per_call_function_row_by_row():
     assert all(np.array_equal(stacked[k], arm.y(q[k], qd[k], qdd[k])) for k in range(40))
     with pytest.raises(ValueError, match="not finite"):
         arm.batch("Y", np.full((2, 3), np.nan), qd[:2], qdd[:2])
+
+
+MJCF = """<mujoco model="two">
+  <compiler angle="radian"/>
+  <worldbody>
+    <body name="a">
+      <joint name="j1" type="hinge" axis="0 0 1" damping="0.05" range="-2 2"/>
+      <inertial pos="0.1 0 0" mass="1" diaginertia="0.001 0.002 0.002"/>
+      <body name="b" pos="0.2 0 0">
+        <joint name="j2" type="hinge" axis="0 0 1" armature="0.01" range="-2 2"/>
+        <inertial pos="0.1 0 0" mass="0.5" diaginertia="0.001 0.002 0.002"/>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+@pytest.mark.skipif(importlib.util.find_spec("mujoco") is None, reason="needs MuJoCo (the mjcf extra, in test)")
+def test_an_mjcf_prior_is_identified_and_written_out_inline(tmp_path: Path):
+    """The identify path for a prior written with `mjcf:`: its logs (of the MJCF arm itself, damping and
+    armature included) identified into a file with the chain inline, the same joints, no `mjcf:` key."""
+    import yaml
+
+    from symgen.identification.excitation import design
+    from symgen.identification.model import identification_model
+
+    (tmp_path / "two.xml").write_text(MJCF)
+    prior_path = tmp_path / "two.yaml"
+    prior_path.write_text("name: two\nmjcf: {file: two.xml, base: world, tip: b}\ngravity: [0, 0, 0]\n"
+                          "task: [ee_x]\nsubtasks:\n  - {name: elbow, expr: \"q2\"}\n")
+    prior = load_robot(prior_path)
+    model = identification_model(prior)
+    excitation = design(model, prior, period=4.0, harmonics=4, iterations=15, evaluations=400)
+    t = np.arange(8001) * 0.001
+    log = tmp_path / "log.csv"
+    log.write_text(plant_logs.csv_text(plant_logs.record(prior, t, *excitation.trajectory.evaluate(t), seed=2)))
+    out = tmp_path / "identified.yaml"
+    assert main(["identify", str(prior_path), str(log), "-o", str(out), "--no-plots", "-q"]) == 0
+    data = yaml.safe_load(out.read_text())
+    assert "mjcf" not in data and len(data["joints"]) == 2 and "armature" in data["links"][1]
+    identified = load_robot(out)
+    assert identified.joints == prior.joints and identified.tool == prior.tool
+    q, qd, qdd = excitation.trajectory.evaluate(np.arange(0, 4, 0.01) + 0.005)
+    measured = plant_logs.true_torque(prior, q, qd, qdd)  # Pinocchio, the MJCF's damping and armature included
+    predicted = model.torque(Derivation(identified).controller.phi0, q, qd, qdd)
+    error = np.sqrt(np.mean((predicted - measured) ** 2, axis=0) / np.mean(measured**2, axis=0))
+    assert (error < 0.03).all(), error
+    assert abs(float(identified.links[0].viscous) - 0.05) < 0.01  # the MJCF's damping
+    assert abs(float(identified.links[1].armature) - 0.01) < 0.002  # and its armature

@@ -1,7 +1,7 @@
 """The identified robot file: the prior's kinematics, task and sections, with the identified dynamics.
 
-Part of the identification stage.  The prior's YAML data (a prior written with `urdf:` gets its chain
-written out as inline `joints`, `links` and `tool`) with:
+Part of the identification stage.  The prior's YAML data (a prior written with `urdf:` or `mjcf:` gets its
+chain written out as inline `joints`, `links` and `tool`) with:
 
 * `physical`: each link's mass, COM and inertia about the COM from the physically consistent standard
   parameters; `viscous` and `coulomb` on every joint; the armature (as `rotor_inertia` = I_a / N² where the
@@ -9,7 +9,8 @@ written out as inline `joints`, `links` and `tool`) with:
 * `ols`, `wls`: the prior's links kept, with `viscous: 0` and `coulomb: 0` added where absent (so that
   FV_i and FC_i are base parameters of the written file, as in the estimate);
 * both: `controller.phi0` the identified base parameters (by name; known parameters left to the
-  links) and `controller.parameter_bounds` from the confidence intervals (`estimation.confidence_bounds`).
+  links), `controller.parameter_bounds` from the confidence intervals (`estimation.confidence_bounds`)
+  and `controller.Gamma` one per base parameter from the same intervals (`adaptation_gains`).
 
 Numbers are written as plain decimals (17 significant digits where needed: `repr`).
 
@@ -34,13 +35,14 @@ INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
 
 
 def prior_data(robot: Robot) -> dict:
-    """The prior's file as data, a `urdf:` chain written out inline."""
+    """The prior's file as data, a `urdf:` or `mjcf:` chain written out inline (its joints, links, tool)."""
     data = read_yaml(robot.path)
-    if "urdf" in data:
-        data = RobotParser(robot.path).from_urdf(data)
-        data.pop("urdf")
-        for key in ("joints", "links"):
-            data[key] = [dict(item) for item in data[key]]
+    for key, read in (("urdf", RobotParser.from_urdf), ("mjcf", RobotParser.from_mjcf)):
+        if key in data:
+            data = read(RobotParser(robot.path), data)
+            data.pop(key)
+            for listed in ("joints", "links"):
+                data[listed] = [dict(item) for item in data[listed]]
     return data
 
 
@@ -81,11 +83,30 @@ def identified_data(prior: Robot, model: IdentificationModel, phi: np.ndarray, b
     controller["phi0"] = {name: float(v) for name, v in zip(model.names, phi, strict=True) if name not in known}
     controller["parameter_bounds"] = {name: [float(lo), float(hi)] for name, lo, hi
                                       in zip(model.names, low, high, strict=True) if name not in known}
-    gamma = controller.get("Gamma")
-    if isinstance(gamma, list) and len(gamma) != model.p:  # one per base parameter of the prior: FV, FC added
-        controller["Gamma"] = max(float(v) for v in gamma if isinstance(v, (int, float))) if gamma else 1
+    controller["Gamma"] = adaptation_gains(prior, model.names, known, bounds)
     data["controller"] = controller
     return data
+
+
+def adaptation_gains(prior: Robot, names: list[str], known: set[str],
+                     bounds: tuple[np.ndarray, np.ndarray]) -> list[float]:
+    """Γ per base parameter (Eq. 21) from the confidence intervals: Γ_j = Γ₀ (w_j / max_k w_k)², w_j the
+    half-width of parameter j's bounds and Γ₀ the prior's largest Γ (Γ₀ written for a known parameter: the
+    file needs Γ > 0, and a known parameter is not adapted whatever its Γ, `controller.resolve_controller`).
+
+    Why the square: with Γ_j ∝ w_j² the parameter term of V (Eq. 25), ½ Σ φ̃_j² / Γ_j, is the estimate's
+    error in units of its own uncertainty (a Mahalanobis distance, as a Kalman filter's covariance weighs
+    it), so the law moves each estimate in proportion to how little the logs pinned it down and the
+    parameters of different units (kg m², N m s) are weighed consistently.  Every Γ_j ≤ Γ₀, the gain the
+    prior was tuned with (`symgen tune`), so the sampled-data margin of `symgen check` cannot shrink."""
+    section = prior.controller
+    gamma = 1.0 if section is None else section.Gamma
+    gamma0 = max(gamma) if isinstance(gamma, tuple) else float(gamma)
+    half = (bounds[1] - bounds[0]) / 2
+    free = [j for j, name in enumerate(names) if name not in known]
+    widest = max((half[j] for j in free), default=0.0)
+    return [gamma0 if name in known or widest <= 0 else float(gamma0 * (half[j] / widest) ** 2)
+            for j, name in enumerate(names)]
 
 
 def identified_text(data: dict, header: list[str]) -> str:
