@@ -42,7 +42,8 @@ def identify_arm(arm: str, folder: Path, long_log: bool = False) -> dict:
 
     true = load_robot(ROOT / "robots" / f"{arm}.yaml")
     prior_path = folder / f"{arm}_prior.yaml"
-    prior_path.write_text(plant_logs.wrong_prior((ROOT / "robots" / f"{arm}.yaml").read_text()))
+    prior_path.write_text(with_simulation(plant_logs.wrong_prior((ROOT / "robots" / f"{arm}.yaml").read_text()),
+                                          moving_reference(true)))
     prior = load_robot(prior_path)
     start = time.perf_counter()
     model = identification_model(prior)
@@ -79,7 +80,7 @@ def identify_arm(arm: str, folder: Path, long_log: bool = False) -> dict:
     prior_error = np.sqrt(np.mean((model.torque(model.prior_base, q, qd, qdd) - measured) ** 2, axis=0)
                           / np.mean(measured**2, axis=0))
     row["prior_validation_percent"] = (100 * prior_error).tolist()
-    row["loop"] = closed_loop(true, prior, model, folder / f"{arm}_physical.yaml")
+    row["loop"] = closed_loop(ROOT / "robots" / f"{arm}.yaml", prior_path, folder / f"{arm}_physical.yaml", folder)
     return row
 
 
@@ -90,43 +91,82 @@ def phi0_of(path: Path) -> np.ndarray:
     return Derivation(load_robot(path)).controller.phi0
 
 
-def closed_loop(true, prior, model, identified: Path) -> dict:  # noqa: ANN001
-    """`symgen simulate` of the true arm's controller on its plant, φ̂(0) the prior's or the identified,
-    mapped by base-parameter name (the true file's parameters that the prior lacks start at 0)."""
+# The moving reference of the closed loop: task row i is x_i(q0) + A (1 - cos(2π t / T_i)) (at rest at t = 0,
+# e(0) = 0, then periodic), the subtasks held at their value at q0; A in m, 2-10 cm, scara's z (a prismatic
+# row) 0.4 A; the sign is the direction that keeps J̄ well conditioned along the path (the other one runs
+# planar3, planar4 and scara into a singularity of J̄ within 1-5 s, with the exact model too).
+AMPLITUDE = {"planar3": -0.02, "planar3_drive": -0.02, "planar4": -0.05, "scara": -0.05, "panda": 0.05}
+PERIODS = (3.0, 4.0, 5.0)  # s, of task rows 1, 2, 3
+WINDOW = 12.0  # s: four periods of the first row; the model error, not a start, sets the error
+
+
+def moving_reference(true) -> dict:  # noqa: ANN001
+    """The `simulation:` section of the closed-loop runs (the true file's q0, the reference above)."""
+    from symgen.plant import Plant
+    from symgen.simulation.spec import simulation_spec, task_values
+
+    q0 = simulation_spec(true).q0
+    held = task_values(true, Plant(true), q0[None, :])[0]
+    amplitude = AMPLITUDE[true.name]
+    rows = []
+    for i, value in enumerate(held[:true.m]):
+        size = amplitude if true.name != "scara" or i < 2 else 0.4 * amplitude
+        rows.append(f"{float(value)!r} + {size!r}*(1 - cos(2*pi*t/{PERIODS[i]!r}))")
+    return {"q0": [float(v) for v in q0], "duration": WINDOW, "settle_time": WINDOW / 2, "task": rows,
+            "subtasks": [float(v) for v in held[true.m:]]}
+
+
+def with_simulation(text: str, section: dict) -> str:
+    import yaml
+
+    data = yaml.safe_load(text)
+    data["simulation"] = section
+    return yaml.safe_dump(data, sort_keys=False)
+
+
+def closed_loop(true_path: Path, prior_path: Path, identified: Path, folder: Path) -> dict:
+    """`symgen simulate FILE --plant-file TRUE` along the moving reference (`moving_reference`): the prior
+    file's controller (its φ̂(0) and Γ), the identified file's (its φ̂(0) and per-parameter Γ), the
+    identified file's started from the prior's φ̂(0) (by base-parameter name; the FV_i, FC_i the prior
+    lacks at 0), and the exact model (the true file's controller from its true φ) as the floor."""
     from symgen.derivation import Derivation
+    from symgen.description import load_robot
     from symgen.simulation.loop import simulate
 
-    true_names = Derivation(true).parameterization.names
-    prior_phi = dict(zip(model.names, model.prior_base, strict=True))
-    prior_phi.update(dict(zip(Derivation(prior).parameterization.names, Derivation(prior).controller.phi0,
-                              strict=True)))
-    identified_phi = dict(zip(model.names, phi0_of(identified), strict=True))
+    true, prior, ident = load_robot(true_path), load_robot(prior_path), load_robot(identified)
+    prior_phi = dict(zip(Derivation(prior).parameterization.names, Derivation(prior).controller.phi0, strict=True))
+    ident_names = Derivation(ident).parameterization.names
+    exact = folder / f"{true.name}_exact.yaml"
+    exact.write_text(with_simulation(true_path.read_text(), moving_reference(true)))
+    runs = {"exact": (load_robot(exact), Derivation(true).parameterization.nominal),
+            "prior": (prior, None), "identified": (ident, None),
+            "identified_from_prior_phi0": (ident, np.array([prior_phi.get(name, 0.0) for name in ident_names]))}
     out = {}
-    settle = true.simulation.settle_time if true.simulation and true.simulation.settle_time else None
-    window = float(settle or true.simulation.duration)
-    for label, estimate in (("prior", prior_phi), ("identified", identified_phi)):
-        phi0 = np.array([estimate.get(name, 0.0) for name in true_names])
+    for label, (robot, phi0) in runs.items():
         start = time.perf_counter()
-        result = simulate(true, phi0=phi0, duration=window)  # the transient: up to the settling time
-        error, excess = task_error(result)
-        out[label] = {"max_task_error_mm": 1e3 * float(error.max()),
-                      "rms_task_error_mm": 1e3 * float(np.sqrt(np.mean(error**2))),
-                      "max_excess_mm": 1e3 * float(excess.max()), "phi0": phi0.tolist(),
-                      "window_s": window, "seconds": time.perf_counter() - start,
-                      "diverged": result.diverged_at is not None}
+        result = simulate(robot, phi0=phi0, plant_robot=true)
+        error = task_error(result)
+        phi_error = [float(np.linalg.norm(result.phi[k] - result.phi_true) / np.linalg.norm(result.phi_true))
+                     for k in (0, -1)]
+        out[label] = {"rms_task_error_mm": 1e3 * float(np.sqrt(np.mean(error**2))),
+                      "max_task_error_mm": 1e3 * float(error.max()),
+                      "rms_last_period_mm": 1e3 * float(np.sqrt(np.mean(error[result.t[::5] >= WINDOW - PERIODS[0]]
+                                                                      ** 2))),
+                      "relative_phi_error_start_end": phi_error, "plant_fit_residual": result.plant_phi_residual,
+                      "window_s": WINDOW, "seconds": time.perf_counter() - start,
+                      "diverged": result.diverged_at is not None,
+                      "peak_torque": np.abs(result.tau).max(axis=0).tolist()}
+        print(f"  {label}: {json.dumps(out[label])}", file=sys.stderr, flush=True)
     return out
 
 
-def task_error(result) -> tuple[np.ndarray, np.ndarray]:  # noqa: ANN001
-    """|x_d − x| of the task rows (not the subtasks) per sample, and how far the task error strays from
-    the decay e(0)·exp(−α t) that an exact model gives (ė = −α e, Eq. 16 with r = 0): the part of the
-    transient that the estimate's error causes."""
+def task_error(result) -> np.ndarray:  # noqa: ANN001
+    """|x_d − x| of the task rows (not the subtasks), x from the plant's tool frame, every 5th sample."""
+    from symgen.simulation.spec import task_values
+
     m = result.robot.m
-    xbar = np.array([result.module.xbar(q) for q in result.q[::5]])
-    error = result.xbar_d[::5, :m] - xbar[:, :m]
-    alpha = np.broadcast_to(np.asarray(result.alpha, dtype=float), (result.robot.n,))[:m]
-    ideal = error[0] * np.exp(-np.outer(result.t[::5], alpha))
-    return np.linalg.norm(error, axis=1), np.linalg.norm(error - ideal, axis=1)
+    xbar = task_values(result.robot, result.plant, result.q[::5])
+    return np.linalg.norm(result.xbar_d[::5, :m] - xbar[:, :m], axis=1)
 
 
 def long_run(arm: str, folder: Path, trajectory_data: dict) -> dict:
@@ -175,13 +215,22 @@ def markdown_tables(results: dict) -> dict[str, str]:
                      f"{cells(m['ols']['validation_percent'])} | {cells(m['wls']['validation_percent'])} | "
                      f"{cells(m['physical']['validation_percent'])} | "
                      f"{'yes' if m['physical']['valid_links'] else 'no'} |")
-    loop = ["| arm | window [s] | RMS task error, prior φ̂(0) [mm] | identified φ̂(0) [mm] | "
-            "largest excess over e(0)·exp(−αt), prior [mm] | identified [mm] |",
-            "| --- | --- | --- | --- | --- | --- |"]
+    loop = ["| arm | RMS task error [mm]: exact model | prior file | identified file | identified, prior's φ̂(0) | "
+            "max task error [mm]: exact | prior | identified | identified, prior's φ̂(0) | relative φ̂ error at 0 and "
+            f"{WINDOW:g} s: prior | identified |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for row in results["arms"]:
-        p, i = row["loop"]["prior"], row["loop"]["identified"]
-        loop.append(f"| {row['arm']} | {p['window_s']:g} | {p['rms_task_error_mm']:.3g} | "
-                    f"{i['rms_task_error_mm']:.3g} | {p['max_excess_mm']:.3g} | {i['max_excess_mm']:.3g} |")
+        runs = row["loop"]
+        if "exact" not in runs:
+            continue
+        order = ("exact", "prior", "identified", "identified_from_prior_phi0")
+
+        def drift(label: str, runs: dict = runs) -> str:
+            start, end = runs[label]["relative_phi_error_start_end"]
+            return f"{100 * start:.3g} → {100 * end:.3g} %"
+        loop.append(f"| {row['arm']} | " + " | ".join(f"{runs[k]['rms_task_error_mm']:.3g}" for k in order) + " | "
+                    + " | ".join(f"{runs[k]['max_task_error_mm']:.3g}" for k in order)
+                    + f" | {drift('prior')} | {drift('identified')} |")
     times = ["| arm | samples | method | total [s] | regressor (C, cached) | filter and stack | least squares | "
              "physical (cvxpy) |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for run in results.get("long", []):
