@@ -3,16 +3,18 @@
 Part of the simulation stage (the last of the flow); imports the description, the write protocol's
 errors and its siblings. Bad input (the robot file, `--torque-limit`, `--duration` or
 `simulation.duration`: finite, at least dt, and a time series that fits in memory; an `--out`
-folder holding files symgen did not write) is one line on stderr and exit 2 before anything is
-generated or simulated; an `--out` that cannot be written is exit 3, also before the run; a start
-where J̄ is singular (`simulation.q0`), a desired trajectory that is not finite at a sample time
-(`simulation.task[i]`), or a `--generated` folder that is not this arm's or fails the trust checks
-of :mod:`.reuse` (owner, mode, every file's SHA-256), is exit 2 before the loop.
+folder holding files symgen did not write, a `--plant-file` that is not a robot file of the same chain)
+is one line on stderr and exit 2 before anything is generated or simulated; an `--out` that cannot
+be written is exit 3, also before the run; a start where J̄ is singular (`simulation.q0`), a desired
+trajectory that is not finite at a sample time (`simulation.task[i]`), or a `--generated` folder that
+is not this arm's or fails the trust checks of :mod:`.reuse` (owner, mode, every file's SHA-256), is
+exit 2 before the loop.
 After the run the results are written and the verdict (:func:`.analysis.judge`, the criteria of
 `simulation.pass`) decides: exit 0 only for "converged", else one line naming the criterion that
 failed and when, and exit 1.
 
-May import: codegen (for `--generated DIR`), description, errors, output, the modules of its own package.
+May import: codegen (for `--generated DIR`), description, errors, output, plant (for `--plant-file`), the modules of
+its own package.
 """
 
 from __future__ import annotations
