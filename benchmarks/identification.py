@@ -126,9 +126,10 @@ def with_simulation(text: str, section: dict) -> str:
 
 def closed_loop(true_path: Path, prior_path: Path, identified: Path, folder: Path) -> dict:
     """`symgen simulate FILE --plant-file TRUE` along the moving reference (`moving_reference`): the prior
-    file's controller (its φ̂(0) and Γ), the identified file's (its φ̂(0) and per-parameter Γ), the
+    file's controller (its φ̂(0) and Γ), the identified file's (its φ̂(0), per-parameter Γ and bounds), the
     identified file's started from the prior's φ̂(0) (by base-parameter name; the FV_i, FC_i the prior
-    lacks at 0), and the exact model (the true file's controller from its true φ) as the floor."""
+    lacks at 0) without the projection onto its bounds, and the exact model (the true file's controller
+    from its true φ) as the floor."""
     from symgen.derivation import Derivation
     from symgen.description import load_robot
     from symgen.simulation.loop import simulate
@@ -138,13 +139,16 @@ def closed_loop(true_path: Path, prior_path: Path, identified: Path, folder: Pat
     ident_names = Derivation(ident).parameterization.names
     exact = folder / f"{true.name}_exact.yaml"
     exact.write_text(with_simulation(true_path.read_text(), moving_reference(true)))
-    runs = {"exact": (load_robot(exact), Derivation(true).parameterization.nominal),
-            "prior": (prior, None), "identified": (ident, None),
-            "identified_from_prior_phi0": (ident, np.array([prior_phi.get(name, 0.0) for name in ident_names]))}
+    # the last run changes φ̂(0) alone: without the projection onto the identified bounds (which would put
+    # the prior's φ̂(0) into the identified box at the first step), the identified Γ kept
+    runs = {"exact": (load_robot(exact), Derivation(true).parameterization.nominal, None),
+            "prior": (prior, None, None), "identified": (ident, None, None),
+            "identified_from_prior_phi0": (ident, np.array([prior_phi.get(name, 0.0) for name in ident_names]),
+                                           {"project_parameters": 0})}
     out = {}
-    for label, (robot, phi0) in runs.items():
+    for label, (robot, phi0, gains) in runs.items():
         start = time.perf_counter()
-        result = simulate(robot, phi0=phi0, plant_robot=true)
+        result = simulate(robot, phi0=phi0, plant_robot=true, gains=gains)
         error = task_error(result)
         phi_error = [float(np.linalg.norm(result.phi[k] - result.phi_true) / np.linalg.norm(result.phi_true))
                      for k in (0, -1)]
