@@ -83,29 +83,37 @@ def test_excite_writes_a_trajectory_at_rest_at_both_ends_within_the_limits(tmp_p
     assert (tmp_path / "traj.json").is_file()
 
 
-def _identified_arm(arm: str, tmp_path: Path) -> dict:
-    """Excite the wrong prior, log the true plant along it, identify; what the checks need."""
-    from symgen.identification.excitation import Designer, design
+def _excite_log_identify(true, prior_path: Path, tmp_path: Path, seed: int):  # noqa: ANN001, ANN202
+    """Excite the prior (4 s, 4 harmonics), log ``true``'s plant along it for 8 s, identify: the prior,
+    its identification model, the excitation and the identified file."""
+    from symgen.identification.excitation import design
     from symgen.identification.model import identification_model
 
-    true = load_robot(REPO_ROOT / "robots" / f"{arm}.yaml")
-    prior_path = tmp_path / "prior.yaml"
-    prior_path.write_text(plant_logs.wrong_prior((REPO_ROOT / "robots" / f"{arm}.yaml").read_text()))
     prior = load_robot(prior_path)
     model = identification_model(prior)
     excitation = design(model, prior, period=4.0, harmonics=4, iterations=15, evaluations=400)
     t = np.arange(8001) * 0.001
     log = tmp_path / "log.csv"
-    log.write_text(plant_logs.csv_text(plant_logs.record(true, t, *excitation.trajectory.evaluate(t), seed=1)))
+    log.write_text(plant_logs.csv_text(plant_logs.record(true, t, *excitation.trajectory.evaluate(t), seed=seed)))
     out = tmp_path / "identified.yaml"
     assert main(["identify", str(prior_path), str(log), "-o", str(out), "--no-plots", "-q"]) == 0
+    return prior, model, excitation, out
+
+
+def _identified_arm(arm: str, tmp_path: Path) -> dict:
+    """Excite the wrong prior, log the true plant along it, identify; what the checks need."""
+    from symgen.identification.excitation import Designer
+
+    true = load_robot(REPO_ROOT / "robots" / f"{arm}.yaml")
+    prior_path = tmp_path / "prior.yaml"
+    prior_path.write_text(plant_logs.wrong_prior((REPO_ROOT / "robots" / f"{arm}.yaml").read_text()))
+    prior, model, excitation, out = _excite_log_identify(true, prior_path, tmp_path, seed=1)
     designer = Designer(model, prior, 4.0, 4)
     rng = np.random.default_rng(12345)
     unseen = designer.trajectory(designer.random(rng))
     randoms = [designer.trajectory(designer.random(rng)) for _ in range(5)]
     return {"true": true, "model": model, "excitation": excitation, "designer": designer, "out": out,
-            "prior": prior_path,
-            "unseen": unseen, "randoms": randoms}
+            "prior": prior_path, "unseen": unseen, "randoms": randoms}
 
 
 def _check_identified(case: dict):
@@ -273,21 +281,12 @@ def test_an_mjcf_prior_is_identified_and_written_out_inline(tmp_path: Path):
     armature included) identified into a file with the chain inline, the same joints, no `mjcf:` key."""
     import yaml
 
-    from symgen.identification.excitation import design
-    from symgen.identification.model import identification_model
-
     (tmp_path / "two.xml").write_text(MJCF)
     prior_path = tmp_path / "two.yaml"
     prior_path.write_text("name: two\nmjcf: {file: two.xml, base: world, tip: b}\ngravity: [0, 0, 0]\n"
                           "task: [ee_x]\nsubtasks:\n  - {name: elbow, expr: \"q2\"}\n")
-    prior = load_robot(prior_path)
-    model = identification_model(prior)
-    excitation = design(model, prior, period=4.0, harmonics=4, iterations=15, evaluations=400)
-    t = np.arange(8001) * 0.001
-    log = tmp_path / "log.csv"
-    log.write_text(plant_logs.csv_text(plant_logs.record(prior, t, *excitation.trajectory.evaluate(t), seed=2)))
-    out = tmp_path / "identified.yaml"
-    assert main(["identify", str(prior_path), str(log), "-o", str(out), "--no-plots", "-q"]) == 0
+    true = load_robot(prior_path)
+    prior, model, excitation, out = _excite_log_identify(true, prior_path, tmp_path, seed=2)
     data = yaml.safe_load(out.read_text())
     assert "mjcf" not in data and len(data["joints"]) == 2 and "armature" in data["links"][1]
     identified = load_robot(out)
