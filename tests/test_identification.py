@@ -83,28 +83,37 @@ def test_excite_writes_a_trajectory_at_rest_at_both_ends_within_the_limits(tmp_p
     assert (tmp_path / "traj.json").is_file()
 
 
-def _identified_arm(arm: str, tmp_path: Path) -> dict:
-    """Excite the wrong prior, log the true plant along it, identify; what the checks need."""
-    from symgen.identification.excitation import Designer, design
+def _excite_log_identify(true, prior_path: Path, tmp_path: Path, seed: int):  # noqa: ANN001, ANN202
+    """Excite the prior (4 s, 4 harmonics), log ``true``'s plant along it for 8 s, identify: the prior,
+    its identification model, the excitation and the identified file."""
+    from symgen.identification.excitation import design
     from symgen.identification.model import identification_model
 
-    true = load_robot(REPO_ROOT / "robots" / f"{arm}.yaml")
-    prior_path = tmp_path / "prior.yaml"
-    prior_path.write_text(plant_logs.wrong_prior((REPO_ROOT / "robots" / f"{arm}.yaml").read_text()))
     prior = load_robot(prior_path)
     model = identification_model(prior)
     excitation = design(model, prior, period=4.0, harmonics=4, iterations=15, evaluations=400)
     t = np.arange(8001) * 0.001
     log = tmp_path / "log.csv"
-    log.write_text(plant_logs.csv_text(plant_logs.record(true, t, *excitation.trajectory.evaluate(t), seed=1)))
+    log.write_text(plant_logs.csv_text(plant_logs.record(true, t, *excitation.trajectory.evaluate(t), seed=seed)))
     out = tmp_path / "identified.yaml"
     assert main(["identify", str(prior_path), str(log), "-o", str(out), "--no-plots", "-q"]) == 0
+    return prior, model, excitation, out
+
+
+def _identified_arm(arm: str, tmp_path: Path) -> dict:
+    """Excite the wrong prior, log the true plant along it, identify; what the checks need."""
+    from symgen.identification.excitation import Designer
+
+    true = load_robot(REPO_ROOT / "robots" / f"{arm}.yaml")
+    prior_path = tmp_path / "prior.yaml"
+    prior_path.write_text(plant_logs.wrong_prior((REPO_ROOT / "robots" / f"{arm}.yaml").read_text()))
+    prior, model, excitation, out = _excite_log_identify(true, prior_path, tmp_path, seed=1)
     designer = Designer(model, prior, 4.0, 4)
     rng = np.random.default_rng(12345)
     unseen = designer.trajectory(designer.random(rng))
     randoms = [designer.trajectory(designer.random(rng)) for _ in range(5)]
     return {"true": true, "model": model, "excitation": excitation, "designer": designer, "out": out,
-            "unseen": unseen, "randoms": randoms}
+            "prior": prior_path, "unseen": unseen, "randoms": randoms}
 
 
 def _check_identified(case: dict):
@@ -130,6 +139,14 @@ def _check_identified(case: dict):
         assert float(link.viscous) >= 0 and float(link.coulomb) >= 0
         assert link.armature is None or float(link.armature) >= 0
     assert check(identified, samples=100)["passed"]
+    # Γ per base parameter from the bounds' half-widths, squared, the widest at the prior's Γ
+    gamma, known = settings.controller.Gamma, set(settings.parameterization.known)
+    low, high = settings.controller.phi_min, settings.controller.phi_max
+    free = [j for j, name in enumerate(model.names) if name not in known]
+    half = (high - low) / 2
+    prior_gamma = Derivation(load_robot(case["prior"])).controller.Gamma.max()
+    assert np.allclose(gamma[free], prior_gamma * (half[free] / half[free].max()) ** 2, rtol=1e-12, atol=0)
+    assert all(gamma[j] == 0 for j, name in enumerate(model.names) if name in known)
     # the excitation beats random trajectories of its class (NumPy's SVD, fresh draws)
     designer = case["designer"]
 
@@ -240,3 +257,44 @@ def test_batch_is_the_per_call_function_row_by_row():
     assert all(np.array_equal(stacked[k], arm.y(q[k], qd[k], qdd[k])) for k in range(40))
     with pytest.raises(ValueError, match="not finite"):
         arm.batch("Y", np.full((2, 3), np.nan), qd[:2], qdd[:2])
+
+
+MJCF = """<mujoco model="two">
+  <compiler angle="radian"/>
+  <worldbody>
+    <body name="a">
+      <joint name="j1" type="hinge" axis="0 0 1" damping="0.05" range="-2 2"/>
+      <inertial pos="0.1 0 0" mass="1" diaginertia="0.001 0.002 0.002"/>
+      <body name="b" pos="0.2 0 0">
+        <joint name="j2" type="hinge" axis="0 0 1" armature="0.01" range="-2 2"/>
+        <inertial pos="0.1 0 0" mass="0.5" diaginertia="0.001 0.002 0.002"/>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+@pytest.mark.skipif(importlib.util.find_spec("mujoco") is None, reason="needs MuJoCo (the mjcf extra, in test)")
+def test_an_mjcf_prior_is_identified_and_written_out_inline(tmp_path: Path):
+    """The identify path for a prior written with `mjcf:`: its logs (of the MJCF arm itself, damping and
+    armature included) identified into a file with the chain inline, the same joints, no `mjcf:` key."""
+    import yaml
+
+    (tmp_path / "two.xml").write_text(MJCF)
+    prior_path = tmp_path / "two.yaml"
+    prior_path.write_text("name: two\nmjcf: {file: two.xml, base: world, tip: b}\ngravity: [0, 0, 0]\n"
+                          "task: [ee_x]\nsubtasks:\n  - {name: elbow, expr: \"q2\"}\n")
+    true = load_robot(prior_path)
+    prior, model, excitation, out = _excite_log_identify(true, prior_path, tmp_path, seed=2)
+    data = yaml.safe_load(out.read_text())
+    assert "mjcf" not in data and len(data["joints"]) == 2 and "armature" in data["links"][1]
+    identified = load_robot(out)
+    assert identified.joints == prior.joints and identified.tool == prior.tool
+    q, qd, qdd = excitation.trajectory.evaluate(np.arange(0, 4, 0.01) + 0.005)
+    measured = plant_logs.true_torque(prior, q, qd, qdd)  # Pinocchio, the MJCF's damping and armature included
+    predicted = model.torque(Derivation(identified).controller.phi0, q, qd, qdd)
+    error = np.sqrt(np.mean((predicted - measured) ** 2, axis=0) / np.mean(measured**2, axis=0))
+    assert (error < 0.03).all(), error
+    assert abs(float(identified.links[0].viscous) - 0.05) < 0.01  # the MJCF's damping
+    assert abs(float(identified.links[1].armature) - 0.01) < 0.002  # and its armature

@@ -3,16 +3,18 @@
 Part of the simulation stage (the last of the flow); imports the description, the write protocol's
 errors and its siblings. Bad input (the robot file, `--torque-limit`, `--duration` or
 `simulation.duration`: finite, at least dt, and a time series that fits in memory; an `--out`
-folder holding files symgen did not write) is one line on stderr and exit 2 before anything is
-generated or simulated; an `--out` that cannot be written is exit 3, also before the run; a start
-where J̄ is singular (`simulation.q0`), a desired trajectory that is not finite at a sample time
-(`simulation.task[i]`), or a `--generated` folder that is not this arm's or fails the trust checks
-of :mod:`.reuse` (owner, mode, every file's SHA-256), is exit 2 before the loop.
+folder holding files symgen did not write, a `--plant-file` that is not a robot file of the same chain)
+is one line on stderr and exit 2 before anything is generated or simulated; an `--out` that cannot
+be written is exit 3, also before the run; a start where J̄ is singular (`simulation.q0`), a desired
+trajectory that is not finite at a sample time (`simulation.task[i]`), or a `--generated` folder that
+is not this arm's or fails the trust checks of :mod:`.reuse` (owner, mode, every file's SHA-256), is
+exit 2 before the loop.
 After the run the results are written and the verdict (:func:`.analysis.judge`, the criteria of
 `simulation.pass`) decides: exit 0 only for "converged", else one line naming the criterion that
 failed and when, and exit 1.
 
-May import: codegen (for `--generated DIR`), description, errors, output, the modules of its own package.
+May import: codegen (for `--generated DIR`), description, errors, output, plant (for `--plant-file`), the modules of
+its own package.
 """
 
 from __future__ import annotations
@@ -66,6 +68,13 @@ def cmd_simulate(args: argparse.Namespace) -> int:
             raise RobotFileError(robot.path, "simulation.duration", problem)
         print(f"error: --duration: {problem}", file=sys.stderr)
         return 2
+    plant_robot = None
+    if args.plant_file is not None:
+        plant_robot = load_robot(args.plant_file)  # a bad file: one line naming it, exit 2
+        problem = _plant_file_problem(robot, plant_robot)
+        if problem is not None:
+            print(f"error: --plant-file: {problem}", file=sys.stderr)
+            return 2
     out = Path(args.out) if args.out else Path("simulation") / robot.name
     try:
         check_out_folder(out)  # before the run: a folder symgen must not touch, or cannot write
@@ -84,15 +93,17 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         except GeneratedFolderError as exc:
             print(f"error: --generated: {exc}", file=sys.stderr)
             return 2
+    plant_from = "" if plant_robot is None else f" from {printable(plant_robot.path)}"
     print(f"symgen simulate {printable(robot.path)}  ({robot.name}: {duration:g} s, {args.controller} controller, "
-          f"{args.plant} plant)")
+          f"{args.plant} plant{plant_from})")
     if generated is not None and _stale(robot, generated):
         print(f"  note: {printable(str(generated))}/ was generated from other controller content than "
               f"{printable(robot.path)} (controller_sha256 differs); simulating the code in it as it is", flush=True)
     tty = sys.stderr if sys.stderr.isatty() else None
     try:
         result = simulate(robot, duration=duration, controller=args.controller, torque_limit=torque_limit,
-                          progress=tty, log=sys.stdout, generated=generated, plant=args.plant)
+                          progress=tty, log=sys.stdout, generated=generated, plant=args.plant,
+                          plant_robot=plant_robot)
     except DivergenceError as exc:
         print(f"error: {exc}; verdict diverged (nothing written)", file=sys.stderr)
         return 1
@@ -120,6 +131,19 @@ def cmd_simulate(args: argparse.Namespace) -> int:
               + (f" (also failed: {', '.join(also)})" if also else "")
               + f"; the results are in {where}/ (summary.json)", file=sys.stderr)
     return 1
+
+
+def _plant_file_problem(robot: Robot, plant_robot: Robot) -> str | None:
+    """Why ``plant_robot`` cannot be the plant of ``robot``'s controller (None: it can): no link data, or
+    another chain (n, joint types, axes, tool frame: `symgen.plant.kinematic_difference`)."""
+    from ..plant import kinematic_difference
+
+    if plant_robot.links is None:
+        return f"{printable(plant_robot.path)}: links: missing required key (the plant needs link data)"
+    difference = kinematic_difference(robot, plant_robot)
+    if difference is None:
+        return None
+    return str(RobotFileError(plant_robot.path, *difference))
 
 
 def _generated_problem(robot: Robot, folder: Path, controller: str) -> str | None:
@@ -178,6 +202,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     sim.add_argument("--plant", choices=("pinocchio", "mujoco"), default="pinocchio",
                      help="the simulated arm: Pinocchio's dynamics (default) or MuJoCo's (frictionloss as MuJoCo's "
                           "dry-friction constraint); both built from the robot file, RK4 at dt/substeps")
+    sim.add_argument("--plant-file", metavar="FILE",
+                     help="build the plant from FILE, another robot file of the same chain (n, joints, axes and tool "
+                          "frame; refused otherwise): e.g. the controller of an identified file against the arm it "
+                          "was identified from; the controller, reference and verdict stay ROBOT's")
     sim.add_argument("--torque-limit",
                      help="override controller.torque_limit: one value or n comma-separated values [N m]")
     sim.add_argument("--no-plots", action="store_true", help="write summary.json and timeseries.npz only")
