@@ -13,8 +13,15 @@ import numpy as np
 import pytest
 from oracles import run_program
 
-from symgen.codegen.program import read_program
-from symgen.codegen.schedule import schedule_depth_first, schedule_for_registers, sweep_rank
+from symgen.codegen.program import Instruction, read_program
+from symgen.codegen.schedule import (
+    schedule_depth_first,
+    schedule_for_registers,
+    schedule_outputs_depth_first,
+    step_dynamics_rank,
+    step_kinematics_rank,
+    sweep_rank,
+)
 
 
 def random_function(rng: np.random.Generator, size: int) -> ca.Function:
@@ -31,7 +38,9 @@ def random_function(rng: np.random.Generator, size: int) -> ca.Function:
 
 SCHEDULES = {"registers": schedule_for_registers,
              "depth first, outputs reversed": lambda program: schedule_depth_first(program, lambda i: -i),
-             "depth first, sweep of a 2 x 2": lambda program: schedule_depth_first(program, sweep_rank(2))}
+             "depth first, sweep of a 2 x 2": lambda program: schedule_depth_first(program, sweep_rank(2)),
+             "depth first, second array first": lambda program: schedule_outputs_depth_first(program,
+                                                                                             step_dynamics_rank)}
 
 
 @pytest.mark.parametrize("seed", range(8))
@@ -62,3 +71,15 @@ def test_sweep_rank_orders_vm_link_by_link_from_the_tip():
     """3 × 3: link 2's row (2,2), (2,1), (2,0), then its column (1,2), (0,2); then link 1's, then (0,0)."""
     order = sorted(range(9), key=sweep_rank(3))
     assert [divmod(i, 3) for i in order] == [(2, 2), (2, 1), (2, 0), (1, 2), (0, 2), (1, 1), (1, 0), (0, 1), (0, 0)]
+
+
+def test_step_ranks_order_the_outputs_as_their_recursions_run():
+    """step_dynamics: Ȳᵀr (array 1) in index order, then Ȳφ (array 0) from the tip; step_kinematics (n = 2):
+    sin/cos (array 3), x̄ (array 0), then J̄ (1) and J̄̇ (2) column by column from the last joint."""
+    outputs = [Instruction("output", -1, (0,), array=a, index=i) for a, size in ((0, 3), (1, 4)) for i in range(size)]
+    assert [(o.array, o.index) for o in sorted(outputs, key=step_dynamics_rank)] == [
+        (1, 0), (1, 1), (1, 2), (1, 3), (0, 2), (0, 1), (0, 0)]
+    outputs = [Instruction("output", -1, (0,), array=a, index=i) for a, size in ((0, 2), (1, 4), (2, 4), (3, 2))
+               for i in range(size)]
+    assert [(o.array, o.index) for o in sorted(outputs, key=step_kinematics_rank(2))] == [
+        (3, 0), (3, 1), (0, 0), (0, 1), (1, 1), (1, 3), (2, 1), (2, 3), (1, 0), (1, 2), (2, 0), (2, 2)]

@@ -1,7 +1,7 @@
 """Reorder a `Program` for register pressure, then give its values work registers again.
 
 Two orders: a greedy list schedule (M), and depth first from the outputs taken in the order of the
-algorithm that built them (Vm's composite sweep, `SWEEP_SCHEDULED`).
+algorithm that built them (Vm's composite sweep, `SWEEP_SCHEDULED`; the step's two kernels, `STEP_RANKS`).
 
 CasADi prints a function in its depth-first order.  For the composite-rigid-body M that order
 keeps many partial sums alive at once, and gcc spills them: a list schedule that always runs the
@@ -35,6 +35,36 @@ REGISTER_SCHEDULED = frozenset({"M"})
 SWEEP_SCHEDULED = frozenset({"Vm"})
 
 
+def step_dynamics_rank(output: Instruction) -> tuple[int, int]:
+    """Ȳᵀr (array 1) first, its entries in index order, which is link order from the base (the kept
+    columns are in standard order, ten per link and then the joint's): each link's gradient is written
+    once the forward recursion reaches the link, so its motion need not stay live for the torques.  Then
+    Ȳφ (array 0) from the tip, in the order of the backward recursion.  Panda at -O2: 14.9 KiB of
+    machine code instead of 15.8 KiB, 2545 instructions per call instead of 2608 (callgrind)."""
+    return (0, output.index) if output.array == 1 else (1, -output.index)
+
+
+def step_kinematics_rank(n: int) -> Callable[[Instruction], tuple[int, int, int]]:
+    """The sines and cosines (array 3) and x̄ (array 0) first, then J̄ (array 1) and J̄̇ (array 2) column by
+    column from the last joint, each column of J̄ just before the same column of J̄̇ (J̄̇ is J̄'s tangent:
+    the column's graph is live once).  Panda at -O2: 6.5 KiB of machine code instead of 7.0 KiB, 1608
+    instructions per call instead of 1658; puma560 1187 instead of 1194, 4.6 KiB both (callgrind, joint_sincos
+    included)."""
+    def rank(output: Instruction) -> tuple[int, int, int]:
+        if output.array in (0, 3):
+            return (-n, 3 - output.array, output.index)
+        row, col = divmod(output.index, n)
+        return (-col, output.array, row)
+    return rank
+
+
+# kernel -> the rank of its outputs for the depth-first order, from the kernel's output sizes (n from x̄'s)
+STEP_RANKS: dict[str, Callable[[int], Callable[[Instruction], Any]]] = {
+    "step_dynamics": lambda n: step_dynamics_rank,
+    "step_kinematics": step_kinematics_rank,
+}
+
+
 def sweep_rank(n: int) -> Callable[[int], tuple[int, bool, int]]:
     """The rank of row-major entry index i of an n × n Vm in the composite sweep: link a = max(row, col)
     from the tip, its row before its column, the other joint from a down."""
@@ -51,15 +81,24 @@ def schedule_program(program: Program) -> Program:
     if program.name in SWEEP_SCHEDULED:
         entries = sum(1 for ins in program.instructions if ins.op == "output")
         return schedule_depth_first(program, sweep_rank(math.isqrt(entries)))
+    if program.name in STEP_RANKS:
+        n = sum(1 for ins in program.instructions if ins.op == "output" and ins.array == 0)
+        return schedule_outputs_depth_first(program, STEP_RANKS[program.name](n))
     return program
 
 
 def schedule_depth_first(program: Program, rank: Callable[[int], Any]) -> Program:
     """The same computation, each output's operands computed depth first just before it, the outputs
     (by their element index) in the order ``rank`` gives, registers reallocated."""
+    return schedule_outputs_depth_first(program, lambda output: rank(output.index))
+
+
+def schedule_outputs_depth_first(program: Program, rank: Callable[[Instruction], Any]) -> Program:
+    """`schedule_depth_first` with the outputs ranked by their instruction (array and index), for
+    kernels with several output arrays."""
     operands, _ = value_graph(program.instructions)
     outputs = sorted((k for k, ins in enumerate(program.instructions) if ins.op == "output"),
-                     key=lambda k: (rank(program.instructions[k].index), k))
+                     key=lambda k: (rank(program.instructions[k]), k))
     done = [False] * len(operands)
     order: list[int] = []
     for root in outputs:
