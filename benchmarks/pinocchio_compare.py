@@ -56,6 +56,7 @@ ROWS = (
     ("bias", "bias forces h", "<name>_bias", "nonLinearEffects + F_d q̇"),
     ("Y", "regressor", "<name>_Y", "computeJointTorqueRegressor"),
     ("step", "controller step", "<name>_step", "assembled step (docs/performance.md)"),
+    ("step_rnea", "controller step against one inverse dynamics", "<name>_step", "rnea + F_d q̇"),
     ("Ybar", "regressor Ȳ (no counterpart)", "<name>_Ybar", ""),
     ("kinematics", "x̄, J̄, J̄̇ (shared by both steps)", "<name>_kinematics", ""),
 )
@@ -63,6 +64,8 @@ ROWS = (
 TARGETS = {"-O2": 0.25, "-O3 -march=native": 0.35}
 M_TARGET_NATIVE = 0.3
 STEP_NS_TARGETS = {"-O2": 850.0, "-O3 -march=native": 700.0}
+# the 7-DOF step (all of it) against Pinocchio's rnea, timed interleaved (row step_rnea)
+STEP_RNEA_TARGETS = {"-O2": 0.60}
 # rows that time a composition of several generated functions in the driver, not one generated function:
 # reported beside `<name>_tau` (why a one-function inverse dynamics pays), outside the per-function targets
 COMPOSITES = ("ID_Yphi", "ID_MVG")
@@ -254,7 +257,7 @@ def print_table(flags: str, arms: dict) -> None:
 
 
 # -- the docs' tables (benchmarks/tables.py rewrites them between marker comments) -----------------------
-FUNCTION_ROWS = ("M", "Vm", "G", "ID_tau", "bias", "Y", "step")
+FUNCTION_ROWS = ("M", "Vm", "G", "ID_tau", "bias", "Y", "step", "step_rnea")
 # callgrind kernels: (label, generated, Pinocchio)
 CALLGRIND_ROWS = (("M / crba", "gen_M", "pin_crba"), ("Vm / computeCoriolisMatrix", "gen_Vm", "pin_coriolis"),
                   ("G / computeGeneralizedGravity", "gen_G", "pin_gravity"), ("tau / rnea", "gen_id_tau", "pin_rnea"),
@@ -328,7 +331,7 @@ def target_misses(flags: str, arms: dict) -> list[str]:
     misses = []
     for arm, res in arms.items():
         for label, row in res["ns_per_call"].items():
-            if label in COMPOSITES:
+            if label in COMPOSITES or label == "step_rnea":
                 continue
             limit = TARGETS.get(flags)
             if label == "M" and flags == "-O3 -march=native":
@@ -340,6 +343,11 @@ def target_misses(flags: str, arms: dict) -> list[str]:
         if res["n"] == 7 and step and flags in STEP_NS_TARGETS and step["generated_ns"] > STEP_NS_TARGETS[flags]:
             misses.append(f"{arm} step: {step['generated_ns']:.0f} ns > {STEP_NS_TARGETS[flags]:.0f} ns "
                           f"(fastest batch {step['generated_min_ns']:.0f} ns)")
+        versus = res["ns_per_call"].get("step_rnea")
+        if res["n"] == 7 and versus and flags in STEP_RNEA_TARGETS and versus["ratio"] > STEP_RNEA_TARGETS[flags]:
+            misses.append(f"{arm} step / rnea: {versus['ratio']:.2f}x > {STEP_RNEA_TARGETS[flags]} "
+                          f"({versus['generated_ns']:.0f} vs {versus['pinocchio_ns']:.0f} ns; ratio of the minima "
+                          f"{versus['min_ratio']:.2f})")
     return misses
 
 
@@ -392,7 +400,8 @@ def main() -> int:
         misses = target_misses(flags, result["runs"][flags])
         result["misses_at_" + flag_tag(flags)] = misses
         print(f"\ntargets at {flags} (ratio <= {TARGETS.get(flags, '-')}, M <= {M_TARGET_NATIVE} at -O3 native, "
-              f"7-DOF step <= {STEP_NS_TARGETS.get(flags, '-')} ns): {len(misses)} misses")
+              f"7-DOF step <= {STEP_NS_TARGETS.get(flags, '-')} ns and <= {STEP_RNEA_TARGETS.get(flags, '-')} x rnea): "
+              f"{len(misses)} misses")
         for miss in misses:
             print("  " + miss)
     for flags in flag_sets:
