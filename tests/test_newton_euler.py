@@ -108,18 +108,24 @@ def test_link_velocities_are_the_frame_velocities(arm: Arm, rng: np.random.Gener
     link frames: v_k = R_kᵀ d/dε o_k(q + ε r), [ω_k]× = R_kᵀ d/dε R_k(q + ε r)."""
     from oracles import central_difference, dh_fk
 
-    from symgen.dynamics.rnea import link_velocities
+    from symgen.dynamics.rnea import link_motions, link_velocities
     from symgen.kinematics import local_transforms
 
     n = arm.n
-    q, _ = joint_symbols(n)
+    q, qd = joint_symbols(n)
     rates = [se.Symbol(f"r{i}") for i in range(n)]
-    velocities = link_velocities(arm.robot, local_transforms(arm.robot, q), rates)
-    flat = se.DenseMatrix([e for v, w in velocities for e in (*v, *w)])
-    fn = lambdify(list(q) + rates, flat)
+    local = local_transforms(arm.robot, q)
+    velocities = link_velocities(arm.robot, local, rates)
+    # the step's form: ω_k handed over as ω(q̇ + r) − ω(q̇) of the symmetrised Newton–Euler pass
+    motions = link_motions(arm.robot, q, qd, [a + b for a, b in zip(qd, rates, strict=True)], [0] * n, local=local)
+    handed = link_velocities(arm.robot, local, rates, [m.w.v_r - m.w.v for m in motions])
+    flat = se.DenseMatrix([e for pair in (velocities, handed) for v, w in pair for e in (*v, *w)])
+    fn = lambdify(list(q) + list(qd) + rates, flat)
     for _ in range(5):
         qv, r = rng.uniform(-2, 2, n), rng.normal(size=n)
-        got = np.asarray(fn(*qv, *r), dtype=float).reshape(n, 6)
+        both = np.asarray(fn(*qv, *rng.normal(size=n), *r), dtype=float).reshape(2, n, 6)
+        got = both[0]
+        np.testing.assert_allclose(both[1], got, atol=1e-12)
         poses = dh_fk(arm.robot, qv)
         derivative = central_difference(lambda x: np.stack(dh_fk(arm.robot, x)), qv, r)
         for k, pose in enumerate(poses):

@@ -111,7 +111,8 @@ def step_terms(robot: Robot, geometry: Geometry, q: list, qd: list, qr_d: list, 
     r = se.DenseMatrix([qr_d[i] - qd[i] for i in range(robot.n)])
     gradient: list[se.Basic] = []
     motions = link_motions(robot, q, qd, qr_d, qr_dd, local=geometry.local)
-    velocities = link_velocities(robot, geometry.local, list(r))
+    # ω_k at r = q̇_r − q̇ from the pass above (the recursion is linear in the rates): ω_r − ω, no rotations
+    velocities = link_velocities(robot, geometry.local, list(r), [m.w.v_r - m.w.v for m in motions])
     for k, (motion, link, (v, w)) in enumerate(zip(motions, robot.links, velocities, strict=True)):
         for force, moment in link_wrench_columns(motion):
             gradient.append(sum((v[a] * force[a] + w[a] * moment[a] for a in range(3)), se.Integer(0)))

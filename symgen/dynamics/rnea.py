@@ -104,11 +104,14 @@ def link_motions(robot: Robot, q: list, qd: list, qr_d: list, qr_dd: list,
     return motions
 
 
-def link_velocities(robot: Robot, local: list, rates: list) -> list[tuple[Vector, Vector]]:
+def link_velocities(robot: Robot, local: list, rates: list,
+                    angular: list[Vector] | None = None) -> list[tuple[Vector, Vector]]:
     """(v_k, ω_k) of every link for the joint rates ``rates``: the velocity of o_k and the angular
-    velocity, in frame k; J_v,k·rates and J_ω,k·rates by the forward recursion (O(n) vector steps)."""
+    velocity, in frame k; J_v,k·rates and J_ω,k·rates by the forward recursion (O(n) vector steps).
+    ``angular``: the ω_k when the caller has them already (the recursion is linear in the rates, so the
+    step's ω at q̇_r − q̇ is ω(q̇_r) − ω(q̇) of its Newton–Euler pass): then only v_k is recursed."""
     v, w, velocities = se.zeros(3, 1), se.zeros(3, 1), []
-    for joint, (rot, pos), rate in zip(robot.joints, local, rates, strict=True):
+    for k, (joint, (rot, pos), rate) in enumerate(zip(robot.joints, local, rates, strict=True)):
         parts, revolute = joint_parts(joint), joint.type == "revolute"
         motion = parts.axis * rate
         if parts.axis_in_parent and revolute:  # turns about its axis through o_{k−1}, fixed in frame k−1
@@ -117,9 +120,15 @@ def link_velocities(robot: Robot, local: list, rates: list) -> list[tuple[Vector
         if parts.axis_in_parent and not revolute:
             v = v + motion
         rt = rot.T
-        v, w = rt * v, rt * w
-        if not parts.axis_in_parent:  # axis fixed in frame k, through o_k
-            w, v = (w + motion, v) if revolute else (w, v + motion)
+        v = rt * v
+        if angular is not None:
+            w = angular[k]
+        else:
+            w = rt * w
+            if not parts.axis_in_parent and revolute:  # axis fixed in frame k, through o_k
+                w = w + motion
+        if not parts.axis_in_parent and not revolute:
+            v = v + motion
         velocities.append((v, w))
     return velocities
 
