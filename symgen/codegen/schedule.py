@@ -39,8 +39,9 @@ def step_dynamics_rank(output: Instruction) -> tuple[int, int]:
     """Ȳᵀr (array 1) first, its entries in index order, which is link order from the base (the kept
     columns are in standard order, ten per link and then the joint's): each link's gradient is written
     once the forward recursion reaches the link, so its motion need not stay live for the torques.  Then
-    Ȳφ (array 0) from the tip, in the order of the backward recursion.  Panda at -O2: 14.9 KiB of
-    machine code instead of 15.8 KiB, 2545 instructions per call instead of 2608 (callgrind)."""
+    Ȳφ (array 0) from the tip, in the order of the backward recursion.  Panda at -O2: 14.5 KiB of
+    machine code instead of 15.5 KiB, 2545 instructions per call instead of 2608 (callgrind; CasADi's
+    order and the Ȳφ-first orders measured 2608-2670)."""
     return (0, output.index) if output.array == 1 else (1, -output.index)
 
 
