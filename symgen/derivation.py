@@ -27,7 +27,7 @@ from .dynamics.energy import EnergyModel
 from .dynamics.model import Model, assemble_model
 from .dynamics.rnea import Geometry, link_geometry
 from .kinematics import Frames, TaskKinematics, link_frames, local_transforms, task_kinematics
-from .numeric import lambdify
+from .numeric import evaluate_many, lambdify
 from .parameters import Parameterization, StandardRegressors, parameterize, regressor_symbols, standard_regressors
 
 KINEMATIC_QUANTITIES = ("x", "ys", "xbar", "J", "Js", "Jbar", "Jbar_dot")
@@ -99,6 +99,14 @@ class Derivation:
         key = (tuple(args), id(matrix))
         if key not in self._compiled:
             self._compiled[key] = lambdify(args, matrix)
+        return self._compiled[key]
+
+    def evaluator(self, args: list[se.Symbol], matrices: list[se.DenseMatrix]) -> Callable[..., tuple]:
+        """`numeric.evaluate_many(args, matrices)` (interpreted, not compiled: for a few dozen states),
+        built once per (args, matrices) in this run."""
+        key = ("evaluate", tuple(args), tuple(id(m) for m in matrices))
+        if key not in self._compiled:
+            self._compiled[key] = evaluate_many(args, matrices)
         return self._compiled[key]
 
     def function(self, name: str) -> Callable[..., np.ndarray]:

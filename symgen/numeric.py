@@ -55,6 +55,139 @@ def lambdify_many(args: Sequence[se.Symbol], matrices: Sequence[se.DenseMatrix])
     return evaluate
 
 
+# The SymEngine node types `graph_evaluator` evaluates, by type name, as NumPy functions.
+_GRAPH_FUNCTIONS: dict[str, Callable[..., np.ndarray]] = {
+    "sin": np.sin, "cos": np.cos, "tan": np.tan, "asin": np.arcsin, "acos": np.arccos, "atan": np.arctan,
+    "atan2": np.arctan2, "log": np.log, "Abs": np.abs, "sign": np.sign,
+}
+_CONSTANT = type(se.pi).__mro__[1]  # SymEngine's Constant (π, e)
+
+
+class _UnsupportedNodeError(Exception):
+    """A node type the graph evaluator does not know: the caller falls back to `lambdify_many`."""
+
+
+def _add(*terms: np.ndarray) -> np.ndarray:
+    total = terms[0]
+    for term in terms[1:]:
+        total = total + term
+    return total
+
+
+def _multiply(*factors: np.ndarray) -> np.ndarray:
+    product = factors[0]
+    for factor in factors[1:]:
+        product = product * factor
+    return product
+
+
+def _step(node: se.Basic, args: tuple) -> tuple[Callable[..., np.ndarray], tuple]:
+    """The NumPy function of one node and the arguments it reads (the exponent of an integer or
+    square-root power is part of the function, not an argument)."""
+    kind = type(node).__name__
+    if kind == "Add":
+        return _add, args
+    if kind == "Mul":
+        return _multiply, args
+    if kind == "Pow":
+        base, exponent = args
+        if base == se.E:
+            return np.exp, (exponent,)
+        if isinstance(exponent, se.Integer):
+            power = int(exponent)
+            return (lambda b: b**power), (base,)
+        if exponent == se.Rational(1, 2):
+            return np.sqrt, (base,)
+        return np.power, args
+    if kind in _GRAPH_FUNCTIONS:
+        return _GRAPH_FUNCTIONS[kind], args
+    raise _UnsupportedNodeError(kind)
+
+
+class GraphEvaluator:
+    """SymEngine expressions evaluated node by node in NumPy, each distinct subexpression once.
+
+    No compilation and no common-subexpression search: the expressions of a derivation already share
+    their repeated subtrees (one object each), so a walk memoised on the node is linear in the
+    distinct nodes.  SymEngine's CSE, which `Lambdify(cse=True)` runs first, grows much faster on
+    these graphs (iCub's 10-joint Ȳ_std, 6151 distinct nodes: 6.6 s of CSE, then the LLVM compile; the
+    walk here 0.05 s), and each evaluation runs one NumPy operation per node over a whole batch of
+    states, so evaluating at a few dozen states costs milliseconds."""
+
+    def __init__(self, args: Sequence[se.Symbol], flat: Sequence[se.Basic]) -> None:
+        slots: dict[se.Basic, int] = {a: i for i, a in enumerate(args)}
+        self.width = len(args)
+        self.steps: list[tuple[Callable[..., np.ndarray], tuple[int, ...]]] = []
+        for root in flat:
+            stack = [(root, False)]
+            while stack:
+                node, children_done = stack.pop()
+                if node in slots:
+                    continue
+                if node.is_Number or isinstance(node, _CONSTANT):
+                    self._append(slots, node, (lambda value=float(node): value), ())
+                    continue
+                if isinstance(node, se.Symbol):
+                    raise ValueError(f"free symbol {node} is not an argument")
+                args_ = node.args
+                if not children_done:
+                    stack.append((node, True))
+                    stack.extend((arg, False) for arg in args_ if arg not in slots)
+                    continue
+                function, operands = _step(node, args_)
+                self._append(slots, node, function, tuple(slots[a] for a in operands))
+        self.outputs = [slots[entry] for entry in flat]
+
+    def _append(self, slots: dict, node: se.Basic, function: Callable[..., np.ndarray],
+                operands: tuple[int, ...]) -> None:
+        slots[node] = self.width + len(self.steps)
+        self.steps.append((function, operands))
+
+    def batch(self, stacked: np.ndarray) -> np.ndarray:
+        """An N × (arguments) array -> N × (entries)."""
+        stacked = np.atleast_2d(np.asarray(stacked, dtype=float))
+        values: list = [np.ascontiguousarray(stacked[:, i]) for i in range(self.width)]
+        append = values.append
+        with np.errstate(all="ignore"):  # inf and NaN are values here, as in the compiled functions
+            for function, operands in self.steps:
+                append(function(*[values[i] for i in operands]))
+        shape = (len(stacked),)
+        return np.stack([np.broadcast_to(values[s], shape) for s in self.outputs], axis=1) if self.outputs else \
+            np.zeros((len(stacked), 0))
+
+
+def evaluate_many(args: Sequence[se.Symbol], matrices: Sequence[se.DenseMatrix]) -> Callable[..., tuple]:
+    """`lambdify_many`'s interface (a call on one state and ``.batch``) by `GraphEvaluator`, without
+    compiling: for expressions evaluated at a few dozen states.  Falls back to `lambdify_many` for a
+    node type it does not know."""
+    shapes = [(m.rows, m.cols) for m in matrices]
+    flat = [entry for m in matrices for entry in (m[r, c] for r in range(m.rows) for c in range(m.cols))]
+    try:
+        graph = GraphEvaluator(args, flat)
+    except _UnsupportedNodeError:
+        return lambdify_many(args, matrices)
+    bounds = np.cumsum([0] + [rows * cols for rows, cols in shapes])
+
+    def evaluate(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+        values = graph.batch(np.concatenate([np.ravel(np.asarray(a, dtype=float)) for a in arrays])[None, :])[0]
+        return tuple(values[start:stop].reshape(shape)
+                     for start, stop, shape in zip(bounds[:-1], bounds[1:], shapes, strict=True))
+
+    evaluate.batch = graph.batch  # type: ignore[attr-defined]
+    return evaluate
+
+
+def evaluate_matrix(args: Sequence[se.Symbol], matrix: se.DenseMatrix) -> Callable[..., np.ndarray]:
+    """`lambdify`'s interface by `evaluate_many`."""
+    evaluate = evaluate_many(args, [matrix])
+
+    def single(*arrays: np.ndarray) -> np.ndarray:
+        return evaluate(*arrays)[0]
+
+    single.batch = evaluate.batch  # type: ignore[attr-defined]
+    return single
+
+
 # J̄'s conditioning, shared by `check` and the verification of `generate` so that both accept the
 # same arms.  Skeel's condition number cond(J) = ‖ |J⁻¹| |J| ‖_∞ is invariant under row scaling,
 # i.e. under the units of each task coordinate (a task in millimetres, links of 0.1 mm), and

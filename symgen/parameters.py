@@ -31,7 +31,7 @@ from .description import Robot, joint_symbols
 from .dynamics.lagrange import joint_parameter_values, link_parameters, standard_parameter_names
 from .dynamics.rnea import Geometry, rnea_regressor
 from .errors import GenerationError, RobotFileError, listing
-from .numeric import lambdify
+from .numeric import evaluate_matrix
 
 # Preference within a link: a parameter earlier in this list is kept, later ones are grouped into it.
 # The armature IA comes last: where its column is a link's (ZZ1 of a first joint about z, I_a,1 q̈_1 and
@@ -148,7 +148,9 @@ def standard_regressors(robot: Robot, q: list[se.Symbol], qd: list[se.Symbol],
     sym = regressor_symbols(robot.n)
     ybar = rnea_regressor(robot, q, qd, sym["qr_d"], sym["qr_dd"], geometry)
     y = rnea_regressor(robot, q, qd, qd, sym["qdd"], geometry)
-    evaluate = lambdify(list(q) + list(qd) + sym["qr_d"] + sym["qr_dd"], ybar)
+    # evaluated at a few dozen states per run (the samples below, the gains' poses): interpreted over its
+    # shared nodes, not compiled (iCub's 10 joints: 7 s of CSE and LLVM, unsnapped minutes, against 0.05 s)
+    evaluate = evaluate_matrix(list(q) + list(qd) + sym["qr_d"] + sym["qr_dd"], ybar)
     return StandardRegressors(ybar, y, list(q) + list(qd) + sym["qdd"], evaluate)
 
 
@@ -184,10 +186,11 @@ def _state_count(robot: Robot, rows_needed: int) -> int:
 def sample_float(regressors: StandardRegressors, robot: Robot, rng: np.random.Generator,
                  rows_needed: int) -> np.ndarray:
     """Y_std stacked over random states (floats)."""
-    n = robot.n
-    blocks = [regressors.evaluate_y(rng.uniform(-np.pi, np.pi, n), rng.uniform(-2, 2, n), rng.uniform(-2, 2, n))
-              for _ in range(_state_count(robot, rows_needed))]
-    return np.vstack(blocks)
+    n, count = robot.n, _state_count(robot, rows_needed)
+    states = [(rng.uniform(-np.pi, np.pi, n), rng.uniform(-2, 2, n), rng.uniform(-2, 2, n)) for _ in range(count)]
+    # Y_std = Ȳ_std at q̇_r = q̇, q̈_r = q̈; all states in one batch, each state's n rows in order
+    stacked = np.array([np.concatenate([q, qd, qd, qdd]) for q, qd, qdd in states])
+    return regressors.evaluate_ybar.batch(stacked).reshape(count * n, regressors.ybar.cols)
 
 
 def exact_state(robot: Robot, q: list, rng: np.random.Generator) -> dict:

@@ -61,6 +61,55 @@ def test_verification_failure_keeps_previous_output(tmp_path: Path, monkeypatch:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
 
 
+def test_a_kernel_that_prints_other_values_fails_verification(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                              capsys: pytest.CaptureFixture[str]):
+    """The references are the symbolic expressions, not the CasADi graph the C is printed from: a graph
+    of M off by one part in 10⁶ (the expressions left as they are) is caught, and nothing is written."""
+    import casadi
+
+    from symgen.codegen import collect
+
+    built = collect.casadi_function
+
+    def skewed(kernel):  # noqa: ANN001, ANN202 - a Kernel, its CasADi function
+        function = built(kernel)
+        if kernel.name != "M":
+            return function
+        q, phi = (casadi.SX.sym(a.name, a.size) for a in kernel.inputs)
+        return casadi.Function("M", [q, phi], [function(q, phi) * (1 + 1e-6)], ["q", "phi"], ["out_M"])
+
+    monkeypatch.setattr(collect, "casadi_function", skewed)
+    assert main(["generate", PLANAR3, "-o", str(tmp_path / "out")]) == 1
+    err = capsys.readouterr().err
+    assert "differs from the symbolic model" in err and "'M'" in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_graph_evaluator_against_symengine_evaluation():
+    """`numeric.evaluate_many` (verification's reference, the parameterization's Ȳ_std) against SymEngine's
+    own evaluation (`subs` then `evalf`) on every node type a robot file or a derivation makes."""
+    import numpy as np
+    import symengine as se
+
+    from symgen.numeric import evaluate_many
+
+    x, y, z = se.symbols("x y z")
+    shared = se.sin(x) * se.cos(y) + z**2
+    entries = [shared * shared, se.tan(x) + se.atan(y) + se.atan2(y, x) - se.pi, se.asin(x / 4) * se.acos(y / 4),
+               se.exp(z) - se.log(1 + z**2) + se.sqrt(2 + x),
+               se.Abs(y) * se.sign(x) + x**-3 + (2 + y) ** se.Rational(3, 2),
+               (3 + z) ** x / 7 + se.E * shared + se.Rational(1, 3), se.Integer(5), y]
+    matrix = se.DenseMatrix(2, 4, entries)
+    evaluate = evaluate_many([x, y, z], [matrix])
+    points = np.random.default_rng(1).uniform(-1.9, 1.9, (6, 3))
+    batch = evaluate.batch(points)
+    for point, row in zip(points, batch, strict=True):
+        values = {x: point[0], y: point[1], z: point[2]}
+        expected = np.array([float(e.subs(values).evalf()) for e in entries])
+        assert np.allclose(row, expected, rtol=1e-13, atol=0)
+        assert np.array_equal(evaluate(point[:1], point[1:])[0].ravel(), row)
+
+
 def test_missing_compiler_is_an_environment_error(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                                   capsys: pytest.CaptureFixture[str]):
     monkeypatch.setenv("PATH", str(tmp_path))  # no cc, gcc or clang here

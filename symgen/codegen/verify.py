@@ -143,14 +143,14 @@ def verify(derivation: Derivation, kernels: list[Kernel], code: BuiltCode, real:
     symbolic = {k.name: _symbolic(derivation, k) for k in kernels}
     for kernel in kernels:
         samples = [random_inputs(kernel, joint_types, params.nominal, rng) for _ in range(SAMPLES)]
-        reference = [symbolic[kernel.name](*s) for s in samples]
+        reference = list(symbolic[kernel.name].batch(np.array([np.concatenate(s) for s in samples])))
         result.errors[kernel.name] = _errors(kernel, samples, reference, c, py)
     result.errors.update(_direct_model_errors(derivation, kernels, c, py, rng, joint_types))
     result.errors.update(_regressor_errors(derivation, kernels, c, py, rng, joint_types))
     # the step's states from a generator of their own: how many samples the kernels above draw (one more
     # kernel, another output) does not move them
     step_rng = np.random.default_rng([seed, 1])
-    result.errors.update(_step_errors(symbolic, params, derivation.controller, c, py, step_rng, joint_types))
+    result.errors.update(_step_errors(derivation, symbolic, c, py, step_rng, joint_types))
     worst = result.worst()
     if worst > TOLERANCE[real]:
         bad = {f: e for f, e in result.errors.items() if max(e.values(), default=0) > TOLERANCE[real]}
@@ -159,8 +159,8 @@ def verify(derivation: Derivation, kernels: list[Kernel], code: BuiltCode, real:
 
 
 def prepare_references(derivation: Derivation, kernels: list[Kernel]) -> None:
-    """Compile the reference side of `verify` ahead (each compiled function is cached in the
-    derivation), so that it can run while the C compiles."""
+    """Build the reference side of `verify` ahead (each evaluator is cached in the derivation), so that
+    it can run while the C compiles."""
     for kernel in kernels:
         _symbolic(derivation, kernel)
     derivation.energy  # noqa: B018 - the Lagrangian reference
@@ -185,10 +185,18 @@ def _flat(result: np.ndarray | tuple) -> np.ndarray:
 
 
 def _symbolic(derivation: Derivation, kernel: Kernel) -> Callable[..., np.ndarray]:
-    """SymEngine evaluation of the kernel's outputs, stacked (independent of CasADi)."""
+    """The kernel's SymEngine expressions evaluated numerically, outputs stacked: f(*arrays) on one
+    state, f.batch on N stacked ones.  Independent of CasADi and of the C: `numeric.GraphEvaluator`
+    walks the SymEngine graph itself (no CSE, no compile: LLVM-compiling every kernel took most of
+    a 10-joint arm's generate)."""
     args = [s for group in kernel.symbols for s in group]
-    functions = [derivation.compiled(args, m) for m in kernel.expressions]
-    return lambda *arrays: np.concatenate([f(*arrays).ravel() for f in functions])
+    evaluate = derivation.evaluator(args, kernel.expressions)
+
+    def stacked(*arrays: np.ndarray) -> np.ndarray:
+        return evaluate.batch(np.concatenate([np.ravel(a) for a in arrays])[None, :])[0]
+
+    stacked.batch = evaluate.batch  # type: ignore[attr-defined]
+    return stacked
 
 
 def _direct_model_errors(derivation: Derivation, kernels, c, py, rng, joint_types) -> dict[str, dict[str, float]]:
@@ -238,25 +246,40 @@ def _regressor_errors(derivation: Derivation, kernels, c, py, rng, joint_types) 
         samples = [random_inputs(kernel, joint_types, params.nominal, rng) for _ in range(SAMPLES)]
         errors[f"{name}_vs_derived"] = _errors(kernel, samples, [reference(name, s) for s in samples], c, py)
     return errors
-def _step_errors(symbolic, params, settings, c, py, rng, joint_types) -> dict[str, dict[str, float]]:
+def _step_errors(derivation: Derivation, symbolic, c, py, rng, joint_types) -> dict[str, dict[str, float]]:
     """τ and φ̂ after one step against `reference_outcome`, at well-conditioned random states.
 
     Statuses are compared first: a differing status is an infinite error; where both sides agree
     on a nonzero status the documented outcome (τ = 0, φ̂ unchanged) is what is compared, so an
-    overflow that both report (gains such as α = 1e300) is agreement, not a difference."""
-    n, p = params.robot.n, params.p
-    f = KinematicsFunctions(
-        xbar=lambda q: symbolic["xbar"](q), Jbar=lambda q: symbolic["Jbar"](q).reshape(n, n),
-        Jbar_dot=lambda q, qd: symbolic["Jbar_dot"](q, qd).reshape(n, n),
-        Ybar=lambda q, qd, a, b: symbolic["Ybar"](q, qd, a, b).reshape(n, p), angles=params.robot.angle_components)
+    overflow that both report (gains such as α = 1e300) is agreement, not a difference.  x̄, J̄, J̄̇
+    are the symbolic kernels', evaluated over all states at once; Ȳ at the step's own q̇_r, q̈_r
+    is the Lagrangian's (`Derivation.lagrangian_standard`, the kept columns), known only inside
+    the step."""
+    params, settings = derivation.parameterization, derivation.controller
+    n, kept = params.robot.n, params.kept_columns
+    limits = [j.limits for j in params.robot.joints]
+    jbar_q = derivation.function("Jbar")  # J̄(q, q̇), compiled for `generate`'s early test
+    states = well_conditioned_states(lambda q: jbar_q(q, np.zeros(n)), joint_types, rng, params.robot.path, limits)
+    angles = params.robot.angle_components
+    draws = []  # per state, in the order they have always been drawn: q̇, x̄_d, its two rates, the turns
+    for _ in states:
+        draws.append((*(rng.uniform(-1, 1, n) for _ in range(4)),
+                      rng.integers(-1, 2, len(angles)) if angles else None))
+    q_all, qd_all = np.array(states), np.array([d[0] for d in draws])
+    xbars = symbolic["xbar"].batch(q_all)
+    jbars = symbolic["Jbar"].batch(q_all).reshape(-1, n, n)
+    jbar_dots = symbolic["Jbar_dot"].batch(np.concatenate([q_all, qd_all], axis=1)).reshape(-1, n, n)
     values: dict[str, list] = {"c": [], "python": []}
     reference = []
-    limits = [j.limits for j in params.robot.joints]
-    for q in well_conditioned_states(f.Jbar, joint_types, rng, params.robot.path, limits):
-        qd, xd, xd_dot, xd_ddot = (rng.uniform(-1, 1, n) for _ in range(4))
-        xd = f.xbar(q).ravel() + 0.05 * xd
-        if f.angles:  # desired angles a turn away: the wrap of e (Eq. 14) must bring them back
-            xd[list(f.angles)] += 2 * np.pi * rng.integers(-1, 2, len(f.angles))
+    for k, (q, (qd, xd, xd_dot, xd_ddot, turns)) in enumerate(zip(states, draws, strict=True)):
+        # this state's x̄, J̄, J̄̇, evaluated above (the step asks for them at this q, q̇ only)
+        f = KinematicsFunctions(
+            xbar=lambda _q, k=k: xbars[k], Jbar=lambda _q, k=k: jbars[k],
+            Jbar_dot=lambda _q, _qd, k=k: jbar_dots[k],
+            Ybar=lambda *arrays: derivation.lagrangian_standard(*arrays)[:, kept], angles=angles)
+        xd = xbars[k] + 0.05 * xd
+        if angles:  # desired angles a turn away: the wrap of e (Eq. 14) must bring them back
+            xd[list(angles)] += 2 * np.pi * turns
         status, tau, phi = reference_outcome(f, settings, settings.phi0, q, qd, xd, xd_dot, xd_ddot)
         reference.append((status, tau, phi - settings.phi0))
         if c is not None:
