@@ -153,15 +153,12 @@ def cmd_generate(args: argparse.Namespace) -> int:
 def warn_sampled_data(derivation) -> None:  # noqa: ANN001 - Derivation
     """`generate` writes a controller whose gains fail the sampled-data margin (the paper's own case
     must stay generable), with one warning line on stderr; `check` is what fails on it."""
-    from .gains import margins
+    from .gains.margins import failing_margins
 
     if not derivation.has_links:
         return
-    try:
-        report = margins(derivation)
-    except ValueError:
-        return
-    if report.status == "fail":
+    report = failing_margins(derivation)  # None: the gains hold at every pose
+    if report is not None and report.status == "fail":
         print(f"warning: {report.worst().line(report.dt)} (symgen check fails; symgen tune proposes gains)",
               file=sys.stderr)
 

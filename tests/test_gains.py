@@ -141,6 +141,22 @@ def test_check_warns_on_a_thin_margin_and_the_cli_exits_1_on_a_failure(tmp_path)
     assert len(lines) == 1 and "FAIL" in lines[0] and "K_r" in lines[0]
 
 
+def test_generate_warns_exactly_where_the_full_margins_fail():
+    """`failing_margins` (generate's warning: one spectral radius per pose, bisections only on a failure)
+    against the full `margins` report: the same report where the gains fail (planar3_paper's printed
+    gains), None where they only warn (planar3_drive) or pass (planar4)."""
+    from symgen.gains.margins import failing_margins
+
+    for name, status in (("planar3_paper", "fail"), ("planar3_drive", "warn"), ("planar4", "pass")):
+        _, derivation = robot_and_derivation(name)
+        full, shortcut = margins(derivation), failing_margins(derivation)
+        assert full.status == status
+        if status == "fail":
+            assert shortcut is not None and shortcut.worst().line(shortcut.dt) == full.worst().line(full.dt)
+        else:
+            assert shortcut is None
+
+
 def test_tuned_text_changes_only_the_gain_lines():
     text = ("# head comment\nname: x\ncontroller:\n  dt: 0.001   # rate\n  alpha:\n    - 1\n    - 2\n"
             "  Kr: [3, 4]  # old\n  # keep me\nsimulation:\n  q0: [0, 0]\n")

@@ -166,6 +166,27 @@ def margins(derivation: Derivation, settings: ControllerSettings | None = None, 
     if not len(configurations):
         raise ValueError("no configuration of the sample has a well-conditioned J̄")
     linear = LinearMap.build(pose_models(derivation, configurations, estimates), settings.dt)
+    return _report(linear, settings, configurations)
+
+
+def failing_margins(derivation: Derivation) -> MarginReport | None:
+    """`margins` of the robot file's gains where they fail at some pose of `check`'s sample, else None.
+
+    A gain fails (factor < 1) only where the gains as given are unstable somewhere (ρ ≥ 1 at factor 1,
+    the same for every gain), so one spectral radius per pose decides it; the bisections of every
+    gain, most of the time of `margins`, run only then.  What `generate`'s warning asks."""
+    settings = derivation.controller
+    configurations = usable_poses(derivation, sample_configurations(derivation.robot, 1000, 0))
+    if not len(configurations):
+        return None
+    linear = LinearMap.build(pose_models(derivation, configurations), settings.dt)
+    gains = settings_gains(settings)
+    if (linear.radius(gains["alpha"], gains["Kr"], gains["Gamma"]) < 1.0).all():
+        return None
+    return _report(linear, settings, configurations)
+
+
+def _report(linear: LinearMap, settings: ControllerSettings, configurations: np.ndarray) -> MarginReport:
     gains = settings_gains(settings)
     radius = linear.radius(gains["alpha"], gains["Kr"], gains["Gamma"])
     found = {}
