@@ -68,17 +68,25 @@ class _UnsupportedNodeError(Exception):
 
 
 def _add(*terms: np.ndarray) -> np.ndarray:
-    total = terms[0]
-    for term in terms[1:]:
-        total = total + term
+    total = terms[0] + terms[1]
+    for term in terms[2:]:  # into the new array the first sum made, where it is one
+        total = np.add(total, term, out=total) if isinstance(total, np.ndarray) else total + term
     return total
 
 
 def _multiply(*factors: np.ndarray) -> np.ndarray:
-    product = factors[0]
-    for factor in factors[1:]:
-        product = product * factor
+    product = factors[0] * factors[1]
+    for factor in factors[2:]:
+        product = np.multiply(product, factor, out=product) if isinstance(product, np.ndarray) else product * factor
     return product
+
+
+def _zero() -> float:
+    return 0.0
+
+
+def _same(value: np.ndarray) -> np.ndarray:
+    return value
 
 
 def _step(node: se.Basic, args: tuple) -> tuple[Callable[..., np.ndarray], tuple]:
@@ -137,23 +145,50 @@ class GraphEvaluator:
                 function, operands = _step(node, args_)
                 self._append(slots, node, function, tuple(slots[a] for a in operands))
         self.outputs = [slots[entry] for entry in flat]
+        self._specialised: dict[tuple[int, ...], list] = {}
 
     def _append(self, slots: dict, node: se.Basic, function: Callable[..., np.ndarray],
                 operands: tuple[int, ...]) -> None:
         slots[node] = self.width + len(self.steps)
         self.steps.append((function, operands))
 
+    def _without(self, zero: tuple[int, ...]) -> list[tuple[Callable[..., np.ndarray], tuple[int, ...]]]:
+        """The steps with the arguments ``zero`` exactly 0: a product with a zero factor is 0 and a
+        zero term leaves a sum, so the nodes that only carry a zero velocity or acceleration (Ȳ at
+        q̇ = 0, the gains' poses) are not evaluated.  Cached per set of zero arguments."""
+        if zero in self._specialised:
+            return self._specialised[zero]
+        is_zero = [False] * (self.width + len(self.steps))
+        for i in zero:
+            is_zero[i] = True
+        steps = []
+        for k, (function, operands) in enumerate(self.steps):
+            slot = self.width + k
+            if function is _multiply and any(is_zero[i] for i in operands):
+                is_zero[slot] = True
+                steps.append((_zero, ()))
+            elif function is _add and any(is_zero[i] for i in operands):
+                kept = tuple(i for i in operands if not is_zero[i])
+                is_zero[slot] = not kept
+                steps.append((_add, kept) if len(kept) > 1 else (_same, kept) if kept else (_zero, ()))
+            else:
+                steps.append((function, operands))
+        self._specialised[zero] = steps
+        return steps
+
     def batch(self, stacked: np.ndarray) -> np.ndarray:
         """An N × (arguments) array -> N × (entries)."""
         stacked = np.atleast_2d(np.asarray(stacked, dtype=float))
+        zero = tuple(i for i in range(self.width) if not stacked[:, i].any())
         values: list = [np.ascontiguousarray(stacked[:, i]) for i in range(self.width)]
         append = values.append
         with np.errstate(all="ignore"):  # inf and NaN are values here, as in the compiled functions
-            for function, operands in self.steps:
+            for function, operands in self._without(zero) if zero else self.steps:
                 append(function(*[values[i] for i in operands]))
-        shape = (len(stacked),)
-        return np.stack([np.broadcast_to(values[s], shape) for s in self.outputs], axis=1) if self.outputs else \
-            np.zeros((len(stacked), 0))
+        result = np.empty((len(stacked), len(self.outputs)))
+        for column, slot in enumerate(self.outputs):
+            result[:, column] = values[slot]
+        return result
 
 
 def evaluate_many(args: Sequence[se.Symbol], matrices: Sequence[se.DenseMatrix]) -> Callable[..., tuple]:

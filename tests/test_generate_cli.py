@@ -102,12 +102,15 @@ def test_graph_evaluator_against_symengine_evaluation():
     matrix = se.DenseMatrix(2, 4, entries)
     evaluate = evaluate_many([x, y, z], [matrix])
     points = np.random.default_rng(1).uniform(-1.9, 1.9, (6, 3))
-    batch = evaluate.batch(points)
-    for point, row in zip(points, batch, strict=True):
-        values = {x: point[0], y: point[1], z: point[2]}
-        expected = np.array([float(e.subs(values).evalf()) for e in entries])
-        assert np.allclose(row, expected, rtol=1e-13, atol=0)
-        assert np.array_equal(evaluate(point[:1], point[1:])[0].ravel(), row)
+    y_at_zero = points.copy()
+    y_at_zero[:, 1] = 0.0  # an argument exactly 0 in every state: the products it enters are skipped
+    for stacked in (points, y_at_zero):
+        batch = evaluate.batch(stacked)
+        for point, row in zip(stacked, batch, strict=True):
+            values = {x: point[0], y: point[1], z: point[2]}
+            expected = np.array([float(e.subs(values).evalf()) for e in entries])
+            assert np.allclose(row, expected, rtol=1e-13, atol=0)
+            assert np.array_equal(evaluate(point[:1], point[1:])[0].ravel(), row)
 
 
 def test_missing_compiler_is_an_environment_error(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
