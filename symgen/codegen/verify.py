@@ -141,8 +141,9 @@ def verify(derivation: Derivation, kernels: list[Kernel], code: BuiltCode, real:
     rng = np.random.default_rng(seed)
     joint_types = [j.type for j in robot.joints]
     symbolic = {k.name: _symbolic(derivation, k) for k in kernels}
+    nominal = params.nominal  # a property that converts the exact values: once
     for kernel in kernels:
-        samples = [random_inputs(kernel, joint_types, params.nominal, rng) for _ in range(SAMPLES)]
+        samples = [random_inputs(kernel, joint_types, nominal, rng) for _ in range(SAMPLES)]
         reference = list(symbolic[kernel.name].batch(np.array([np.concatenate(s) for s in samples])))
         result.errors[kernel.name] = _errors(kernel, samples, reference, c, py)
     result.errors.update(_direct_model_errors(derivation, kernels, c, py, rng, joint_types))
@@ -228,7 +229,7 @@ def _regressor_errors(derivation: Derivation, kernels, c, py, rng, joint_types) 
     Y(q, q̇, 0)·φ, all read off the one compiled Lagrangian Ȳ_std (Y = Ȳ at q̇_r = q̇, q̈_r = q̈)."""
     params = derivation.parameterization
     by_name = {k.name: k for k in kernels}
-    kept = params.kept_columns
+    kept, nominal = params.kept_columns, params.nominal
 
     def reference(name: str, arrays: list[np.ndarray]) -> np.ndarray:
         if name == "Ybar":
@@ -243,7 +244,7 @@ def _regressor_errors(derivation: Derivation, kernels, c, py, rng, joint_types) 
     errors = {}
     for name in ("Y", "Ybar", "tau", "bias"):
         kernel = by_name[name]
-        samples = [random_inputs(kernel, joint_types, params.nominal, rng) for _ in range(SAMPLES)]
+        samples = [random_inputs(kernel, joint_types, nominal, rng) for _ in range(SAMPLES)]
         errors[f"{name}_vs_derived"] = _errors(kernel, samples, [reference(name, s) for s in samples], c, py)
     return errors
 def _step_errors(derivation: Derivation, symbolic, c, py, rng, joint_types) -> dict[str, dict[str, float]]:
