@@ -114,7 +114,18 @@ def markdown_tables(result: dict) -> dict[str, str]:
                      f"{r.get('p', '-')} | {cpu('import')} | {cpu('check')} | {gen} | {peak:.0f} MB | {error} |")
     lines.append(f"\nCPU seconds (user + system, the command and its children), not wall time: the machine was "
                  f"shared (load average at the end of the run: {', '.join(result['machine_load'])}).")
-    return {"published_arms": "\n".join(lines)}
+    return {"published_arms": "\n".join(lines), "published_arms_summary": summary_table(result)}
+
+
+def summary_table(result: dict) -> str:
+    """The README's short form: `symgen generate` per arm and angles, CPU seconds with gcc's, wall, peak."""
+    lines = ["| imported arm | n | generate, CPU (gcc) | wall | peak RSS |", "| --- | - | ---: | ---: | ---: |"]
+    for r in result["rows"]:
+        g = r["steps"]["generate"]
+        name = f"{r['arm']} ({'snapped' if r['snapped'] else 'unsnapped'})"
+        cpu = f"{g['cpu'] + g['children_cpu']:.0f} s ({g['children_cpu']:.0f} s)" if g["exit"] == 0 else "failed"
+        lines.append(f"| {name} | {r.get('n', '-')} | {cpu} | {g['wall']:.0f} s | {g['peak_mb']:.0f} MB |")
+    return "\n".join(lines)
 
 
 def main() -> int:

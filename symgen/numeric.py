@@ -1,4 +1,6 @@
-"""Fast numeric evaluation of SymEngine matrices (common subexpressions shared).
+"""Numeric evaluation of SymEngine matrices (common subexpressions shared): compiled by SymEngine's
+LLVM `Lambdify` for many calls one state at a time, or interpreted over the shared nodes in NumPy
+(`GraphEvaluator`) for a batch of states without compiling.
 
 May import: nothing of symgen.
 """
