@@ -24,7 +24,7 @@ from conftest import shipped_robot_paths
 pytestmark = pytest.mark.golden
 
 # what decides the bytes of generated/ besides symgen itself
-GENERATOR_PACKAGES = ("casadi", "symengine", "sympy", "mpmath", "numpy", "jinja2", "markupsafe", "pyyaml")
+GENERATOR_PACKAGES = ("casadi", "symengine", "sympy", "mpmath", "gmpy2", "numpy", "jinja2", "markupsafe", "pyyaml")
 CONSTRAINTS = REPO_ROOT / "tests" / "constraints.txt"
 
 
