@@ -57,7 +57,7 @@ def lambdify_many(args: Sequence[se.Symbol], matrices: Sequence[se.DenseMatrix])
     return evaluate
 
 
-# The SymEngine node types `graph_evaluator` evaluates, by type name, as NumPy functions.
+# The SymEngine node types `GraphEvaluator` evaluates, by type name, as NumPy functions.
 _GRAPH_FUNCTIONS: dict[str, Callable[..., np.ndarray]] = {
     "sin": np.sin, "cos": np.cos, "tan": np.tan, "asin": np.arcsin, "acos": np.arccos, "atan": np.arctan,
     "atan2": np.arctan2, "log": np.log, "Abs": np.abs, "sign": np.sign,
@@ -155,9 +155,9 @@ class GraphEvaluator:
         self.steps.append((function, operands))
 
     def _without(self, zero: tuple[int, ...]) -> list[tuple[Callable[..., np.ndarray], tuple[int, ...]]]:
-        """The steps with the arguments ``zero`` exactly 0: a product with a zero factor is 0 and a
-        zero term leaves a sum, so the nodes that only carry a zero velocity or acceleration (Ȳ at
-        q̇ = 0, the gains' poses) are not evaluated.  Cached per set of zero arguments."""
+        """The steps with the arguments ``zero`` exactly 0: a product with a zero factor is 0 (for finite
+        factors) and a zero term leaves a sum, so the nodes that only carry a zero velocity or
+        acceleration (Ȳ at q̇ = 0, the gains' poses) are not evaluated.  Cached per set of zero arguments."""
         if zero in self._specialised:
             return self._specialised[zero]
         is_zero = [False] * (self.width + len(self.steps))
