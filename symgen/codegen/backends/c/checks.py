@@ -27,16 +27,49 @@ def sum_lines(target: str, groups: Sequence[tuple[Sequence[str], int]], term: st
               spelling: dict[str, str]) -> list[str]:
     """``target`` = Σ term(v) over every entry of every array; ``groups`` lists arrays of one
     length each, ``(names, length)``.  Uses the caller's ``i`` and ``target_0`` … ``target_3``."""
-    sums = [f"{target}_{k}" for k in range(ACCUMULATORS)]
-    zero = spelling["zero"]
-
-    def add(k: int, entry: str) -> str:
-        return f"{sums[k % ACCUMULATORS]} += {term.format(v=entry, **spelling)};"
-
-    lines = [" = ".join(sums) + f" = {zero};"]
+    add = _adder(target, term, spelling)
+    lines = [start_line(target, spelling)]
     for names, length in groups:
         lines += _group_lines(names, length, add)
-    return lines + [f"{target} = ({sums[0]} + {sums[1]}) + ({sums[2]} + {sums[3]});"]
+    return lines + [end_line(target)]
+
+
+def start_line(target: str, spelling: dict[str, str]) -> str:
+    """The four partial sums of ``target`` set to 0."""
+    return " = ".join(f"{target}_{k}" for k in range(ACCUMULATORS)) + f" = {spelling['zero']};"
+
+
+def end_line(target: str) -> str:
+    """``target`` from its four partial sums, pairwise."""
+    return f"{target} = ({target}_0 + {target}_1) + ({target}_2 + {target}_3);"
+
+
+def entry_lines(target: str, entries: Sequence[str], term: str, spelling: dict[str, str]) -> list[str]:
+    """Straight-line adds of term(v) for the listed entries (such as J̄'s non-constant ones: an
+    exact number is finite, so its test is left out), the partial sums taken in turn."""
+    add = _adder(target, term, spelling)
+    return [add(k, entry) for k, entry in enumerate(entries)]
+
+
+def update_lines(target: str, name: str, length: int, update: str, term: str,
+                 spelling: dict[str, str]) -> list[str]:
+    """``name``[i] = ``update`` (with ``{i}`` for the index) and its term added to ``target``'s
+    partial sums in the same pass: one loop over the array instead of one to write it and one
+    to test it."""
+    add = _adder(target, term, spelling)
+
+    def both(k: int, entry: str) -> str:
+        index = entry[len(name) + 1:-1]
+        return f"{entry} = {update.format(i=index)}; {add(k, entry)}"
+
+    return _group_lines([name], length, both)
+
+
+def _adder(target: str, term: str, spelling: dict[str, str]) -> Callable[[int, str], str]:
+    def add(k: int, entry: str) -> str:
+        return f"{target}_{k % ACCUMULATORS} += {term.format(v=entry, **spelling)};"
+
+    return add
 
 
 def _group_lines(names: Sequence[str], length: int, add: Callable[[int, str], str]) -> list[str]:

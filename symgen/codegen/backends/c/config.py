@@ -16,7 +16,7 @@ from ...joint_trig import read_joint_trig
 from ...kernel import Kernel
 from ...program import Program
 from ..common import Backend, RenderInput, common_context
-from .checks import FINITE_TERM, GAIN_TERM, sum_lines
+from .checks import FINITE_TERM, GAIN_TERM, end_line, entry_lines, start_line, sum_lines, update_lines
 from .printer import CPrinter, c_declarations
 from .products import rate_lines, torque_lines
 from .solve import Spelling, unrolled_solve
@@ -128,7 +128,7 @@ def context(job: RenderInput) -> dict:
     n = job.params.robot.n
     jbar_rows, jbar_dot_rows = jbar_structure(job.kernels)
     products = {"rates": rate_lines(jbar_rows, jbar_dot_rows, n), "torque": torque_lines(jbar_rows, n)}
-    checks = step_checks(n, job.params.p, printer.literal(0.0), "fabs" + printer.suffix)
+    checks = step_checks(n, job.params.p, printer.literal(0.0), "fabs" + printer.suffix, jbar_dot_rows)
     trig = any(k["trig"] for k in kernels)
     joint_sincos = joint_sincos_lines(prefix, job.real, n, printer.literal, printer.suffix) if trig else []
     return {**shared, "unrolled": unrolled_solve(shared["solve"], n, spelling), "products": products, "checks": checks,
@@ -138,15 +138,25 @@ def context(job: RenderInput) -> dict:
             "ceil": "ceil" + printer.suffix, "pi": printer.literal(math.pi), "two_pi": printer.literal(2 * math.pi)}
 
 
-def step_checks(n: int, p: int, zero: str, fabs: str) -> dict[str, list[str]]:
+def step_checks(n: int, p: int, zero: str, fabs: str, variable_rows: list[list[int]]) -> dict[str, list[str]]:
     """The step's finiteness tests (a NaN sum when some entry is NaN or Inf) and `<name>_check`'s
-    gains test (`checks.sum_lines`)."""
+    gains test (`checks.sum_lines`).  ``variable_rows`` lists, per row of J̄, the joints whose entry
+    is not an exact number (`collect.jbar_structure`): only those can be NaN or Inf."""
     spelling = {"zero": zero, "fabs": fabs}
     inputs = [(("q", "qd", "xbar_d", "xbar_d_dot", "xbar_d_ddot"), n), (("s->phi",), p)]
-    return {"inputs": sum_lines("nonfinite", inputs, FINITE_TERM, spelling),
-            "jbar": sum_lines("nonfinite", [(("Jbar",), n * n)], FINITE_TERM, spelling),
-            "torque": sum_lines("nonfinite", [(("tau",), n)], FINITE_TERM, spelling),
-            "result": sum_lines("nonfinite", [(("tau",), n), (("phi_next",), p)], FINITE_TERM, spelling),
+    variable = [f"Jbar[{i * n + j}]" for i, row in enumerate(variable_rows) for j in row]
+    jbar = (sum_lines("nonfinite", [(("Jbar",), n * n)], FINITE_TERM, spelling) if len(variable) > n * n // 2 else
+            [start_line("nonfinite", spelling), *entry_lines("nonfinite", variable, FINITE_TERM, spelling),
+             end_line("nonfinite")])
+    # Eq. (21), explicit Euler over dt, and the test of the new estimate in the same pass; without
+    # adaptation phi-hat stays as it is, and it was tested on input
+    update = update_lines("nonfinite", "phi_next", p, "s->phi[{i}] + s->dt * s->Gamma[{i}] * Ybar_T_r[{i}]",
+                          FINITE_TERM, spelling)
+    result = [start_line("nonfinite", spelling), *entry_lines("nonfinite", [f"tau[{i}]" for i in range(n)],
+                                                              FINITE_TERM, spelling),
+              "if (s->adapt) {", *(f"    {line}" for line in update), "}", end_line("nonfinite")]
+    return {"inputs": sum_lines("nonfinite", inputs, FINITE_TERM, spelling), "jbar": jbar,
+            "torque": sum_lines("nonfinite", [(("tau",), n)], FINITE_TERM, spelling), "result": result,
             "gains": sum_lines("negative", [(("s->alpha", "s->Kr"), n), (("s->Gamma",), p)], GAIN_TERM, spelling)}
 
 
