@@ -11910,24 +11910,43 @@ static int panda_step_into(panda_state *s, const panda_real q[7], const panda_re
     panda_step_kinematics(q, qd, xbar, Jbar, Jbar_dot, sincos);
     panda_gather_block(Jbar, LU);
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
-    for (i = 0; i < 48; i += 4) {
-        nonfinite_0 += 0.0 * Jbar[i];
-        nonfinite_1 += 0.0 * Jbar[i + 1];
-        nonfinite_2 += 0.0 * Jbar[i + 2];
-        nonfinite_3 += 0.0 * Jbar[i + 3];
-    }
-    nonfinite_0 += 0.0 * Jbar[48];
+    nonfinite_0 += 0.0 * Jbar[0];
+    nonfinite_1 += 0.0 * Jbar[1];
+    nonfinite_2 += 0.0 * Jbar[2];
+    nonfinite_3 += 0.0 * Jbar[3];
+    nonfinite_0 += 0.0 * Jbar[4];
+    nonfinite_1 += 0.0 * Jbar[5];
+    nonfinite_2 += 0.0 * Jbar[7];
+    nonfinite_3 += 0.0 * Jbar[8];
+    nonfinite_0 += 0.0 * Jbar[9];
+    nonfinite_1 += 0.0 * Jbar[10];
+    nonfinite_2 += 0.0 * Jbar[11];
+    nonfinite_3 += 0.0 * Jbar[12];
+    nonfinite_0 += 0.0 * Jbar[15];
+    nonfinite_1 += 0.0 * Jbar[16];
+    nonfinite_2 += 0.0 * Jbar[17];
+    nonfinite_3 += 0.0 * Jbar[18];
+    nonfinite_0 += 0.0 * Jbar[19];
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0) || !panda_lu_factor(LU, pivot, inv_diag, s->pivot_tolerance)) {
         return panda_hold(s, q, qd, tau);
     }
-    for (i = 0; i < 7; ++i) {
-        e[i] = xbar_d[i] - xbar[i];                      /* Eq. (14) */
-    }
-    for (i = 0; i < 7; ++i) {
-        b[i] = xbar_d_dot[i] + s->alpha[i] * e[i];
-    }
+    /* Eq. (14): e = xbar_d - xbar (an Euler angle's wrapped); b = xbar_d_dot + alpha e, row by row */
+    e[0] = xbar_d[0] - xbar[0];
+    b[0] = xbar_d_dot[0] + s->alpha[0] * e[0];
+    e[1] = xbar_d[1] - xbar[1];
+    b[1] = xbar_d_dot[1] + s->alpha[1] * e[1];
+    e[2] = xbar_d[2] - xbar[2];
+    b[2] = xbar_d_dot[2] + s->alpha[2] * e[2];
+    e[3] = xbar_d[3] - xbar[3];
+    b[3] = xbar_d_dot[3] + s->alpha[3] * e[3];
+    e[4] = xbar_d[4] - xbar[4];
+    b[4] = xbar_d_dot[4] + s->alpha[4] * e[4];
+    e[5] = xbar_d[5] - xbar[5];
+    b[5] = xbar_d_dot[5] + s->alpha[5] * e[5];
+    e[6] = xbar_d[6] - xbar[6];
+    b[6] = xbar_d_dot[6] + s->alpha[6] * e[6];
     panda_solve(LU, pivot, inv_diag, Jbar, b, qr_d);  /* Eq. (16): qr_d = Jbar^-1 (xbar_d_dot + alpha e) */
     /* Eq. (15): e_dot = xbar_d_dot - Jbar qd; b = xbar_d_ddot - Jbar_dot qr_d + alpha e_dot (structural zeros skipped) */
     e_dot = xbar_d_dot[0] - Jbar[0] * qd[0] - Jbar[1] * qd[1] - Jbar[2] * qd[2] - Jbar[3] * qd[3]
@@ -11970,16 +11989,8 @@ static int panda_step_into(panda_state *s, const panda_real q[7], const panda_re
     tau[5] = Ybar_phi[5] + s->Kr[5] * (qr_d[5] - qd[5]) + Jbar[5] * e[0] + Jbar[12] * e[1] + Jbar[19] * e[2] + Jbar[40] * e[5];
     tau[6] = Ybar_phi[6] + s->Kr[6] * (qr_d[6] - qd[6]) + Jbar[48] * e[6];
 
-    if (s->adapt) {                                      /* Eq. (21), explicit Euler over dt */
-        for (j = 0; j < 50; ++j) {
-            phi_next[j] = s->phi[j] + s->dt * s->Gamma[j] * Ybar_T_r[j];
-        }
-    } else {
-        for (j = 0; j < 50; ++j) {
-            phi_next[j] = s->phi[j];
-        }
-    }
-    /* overflow is tested before saturation and projection, which would clip an Inf */
+    /* Eq. (21), explicit Euler over dt, when adapting: phi_next and its test in one pass; overflow
+     * is tested before saturation and projection, which would clip an Inf */
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
     nonfinite_0 += 0.0 * tau[0];
     nonfinite_1 += 0.0 * tau[1];
@@ -11988,14 +11999,16 @@ static int panda_step_into(panda_state *s, const panda_real q[7], const panda_re
     nonfinite_0 += 0.0 * tau[4];
     nonfinite_1 += 0.0 * tau[5];
     nonfinite_2 += 0.0 * tau[6];
-    for (i = 0; i < 48; i += 4) {
-        nonfinite_0 += 0.0 * phi_next[i];
-        nonfinite_1 += 0.0 * phi_next[i + 1];
-        nonfinite_2 += 0.0 * phi_next[i + 2];
-        nonfinite_3 += 0.0 * phi_next[i + 3];
+    if (s->adapt) {
+        for (i = 0; i < 48; i += 4) {
+            phi_next[i] = s->phi[i] + s->dt * s->Gamma[i] * Ybar_T_r[i]; nonfinite_0 += 0.0 * phi_next[i];
+            phi_next[i + 1] = s->phi[i + 1] + s->dt * s->Gamma[i + 1] * Ybar_T_r[i + 1]; nonfinite_1 += 0.0 * phi_next[i + 1];
+            phi_next[i + 2] = s->phi[i + 2] + s->dt * s->Gamma[i + 2] * Ybar_T_r[i + 2]; nonfinite_2 += 0.0 * phi_next[i + 2];
+            phi_next[i + 3] = s->phi[i + 3] + s->dt * s->Gamma[i + 3] * Ybar_T_r[i + 3]; nonfinite_3 += 0.0 * phi_next[i + 3];
+        }
+        phi_next[48] = s->phi[48] + s->dt * s->Gamma[48] * Ybar_T_r[48]; nonfinite_0 += 0.0 * phi_next[48];
+        phi_next[49] = s->phi[49] + s->dt * s->Gamma[49] * Ybar_T_r[49]; nonfinite_1 += 0.0 * phi_next[49];
     }
-    nonfinite_0 += 0.0 * phi_next[48];
-    nonfinite_1 += 0.0 * phi_next[49];
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0)) {
@@ -12005,14 +12018,15 @@ static int panda_step_into(panda_state *s, const panda_real q[7], const panda_re
         return PANDA_NONFINITE_RESULT;
     }
     panda_saturate(s, tau);
-    if (s->adapt && s->project_parameters) {
+    if (s->adapt && s->project_parameters) {             /* clamped while stored */
         for (j = 0; j < 50; ++j) {
-            phi_next[j] = phi_next[j] < s->phi_min[j] ? s->phi_min[j] : phi_next[j];
-            phi_next[j] = phi_next[j] > s->phi_max[j] ? s->phi_max[j] : phi_next[j];
+            acc = phi_next[j] < s->phi_min[j] ? s->phi_min[j] : phi_next[j];
+            s->phi[j] = acc > s->phi_max[j] ? s->phi_max[j] : acc;
         }
-    }
-    for (j = 0; j < 50; ++j) {
-        s->phi[j] = phi_next[j];
+    } else if (s->adapt) {                               /* without adaptation phi-hat is left as it is */
+        for (j = 0; j < 50; ++j) {
+            s->phi[j] = phi_next[j];
+        }
     }
     return PANDA_OK;
 }

@@ -2006,12 +2006,13 @@ static int planar3_step_into(planar3_state *s, const planar3_real q[3], const pl
     if (!(nonfinite == 0.0) || !planar3_lu_factor(LU, pivot, inv_diag, s->pivot_tolerance)) {
         return planar3_hold(s, q, qd, tau);
     }
-    for (i = 0; i < 3; ++i) {
-        e[i] = xbar_d[i] - xbar[i];                      /* Eq. (14) */
-    }
-    for (i = 0; i < 3; ++i) {
-        b[i] = xbar_d_dot[i] + s->alpha[i] * e[i];
-    }
+    /* Eq. (14): e = xbar_d - xbar (an Euler angle's wrapped); b = xbar_d_dot + alpha e, row by row */
+    e[0] = xbar_d[0] - xbar[0];
+    b[0] = xbar_d_dot[0] + s->alpha[0] * e[0];
+    e[1] = xbar_d[1] - xbar[1];
+    b[1] = xbar_d_dot[1] + s->alpha[1] * e[1];
+    e[2] = xbar_d[2] - xbar[2];
+    b[2] = xbar_d_dot[2] + s->alpha[2] * e[2];
     planar3_solve(LU, pivot, inv_diag, Jbar, b, qr_d);  /* Eq. (16): qr_d = Jbar^-1 (xbar_d_dot + alpha e) */
     /* Eq. (15): e_dot = xbar_d_dot - Jbar qd; b = xbar_d_ddot - Jbar_dot qr_d + alpha e_dot (structural zeros skipped) */
     e_dot = xbar_d_dot[0] - Jbar[0] * qd[0] - Jbar[1] * qd[1] - Jbar[2] * qd[2];
@@ -2032,27 +2033,21 @@ static int planar3_step_into(planar3_state *s, const planar3_real q[3], const pl
     tau[1] = Ybar_phi[1] + s->Kr[1] * (qr_d[1] - qd[1]) + Jbar[1] * e[0] + Jbar[4] * e[1] + Jbar[7] * e[2];
     tau[2] = Ybar_phi[2] + s->Kr[2] * (qr_d[2] - qd[2]) + Jbar[2] * e[0] + Jbar[5] * e[1] + Jbar[8] * e[2];
 
-    if (s->adapt) {                                      /* Eq. (21), explicit Euler over dt */
-        for (j = 0; j < 7; ++j) {
-            phi_next[j] = s->phi[j] + s->dt * s->Gamma[j] * Ybar_T_r[j];
-        }
-    } else {
-        for (j = 0; j < 7; ++j) {
-            phi_next[j] = s->phi[j];
-        }
-    }
-    /* overflow is tested before saturation and projection, which would clip an Inf */
+    /* Eq. (21), explicit Euler over dt, when adapting: phi_next and its test in one pass; overflow
+     * is tested before saturation and projection, which would clip an Inf */
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
     nonfinite_0 += 0.0 * tau[0];
     nonfinite_1 += 0.0 * tau[1];
     nonfinite_2 += 0.0 * tau[2];
-    nonfinite_0 += 0.0 * phi_next[0];
-    nonfinite_1 += 0.0 * phi_next[1];
-    nonfinite_2 += 0.0 * phi_next[2];
-    nonfinite_3 += 0.0 * phi_next[3];
-    nonfinite_0 += 0.0 * phi_next[4];
-    nonfinite_1 += 0.0 * phi_next[5];
-    nonfinite_2 += 0.0 * phi_next[6];
+    if (s->adapt) {
+        phi_next[0] = s->phi[0] + s->dt * s->Gamma[0] * Ybar_T_r[0]; nonfinite_0 += 0.0 * phi_next[0];
+        phi_next[1] = s->phi[1] + s->dt * s->Gamma[1] * Ybar_T_r[1]; nonfinite_1 += 0.0 * phi_next[1];
+        phi_next[2] = s->phi[2] + s->dt * s->Gamma[2] * Ybar_T_r[2]; nonfinite_2 += 0.0 * phi_next[2];
+        phi_next[3] = s->phi[3] + s->dt * s->Gamma[3] * Ybar_T_r[3]; nonfinite_3 += 0.0 * phi_next[3];
+        phi_next[4] = s->phi[4] + s->dt * s->Gamma[4] * Ybar_T_r[4]; nonfinite_0 += 0.0 * phi_next[4];
+        phi_next[5] = s->phi[5] + s->dt * s->Gamma[5] * Ybar_T_r[5]; nonfinite_1 += 0.0 * phi_next[5];
+        phi_next[6] = s->phi[6] + s->dt * s->Gamma[6] * Ybar_T_r[6]; nonfinite_2 += 0.0 * phi_next[6];
+    }
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0)) {
@@ -2062,14 +2057,15 @@ static int planar3_step_into(planar3_state *s, const planar3_real q[3], const pl
         return PLANAR3_NONFINITE_RESULT;
     }
     planar3_saturate(s, tau);
-    if (s->adapt && s->project_parameters) {
+    if (s->adapt && s->project_parameters) {             /* clamped while stored */
         for (j = 0; j < 7; ++j) {
-            phi_next[j] = phi_next[j] < s->phi_min[j] ? s->phi_min[j] : phi_next[j];
-            phi_next[j] = phi_next[j] > s->phi_max[j] ? s->phi_max[j] : phi_next[j];
+            acc = phi_next[j] < s->phi_min[j] ? s->phi_min[j] : phi_next[j];
+            s->phi[j] = acc > s->phi_max[j] ? s->phi_max[j] : acc;
         }
-    }
-    for (j = 0; j < 7; ++j) {
-        s->phi[j] = phi_next[j];
+    } else if (s->adapt) {                               /* without adaptation phi-hat is left as it is */
+        for (j = 0; j < 7; ++j) {
+            s->phi[j] = phi_next[j];
+        }
     }
     return PLANAR3_OK;
 }
