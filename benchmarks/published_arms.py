@@ -58,7 +58,8 @@ def worst_error(folder: Path, robot_file: Path, urdf: Path, base: str, tip: str,
     """max over M and G of the generated C against Pinocchio on the URDF (relative to the largest entry)."""
     import symgen
     from symgen.description import load_robot
-    from symgen.plant import UrdfReference, sample_configuration
+    from symgen.plant import sample_configuration
+    from symgen.urdf_reference import UrdfReference
 
     robot = load_robot(robot_file)
     names = [line.split("#")[1].split()[0] for line in robot_file.read_text().splitlines()

@@ -11,7 +11,7 @@ with a constant head ``H_i`` before the joint motion ``J`` (a turn about or a sl
 joint's axis: Pinocchio's RZ/PZ for z, its unaligned joints otherwise) and a constant tail
 ``L_i``; Pinocchio's joint i sits at ``L_{i-1} · H_i`` in joint i−1's frame (the base placement
 before joint 1) and the body of link i (given in link frame i) at ``L_i`` in joint i's frame.
-:class:`UrdfReference` is Pinocchio's own URDF parser reduced to a chain (the reference for
+:mod:`symgen.urdf_reference` holds Pinocchio's own URDF parser reduced to a chain (the reference for
 `symgen import`).
 
 Plant equation (paper, Eq. 1, with F_d the diagonal viscous friction of the file, F_c its Coulomb
@@ -43,7 +43,7 @@ from .description import Joint, Robot
 from .errors import HostEnvironmentError, RobotFileError
 
 
-def _pinocchio():  # noqa: ANN202 - module object
+def load_pinocchio():  # noqa: ANN202 - module object
     try:
         import pinocchio
     except ImportError:
@@ -150,7 +150,7 @@ def friction_torque(viscous: np.ndarray, coulomb: np.ndarray, qd: np.ndarray) ->
 def pinocchio_model(robot: Robot, link_frames: bool = False):  # noqa: ANN201 - pinocchio.Model
     """A Pinocchio model of ``robot`` (which must have `links`) with an operational frame ``ee`` at the
     end-effector point; ``link_frames``: also a frame ``link<i>`` at each DH link frame i."""
-    pin = _pinocchio()
+    pin = load_pinocchio()
     model = pin.Model()
     model.name = robot.name
     model.gravity = pin.Motion(np.array([float(g) for g in robot.gravity]), np.zeros(3))
@@ -187,7 +187,7 @@ class Plant:
     def __init__(self, robot: Robot) -> None:
         if robot.links is None:
             raise RobotFileError(robot.path, "links", "missing required key (the simulated plant needs link data)")
-        self.pin = _pinocchio()
+        self.pin = load_pinocchio()
         self.model = pinocchio_model(robot)
         self.data = self.model.createData()
         self.ee_frame = self.model.getFrameId("ee")
@@ -325,88 +325,6 @@ def friction_velocity(matrix: np.ndarray, rhs: np.ndarray, coulomb: np.ndarray,
         sign = np.where(violated & breaks, np.sign(s), sign)
         stuck = (stuck | (violated & reversed_)) & ~(violated & breaks)
     raise ArithmeticError("the dry-friction step found no consistent stick/slip pattern")
-
-
-class UrdfReference:
-    """Pinocchio's own URDF parser on the file, reduced to the chain base → tip (every other joint
-    locked at its neutral position, q = 0): the reference an imported chain is compared with.
-    ``pin_q`` maps symgen's q to Pinocchio's (a continuous joint is (cos q, sin q) there).
-
-    `pin.buildReducedModel` is used where it works; on a file where a joint and a link share a name
-    (SO-100's `gripper`) it cannot find its frames, and the full model with the other joints held at
-    q = 0, q̇ = q̈ = 0 is used instead: the same dynamics on the chain's rows and columns."""
-
-    def __init__(self, urdf: str, base: str, tip: str, joint_names: list[str], gravity: np.ndarray) -> None:
-        pin = self.pin = _pinocchio()
-        full = pin.buildModelFromUrdf(str(urdf))
-        keep = set(joint_names)
-        locked = [j for j in range(1, full.njoints) if full.names[j] not in keep]
-        try:
-            model = pin.buildReducedModel(full, locked, pin.neutral(full)) if locked else full
-        except ValueError:
-            model = full
-        self.model, self.data = model, model.createData()
-        self.ids = [model.getJointId(name) for name in joint_names]
-        body = pin.FrameType.BODY  # a joint may share its child link's name
-        self.base_frame, self.tip_frame = model.getFrameId(base, body), model.getFrameId(tip, body)
-        pin.framesForwardKinematics(model, self.data, pin.neutral(model))
-        self.base_in_world = self.data.oMf[self.base_frame].copy()
-        # symgen's world is the base link's frame; Pinocchio's is the URDF root's
-        model.gravity = pin.Motion(self.base_in_world.rotation @ np.asarray(gravity, dtype=float), np.zeros(3))
-
-    def pin_q(self, q: np.ndarray) -> np.ndarray:
-        out = self.pin.neutral(self.model)
-        for value, joint_id in zip(q, self.ids, strict=True):
-            joint = self.model.joints[joint_id]
-            if joint.nq == 2:
-                out[joint.idx_q:joint.idx_q + 2] = np.cos(value), np.sin(value)
-            else:
-                out[joint.idx_q] = value
-        return out
-
-    def v_index(self) -> list[int]:
-        return [self.model.joints[j].idx_v for j in self.ids]
-
-    def dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> dict[str, np.ndarray]:
-        """M, G, Vm·q̇ (= rnea at q̈ = 0 minus G) and τ = rnea, in symgen's joint order (no friction)."""
-        pin, model, data, index = self.pin, self.model, self.data, self.v_index()
-        pq, v, a = self.pin_q(q), np.zeros(model.nv), np.zeros(model.nv)
-        v[index], a[index] = qd, qdd
-        mass = pin.crba(model, data, pq)
-        mass = np.triu(mass) + np.triu(mass, 1).T
-        gravity = pin.computeGeneralizedGravity(model, data, pq)
-        coriolis = pin.rnea(model, data, pq, v, np.zeros(model.nv)) - gravity
-        tau = pin.rnea(model, data, pq, v, a)
-        return {"M": mass[np.ix_(index, index)], "G": gravity[index], "Vm_qd": coriolis[index], "tau": tau[index]}
-
-    def tip_pose(self, q: np.ndarray) -> np.ndarray:
-        """The tip link's frame in the base link's frame, 4x4."""
-        self.pin.framesForwardKinematics(self.model, self.data, self.pin_q(q))
-        return (self.base_in_world.inverse() * self.data.oMf[self.tip_frame]).homogeneous
-
-
-def model_error(robot: Robot, reference: UrdfReference, samples: int = 50, seed: int = 0) -> dict[str, float]:
-    """Largest relative difference of M, G and the tool frame between the plant of ``robot`` and
-    ``reference`` over random states (what a snap of the URDF's angles costs)."""
-    pin = _pinocchio()
-    model = pinocchio_model(robot)
-    data = model.createData()
-    ee = model.getFrameId("ee")
-    rng = np.random.default_rng(seed)
-    errors = {"M": 0.0, "G": 0.0, "pose": 0.0}
-    for _ in range(samples):
-        q = sample_configuration(robot, rng)
-        ref = reference.dynamics(q, np.zeros(robot.n), np.zeros(robot.n))
-        mass = np.triu(pin.crba(model, data, q))
-        mass = mass + np.triu(mass, 1).T
-        gravity = pin.computeGeneralizedGravity(model, data, q)
-        pin.framesForwardKinematics(model, data, q)
-        pose = data.oMf[ee].homogeneous
-        for key, ours, theirs in (("M", mass, ref["M"]), ("G", gravity, ref["G"]),
-                                  ("pose", pose, reference.tip_pose(q))):
-            scale = max(np.abs(theirs).max(), 1e-12)
-            errors[key] = max(errors[key], float(np.abs(ours - theirs).max() / scale))
-    return errors
 
 
 def _chain_frames(robot: Robot, q: np.ndarray) -> tuple[list[tuple[str, np.ndarray, np.ndarray]], np.ndarray]:

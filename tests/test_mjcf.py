@@ -322,7 +322,7 @@ def test_mujoco_plant_of_a_urdf_arm_equals_pinocchios_urdf_parser():
     from oracles import example_robot_data_folder
 
     from symgen.description.urdf import read_chain
-    from symgen.plant import UrdfReference
+    from symgen.urdf_reference import UrdfReference
 
     robots = example_robot_data_folder()
     if robots is None:

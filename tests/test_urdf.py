@@ -32,7 +32,7 @@ from symgen.description.urdf.snap import snap_angle  # noqa: E402
 from symgen.kinematics import end_effector, tool_rotation  # noqa: E402
 from symgen.numeric import lambdify  # noqa: E402
 from symgen.parameters import parameterize  # noqa: E402
-from symgen.plant import UrdfReference, model_error  # noqa: E402
+from symgen.urdf_reference import UrdfReference, model_error  # noqa: E402
 
 ROBOTS = example_robot_data_folder()
 if ROBOTS is None:

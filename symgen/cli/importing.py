@@ -1,7 +1,7 @@
 """`symgen import`: a URDF or MJCF chain as a commented robot file; the angles snapped and what each
 costs on stderr.
 
-May import: api, description, errors, outfile, plant and its own package (common).
+May import: api, description, errors, outfile, urdf_reference and its own package (common).
 """
 
 from __future__ import annotations
@@ -77,7 +77,7 @@ def _report_snaps(args: argparse.Namespace, chain, tip: str) -> None:  # noqa: A
         print("  no angle snapped", file=sys.stderr)
         return
     try:
-        from ..plant import UrdfReference, model_error
+        from ..urdf_reference import UrdfReference, model_error
 
         robot = robot_from_text(chain_yaml(chain, args.urdf, args.base, tip, args.snap_tolerance), "<import>")
         reference = UrdfReference(args.urdf, args.base, tip, chain.joint_names,
