@@ -15,7 +15,7 @@ import ast
 import math
 import re
 import warnings
-from collections.abc import Mapping
+from collections.abc import Callable, Container, Iterable, Iterator, Mapping
 from fractions import Fraction
 
 import symengine as se
@@ -90,23 +90,33 @@ def parse(text: str, names: Mapping[str, se.Basic]) -> se.Basic:
     return value
 
 
+def post_order(roots: Iterable[se.Basic], done: Container[se.Basic],
+               descend: Callable[[se.Basic], bool] = lambda node: bool(node.args)) -> Iterator[se.Basic]:
+    """Every distinct node reachable from ``roots`` and not in ``done``, its arguments before it (for the
+    nodes ``descend`` accepts; the others are yielded as leaves).  The caller records each yielded node
+    in ``done`` before taking the next, so a shared subtree is visited once: linear in the distinct
+    nodes, and iterative, so a deep expression does not reach Python's recursion limit."""
+    for root in roots:
+        stack = [(root, False)]
+        while stack:
+            node, children_done = stack.pop()
+            if node in done:
+                continue
+            if not children_done and descend(node):
+                stack.append((node, True))
+                stack.extend((arg, False) for arg in node.args if arg not in done)
+                continue
+            yield node
+
+
 def expanded_terms(expr: se.Basic, limit: int = MAX_EXPANDED_TERMS) -> int:
     """An upper bound on the terms of ``expr`` with every product and positive integer power of a sum
     multiplied out (function calls, symbols and numbers count as one term each); values above ``limit``
     are reported as ``limit + 1``.  One pass over the expression's shared subtrees (linear in its
     distinct nodes), so it is cheap where expanding is not."""
     memo: dict[se.Basic, int] = {}
-    stack: list[tuple[se.Basic, bool]] = [(expr, False)]
-    while stack:
-        node, children_done = stack.pop()
-        if node in memo:
-            continue
-        compound = isinstance(node, se.Add | se.Mul | se.Pow)
-        if compound and not children_done:
-            stack.append((node, True))
-            stack += [(arg, False) for arg in node.args if arg not in memo]
-            continue
-        memo[node] = min(_terms_of(node, memo, limit) if compound else 1, limit + 1)
+    for node in post_order([expr], memo, descend=_compound):
+        memo[node] = min(_terms_of(node, memo, limit) if _compound(node) else 1, limit + 1)
     return memo[expr]
 
 
@@ -115,17 +125,13 @@ def tree_size(expr: se.Basic, limit: int) -> int:
     ``limit + 1`` when above ``limit``; linear in the distinct nodes.  A constant defined from the one
     before it, used twice, doubles this size with every definition (`description`'s constants)."""
     memo: dict[se.Basic, int] = {}
-    stack: list[tuple[se.Basic, bool]] = [(expr, False)]
-    while stack:
-        node, children_done = stack.pop()
-        if node in memo:
-            continue
-        if node.args and not children_done:
-            stack.append((node, True))
-            stack += [(arg, False) for arg in node.args if arg not in memo]
-            continue
+    for node in post_order([expr], memo):
         memo[node] = min(1 + sum(memo[arg] for arg in node.args), limit + 1)
     return memo[expr]
+
+
+def _compound(node: se.Basic) -> bool:
+    return isinstance(node, se.Add | se.Mul | se.Pow)
 
 
 def _terms_of(node: se.Basic, memo: dict[se.Basic, int], limit: int) -> int:

@@ -2,7 +2,7 @@
 LLVM `Lambdify` for many calls one state at a time, or interpreted over the shared nodes in NumPy
 (`GraphEvaluator`) for a batch of states without compiling.
 
-May import: nothing of symgen.
+May import: expr.
 """
 
 from __future__ import annotations
@@ -11,6 +11,8 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 import symengine as se
+
+from .expr import post_order
 
 
 def _has_llvm() -> bool:
@@ -128,23 +130,13 @@ class GraphEvaluator:
         slots: dict[se.Basic, int] = {a: i for i, a in enumerate(args)}
         self.width = len(args)
         self.steps: list[tuple[Callable[..., np.ndarray], tuple[int, ...]]] = []
-        for root in flat:
-            stack = [(root, False)]
-            while stack:
-                node, children_done = stack.pop()
-                if node in slots:
-                    continue
-                if node.is_Number or isinstance(node, _CONSTANT):
-                    self._append(slots, node, (lambda value=float(node): value), ())
-                    continue
-                if isinstance(node, se.Symbol):
-                    raise ValueError(f"free symbol {node} is not an argument")
-                args_ = node.args
-                if not children_done:
-                    stack.append((node, True))
-                    stack.extend((arg, False) for arg in args_ if arg not in slots)
-                    continue
-                function, operands = _step(node, args_)
+        for node in post_order(flat, slots):
+            if node.is_Number or isinstance(node, _CONSTANT):
+                self._append(slots, node, (lambda value=float(node): value), ())
+            elif isinstance(node, se.Symbol):
+                raise ValueError(f"free symbol {node} is not an argument")
+            else:
+                function, operands = _step(node, node.args)
                 self._append(slots, node, function, tuple(slots[a] for a in operands))
         self.outputs = [slots[entry] for entry in flat]
         self._specialised: dict[tuple[int, ...], list] = {}

@@ -7,7 +7,7 @@ Only the node types listed in ``_BUILDERS`` are known; anything else is refused 
 name rather than guessed at.  (`lambdify` into CasADi would rebuild every occurrence
 separately and multiply the operation count by about 100 on a 6-DOF arm.)
 
-May import: the modules of its own package.
+May import: expr and the modules of its own package.
 """
 
 from __future__ import annotations
@@ -17,6 +17,8 @@ from fractions import Fraction
 
 import casadi as ca
 import symengine as se
+
+from ..expr import post_order
 
 _CONSTANT = type(se.pi).__mro__[1]  # SymEngine's Constant (π, e), not exported by name
 
@@ -122,22 +124,14 @@ def substitute(expressions: Sequence[se.Basic], mapping: Mapping[se.Basic, se.Ba
 
 
 def _convert(root: se.Basic, memo: dict[se.Basic, ca.SX]) -> None:
-    stack = [(root, False)]
-    while stack:
-        node, children_done = stack.pop()
-        if node in memo:
-            continue
+    for node in post_order([root], memo):
         if node.is_Number or isinstance(node, _CONSTANT):
             memo[node] = ca.SX(_number(node))
-            continue
-        if isinstance(node, se.Symbol):
+        elif isinstance(node, se.Symbol):
             raise UnsupportedExpressionError(f"free symbol {node} is not an input of the function")
-        args = node.args
-        if not children_done:
-            stack.append((node, True))
-            stack.extend((arg, False) for arg in args if arg not in memo)
-            continue
-        memo[node] = _build(node, [memo[arg] for arg in args], args)
+        else:
+            args = node.args
+            memo[node] = _build(node, [memo[arg] for arg in args], args)
 
 
 def _build(node: se.Basic, converted: list[ca.SX], args: tuple) -> ca.SX:
