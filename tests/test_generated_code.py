@@ -267,7 +267,8 @@ def test_generated_python_is_numpy_only():
         assert imports <= {"math", "numpy"}, (name, imports)
 
 
-def test_cli_python_entry_point():
-    """`python -m symgen.cli` is what the golden test runs."""
-    result = subprocess.run([sys.executable, "-m", "symgen.cli", "--help"], capture_output=True, text=True)
+@pytest.mark.parametrize("module", ["symgen.cli", "symgen"])
+def test_cli_python_entry_point(module):
+    """`python -m symgen.cli` is what the golden test runs; `python -m symgen` is the same command line."""
+    result = subprocess.run([sys.executable, "-m", module, "--help"], capture_output=True, text=True)
     assert result.returncode == 0 and "generate" in result.stdout
