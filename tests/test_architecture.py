@@ -20,7 +20,8 @@ UTILITIES = {"errors", "expr", "progress", "interrupt", "numeric", "symbolic", "
 # import each other.
 RANK = {"description": 1, "kinematics": 2, "dynamics": 3,
         "parameters": 5, "controller": 6, "derivation": 7, "gains": 8, "checks": 9, "codegen": 8, "plant": 8,
-        "mujoco_plant": 8.5, "urdf_reference": 8.5, "simulation": 9, "identification": 10, "api": 11, "cli": 12, "__main__": 13}
+        "mujoco_plant": 8.5, "urdf_reference": 8.5, "simulation": 9, "identification": 10, "api": 11, "cli": 12,
+        "__main__": 13}
 
 
 def stage(module: str) -> str:
