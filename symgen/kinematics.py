@@ -329,6 +329,49 @@ def pose_name_rates(g: PoseGeometry, zero: Any) -> dict[str, list]:
     return rates
 
 
+def pose_name_rate_derivatives(axes: list[list], columns: list[list], revolute: list[bool], rotation: list | None,
+                                rate_map: list | None, qd: list, v: list, zero: Any) -> dict[str, Any]:
+    """d/dt (Σ_i ∂(name)/∂q_i v_i) along q̇ at fixed v, of every pose name: the rows of J̄̇ v for a task
+    row that is a pose name, without J̄̇ (for any scalar type with + − ×; no division, no square root).
+
+    ``axes`` a_i and ``columns`` c_i = ∂p/∂q_i (a_i × (p − o_i), or a_i for a prismatic joint) are the
+    geometry of `pose_name_rates`; ``rotation`` R and ``rate_map`` E⁻¹ row-major (None without a
+    rotation name).  Axis i is fixed in link i−1, so ȧ_i = ω_{i−1} × a_i with ω_{i−1} = Σ_{j<i} q̇_j a_j
+    (revolute j), and ċ_i = ω_{i−1} × c_i + a_i × Σ_{j≥i} q̇_j c_j (Jacobi's identity on
+    ȧ_i × (p − o_i) + a_i × (ṗ − ȯ_i)); summed with v_i and regrouped,
+    J̇_p v = Σ_i (v_i ω_{i−1} + q̇_i W_i) × c_i, W_i = Σ_{j≤i} v_j a_j (link i's ω at the rates v): one
+    cross product per joint on J̄'s own columns.  The angular part: Ω = d/dt (J_ω v) = Σ_i ω_{i−1} × v_i a_i;
+    a rotation entry (W × R)_jk has the rate (Ω × R + W × (ω × R))_jk (Ṙ = [ω]× R, ω the tool's); the
+    Euler angles E⁻¹ W (`euler_rate_map`) add Ė⁻¹ W, written with E⁻¹'s entries, so that no division
+    is repeated: 1/D = m00² + m01², 1/√D = m00 m11 − m01 m10, Ḋ/2D = m00 ṙ11 + m01 ṙ21."""
+    w, big_w, point, omega = [zero] * 3, [zero] * 3, [zero] * 3, [zero] * 3
+    for a, c, rev, rate, rate_v in zip(axes, columns, revolute, qd, v, strict=True):
+        turned = [rate_v * x for x in a] if rev else [zero] * 3
+        big_w = [x + y for x, y in zip(big_w, turned, strict=True)]
+        u = [rate_v * x + rate * y for x, y in zip(w, big_w, strict=True)]  # v_i ω_{i−1} + q̇_i W_i
+        point = [x + y for x, y in zip(point, _cross(u, c), strict=True)]
+        omega = [x + y for x, y in zip(omega, _cross(w, turned), strict=True)]
+        if rev:
+            w = [x + rate * y for x, y in zip(w, a, strict=True)]
+    rates = dict(zip(TASK_POINT, point, strict=True))
+    if rotation is None:
+        return rates
+    columns_r = [[rotation[r * 3 + k] for r in range(3)] for k in range(3)]
+    turned_r = [_cross(omega, col) for col in columns_r]
+    twice = [_cross(big_w, _cross(w, col)) for col in columns_r]
+    rates |= {name: turned_r[k % 3][k // 3] + twice[k % 3][k // 3] for k, name in enumerate(TASK_ROTATION)}
+    m, r31 = rate_map, columns_r[0][2]
+    dr11, dr21, dr31 = _cross(w, columns_r[0])
+    roll, pitch = m[0] * big_w[0] + m[1] * big_w[1], m[3] * big_w[0] + m[4] * big_w[1]
+    half_d = m[0] * dr11 + m[1] * dr21  # Ḋ / 2D
+    roll_dot = ((m[0] * m[0] + m[1] * m[1]) * (dr11 * big_w[0] + dr21 * big_w[1]) + m[0] * omega[0] + m[1] * omega[1]
+                - 2 * roll * half_d)
+    pitch_dot = ((m[0] * m[4] - m[1] * m[3]) * (dr11 * big_w[1] - dr21 * big_w[0]) + m[3] * omega[0]
+                 + m[4] * omega[1] - pitch * half_d)
+    yaw_dot = omega[2] - dr31 * roll - r31 * roll_dot
+    return rates | dict(zip(TASK_EULER, (roll_dot, pitch_dot, yaw_dot), strict=True))
+
+
 def sum_of(terms: list) -> Any:
     total = terms[0]
     for t in terms[1:]:

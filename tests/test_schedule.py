@@ -75,11 +75,11 @@ def test_sweep_rank_orders_vm_link_by_link_from_the_tip():
 
 def test_step_ranks_order_the_outputs_as_their_recursions_run():
     """step_dynamics: Ȳᵀr (array 1) in index order, then Ȳφ (array 0) from the tip; step_kinematics (n = 2):
-    sin/cos (array 3), x̄ (array 0), then J̄ (1) and J̄̇ (2) column by column from the last joint."""
+    sin/cos (array 2), x̄ (array 0), then J̄ (1) column by column from the last joint, then the frame (3)."""
     outputs = [Instruction("output", -1, (0,), array=a, index=i) for a, size in ((0, 3), (1, 4)) for i in range(size)]
     assert [(o.array, o.index) for o in sorted(outputs, key=step_dynamics_rank)] == [
         (1, 0), (1, 1), (1, 2), (1, 3), (0, 2), (0, 1), (0, 0)]
-    outputs = [Instruction("output", -1, (0,), array=a, index=i) for a, size in ((0, 2), (1, 4), (2, 4), (3, 2))
+    outputs = [Instruction("output", -1, (0,), array=a, index=i) for a, size in ((0, 2), (1, 4), (2, 2), (3, 3))
                for i in range(size)]
     assert [(o.array, o.index) for o in sorted(outputs, key=step_kinematics_rank(2))] == [
-        (3, 0), (3, 1), (0, 0), (0, 1), (1, 1), (1, 3), (2, 1), (2, 3), (1, 0), (1, 2), (2, 0), (2, 2)]
+        (2, 0), (2, 1), (0, 0), (0, 1), (1, 1), (1, 3), (1, 0), (1, 2), (3, 0), (3, 1), (3, 2)]

@@ -1,5 +1,6 @@
-"""The step's two generated halves against the public functions they replace inside `<name>_step`:
-step_kinematics = kinematics plus NumPy's sin, cos of the revolute joints; step_dynamics =
+"""The step's generated parts against the public functions they replace inside `<name>_step`:
+step_kinematics = kinematics' x̄, J̄ plus NumPy's sin, cos of the revolute joints; step_rates =
+kinematics' J̄̇ times q̇_r (from step_kinematics' frame data, without J̄̇); step_dynamics =
 Ybar·φ and Ybarᵀ(q̇_r − q̇) with Ybar from the C (a regressor formed entry by entry, while
 step_dynamics folds φ into the wrenches and forms Ȳᵀr by virtual work)."""
 
@@ -27,10 +28,14 @@ def test_step_kernels_match_the_public_functions(name: str, tmp_path: Path):
     for _ in range(20):
         q, qd, qr_d, qr_dd = rng.uniform(-3, 3, c.n), rng.normal(size=c.n), rng.normal(size=c.n), rng.normal(size=c.n)
         phi = phi0 * rng.uniform(0.5, 1.5, c.p)
-        xbar, jbar, jbar_dot, sincos = c("step_kinematics", q, qd)
-        for got, expected in zip((xbar, jbar, jbar_dot), c("kinematics", q, qd), strict=True):
+        xbar, jbar, sincos, *frame = c("step_kinematics", q)
+        kin_xbar, kin_jbar, kin_jbar_dot = c("kinematics", q, qd)
+        for got, expected in ((xbar, kin_xbar), (jbar, kin_jbar)):
             np.testing.assert_allclose(got, expected, rtol=0, atol=1e-13 * max(1.0, np.abs(expected).max()))
         np.testing.assert_allclose(sincos, np.ravel([(np.sin(q[i]), np.cos(q[i])) for i in revolute]), atol=1e-15)
+        (rates,) = c("step_rates", sincos, q, *frame, qd, qr_d)
+        expected = kin_jbar_dot.reshape(c.n, c.n) @ qr_d
+        np.testing.assert_allclose(rates, expected, rtol=0, atol=1e-12 * max(1.0, np.abs(expected).max()))
         ybar_phi, ybar_t_r = c("step_dynamics", sincos, q, qd, qr_d, qr_dd, phi)
         (ybar,) = c("Ybar", q, qd, qr_d, qr_dd)
         ybar = ybar.reshape(c.n, c.p)

@@ -17,7 +17,7 @@ from ..controller import SolvePlan, solve_plan
 from ..derivation import Derivation
 from ..dynamics.printed_model import base_regressors, bias_forces, printed_dynamics, step_terms
 from .kernel import Array, Kernel, casadi_function, substitute_matrices, trig_symbols
-from .task_graph import TASK_KERNELS, TaskDerivatives
+from .task_graph import TASK_KERNELS, StepRates, TaskDerivatives, step_rates
 
 
 def jbar_solve_plan(kernels: list[Kernel]) -> SolvePlan:
@@ -83,31 +83,38 @@ def collect_kernels(derivation: Derivation) -> list[Kernel]:
         Kernel("kinematics", "x̄, J̄ and J̄̇ in one pass (sines and cosines shared)", [a_q, a_qd],
                [Array("xbar", n, 1, "xbar"), Array("Jbar", n, n, "Jbar"), Array("Jbar_dot", n, n, "Jbar_dot")],
                [q, qd], [kin.xbar, kin.Jbar, kin.Jbar_dot]),
-        *step_kernels(derivation, phi),
     ]
-    derivatives = TaskDerivatives(derivation, next(k for k in kernels if k.name == "kinematics"))
+    rates = step_rates(derivation)
+    kernels += step_kernels(derivation, phi, rates)
+    derivatives = TaskDerivatives(derivation, next(k for k in kernels if k.name == "kinematics"), rates.entries)
     for kernel in kernels:
         kernel.function = derivatives.function(kernel) if kernel.name in TASK_KERNELS else casadi_function(kernel)
     return kernels
 
 
-def step_kernels(derivation: Derivation, phi: list[se.Symbol]) -> list[Kernel]:
-    """The two halves of `step` around the J̄ solve, sharing one sin/cos per joint: x̄, J̄, J̄̇ and
-    the sines and cosines; then Ȳφ and Ȳᵀ(q̇_r − q̇) from them (the expressions with sin(q_i),
-    cos(q_i) replaced by the inputs; prismatic joints still read q)."""
+def step_kernels(derivation: Derivation, phi: list[se.Symbol], rates: StepRates) -> list[Kernel]:
+    """The parts of `step` around the J̄ solves, sharing one sin/cos per joint: x̄, J̄, the sines and
+    cosines and the frame data (`task_graph.StepRates`); after the first solve J̄̇ q̇_r from them (no
+    n × n J̄̇); then Ȳφ and Ȳᵀ(q̇_r − q̇) (the expressions with sin(q_i), cos(q_i) replaced by the
+    inputs; prismatic joints still read q)."""
     n, p = derivation.robot.n, derivation.parameterization.p
     q, qd, sym, kin = derivation.q, derivation.qd, derivation.regressor_symbols, derivation.task
     joints, trig, mapping = trig_symbols(derivation)
     a_trig = Array("sincos", len(trig), 1, "sin(q_i), cos(q_i) of the revolute joints, interleaved")
     a_q, a_qd = Array("q", n, 1, "joint positions"), Array("qd", n, 1, "joint velocities")
+    # none where J̄̇ q̇_r is J̄̇ itself times q̇_r (`StepRates`)
+    frame = [Array("frame", len(rates.entries), 1, "joint axes, J̄'s point columns, R, E⁻¹")] if rates.entries else []
     params = derivation.parameterization
     torque, gradient = step_terms(derivation.robot, derivation.geometry, q, qd, sym["qr_d"], sym["qr_dd"],
                                   params.standard_in_base(phi), params.kept_columns)
     values = se.DenseMatrix([f(q[i]) for i in joints for f in (se.sin, se.cos)])
     return [
-        Kernel("step_kinematics", "x̄, J̄, J̄̇ and the sines and cosines that step_dynamics reads", [a_q, a_qd],
-               [Array("xbar", n, 1, "xbar"), Array("Jbar", n, n, "Jbar"), Array("Jbar_dot", n, n, "Jbar_dot"),
-                a_trig], [q, qd], [kin.xbar, kin.Jbar, kin.Jbar_dot, values]),
+        Kernel("step_kinematics", "x̄, J̄, the sines and cosines and the frame data the later parts read", [a_q],
+               [Array("xbar", n, 1, "xbar"), Array("Jbar", n, n, "Jbar"), a_trig, *frame], [q],
+               [kin.xbar, kin.Jbar, values, *([rates.values] if frame else [])]),
+        Kernel("step_rates", "J̄̇ q̇_r of the second solve (the derivative of Eq. 16), J̄̇ not formed",
+               [a_trig, a_q, *frame, a_qd, Array("qr_d", n, 1, "q̇_r")], [Array("Jbar_dot_qr_d", n, 1, "J̄̇ q̇_r")],
+               [trig, q, *([list(rates.symbols)] if frame else []), qd, sym["qr_d"]], [rates.value]),
         Kernel("step_dynamics", "Ȳ φ and Ȳᵀ (q̇_r − q̇) of Eqs. (19)-(21), Ȳ not formed; sincos from step_kinematics",
                [a_trig, a_q, a_qd, Array("qr_d", n, 1, "q̇_r"), Array("qr_dd", n, 1, "q̈_r"),
                 Array("phi", p, 1, "base parameters")],

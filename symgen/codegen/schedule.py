@@ -46,16 +46,17 @@ def step_dynamics_rank(output: Instruction) -> tuple[int, int]:
 
 
 def step_kinematics_rank(n: int) -> Callable[[Instruction], tuple[int, int, int]]:
-    """The sines and cosines (array 3) and x̄ (array 0) first, then J̄ (array 1) and J̄̇ (array 2) column by
-    column from the last joint, each column of J̄ just before the same column of J̄̇ (J̄̇ is J̄'s tangent:
-    the column's graph is live once).  Panda at -O2: 6.5 KiB of machine code instead of 7.0 KiB, 1608
-    instructions per call instead of 1658; puma560 1187 instead of 1194, 4.6 KiB both (callgrind, joint_sincos
-    included)."""
+    """The sines and cosines (array 2) and x̄ (array 0) first, then J̄ (array 1) column by column from the
+    last joint, then the frame data (array 3, the axes and J̄'s point columns: values J̄'s columns computed).
+    With J̄̇ (before `step_rates`) each column of J̄ just before the same column of J̄̇ gave panda at -O2
+    6.5 KiB of machine code instead of 7.0 KiB, 1608 instructions per call instead of 1658 (callgrind)."""
     def rank(output: Instruction) -> tuple[int, int, int]:
-        if output.array in (0, 3):
-            return (-n, 3 - output.array, output.index)
+        if output.array in (0, 2):
+            return (-2 * n, 2 - output.array, output.index)
+        if output.array == 3:
+            return (1, 0, output.index)
         row, col = divmod(output.index, n)
-        return (-col, output.array, row)
+        return (-col, 0, row)
     return rank
 
 

@@ -6,17 +6,97 @@ May import: derivation, kinematics, the modules of its own package.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Any
+
 import casadi as ca
 import symengine as se
 
 from ..derivation import Derivation
-from ..kinematics import pose_geometry, pose_name_rates, pose_name_values, task_partials
+from ..kinematics import (
+    TASK_POINT,
+    PoseGeometry,
+    pose_geometry,
+    pose_name_rate_derivatives,
+    pose_name_rates,
+    pose_name_values,
+    task_partials,
+    time_derivative,
+)
 from .casadi_graph import to_casadi
 from .kernel import SYMENGINE_CSE_MAX_JOINTS, Kernel, casadi_function, substitute_matrices, trig_symbols
 from .program import read_program
 
 # the kernels that contain J̄: printed from the one graph `TaskDerivatives.form` chooses
 TASK_KERNELS = ("Jbar", "Jbar_dot", "kinematics", "step_kinematics")
+FRAME_PARTS = ("axis", "column", "rotation", "rate_map")
+
+
+def frame_entry(g: PoseGeometry, rates: dict[str, list], part: str, index: int) -> Any:
+    """One scalar of the step's frame data: a joint axis a_i, a point column c_i = ∂p/∂q_i (3 per joint,
+    index 3i + k), an entry of the tool rotation R or of the Euler rate map E⁻¹ (row-major)."""
+    if part == "axis":
+        return g.axes[index // 3][index % 3]
+    if part == "column":
+        return rates[TASK_POINT[index % 3]][index // 3]
+    return (g.rotation if part == "rotation" else g.rate_map)[index]
+
+
+@dataclass(frozen=True)
+class StepRates:
+    """J̄̇ q̇_r for the step's second solve (the derivative of Eq. 16), without the n × n J̄̇.
+
+    ``entries`` name the frame data `<name>_step_kinematics` writes (`frame_entry`: the geometry J̄ is
+    built from) and ``symbols`` stand for them in ``value``, the n-vector J̄̇ q̇_r: a pose-name row by
+    `kinematics.pose_name_rate_derivatives` (one cross product per joint on J̄'s columns), a row in q alone
+    (a subtask) by its second derivatives.  That closed form needs ∂f/∂name to be exact numbers (a row is a
+    pose name, or a sum of them); otherwise ``entries`` is empty and ``value`` is J̄̇ q̇_r itself."""
+
+    entries: tuple[tuple[str, int], ...]
+    symbols: tuple[se.Symbol, ...]
+    values: se.DenseMatrix  # the entries in q (what step_kinematics writes), trig symbols not substituted
+    value: se.DenseMatrix
+
+
+def step_rates(derivation: Derivation) -> StepRates:
+    """The frame data and J̄̇ q̇_r in it (`StepRates`), in q, q̇, q̇_r and the trig symbols."""
+    d = derivation
+    q, qd, qr_d, n = d.q, d.qd, d.regressor_symbols["qr_d"], d.robot.n
+    exprs = d.robot.task + d.robot.subtasks
+    explicit, by_name = task_partials(exprs, q)
+    names = {se.Symbol(name) for name in by_name}
+    mapping = trig_symbols(d)[2]
+    if not all(e.is_Number for c in by_name.values() for e in c) or any(e.free_symbols & names for e in explicit):
+        value = substitute_matrices([d.task.Jbar_dot * se.DenseMatrix(qr_d)], mapping)[0]
+        return StepRates((), (), se.zeros(0, 1), value)
+    g = pose_geometry(d.robot, d.frames, exprs)
+    rates = pose_name_rates(g, se.Integer(0))
+    sizes = {"axis": 3 * n, "column": 3 * n, "rotation": 9 if g.rotation else 0, "rate_map": 9 if g.rate_map else 0}
+    exact, symbolic = {}, {}
+    for part in FRAME_PARTS:
+        for index in range(sizes[part]):
+            entry = frame_entry(g, rates, part, index)
+            exact[part, index] = entry if entry.is_Number else se.Symbol(f"frame_{part}{index}")
+            if not entry.is_Number:
+                symbolic[exact[part, index]] = (part, index)
+
+    def listed(part: str, size: int) -> list:
+        return [exact[part, k] for k in range(size)]
+
+    axes, columns = listed("axis", 3 * n), listed("column", 3 * n)
+    derivatives = pose_name_rate_derivatives(
+        [axes[3 * i:3 * i + 3] for i in range(n)], [columns[3 * i:3 * i + 3] for i in range(n)],
+        [j.type == "revolute" for j in d.robot.joints], listed("rotation", 9) if g.rotation else None,
+        listed("rate_map", 9) if g.rate_map else None, list(qd), list(qr_d), se.Integer(0))
+    second = time_derivative(explicit, q, qd) * se.DenseMatrix(qr_d)  # rows in q: Σ ∂²f/∂q_i∂q_j q̇_i q̇_r,j
+    rows = [second[r] + sum((c[r] * derivatives[name] for name, c in by_name.items() if c[r] != 0), se.Integer(0))
+            for r in range(n)]
+    value = substitute_matrices([se.DenseMatrix(rows)], mapping)[0]
+    used = set().union(*(e.free_symbols for e in value))
+    kept = [s for s in symbolic if s in used]
+    entries = tuple(symbolic[s] for s in kept)
+    values = se.DenseMatrix([frame_entry(g, rates, part, index) for part, index in entries])
+    return StepRates(entries, tuple(kept), values, value)
 
 
 class TaskDerivatives:
@@ -36,9 +116,10 @@ class TaskDerivatives:
 
     FORMS = ("differentiated", "geometric")
 
-    def __init__(self, derivation: Derivation, reference: Kernel) -> None:
+    def __init__(self, derivation: Derivation, reference: Kernel, frame: tuple[tuple[str, int], ...] = ()) -> None:
         self.derivation = derivation
         self.reference = reference  # the kernel the form is chosen on: x̄, J̄ and J̄̇ (`kinematics`)
+        self.frame = frame  # the frame data step_kinematics writes (`StepRates.entries`)
         self.n = derivation.robot.n
         self._graphs: dict[str, dict[str, ca.SX]] = {}
         self._form: str | None = None
@@ -74,7 +155,9 @@ class TaskDerivatives:
             converted["xbar"], converted["names"] = values[:n], values[n:n + len(used)]
             return values[n + len(used):]
 
-        rates = pose_name_rates(pose_geometry(d.robot, d.frames, exprs).map(convert), ca.SX(0))
+        geometry = pose_geometry(d.robot, d.frames, exprs).map(convert)
+        rates = pose_name_rates(geometry, ca.SX(0))
+        converted["frame"] = [frame_entry(geometry, rates, part, index) for part, index in self.frame]
         at_names = symbols | dict(zip(used, converted["names"], strict=True))
         partial = iter(self._convert(list(explicit) + [e for c in by_name.values() for e in c], at_names))
         chain = [next(partial) for _ in range(explicit.rows * n)]
@@ -82,7 +165,15 @@ class TaskDerivatives:
             column = [next(partial) for _ in range(explicit.rows)]
             chain = [chain[r * n + i] + column[r] * rates[name][i] for r in range(explicit.rows) for i in range(n)]
         jbar = [ca.SX(float(ref)) if ref.is_Number else entry for ref, entry in zip(d.task.Jbar, chain, strict=True)]
-        return converted["xbar"] + jbar
+        return converted["xbar"] + jbar + converted["frame"]
+
+    def _frame(self, symbols: dict) -> list[ca.SX]:
+        """The frame data on the differentiated form's inputs: the pose geometry converted on its own."""
+        d = self.derivation
+        geometry = pose_geometry(d.robot, d.frames, d.robot.task + d.robot.subtasks).map(
+            lambda flat: self._convert(flat, symbols))
+        rates = pose_name_rates(geometry, ca.SX(0))
+        return [frame_entry(geometry, rates, part, index) for part, index in self.frame]
 
     def _build(self, form: str) -> dict[str, ca.SX]:
         derivation, n = self.derivation, self.n
@@ -91,16 +182,19 @@ class TaskDerivatives:
         symbols = {t: s[k] for k, t in enumerate(trig)} | {v: q[i] for i, v in enumerate(derivation.q)}
         if form == "differentiated":
             values = self._convert(list(derivation.task.xbar) + list(derivation.task.Jbar), symbols)
+            values += self._frame(symbols) if self.frame else []
         else:
             values = self._geometric(symbols)
-        xbar, jbar = ca.vertcat(*values[:n]), ca.vertcat(*values[n:])  # J̄ row-major, flattened
+        # J̄ row-major, flattened; then the frame data
+        xbar, jbar, frame = ca.vertcat(*values[:n]), ca.vertcat(*values[n:n + n * n]), ca.vertcat(*values[n + n * n:])
         tangent = []
         for k, i in enumerate(joints):  # d/dt sin q_i = cos q_i q̇_i, d/dt cos q_i = −sin q_i q̇_i
             tangent += [s[2 * k + 1] * qd[i], -s[2 * k] * qd[i]]
         jbar_dot = ca.jtimes(jbar, ca.vertcat(s, q), ca.vertcat(*tangent, qd))
         trig_values = ca.vertcat(*[f(q[i]) for i in joints for f in (ca.sin, ca.cos)])
-        xbar, jbar, jbar_dot = ca.substitute([xbar, jbar, jbar_dot], [s], [trig_values])
-        return {"q": q, "qd": qd, "xbar": xbar, "Jbar": jbar, "Jbar_dot": jbar_dot, "sincos": trig_values}
+        xbar, jbar, jbar_dot, frame = ca.substitute([xbar, jbar, jbar_dot, frame], [s], [trig_values])
+        return {"q": q, "qd": qd, "xbar": xbar, "Jbar": jbar, "Jbar_dot": jbar_dot, "sincos": trig_values,
+                "frame": frame}
 
     def function(self, kernel: Kernel) -> ca.Function:
         form = self.form()

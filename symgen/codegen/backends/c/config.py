@@ -134,7 +134,7 @@ def context(job: RenderInput) -> dict:
     return {**shared, "unrolled": unrolled_solve(shared["solve"], n, spelling), "products": products, "checks": checks,
             "joint_sincos": joint_sincos, "state_lines": state_lines(prefix, n, job.params.p),
             "kernels": kernels, "zero": printer.literal(0.0), "fabs": "fabs" + printer.suffix,
-            "infinity": infinity, "sincos_size": sincos_size(job.kernels),
+            "infinity": infinity, "sincos_size": sincos_size(job.kernels), "frame_size": frame_size(job.kernels),
             "ceil": "ceil" + printer.suffix, "pi": printer.literal(math.pi), "two_pi": printer.literal(2 * math.pi)}
 
 
@@ -163,6 +163,11 @@ def step_checks(n: int, p: int, zero: str, fabs: str, variable_rows: list[list[i
 def sincos_size(kernels: list[Kernel]) -> int:
     """Entries of the sin/cos array that step_kinematics writes and step_dynamics reads."""
     return next(a.size for k in kernels if k.name == "step_kinematics" for a in k.outputs if a.name == "sincos")
+
+
+def frame_size(kernels: list[Kernel]) -> int:
+    """Entries of the frame data that step_kinematics writes and step_rates reads (0: none)."""
+    return next((a.size for k in kernels if k.name == "step_kinematics" for a in k.outputs if a.name == "frame"), 0)
 
 
 BACKEND = Backend("c", TEMPLATES, context)
