@@ -138,8 +138,11 @@ void panda_Jbar_dot(const panda_real q[7], const panda_real qd[7], panda_real Jb
 /* x̄, J̄ and J̄̇ in one pass (sines and cosines shared) */
 void panda_kinematics(const panda_real q[7], const panda_real qd[7], panda_real xbar[7], panda_real Jbar[49], panda_real Jbar_dot[49]);
 
-/* x̄, J̄, J̄̇ and the sines and cosines that step_dynamics reads */
-void panda_step_kinematics(const panda_real q[7], const panda_real qd[7], panda_real xbar[7], panda_real Jbar[49], panda_real Jbar_dot[49], panda_real sincos[14]);
+/* x̄, J̄, the sines and cosines and the frame data the later parts read */
+void panda_step_kinematics(const panda_real q[7], panda_real xbar[7], panda_real Jbar[49], panda_real sincos[14], panda_real frame[37]);
+
+/* J̄̇ q̇_r of the second solve (the derivative of Eq. 16), J̄̇ not formed */
+void panda_step_rates(const panda_real sincos[14], const panda_real q[7], const panda_real frame[37], const panda_real qd[7], const panda_real qr_d[7], panda_real Jbar_dot_qr_d[7]);
 
 /* Ȳ φ and Ȳᵀ (q̇_r − q̇) of Eqs. (19)-(21), Ȳ not formed; sincos from step_kinematics */
 void panda_step_dynamics(const panda_real sincos[14], const panda_real q[7], const panda_real qd[7], const panda_real qr_d[7], const panda_real qr_dd[7], const panda_real phi[50], panda_real Ybar_phi[7], panda_real Ybar_T_r[50]);

@@ -138,8 +138,11 @@ void panda_pose_Jbar_dot(const panda_pose_real q[7], const panda_pose_real qd[7]
 /* x̄, J̄ and J̄̇ in one pass (sines and cosines shared) */
 void panda_pose_kinematics(const panda_pose_real q[7], const panda_pose_real qd[7], panda_pose_real xbar[7], panda_pose_real Jbar[49], panda_pose_real Jbar_dot[49]);
 
-/* x̄, J̄, J̄̇ and the sines and cosines that step_dynamics reads */
-void panda_pose_step_kinematics(const panda_pose_real q[7], const panda_pose_real qd[7], panda_pose_real xbar[7], panda_pose_real Jbar[49], panda_pose_real Jbar_dot[49], panda_pose_real sincos[14]);
+/* x̄, J̄, the sines and cosines and the frame data the later parts read */
+void panda_pose_step_kinematics(const panda_pose_real q[7], panda_pose_real xbar[7], panda_pose_real Jbar[49], panda_pose_real sincos[14], panda_pose_real frame[44]);
+
+/* J̄̇ q̇_r of the second solve (the derivative of Eq. 16), J̄̇ not formed */
+void panda_pose_step_rates(const panda_pose_real sincos[14], const panda_pose_real q[7], const panda_pose_real frame[44], const panda_pose_real qd[7], const panda_pose_real qr_d[7], panda_pose_real Jbar_dot_qr_d[7]);
 
 /* Ȳ φ and Ȳᵀ (q̇_r − q̇) of Eqs. (19)-(21), Ȳ not formed; sincos from step_kinematics */
 void panda_pose_step_dynamics(const panda_pose_real sincos[14], const panda_pose_real q[7], const panda_pose_real qd[7], const panda_pose_real qr_d[7], const panda_pose_real qr_dd[7], const panda_pose_real phi[50], panda_pose_real Ybar_phi[7], panda_pose_real Ybar_T_r[50]);

@@ -1434,12 +1434,11 @@ void planar3_drive_kinematics(const planar3_drive_real q[3], const planar3_drive
     Jbar_dot[8] = a0;
 }
 
-/* x̄, J̄, J̄̇ and the sines and cosines that step_dynamics reads */
-void planar3_drive_step_kinematics(const planar3_drive_real q[3], const planar3_drive_real qd[3], planar3_drive_real xbar[3], planar3_drive_real Jbar[9], planar3_drive_real Jbar_dot[9], planar3_drive_real sincos[6]) {
+/* x̄, J̄, the sines and cosines and the frame data the later parts read */
+void planar3_drive_step_kinematics(const planar3_drive_real q[3], planar3_drive_real xbar[3], planar3_drive_real Jbar[9], planar3_drive_real sincos[6], planar3_drive_real frame[6]) {
     planar3_drive_real joint_trig[6];
     planar3_drive_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11;
-    planar3_drive_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
-    planar3_drive_real a24, a25, a26;
+    planar3_drive_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22;
     planar3_drive_joint_sincos(q, joint_trig);
     a0 = joint_trig[0];
     sincos[0] = a0;
@@ -1458,120 +1457,137 @@ void planar3_drive_step_kinematics(const planar3_drive_real q[3], const planar3_
     a8 = 0.127;
     a7 = a8*a7;
     a9 = a1*a4;
-    a10 = a0*a3;
+    a10 = a3*a0;
     a11 = a9 - a10;
     a12 = a7*a11;
-    a13 = a8*a4;
-    a14 = a1*a13;
-    a15 = a12 + a14;
-    a16 = a1*a3;
-    a4 = a0*a4;
-    a17 = a16 + a4;
     a6 = a8*a6;
-    a18 = a17*a6;
+    a13 = a1*a3;
+    a14 = a0*a4;
+    a15 = a13 + a14;
+    a16 = a6*a15;
+    a16 = a12 - a16;
+    a17 = a8*a4;
+    a18 = a1*a17;
     a3 = a8*a3;
     a19 = a0*a3;
-    a20 = a18 + a19;
-    a15 = a15 - a20;
-    a20 = a8*a1;
-    a21 = a15 + a20;
-    xbar[0] = a21;
-    a22 = a8*a4;
-    a11 = a6*a11;
-    a23 = a22 + a11;
-    a1 = a1*a3;
+    a18 = a18 - a19;
+    a19 = a8*a1;
+    a19 = a18 + a19;
+    a19 = a16 + a19;
+    xbar[0] = a19;
+    a11 = a11*a6;
+    a13 = a14 + a13;
+    a14 = a13*a7;
+    a14 = a11 + a14;
     a0 = a8*a0;
-    a24 = a1 + a0;
-    a23 = a23 + a24;
-    a4 = a4 + a16;
-    a16 = a4*a7;
-    a23 = a23 + a16;
-    xbar[1] = a23;
-    a23 = 0.0635;
+    a4 = a4*a0;
+    a1 = a1*a3;
+    a20 = a4 + a1;
+    a21 = a20 + a0;
+    a21 = a14 + a21;
+    xbar[1] = a21;
+    a22 = 0.0635;
     a2 = a5 + a2;
     a5 = cos(a2);
     a5 = a8*a5;
-    a8 = a23 + a5;
-    a8 = a8 + a13;
-    xbar[2] = a8;
-    a8 = a17*a7;
-    a17 = a11 + a8;
-    a23 = -a17;
-    Jbar[2] = a23;
-    a4 = a4*a6;
-    a23 = a12 - a4;
-    Jbar[5] = a23;
-    a23 = -0.127;
+    a5 = a22 + a5;
+    a5 = a5 + a17;
+    xbar[2] = a5;
+    a5 = a7*a15;
+    a7 = a11 + a5;
+    a7 = -a7;
+    Jbar[2] = a7;
+    a7 = a13*a6;
+    a7 = a12 - a7;
+    Jbar[5] = a7;
+    a7 = -0.127;
     a2 = sin(a2);
-    a2 = a23*a2;
+    a2 = a7*a2;
     Jbar[8] = a2;
-    a9 = a10 - a9;
-    a7 = a9*a7;
-    a10 = a7 + a18;
-    a23 = qd[0];
-    a24 = a10*a23;
-    a25 = qd[1];
-    a26 = a10*a25;
-    a24 = a24 + a26;
-    a12 = a18 - a12;
-    a18 = qd[2];
-    a12 = a12*a18;
-    a12 = a24 + a12;
-    Jbar_dot[2] = a12;
-    a12 = a17*a23;
-    a24 = a17*a25;
-    a12 = a12 + a24;
-    a11 = a11 + a16;
-    a11 = a11*a18;
-    a11 = a12 + a11;
-    a11 = -a11;
-    Jbar_dot[5] = a11;
-    a11 = a5*a25;
-    a12 = a5*a18;
-    a11 = a11 + a12;
-    a11 = -a11;
-    Jbar_dot[8] = a11;
-    a6 = a9*a6;
+    a7 = a10 - a9;
+    a6 = a7*a6;
     a1 = a6 - a1;
-    a6 = a22 + a8;
-    a1 = a1 - a6;
+    a4 = a4 + a5;
+    a1 = a1 - a4;
     Jbar[1] = a1;
-    Jbar[4] = a15;
+    a4 = a16 + a18;
+    Jbar[4] = a4;
     a2 = a2 - a3;
     Jbar[7] = a2;
-    a2 = a19 + a4;
-    a3 = a7 - a14;
-    a2 = a2 + a3;
-    a3 = a2*a25;
-    a4 = a10*a18;
-    a3 = a3 + a4;
-    a4 = a2*a23;
-    a4 = a3 + a4;
-    Jbar_dot[1] = a4;
-    a4 = a1*a25;
-    a6 = a17*a18;
-    a4 = a4 - a6;
-    a6 = a1*a23;
-    a6 = a4 + a6;
-    Jbar_dot[4] = a6;
-    a5 = a5 + a13;
-    a5 = a5*a25;
-    a5 = a5 + a12;
-    a5 = -a5;
-    Jbar_dot[7] = a5;
     a0 = a1 - a0;
     Jbar[0] = a0;
-    Jbar[3] = a21;
-    a1 = 0.0;
-    Jbar[6] = a1;
-    a2 = a2 - a20;
-    a2 = a23*a2;
-    a2 = a3 + a2;
-    Jbar_dot[0] = a2;
-    a0 = a0*a23;
-    a0 = a4 + a0;
-    Jbar_dot[3] = a0;
-    Jbar_dot[6] = a1;
+    Jbar[3] = a19;
+    a0 = 0.0;
+    Jbar[6] = a0;
+    a0 = -a21;
+    frame[0] = a0;
+    frame[1] = a19;
+    a0 = a14 + a20;
+    a0 = -a0;
+    frame[2] = a0;
+    frame[3] = a4;
+    a0 = -a14;
+    frame[4] = a0;
+    frame[5] = a16;
+}
+
+/* J̄̇ q̇_r of the second solve (the derivative of Eq. 16), J̄̇ not formed */
+void planar3_drive_step_rates(const planar3_drive_real sincos[6], const planar3_drive_real q[3], const planar3_drive_real frame[6], const planar3_drive_real qd[3], const planar3_drive_real qr_d[3], planar3_drive_real Jbar_dot_qr_d[3]) {
+    planar3_drive_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
+    a0 = qd[0];
+    a1 = qr_d[0];
+    a2 = a0*a1;
+    a3 = frame[1];
+    a3 = a2*a3;
+    a4 = qr_d[1];
+    a5 = a0*a4;
+    a1 = a1 + a4;
+    a6 = qd[1];
+    a7 = a1*a6;
+    a5 = a5 + a7;
+    a7 = frame[3];
+    a7 = a5*a7;
+    a3 = a3 + a7;
+    a0 = a0 + a6;
+    a7 = qr_d[2];
+    a0 = a0*a7;
+    a8 = qd[2];
+    a1 = a1 + a7;
+    a1 = a8*a1;
+    a0 = a0 + a1;
+    a1 = frame[5];
+    a1 = a0*a1;
+    a3 = a3 + a1;
+    a3 = -a3;
+    Jbar_dot_qr_d[0] = a3;
+    a3 = frame[0];
+    a2 = a2*a3;
+    a3 = frame[2];
+    a5 = a5*a3;
+    a2 = a2 + a5;
+    a5 = frame[4];
+    a0 = a0*a5;
+    a2 = a2 + a0;
+    Jbar_dot_qr_d[1] = a2;
+    a2 = -0.127;
+    a0 = sincos[3];
+    a2 = a2*a0;
+    a0 = 0.127;
+    a5 = q[2];
+    a3 = q[1];
+    a5 = a5 + a3;
+    a5 = cos(a5);
+    a0 = a0*a5;
+    a2 = a2 - a0;
+    a2 = a6*a2;
+    a8 = a0*a8;
+    a2 = a2 - a8;
+    a4 = a4*a2;
+    a0 = a0*a6;
+    a0 = a0 + a8;
+    a7 = a7*a0;
+    a4 = a4 - a7;
+    Jbar_dot_qr_d[2] = a4;
 }
 
 /* Ȳ φ and Ȳᵀ (q̇_r − q̇) of Eqs. (19)-(21), Ȳ not formed; sincos from step_kinematics */
@@ -2075,7 +2091,8 @@ static int planar3_drive_hold(planar3_drive_state *s, const planar3_drive_real q
 static int planar3_drive_step_into(planar3_drive_state *s, const planar3_drive_real q[3], const planar3_drive_real qd[3],
                                   const planar3_drive_real xbar_d[3], const planar3_drive_real xbar_d_dot[3],
                                   const planar3_drive_real xbar_d_ddot[3], planar3_drive_real tau[3]) {
-    planar3_drive_real xbar[3], Jbar[9], Jbar_dot[9], LU[9], inv_diag[3];
+    planar3_drive_real xbar[3], Jbar[9], Jbar_dot_qr_d[3], LU[9], inv_diag[3];
+    planar3_drive_real frame[6];           /* joint axes, J-bar's point columns, R, E^-1 */
     planar3_drive_real sincos[6], e[3], b[3], qr_d[3], qr_dd[3], Ybar_phi[3];
     planar3_drive_real Ybar_T_r[12], phi_next[12], e_dot, acc;
     planar3_drive_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;     /* sums of 0 * v: NaN when some v is NaN or Inf */
@@ -2107,7 +2124,7 @@ static int planar3_drive_step_into(planar3_drive_state *s, const planar3_drive_r
     if (!(nonfinite == 0.0)) {
         return PLANAR3_DRIVE_NONFINITE_INPUT;
     }
-    planar3_drive_step_kinematics(q, qd, xbar, Jbar, Jbar_dot, sincos);
+    planar3_drive_step_kinematics(q, xbar, Jbar, sincos, frame);
     planar3_drive_gather_block(Jbar, LU);
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
     for (i = 0; i < 8; i += 4) {
@@ -2130,15 +2147,16 @@ static int planar3_drive_step_into(planar3_drive_state *s, const planar3_drive_r
     e[2] = xbar_d[2] - xbar[2];
     b[2] = xbar_d_dot[2] + s->alpha[2] * e[2];
     planar3_drive_solve(LU, pivot, inv_diag, Jbar, b, qr_d);  /* Eq. (16): qr_d = Jbar^-1 (xbar_d_dot + alpha e) */
+    planar3_drive_step_rates(sincos, q, frame, qd, qr_d, Jbar_dot_qr_d);
     /* Eq. (15): e_dot = xbar_d_dot - Jbar qd; b = xbar_d_ddot - Jbar_dot qr_d + alpha e_dot (structural zeros skipped) */
     e_dot = xbar_d_dot[0] - Jbar[0] * qd[0] - Jbar[1] * qd[1] - Jbar[2] * qd[2];
-    acc = xbar_d_ddot[0] - Jbar_dot[0] * qr_d[0] - Jbar_dot[1] * qr_d[1] - Jbar_dot[2] * qr_d[2];
+    acc = xbar_d_ddot[0] - Jbar_dot_qr_d[0];
     b[0] = acc + s->alpha[0] * e_dot;
     e_dot = xbar_d_dot[1] - Jbar[3] * qd[0] - Jbar[4] * qd[1] - Jbar[5] * qd[2];
-    acc = xbar_d_ddot[1] - Jbar_dot[3] * qr_d[0] - Jbar_dot[4] * qr_d[1] - Jbar_dot[5] * qr_d[2];
+    acc = xbar_d_ddot[1] - Jbar_dot_qr_d[1];
     b[1] = acc + s->alpha[1] * e_dot;
     e_dot = xbar_d_dot[2] - Jbar[7] * qd[1] - Jbar[8] * qd[2];
-    acc = xbar_d_ddot[2] - Jbar_dot[7] * qr_d[1] - Jbar_dot[8] * qr_d[2];
+    acc = xbar_d_ddot[2] - Jbar_dot_qr_d[2];
     b[2] = acc + s->alpha[2] * e_dot;
 
     planar3_drive_solve(LU, pivot, inv_diag, Jbar, b, qr_dd); /* d/dt of Eq. (16) */

@@ -100,8 +100,11 @@ void planar3_drive_Jbar_dot(const planar3_drive_real q[3], const planar3_drive_r
 /* x̄, J̄ and J̄̇ in one pass (sines and cosines shared) */
 void planar3_drive_kinematics(const planar3_drive_real q[3], const planar3_drive_real qd[3], planar3_drive_real xbar[3], planar3_drive_real Jbar[9], planar3_drive_real Jbar_dot[9]);
 
-/* x̄, J̄, J̄̇ and the sines and cosines that step_dynamics reads */
-void planar3_drive_step_kinematics(const planar3_drive_real q[3], const planar3_drive_real qd[3], planar3_drive_real xbar[3], planar3_drive_real Jbar[9], planar3_drive_real Jbar_dot[9], planar3_drive_real sincos[6]);
+/* x̄, J̄, the sines and cosines and the frame data the later parts read */
+void planar3_drive_step_kinematics(const planar3_drive_real q[3], planar3_drive_real xbar[3], planar3_drive_real Jbar[9], planar3_drive_real sincos[6], planar3_drive_real frame[6]);
+
+/* J̄̇ q̇_r of the second solve (the derivative of Eq. 16), J̄̇ not formed */
+void planar3_drive_step_rates(const planar3_drive_real sincos[6], const planar3_drive_real q[3], const planar3_drive_real frame[6], const planar3_drive_real qd[3], const planar3_drive_real qr_d[3], planar3_drive_real Jbar_dot_qr_d[3]);
 
 /* Ȳ φ and Ȳᵀ (q̇_r − q̇) of Eqs. (19)-(21), Ȳ not formed; sincos from step_kinematics */
 void planar3_drive_step_dynamics(const planar3_drive_real sincos[6], const planar3_drive_real q[3], const planar3_drive_real qd[3], const planar3_drive_real qr_d[3], const planar3_drive_real qr_dd[3], const planar3_drive_real phi[12], planar3_drive_real Ybar_phi[3], planar3_drive_real Ybar_T_r[12]);

@@ -1455,16 +1455,16 @@ def _kinematics(q, qd):
     return np.array(out_xbar), np.array(out_Jbar).reshape(3, 3), np.array(out_Jbar_dot).reshape(3, 3)
 
 
-def step_kinematics(q, qd):
-    """x̄, J̄, J̄̇ and the sines and cosines that step_dynamics reads"""
-    return _step_kinematics(_vector(q, 3, "q"), _vector(qd, 3, "qd"))
+def step_kinematics(q):
+    """x̄, J̄, the sines and cosines and the frame data the later parts read"""
+    return _step_kinematics(_vector(q, 3, "q"))
 
 
-def _step_kinematics(q, qd):
+def _step_kinematics(q):
     out_xbar = [0.0] * 3
     out_Jbar = [0.0] * 9
-    out_Jbar_dot = [0.0] * 9
     out_sincos = [0.0] * 6
+    out_frame = [0.0] * 6
     a0 = q[0]
     a1 = sin(a0)
     out_sincos[0] = a1
@@ -1483,121 +1483,143 @@ def _step_kinematics(q, qd):
     a8 = 0.127
     a7 = a8*a7
     a9 = a0*a4
-    a10 = a1*a3
+    a10 = a3*a1
     a11 = a9 - a10
     a12 = a7*a11
-    a13 = a8*a4
-    a14 = a0*a13
-    a15 = a12 + a14
-    a16 = a0*a3
-    a4 = a1*a4
-    a17 = a16 + a4
     a6 = a8*a6
-    a18 = a17*a6
+    a13 = a0*a3
+    a14 = a1*a4
+    a15 = a13 + a14
+    a16 = a6*a15
+    a16 = a12 - a16
+    a17 = a8*a4
+    a18 = a0*a17
     a3 = a8*a3
     a19 = a1*a3
-    a20 = a18 + a19
-    a15 = a15 - a20
-    a20 = a8*a0
-    a21 = a15 + a20
-    out_xbar[0] = a21
-    a22 = a8*a4
-    a11 = a6*a11
-    a23 = a22 + a11
-    a0 = a0*a3
+    a18 = a18 - a19
+    a19 = a8*a0
+    a19 = a18 + a19
+    a19 = a16 + a19
+    out_xbar[0] = a19
+    a11 = a11*a6
+    a13 = a14 + a13
+    a14 = a13*a7
+    a14 = a11 + a14
     a1 = a8*a1
-    a24 = a0 + a1
-    a23 = a23 + a24
-    a4 = a4 + a16
-    a16 = a4*a7
-    a23 = a23 + a16
-    out_xbar[1] = a23
-    a23 = 0.0635
+    a4 = a4*a1
+    a0 = a0*a3
+    a20 = a4 + a0
+    a21 = a20 + a1
+    a21 = a14 + a21
+    out_xbar[1] = a21
+    a22 = 0.0635
     a2 = a5 + a2
     a5 = cos(a2)
     a5 = a8*a5
-    a8 = a23 + a5
-    a8 = a8 + a13
-    out_xbar[2] = a8
-    a8 = a17*a7
-    a17 = a11 + a8
-    a23 = -a17
-    out_Jbar[2] = a23
-    a4 = a4*a6
-    a23 = a12 - a4
-    out_Jbar[5] = a23
-    a23 = -0.127
+    a5 = a22 + a5
+    a5 = a5 + a17
+    out_xbar[2] = a5
+    a5 = a7*a15
+    a7 = a11 + a5
+    a7 = -a7
+    out_Jbar[2] = a7
+    a7 = a13*a6
+    a7 = a12 - a7
+    out_Jbar[5] = a7
+    a7 = -0.127
     a2 = sin(a2)
-    a2 = a23*a2
+    a2 = a7*a2
     out_Jbar[8] = a2
-    a9 = a10 - a9
-    a7 = a9*a7
-    a10 = a7 + a18
-    a23 = qd[0]
-    a24 = a10*a23
-    a25 = qd[1]
-    a26 = a10*a25
-    a24 = a24 + a26
-    a12 = a18 - a12
-    a18 = qd[2]
-    a12 = a12*a18
-    a12 = a24 + a12
-    out_Jbar_dot[2] = a12
-    a12 = a17*a23
-    a24 = a17*a25
-    a12 = a12 + a24
-    a11 = a11 + a16
-    a11 = a11*a18
-    a11 = a12 + a11
-    a11 = -a11
-    out_Jbar_dot[5] = a11
-    a11 = a5*a25
-    a12 = a5*a18
-    a11 = a11 + a12
-    a11 = -a11
-    out_Jbar_dot[8] = a11
-    a6 = a9*a6
+    a7 = a10 - a9
+    a6 = a7*a6
     a0 = a6 - a0
-    a6 = a22 + a8
-    a0 = a0 - a6
+    a4 = a4 + a5
+    a0 = a0 - a4
     out_Jbar[1] = a0
-    out_Jbar[4] = a15
+    a4 = a16 + a18
+    out_Jbar[4] = a4
     a2 = a2 - a3
     out_Jbar[7] = a2
-    a2 = a19 + a4
-    a3 = a7 - a14
-    a2 = a2 + a3
-    a3 = a2*a25
-    a4 = a10*a18
-    a3 = a3 + a4
-    a4 = a2*a23
-    a4 = a3 + a4
-    out_Jbar_dot[1] = a4
-    a4 = a0*a25
-    a6 = a17*a18
-    a4 = a4 - a6
-    a6 = a0*a23
-    a6 = a4 + a6
-    out_Jbar_dot[4] = a6
-    a5 = a5 + a13
-    a5 = a5*a25
-    a5 = a5 + a12
-    a5 = -a5
-    out_Jbar_dot[7] = a5
     a0 = a0 - a1
     out_Jbar[0] = a0
-    out_Jbar[3] = a21
-    a1 = 0.0
-    out_Jbar[6] = a1
-    a2 = a2 - a20
-    a2 = a23*a2
-    a2 = a3 + a2
-    out_Jbar_dot[0] = a2
-    a0 = a0*a23
-    a0 = a4 + a0
-    out_Jbar_dot[3] = a0
-    out_Jbar_dot[6] = a1
-    return np.array(out_xbar), np.array(out_Jbar).reshape(3, 3), np.array(out_Jbar_dot).reshape(3, 3), np.array(out_sincos)
+    out_Jbar[3] = a19
+    a0 = 0.0
+    out_Jbar[6] = a0
+    a0 = -a21
+    out_frame[0] = a0
+    out_frame[1] = a19
+    a0 = a14 + a20
+    a0 = -a0
+    out_frame[2] = a0
+    out_frame[3] = a4
+    a0 = -a14
+    out_frame[4] = a0
+    out_frame[5] = a16
+    return np.array(out_xbar), np.array(out_Jbar).reshape(3, 3), np.array(out_sincos), np.array(out_frame)
+
+
+def step_rates(sincos, q, frame, qd, qr_d):
+    """J̄̇ q̇_r of the second solve (the derivative of Eq. 16), J̄̇ not formed"""
+    return _step_rates(_vector(sincos, 6, "sincos"), _vector(q, 3, "q"), _vector(frame, 6, "frame"), _vector(qd, 3, "qd"), _vector(qr_d, 3, "qr_d"))
+
+
+def _step_rates(sincos, q, frame, qd, qr_d):
+    out_Jbar_dot_qr_d = [0.0] * 3
+    a0 = qd[0]
+    a1 = qr_d[0]
+    a2 = a0*a1
+    a3 = frame[1]
+    a3 = a2*a3
+    a4 = qr_d[1]
+    a5 = a0*a4
+    a1 = a1 + a4
+    a6 = qd[1]
+    a7 = a1*a6
+    a5 = a5 + a7
+    a7 = frame[3]
+    a7 = a5*a7
+    a3 = a3 + a7
+    a0 = a0 + a6
+    a7 = qr_d[2]
+    a0 = a0*a7
+    a8 = qd[2]
+    a1 = a1 + a7
+    a1 = a8*a1
+    a0 = a0 + a1
+    a1 = frame[5]
+    a1 = a0*a1
+    a3 = a3 + a1
+    a3 = -a3
+    out_Jbar_dot_qr_d[0] = a3
+    a3 = frame[0]
+    a2 = a2*a3
+    a3 = frame[2]
+    a5 = a5*a3
+    a2 = a2 + a5
+    a5 = frame[4]
+    a0 = a0*a5
+    a2 = a2 + a0
+    out_Jbar_dot_qr_d[1] = a2
+    a2 = -0.127
+    a0 = sincos[3]
+    a2 = a2*a0
+    a0 = 0.127
+    a5 = q[2]
+    a3 = q[1]
+    a5 = a5 + a3
+    a5 = cos(a5)
+    a0 = a0*a5
+    a2 = a2 - a0
+    a2 = a6*a2
+    a8 = a0*a8
+    a2 = a2 - a8
+    a4 = a4*a2
+    a0 = a0*a6
+    a0 = a0 + a8
+    a7 = a7*a0
+    a4 = a4 - a7
+    out_Jbar_dot_qr_d[2] = a4
+    return np.array(out_Jbar_dot_qr_d)
 
 
 def step_dynamics(sincos, q, qd, qr_d, qr_dd, phi):

@@ -98,8 +98,11 @@ void planar4_Jbar_dot(const planar4_real q[4], const planar4_real qd[4], planar4
 /* x̄, J̄ and J̄̇ in one pass (sines and cosines shared) */
 void planar4_kinematics(const planar4_real q[4], const planar4_real qd[4], planar4_real xbar[4], planar4_real Jbar[16], planar4_real Jbar_dot[16]);
 
-/* x̄, J̄, J̄̇ and the sines and cosines that step_dynamics reads */
-void planar4_step_kinematics(const planar4_real q[4], const planar4_real qd[4], planar4_real xbar[4], planar4_real Jbar[16], planar4_real Jbar_dot[16], planar4_real sincos[8]);
+/* x̄, J̄, the sines and cosines and the frame data the later parts read */
+void planar4_step_kinematics(const planar4_real q[4], planar4_real xbar[4], planar4_real Jbar[16], planar4_real sincos[8], planar4_real frame[8]);
+
+/* J̄̇ q̇_r of the second solve (the derivative of Eq. 16), J̄̇ not formed */
+void planar4_step_rates(const planar4_real sincos[8], const planar4_real q[4], const planar4_real frame[8], const planar4_real qd[4], const planar4_real qr_d[4], planar4_real Jbar_dot_qr_d[4]);
 
 /* Ȳ φ and Ȳᵀ (q̇_r − q̇) of Eqs. (19)-(21), Ȳ not formed; sincos from step_kinematics */
 void planar4_step_dynamics(const planar4_real sincos[8], const planar4_real q[4], const planar4_real qd[4], const planar4_real qr_d[4], const planar4_real qr_dd[4], const planar4_real phi[10], planar4_real Ybar_phi[4], planar4_real Ybar_T_r[10]);

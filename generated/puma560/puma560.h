@@ -130,8 +130,11 @@ void puma560_Jbar_dot(const puma560_real q[6], const puma560_real qd[6], puma560
 /* x̄, J̄ and J̄̇ in one pass (sines and cosines shared) */
 void puma560_kinematics(const puma560_real q[6], const puma560_real qd[6], puma560_real xbar[6], puma560_real Jbar[36], puma560_real Jbar_dot[36]);
 
-/* x̄, J̄, J̄̇ and the sines and cosines that step_dynamics reads */
-void puma560_step_kinematics(const puma560_real q[6], const puma560_real qd[6], puma560_real xbar[6], puma560_real Jbar[36], puma560_real Jbar_dot[36], puma560_real sincos[12]);
+/* x̄, J̄, the sines and cosines and the frame data the later parts read */
+void puma560_step_kinematics(const puma560_real q[6], puma560_real xbar[6], puma560_real Jbar[36], puma560_real sincos[12], puma560_real frame[30]);
+
+/* J̄̇ q̇_r of the second solve (the derivative of Eq. 16), J̄̇ not formed */
+void puma560_step_rates(const puma560_real sincos[12], const puma560_real q[6], const puma560_real frame[30], const puma560_real qd[6], const puma560_real qr_d[6], puma560_real Jbar_dot_qr_d[6]);
 
 /* Ȳ φ and Ȳᵀ (q̇_r − q̇) of Eqs. (19)-(21), Ȳ not formed; sincos from step_kinematics */
 void puma560_step_dynamics(const puma560_real sincos[12], const puma560_real q[6], const puma560_real qd[6], const puma560_real qr_d[6], const puma560_real qr_dd[6], const puma560_real phi[42], puma560_real Ybar_phi[6], puma560_real Ybar_T_r[42]);

@@ -1278,11 +1278,10 @@ void scara_kinematics(const scara_real q[4], const scara_real qd[4], scara_real 
     Jbar_dot[15] = a0;
 }
 
-/* x̄, J̄, J̄̇ and the sines and cosines that step_dynamics reads */
-void scara_step_kinematics(const scara_real q[4], const scara_real qd[4], scara_real xbar[4], scara_real Jbar[16], scara_real Jbar_dot[16], scara_real sincos[6]) {
+/* x̄, J̄, the sines and cosines and the frame data the later parts read */
+void scara_step_kinematics(const scara_real q[4], scara_real xbar[4], scara_real Jbar[16], scara_real sincos[6], scara_real frame[6]) {
     scara_real joint_trig[8];
     scara_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11;
-    scara_real a12, a13, a14;
     scara_joint_sincos(q, joint_trig);
     a0 = q[0];
     a1 = joint_trig[0];
@@ -1304,15 +1303,15 @@ void scara_step_kinematics(const scara_real q[4], const scara_real qd[4], scara_
     a9 = a5*a8;
     a10 = a7*a1;
     a11 = a4*a10;
-    a12 = a9 - a11;
-    a13 = 0.4;
-    a2 = a13*a2;
-    a14 = a12 + a2;
-    xbar[0] = a14;
-    a5 = a10*a5;
+    a9 = a9 - a11;
+    a11 = 0.4;
+    a2 = a11*a2;
+    a2 = a9 + a2;
+    xbar[0] = a2;
+    a5 = a5*a10;
     a4 = a4*a8;
     a4 = a5 + a4;
-    a1 = a13*a1;
+    a1 = a11*a1;
     a1 = a4 + a1;
     xbar[1] = a1;
     a5 = q[2];
@@ -1327,53 +1326,72 @@ void scara_step_kinematics(const scara_real q[4], const scara_real qd[4], scara_
     Jbar[11] = a0;
     a3 = -1.0;
     Jbar[15] = a3;
-    Jbar_dot[3] = a0;
-    Jbar_dot[7] = a0;
-    Jbar_dot[11] = a0;
-    Jbar_dot[15] = a0;
     Jbar[2] = a0;
     Jbar[6] = a0;
     Jbar[10] = a3;
     Jbar[14] = a0;
-    Jbar_dot[2] = a0;
-    Jbar_dot[6] = a0;
-    Jbar_dot[10] = a0;
-    Jbar_dot[14] = a0;
     a3 = -a4;
     Jbar[1] = a3;
-    Jbar[5] = a12;
+    Jbar[5] = a9;
     Jbar[9] = a0;
-    a3 = 1.0;
-    Jbar[13] = a3;
-    a5 = a11 - a9;
-    a6 = qd[0];
-    a7 = a5*a6;
-    a8 = qd[1];
-    a9 = a5*a8;
-    a7 = a7 + a9;
-    Jbar_dot[1] = a7;
-    a7 = a4*a6;
-    a4 = a4*a8;
-    a7 = a7 + a4;
-    a7 = -a7;
-    Jbar_dot[5] = a7;
-    Jbar_dot[9] = a0;
-    Jbar_dot[13] = a0;
-    a7 = -a1;
-    Jbar[0] = a7;
-    Jbar[4] = a14;
-    Jbar[8] = a0;
-    Jbar[12] = a3;
-    a2 = a5 - a2;
-    a2 = a6*a2;
-    a2 = a2 + a9;
-    Jbar_dot[0] = a2;
-    a1 = a1*a6;
-    a1 = a1 + a4;
+    a4 = 1.0;
+    Jbar[13] = a4;
     a1 = -a1;
-    Jbar_dot[4] = a1;
-    Jbar_dot[8] = a0;
-    Jbar_dot[12] = a0;
+    Jbar[0] = a1;
+    Jbar[4] = a2;
+    Jbar[8] = a0;
+    Jbar[12] = a4;
+    frame[0] = a1;
+    frame[1] = a2;
+    frame[2] = a3;
+    frame[3] = a9;
+    frame[4] = a0;
+    frame[5] = a0;
+}
+
+/* J̄̇ q̇_r of the second solve (the derivative of Eq. 16), J̄̇ not formed */
+void scara_step_rates(const scara_real sincos[6], const scara_real q[4], const scara_real frame[6], const scara_real qd[4], const scara_real qr_d[4], scara_real Jbar_dot_qr_d[4]) {
+    scara_real a0, a1, a2, a3, a4, a5, a6;
+    (void)sincos;
+    (void)q;
+    a0 = qd[0];
+    a1 = qr_d[0];
+    a2 = a0*a1;
+    a3 = frame[1];
+    a3 = a2*a3;
+    a4 = qr_d[1];
+    a5 = a0*a4;
+    a1 = a1 + a4;
+    a4 = qd[1];
+    a6 = a1*a4;
+    a5 = a5 + a6;
+    a6 = frame[3];
+    a6 = a5*a6;
+    a3 = a3 + a6;
+    a0 = a0 + a4;
+    a4 = qr_d[3];
+    a0 = a0*a4;
+    a6 = qd[3];
+    a1 = a1 - a4;
+    a6 = a6*a1;
+    a0 = a0 + a6;
+    a6 = frame[5];
+    a6 = a0*a6;
+    a3 = a3 + a6;
+    a3 = -a3;
+    Jbar_dot_qr_d[0] = a3;
+    a3 = frame[0];
+    a2 = a2*a3;
+    a3 = frame[2];
+    a5 = a5*a3;
+    a2 = a2 + a5;
+    a5 = frame[4];
+    a0 = a0*a5;
+    a2 = a2 + a0;
+    Jbar_dot_qr_d[1] = a2;
+    a2 = 0.0;
+    Jbar_dot_qr_d[2] = a2;
+    Jbar_dot_qr_d[3] = a2;
 }
 
 /* Ȳ φ and Ȳᵀ (q̇_r − q̇) of Eqs. (19)-(21), Ȳ not formed; sincos from step_kinematics */
@@ -1881,7 +1899,8 @@ static int scara_hold(scara_state *s, const scara_real q[4], const scara_real qd
 static int scara_step_into(scara_state *s, const scara_real q[4], const scara_real qd[4],
                           const scara_real xbar_d[4], const scara_real xbar_d_dot[4],
                           const scara_real xbar_d_ddot[4], scara_real tau[4]) {
-    scara_real xbar[4], Jbar[16], Jbar_dot[16], LU[9], inv_diag[3];
+    scara_real xbar[4], Jbar[16], Jbar_dot_qr_d[4], LU[9], inv_diag[3];
+    scara_real frame[6];           /* joint axes, J-bar's point columns, R, E^-1 */
     scara_real sincos[6], e[4], b[4], qr_d[4], qr_dd[4], Ybar_phi[4];
     scara_real Ybar_T_r[12], phi_next[12], e_dot, acc;
     scara_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;     /* sums of 0 * v: NaN when some v is NaN or Inf */
@@ -1913,7 +1932,7 @@ static int scara_step_into(scara_state *s, const scara_real q[4], const scara_re
     if (!(nonfinite == 0.0)) {
         return SCARA_NONFINITE_INPUT;
     }
-    scara_step_kinematics(q, qd, xbar, Jbar, Jbar_dot, sincos);
+    scara_step_kinematics(q, xbar, Jbar, sincos, frame);
     scara_gather_block(Jbar, LU);
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
     nonfinite_0 += 0.0 * Jbar[0];
@@ -1935,12 +1954,13 @@ static int scara_step_into(scara_state *s, const scara_real q[4], const scara_re
     e[3] = xbar_d[3] - xbar[3];
     b[3] = xbar_d_dot[3] + s->alpha[3] * e[3];
     scara_solve(LU, pivot, inv_diag, Jbar, b, qr_d);  /* Eq. (16): qr_d = Jbar^-1 (xbar_d_dot + alpha e) */
+    scara_step_rates(sincos, q, frame, qd, qr_d, Jbar_dot_qr_d);
     /* Eq. (15): e_dot = xbar_d_dot - Jbar qd; b = xbar_d_ddot - Jbar_dot qr_d + alpha e_dot (structural zeros skipped) */
     e_dot = xbar_d_dot[0] - Jbar[0] * qd[0] - Jbar[1] * qd[1];
-    acc = xbar_d_ddot[0] - Jbar_dot[0] * qr_d[0] - Jbar_dot[1] * qr_d[1];
+    acc = xbar_d_ddot[0] - Jbar_dot_qr_d[0];
     b[0] = acc + s->alpha[0] * e_dot;
     e_dot = xbar_d_dot[1] - Jbar[4] * qd[0] - Jbar[5] * qd[1];
-    acc = xbar_d_ddot[1] - Jbar_dot[4] * qr_d[0] - Jbar_dot[5] * qr_d[1];
+    acc = xbar_d_ddot[1] - Jbar_dot_qr_d[1];
     b[1] = acc + s->alpha[1] * e_dot;
     e_dot = xbar_d_dot[2] - Jbar[10] * qd[2];
     acc = xbar_d_ddot[2];

@@ -100,8 +100,11 @@ void scara_Jbar_dot(const scara_real q[4], const scara_real qd[4], scara_real Jb
 /* x̄, J̄ and J̄̇ in one pass (sines and cosines shared) */
 void scara_kinematics(const scara_real q[4], const scara_real qd[4], scara_real xbar[4], scara_real Jbar[16], scara_real Jbar_dot[16]);
 
-/* x̄, J̄, J̄̇ and the sines and cosines that step_dynamics reads */
-void scara_step_kinematics(const scara_real q[4], const scara_real qd[4], scara_real xbar[4], scara_real Jbar[16], scara_real Jbar_dot[16], scara_real sincos[6]);
+/* x̄, J̄, the sines and cosines and the frame data the later parts read */
+void scara_step_kinematics(const scara_real q[4], scara_real xbar[4], scara_real Jbar[16], scara_real sincos[6], scara_real frame[6]);
+
+/* J̄̇ q̇_r of the second solve (the derivative of Eq. 16), J̄̇ not formed */
+void scara_step_rates(const scara_real sincos[6], const scara_real q[4], const scara_real frame[6], const scara_real qd[4], const scara_real qr_d[4], scara_real Jbar_dot_qr_d[4]);
 
 /* Ȳ φ and Ȳᵀ (q̇_r − q̇) of Eqs. (19)-(21), Ȳ not formed; sincos from step_kinematics */
 void scara_step_dynamics(const scara_real sincos[6], const scara_real q[4], const scara_real qd[4], const scara_real qr_d[4], const scara_real qr_dd[4], const scara_real phi[12], scara_real Ybar_phi[4], scara_real Ybar_T_r[12]);

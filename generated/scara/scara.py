@@ -1305,16 +1305,16 @@ def _kinematics(q, qd):
     return np.array(out_xbar), np.array(out_Jbar).reshape(4, 4), np.array(out_Jbar_dot).reshape(4, 4)
 
 
-def step_kinematics(q, qd):
-    """x̄, J̄, J̄̇ and the sines and cosines that step_dynamics reads"""
-    return _step_kinematics(_vector(q, 4, "q"), _vector(qd, 4, "qd"))
+def step_kinematics(q):
+    """x̄, J̄, the sines and cosines and the frame data the later parts read"""
+    return _step_kinematics(_vector(q, 4, "q"))
 
 
-def _step_kinematics(q, qd):
+def _step_kinematics(q):
     out_xbar = [0.0] * 4
     out_Jbar = [0.0] * 16
-    out_Jbar_dot = [0.0] * 16
     out_sincos = [0.0] * 6
+    out_frame = [0.0] * 6
     a0 = q[0]
     a1 = sin(a0)
     out_sincos[0] = a1
@@ -1335,15 +1335,15 @@ def _step_kinematics(q, qd):
     a9 = a5*a8
     a10 = a7*a1
     a11 = a4*a10
-    a12 = a9 - a11
-    a13 = 0.4
-    a2 = a13*a2
-    a14 = a12 + a2
-    out_xbar[0] = a14
-    a5 = a10*a5
+    a9 = a9 - a11
+    a11 = 0.4
+    a2 = a11*a2
+    a2 = a9 + a2
+    out_xbar[0] = a2
+    a5 = a5*a10
     a4 = a4*a8
     a4 = a5 + a4
-    a1 = a13*a1
+    a1 = a11*a1
     a1 = a4 + a1
     out_xbar[1] = a1
     a5 = q[2]
@@ -1358,54 +1358,76 @@ def _step_kinematics(q, qd):
     out_Jbar[11] = a0
     a3 = -1.0
     out_Jbar[15] = a3
-    out_Jbar_dot[3] = a0
-    out_Jbar_dot[7] = a0
-    out_Jbar_dot[11] = a0
-    out_Jbar_dot[15] = a0
     out_Jbar[2] = a0
     out_Jbar[6] = a0
     out_Jbar[10] = a3
     out_Jbar[14] = a0
-    out_Jbar_dot[2] = a0
-    out_Jbar_dot[6] = a0
-    out_Jbar_dot[10] = a0
-    out_Jbar_dot[14] = a0
     a3 = -a4
     out_Jbar[1] = a3
-    out_Jbar[5] = a12
+    out_Jbar[5] = a9
     out_Jbar[9] = a0
-    a3 = 1.0
-    out_Jbar[13] = a3
-    a5 = a11 - a9
-    a6 = qd[0]
-    a7 = a5*a6
-    a8 = qd[1]
-    a9 = a5*a8
-    a7 = a7 + a9
-    out_Jbar_dot[1] = a7
-    a7 = a4*a6
-    a4 = a4*a8
-    a7 = a7 + a4
-    a7 = -a7
-    out_Jbar_dot[5] = a7
-    out_Jbar_dot[9] = a0
-    out_Jbar_dot[13] = a0
-    a7 = -a1
-    out_Jbar[0] = a7
-    out_Jbar[4] = a14
-    out_Jbar[8] = a0
-    out_Jbar[12] = a3
-    a2 = a5 - a2
-    a2 = a6*a2
-    a2 = a2 + a9
-    out_Jbar_dot[0] = a2
-    a1 = a1*a6
-    a1 = a1 + a4
+    a4 = 1.0
+    out_Jbar[13] = a4
     a1 = -a1
-    out_Jbar_dot[4] = a1
-    out_Jbar_dot[8] = a0
-    out_Jbar_dot[12] = a0
-    return np.array(out_xbar), np.array(out_Jbar).reshape(4, 4), np.array(out_Jbar_dot).reshape(4, 4), np.array(out_sincos)
+    out_Jbar[0] = a1
+    out_Jbar[4] = a2
+    out_Jbar[8] = a0
+    out_Jbar[12] = a4
+    out_frame[0] = a1
+    out_frame[1] = a2
+    out_frame[2] = a3
+    out_frame[3] = a9
+    out_frame[4] = a0
+    out_frame[5] = a0
+    return np.array(out_xbar), np.array(out_Jbar).reshape(4, 4), np.array(out_sincos), np.array(out_frame)
+
+
+def step_rates(sincos, q, frame, qd, qr_d):
+    """J̄̇ q̇_r of the second solve (the derivative of Eq. 16), J̄̇ not formed"""
+    return _step_rates(_vector(sincos, 6, "sincos"), _vector(q, 4, "q"), _vector(frame, 6, "frame"), _vector(qd, 4, "qd"), _vector(qr_d, 4, "qr_d"))
+
+
+def _step_rates(sincos, q, frame, qd, qr_d):
+    out_Jbar_dot_qr_d = [0.0] * 4
+    a0 = qd[0]
+    a1 = qr_d[0]
+    a2 = a0*a1
+    a3 = frame[1]
+    a3 = a2*a3
+    a4 = qr_d[1]
+    a5 = a0*a4
+    a1 = a1 + a4
+    a4 = qd[1]
+    a6 = a1*a4
+    a5 = a5 + a6
+    a6 = frame[3]
+    a6 = a5*a6
+    a3 = a3 + a6
+    a0 = a0 + a4
+    a4 = qr_d[3]
+    a0 = a0*a4
+    a6 = qd[3]
+    a1 = a1 - a4
+    a6 = a6*a1
+    a0 = a0 + a6
+    a6 = frame[5]
+    a6 = a0*a6
+    a3 = a3 + a6
+    a3 = -a3
+    out_Jbar_dot_qr_d[0] = a3
+    a3 = frame[0]
+    a2 = a2*a3
+    a3 = frame[2]
+    a5 = a5*a3
+    a2 = a2 + a5
+    a5 = frame[4]
+    a0 = a0*a5
+    a2 = a2 + a0
+    out_Jbar_dot_qr_d[1] = a2
+    a2 = 0.0
+    out_Jbar_dot_qr_d[2] = a2
+    out_Jbar_dot_qr_d[3] = a2
+    return np.array(out_Jbar_dot_qr_d)
 
 
 def step_dynamics(sincos, q, qd, qr_d, qr_dd, phi):
