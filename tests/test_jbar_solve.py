@@ -277,9 +277,10 @@ def test_step_with_the_straight_line_solve_is_bitwise_the_loop_step(name: str, l
             reference_state = c.init()
             reference_state.phi[:] = list(phi_start)
             tau_ref, phi_ref = numpy_step(c, reference_state, q, qd, xd, xd_dot, xd_ddot)
-            tolerance_abs = 1e-12 * np.linalg.cond(jbar) * (1 + np.abs(tau_ref).max())
-            np.testing.assert_allclose(np.frombuffer(outcomes[0][1]), tau_ref, rtol=0, atol=tolerance_abs)
-            np.testing.assert_allclose(np.frombuffer(outcomes[0][2]), phi_ref, rtol=0, atol=tolerance_abs)
+            # each to its own scale: φ̂ (planar3_drive: 1.7e6) is rounded as φ̂, not as τ
+            for got, ref in ((outcomes[0][1], tau_ref), (outcomes[0][2], phi_ref)):
+                tolerance_abs = 1e-12 * np.linalg.cond(jbar) * (1 + np.abs(ref).max())
+                np.testing.assert_allclose(np.frombuffer(got), ref, rtol=0, atol=tolerance_abs)
             checked += 1
     assert statuses.count(0) >= 20 and statuses.count(1) >= 3, statuses  # both OK and SINGULAR compared
     assert checked >= 20
