@@ -143,3 +143,56 @@ def test_every_kernel_with_joint_trig_fills_the_table(arm: str):
         if "joint_trig[" in body:
             assert body.count(f"{arm}_joint_sincos(q, joint_trig);") == 1, body[:200]
     assert text.count(f"{arm}_joint_sincos(q, joint_trig);") >= 8
+
+
+ATAN2_DRIVER = r"""
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+typedef double arm_real;
+{helper}
+/* reads (y, x) pairs from stdin; prints the ulp error of arm_atan2 against libm's and whether both
+   have the same bits (NaN: both NaN) */
+int main(void) {{
+    double y, x;
+    while (scanf("%lf %lf", &y, &x) == 2) {{
+        double got = arm_atan2(y, x), want = atan2(y, x);
+        double up = nextafter(fabs(want), INFINITY) - fabs(want);
+        int same = (got != got && want != want) || memcmp(&got, &want, sizeof got) == 0;
+        printf("%.6f %d\n", want == 0 ? (got == 0 ? 0.0 : 1e9) : fabs(got - want) / up, same);
+    }}
+    return 0;
+}}
+"""
+
+
+def run_atan2(pairs: np.ndarray, tmp_path) -> np.ndarray:
+    from symgen.codegen.backends.c.trig import atan2_lines
+
+    helper = "\n".join(atan2_lines("arm", CPrinter("double").literal))
+    source, exe = tmp_path / "atan2.c", tmp_path / "atan2"
+    source.write_text(ATAN2_DRIVER.format(helper=helper))
+    subprocess.run(["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-o", str(exe), str(source),
+                    "-lm"], check=True)
+    text = "\n".join(f"{float(y)!r} {float(x)!r}" for y, x in pairs)
+    out = subprocess.run([str(exe)], input=text, capture_output=True, text=True, check=True).stdout
+    return np.array([[float(v) for v in line.split()] for line in out.splitlines()])
+
+
+def test_atan2_within_three_ulp_of_libm(tmp_path, rng: np.random.Generator):
+    """Every octant and both sides of the reduction at tan(pi/8) and of |y| = |x|, at several scales."""
+    x, y = rng.normal(size=(2, 30000)) * rng.choice([1e-100, 1e-5, 1.0, 1e5, 1e100], (2, 30000))
+    ratio = np.concatenate([np.tan(np.pi / 8) * (1 + rng.uniform(-1e-12, 1e-12, 3000)),
+                            1 + rng.uniform(-1e-12, 1e-12, 3000)])
+    base = rng.uniform(0.1, 10, ratio.size) * rng.choice([-1, 1], ratio.size)
+    edges = np.stack([ratio * base * rng.choice([-1, 1], ratio.size), base], axis=1)
+    rows = run_atan2(np.concatenate([np.stack([y, x], axis=1), edges, edges[:, ::-1]]), tmp_path)
+    assert rows[:, 0].max() <= 3.0, rows[:, 0].max()
+
+
+def test_atan2_hands_zeros_nan_inf_and_extremes_to_libm(tmp_path):
+    values = [0.0, -0.0, 1.0, -1.0, np.nan, np.inf, -np.inf, 1e-200, -1e-200, 1e200, 5e-324]
+    pairs = np.array([(y, x) for y in values for x in values if 0 in (y, x) or not np.isfinite([y, x]).all()
+                      or max(abs(y), abs(x)) > 1e150 or min(abs(y), abs(x)) < 1e-150])
+    rows = run_atan2(pairs, tmp_path)
+    assert rows[:, 1].all(), pairs[rows[:, 1] == 0]
