@@ -79,7 +79,7 @@ static void loops_lu_solve(const real LU[K * K], const int pivot[K], const real 
     }
     for (i = K - 1; i >= 0; --i) {
         real sum = b[i];
-        for (j = i + 1; j < K; ++j) {
+        for (j = K - 1; j > i; --j) {   /* the unknown solved last (b[i + 1]) subtracted last */
             sum -= LU[i * K + j] * b[j];
         }
         b[i] = sum * inv_diag[i];

@@ -99,7 +99,8 @@ def _column(k: int, col: int, c: Spelling) -> list[str]:
 
 
 def _lu_solve(k: int, real: str) -> list[str]:
-    """b = (LU)^-1 P b in place: the row swaps, then each row's sum as one left-to-right expression."""
+    """b = (LU)^-1 P b in place: the row swaps, then each row's sum as one left-to-right expression,
+    the unknown solved last at its end (forward: b[i − 1], back: b[i + 1])."""
     if k == 1:
         return ["(void)LU;", "(void)pivot;                                     /* 1 x 1: nothing to swap */",
                 "b[0] = b[0] * inv_diag[0];"]
@@ -107,8 +108,8 @@ def _lu_solve(k: int, real: str) -> list[str]:
     lines += [f"t = b[{i}]; b[{i}] = b[pivot[{i}]]; b[pivot[{i}]] = t;" for i in range(k - 1)]
     for i in range(1, k):
         lines.append(f"b[{i}] = b[{i}]" + "".join(f" - LU[{i * k + j}] * b[{j}]" for j in range(i)) + ";")
-    for i in range(k - 1, -1, -1):
-        terms = "".join(f" - LU[{i * k + j}] * b[{j}]" for j in range(i + 1, k))
+    for i in range(k - 1, -1, -1):  # b[i + 1], solved just before, subtracted last: the critical path is short
+        terms = "".join(f" - LU[{i * k + j}] * b[{j}]" for j in range(k - 1, i, -1))
         lines.append(f"b[{i}] = (b[{i}]{terms}) * inv_diag[{i}];" if terms else f"b[{i}] = b[{i}] * inv_diag[{i}];")
     return lines
 
