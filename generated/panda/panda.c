@@ -11720,7 +11720,8 @@ static int panda_lu_factor(panda_real A[9], int pivot[3], panda_real inv_diag[3]
     return 1;
 }
 
-/* Solves A x = b in place with the factors of panda_lu_factor; each row's sum in a local. */
+/* Solves A x = b in place with the factors of panda_lu_factor; each row's sum in a local, the
+ * unknown solved last subtracted last (it ends the chain of dependent operations). */
 static void panda_lu_solve(const panda_real LU[9], const int pivot[3], const panda_real inv_diag[3],
                            panda_real b[3]) {
     panda_real t;
@@ -11730,7 +11731,7 @@ static void panda_lu_solve(const panda_real LU[9], const int pivot[3], const pan
     b[2] = b[2] - LU[6] * b[0] - LU[7] * b[1];
     b[2] = b[2] * inv_diag[2];
     b[1] = (b[1] - LU[5] * b[2]) * inv_diag[1];
-    b[0] = (b[0] - LU[1] * b[1] - LU[2] * b[2]) * inv_diag[0];
+    b[0] = (b[0] - LU[2] * b[2] - LU[1] * b[1]) * inv_diag[0];
 }
 
 /* x = J-bar^-1 b with the block's factors (b is not changed). */

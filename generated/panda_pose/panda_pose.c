@@ -12892,7 +12892,8 @@ static int panda_pose_lu_factor(panda_pose_real A[36], int pivot[6], panda_pose_
     return 1;
 }
 
-/* Solves A x = b in place with the factors of panda_pose_lu_factor; each row's sum in a local. */
+/* Solves A x = b in place with the factors of panda_pose_lu_factor; each row's sum in a local, the
+ * unknown solved last subtracted last (it ends the chain of dependent operations). */
 static void panda_pose_lu_solve(const panda_pose_real LU[36], const int pivot[6], const panda_pose_real inv_diag[6],
                                 panda_pose_real b[6]) {
     panda_pose_real t;
@@ -12908,10 +12909,10 @@ static void panda_pose_lu_solve(const panda_pose_real LU[36], const int pivot[6]
     b[5] = b[5] - LU[30] * b[0] - LU[31] * b[1] - LU[32] * b[2] - LU[33] * b[3] - LU[34] * b[4];
     b[5] = b[5] * inv_diag[5];
     b[4] = (b[4] - LU[29] * b[5]) * inv_diag[4];
-    b[3] = (b[3] - LU[22] * b[4] - LU[23] * b[5]) * inv_diag[3];
-    b[2] = (b[2] - LU[15] * b[3] - LU[16] * b[4] - LU[17] * b[5]) * inv_diag[2];
-    b[1] = (b[1] - LU[8] * b[2] - LU[9] * b[3] - LU[10] * b[4] - LU[11] * b[5]) * inv_diag[1];
-    b[0] = (b[0] - LU[1] * b[1] - LU[2] * b[2] - LU[3] * b[3] - LU[4] * b[4] - LU[5] * b[5]) * inv_diag[0];
+    b[3] = (b[3] - LU[23] * b[5] - LU[22] * b[4]) * inv_diag[3];
+    b[2] = (b[2] - LU[17] * b[5] - LU[16] * b[4] - LU[15] * b[3]) * inv_diag[2];
+    b[1] = (b[1] - LU[11] * b[5] - LU[10] * b[4] - LU[9] * b[3] - LU[8] * b[2]) * inv_diag[1];
+    b[0] = (b[0] - LU[5] * b[5] - LU[4] * b[4] - LU[3] * b[3] - LU[2] * b[2] - LU[1] * b[1]) * inv_diag[0];
 }
 
 /* x = J-bar^-1 b with the block's factors (b is not changed). */

@@ -1905,7 +1905,8 @@ static int planar3_lu_factor(planar3_real A[9], int pivot[3], planar3_real inv_d
     return 1;
 }
 
-/* Solves A x = b in place with the factors of planar3_lu_factor; each row's sum in a local. */
+/* Solves A x = b in place with the factors of planar3_lu_factor; each row's sum in a local, the
+ * unknown solved last subtracted last (it ends the chain of dependent operations). */
 static void planar3_lu_solve(const planar3_real LU[9], const int pivot[3], const planar3_real inv_diag[3],
                              planar3_real b[3]) {
     planar3_real t;
@@ -1915,7 +1916,7 @@ static void planar3_lu_solve(const planar3_real LU[9], const int pivot[3], const
     b[2] = b[2] - LU[6] * b[0] - LU[7] * b[1];
     b[2] = b[2] * inv_diag[2];
     b[1] = (b[1] - LU[5] * b[2]) * inv_diag[1];
-    b[0] = (b[0] - LU[1] * b[1] - LU[2] * b[2]) * inv_diag[0];
+    b[0] = (b[0] - LU[2] * b[2] - LU[1] * b[1]) * inv_diag[0];
 }
 
 /* x = J-bar^-1 b with the block's factors (b is not changed). */

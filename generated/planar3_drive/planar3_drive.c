@@ -2022,7 +2022,8 @@ static int planar3_drive_lu_factor(planar3_drive_real A[9], int pivot[3], planar
     return 1;
 }
 
-/* Solves A x = b in place with the factors of planar3_drive_lu_factor; each row's sum in a local. */
+/* Solves A x = b in place with the factors of planar3_drive_lu_factor; each row's sum in a local, the
+ * unknown solved last subtracted last (it ends the chain of dependent operations). */
 static void planar3_drive_lu_solve(const planar3_drive_real LU[9], const int pivot[3], const planar3_drive_real inv_diag[3],
                                    planar3_drive_real b[3]) {
     planar3_drive_real t;
@@ -2032,7 +2033,7 @@ static void planar3_drive_lu_solve(const planar3_drive_real LU[9], const int piv
     b[2] = b[2] - LU[6] * b[0] - LU[7] * b[1];
     b[2] = b[2] * inv_diag[2];
     b[1] = (b[1] - LU[5] * b[2]) * inv_diag[1];
-    b[0] = (b[0] - LU[1] * b[1] - LU[2] * b[2]) * inv_diag[0];
+    b[0] = (b[0] - LU[2] * b[2] - LU[1] * b[1]) * inv_diag[0];
 }
 
 /* x = J-bar^-1 b with the block's factors (b is not changed). */

@@ -9419,7 +9419,8 @@ static int puma560_lu_factor(puma560_real A[9], int pivot[3], puma560_real inv_d
     return 1;
 }
 
-/* Solves A x = b in place with the factors of puma560_lu_factor; each row's sum in a local. */
+/* Solves A x = b in place with the factors of puma560_lu_factor; each row's sum in a local, the
+ * unknown solved last subtracted last (it ends the chain of dependent operations). */
 static void puma560_lu_solve(const puma560_real LU[9], const int pivot[3], const puma560_real inv_diag[3],
                              puma560_real b[3]) {
     puma560_real t;
@@ -9429,7 +9430,7 @@ static void puma560_lu_solve(const puma560_real LU[9], const int pivot[3], const
     b[2] = b[2] - LU[6] * b[0] - LU[7] * b[1];
     b[2] = b[2] * inv_diag[2];
     b[1] = (b[1] - LU[5] * b[2]) * inv_diag[1];
-    b[0] = (b[0] - LU[1] * b[1] - LU[2] * b[2]) * inv_diag[0];
+    b[0] = (b[0] - LU[2] * b[2] - LU[1] * b[1]) * inv_diag[0];
 }
 
 /* x = J-bar^-1 b with the block's factors (b is not changed). */

@@ -1825,7 +1825,8 @@ static int scara_lu_factor(scara_real A[9], int pivot[3], scara_real inv_diag[3]
     return 1;
 }
 
-/* Solves A x = b in place with the factors of scara_lu_factor; each row's sum in a local. */
+/* Solves A x = b in place with the factors of scara_lu_factor; each row's sum in a local, the
+ * unknown solved last subtracted last (it ends the chain of dependent operations). */
 static void scara_lu_solve(const scara_real LU[9], const int pivot[3], const scara_real inv_diag[3],
                            scara_real b[3]) {
     scara_real t;
@@ -1835,7 +1836,7 @@ static void scara_lu_solve(const scara_real LU[9], const int pivot[3], const sca
     b[2] = b[2] - LU[6] * b[0] - LU[7] * b[1];
     b[2] = b[2] * inv_diag[2];
     b[1] = (b[1] - LU[5] * b[2]) * inv_diag[1];
-    b[0] = (b[0] - LU[1] * b[1] - LU[2] * b[2]) * inv_diag[0];
+    b[0] = (b[0] - LU[2] * b[2] - LU[1] * b[1]) * inv_diag[0];
 }
 
 /* x = J-bar^-1 b with the block's factors (b is not changed). */
