@@ -1,5 +1,6 @@
 """The choice of J̄'s graph: x̄, J̄ and J̄̇ as CasADi graphs, J̄̇ as J̄'s forward-mode derivative along q̇,
-from the differentiated or the geometric J̄, whichever prints the fewest operations.
+from the differentiated or the geometric J̄, whichever prints the fewest operations; and the step's
+J̄̇ q̇_r without J̄̇ (`step_rates`: the frame data step_kinematics writes, the closed form in it).
 
 May import: derivation, kinematics, the modules of its own package.
 """
