@@ -26,7 +26,7 @@ polynomial:
   atan((s − b)/(s + b)), so t = (s − m·b)/(b + m·s) with m exactly 0 or 1 and |t| ≤ tan(π/8).
 * Polynomial: atan t = t + t·z·P(z), z = t², P of degree 9, fitted to atan's relative error on
   |t| ≤ tan(π/8) (least squares at 200 Chebyshev nodes, 50 digits; within 1 ulp there in double).
-* Octant: π/2 − r where |y| > |x|, π − r where x < 0, the sign of y; each a product with a factor that
+* Octant: π/2 − r where |y| > |x|, π − r where x < 0, −r where y < 0; each a product with a factor that
   is exactly 0 or ±1, the octant's constant summed first.  Within 3 ulp of glibc (the most at
   |y| ≈ tan(π/8)|x|, where t's own rounding adds to the polynomial's), `tests/test_joint_trig.py`.
 * libm's atan2 where min(|x|, |y|) < 1e-150 or max(|x|, |y|) > 1e150: zeros (and their signs), NaN,
@@ -127,7 +127,7 @@ def atan2_lines(prefix: str, literal: Callable[[float], str]) -> list[str]:
     one, two = literal(1.0), literal(2.0)
     return [
         f"{t} {prefix}_atan2({t} y, {t} x) {{",
-        f"    {t} ax = fabs(x), ay = fabs(y), big, small, m, t, z, p, r, swap, left;",
+        f"    {t} ax = fabs(x), ay = fabs(y), big, small, m, t, z, p, r, swap, left, below;",
         "    big = ax > ay ? ax : ay;",
         "    small = ax > ay ? ay : ax;",
         f"    if (!(small >= {low} && big <= {high})) {{",
@@ -143,6 +143,7 @@ def atan2_lines(prefix: str, literal: Callable[[float], str]) -> list[str]:
         "    /* the octant's constant first (sums of pi/4, pi/2, pi: one rounding), then +-atan t */",
         f"    r = swap * {literal(1.5707963267948966)} + ({one} - {two} * swap) * (m * {literal(0.7853981633974483)});",
         f"    r = left * {literal(3.141592653589793)} + ({one} - {two} * left) * r;",
-        f"    return copysign(r + ({one} - {two} * swap) * ({one} - {two} * left) * p, y);",
+        f"    below = ({t})(y < {literal(0.0)});                 /* y is not 0 here */",
+        f"    return ({one} - {two} * below) * (r + ({one} - {two} * swap) * ({one} - {two} * left) * p);",
         "}",
     ]
