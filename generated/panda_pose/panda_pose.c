@@ -73,7 +73,7 @@ void panda_pose_joint_sincos(const panda_pose_real q[restrict 7], panda_pose_rea
 /* atan2 by one division and a polynomial on |t| <= tan(pi/8), within 3 ulp of libm's; libm's own for
  * zeros, NaN, Inf and extreme quotients. */
 panda_pose_real panda_pose_atan2(panda_pose_real y, panda_pose_real x) {
-    panda_pose_real ax = fabs(x), ay = fabs(y), big, small, m, t, z, p, r, swap, left;
+    panda_pose_real ax = fabs(x), ay = fabs(y), big, small, m, t, z, p, r, swap, left, below;
     big = ax > ay ? ax : ay;
     small = ax > ay ? ay : ax;
     if (!(small >= 1e-150 && big <= 1e+150)) {
@@ -98,7 +98,8 @@ panda_pose_real panda_pose_atan2(panda_pose_real y, panda_pose_real x) {
     /* the octant's constant first (sums of pi/4, pi/2, pi: one rounding), then +-atan t */
     r = swap * 1.5707963267948966 + (1.0 - 2.0 * swap) * (m * 0.7853981633974483);
     r = left * 3.141592653589793 + (1.0 - 2.0 * left) * r;
-    return copysign(r + (1.0 - 2.0 * swap) * (1.0 - 2.0 * left) * p, y);
+    below = (panda_pose_real)(y < 0.0);                 /* y is not 0 here */
+    return (1.0 - 2.0 * below) * (r + (1.0 - 2.0 * swap) * (1.0 - 2.0 * left) * p);
 }
 
 /* mass matrix M(q, φ) */
