@@ -103,6 +103,10 @@ typedef struct {
  * q and table must not overlap (the definition declares them restrict). */
 void panda_pose_joint_sincos(const panda_pose_real q[7], panda_pose_real table[14]);
 
+/* atan2(y, x) as the functions below use it: within 3 ulp of libm's (libm's own for zeros, NaN, Inf
+ * and min(|x|, |y|) < 1e-150 or max(|x|, |y|) > 1e150). */
+panda_pose_real panda_pose_atan2(panda_pose_real y, panda_pose_real x);
+
 /* The model functions: an output array must not overlap an input array (the outputs are written while the
  * inputs are still being read); only panda_pose_step allows it, for tau. */
 /* mass matrix M(q, φ) */
@@ -138,8 +142,11 @@ void panda_pose_Jbar_dot(const panda_pose_real q[7], const panda_pose_real qd[7]
 /* x̄, J̄ and J̄̇ in one pass (sines and cosines shared) */
 void panda_pose_kinematics(const panda_pose_real q[7], const panda_pose_real qd[7], panda_pose_real xbar[7], panda_pose_real Jbar[49], panda_pose_real Jbar_dot[49]);
 
-/* x̄, J̄, J̄̇ and the sines and cosines that step_dynamics reads */
-void panda_pose_step_kinematics(const panda_pose_real q[7], const panda_pose_real qd[7], panda_pose_real xbar[7], panda_pose_real Jbar[49], panda_pose_real Jbar_dot[49], panda_pose_real sincos[14]);
+/* x̄, J̄, the sines and cosines and the frame data the later parts read */
+void panda_pose_step_kinematics(const panda_pose_real q[7], panda_pose_real xbar[7], panda_pose_real Jbar[49], panda_pose_real sincos[14], panda_pose_real frame[44]);
+
+/* J̄̇ q̇_r of the second solve (the derivative of Eq. 16), J̄̇ not formed */
+void panda_pose_step_rates(const panda_pose_real sincos[14], const panda_pose_real q[7], const panda_pose_real frame[44], const panda_pose_real qd[7], const panda_pose_real qr_d[7], panda_pose_real Jbar_dot_qr_d[7]);
 
 /* Ȳ φ and Ȳᵀ (q̇_r − q̇) of Eqs. (19)-(21), Ȳ not formed; sincos from step_kinematics */
 void panda_pose_step_dynamics(const panda_pose_real sincos[14], const panda_pose_real q[7], const panda_pose_real qd[7], const panda_pose_real qr_d[7], const panda_pose_real qr_dd[7], const panda_pose_real phi[50], panda_pose_real Ybar_phi[7], panda_pose_real Ybar_T_r[50]);
