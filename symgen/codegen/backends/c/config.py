@@ -20,7 +20,7 @@ from .checks import FINITE_TERM, GAIN_TERM, end_line, entry_lines, start_line, s
 from .printer import CPrinter, c_declarations
 from .products import rate_lines, torque_lines
 from .solve import Spelling, unrolled_solve
-from .trig import atan2_lines, joint_sincos_lines
+from .trig import joint_sincos_lines
 
 TEMPLATES = ((".h", "c/header.h.jinja"), (".c", "c/source.c.jinja"))
 
@@ -119,10 +119,8 @@ def kernel_context(kernel: Kernel, program: Program, printer: CPrinter, prefix: 
 
 
 def context(job: RenderInput) -> dict:
+    printer = CPrinter(job.real)
     prefix = job.params.robot.name
-    # double: the file's own atan2 where a kernel has one (`trig.atan2_lines`); float keeps atan2f
-    own_atan2 = job.real == "double" and any(i.op == "atan2" for prog in job.programs for i in prog.instructions)
-    printer = CPrinter(job.real, f"{prefix}_atan2" if own_atan2 else None)
     infinity = "HUGE_VALF" if job.real == "float" else "HUGE_VAL"
     kernels = [kernel_context(k, prog, printer, prefix) for k, prog in zip(job.kernels, job.programs, strict=True)]
     shared = common_context(job, printer.literal, infinity)
@@ -134,8 +132,7 @@ def context(job: RenderInput) -> dict:
     trig = any(k["trig"] for k in kernels)
     joint_sincos = joint_sincos_lines(prefix, job.real, n, printer.literal, printer.suffix) if trig else []
     return {**shared, "unrolled": unrolled_solve(shared["solve"], n, spelling), "products": products, "checks": checks,
-            "joint_sincos": joint_sincos, "atan2": atan2_lines(prefix, printer.literal) if own_atan2 else [],
-            "state_lines": state_lines(prefix, n, job.params.p),
+            "joint_sincos": joint_sincos, "state_lines": state_lines(prefix, n, job.params.p),
             "kernels": kernels, "zero": printer.literal(0.0), "fabs": "fabs" + printer.suffix,
             "infinity": infinity, "sincos_size": sincos_size(job.kernels), "frame_size": frame_size(job.kernels),
             "ceil": "ceil" + printer.suffix, "pi": printer.literal(math.pi), "two_pi": printer.literal(2 * math.pi)}

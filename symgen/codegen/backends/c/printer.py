@@ -15,12 +15,10 @@ MATH_FUNCTIONS = ("sin", "cos", "tan", "asin", "acos", "atan", "atan2", "exp", "
 class CPrinter(Printer):
     """C for one real type: float gets sinf/cosf and `f` literals, so nothing is promoted to double."""
 
-    def __init__(self, real: str, atan2: str | None = None) -> None:
+    def __init__(self, real: str) -> None:
         self.real = real
         self.suffix = "f" if real == "float" else ""
         fn = {name: name + self.suffix for name in MATH_FUNCTIONS}
-        if atan2 is not None:  # the generated file's own (`trig.atan2_lines`)
-            fn["atan2"] = atan2
         self.templates = {
             "assign": "{0}", "add": "{0} + {1}", "sub": "{0} - {1}", "mul": "{0}*{1}", "div": "{0}/{1}",
             "neg": "-{0}", "sq": "{0}*{0}", "twice": "{0} + {0}", "inv": self.literal(1.0) + "/{0}",

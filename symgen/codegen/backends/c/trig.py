@@ -19,19 +19,6 @@ The method:
 
 Measured against glibc in `tests/test_joint_trig.py`.
 
-`<name>_atan2` (double only, where a kernel has an atan2: the roll-pitch-yaw rows of x̄) replaces
-libm's atan2 (about 150 instructions per call in glibc 2.36 at -O2, 75 here) by one division and a
-polynomial:
-* Reduction: s = min(|x|, |y|), b = max(|x|, |y|); where s > tan(π/8)·b, atan(s/b) = π/4 +
-  atan((s − b)/(s + b)), so t = (s − m·b)/(b + m·s) with m exactly 0 or 1 and |t| ≤ tan(π/8).
-* Polynomial: atan t = t + t·z·P(z), z = t², P of degree 9, fitted to atan's relative error on
-  |t| ≤ tan(π/8) (least squares at 200 Chebyshev nodes, 50 digits; within 1 ulp there in double).
-* Octant: π/2 − r where |y| > |x|, π − r where x < 0, −r where y < 0; each a product with a factor that
-  is exactly 0 or ±1, the octant's constant summed first.  Within 3 ulp of glibc (the most at
-  |y| ≈ tan(π/8)|x|, where t's own rounding adds to the polynomial's), `tests/test_joint_trig.py`.
-* libm's atan2 where min(|x|, |y|) < 1e-150 or max(|x|, |y|) > 1e150: zeros (and their signs), NaN,
-  Inf, and quotients that would underflow.
-
 May import: nothing of symgen.
 """
 
@@ -50,11 +37,6 @@ REDUCTION = {
               12582912.0, 4000.0),
 }
 SIN_DEGREE = {"double": 17, "float": 9}
-# P of atan t = t + t z P(z), z = t^2 on |t| <= tan(pi/8): the fit of the module docstring
-ATAN_COEFFICIENTS = (-0.3333333333333001, 0.19999999999062132, -0.14285714193373011, 0.11111106585838057,
-                     -0.0909078100448785, 0.07690050350453657, -0.06640978676645641, 0.05691851840917154,
-                     -0.04357253738852811, 0.02123880364848641)
-ATAN_RANGE = (1.0e-150, 1.0e150)
 COS_DEGREE = {"double": 16, "float": 10}
 
 
@@ -115,35 +97,5 @@ def joint_sincos_lines(prefix: str, real: str, n: int, literal: Callable[[float]
         f"            table[{n} + i] = cos{suffix}(q[i]);",
         "        }",
         "    }",
-        "}",
-    ]
-
-
-def atan2_lines(prefix: str, literal: Callable[[float], str]) -> list[str]:
-    """The C text of `double <prefix>_atan2(double y, double x)` (public: kernels compiled in their own
-    translation units call it), as the module docstring describes."""
-    t = f"{prefix}_real"
-    low, high = (literal(v) for v in ATAN_RANGE)
-    one, two = literal(1.0), literal(2.0)
-    return [
-        f"{t} {prefix}_atan2({t} y, {t} x) {{",
-        f"    {t} ax = fabs(x), ay = fabs(y), big, small, m, t, z, p, r, swap, left, below;",
-        "    big = ax > ay ? ax : ay;",
-        "    small = ax > ay ? ay : ax;",
-        f"    if (!(small >= {low} && big <= {high})) {{",
-        "        return atan2(y, x);                  /* 0, NaN, Inf; a quotient that would underflow */",
-        "    }",
-        f"    m = ({t})(small > {literal(0.41421356237309503)} * big);   /* 1 beyond tan(pi/8) */",
-        "    t = (small - m * big) / (big + m * small);",
-        "    z = t * t;",
-        *(f"    {line}" for line in _horner("p", literal, list(ATAN_COEFFICIENTS))),
-        "    p = t + t * z * p;",
-        f"    swap = ({t})(ay > ax);",
-        f"    left = ({t})(x < {literal(0.0)});",
-        "    /* the octant's constant first (sums of pi/4, pi/2, pi: one rounding), then +-atan t */",
-        f"    r = swap * {literal(1.5707963267948966)} + ({one} - {two} * swap) * (m * {literal(0.7853981633974483)});",
-        f"    r = left * {literal(3.141592653589793)} + ({one} - {two} * left) * r;",
-        f"    below = ({t})(y < {literal(0.0)});                 /* y is not 0 here */",
-        f"    return ({one} - {two} * below) * (r + ({one} - {two} * swap) * ({one} - {two} * left) * p);",
         "}",
     ]
