@@ -70,38 +70,6 @@ void panda_pose_joint_sincos(const panda_pose_real q[restrict 7], panda_pose_rea
     }
 }
 
-/* atan2 by one division and a polynomial on |t| <= tan(pi/8), within 3 ulp of libm's; libm's own for
- * zeros, NaN, Inf and extreme quotients. */
-panda_pose_real panda_pose_atan2(panda_pose_real y, panda_pose_real x) {
-    panda_pose_real ax = fabs(x), ay = fabs(y), big, small, m, t, z, p, r, swap, left, below;
-    big = ax > ay ? ax : ay;
-    small = ax > ay ? ay : ax;
-    if (!(small >= 1e-150 && big <= 1e+150)) {
-        return atan2(y, x);                  /* 0, NaN, Inf; a quotient that would underflow */
-    }
-    m = (panda_pose_real)(small > 0.41421356237309503 * big);   /* 1 beyond tan(pi/8) */
-    t = (small - m * big) / (big + m * small);
-    z = t * t;
-    p = 0.02123880364848641;
-    p = -0.04357253738852811 + z * p;
-    p = 0.05691851840917154 + z * p;
-    p = -0.06640978676645641 + z * p;
-    p = 0.07690050350453657 + z * p;
-    p = -0.0909078100448785 + z * p;
-    p = 0.11111106585838057 + z * p;
-    p = -0.14285714193373011 + z * p;
-    p = 0.19999999999062132 + z * p;
-    p = -0.3333333333333001 + z * p;
-    p = t + t * z * p;
-    swap = (panda_pose_real)(ay > ax);
-    left = (panda_pose_real)(x < 0.0);
-    /* the octant's constant first (sums of pi/4, pi/2, pi: one rounding), then +-atan t */
-    r = swap * 1.5707963267948966 + (1.0 - 2.0 * swap) * (m * 0.7853981633974483);
-    r = left * 3.141592653589793 + (1.0 - 2.0 * left) * r;
-    below = (panda_pose_real)(y < 0.0);                 /* y is not 0 here */
-    return (1.0 - 2.0 * below) * (r + (1.0 - 2.0 * swap) * (1.0 - 2.0 * left) * p);
-}
-
 /* mass matrix M(q, φ) */
 void panda_pose_M(const panda_pose_real q[7], const panda_pose_real phi[50], panda_pose_real M[49]) {
     panda_pose_real joint_trig[14];
@@ -8070,7 +8038,7 @@ void panda_pose_xbar(const panda_pose_real q[7], panda_pose_real xbar[7]) {
     a1 = a0*a1;
     a3 = a5 - a1;
     a7 = -a7;
-    a3 = panda_pose_atan2(a3, a7);
+    a3 = atan2(a3, a7);
     xbar[3] = a3;
     a1 = a5 + a1;
     a1 = -a1;
@@ -8102,9 +8070,9 @@ void panda_pose_xbar(const panda_pose_real q[7], panda_pose_real xbar[7]) {
     a2 = a0*a0;
     a2 = a5 + a2;
     a2 = sqrt(a2);
-    a1 = panda_pose_atan2(a1, a2);
+    a1 = atan2(a1, a2);
     xbar[4] = a1;
-    a0 = panda_pose_atan2(a0, a3);
+    a0 = atan2(a0, a3);
     xbar[5] = a0;
     xbar[6] = a8;
 }
@@ -9378,7 +9346,7 @@ void panda_pose_kinematics(const panda_pose_real q[7], const panda_pose_real qd[
     a64 = a59*a64;
     a65 = a61 - a64;
     a66 = -a58;
-    a65 = panda_pose_atan2(a65, a66);
+    a65 = atan2(a65, a66);
     xbar[3] = a65;
     a61 = a64 + a61;
     a64 = -a61;
@@ -9410,9 +9378,9 @@ void panda_pose_kinematics(const panda_pose_real q[7], const panda_pose_real qd[
     a70 = a69*a69;
     a67 = a67 + a70;
     a70 = sqrt(a67);
-    a64 = panda_pose_atan2(a64, a70);
+    a64 = atan2(a64, a70);
     xbar[4] = a64;
-    a64 = panda_pose_atan2(a66, a69);
+    a64 = atan2(a66, a69);
     xbar[5] = a64;
     xbar[6] = a2;
     a2 = -a45;
@@ -10342,7 +10310,7 @@ void panda_pose_step_kinematics(const panda_pose_real q[7], panda_pose_real xbar
     a8 = a23*a8;
     a27 = a26 - a8;
     a34 = -a5;
-    a27 = panda_pose_atan2(a27, a34);
+    a27 = atan2(a27, a34);
     xbar[3] = a27;
     a8 = a8 + a26;
     a26 = -a8;
@@ -10374,9 +10342,9 @@ void panda_pose_step_kinematics(const panda_pose_real q[7], panda_pose_real xbar
     a13 = a10*a10;
     a13 = a39 + a13;
     a14 = sqrt(a13);
-    a17 = panda_pose_atan2(a26, a14);
+    a17 = atan2(a26, a14);
     xbar[4] = a17;
-    a17 = panda_pose_atan2(a37, a10);
+    a17 = atan2(a37, a10);
     xbar[5] = a17;
     xbar[6] = a4;
     a4 = 0.0;

@@ -103,10 +103,6 @@ typedef struct {
  * q and table must not overlap (the definition declares them restrict). */
 void panda_pose_joint_sincos(const panda_pose_real q[7], panda_pose_real table[14]);
 
-/* atan2(y, x) as the functions below use it: within 3 ulp of libm's (libm's own for zeros, NaN, Inf
- * and min(|x|, |y|) < 1e-150 or max(|x|, |y|) > 1e150). */
-panda_pose_real panda_pose_atan2(panda_pose_real y, panda_pose_real x);
-
 /* The model functions: an output array must not overlap an input array (the outputs are written while the
  * inputs are still being read); only panda_pose_step allows it, for tau. */
 /* mass matrix M(q, φ) */
