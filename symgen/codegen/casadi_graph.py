@@ -72,7 +72,7 @@ _FUNCTIONS: dict[str, Callable[..., ca.SX]] = {
 
 
 def to_casadi(expressions: Sequence[se.Basic], symbols: Mapping[se.Symbol, ca.SX],
-              symengine_cse: bool = True) -> list[ca.SX]:
+              symengine_cse: bool = True, definitions: Mapping[se.Symbol, se.Basic] | None = None) -> list[ca.SX]:
     """Convert ``expressions``; ``symbols`` maps each free SymEngine symbol to an SX scalar.
 
     SymEngine's common-subexpression elimination runs first: it finds sums and products
@@ -80,15 +80,25 @@ def to_casadi(expressions: Sequence[se.Basic], symbols: Mapping[se.Symbol, ca.SX
     operations on a 7-DOF regressor).  Its cost grows faster than the expressions (the fused step
     kernel of a 12-DOF arm: 7.8 s of 9.3 s), so ``symengine_cse=False`` leaves the sharing to the
     memo and CasADi's own CSE for hyper-redundant arms.
+
+    ``definitions``: symbols of ``expressions`` that stand for expressions of the inputs
+    (`dynamics.printed_model.Atoms`).  They go through the one CSE with the expressions, so that
+    what both contain (a cos(q_i) times a link length) is computed once.
     """
     memo: dict[se.Basic, ca.SX] = dict(symbols)
-    replacements, reduced = se.cse(list(expressions)) if symengine_cse else ([], list(expressions))
+    defined = dict(definitions or {})
+    roots = [*defined.values(), *expressions]
+    replacements, reduced = se.cse(roots) if symengine_cse else ([], roots)
+    # the definitions come first, so their common subexpressions are numbered (and converted) before
+    # any that contains one of their symbols: a definition is converted where it is first used
+    pending = dict(zip(defined, reduced[:len(defined)], strict=True))
     for symbol, expression in replacements:
-        _convert(expression, memo)
+        _convert(expression, memo, pending)
         memo[symbol] = memo[expression]
-    for expression in reduced:
-        _convert(expression, memo)
-    return [memo[expression] for expression in reduced]
+    outputs = reduced[len(defined):]
+    for expression in outputs:
+        _convert(expression, memo, pending)
+    return [memo[expression] for expression in outputs]
 
 
 def substitute(expressions: Sequence[se.Basic], mapping: Mapping[se.Basic, se.Basic]) -> list[se.Basic]:
@@ -123,12 +133,15 @@ def substitute(expressions: Sequence[se.Basic], mapping: Mapping[se.Basic, se.Ba
     return [memo[root] for root in expressions]
 
 
-def _convert(root: se.Basic, memo: dict[se.Basic, ca.SX]) -> None:
+def _convert(root: se.Basic, memo: dict[se.Basic, ca.SX], pending: Mapping[se.Symbol, se.Basic]) -> None:
     for node in post_order([root], memo):
         if node.is_Number or isinstance(node, _CONSTANT):
             memo[node] = ca.SX(_number(node))
         elif isinstance(node, se.Symbol):
-            raise UnsupportedExpressionError(f"free symbol {node} is not an input of the function")
+            if node not in pending:
+                raise UnsupportedExpressionError(f"free symbol {node} is not an input of the function")
+            _convert(pending[node], memo, pending)
+            memo[node] = memo[pending[node]]
         else:
             args = node.args
             memo[node] = _build(node, [memo[arg] for arg in args], args)

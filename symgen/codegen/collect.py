@@ -71,10 +71,11 @@ def collect_kernels(derivation: Derivation) -> list[Kernel]:
         Kernel("tau", f"inverse dynamics τ = M q̈ + Vm q̇ + G + {friction} (recursive Newton–Euler)",
                [a_q, a_qd, a_qdd, a_phi], [Array("tau", n, 1, "tau")], [q, qd, sym["qdd"], phi], [torque]),
         Kernel("Y", f"regressor: Y φ = M q̈ + Vm q̇ + G + {friction}", [a_q, a_qd, a_qdd],
-               [Array("Y", n, p, "Y")], [q, qd, sym["qdd"]], [y]),
+               [Array("Y", n, p, "Y")], [q, qd, sym["qdd"]], y.values, printed=y.printed, atoms=y.atoms),
         Kernel("Ybar", f"regressor of Eq. (19): Ȳ φ = M q̈_r + Vm q̇_r + G + {friction}",
                [a_q, a_qd, a_qr_d, a_qr_dd],
-               [Array("Ybar", n, p, "Ybar")], [q, qd, sym["qr_d"], sym["qr_dd"]], [ybar]),
+               [Array("Ybar", n, p, "Ybar")], [q, qd, sym["qr_d"], sym["qr_dd"]], ybar.values,
+               printed=ybar.printed, atoms=ybar.atoms),
         Kernel("xbar", "extended task coordinates x̄ = [x; y_s]", [a_q], [Array("xbar", n, 1, "xbar")], [q],
                [kin.xbar]),
         Kernel("Jbar", "extended Jacobian J̄ = ∂x̄/∂q", [a_q], [Array("Jbar", n, n, "Jbar")], [q], [kin.Jbar]),
@@ -101,8 +102,12 @@ def step_kernels(derivation: Derivation, phi: list[se.Symbol]) -> list[Kernel]:
     a_trig = Array("sincos", len(trig), 1, "sin(q_i), cos(q_i) of the revolute joints, interleaved")
     a_q, a_qd = Array("q", n, 1, "joint positions"), Array("qd", n, 1, "joint velocities")
     params = derivation.parameterization
-    torque, gradient = step_terms(derivation.robot, derivation.geometry, q, qd, sym["qr_d"], sym["qr_dd"],
-                                  params.standard_in_base(phi), params.kept_columns)
+    terms = step_terms(derivation.robot, derivation.geometry, q, qd, sym["qr_d"], sym["qr_dd"],
+                       params.standard_in_base(phi), params.kept_columns)
+    # the values, the printed form and the atoms' definitions in one substitution, so that they share
+    definitions = se.DenseMatrix(list(terms.atoms.values()))
+    values_and_printed = substitute_matrices([*terms.values, *terms.printed, definitions], mapping)
+    atoms = dict(zip(terms.atoms, values_and_printed[4], strict=True))
     values = se.DenseMatrix([f(q[i]) for i in joints for f in (se.sin, se.cos)])
     return [
         Kernel("step_kinematics", "x̄, J̄, J̄̇ and the sines and cosines that step_dynamics reads", [a_q, a_qd],
@@ -112,6 +117,6 @@ def step_kernels(derivation: Derivation, phi: list[se.Symbol]) -> list[Kernel]:
                [a_trig, a_q, a_qd, Array("qr_d", n, 1, "q̇_r"), Array("qr_dd", n, 1, "q̈_r"),
                 Array("phi", p, 1, "base parameters")],
                [Array("Ybar_phi", n, 1, "Ȳ φ"), Array("Ybar_T_r", p, 1, "Ȳᵀ (q̇_r − q̇)")],
-               [trig, q, qd, sym["qr_d"], sym["qr_dd"], phi],
-               substitute_matrices([torque, gradient], mapping)),
+               [trig, q, qd, sym["qr_d"], sym["qr_dd"], phi], values_and_printed[:2],
+               printed=values_and_printed[2:4], atoms=atoms),
     ]

@@ -9,7 +9,7 @@ May import: derivation, the modules of its own package.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import symengine as se
@@ -43,6 +43,10 @@ class Kernel:
     symbols: list[list[se.Symbol]]  # per input, its scalar symbols in order
     expressions: list[se.DenseMatrix]  # per output, the symbolic value
     function: ca.Function | None = None
+    # the outputs as converted, when they are built from symbols standing for shared inner quantities
+    # (`dynamics.printed_model.Atoms`), and what each symbol stands for; None: the expressions
+    printed: list[se.DenseMatrix] | None = None
+    atoms: dict[se.Symbol, se.Basic] = field(default_factory=dict)
 
     @property
     def python_name(self) -> str:
@@ -80,9 +84,10 @@ def casadi_function(kernel: Kernel) -> ca.Function:
     """The kernel as a CasADi SX function with dense, row-major flattened outputs."""
     inputs = [ca.SX.sym(a.name, a.size) for a in kernel.inputs]
     mapping = {s: inputs[k][i] for k, group in enumerate(kernel.symbols) for i, s in enumerate(group)}
-    flat = [m[r, c] for m in kernel.expressions for r in range(m.rows) for c in range(m.cols)]
+    printed = kernel.printed if kernel.printed is not None else kernel.expressions
+    flat = [m[r, c] for m in printed for r in range(m.rows) for c in range(m.cols)]
     joints = next(a.size for a in kernel.inputs if a.name == "q")
-    values = to_casadi(flat, mapping, symengine_cse=joints <= SYMENGINE_CSE_MAX_JOINTS)
+    values = to_casadi(flat, mapping, symengine_cse=joints <= SYMENGINE_CSE_MAX_JOINTS, definitions=kernel.atoms)
     outputs, start = [], 0
     for a in kernel.outputs:
         outputs.append(ca.densify(ca.vertcat(*values[start:start + a.size])))

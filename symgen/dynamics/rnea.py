@@ -204,17 +204,19 @@ def _cross_columns(w: Vector, matrix: se.DenseMatrix) -> se.DenseMatrix:
 
 
 def rnea_regressor(robot: Robot, q: list, qd: list, qr_d: list, qr_dd: list,
-                   geometry: Geometry | None = None) -> se.DenseMatrix:
+                   geometry: Geometry | None = None, motions: list[LinkMotion] | None = None) -> se.DenseMatrix:
     """Ȳ_std(q, q̇, q̇_r, q̈_r), n × (standard parameters); Y_std when qr_d is qd and qr_dd is q̈.
 
     τ_i = Σ_{k ≥ i} J_v,k[:, i]·f_k + J_ω,k[:, i]·n_k (virtual work; Jacobians in frame k),
     plus the per-joint columns where modelled: F_V,i q̇_r,i, F_C,i sgn(q̇_r,i) (sgn(0) = 0; at the
     reference velocity in Ȳ, so q̇ in Y; docs/gains.md) and the armature I_a,i q̈_r,i (q̈_i in Y).
+    ``motions``: the forward recursion at these rates when the caller has it (or a form of it: the
+    code generator passes symbols standing for its entries, `printed_model.Atoms`).
     """
     n = robot.n
     geometry = geometry or link_geometry(robot, q)
     columns: list[list[se.Basic]] = []
-    motions = link_motions(robot, q, qd, qr_d, qr_dd, local=geometry.local)
+    motions = motions if motions is not None else link_motions(robot, q, qd, qr_d, qr_dd, local=geometry.local)
     for k, (motion, link, (jv, jw)) in enumerate(zip(motions, robot.links, geometry.jacobians, strict=True)):
         for force, moment in link_wrench_columns(motion):
             columns.append([(jv[:, i].T * force)[0, 0] + (jw[:, i].T * moment)[0, 0] if i <= k else se.Integer(0)
@@ -227,13 +229,15 @@ def rnea_regressor(robot: Robot, q: list, qd: list, qr_d: list, qr_dd: list,
 
 
 def rnea_torques(robot: Robot, q: list, qd: list, qr_d: list, qr_dd: list, phi_std: list,
-                 gravity: bool = True, geometry: Geometry | None = None) -> se.DenseMatrix:
+                 gravity: bool = True, geometry: Geometry | None = None,
+                 motions: list[LinkMotion] | None = None) -> se.DenseMatrix:
     """Ȳ_std(q, q̇, q̇_r, q̈_r)·φ_std without friction, with the parameters folded into each link's
     wrench before it is projected (what an inverse-dynamics routine does): far fewer operations
-    than the regressor times φ when several such evaluations are needed."""
+    than the regressor times φ when several such evaluations are needed.  ``motions`` as in
+    `rnea_regressor` (the forward recursion with this ``gravity``)."""
     geometry = geometry or link_geometry(robot, q)
     wrenches, offset = [], 0
-    motions = link_motions(robot, q, qd, qr_d, qr_dd, gravity, geometry.local)
+    motions = motions if motions is not None else link_motions(robot, q, qd, qr_d, qr_dd, gravity, geometry.local)
     for motion, link in zip(motions, robot.links, strict=True):
         force, moment = se.zeros(3, 1), se.zeros(3, 1)
         for value, (f, m) in zip(phi_std[offset:offset + 10], link_wrench_columns(motion), strict=True):
