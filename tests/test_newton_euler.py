@@ -132,3 +132,27 @@ def test_link_velocities_are_the_frame_velocities(arm: Arm, rng: np.random.Gener
             rot, spin = pose[:3, :3], pose[:3, :3].T @ derivative[k][:3, :3]
             np.testing.assert_allclose(got[k, :3], rot.T @ derivative[k][:3, 3], atol=1e-8)
             np.testing.assert_allclose(got[k, 3:], [spin[2, 1], spin[0, 2], spin[1, 0]], atol=1e-8)
+
+
+@pytest.mark.parametrize("name", ["planar3", "scara"])
+def test_printed_forms_equal_their_values_exactly(name: str):
+    """Y, Ȳ and the step's Ȳφ, Ȳᵀr as the code generator converts them (built from `Atoms`, the symbols
+    standing for the links' ω, ω̇, a, velocities and Jacobian entries) minus the same built from the
+    expressions: with each symbol replaced by what it stands for, identically zero when expanded."""
+    import symgen
+    from symgen.dynamics.printed_model import base_regressors, step_terms
+    from symgen.dynamics.rnea import link_geometry
+
+    robot = symgen.load_robot(ROBOTS_DIR / f"{name}.yaml")
+    q, qd = joint_symbols(robot.n)
+    sym = regressor_symbols(robot.n)
+    geometry = link_geometry(robot, q)
+    phi = [se.Symbol(p) for p in standard_parameter_names(robot)]
+    columns = list(range(len(phi)))
+    staged = [*base_regressors(robot, geometry, q, qd, sym["qdd"], sym["qr_d"], sym["qr_dd"], columns),
+              step_terms(robot, geometry, q, qd, sym["qr_d"], sym["qr_dd"], phi, columns)]
+    assert all(s.atoms for s in staged)  # the printed forms do use symbols
+    for s in staged:
+        for value, printed in zip(s.values, s.printed, strict=True):
+            written_out = printed.subs(s.atoms)
+            assert all(se.expand(a - b) == 0 for a, b in zip(value, written_out, strict=True))
