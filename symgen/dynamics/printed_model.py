@@ -32,10 +32,11 @@ from .rnea import (
     rnea_torques,
 )
 
-# Entries this small (tree nodes) stay inline in `Atoms`.  With 15, no kernel of a shipped arm prints
-# more than 1.3 % more operations than without atoms (panda's step_dynamics 1194 -> 1210; scara's Y
-# 140 -> 136); with none inline, panda's step_dynamics had 4.8 % more.
-INLINE_NODES = 15
+# Entries this small (tree nodes) stay inline in `Atoms`: the first links' quantities, so SymEngine
+# still merges signs and powers there.  With 100 the shipped arms print at most one operation more per
+# kernel than without atoms (puma560's Y 942 -> 943; panda's step_dynamics 1194 -> 1190), iCub's
+# kernels under 1 % more; with 15, panda's step_dynamics had 1.3 % more, with none inline 4.8 %.
+INLINE_NODES = 100
 
 
 def _tree_size_at_most(expr: se.Basic, limit: int) -> bool:
@@ -65,9 +66,9 @@ class Atoms:
 
     def entry(self, value: se.Basic, name: str) -> se.Basic:
         """A symbol for ``value`` times its numeric factor (-x: -symbol, so that signs and numbers still
-        meet); a small ``value`` (at most `INLINE_NODES` as a tree: qd1 + qd2, sin(q2)·qd1) stays as it
-        is, so that SymEngine still merges it with its neighbours (sin(q2)·qd1 · sin(q2)·qr_d1 =
-        sin²(q2)·qd1·qr_d1)."""
+        meet); a small ``value`` (at most `INLINE_NODES` as a tree, such as qd1 + qd2 or sin(q2)·qd1)
+        stays as it is, so that SymEngine still merges it with its neighbours (sin(q2)·qd1 ·
+        sin(q2)·qr_d1 = sin²(q2)·qd1·qr_d1)."""
         factor = value.args[0] if isinstance(value, se.Mul) and value.args[0].is_Number else se.Integer(1)
         rest = value / factor
         if _tree_size_at_most(rest, INLINE_NODES):
