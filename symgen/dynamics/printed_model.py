@@ -33,10 +33,11 @@ from .rnea import (
 )
 
 # Entries this small (tree nodes) stay inline in `Atoms`: the first links' quantities, so SymEngine
-# still merges signs and powers there.  With 100 the shipped arms print at most one operation more per
-# kernel than without atoms (puma560's Y 942 -> 943; panda's step_dynamics 1194 -> 1190), iCub's
-# kernels under 1 % more; with 15, panda's step_dynamics had 1.3 % more, with none inline 4.8 %.
-INLINE_NODES = 100
+# still merges signs and powers there.  With 150 no kernel of a shipped arm prints more than one
+# operation more than without atoms (planar3's step_dynamics 171 -> 172; panda's 1194 -> 1193), iCub's
+# under 1 % more.  The count moves by a few operations with the value (the order of the CSE's terms):
+# 100 gave planar3_drive's step_dynamics +2.1 %, 15 panda's +1.3 %, none inline panda's +4.8 %.
+INLINE_NODES = 150
 
 
 def _tree_size_at_most(expr: se.Basic, limit: int) -> bool:
