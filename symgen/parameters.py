@@ -12,11 +12,13 @@ parameters are found numerically and made exact:
    to an exact number, and the solution is checked exactly on further rows;
 3. φ_b = φ_B + K·φ_D, Y = Y_std[:, B], and the same K serves Ȳ (it is linear in M, Vm, G).
 
-May import: description, dynamics, errors, numeric.
+May import: description, dynamics, errors, expr, numeric.
 """
 
 from __future__ import annotations
 
+import functools
+import operator
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -25,12 +27,14 @@ from fractions import Fraction
 import numpy as np
 import symengine as se
 import sympy
+from sympy.polys.domains import QQ
 from sympy.polys.matrices import DomainMatrix
 
 from .description import Robot, joint_symbols
 from .dynamics.lagrange import joint_parameter_values, link_parameters, standard_parameter_names
 from .dynamics.rnea import Geometry, rnea_regressor
 from .errors import GenerationError, RobotFileError, listing
+from .expr import post_order
 from .numeric import evaluate_matrix
 
 # Preference within a link: a parameter earlier in this list is kept, later ones are grouped into it.
@@ -211,22 +215,67 @@ def _rational(value: Fraction) -> se.Basic:
 
 
 def sample_exact(y_std: se.DenseMatrix, args: list, robot: Robot, rng: np.random.Generator,
-                 states: int) -> sympy.Matrix:
-    """Y_std stacked over exact states (SymPy matrix of exact numbers)."""
+                 states: int) -> list[list]:
+    """Y_std stacked over exact states: rows of exact rationals (SymPy's QQ), each state's n rows in order.
+
+    Y_std's graph is walked once, each distinct node evaluated over all states at once in exact
+    rational arithmetic (the nodes are shared between the entries: 1508 for Panda's 539 entries;
+    substituting each state into the matrix instead walked every entry's tree, 0.5 s of Panda's
+    parameterization).  A node that is not rational at an exact state (sin of a sum, a bare
+    revolute angle, an irrational constant) raises `IrrationalTrigError`, as a substitution would
+    have left it unevaluated."""
     n = robot.n
     q, rest = args[:n], args[n:]
-    rows = []
-    for _ in range(states):
+    draws = []
+    for _ in range(states):  # the draws in their order: the joints' exact sin/cos, then the other arguments
         values = exact_state(robot, q, rng)
         values.update({s: se.Integer(int(rng.integers(-9, 10))) / int(rng.integers(1, 10)) for s in rest})
-        block = y_std.xreplace(values)
-        if not all(_is_rational(entry) for entry in block):
-            raise IrrationalTrigError
-        rows += [[block[r, c]._sympy_() for c in range(block.cols)] for r in range(block.rows)]
-    matrix = sympy.Matrix(rows)
-    if not all(entry.is_Rational for entry in matrix):
-        raise IrrationalTrigError
-    return matrix
+        draws.append(values)
+    memo: dict[se.Basic, object] = {}
+    for key in draws[0]:
+        memo[key] = np.empty(states, dtype=object)
+        memo[key][:] = [_exact_number(values[key]) for values in draws]
+    flat = [y_std[r, c] for r in range(y_std.rows) for c in range(y_std.cols)]
+    try:
+        for node in post_order(flat, memo):
+            memo[node] = _exact_node(node, memo)
+    except ZeroDivisionError:  # a division by a quantity that is 0 at this state: not a rational value
+        raise IrrationalTrigError from None
+    columns = [np.broadcast_to(np.asarray(memo[entry], dtype=object), (states,)) for entry in flat]
+    cols = y_std.cols
+    return [[columns[r * cols + c][k] for c in range(cols)] for k in range(states) for r in range(y_std.rows)]
+
+
+def _exact_number(value: se.Basic) -> object:
+    if isinstance(value, se.Integer):
+        return QQ(int(value))
+    if isinstance(value, se.Rational):
+        return QQ(int(value.p), int(value.q))
+    raise IrrationalTrigError
+
+
+def _exact_node(node: se.Basic, memo: dict) -> object:
+    """One node of Y_std from its arguments' values (arrays over the states, or one number)."""
+    if isinstance(node, se.Integer | se.Rational):
+        return _exact_number(node)
+    if not node.args or any(a not in memo for a in node.args):
+        raise IrrationalTrigError  # a symbol without a value: a bare revolute angle, a constant such as pi
+    values = [memo[a] for a in node.args]
+    if isinstance(node, se.Add):
+        return functools.reduce(operator.add, values)
+    if isinstance(node, se.Mul):
+        return functools.reduce(operator.mul, values)
+    if isinstance(node, se.Pow) and isinstance(node.args[1], se.Integer):
+        return values[0] ** int(node.args[1])
+    # anything else (sgn q̇ of Coulomb friction, sin of a prismatic q): SymEngine's own value at each
+    # state, which must be rational, as a substitution would have evaluated it
+    count = max((len(v) for v in values if isinstance(v, np.ndarray)), default=1)
+    columns = [np.broadcast_to(np.asarray(v, dtype=object), (count,)) for v in values]
+    result = np.empty(count, dtype=object)
+    result[:] = [_exact_number(node.func(*(se.Integer(int(x.numerator)) / se.Integer(int(x.denominator))
+                                           for x in state)))
+                 for state in zip(*columns, strict=True)]
+    return result
 
 
 def rational_dh_trig(robot: Robot) -> bool:
@@ -285,16 +334,17 @@ def exact_dependencies(regressors: StandardRegressors, robot: Robot, kept: list[
                        dependent: list[int], rng: np.random.Generator) -> sympy.Matrix:
     """K (len(kept) × len(dependent)) with Y_D = Y_B K, solved and checked exactly."""
     exact = sample_exact(regressors.y, regressors.args, robot, rng, _state_count(robot, 2 * len(kept)))
-    w_b, w_d = exact[:, kept], exact[:, dependent]
-    rows = independent_columns(np.array(w_b.T.evalf(), dtype=float), list(range(w_b.rows)))
+    w_b = [[row[k] for k in kept] for row in exact]
+    w_d = [[row[k] for k in dependent] for row in exact]
+    rows = independent_columns(np.array([[float(x) for x in row] for row in w_b]).T, list(range(len(w_b))))
     if len(rows) < len(kept):
         raise ParameterizationError(f"{robot.path}: exact samples do not determine the base parameters")
-    square = DomainMatrix.from_Matrix(w_b[rows, :])
-    rhs = DomainMatrix.from_Matrix(w_d[rows, :]).convert_to(square.domain)
-    solution = square.lu_solve(rhs).to_Matrix()
-    if (w_b * solution - w_d).applyfunc(sympy.expand) != sympy.zeros(*w_d.shape):
+    square = DomainMatrix([w_b[i] for i in rows], (len(rows), len(kept)), QQ)
+    solution = square.lu_solve(DomainMatrix([w_d[i] for i in rows], (len(rows), len(dependent)), QQ))
+    # every sampled row, the ones not solved for too, must hold exactly
+    if DomainMatrix(w_b, (len(w_b), len(kept)), QQ) * solution != DomainMatrix(w_d, (len(w_d), len(dependent)), QQ):
         raise ParameterizationError(f"{robot.path}: base-parameter dependencies do not hold exactly on the check rows")
-    return solution
+    return solution.to_Matrix()
 
 
 def standard_nominal_exact(robot: Robot) -> list[se.Basic]:

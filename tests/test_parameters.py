@@ -187,3 +187,29 @@ def test_params_cli_json_and_paper_constants(capsys: pytest.CaptureFixture[str])
     for name, got in {"p3": p3, "p4": p4, "p5": p5, "p6": p6, "p7": p7}.items():
         assert abs(got - printed[name]) <= 0.02 * printed[name], name
     assert value["MY2"] == 0 and value["MY3"] == 0
+
+
+@pytest.mark.parametrize("name", ["planar3_drive", "scara"])
+def test_exact_samples_equal_substitution(name: str):
+    """The exact rational samples of Y_std (one walk of its graph over all states) equal SymEngine's own
+    substitution of each state into the matrix: Coulomb sgn(q̇) (planar3_drive) and a prismatic joint
+    (scara) included."""
+    import symengine as se
+
+    from symgen.parameters import exact_state, sample_exact
+
+    robot = symgen.load_robot(f"robots/{name}.yaml")
+    regressors = parameterization(f"robots/{name}.yaml").regressors
+    n, states = robot.n, 4
+    rows = sample_exact(regressors.y, regressors.args, robot, np.random.default_rng(3), states)
+    rng = np.random.default_rng(3)  # the same draws, in the same order
+    expected = []
+    for _ in range(states):
+        values = exact_state(robot, regressors.args[:n], rng)
+        values.update({s: se.Integer(int(rng.integers(-9, 10))) / int(rng.integers(1, 10))
+                       for s in regressors.args[n:]})
+        block = regressors.y.xreplace(values)
+        expected += [[sympy.Rational(str(block[r, c])) for c in range(block.cols)] for r in range(block.rows)]
+    assert len(rows) == len(expected) == states * n
+    assert [[sympy.Rational(int(x.numerator), int(x.denominator)) for x in row] for row in rows] == expected
+    assert any(x != 0 for row in rows for x in row)
