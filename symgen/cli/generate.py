@@ -48,7 +48,9 @@ def cmd_generate(args: argparse.Namespace) -> int:
             check_report_path(report_path, directory)
         if stages.enabled:
             print(f"symgen generate {printable(robot.path)}: {robot.name}, n = {robot.n}", file=sys.stderr)
-        code = generate(robot, options, derivation=derivation, stages=stages)
+        # the gain-margin test reads only the derivation: it runs while gcc compiles the verification build
+        code = generate(robot, options, derivation=derivation, stages=stages,
+                        while_compiling=lambda: failing_sampled_data(derivation))
         with stages("write"):
             written = write_output(code, directory)
             if report_path is not None:
@@ -75,21 +77,25 @@ def cmd_generate(args: argparse.Namespace) -> int:
         print(f"  wrote the measurements (errors, compiler, stack, times) to {printable(str(report_path))}")
     if written.kept:
         print(f"  kept {', '.join(written.kept)}: no longer generated, but edited since symgen wrote it")
-    warn_sampled_data(derivation)
+    warn_sampled_data(code.alongside)
     return EXIT_OK
 
 
-def warn_sampled_data(derivation) -> None:  # noqa: ANN001 - Derivation
-    """`generate` writes a controller whose gains fail the sampled-data margin (the paper's own case
-    must stay generable), with one warning line on stderr; `check` is what fails on it."""
+def failing_sampled_data(derivation):  # noqa: ANN001, ANN201 - Derivation -> MarginReport | None
+    """The gain margins where the robot file's gains fail at some pose of `check`'s sample, else None."""
     from ..gains.margins import failing_margins
 
     if not derivation.has_links:
-        return
+        return None
     try:
-        report = failing_margins(derivation)  # None: the gains hold at every pose
+        return failing_margins(derivation)  # None: the gains hold at every pose
     except ValueError:
-        return
+        return None
+
+
+def warn_sampled_data(report) -> None:  # noqa: ANN001 - MarginReport | None
+    """`generate` writes a controller whose gains fail the sampled-data margin (the paper's own case
+    must stay generable), with one warning line on stderr; `check` is what fails on it."""
     if report is not None and report.status == "fail":
         print(f"warning: {report.worst().line(report.dt)} (symgen check fails; symgen tune proposes gains)",
               file=sys.stderr)

@@ -82,6 +82,9 @@ def compile_split(source: Path, library: Path, real: str, functions: Mapping[str
         unit.write_text(text if name.endswith(".rest") else header + text, encoding="utf-8")
         jobs.append((unit.name, functions.get(name, "-O2"), ["-c", "-o", f"{name}.o"]))
     usage = ["-fstack-usage"] if stack_usage else []
+    # the longest units first, so that the last one to finish is a short one (gcc's time grows with the
+    # function's size; panda's Ybar and Y take 0.5 s each, most units under 0.1 s)
+    jobs.sort(key=lambda job: -(workdir / job[0]).stat().st_size)
 
     def run(job: tuple[str, str, list[str]]) -> str:
         file, level, extra = job

@@ -8,6 +8,7 @@ from __future__ import annotations
 import hashlib
 import os
 import time
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,7 +36,7 @@ from .verify import (
     TOLERANCE,
     Verification,
     build_generated,
-    prepare_references,
+    references,
     verify,
     well_conditioned_states,
 )
@@ -80,6 +81,7 @@ class GeneratedCode:
     verification: Verification
     seconds: dict[str, float] = field(default_factory=dict)
     report: dict = field(default_factory=dict)  # what this machine measured (`measurement_report`)
+    alongside: object = None  # what `generate`'s ``while_compiling`` returned
 
 
 def default_output(robot: Robot, options: GenerateOptions) -> Path:
@@ -98,11 +100,13 @@ def source_label(path: str) -> str:
 
 
 def generate(robot: Robot, options: GenerateOptions, derivation: Derivation | None = None,
-             stages: Stages | None = None) -> GeneratedCode:
+             stages: Stages | None = None, while_compiling: Callable[[], object] | None = None) -> GeneratedCode:
     """All files of one arm, verified; nothing is written (see `write_output`).
 
     Every stage reads the one ``derivation`` of the run; ``stages`` reports each stage's
-    progress and time (silent by default)."""
+    progress and time (silent by default).  ``while_compiling`` is work of the caller's that does not
+    depend on the code (the CLI's gain-margin test), run while gcc compiles; its result is
+    `GeneratedCode.alongside`."""
     if robot.links is None:
         raise RobotFileError(robot.path, "links", "missing required key (code generation needs link data)")
     if "c" in options.languages and symbol_clash(robot.name):
@@ -139,13 +143,15 @@ def generate(robot: Robot, options: GenerateOptions, derivation: Derivation | No
         c_source = Path(tmp) / f"{robot.name}.c" if "c" in options.languages else None
         python_path = Path(tmp) / f"{robot.name}.py" if "python" in options.languages else None
         with stages("compile"), ThreadPoolExecutor(1, thread_name_prefix="symgen-compile") as pool:
-            # gcc runs in its own process while this one compiles verification's reference functions
-            # (on a 12-DOF arm each takes ~10-30 s): the two overlap on a machine with two cores
+            # gcc runs in its own processes while this one computes everything that does not need the code:
+            # verification's samples and reference values (SymEngine's graph, the Lagrangian, the NumPy
+            # step), then the caller's ``while_compiling``; on two cores the Python and gcc overlap
             build = pool.submit(build_generated, kernels, params, c_source, python_path, options.real, Path(tmp))
-            prepare_references(derivation, kernels)
+            expected = references(derivation, kernels)
+            alongside = while_compiling() if while_compiling is not None else None
             code = build.result()
         with stages("verify"):
-            verification = verify(derivation, kernels, code, options.real)
+            verification = verify(derivation, kernels, code, options.real, expected)
         target = target_metadata(options, c_source, robot.name)
     metadata = build_metadata(meta, params, settings, kernels, programs, options, files)
     if target is not None:
@@ -153,7 +159,7 @@ def generate(robot: Robot, options: GenerateOptions, derivation: Derivation | No
     files[f"{robot.name}.json"] = jsontext.dumps(metadata, indent=2, ensure_ascii=False) + "\n"
     seconds = {**stages.seconds, "total": time.perf_counter() - start}
     report = measurement_report(metadata, verification, target, seconds)
-    return GeneratedCode(files, metadata, verification, seconds, report)
+    return GeneratedCode(files, metadata, verification, seconds, report, alongside)
 
 
 def refuse_unusable_jbar(derivation: Derivation) -> None:

@@ -133,38 +133,56 @@ def build_generated(kernels: list[Kernel], params, c_source: Path | None, python
     return built
 
 
-def verify(derivation: Derivation, kernels: list[Kernel], code: BuiltCode, real: str, seed: int = 0) -> Verification:
-    """Compare C and Python with the symbolic model; raise VerificationError beyond the tolerance."""
+@dataclass
+class References:
+    """The reference side of `verify`, computed before the code under test exists (while the C compiles):
+    per check, the sampled inputs and what the symbolic model, the Lagrangian or the NumPy step gives there."""
+
+    kernels: dict[str, tuple[list, list[np.ndarray]]] = field(default_factory=dict)  # name -> (samples, values)
+    derived: dict[str, tuple[list, list[np.ndarray]]] = field(default_factory=dict)  # "M_vs_derived" -> ...
+    step: list[tuple] = field(default_factory=list)  # per state: (q, q̇, x̄_d, ẋ̄_d, ẍ̄_d), (status, τ, Δφ̂)
+
+
+def references(derivation: Derivation, kernels: list[Kernel], seed: int = 0) -> References:
+    """Every sample `verify` compares at and the reference values there (none of them reads the generated
+    code: SymEngine's graph, the compiled Lagrangian, `controller.reference_outcome`)."""
     robot, params = derivation.robot, derivation.parameterization
-    result = Verification(stack_bytes=code.stack_bytes, compiler=code.compiler, reduced=code.reduced)
-    c, py = code.c, code.python
     rng = np.random.default_rng(seed)
     joint_types = [j.type for j in robot.joints]
     symbolic = {k.name: _symbolic(derivation, k) for k in kernels}
     nominal = params.nominal  # a property that converts the exact values: once
+    refs = References()
     for kernel in kernels:
         samples = [random_inputs(kernel, joint_types, nominal, rng) for _ in range(SAMPLES)]
-        reference = list(symbolic[kernel.name].batch(np.array([np.concatenate(s) for s in samples])))
-        result.errors[kernel.name] = _errors(kernel, samples, reference, c, py)
-    result.errors.update(_direct_model_errors(derivation, kernels, c, py, rng, joint_types))
-    result.errors.update(_regressor_errors(derivation, kernels, c, py, rng, joint_types))
+        refs.kernels[kernel.name] = (samples, list(symbolic[kernel.name].batch(
+            np.array([np.concatenate(s) for s in samples]))))
+    refs.derived.update(_direct_model_references(derivation, rng, joint_types))
+    refs.derived.update(_regressor_references(derivation, kernels, rng, joint_types))
     # the step's states from a generator of their own: how many samples the kernels above draw (one more
     # kernel, another output) does not move them
-    step_rng = np.random.default_rng([seed, 1])
-    result.errors.update(_step_errors(derivation, symbolic, c, py, step_rng, joint_types))
+    refs.step = _step_references(derivation, symbolic, np.random.default_rng([seed, 1]), joint_types)
+    return refs
+
+
+def verify(derivation: Derivation, kernels: list[Kernel], code: BuiltCode, real: str,
+           refs: References | None = None) -> Verification:
+    """Compare C and Python with the references (`references`, computed here unless given); raise
+    VerificationError beyond the tolerance."""
+    refs = refs or references(derivation, kernels)
+    result = Verification(stack_bytes=code.stack_bytes, compiler=code.compiler, reduced=code.reduced)
+    c, py = code.c, code.python
+    by_name = {k.name: k for k in kernels}
+    for kernel in kernels:
+        samples, reference = refs.kernels[kernel.name]
+        result.errors[kernel.name] = _errors(kernel, samples, reference, c, py)
+    for check, (samples, reference) in refs.derived.items():
+        result.errors[check] = _errors(by_name[check.removesuffix("_vs_derived")], samples, reference, c, py)
+    result.errors.update(_step_errors(derivation, refs.step, c, py))
     worst = result.worst()
     if worst > TOLERANCE[real]:
         bad = {f: e for f, e in result.errors.items() if max(e.values(), default=0) > TOLERANCE[real]}
         raise VerificationError(f"generated code differs from the symbolic model beyond {TOLERANCE[real]:g}: {bad}")
     return result
-
-
-def prepare_references(derivation: Derivation, kernels: list[Kernel]) -> None:
-    """Build the reference side of `verify` ahead (each evaluator is cached in the derivation), so that
-    it can run while the C compiles."""
-    for kernel in kernels:
-        _symbolic(derivation, kernel)
-    derivation.energy  # noqa: B018 - the Lagrangian reference
 
 
 def _errors(kernel: Kernel, samples: list, reference: list[np.ndarray], c: _KernelCalls | None,
@@ -200,31 +218,24 @@ def _symbolic(derivation: Derivation, kernel: Kernel) -> Callable[..., np.ndarra
     return stacked
 
 
-def _direct_model_errors(derivation: Derivation, kernels, c, py, rng, joint_types) -> dict[str, dict[str, float]]:
+def _direct_model_references(derivation: Derivation, rng, joint_types) -> dict[str, tuple[list, list]]:
     """M, Vm, G through the base parameters at φ = nominal against the Lagrangian model with the
     standard parameters (no base-parameter grouping on the reference side)."""
     params, n = derivation.parameterization, derivation.robot.n
-    by_name = {k.name: k for k in kernels}
     nominal, phi_std = params.nominal, np.array([float(v) for v in params.standard_nominal])
-    errors = {}
+    found = {}
     for name in ("M", "Vm", "G"):
-        values: dict[str, list] = {"c": [], "python": []}
-        reference = []
+        samples, reference = [], []
         for _ in range(SAMPLES):
             q = random_configurations(joint_types, 1, rng)[0]
             qd = rng.uniform(-2, 2, n)
-            args = [q, qd, nominal] if name == "Vm" else [q, nominal]
-            reference.append(derivation.lagrangian_dynamics(name, q, qd, phi_std))
-            shape = reference[-1].shape
-            if c is not None:
-                values["c"].append(c.call(by_name[name], *args)[0].reshape(shape))
-            if py is not None:
-                values["python"].append(np.reshape(getattr(py, by_name[name].python_name)(*args), shape))
-        errors[f"{name}_vs_derived"] = {lang: relative_error(got, reference) for lang, got in values.items() if got}
-    return errors
+            samples.append([q, qd, nominal] if name == "Vm" else [q, nominal])
+            reference.append(derivation.lagrangian_dynamics(name, q, qd, phi_std).ravel())
+        found[f"{name}_vs_derived"] = (samples, reference)
+    return found
 
 
-def _regressor_errors(derivation: Derivation, kernels, c, py, rng, joint_types) -> dict[str, dict[str, float]]:
+def _regressor_references(derivation: Derivation, kernels, rng, joint_types) -> dict[str, tuple[list, list]]:
     """Y, Ȳ, τ and h (printed from the Newton–Euler graph) against the Lagrangian Y, Ȳ, Y·φ and
     Y(q, q̇, 0)·φ, all read off the one compiled Lagrangian Ȳ_std (Y = Ȳ at q̇_r = q̇, q̈_r = q̈)."""
     params = derivation.parameterization
@@ -241,20 +252,18 @@ def _regressor_errors(derivation: Derivation, kernels, c, py, rng, joint_types) 
         y = derivation.lagrangian_standard(q, qd, qd, qdd)[:, kept]
         return y.ravel() if name == "Y" else y @ arrays[3]
 
-    errors = {}
+    found = {}
     for name in ("Y", "Ybar", "tau", "bias"):
-        kernel = by_name[name]
-        samples = [random_inputs(kernel, joint_types, nominal, rng) for _ in range(SAMPLES)]
-        errors[f"{name}_vs_derived"] = _errors(kernel, samples, [reference(name, s) for s in samples], c, py)
-    return errors
-def _step_errors(derivation: Derivation, symbolic, c, py, rng, joint_types) -> dict[str, dict[str, float]]:
-    """τ and φ̂ after one step against `reference_outcome`, at well-conditioned random states.
+        samples = [random_inputs(by_name[name], joint_types, nominal, rng) for _ in range(SAMPLES)]
+        found[f"{name}_vs_derived"] = (samples, [reference(name, s) for s in samples])
+    return found
 
-    Statuses are compared first: a differing status is an infinite error; where both sides agree
-    on a nonzero status the documented outcome (τ = 0, φ̂ unchanged) is what is compared, so an
-    overflow that both report (gains such as α = 1e300) is agreement, not a difference.  x̄, J̄, J̄̇
-    are the symbolic kernels', evaluated over all states at once; Ȳ at the step's own q̇_r, q̈_r
-    is the Lagrangian's (`Derivation.lagrangian_standard`, the kept columns), known only inside
+
+def _step_references(derivation: Derivation, symbolic, rng, joint_types) -> list[tuple]:
+    """One step's inputs and `reference_outcome` (status, τ, Δφ̂) at well-conditioned random states.
+
+    x̄, J̄, J̄̇ are the symbolic kernels', evaluated over all states at once; Ȳ at the step's own q̇_r,
+    q̈_r is the Lagrangian's (`Derivation.lagrangian_standard`, the kept columns), known only inside
     the step."""
     params, settings = derivation.parameterization, derivation.controller
     n, kept = params.robot.n, params.kept_columns
@@ -270,8 +279,7 @@ def _step_errors(derivation: Derivation, symbolic, c, py, rng, joint_types) -> d
     xbars = symbolic["xbar"].batch(q_all)
     jbars = symbolic["Jbar"].batch(q_all).reshape(-1, n, n)
     jbar_dots = symbolic["Jbar_dot"].batch(np.concatenate([q_all, qd_all], axis=1)).reshape(-1, n, n)
-    values: dict[str, list] = {"c": [], "python": []}
-    reference = []
+    found = []
     for k, (q, (qd, xd, xd_dot, xd_ddot, turns)) in enumerate(zip(states, draws, strict=True)):
         # this state's x̄, J̄, J̄̇, evaluated above (the step asks for them at this q, q̇ only)
         f = KinematicsFunctions(
@@ -282,18 +290,30 @@ def _step_errors(derivation: Derivation, symbolic, c, py, rng, joint_types) -> d
         if angles:  # desired angles a turn away: the wrap of e (Eq. 14) must bring them back
             xd[list(angles)] += 2 * np.pi * turns
         status, tau, phi = reference_outcome(f, settings, settings.phi0, q, qd, xd, xd_dot, xd_ddot)
-        reference.append((status, tau, phi - settings.phi0))
+        found.append(((q, qd, xd, xd_dot, xd_ddot), (status, tau, phi - settings.phi0)))
+    return found
+
+
+def _step_errors(derivation: Derivation, step: list[tuple], c, py) -> dict[str, dict[str, float]]:
+    """τ and φ̂ after one step of the C and the Python against the references (`_step_references`).
+
+    Statuses are compared first: a differing status is an infinite error; where both sides agree
+    on a nonzero status the documented outcome (τ = 0, φ̂ unchanged) is what is compared, so an
+    overflow that both report (gains such as α = 1e300) is agreement, not a difference."""
+    phi0 = derivation.controller.phi0
+    values: dict[str, list] = {"c": [], "python": []}
+    for inputs, (status, _tau, _dphi) in step:
         if c is not None:
             state = c.init()
-            status_c, tau_c = c.step(state, q, qd, xd, xd_dot, xd_ddot)
-            values["c"].append(_outcome(status, status_c, tau_c, np.array(state.phi[:]) - settings.phi0))
+            status_c, tau_c = c.step(state, *inputs)
+            values["c"].append(_outcome(status, status_c, tau_c, np.array(state.phi[:]) - phi0))
         if py is not None:
             state = py.init()
-            status_py, tau_py = py.step(state, q, qd, xd, xd_dot, xd_ddot)
-            values["python"].append(_outcome(status, status_py, tau_py, np.asarray(state.phi) - settings.phi0))
+            status_py, tau_py = py.step(state, *inputs)
+            values["python"].append(_outcome(status, status_py, tau_py, np.asarray(state.phi) - phi0))
     errors = {}
     for part, name in ((1, "step_tau"), (2, "step_phi_update")):
-        ref = [r[part] for r in reference]
+        ref = [r[part] for _inputs, r in step]
         errors[name] = {lang: _nan_safe(relative_error([v[part - 1] for v in got], ref))
                         for lang, got in values.items() if got}
     return errors
