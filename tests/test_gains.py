@@ -157,6 +157,23 @@ def test_generate_warns_exactly_where_the_full_margins_fail():
             assert shortcut is None
 
 
+def test_generate_cli_prints_the_warning_computed_while_compiling(tmp_path):
+    """`symgen generate` runs the margin test while gcc compiles and prints its one warning line after the
+    files are written: the full `margins` report's worst line for planar3_paper, nothing for planar4."""
+    for name, warns in (("planar3_paper", True), ("planar4", False)):
+        result = subprocess.run([sys.executable, "-m", "symgen.cli", "generate", str(ROBOTS / f"{name}.yaml"),
+                                 "-o", str(tmp_path / name)], capture_output=True, text=True, cwd=tmp_path)
+        assert result.returncode == 0, result.stderr
+        assert (tmp_path / name / f"{name}.c").is_file()
+        lines = [line for line in result.stderr.splitlines() if line.startswith("warning:")]
+        if warns:
+            full = margins(robot_and_derivation(name)[1])
+            assert lines == [f"warning: {full.worst().line(full.dt)} (symgen check fails; symgen tune proposes "
+                             "gains)"]
+        else:
+            assert lines == []
+
+
 def test_tuned_text_changes_only_the_gain_lines():
     text = ("# head comment\nname: x\ncontroller:\n  dt: 0.001   # rate\n  alpha:\n    - 1\n    - 2\n"
             "  Kr: [3, 4]  # old\n  # keep me\nsimulation:\n  q0: [0, 0]\n")
