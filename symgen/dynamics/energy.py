@@ -40,7 +40,7 @@ class LinkTerms:
     """Per standard parameter p (rows of the arrays): M^(p), ∂M^(p)/∂q_k and G^(p) at one q."""
 
     mass: np.ndarray  # (N, n, n)
-    mass_derivative: np.ndarray  # (N, n, n, n): [p, k] = ∂M^(p)/∂q_k
+    mass_derivative: np.ndarray | None  # (N, n, n, n): [p, k] = ∂M^(p)/∂q_k (None: not computed)
     gravity: np.ndarray  # (N, n)
     joint_kind: list[tuple[str, int] | None]  # per p: ("FV" | "FC" | "IA", joint) or None (a link parameter)
 
@@ -66,13 +66,14 @@ class EnergyModel:
             self._joint_kind += [None] * len(PARAMETER_KINDS)
             self._joint_kind += [(kind, i) for kind, value in joint_parameter_values(link) if value is not None]
 
-    def terms(self, q: np.ndarray) -> LinkTerms:
+    def terms(self, q: np.ndarray, derivatives: bool = True) -> LinkTerms:
+        """M^(p), G^(p) and, unless ``derivatives`` is False (M and G need none), ∂M^(p)/∂q_k at ``q``."""
         n = self.n
         values = self._evaluate(q)
         mass, derivative, gravity = [], [], []
         for i, link in enumerate(self.robot.links):
             jacobian, d_jacobian, g = values[3 * i], values[3 * i + 1].reshape(n, 6, n), values[3 * i + 2].ravel()
-            m, dm, gr = _link_terms(jacobian[:3], jacobian[3:], d_jacobian[:, :3], d_jacobian[:, 3:], g)
+            m, dm, gr = _link_terms(jacobian[:3], jacobian[3:], d_jacobian[:, :3], d_jacobian[:, 3:], g, derivatives)
             mass.append(m)
             derivative.append(dm)
             gravity.append(gr)
@@ -81,10 +82,10 @@ class EnergyModel:
                     armature = np.zeros((1, n, n))
                     armature[0, i, i] = 1.0 if kind == "IA" else 0.0
                     mass.append(armature)
-                    derivative.append(np.zeros((1, n, n, n)))
+                    derivative.append(np.zeros((1, n, n, n)) if derivatives else None)
                     gravity.append(np.zeros((1, n)))
-        return LinkTerms(np.concatenate(mass), np.concatenate(derivative), np.concatenate(gravity),
-                         self._joint_kind)
+        return LinkTerms(np.concatenate(mass), np.concatenate(derivative) if derivatives else None,
+                         np.concatenate(gravity), self._joint_kind)
 
     def regressor(self, q: np.ndarray, qd: np.ndarray, qr_d: np.ndarray, qr_dd: np.ndarray,
                   terms: LinkTerms | None = None) -> dict[str, np.ndarray]:
@@ -106,12 +107,12 @@ class EnergyModel:
 
     def dynamics(self, name: str, q: np.ndarray, qd: np.ndarray, phi_std: np.ndarray) -> np.ndarray:
         """M, Vm, G or Ṁ at standard parameters ``phi_std``."""
-        t = self.terms(q)
-        derivative = np.einsum("pkij,p->kij", t.mass_derivative, phi_std)  # [k] = ∂M/∂q_k
+        t = self.terms(q, derivatives=name not in ("M", "G"))
         if name == "M":
             return np.einsum("pij,p->ij", t.mass, phi_std)
         if name == "G":
             return t.gravity.T @ phi_std
+        derivative = np.einsum("pkij,p->kij", t.mass_derivative, phi_std)  # [k] = ∂M/∂q_k
         if name == "Mdot":
             return np.einsum("kij,k->ij", derivative, qd)
         if name == "Vm":  # Vm_kj = ½ Σ_i (∂_i M_kj + ∂_j M_ki − ∂_k M_ij) q̇_i
@@ -120,37 +121,51 @@ class EnergyModel:
         raise KeyError(name)
 
 
-def _link_terms(jv: np.ndarray, jw: np.ndarray, djv: np.ndarray, djw: np.ndarray,
-                g: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """M^(p), ∂M^(p)/∂q_k and G^(p) of one link's ten parameters (order of PARAMETER_KINDS), each
-    kind of parameter in one array operation (this runs at every verification state)."""
+def _link_terms(jv: np.ndarray, jw: np.ndarray, djv: np.ndarray, djw: np.ndarray, g: np.ndarray,
+                derivatives: bool = True) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
+    """M^(p), ∂M^(p)/∂q_k (None unless ``derivatives``: most of the work) and G^(p) of one link's ten
+    parameters (order of PARAMETER_KINDS), each kind of parameter in one array operation (this runs at
+    every verification state)."""
+    derivative = _link_mass_derivative(jv, jw, djv, djw) if derivatives else None
+    return _link_mass(jv, jw), derivative, _link_gravity(jv, jw, g)
+
+
+def _link_mass_derivative(jv: np.ndarray, jw: np.ndarray, djv: np.ndarray, djw: np.ndarray) -> np.ndarray:
+    """∂M^(p)/∂q_k of `_link_mass`'s terms, [p, k], from the Jacobians' derivatives (product rule)."""
     n = jv.shape[1]
-    mass = np.empty((len(PARAMETER_KINDS), n, n))
     derivative = np.empty((len(PARAMETER_KINDS), n, n, n))
-    gravity = np.zeros((len(PARAMETER_KINDS), n))
-    # m: ½ m|v|², M = J_vᵀJ_v
-    mass[0] = jv.T @ jv
     d = np.einsum("kra,rb->kab", djv, jv)
     derivative[0] = d + d.transpose(0, 2, 1)
-    gravity[0] = -g @ jv
-    # h = e_c: ω·(e_c × v), M = J_ωᵀS(e_c)J_v + its transpose; e_c × v = rows of S(e_c) J_v
     crossed = np.einsum("crs,sb->crb", _SKEWS, jv)  # [c] = S(e_c) J_v
     d_crossed = np.einsum("crs,ksb->ckrb", _SKEWS, djv)
-    value = np.einsum("ra,crb->cab", jw, crossed)
     d_value = np.einsum("kra,crb->ckab", djw, crossed) + np.einsum("ra,ckrb->ckab", jw, d_crossed)
-    mass[1:4] = value + value.transpose(0, 2, 1)
     derivative[1:4] = d_value + d_value.transpose(0, 1, 3, 2)
-    gravity[1:4] = -np.cross(g, jw.T).T  # g·(J_ω[:, k] × e_c) = e_c·(g × J_ω[:, k])
-    # I_o: ωᵀI_oω, entry (a, b) with its symmetric twin
-    outer = np.einsum("ai,bj->abij", jw, jw)
     d_outer = np.einsum("kai,bj->abkij", djw, jw) + np.einsum("ai,kbj->abkij", jw, djw)
     for index, (a, b) in INERTIA_ENTRIES.items():
-        if a == b:
-            mass[index], derivative[index] = outer[a, a], d_outer[a, a]
-        else:
-            mass[index] = outer[a, b] + outer[b, a]
-            derivative[index] = d_outer[a, b] + d_outer[b, a]
-    return mass, derivative, gravity
+        derivative[index] = d_outer[a, a] if a == b else d_outer[a, b] + d_outer[b, a]
+    return derivative
+
+
+def _link_mass(jv: np.ndarray, jw: np.ndarray) -> np.ndarray:
+    """M^(p) of one link's ten parameters."""
+    n = jv.shape[1]
+    mass = np.empty((len(PARAMETER_KINDS), n, n))
+    mass[0] = jv.T @ jv  # m: ½ m|v|², M = J_vᵀJ_v
+    # h = e_c: ω·(e_c × v), M = J_ωᵀS(e_c)J_v + its transpose; e_c × v = rows of S(e_c) J_v
+    value = np.einsum("ra,crb->cab", jw, np.einsum("crs,sb->crb", _SKEWS, jv))
+    mass[1:4] = value + value.transpose(0, 2, 1)
+    outer = np.einsum("ai,bj->abij", jw, jw)  # I_o: ωᵀI_oω, entry (a, b) with its symmetric twin
+    for index, (a, b) in INERTIA_ENTRIES.items():
+        mass[index] = outer[a, a] if a == b else outer[a, b] + outer[b, a]
+    return mass
+
+
+def _link_gravity(jv: np.ndarray, jw: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """G^(p) of one link's ten parameters (the inertias give none)."""
+    gravity = np.zeros((len(PARAMETER_KINDS), jv.shape[1]))
+    gravity[0] = -g @ jv
+    gravity[1:4] = -np.cross(g, jw.T).T  # g·(J_ω[:, k] × e_c) = e_c·(g × J_ω[:, k])
+    return gravity
 
 
 _SKEWS = np.array([[[0, 0, 0], [0, 0, -1], [0, 1, 0]],
