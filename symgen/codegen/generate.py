@@ -36,6 +36,7 @@ from .verify import (
     TOLERANCE,
     Verification,
     build_generated,
+    import_generated,
     references,
     verify,
     well_conditioned_states,
@@ -145,11 +146,14 @@ def generate(robot: Robot, options: GenerateOptions, derivation: Derivation | No
         with stages("compile"), ThreadPoolExecutor(1, thread_name_prefix="symgen-compile") as pool:
             # gcc runs in its own processes while this one computes everything that does not need the code:
             # verification's samples and reference values (SymEngine's graph, the Lagrangian, the NumPy
-            # step), then the caller's ``while_compiling``; on two cores the Python and gcc overlap
-            build = pool.submit(build_generated, kernels, params, c_source, python_path, options.real, Path(tmp))
+            # step), the caller's ``while_compiling``, the NumPy module's import (Python compiles it);
+            # on two cores the Python and gcc overlap
+            build = pool.submit(build_generated, kernels, params, c_source, options.real, Path(tmp))
             expected = references(derivation, kernels)
             alongside = while_compiling() if while_compiling is not None else None
+            python = import_generated(python_path, robot.name) if python_path is not None else None
             code = build.result()
+            code.python = python
         with stages("verify"):
             verification = verify(derivation, kernels, code, options.real, expected)
         target = target_metadata(options, c_source, robot.name)

@@ -113,9 +113,9 @@ class BuiltCode:
     reduced: dict[str, str] = field(default_factory=dict)  # C function -> its -O, where below -O2
 
 
-def build_generated(kernels: list[Kernel], params, c_source: Path | None, python_path: Path | None, real: str,
-                    workdir: Path) -> BuiltCode:
-    """Compile the C with the firmware warning flags (and -fstack-usage) and import the Python."""
+def build_generated(kernels: list[Kernel], params, c_source: Path | None, real: str, workdir: Path) -> BuiltCode:
+    """Compile the C with the firmware warning flags (and -fstack-usage) and load it; the Python module
+    is `import_generated`'s (imported by the caller while gcc runs)."""
     built = BuiltCode(None, None)
     if c_source is not None:
         levels = compile_levels(kernels, params.robot.name)
@@ -128,9 +128,12 @@ def build_generated(kernels: list[Kernel], params, c_source: Path | None, python
             raise VerificationError(str(exc)) from None
         built.stack_bytes, built.compiler, built.reduced = library.stack_bytes, library.compiler, library.reduced
         built.c = _KernelCalls(CModule(library.library, c_metadata(kernels, params, real)))
-    if python_path is not None:
-        built.python = load_module(python_path, f"_symgen_verify_{params.robot.name}")
     return built
+
+
+def import_generated(python_path: Path, robot_name: str) -> ModuleType:
+    """The generated NumPy module imported from ``python_path`` (Python compiles it: panda's 0.2 s)."""
+    return load_module(python_path, f"_symgen_verify_{robot_name}")
 
 
 @dataclass
