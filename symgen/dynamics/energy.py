@@ -8,8 +8,10 @@ energy of link i in its own frame is T_i = ½(m|v|² + 2ω·(h × v) + ωᵀI_o�
 + J_ωᵀ I_o J_ω] is linear in the standard parameters.  Only the link Jacobians and their
 derivatives ∂J/∂q_k are symbolic (small, compiled once); M, its derivatives and the Christoffel
 symbols Vm_kj = ½ Σ_i (∂M_kj/∂q_i + ∂M_ki/∂q_j − ∂M_ij/∂q_k) q̇_i (Property 2) are formed
-numerically at each state.  This is what verification compares the generated code with: an
-energy (Lagrange) formulation, independent of the Newton–Euler recursion that the code prints,
+numerically at each state; the regressor's columns (`EnergyModel.regressor`) write M^(p) = Jᵀ B_p J with
+J = [J_v; J_ω] and B_p the parameter's basis of the spatial inertia, and contract ∂J/∂q with q̇ and q̇_r
+before any product, so they never form the n × n × n ∂M/∂q.  This is what verification compares the
+generated code with: an energy (Lagrange) formulation, independent of the Newton–Euler recursion that the code prints,
 that costs O(n⁴) numbers per state and no expanded symbolic form, so it scales to
 hyper-redundant arms.  G = ∂U/∂q, U = −Σ gᵀ(m o_i + R_i h_i): ∂o_i/∂q_k = R_i J_v,i[:, k] and
 ∂R_i/∂q_k = S(R_i J_ω,i[:, k]) R_i give G_k = −Σ_i g_iᵀ(m J_v,i[:, k] + J_ω,i[:, k] × h_i) with
@@ -87,23 +89,34 @@ class EnergyModel:
         return LinkTerms(np.concatenate(mass), np.concatenate(derivative) if derivatives else None,
                          np.concatenate(gravity), self._joint_kind)
 
-    def regressor(self, q: np.ndarray, qd: np.ndarray, qr_d: np.ndarray, qr_dd: np.ndarray,
-                  terms: LinkTerms | None = None) -> dict[str, np.ndarray]:
+    def regressor(self, q: np.ndarray, qd: np.ndarray, qr_d: np.ndarray, qr_dd: np.ndarray) -> dict[str, np.ndarray]:
         """The columns of Ȳ_std (Eq. 19) by parts, each (n, N): "inertial" ∂(M q̈_r)/∂φ, "coriolis"
-        ∂(Vm q̇_r)/∂φ with the Christoffel Vm, "static" ∂(G + F_d q̇)/∂φ."""
-        t = terms or self.terms(q)
-        inertial = (t.mass @ qr_dd).T
-        # Vm q̇_r = ½ Σ_ij (∂_i M_kj + ∂_j M_ki − ∂_k M_ij) q̇_i q̇_r,j, as three matrix products
-        d = t.mass_derivative  # [p, i, r, c] = ∂M^(p)_rc/∂q_i
-        along_qd = np.tensordot(d, qd, axes=([1], [0]))  # [p, r, c] = Σ_i ∂_i M_rc q̇_i
-        along_qr = np.tensordot(d, qr_d, axes=([1], [0]))  # Σ_j ∂_j M_rc q̇_r,j
-        coriolis = 0.5 * ((along_qd @ qr_d) + (along_qr @ qd) - ((d @ qr_d) @ qd)).T
-        static = t.gravity.T.copy()
-        for p, joint in enumerate(t.joint_kind):  # F_v q̇ + F_c sgn(q̇), sgn(0) = 0
-            if joint is not None and joint[0] in ("FV", "FC"):
+        ∂(Vm q̇_r)/∂φ with the Christoffel Vm, "static" ∂(G + F_d q̇)/∂φ.
+
+        Per link, M^(p) = Jᵀ B_p J with J = [J_v; J_ω] and B_p the parameter's 6 × 6 basis of the spatial
+        inertia (`_INERTIA_BASIS`), so Vm q̇_r = ½ Σ_ij (∂_i M_kj + ∂_j M_ki − ∂_k M_ij) q̇_i q̇_r,j is
+        formed from ∂J/∂q contracted with q̇ and q̇_r first, never from the n × n × n ∂M/∂q (`terms`):
+        O(n²) numbers per parameter instead of O(n³)."""
+        n, links = self.n, len(self.robot.links)
+        values = self._evaluate(q)
+        jacobian = np.array([values[3 * i] for i in range(links)])  # [link] = [J_v; J_ω], 6 × n
+        d_jacobian = np.array([values[3 * i + 1].reshape(n, 6, n) for i in range(links)])  # [link, k] = ∂J/∂q_k
+        g = np.array([values[3 * i + 2].ravel() for i in range(links)])  # [link] = g in its frame
+        inertial = _inertia_products(jacobian, jacobian @ qr_dd)
+        coriolis = _christoffel_products(jacobian, d_jacobian, qd, qr_d)
+        static = _link_gravity(jacobian[:, :3], jacobian[:, 3:], g)
+        kinds = self._joint_kind  # per standard parameter: None (a link's ten, link by link) or (kind, joint)
+        link_rows = [k for k, joint in enumerate(kinds) if joint is None]
+        out = {name: np.zeros((len(kinds), n)) for name in ("inertial", "coriolis", "static")}
+        for name, of_links in (("inertial", inertial), ("coriolis", coriolis), ("static", static)):
+            out[name][link_rows] = of_links.reshape(-1, n)
+        for k, joint in enumerate(kinds):  # F_v q̇_r, F_c sgn(q̇_r) (sgn(0) = 0), I_a q̈_r,i
+            if joint is not None:
                 kind, i = joint
-                static[i, p] += qr_d[i] if kind == "FV" else np.sign(qr_d[i])
-        return {"inertial": inertial, "coriolis": coriolis, "static": static}
+                part, value = {"IA": ("inertial", qr_dd[i]), "FV": ("static", qr_d[i]),
+                               "FC": ("static", np.sign(qr_d[i]))}[kind]
+                out[part][k, i] = value
+        return {name: rows.T for name, rows in out.items()}
 
     def dynamics(self, name: str, q: np.ndarray, qd: np.ndarray, phi_std: np.ndarray) -> np.ndarray:
         """M, Vm, G or Ṁ at standard parameters ``phi_std``."""
@@ -161,13 +174,50 @@ def _link_mass(jv: np.ndarray, jw: np.ndarray) -> np.ndarray:
 
 
 def _link_gravity(jv: np.ndarray, jw: np.ndarray, g: np.ndarray) -> np.ndarray:
-    """G^(p) of one link's ten parameters (the inertias give none)."""
-    gravity = np.zeros((len(PARAMETER_KINDS), jv.shape[1]))
-    gravity[0] = -g @ jv
-    gravity[1:4] = -np.cross(g, jw.T).T  # g·(J_ω[:, k] × e_c) = e_c·(g × J_ω[:, k])
+    """G^(p) of one link's ten parameters (the inertias give none); leading axes: several links."""
+    gravity = np.zeros((*jv.shape[:-2], len(PARAMETER_KINDS), jv.shape[-1]))
+    gravity[..., 0, :] = -np.einsum("...r,...ra->...a", g, jv)
+    # g·(J_ω[:, k] × e_c) = e_c·(g × J_ω[:, k])
+    gravity[..., 1:4, :] = -np.swapaxes(np.cross(g[..., None, :], np.swapaxes(jw, -1, -2)), -1, -2)
     return gravity
+
+
+def _inertia_products(jacobian: np.ndarray, twist: np.ndarray) -> np.ndarray:
+    """[link, p] = M^(p) w = Jᵀ B_p (J w) of every link's ten parameters, given J (links × 6 × n) and
+    J w (``twist``, links × 6)."""
+    return np.einsum("lsa,pst,lt->lpa", jacobian, _INERTIA_BASIS, twist)
+
+
+def _christoffel_products(jacobian: np.ndarray, d_jacobian: np.ndarray, qd: np.ndarray, qr_d: np.ndarray) -> np.ndarray:
+    """[link, p] = Vm^(p) q̇_r of every link's ten parameters, Vm^(p)_kj = ½ Σ_i (∂_i M_kj + ∂_j M_ki −
+    ∂_k M_ij) q̇_i (Property 2's Christoffel form), with M^(p) = Jᵀ B_p J and ``d_jacobian`` [link, i] =
+    ∂J/∂q_i: ½ [(∂_q̇ M) q̇_r + (∂_q̇_r M) q̇ − (q̇ᵀ ∂_k M q̇_r)_k], ∂_v M = J̇_vᵀ B J + Jᵀ B J̇_v with
+    J̇_v = Σ_i v_i ∂J/∂q_i."""
+    def along(v: np.ndarray, w: np.ndarray) -> np.ndarray:  # (∂_v M^(p)) w
+        rate = np.einsum("i,lirc->lrc", v, d_jacobian)  # J̇_v
+        return (np.einsum("lsa,pst,lt->lpa", rate, _INERTIA_BASIS, jacobian @ w)
+                + np.einsum("lsa,pst,lt->lpa", jacobian, _INERTIA_BASIS, rate @ w))
+    per_joint = (np.einsum("lks,pst,lt->lpk", d_jacobian @ qd, _INERTIA_BASIS, jacobian @ qr_d)
+                 + np.einsum("ls,pst,lkt->lpk", jacobian @ qd, _INERTIA_BASIS, d_jacobian @ qr_d))  # q̇ᵀ ∂_k M q̇_r
+    return 0.5 * (along(qd, qr_d) + along(qr_d, qd) - per_joint)
 
 
 _SKEWS = np.array([[[0, 0, 0], [0, 0, -1], [0, 1, 0]],
                    [[0, 0, 1], [0, 0, 0], [-1, 0, 0]],
                    [[0, -1, 0], [1, 0, 0], [0, 0, 0]]], dtype=float)  # S(e_c): S(e_c) v = e_c × v
+
+
+def _inertia_basis() -> np.ndarray:
+    """B_p (6 × 6, rows and columns v then ω) with Σ_p φ_p B_p the spatial inertia at the link's origin, in
+    the order of PARAMETER_KINDS: ½ ẋᵀ B ẋ = ½(m|v|² + 2ω·(h × v) + ωᵀI_oω) for ẋ = [v; ω]."""
+    basis = np.zeros((len(PARAMETER_KINDS), 6, 6))
+    basis[0, :3, :3] = np.eye(3)  # m
+    for c in range(3):  # h_c: ωᵀ S(e_c) v, with its transpose
+        basis[1 + c, 3:, :3] = _SKEWS[c]
+        basis[1 + c, :3, 3:] = _SKEWS[c].T
+    for index, (a, b) in INERTIA_ENTRIES.items():  # I_ab (and I_ba)
+        basis[index, 3 + a, 3 + b] = basis[index, 3 + b, 3 + a] = 1.0
+    return basis
+
+
+_INERTIA_BASIS = _inertia_basis()
