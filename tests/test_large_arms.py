@@ -72,6 +72,26 @@ def test_split_build_computes_what_the_one_unit_build_computes(tmp_path: Path):
     np.testing.assert_array_equal(sa.phi, sb.phi)
 
 
+def test_packed_units_give_the_stack_frames_of_one_unit_per_function(tmp_path: Path,
+                                                                     monkeypatch: pytest.MonkeyPatch):
+    """Small functions share translation units (fewer gcc processes): gcc's -fstack-usage frames are
+    those of the build with every function in its own unit, and the -O levels are kept apart."""
+    from symgen.codegen import compile as build
+
+    units = build.pack_units({"a": 30_000, "b": 15_000, "c": 15_000, "d": 12_000, "e": 5},
+                             {"a": "-O2", "b": "-O2", "c": "-O2", "d": "-O0", "e": "-O2"})
+    assert units == [["a"], ["b", "c", "e"], ["d"]]
+    levels = {name: "-O2" for name in kernel_names(metadata("planar3"))}
+    packed = compile_split(copy_planar3(tmp_path / "packed"), tmp_path / "packed" / "lib.so", "double", levels,
+                           stack_usage=True)
+    assert len(list((tmp_path / "packed").glob("*.o"))) < len(levels)  # planar3's kernels are all small
+    monkeypatch.setattr(build, "SMALL_UNIT_BYTES", 0)
+    alone = compile_split(copy_planar3(tmp_path / "alone"), tmp_path / "alone" / "lib.so", "double", levels,
+                          stack_usage=True)
+    assert len(list((tmp_path / "alone").glob("*.o"))) == len(levels) + 1
+    assert packed.stack_bytes == alone.stack_bytes and "planar3_Ybar" in packed.stack_bytes
+
+
 def test_a_warning_in_a_split_unit_fails_the_build(tmp_path: Path):
     source = copy_planar3(tmp_path / "bad")
     text = source.read_text()

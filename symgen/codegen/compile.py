@@ -67,20 +67,28 @@ def compile_split(source: Path, library: Path, real: str, functions: Mapping[str
                   stack_usage: bool = False) -> Build:
     """``source`` compiled as several translation units in parallel, linked into one ``library``.
 
-    ``functions`` maps a function of the file (its C name) to the -O flag of its own translation
-    unit (its text as written, after the header and <math.h>); the rest of the file is one unit at
-    -O2.  Every unit gets the firmware warning flags, and the whole file is also checked by the
-    front end as one unit (-fsyntax-only), so the file as written is what passes.  For huge
+    ``functions`` maps a function of the file (its C name) to the -O flag of its translation unit
+    (its text as written, after the header and <math.h>); the rest of the file is one unit at
+    -O2.  Functions of one -O below SMALL_UNIT_BYTES of text share units of up to UNIT_BYTES
+    (`pack_units`): each gcc process costs ~25 ms before it compiles anything, and panda's nine
+    small kernels were most of its 15 processes.  No kernel calls another (they call only the rest's
+    `<name>_joint_sincos`), so sharing a unit inlines nothing and -fstack-usage reports the same frames.
+    Every unit gets the firmware warning flags, and the whole file is also checked by the front
+    end as one unit (-fsyntax-only), so the file as written is what passes.  For huge
     straight-line functions, whose -O2 compile time grows as instructions x live values (register
     allocation: see docs/performance.md, "Large arms")."""
     compiler, workdir = find_compiler(), library.parent
     rest, units = split_functions(source.read_text(encoding="utf-8"), list(functions))
     header = f'#include "{source.stem}.h"\n\n#include <math.h>\n\n'
-    jobs = [(source.name, "-O2", ["-fsyntax-only"])]
-    for name, text in [(f"{source.stem}.rest", rest), *units.items()]:
-        unit = workdir / f"{name}.c"
-        unit.write_text(text if name.endswith(".rest") else header + text, encoding="utf-8")
-        jobs.append((unit.name, functions.get(name, "-O2"), ["-c", "-o", f"{name}.o"]))
+    (workdir / f"{source.stem}.rest.c").write_text(rest, encoding="utf-8")
+    jobs = [(source.name, "-O2", ["-fsyntax-only"]),
+            (f"{source.stem}.rest.c", "-O2", ["-c", "-o", f"{source.stem}.rest.o"])]
+    objects = [f"{source.stem}.rest.o"]
+    for index, names in enumerate(pack_units({name: len(text) for name, text in units.items()}, functions)):
+        name = names[0] if len(names) == 1 else f"{source.stem}.unit{index}"
+        (workdir / f"{name}.c").write_text(header + "\n".join(units[n] for n in names), encoding="utf-8")
+        jobs.append((f"{name}.c", functions[names[0]], ["-c", "-o", f"{name}.o"]))
+        objects.append(f"{name}.o")
     usage = ["-fstack-usage"] if stack_usage else []
     # the longest units first, so that the last one to finish is a short one (gcc's time grows with the
     # function's size; panda's Ybar and Y take 0.5 s each, most units under 0.1 s)
@@ -97,7 +105,6 @@ def compile_split(source: Path, library: Path, real: str, functions: Mapping[str
     if errors:
         refuse_full_disk(compiler, "\n".join(errors))
         raise BuildError("the generated C does not compile cleanly:\n" + "\n".join(errors))
-    objects = [f"{source.stem}.rest.o", *(f"{name}.o" for name in units)]
     result = interrupt.run([compiler, "-shared", "-o", str(library), *objects, "-lm"], cwd=workdir)
     if result.returncode != 0:
         refuse_full_disk(compiler, result.stderr)
@@ -105,6 +112,29 @@ def compile_split(source: Path, library: Path, real: str, functions: Mapping[str
     reduced = {name: level for name, level in functions.items() if level != "-O2"}
     stack = {f: b for f, b in read_stack_usage(workdir).items() if f not in reduced} if stack_usage else {}
     return Build(library, Path(compiler).name, stack, reduced)
+
+
+SMALL_UNIT_BYTES = 20_000  # a function's text below this shares a unit with others of its -O
+UNIT_BYTES = 40_000  # ... up to this much text per shared unit
+
+
+def pack_units(sizes: Mapping[str, int], levels: Mapping[str, str]) -> list[list[str]]:
+    """The functions (text sizes in ``sizes``) grouped into translation units, largest first: one of
+    SMALL_UNIT_BYTES or more alone, smaller ones of one -O level first-fit into units of at most
+    UNIT_BYTES.  Deterministic (by size, then name)."""
+    units: list[list[str]] = []
+    room: list[int] = []
+    for name in sorted(sizes, key=lambda n: (-sizes[n], n)):
+        size = sizes[name]
+        fit = next((k for k, names in enumerate(units) if size < SMALL_UNIT_BYTES and size <= room[k]
+                    and levels[names[0]] == levels[name] and sizes[names[0]] < SMALL_UNIT_BYTES), None)
+        if fit is None:
+            units.append([name])
+            room.append(UNIT_BYTES - size)
+        else:
+            units[fit].append(name)
+            room[fit] -= size
+    return units
 
 
 def split_functions(text: str, names: list[str]) -> tuple[str, dict[str, str]]:
