@@ -157,15 +157,16 @@ def test_generate_warns_exactly_where_the_full_margins_fail():
             assert shortcut is None
 
 
-def test_generate_cli_prints_the_warning_computed_while_compiling(tmp_path):
+def test_generate_cli_prints_the_warning_computed_while_compiling(tmp_path, capsys: pytest.CaptureFixture[str]):
     """`symgen generate` runs the margin test while gcc compiles and prints its one warning line after the
     files are written: the full `margins` report's worst line for planar3_paper, nothing for planar4."""
+    from symgen.cli import main
+
     for name, warns in (("planar3_paper", True), ("planar4", False)):
-        result = subprocess.run([sys.executable, "-m", "symgen.cli", "generate", str(ROBOTS / f"{name}.yaml"),
-                                 "-o", str(tmp_path / name)], capture_output=True, text=True, cwd=tmp_path)
-        assert result.returncode == 0, result.stderr
+        capsys.readouterr()
+        assert main(["generate", str(ROBOTS / f"{name}.yaml"), "-o", str(tmp_path / name), "--lang", "c"]) == 0
         assert (tmp_path / name / f"{name}.c").is_file()
-        lines = [line for line in result.stderr.splitlines() if line.startswith("warning:")]
+        lines = [line for line in capsys.readouterr().err.splitlines() if line.startswith("warning:")]
         if warns:
             full = margins(robot_and_derivation(name)[1])
             assert lines == [f"warning: {full.worst().line(full.dt)} (symgen check fails; symgen tune proposes "
