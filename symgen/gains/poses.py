@@ -19,7 +19,7 @@ import symengine as se
 from ..derivation import Derivation
 from ..description import Robot
 from ..kinematics import EULER_NEAR_SINGULAR, tool_rotation, uses_euler_angles
-from ..numeric import WELL_CONDITIONED, random_configurations, skeel_condition
+from ..numeric import WELL_CONDITIONED, random_configurations, skeel_condition, skeel_conditions
 
 FD_STEP = 1e-6  # rad (m): central differences of the gravity regressor
 
@@ -112,8 +112,7 @@ def pose_models(derivation: Derivation, configurations: np.ndarray,
     def columns(regressor: np.ndarray, phi: np.ndarray) -> np.ndarray:
         return np.moveaxis(regressor @ phi, 0, -1)  # (n_j, N, n) -> N × n × n with column j
 
-    jbar = derivation.function("Jbar")
-    jbars = np.array([jbar(qk, np.zeros(n)) for qk in q])
+    jbars = jbar_stack(derivation, q)
     nominal = ev.coulomb_free(ev.nominal)
     plant = (columns(inertial, nominal), columns(gravity_rate, nominal), columns(friction, nominal))
     parts = []
@@ -138,10 +137,10 @@ def usable_poses(derivation: Derivation, configurations: np.ndarray) -> np.ndarr
     singularity that `check`'s euler_singularity finding reports (|cos(pitch)| < EULER_NEAR_SINGULAR).
     Near either singularity the linearisation is not the question: there the J̄ᵀe stiffness of
     Eq. (20), which no gain scales, grows like 1/cos²(pitch) and no gains hold at a given dt."""
-    jbar = derivation.function("Jbar")
-    zeros = np.zeros(derivation.robot.n)
+    if not len(configurations):
+        return configurations
     with np.errstate(all="ignore"):
-        keep = np.array([skeel_condition(jbar(q, zeros)) <= WELL_CONDITIONED for q in configurations], dtype=bool)
+        keep = skeel_conditions(jbar_stack(derivation, configurations)) <= WELL_CONDITIONED
     if len(configurations) and uses_euler_angles(derivation.robot):
         keep &= cos_pitch(derivation, configurations) >= EULER_NEAR_SINGULAR
     return configurations[keep]
@@ -151,8 +150,15 @@ def cos_pitch(derivation: Derivation, configurations: np.ndarray) -> np.ndarray:
     """|cos(pitch)| = √(1 − r31²) of the tool frame (R = Rz(yaw)·Ry(pitch)·Rx(roll)) at each configuration."""
     robot = derivation.robot
     r31 = derivation.compiled(list(derivation.q), se.DenseMatrix([tool_rotation(robot, derivation.frames)[2, 0]]))
-    return np.array([np.sqrt(max(0.0, 1.0 - float(r31(np.asarray(q, dtype=float)).ravel()[0]) ** 2))
-                     for q in np.atleast_2d(configurations)])
+    values = r31.batch(np.atleast_2d(np.asarray(configurations, dtype=float)))[:, 0]  # all at once
+    return np.sqrt(np.fmax(0.0, 1.0 - values**2))  # fmax: a NaN gives 0, as max(0.0, NaN) did
+
+
+def jbar_stack(derivation: Derivation, configurations: np.ndarray) -> np.ndarray:
+    """J̄ at each configuration (N × n × n), q̇ = 0, in one call of the compiled function."""
+    q = np.atleast_2d(np.asarray(configurations, dtype=float))
+    n = derivation.robot.n
+    return derivation.function("Jbar").batch(np.concatenate([q, np.zeros_like(q)], axis=1)).reshape(len(q), n, n)
 
 
 def best_conditioned(derivation: Derivation, configurations: np.ndarray) -> np.ndarray:
