@@ -100,8 +100,8 @@ def measure(name: str, snapped: bool, robots: Path, tmp: Path) -> dict:
 
 def markdown_tables(result: dict) -> dict[str, str]:
     """The table of docs/performance.md, by marker name (benchmarks/tables.py rewrites it)."""
-    lines = ["| arm | angles | n | p | import | check | generate (gcc CPU) | peak RSS | M, G vs Pinocchio |",
-             "| --- | --- | - | - | ---: | ---: | ---: | ---: | ---: |"]
+    lines = ["| arm | angles | n | p | import | check | generate (gcc CPU) | generate wall | peak RSS "
+             "| M, G vs Pinocchio |", "| --- | --- | - | - | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for r in result["rows"]:
         s = r["steps"]
 
@@ -112,9 +112,10 @@ def markdown_tables(result: dict) -> dict[str, str]:
         peak = max(step["peak_mb"] for step in s.values())
         error = f"{r['worst_error']:.1e}" if "worst_error" in r else "-"
         lines.append(f"| {r['arm']} | {'snapped' if r['snapped'] else 'unsnapped'} | {r.get('n', '-')} | "
-                     f"{r.get('p', '-')} | {cpu('import')} | {cpu('check')} | {gen} | {peak:.0f} MB | {error} |")
-    lines.append(f"\nCPU seconds (user + system, the command and its children), not wall time: the machine was "
-                 f"shared (load average at the end of the run: {', '.join(result['machine_load'])}).")
+                     f"{r.get('p', '-')} | {cpu('import')} | {cpu('check')} | {gen} | {s['generate']['wall']:.0f} s | "
+                     f"{peak:.0f} MB | {error} |")
+    lines.append(f"\nCPU seconds (user + system, the command and its children), and `generate`'s wall time on the 2 "
+                 f"cores (load average at the end of the run: {', '.join(result['machine_load'])}).")
     return {"published_arms": "\n".join(lines), "published_arms_summary": summary_table(result)}
 
 
