@@ -1,15 +1,18 @@
 """The step's NaN/Inf and sign tests: sums over arrays whose lengths are known when printing.
 
-0 * v is 0 for a finite v and NaN for a NaN or an Inf, so a sum of 0 * v over many arrays is NaN
-exactly when one entry is not finite.  The gains test of `<name>_check` is such a sum of v − |v|:
-0 exactly when every gain is finite and >= 0, with no comparison per entry (`GAIN_TERM`).
+A product started at 0 stays ±0 while every factor is finite and turns NaN at the first NaN or
+Inf (0 · Inf is NaN, and NaN times anything is NaN), so ``acc *= v`` over many arrays tests them
+all at one multiplication per entry (`FINITE_TERM`; the sum of 0 · v it replaced took two).
+The gains test of `<name>_check` is a sum of v − |v|: 0 exactly when every gain is finite and
+>= 0, with no comparison per entry (`GAIN_TERM`).
 
-Each test is printed inline in the step with literal bounds and four partial sums (no call per
-array, no chain of dependent additions): arrays of the joint count are summed side by side in one
-loop, a longer array by a loop over four entries at a time plus its literal remainder.  gcc
-vectorises both loops (SSE2 pairs at -O2, AVX at -O3 -march=native); a fully straight-line
-version was 3 % faster at -O2 but 5 % slower at -O3 -march=native on panda_pose, where these
-loops turn into a few wide operations.
+Each test is printed inline in the step with literal bounds and four partial results (no call per
+array, no chain of dependent operations): arrays of the joint count are tested side by side in one
+loop (two entries of each per pass when two arrays share it, so that gcc pairs them in SSE2 lanes),
+a longer array by a loop over four entries at a time plus its literal remainder.  gcc vectorises
+these loops (SSE2 pairs at -O2, AVX at -O3 -march=native); a fully straight-line version was 3 %
+faster at -O2 but 5 % slower at -O3 -march=native on panda_pose, where these loops turn into a
+few wide operations.
 
 May import: nothing of symgen (it gets the arrays as names and lengths).
 """
@@ -19,18 +22,20 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 
 ACCUMULATORS = 4
-FINITE_TERM = "{zero} * {v}"
-GAIN_TERM = "{v} - {fabs}({v})"
+FINITE_TERM = "{acc} *= {v}"  # the partial results start at 0 (`start_line`)
+GAIN_TERM = "{acc} += {v} - {fabs}({v})"
 
 
 def sum_lines(target: str, groups: Sequence[tuple[Sequence[str], int]], term: str,
               spelling: dict[str, str]) -> list[str]:
-    """``target`` = Σ term(v) over every entry of every array; ``groups`` lists arrays of one
-    length each, ``(names, length)``.  Uses the caller's ``i`` and ``target_0`` … ``target_3``."""
+    """``target`` from term(v) over every entry of every array; ``groups`` lists arrays of one
+    length each, ``(names, length)``, or ``(names, length, condition)`` for arrays tested only
+    when the C ``condition`` holds.  Uses the caller's ``i`` and ``target_0`` … ``target_3``."""
     add = _adder(target, term, spelling)
     lines = [start_line(target, spelling)]
-    for names, length in groups:
-        lines += _group_lines(names, length, add)
+    for names, length, *condition in groups:
+        group = _group_lines(names, length, add)
+        lines += [f"if ({condition[0]}) {{", *(f"    {line}" for line in group), "}"] if condition else group
     return lines + [end_line(target)]
 
 
@@ -40,21 +45,21 @@ def start_line(target: str, spelling: dict[str, str]) -> str:
 
 
 def end_line(target: str) -> str:
-    """``target`` from its four partial sums, pairwise."""
+    """``target`` from its four partial results, pairwise (a sum: ±0 when they all are)."""
     return f"{target} = ({target}_0 + {target}_1) + ({target}_2 + {target}_3);"
 
 
 def entry_lines(target: str, entries: Sequence[str], term: str, spelling: dict[str, str]) -> list[str]:
-    """Straight-line adds of term(v) for the listed entries (such as J̄'s non-constant ones: an
-    exact number is finite, so its test is left out), the partial sums taken in turn."""
+    """Straight-line term(v) for the listed entries (such as J̄'s non-constant ones: an exact
+    number is finite, so its test is left out), the partial results taken in turn."""
     add = _adder(target, term, spelling)
     return [add(k, entry) for k, entry in enumerate(entries)]
 
 
 def update_lines(target: str, name: str, length: int, update: str, term: str,
                  spelling: dict[str, str]) -> list[str]:
-    """``name``[i] = ``update`` (with ``{i}`` for the index) and its term added to ``target``'s
-    partial sums in the same pass: one loop over the array instead of one to write it and one
+    """``name``[i] = ``update`` (with ``{i}`` for the index) and its term in ``target``'s
+    partial results in the same pass: one loop over the array instead of one to write it and one
     to test it."""
     add = _adder(target, term, spelling)
 
@@ -67,7 +72,7 @@ def update_lines(target: str, name: str, length: int, update: str, term: str,
 
 def _adder(target: str, term: str, spelling: dict[str, str]) -> Callable[[int, str], str]:
     def add(k: int, entry: str) -> str:
-        return f"{target}_{k % ACCUMULATORS} += {term.format(v=entry, **spelling)};"
+        return term.format(acc=f"{target}_{k % ACCUMULATORS}", v=entry, **spelling) + ";"
 
     return add
 
@@ -75,6 +80,12 @@ def _adder(target: str, term: str, spelling: dict[str, str]) -> Callable[[int, s
 def _group_lines(names: Sequence[str], length: int, add: Callable[[int, str], str]) -> list[str]:
     if length == 0:
         return []
+    if len(names) == ACCUMULATORS // 2 and length >= 4:  # two arrays side by side, two entries of each per pass
+        whole = length - length % 2
+        body = [add(2 * a + k, f"{name}[i + {k}]" if k else f"{name}[i]") for a, name in enumerate(names)
+                for k in range(2)]
+        lines = [f"for (i = 0; i < {whole}; i += 2) {{", *(f"    {line}" for line in body), "}"]
+        return lines + [add(a, f"{name}[{whole}]") for a, name in enumerate(names) if whole < length]
     if len(names) > 1:  # side by side: one accumulator per array
         body = [add(k, f"{name}[i]") for k, name in enumerate(names)]
         return [f"for (i = 0; i < {length}; ++i) {{", *(f"    {line}" for line in body), "}"]

@@ -90,6 +90,10 @@ def function_layout(kernels: list[Kernel]) -> dict:
             for k in kernels}
 
 
+# |e| <= WRAP_BOUND: the wrap of an Euler-angle error leaves it as it is (e + 0), in float as in double
+# (the quotient (e - pi) / (2 pi) stays 4e-7 inside (-1, 0), far more than a float rounding of it)
+WRAP_BOUND = 3.14159
+
 TRIG_TABLE = "joint_trig"  # a kernel's local table: sin q_i at index i, cos q_i at n + i
 
 
@@ -135,7 +139,8 @@ def context(job: RenderInput) -> dict:
             "joint_sincos": joint_sincos, "state_lines": state_lines(prefix, n, job.params.p),
             "kernels": kernels, "zero": printer.literal(0.0), "fabs": "fabs" + printer.suffix,
             "infinity": infinity, "sincos_size": sincos_size(job.kernels), "frame_size": frame_size(job.kernels),
-            "ceil": "ceil" + printer.suffix, "pi": printer.literal(math.pi), "two_pi": printer.literal(2 * math.pi)}
+            "ceil": "ceil" + printer.suffix, "pi": printer.literal(math.pi), "two_pi": printer.literal(2 * math.pi),
+            "wrap_bound": printer.literal(WRAP_BOUND)}
 
 
 def step_checks(n: int, p: int, zero: str, fabs: str, variable_rows: list[list[int]]) -> dict[str, list[str]]:
@@ -143,7 +148,8 @@ def step_checks(n: int, p: int, zero: str, fabs: str, variable_rows: list[list[i
     gains test (`checks.sum_lines`).  ``variable_rows`` lists, per row of J̄, the joints whose entry
     is not an exact number (`collect.jbar_structure`): only those can be NaN or Inf."""
     spelling = {"zero": zero, "fabs": fabs}
-    inputs = [(("q", "qd", "xbar_d", "xbar_d_dot", "xbar_d_ddot"), n), (("s->phi",), p)]
+    # phi-hat unless adapting: then the test of its update phi_next (NaN or Inf where phi-hat is) covers it
+    inputs = [(("q", "qd", "xbar_d", "xbar_d_dot", "xbar_d_ddot"), n), (("s->phi",), p, "!s->adapt")]
     variable = [f"Jbar[{i * n + j}]" for i, row in enumerate(variable_rows) for j in row]
     jbar = (sum_lines("nonfinite", [(("Jbar",), n * n)], FINITE_TERM, spelling) if len(variable) > n * n // 2 else
             [start_line("nonfinite", spelling), *entry_lines("nonfinite", variable, FINITE_TERM, spelling),
@@ -157,6 +163,7 @@ def step_checks(n: int, p: int, zero: str, fabs: str, variable_rows: list[list[i
               "if (s->adapt) {", *(f"    {line}" for line in update), "}", end_line("nonfinite")]
     return {"inputs": sum_lines("nonfinite", inputs, FINITE_TERM, spelling), "jbar": jbar,
             "torque": sum_lines("nonfinite", [(("tau",), n)], FINITE_TERM, spelling), "result": result,
+            "phi": sum_lines("nonfinite", [(("s->phi",), p)], FINITE_TERM, spelling),
             "gains": sum_lines("negative", [(("s->alpha", "s->Kr"), n), (("s->Gamma",), p)], GAIN_TERM, spelling)}
 
 
