@@ -11602,10 +11602,14 @@ int panda_check(const panda_state *s) {
     /* every gain finite and >= 0: the sum of g - |g| is 0 (a negative g adds 2g < 0, a NaN or +Inf
      * adds NaN; no term is positive, so none cancels another); no branch per entry */
     negative_0 = negative_1 = negative_2 = negative_3 = 0.0;
-    for (i = 0; i < 7; ++i) {
+    for (i = 0; i < 6; i += 2) {
         negative_0 += s->alpha[i] - fabs(s->alpha[i]);
-        negative_1 += s->Kr[i] - fabs(s->Kr[i]);
+        negative_1 += s->alpha[i + 1] - fabs(s->alpha[i + 1]);
+        negative_2 += s->Kr[i] - fabs(s->Kr[i]);
+        negative_3 += s->Kr[i + 1] - fabs(s->Kr[i + 1]);
     }
+    negative_0 += s->alpha[6] - fabs(s->alpha[6]);
+    negative_1 += s->Kr[6] - fabs(s->Kr[6]);
     for (i = 0; i < 48; i += 4) {
         negative_0 += s->Gamma[i] - fabs(s->Gamma[i]);
         negative_1 += s->Gamma[i + 1] - fabs(s->Gamma[i + 1]);
@@ -11746,6 +11750,35 @@ static void panda_solve(const panda_real LU[9], const int pivot[3], const panda_
     x[3] = y[2];
 }
 
+/* tau = 0 and no joint clipped: the step's answer with BAD_CONFIG, NONFINITE_INPUT and NONFINITE_RESULT. */
+static int panda_refuse(panda_state *s, panda_real tau[7], int status) {
+    int i;
+    for (i = 0; i < 7; ++i) {
+        tau[i] = 0.0;
+    }
+    s->saturated = 0;
+    return status;
+}
+
+/* 1 when every entry of phi-hat is finite.  When adapting, the step tests phi-hat through the update
+ * phi-hat + dt Gamma Ybar^T r of Eq. (21) (NaN or Inf there when phi-hat is), and this on its other paths. */
+static int panda_phi_finite(const panda_state *s) {
+    panda_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;
+    int i;
+    nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
+    for (i = 0; i < 48; i += 4) {
+        nonfinite_0 *= s->phi[i];
+        nonfinite_1 *= s->phi[i + 1];
+        nonfinite_2 *= s->phi[i + 2];
+        nonfinite_3 *= s->phi[i + 3];
+    }
+    nonfinite_0 *= s->phi[48];
+    nonfinite_1 *= s->phi[49];
+    nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
+
+    return nonfinite == 0.0;
+}
+
 /* |tau_i| <= tau_max[i] when limit_torque; records which joints were clipped. */
 static void panda_saturate(panda_state *s, panda_real tau[7]) {
     int i;
@@ -11764,93 +11797,93 @@ static void panda_saturate(panda_state *s, panda_real tau[7]) {
     }
 }
 
-/* Fallback when J-bar is singular: gravity compensation with the current estimate plus damping. */
+/* Fallback when J-bar is singular: gravity compensation with the current estimate plus damping.  phi-hat
+ * is tested first: a NaN or Inf phi-hat is NONFINITE_INPUT, which comes before SINGULAR. */
 static int panda_hold(panda_state *s, const panda_real q[7], const panda_real qd[7], panda_real tau[7]) {
     panda_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;
     int i;
+    if (!panda_phi_finite(s)) {
+        return panda_refuse(s, tau, PANDA_NONFINITE_INPUT);
+    }
     panda_G(q, s->phi, tau);
     for (i = 0; i < 7; ++i) {
         tau[i] -= s->Kr[i] * qd[i];
     }
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
-    nonfinite_0 += 0.0 * tau[0];
-    nonfinite_1 += 0.0 * tau[1];
-    nonfinite_2 += 0.0 * tau[2];
-    nonfinite_3 += 0.0 * tau[3];
-    nonfinite_0 += 0.0 * tau[4];
-    nonfinite_1 += 0.0 * tau[5];
-    nonfinite_2 += 0.0 * tau[6];
+    nonfinite_0 *= tau[0];
+    nonfinite_1 *= tau[1];
+    nonfinite_2 *= tau[2];
+    nonfinite_3 *= tau[3];
+    nonfinite_0 *= tau[4];
+    nonfinite_1 *= tau[5];
+    nonfinite_2 *= tau[6];
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0)) {                  /* before saturation, which would hide it */
-        for (i = 0; i < 7; ++i) {
-            tau[i] = 0.0;
-        }
-        return PANDA_NONFINITE_RESULT;
+        return panda_refuse(s, tau, PANDA_NONFINITE_RESULT);
     }
     panda_saturate(s, tau);
     return PANDA_SINGULAR;
 }
 
-/* The step into a local tau (see panda_step): the inputs are all read before tau is written. */
+/* The step into a local tau (see panda_step, whose own array it is: restrict), written by every path. */
 static int panda_step_into(panda_state *s, const panda_real q[7], const panda_real qd[7],
                           const panda_real xbar_d[7], const panda_real xbar_d_dot[7],
-                          const panda_real xbar_d_ddot[7], panda_real tau[7]) {
+                          const panda_real xbar_d_ddot[7], panda_real tau[restrict 7]) {
     panda_real xbar[7], Jbar[49], Jbar_dot_qr_d[7], LU[9], inv_diag[3];
     panda_real frame[37];           /* joint axes, J-bar's point columns, R, E^-1 */
     panda_real sincos[14], e[7], b[7], qr_d[7], qr_dd[7], Ybar_phi[7];
     panda_real Ybar_T_r[50], phi_next[50], e_dot, acc;
-    panda_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;     /* sums of 0 * v: NaN when some v is NaN or Inf */
+    panda_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;     /* products from 0: NaN when some v is NaN or Inf */
     int pivot[3];
     int i, j;
-    for (i = 0; i < 7; ++i) {
-        tau[i] = 0.0;
-    }
-    s->saturated = 0;
     if (panda_check(s) != PANDA_OK) {
-        return PANDA_BAD_CONFIG;
+        return panda_refuse(s, tau, PANDA_BAD_CONFIG);
     }
+    /* the inputs, and phi-hat unless adapting (then its update's test below covers it; hold tests it) */
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
     for (i = 0; i < 7; ++i) {
-        nonfinite_0 += 0.0 * q[i];
-        nonfinite_1 += 0.0 * qd[i];
-        nonfinite_2 += 0.0 * xbar_d[i];
-        nonfinite_3 += 0.0 * xbar_d_dot[i];
-        nonfinite_0 += 0.0 * xbar_d_ddot[i];
+        nonfinite_0 *= q[i];
+        nonfinite_1 *= qd[i];
+        nonfinite_2 *= xbar_d[i];
+        nonfinite_3 *= xbar_d_dot[i];
+        nonfinite_0 *= xbar_d_ddot[i];
     }
-    for (i = 0; i < 48; i += 4) {
-        nonfinite_0 += 0.0 * s->phi[i];
-        nonfinite_1 += 0.0 * s->phi[i + 1];
-        nonfinite_2 += 0.0 * s->phi[i + 2];
-        nonfinite_3 += 0.0 * s->phi[i + 3];
+    if (!s->adapt) {
+        for (i = 0; i < 48; i += 4) {
+            nonfinite_0 *= s->phi[i];
+            nonfinite_1 *= s->phi[i + 1];
+            nonfinite_2 *= s->phi[i + 2];
+            nonfinite_3 *= s->phi[i + 3];
+        }
+        nonfinite_0 *= s->phi[48];
+        nonfinite_1 *= s->phi[49];
     }
-    nonfinite_0 += 0.0 * s->phi[48];
-    nonfinite_1 += 0.0 * s->phi[49];
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0)) {
-        return PANDA_NONFINITE_INPUT;
+        return panda_refuse(s, tau, PANDA_NONFINITE_INPUT);
     }
     panda_step_kinematics(q, xbar, Jbar, sincos, frame);
     panda_gather_block(Jbar, LU);
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
-    nonfinite_0 += 0.0 * Jbar[0];
-    nonfinite_1 += 0.0 * Jbar[1];
-    nonfinite_2 += 0.0 * Jbar[2];
-    nonfinite_3 += 0.0 * Jbar[3];
-    nonfinite_0 += 0.0 * Jbar[4];
-    nonfinite_1 += 0.0 * Jbar[5];
-    nonfinite_2 += 0.0 * Jbar[7];
-    nonfinite_3 += 0.0 * Jbar[8];
-    nonfinite_0 += 0.0 * Jbar[9];
-    nonfinite_1 += 0.0 * Jbar[10];
-    nonfinite_2 += 0.0 * Jbar[11];
-    nonfinite_3 += 0.0 * Jbar[12];
-    nonfinite_0 += 0.0 * Jbar[15];
-    nonfinite_1 += 0.0 * Jbar[16];
-    nonfinite_2 += 0.0 * Jbar[17];
-    nonfinite_3 += 0.0 * Jbar[18];
-    nonfinite_0 += 0.0 * Jbar[19];
+    nonfinite_0 *= Jbar[0];
+    nonfinite_1 *= Jbar[1];
+    nonfinite_2 *= Jbar[2];
+    nonfinite_3 *= Jbar[3];
+    nonfinite_0 *= Jbar[4];
+    nonfinite_1 *= Jbar[5];
+    nonfinite_2 *= Jbar[7];
+    nonfinite_3 *= Jbar[8];
+    nonfinite_0 *= Jbar[9];
+    nonfinite_1 *= Jbar[10];
+    nonfinite_2 *= Jbar[11];
+    nonfinite_3 *= Jbar[12];
+    nonfinite_0 *= Jbar[15];
+    nonfinite_1 *= Jbar[16];
+    nonfinite_2 *= Jbar[17];
+    nonfinite_3 *= Jbar[18];
+    nonfinite_0 *= Jbar[19];
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0) || !panda_lu_factor(LU, pivot, inv_diag, s->pivot_tolerance)) {
@@ -11912,32 +11945,30 @@ static int panda_step_into(panda_state *s, const panda_real q[7], const panda_re
     tau[6] = Ybar_phi[6] + s->Kr[6] * (qr_d[6] - qd[6]) + Jbar[48] * e[6];
 
     /* Eq. (21), explicit Euler over dt, when adapting: phi_next and its test in one pass; overflow
-     * is tested before saturation and projection, which would clip an Inf */
+     * is tested before saturation and projection, which would clip an Inf.  A NaN or Inf phi_next
+     * is a NaN or Inf phi-hat's (NONFINITE_INPUT, untested so far when adapting) or an overflow. */
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
-    nonfinite_0 += 0.0 * tau[0];
-    nonfinite_1 += 0.0 * tau[1];
-    nonfinite_2 += 0.0 * tau[2];
-    nonfinite_3 += 0.0 * tau[3];
-    nonfinite_0 += 0.0 * tau[4];
-    nonfinite_1 += 0.0 * tau[5];
-    nonfinite_2 += 0.0 * tau[6];
+    nonfinite_0 *= tau[0];
+    nonfinite_1 *= tau[1];
+    nonfinite_2 *= tau[2];
+    nonfinite_3 *= tau[3];
+    nonfinite_0 *= tau[4];
+    nonfinite_1 *= tau[5];
+    nonfinite_2 *= tau[6];
     if (s->adapt) {
         for (i = 0; i < 48; i += 4) {
-            phi_next[i] = s->phi[i] + s->dt * s->Gamma[i] * Ybar_T_r[i]; nonfinite_0 += 0.0 * phi_next[i];
-            phi_next[i + 1] = s->phi[i + 1] + s->dt * s->Gamma[i + 1] * Ybar_T_r[i + 1]; nonfinite_1 += 0.0 * phi_next[i + 1];
-            phi_next[i + 2] = s->phi[i + 2] + s->dt * s->Gamma[i + 2] * Ybar_T_r[i + 2]; nonfinite_2 += 0.0 * phi_next[i + 2];
-            phi_next[i + 3] = s->phi[i + 3] + s->dt * s->Gamma[i + 3] * Ybar_T_r[i + 3]; nonfinite_3 += 0.0 * phi_next[i + 3];
+            phi_next[i] = s->phi[i] + s->dt * s->Gamma[i] * Ybar_T_r[i]; nonfinite_0 *= phi_next[i];
+            phi_next[i + 1] = s->phi[i + 1] + s->dt * s->Gamma[i + 1] * Ybar_T_r[i + 1]; nonfinite_1 *= phi_next[i + 1];
+            phi_next[i + 2] = s->phi[i + 2] + s->dt * s->Gamma[i + 2] * Ybar_T_r[i + 2]; nonfinite_2 *= phi_next[i + 2];
+            phi_next[i + 3] = s->phi[i + 3] + s->dt * s->Gamma[i + 3] * Ybar_T_r[i + 3]; nonfinite_3 *= phi_next[i + 3];
         }
-        phi_next[48] = s->phi[48] + s->dt * s->Gamma[48] * Ybar_T_r[48]; nonfinite_0 += 0.0 * phi_next[48];
-        phi_next[49] = s->phi[49] + s->dt * s->Gamma[49] * Ybar_T_r[49]; nonfinite_1 += 0.0 * phi_next[49];
+        phi_next[48] = s->phi[48] + s->dt * s->Gamma[48] * Ybar_T_r[48]; nonfinite_0 *= phi_next[48];
+        phi_next[49] = s->phi[49] + s->dt * s->Gamma[49] * Ybar_T_r[49]; nonfinite_1 *= phi_next[49];
     }
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0)) {
-        for (i = 0; i < 7; ++i) {
-            tau[i] = 0.0;
-        }
-        return PANDA_NONFINITE_RESULT;
+        return panda_refuse(s, tau, panda_phi_finite(s) ? PANDA_NONFINITE_RESULT : PANDA_NONFINITE_INPUT);
     }
     panda_saturate(s, tau);
     if (s->adapt && s->project_parameters) {             /* clamped while stored */

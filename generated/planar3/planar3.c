@@ -1930,6 +1930,33 @@ static void planar3_solve(const planar3_real LU[9], const int pivot[3], const pl
     planar3_lu_solve(LU, pivot, inv_diag, x);
 }
 
+/* tau = 0 and no joint clipped: the step's answer with BAD_CONFIG, NONFINITE_INPUT and NONFINITE_RESULT. */
+static int planar3_refuse(planar3_state *s, planar3_real tau[3], int status) {
+    int i;
+    for (i = 0; i < 3; ++i) {
+        tau[i] = 0.0;
+    }
+    s->saturated = 0;
+    return status;
+}
+
+/* 1 when every entry of phi-hat is finite.  When adapting, the step tests phi-hat through the update
+ * phi-hat + dt Gamma Ybar^T r of Eq. (21) (NaN or Inf there when phi-hat is), and this on its other paths. */
+static int planar3_phi_finite(const planar3_state *s) {
+    planar3_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;
+    nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
+    nonfinite_0 *= s->phi[0];
+    nonfinite_1 *= s->phi[1];
+    nonfinite_2 *= s->phi[2];
+    nonfinite_3 *= s->phi[3];
+    nonfinite_0 *= s->phi[4];
+    nonfinite_1 *= s->phi[5];
+    nonfinite_2 *= s->phi[6];
+    nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
+
+    return nonfinite == 0.0;
+}
+
 /* |tau_i| <= tau_max[i] when limit_torque; records which joints were clipped. */
 static void planar3_saturate(planar3_state *s, planar3_real tau[3]) {
     int i;
@@ -1948,78 +1975,78 @@ static void planar3_saturate(planar3_state *s, planar3_real tau[3]) {
     }
 }
 
-/* Fallback when J-bar is singular: gravity compensation with the current estimate plus damping. */
+/* Fallback when J-bar is singular: gravity compensation with the current estimate plus damping.  phi-hat
+ * is tested first: a NaN or Inf phi-hat is NONFINITE_INPUT, which comes before SINGULAR. */
 static int planar3_hold(planar3_state *s, const planar3_real q[3], const planar3_real qd[3], planar3_real tau[3]) {
     planar3_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;
     int i;
+    if (!planar3_phi_finite(s)) {
+        return planar3_refuse(s, tau, PLANAR3_NONFINITE_INPUT);
+    }
     planar3_G(q, s->phi, tau);
     for (i = 0; i < 3; ++i) {
         tau[i] -= s->Kr[i] * qd[i];
     }
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
-    nonfinite_0 += 0.0 * tau[0];
-    nonfinite_1 += 0.0 * tau[1];
-    nonfinite_2 += 0.0 * tau[2];
+    nonfinite_0 *= tau[0];
+    nonfinite_1 *= tau[1];
+    nonfinite_2 *= tau[2];
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0)) {                  /* before saturation, which would hide it */
-        for (i = 0; i < 3; ++i) {
-            tau[i] = 0.0;
-        }
-        return PLANAR3_NONFINITE_RESULT;
+        return planar3_refuse(s, tau, PLANAR3_NONFINITE_RESULT);
     }
     planar3_saturate(s, tau);
     return PLANAR3_SINGULAR;
 }
 
-/* The step into a local tau (see planar3_step): the inputs are all read before tau is written. */
+/* The step into a local tau (see planar3_step, whose own array it is: restrict), written by every path. */
 static int planar3_step_into(planar3_state *s, const planar3_real q[3], const planar3_real qd[3],
                             const planar3_real xbar_d[3], const planar3_real xbar_d_dot[3],
-                            const planar3_real xbar_d_ddot[3], planar3_real tau[3]) {
+                            const planar3_real xbar_d_ddot[3], planar3_real tau[restrict 3]) {
     planar3_real xbar[3], Jbar[9], Jbar_dot_qr_d[3], LU[9], inv_diag[3];
     planar3_real frame[6];           /* joint axes, J-bar's point columns, R, E^-1 */
     planar3_real sincos[6], e[3], b[3], qr_d[3], qr_dd[3], Ybar_phi[3];
     planar3_real Ybar_T_r[7], phi_next[7], e_dot, acc;
-    planar3_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;     /* sums of 0 * v: NaN when some v is NaN or Inf */
+    planar3_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;     /* products from 0: NaN when some v is NaN or Inf */
     int pivot[3];
     int i, j;
-    for (i = 0; i < 3; ++i) {
-        tau[i] = 0.0;
-    }
-    s->saturated = 0;
     if (planar3_check(s) != PLANAR3_OK) {
-        return PLANAR3_BAD_CONFIG;
+        return planar3_refuse(s, tau, PLANAR3_BAD_CONFIG);
     }
+    /* the inputs, and phi-hat unless adapting (then its update's test below covers it; hold tests it) */
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
     for (i = 0; i < 3; ++i) {
-        nonfinite_0 += 0.0 * q[i];
-        nonfinite_1 += 0.0 * qd[i];
-        nonfinite_2 += 0.0 * xbar_d[i];
-        nonfinite_3 += 0.0 * xbar_d_dot[i];
-        nonfinite_0 += 0.0 * xbar_d_ddot[i];
+        nonfinite_0 *= q[i];
+        nonfinite_1 *= qd[i];
+        nonfinite_2 *= xbar_d[i];
+        nonfinite_3 *= xbar_d_dot[i];
+        nonfinite_0 *= xbar_d_ddot[i];
     }
-    nonfinite_0 += 0.0 * s->phi[0];
-    nonfinite_1 += 0.0 * s->phi[1];
-    nonfinite_2 += 0.0 * s->phi[2];
-    nonfinite_3 += 0.0 * s->phi[3];
-    nonfinite_0 += 0.0 * s->phi[4];
-    nonfinite_1 += 0.0 * s->phi[5];
-    nonfinite_2 += 0.0 * s->phi[6];
+    if (!s->adapt) {
+        nonfinite_0 *= s->phi[0];
+        nonfinite_1 *= s->phi[1];
+        nonfinite_2 *= s->phi[2];
+        nonfinite_3 *= s->phi[3];
+        nonfinite_0 *= s->phi[4];
+        nonfinite_1 *= s->phi[5];
+        nonfinite_2 *= s->phi[6];
+    }
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0)) {
-        return PLANAR3_NONFINITE_INPUT;
+        return planar3_refuse(s, tau, PLANAR3_NONFINITE_INPUT);
     }
     planar3_step_kinematics(q, xbar, Jbar, sincos, frame);
     planar3_gather_block(Jbar, LU);
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
     for (i = 0; i < 8; i += 4) {
-        nonfinite_0 += 0.0 * Jbar[i];
-        nonfinite_1 += 0.0 * Jbar[i + 1];
-        nonfinite_2 += 0.0 * Jbar[i + 2];
-        nonfinite_3 += 0.0 * Jbar[i + 3];
+        nonfinite_0 *= Jbar[i];
+        nonfinite_1 *= Jbar[i + 1];
+        nonfinite_2 *= Jbar[i + 2];
+        nonfinite_3 *= Jbar[i + 3];
     }
-    nonfinite_0 += 0.0 * Jbar[8];
+    nonfinite_0 *= Jbar[8];
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0) || !planar3_lu_factor(LU, pivot, inv_diag, s->pivot_tolerance)) {
@@ -2054,27 +2081,25 @@ static int planar3_step_into(planar3_state *s, const planar3_real q[3], const pl
     tau[2] = Ybar_phi[2] + s->Kr[2] * (qr_d[2] - qd[2]) + Jbar[2] * e[0] + Jbar[5] * e[1] + Jbar[8] * e[2];
 
     /* Eq. (21), explicit Euler over dt, when adapting: phi_next and its test in one pass; overflow
-     * is tested before saturation and projection, which would clip an Inf */
+     * is tested before saturation and projection, which would clip an Inf.  A NaN or Inf phi_next
+     * is a NaN or Inf phi-hat's (NONFINITE_INPUT, untested so far when adapting) or an overflow. */
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
-    nonfinite_0 += 0.0 * tau[0];
-    nonfinite_1 += 0.0 * tau[1];
-    nonfinite_2 += 0.0 * tau[2];
+    nonfinite_0 *= tau[0];
+    nonfinite_1 *= tau[1];
+    nonfinite_2 *= tau[2];
     if (s->adapt) {
-        phi_next[0] = s->phi[0] + s->dt * s->Gamma[0] * Ybar_T_r[0]; nonfinite_0 += 0.0 * phi_next[0];
-        phi_next[1] = s->phi[1] + s->dt * s->Gamma[1] * Ybar_T_r[1]; nonfinite_1 += 0.0 * phi_next[1];
-        phi_next[2] = s->phi[2] + s->dt * s->Gamma[2] * Ybar_T_r[2]; nonfinite_2 += 0.0 * phi_next[2];
-        phi_next[3] = s->phi[3] + s->dt * s->Gamma[3] * Ybar_T_r[3]; nonfinite_3 += 0.0 * phi_next[3];
-        phi_next[4] = s->phi[4] + s->dt * s->Gamma[4] * Ybar_T_r[4]; nonfinite_0 += 0.0 * phi_next[4];
-        phi_next[5] = s->phi[5] + s->dt * s->Gamma[5] * Ybar_T_r[5]; nonfinite_1 += 0.0 * phi_next[5];
-        phi_next[6] = s->phi[6] + s->dt * s->Gamma[6] * Ybar_T_r[6]; nonfinite_2 += 0.0 * phi_next[6];
+        phi_next[0] = s->phi[0] + s->dt * s->Gamma[0] * Ybar_T_r[0]; nonfinite_0 *= phi_next[0];
+        phi_next[1] = s->phi[1] + s->dt * s->Gamma[1] * Ybar_T_r[1]; nonfinite_1 *= phi_next[1];
+        phi_next[2] = s->phi[2] + s->dt * s->Gamma[2] * Ybar_T_r[2]; nonfinite_2 *= phi_next[2];
+        phi_next[3] = s->phi[3] + s->dt * s->Gamma[3] * Ybar_T_r[3]; nonfinite_3 *= phi_next[3];
+        phi_next[4] = s->phi[4] + s->dt * s->Gamma[4] * Ybar_T_r[4]; nonfinite_0 *= phi_next[4];
+        phi_next[5] = s->phi[5] + s->dt * s->Gamma[5] * Ybar_T_r[5]; nonfinite_1 *= phi_next[5];
+        phi_next[6] = s->phi[6] + s->dt * s->Gamma[6] * Ybar_T_r[6]; nonfinite_2 *= phi_next[6];
     }
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0)) {
-        for (i = 0; i < 3; ++i) {
-            tau[i] = 0.0;
-        }
-        return PLANAR3_NONFINITE_RESULT;
+        return planar3_refuse(s, tau, planar3_phi_finite(s) ? PLANAR3_NONFINITE_RESULT : PLANAR3_NONFINITE_INPUT);
     }
     planar3_saturate(s, tau);
     if (s->adapt && s->project_parameters) {             /* clamped while stored */

@@ -2047,6 +2047,33 @@ static void planar3_drive_solve(const planar3_drive_real LU[9], const int pivot[
     planar3_drive_lu_solve(LU, pivot, inv_diag, x);
 }
 
+/* tau = 0 and no joint clipped: the step's answer with BAD_CONFIG, NONFINITE_INPUT and NONFINITE_RESULT. */
+static int planar3_drive_refuse(planar3_drive_state *s, planar3_drive_real tau[3], int status) {
+    int i;
+    for (i = 0; i < 3; ++i) {
+        tau[i] = 0.0;
+    }
+    s->saturated = 0;
+    return status;
+}
+
+/* 1 when every entry of phi-hat is finite.  When adapting, the step tests phi-hat through the update
+ * phi-hat + dt Gamma Ybar^T r of Eq. (21) (NaN or Inf there when phi-hat is), and this on its other paths. */
+static int planar3_drive_phi_finite(const planar3_drive_state *s) {
+    planar3_drive_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;
+    int i;
+    nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
+    for (i = 0; i < 12; i += 4) {
+        nonfinite_0 *= s->phi[i];
+        nonfinite_1 *= s->phi[i + 1];
+        nonfinite_2 *= s->phi[i + 2];
+        nonfinite_3 *= s->phi[i + 3];
+    }
+    nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
+
+    return nonfinite == 0.0;
+}
+
 /* |tau_i| <= tau_max[i] when limit_torque; records which joints were clipped. */
 static void planar3_drive_saturate(planar3_drive_state *s, planar3_drive_real tau[3]) {
     int i;
@@ -2065,77 +2092,77 @@ static void planar3_drive_saturate(planar3_drive_state *s, planar3_drive_real ta
     }
 }
 
-/* Fallback when J-bar is singular: gravity compensation with the current estimate plus damping. */
+/* Fallback when J-bar is singular: gravity compensation with the current estimate plus damping.  phi-hat
+ * is tested first: a NaN or Inf phi-hat is NONFINITE_INPUT, which comes before SINGULAR. */
 static int planar3_drive_hold(planar3_drive_state *s, const planar3_drive_real q[3], const planar3_drive_real qd[3], planar3_drive_real tau[3]) {
     planar3_drive_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;
     int i;
+    if (!planar3_drive_phi_finite(s)) {
+        return planar3_drive_refuse(s, tau, PLANAR3_DRIVE_NONFINITE_INPUT);
+    }
     planar3_drive_G(q, s->phi, tau);
     for (i = 0; i < 3; ++i) {
         tau[i] -= s->Kr[i] * qd[i];
     }
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
-    nonfinite_0 += 0.0 * tau[0];
-    nonfinite_1 += 0.0 * tau[1];
-    nonfinite_2 += 0.0 * tau[2];
+    nonfinite_0 *= tau[0];
+    nonfinite_1 *= tau[1];
+    nonfinite_2 *= tau[2];
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0)) {                  /* before saturation, which would hide it */
-        for (i = 0; i < 3; ++i) {
-            tau[i] = 0.0;
-        }
-        return PLANAR3_DRIVE_NONFINITE_RESULT;
+        return planar3_drive_refuse(s, tau, PLANAR3_DRIVE_NONFINITE_RESULT);
     }
     planar3_drive_saturate(s, tau);
     return PLANAR3_DRIVE_SINGULAR;
 }
 
-/* The step into a local tau (see planar3_drive_step): the inputs are all read before tau is written. */
+/* The step into a local tau (see planar3_drive_step, whose own array it is: restrict), written by every path. */
 static int planar3_drive_step_into(planar3_drive_state *s, const planar3_drive_real q[3], const planar3_drive_real qd[3],
                                   const planar3_drive_real xbar_d[3], const planar3_drive_real xbar_d_dot[3],
-                                  const planar3_drive_real xbar_d_ddot[3], planar3_drive_real tau[3]) {
+                                  const planar3_drive_real xbar_d_ddot[3], planar3_drive_real tau[restrict 3]) {
     planar3_drive_real xbar[3], Jbar[9], Jbar_dot_qr_d[3], LU[9], inv_diag[3];
     planar3_drive_real frame[6];           /* joint axes, J-bar's point columns, R, E^-1 */
     planar3_drive_real sincos[6], e[3], b[3], qr_d[3], qr_dd[3], Ybar_phi[3];
     planar3_drive_real Ybar_T_r[12], phi_next[12], e_dot, acc;
-    planar3_drive_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;     /* sums of 0 * v: NaN when some v is NaN or Inf */
+    planar3_drive_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;     /* products from 0: NaN when some v is NaN or Inf */
     int pivot[3];
     int i, j;
-    for (i = 0; i < 3; ++i) {
-        tau[i] = 0.0;
-    }
-    s->saturated = 0;
     if (planar3_drive_check(s) != PLANAR3_DRIVE_OK) {
-        return PLANAR3_DRIVE_BAD_CONFIG;
+        return planar3_drive_refuse(s, tau, PLANAR3_DRIVE_BAD_CONFIG);
     }
+    /* the inputs, and phi-hat unless adapting (then its update's test below covers it; hold tests it) */
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
     for (i = 0; i < 3; ++i) {
-        nonfinite_0 += 0.0 * q[i];
-        nonfinite_1 += 0.0 * qd[i];
-        nonfinite_2 += 0.0 * xbar_d[i];
-        nonfinite_3 += 0.0 * xbar_d_dot[i];
-        nonfinite_0 += 0.0 * xbar_d_ddot[i];
+        nonfinite_0 *= q[i];
+        nonfinite_1 *= qd[i];
+        nonfinite_2 *= xbar_d[i];
+        nonfinite_3 *= xbar_d_dot[i];
+        nonfinite_0 *= xbar_d_ddot[i];
     }
-    for (i = 0; i < 12; i += 4) {
-        nonfinite_0 += 0.0 * s->phi[i];
-        nonfinite_1 += 0.0 * s->phi[i + 1];
-        nonfinite_2 += 0.0 * s->phi[i + 2];
-        nonfinite_3 += 0.0 * s->phi[i + 3];
+    if (!s->adapt) {
+        for (i = 0; i < 12; i += 4) {
+            nonfinite_0 *= s->phi[i];
+            nonfinite_1 *= s->phi[i + 1];
+            nonfinite_2 *= s->phi[i + 2];
+            nonfinite_3 *= s->phi[i + 3];
+        }
     }
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0)) {
-        return PLANAR3_DRIVE_NONFINITE_INPUT;
+        return planar3_drive_refuse(s, tau, PLANAR3_DRIVE_NONFINITE_INPUT);
     }
     planar3_drive_step_kinematics(q, xbar, Jbar, sincos, frame);
     planar3_drive_gather_block(Jbar, LU);
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
     for (i = 0; i < 8; i += 4) {
-        nonfinite_0 += 0.0 * Jbar[i];
-        nonfinite_1 += 0.0 * Jbar[i + 1];
-        nonfinite_2 += 0.0 * Jbar[i + 2];
-        nonfinite_3 += 0.0 * Jbar[i + 3];
+        nonfinite_0 *= Jbar[i];
+        nonfinite_1 *= Jbar[i + 1];
+        nonfinite_2 *= Jbar[i + 2];
+        nonfinite_3 *= Jbar[i + 3];
     }
-    nonfinite_0 += 0.0 * Jbar[8];
+    nonfinite_0 *= Jbar[8];
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0) || !planar3_drive_lu_factor(LU, pivot, inv_diag, s->pivot_tolerance)) {
@@ -2170,26 +2197,24 @@ static int planar3_drive_step_into(planar3_drive_state *s, const planar3_drive_r
     tau[2] = Ybar_phi[2] + s->Kr[2] * (qr_d[2] - qd[2]) + Jbar[2] * e[0] + Jbar[5] * e[1] + Jbar[8] * e[2];
 
     /* Eq. (21), explicit Euler over dt, when adapting: phi_next and its test in one pass; overflow
-     * is tested before saturation and projection, which would clip an Inf */
+     * is tested before saturation and projection, which would clip an Inf.  A NaN or Inf phi_next
+     * is a NaN or Inf phi-hat's (NONFINITE_INPUT, untested so far when adapting) or an overflow. */
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
-    nonfinite_0 += 0.0 * tau[0];
-    nonfinite_1 += 0.0 * tau[1];
-    nonfinite_2 += 0.0 * tau[2];
+    nonfinite_0 *= tau[0];
+    nonfinite_1 *= tau[1];
+    nonfinite_2 *= tau[2];
     if (s->adapt) {
         for (i = 0; i < 12; i += 4) {
-            phi_next[i] = s->phi[i] + s->dt * s->Gamma[i] * Ybar_T_r[i]; nonfinite_0 += 0.0 * phi_next[i];
-            phi_next[i + 1] = s->phi[i + 1] + s->dt * s->Gamma[i + 1] * Ybar_T_r[i + 1]; nonfinite_1 += 0.0 * phi_next[i + 1];
-            phi_next[i + 2] = s->phi[i + 2] + s->dt * s->Gamma[i + 2] * Ybar_T_r[i + 2]; nonfinite_2 += 0.0 * phi_next[i + 2];
-            phi_next[i + 3] = s->phi[i + 3] + s->dt * s->Gamma[i + 3] * Ybar_T_r[i + 3]; nonfinite_3 += 0.0 * phi_next[i + 3];
+            phi_next[i] = s->phi[i] + s->dt * s->Gamma[i] * Ybar_T_r[i]; nonfinite_0 *= phi_next[i];
+            phi_next[i + 1] = s->phi[i + 1] + s->dt * s->Gamma[i + 1] * Ybar_T_r[i + 1]; nonfinite_1 *= phi_next[i + 1];
+            phi_next[i + 2] = s->phi[i + 2] + s->dt * s->Gamma[i + 2] * Ybar_T_r[i + 2]; nonfinite_2 *= phi_next[i + 2];
+            phi_next[i + 3] = s->phi[i + 3] + s->dt * s->Gamma[i + 3] * Ybar_T_r[i + 3]; nonfinite_3 *= phi_next[i + 3];
         }
     }
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0)) {
-        for (i = 0; i < 3; ++i) {
-            tau[i] = 0.0;
-        }
-        return PLANAR3_DRIVE_NONFINITE_RESULT;
+        return planar3_drive_refuse(s, tau, planar3_drive_phi_finite(s) ? PLANAR3_DRIVE_NONFINITE_RESULT : PLANAR3_DRIVE_NONFINITE_INPUT);
     }
     planar3_drive_saturate(s, tau);
     if (s->adapt && s->project_parameters) {             /* clamped while stored */

@@ -2828,9 +2828,11 @@ int planar4_check(const planar4_state *s) {
     /* every gain finite and >= 0: the sum of g - |g| is 0 (a negative g adds 2g < 0, a NaN or +Inf
      * adds NaN; no term is positive, so none cancels another); no branch per entry */
     negative_0 = negative_1 = negative_2 = negative_3 = 0.0;
-    for (i = 0; i < 4; ++i) {
+    for (i = 0; i < 4; i += 2) {
         negative_0 += s->alpha[i] - fabs(s->alpha[i]);
-        negative_1 += s->Kr[i] - fabs(s->Kr[i]);
+        negative_1 += s->alpha[i + 1] - fabs(s->alpha[i + 1]);
+        negative_2 += s->Kr[i] - fabs(s->Kr[i]);
+        negative_3 += s->Kr[i + 1] - fabs(s->Kr[i + 1]);
     }
     for (i = 0; i < 8; i += 4) {
         negative_0 += s->Gamma[i] - fabs(s->Gamma[i]);
@@ -2969,6 +2971,35 @@ static void planar4_solve(const planar4_real LU[9], const int pivot[3], const pl
     x[3] = y[2];
 }
 
+/* tau = 0 and no joint clipped: the step's answer with BAD_CONFIG, NONFINITE_INPUT and NONFINITE_RESULT. */
+static int planar4_refuse(planar4_state *s, planar4_real tau[4], int status) {
+    int i;
+    for (i = 0; i < 4; ++i) {
+        tau[i] = 0.0;
+    }
+    s->saturated = 0;
+    return status;
+}
+
+/* 1 when every entry of phi-hat is finite.  When adapting, the step tests phi-hat through the update
+ * phi-hat + dt Gamma Ybar^T r of Eq. (21) (NaN or Inf there when phi-hat is), and this on its other paths. */
+static int planar4_phi_finite(const planar4_state *s) {
+    planar4_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;
+    int i;
+    nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
+    for (i = 0; i < 8; i += 4) {
+        nonfinite_0 *= s->phi[i];
+        nonfinite_1 *= s->phi[i + 1];
+        nonfinite_2 *= s->phi[i + 2];
+        nonfinite_3 *= s->phi[i + 3];
+    }
+    nonfinite_0 *= s->phi[8];
+    nonfinite_1 *= s->phi[9];
+    nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
+
+    return nonfinite == 0.0;
+}
+
 /* |tau_i| <= tau_max[i] when limit_torque; records which joints were clipped. */
 static void planar4_saturate(planar4_state *s, planar4_real tau[4]) {
     int i;
@@ -2987,78 +3018,78 @@ static void planar4_saturate(planar4_state *s, planar4_real tau[4]) {
     }
 }
 
-/* Fallback when J-bar is singular: gravity compensation with the current estimate plus damping. */
+/* Fallback when J-bar is singular: gravity compensation with the current estimate plus damping.  phi-hat
+ * is tested first: a NaN or Inf phi-hat is NONFINITE_INPUT, which comes before SINGULAR. */
 static int planar4_hold(planar4_state *s, const planar4_real q[4], const planar4_real qd[4], planar4_real tau[4]) {
     planar4_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;
     int i;
+    if (!planar4_phi_finite(s)) {
+        return planar4_refuse(s, tau, PLANAR4_NONFINITE_INPUT);
+    }
     planar4_G(q, s->phi, tau);
     for (i = 0; i < 4; ++i) {
         tau[i] -= s->Kr[i] * qd[i];
     }
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
-    nonfinite_0 += 0.0 * tau[0];
-    nonfinite_1 += 0.0 * tau[1];
-    nonfinite_2 += 0.0 * tau[2];
-    nonfinite_3 += 0.0 * tau[3];
+    nonfinite_0 *= tau[0];
+    nonfinite_1 *= tau[1];
+    nonfinite_2 *= tau[2];
+    nonfinite_3 *= tau[3];
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0)) {                  /* before saturation, which would hide it */
-        for (i = 0; i < 4; ++i) {
-            tau[i] = 0.0;
-        }
-        return PLANAR4_NONFINITE_RESULT;
+        return planar4_refuse(s, tau, PLANAR4_NONFINITE_RESULT);
     }
     planar4_saturate(s, tau);
     return PLANAR4_SINGULAR;
 }
 
-/* The step into a local tau (see planar4_step): the inputs are all read before tau is written. */
+/* The step into a local tau (see planar4_step, whose own array it is: restrict), written by every path. */
 static int planar4_step_into(planar4_state *s, const planar4_real q[4], const planar4_real qd[4],
                             const planar4_real xbar_d[4], const planar4_real xbar_d_dot[4],
-                            const planar4_real xbar_d_ddot[4], planar4_real tau[4]) {
+                            const planar4_real xbar_d_ddot[4], planar4_real tau[restrict 4]) {
     planar4_real xbar[4], Jbar[16], Jbar_dot_qr_d[4], LU[9], inv_diag[3];
     planar4_real frame[8];           /* joint axes, J-bar's point columns, R, E^-1 */
     planar4_real sincos[8], e[4], b[4], qr_d[4], qr_dd[4], Ybar_phi[4];
     planar4_real Ybar_T_r[10], phi_next[10], e_dot, acc;
-    planar4_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;     /* sums of 0 * v: NaN when some v is NaN or Inf */
+    planar4_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;     /* products from 0: NaN when some v is NaN or Inf */
     int pivot[3];
     int i, j;
-    for (i = 0; i < 4; ++i) {
-        tau[i] = 0.0;
-    }
-    s->saturated = 0;
     if (planar4_check(s) != PLANAR4_OK) {
-        return PLANAR4_BAD_CONFIG;
+        return planar4_refuse(s, tau, PLANAR4_BAD_CONFIG);
     }
+    /* the inputs, and phi-hat unless adapting (then its update's test below covers it; hold tests it) */
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
     for (i = 0; i < 4; ++i) {
-        nonfinite_0 += 0.0 * q[i];
-        nonfinite_1 += 0.0 * qd[i];
-        nonfinite_2 += 0.0 * xbar_d[i];
-        nonfinite_3 += 0.0 * xbar_d_dot[i];
-        nonfinite_0 += 0.0 * xbar_d_ddot[i];
+        nonfinite_0 *= q[i];
+        nonfinite_1 *= qd[i];
+        nonfinite_2 *= xbar_d[i];
+        nonfinite_3 *= xbar_d_dot[i];
+        nonfinite_0 *= xbar_d_ddot[i];
     }
-    for (i = 0; i < 8; i += 4) {
-        nonfinite_0 += 0.0 * s->phi[i];
-        nonfinite_1 += 0.0 * s->phi[i + 1];
-        nonfinite_2 += 0.0 * s->phi[i + 2];
-        nonfinite_3 += 0.0 * s->phi[i + 3];
+    if (!s->adapt) {
+        for (i = 0; i < 8; i += 4) {
+            nonfinite_0 *= s->phi[i];
+            nonfinite_1 *= s->phi[i + 1];
+            nonfinite_2 *= s->phi[i + 2];
+            nonfinite_3 *= s->phi[i + 3];
+        }
+        nonfinite_0 *= s->phi[8];
+        nonfinite_1 *= s->phi[9];
     }
-    nonfinite_0 += 0.0 * s->phi[8];
-    nonfinite_1 += 0.0 * s->phi[9];
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0)) {
-        return PLANAR4_NONFINITE_INPUT;
+        return planar4_refuse(s, tau, PLANAR4_NONFINITE_INPUT);
     }
     planar4_step_kinematics(q, xbar, Jbar, sincos, frame);
     planar4_gather_block(Jbar, LU);
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
     for (i = 0; i < 16; i += 4) {
-        nonfinite_0 += 0.0 * Jbar[i];
-        nonfinite_1 += 0.0 * Jbar[i + 1];
-        nonfinite_2 += 0.0 * Jbar[i + 2];
-        nonfinite_3 += 0.0 * Jbar[i + 3];
+        nonfinite_0 *= Jbar[i];
+        nonfinite_1 *= Jbar[i + 1];
+        nonfinite_2 *= Jbar[i + 2];
+        nonfinite_3 *= Jbar[i + 3];
     }
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
@@ -3100,29 +3131,27 @@ static int planar4_step_into(planar4_state *s, const planar4_real q[4], const pl
     tau[3] = Ybar_phi[3] + s->Kr[3] * (qr_d[3] - qd[3]) + Jbar[3] * e[0] + Jbar[7] * e[1] + Jbar[11] * e[2];
 
     /* Eq. (21), explicit Euler over dt, when adapting: phi_next and its test in one pass; overflow
-     * is tested before saturation and projection, which would clip an Inf */
+     * is tested before saturation and projection, which would clip an Inf.  A NaN or Inf phi_next
+     * is a NaN or Inf phi-hat's (NONFINITE_INPUT, untested so far when adapting) or an overflow. */
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
-    nonfinite_0 += 0.0 * tau[0];
-    nonfinite_1 += 0.0 * tau[1];
-    nonfinite_2 += 0.0 * tau[2];
-    nonfinite_3 += 0.0 * tau[3];
+    nonfinite_0 *= tau[0];
+    nonfinite_1 *= tau[1];
+    nonfinite_2 *= tau[2];
+    nonfinite_3 *= tau[3];
     if (s->adapt) {
         for (i = 0; i < 8; i += 4) {
-            phi_next[i] = s->phi[i] + s->dt * s->Gamma[i] * Ybar_T_r[i]; nonfinite_0 += 0.0 * phi_next[i];
-            phi_next[i + 1] = s->phi[i + 1] + s->dt * s->Gamma[i + 1] * Ybar_T_r[i + 1]; nonfinite_1 += 0.0 * phi_next[i + 1];
-            phi_next[i + 2] = s->phi[i + 2] + s->dt * s->Gamma[i + 2] * Ybar_T_r[i + 2]; nonfinite_2 += 0.0 * phi_next[i + 2];
-            phi_next[i + 3] = s->phi[i + 3] + s->dt * s->Gamma[i + 3] * Ybar_T_r[i + 3]; nonfinite_3 += 0.0 * phi_next[i + 3];
+            phi_next[i] = s->phi[i] + s->dt * s->Gamma[i] * Ybar_T_r[i]; nonfinite_0 *= phi_next[i];
+            phi_next[i + 1] = s->phi[i + 1] + s->dt * s->Gamma[i + 1] * Ybar_T_r[i + 1]; nonfinite_1 *= phi_next[i + 1];
+            phi_next[i + 2] = s->phi[i + 2] + s->dt * s->Gamma[i + 2] * Ybar_T_r[i + 2]; nonfinite_2 *= phi_next[i + 2];
+            phi_next[i + 3] = s->phi[i + 3] + s->dt * s->Gamma[i + 3] * Ybar_T_r[i + 3]; nonfinite_3 *= phi_next[i + 3];
         }
-        phi_next[8] = s->phi[8] + s->dt * s->Gamma[8] * Ybar_T_r[8]; nonfinite_0 += 0.0 * phi_next[8];
-        phi_next[9] = s->phi[9] + s->dt * s->Gamma[9] * Ybar_T_r[9]; nonfinite_1 += 0.0 * phi_next[9];
+        phi_next[8] = s->phi[8] + s->dt * s->Gamma[8] * Ybar_T_r[8]; nonfinite_0 *= phi_next[8];
+        phi_next[9] = s->phi[9] + s->dt * s->Gamma[9] * Ybar_T_r[9]; nonfinite_1 *= phi_next[9];
     }
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0)) {
-        for (i = 0; i < 4; ++i) {
-            tau[i] = 0.0;
-        }
-        return PLANAR4_NONFINITE_RESULT;
+        return planar4_refuse(s, tau, planar4_phi_finite(s) ? PLANAR4_NONFINITE_RESULT : PLANAR4_NONFINITE_INPUT);
     }
     planar4_saturate(s, tau);
     if (s->adapt && s->project_parameters) {             /* clamped while stored */

@@ -9301,9 +9301,11 @@ int puma560_check(const puma560_state *s) {
     /* every gain finite and >= 0: the sum of g - |g| is 0 (a negative g adds 2g < 0, a NaN or +Inf
      * adds NaN; no term is positive, so none cancels another); no branch per entry */
     negative_0 = negative_1 = negative_2 = negative_3 = 0.0;
-    for (i = 0; i < 6; ++i) {
+    for (i = 0; i < 6; i += 2) {
         negative_0 += s->alpha[i] - fabs(s->alpha[i]);
-        negative_1 += s->Kr[i] - fabs(s->Kr[i]);
+        negative_1 += s->alpha[i + 1] - fabs(s->alpha[i + 1]);
+        negative_2 += s->Kr[i] - fabs(s->Kr[i]);
+        negative_3 += s->Kr[i + 1] - fabs(s->Kr[i + 1]);
     }
     for (i = 0; i < 40; i += 4) {
         negative_0 += s->Gamma[i] - fabs(s->Gamma[i]);
@@ -9444,6 +9446,35 @@ static void puma560_solve(const puma560_real LU[9], const int pivot[3], const pu
     x[2] = y[2];
 }
 
+/* tau = 0 and no joint clipped: the step's answer with BAD_CONFIG, NONFINITE_INPUT and NONFINITE_RESULT. */
+static int puma560_refuse(puma560_state *s, puma560_real tau[6], int status) {
+    int i;
+    for (i = 0; i < 6; ++i) {
+        tau[i] = 0.0;
+    }
+    s->saturated = 0;
+    return status;
+}
+
+/* 1 when every entry of phi-hat is finite.  When adapting, the step tests phi-hat through the update
+ * phi-hat + dt Gamma Ybar^T r of Eq. (21) (NaN or Inf there when phi-hat is), and this on its other paths. */
+static int puma560_phi_finite(const puma560_state *s) {
+    puma560_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;
+    int i;
+    nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
+    for (i = 0; i < 40; i += 4) {
+        nonfinite_0 *= s->phi[i];
+        nonfinite_1 *= s->phi[i + 1];
+        nonfinite_2 *= s->phi[i + 2];
+        nonfinite_3 *= s->phi[i + 3];
+    }
+    nonfinite_0 *= s->phi[40];
+    nonfinite_1 *= s->phi[41];
+    nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
+
+    return nonfinite == 0.0;
+}
+
 /* |tau_i| <= tau_max[i] when limit_torque; records which joints were clipped. */
 static void puma560_saturate(puma560_state *s, puma560_real tau[6]) {
     int i;
@@ -9462,89 +9493,89 @@ static void puma560_saturate(puma560_state *s, puma560_real tau[6]) {
     }
 }
 
-/* Fallback when J-bar is singular: gravity compensation with the current estimate plus damping. */
+/* Fallback when J-bar is singular: gravity compensation with the current estimate plus damping.  phi-hat
+ * is tested first: a NaN or Inf phi-hat is NONFINITE_INPUT, which comes before SINGULAR. */
 static int puma560_hold(puma560_state *s, const puma560_real q[6], const puma560_real qd[6], puma560_real tau[6]) {
     puma560_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;
     int i;
+    if (!puma560_phi_finite(s)) {
+        return puma560_refuse(s, tau, PUMA560_NONFINITE_INPUT);
+    }
     puma560_G(q, s->phi, tau);
     for (i = 0; i < 6; ++i) {
         tau[i] -= s->Kr[i] * qd[i];
     }
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
-    nonfinite_0 += 0.0 * tau[0];
-    nonfinite_1 += 0.0 * tau[1];
-    nonfinite_2 += 0.0 * tau[2];
-    nonfinite_3 += 0.0 * tau[3];
-    nonfinite_0 += 0.0 * tau[4];
-    nonfinite_1 += 0.0 * tau[5];
+    nonfinite_0 *= tau[0];
+    nonfinite_1 *= tau[1];
+    nonfinite_2 *= tau[2];
+    nonfinite_3 *= tau[3];
+    nonfinite_0 *= tau[4];
+    nonfinite_1 *= tau[5];
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0)) {                  /* before saturation, which would hide it */
-        for (i = 0; i < 6; ++i) {
-            tau[i] = 0.0;
-        }
-        return PUMA560_NONFINITE_RESULT;
+        return puma560_refuse(s, tau, PUMA560_NONFINITE_RESULT);
     }
     puma560_saturate(s, tau);
     return PUMA560_SINGULAR;
 }
 
-/* The step into a local tau (see puma560_step): the inputs are all read before tau is written. */
+/* The step into a local tau (see puma560_step, whose own array it is: restrict), written by every path. */
 static int puma560_step_into(puma560_state *s, const puma560_real q[6], const puma560_real qd[6],
                             const puma560_real xbar_d[6], const puma560_real xbar_d_dot[6],
-                            const puma560_real xbar_d_ddot[6], puma560_real tau[6]) {
+                            const puma560_real xbar_d_ddot[6], puma560_real tau[restrict 6]) {
     puma560_real xbar[6], Jbar[36], Jbar_dot_qr_d[6], LU[9], inv_diag[3];
     puma560_real frame[30];           /* joint axes, J-bar's point columns, R, E^-1 */
     puma560_real sincos[12], e[6], b[6], qr_d[6], qr_dd[6], Ybar_phi[6];
     puma560_real Ybar_T_r[42], phi_next[42], e_dot, acc;
-    puma560_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;     /* sums of 0 * v: NaN when some v is NaN or Inf */
+    puma560_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;     /* products from 0: NaN when some v is NaN or Inf */
     int pivot[3];
     int i, j;
-    for (i = 0; i < 6; ++i) {
-        tau[i] = 0.0;
-    }
-    s->saturated = 0;
     if (puma560_check(s) != PUMA560_OK) {
-        return PUMA560_BAD_CONFIG;
+        return puma560_refuse(s, tau, PUMA560_BAD_CONFIG);
     }
+    /* the inputs, and phi-hat unless adapting (then its update's test below covers it; hold tests it) */
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
     for (i = 0; i < 6; ++i) {
-        nonfinite_0 += 0.0 * q[i];
-        nonfinite_1 += 0.0 * qd[i];
-        nonfinite_2 += 0.0 * xbar_d[i];
-        nonfinite_3 += 0.0 * xbar_d_dot[i];
-        nonfinite_0 += 0.0 * xbar_d_ddot[i];
+        nonfinite_0 *= q[i];
+        nonfinite_1 *= qd[i];
+        nonfinite_2 *= xbar_d[i];
+        nonfinite_3 *= xbar_d_dot[i];
+        nonfinite_0 *= xbar_d_ddot[i];
     }
-    for (i = 0; i < 40; i += 4) {
-        nonfinite_0 += 0.0 * s->phi[i];
-        nonfinite_1 += 0.0 * s->phi[i + 1];
-        nonfinite_2 += 0.0 * s->phi[i + 2];
-        nonfinite_3 += 0.0 * s->phi[i + 3];
+    if (!s->adapt) {
+        for (i = 0; i < 40; i += 4) {
+            nonfinite_0 *= s->phi[i];
+            nonfinite_1 *= s->phi[i + 1];
+            nonfinite_2 *= s->phi[i + 2];
+            nonfinite_3 *= s->phi[i + 3];
+        }
+        nonfinite_0 *= s->phi[40];
+        nonfinite_1 *= s->phi[41];
     }
-    nonfinite_0 += 0.0 * s->phi[40];
-    nonfinite_1 += 0.0 * s->phi[41];
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0)) {
-        return PUMA560_NONFINITE_INPUT;
+        return puma560_refuse(s, tau, PUMA560_NONFINITE_INPUT);
     }
     puma560_step_kinematics(q, xbar, Jbar, sincos, frame);
     puma560_gather_block(Jbar, LU);
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
-    nonfinite_0 += 0.0 * Jbar[0];
-    nonfinite_1 += 0.0 * Jbar[1];
-    nonfinite_2 += 0.0 * Jbar[2];
-    nonfinite_3 += 0.0 * Jbar[3];
-    nonfinite_0 += 0.0 * Jbar[4];
-    nonfinite_1 += 0.0 * Jbar[6];
-    nonfinite_2 += 0.0 * Jbar[7];
-    nonfinite_3 += 0.0 * Jbar[8];
-    nonfinite_0 += 0.0 * Jbar[9];
-    nonfinite_1 += 0.0 * Jbar[10];
-    nonfinite_2 += 0.0 * Jbar[13];
-    nonfinite_3 += 0.0 * Jbar[14];
-    nonfinite_0 += 0.0 * Jbar[15];
-    nonfinite_1 += 0.0 * Jbar[16];
+    nonfinite_0 *= Jbar[0];
+    nonfinite_1 *= Jbar[1];
+    nonfinite_2 *= Jbar[2];
+    nonfinite_3 *= Jbar[3];
+    nonfinite_0 *= Jbar[4];
+    nonfinite_1 *= Jbar[6];
+    nonfinite_2 *= Jbar[7];
+    nonfinite_3 *= Jbar[8];
+    nonfinite_0 *= Jbar[9];
+    nonfinite_1 *= Jbar[10];
+    nonfinite_2 *= Jbar[13];
+    nonfinite_3 *= Jbar[14];
+    nonfinite_0 *= Jbar[15];
+    nonfinite_1 *= Jbar[16];
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0) || !puma560_lu_factor(LU, pivot, inv_diag, s->pivot_tolerance)) {
@@ -9599,31 +9630,29 @@ static int puma560_step_into(puma560_state *s, const puma560_real q[6], const pu
     tau[5] = Ybar_phi[5] + s->Kr[5] * (qr_d[5] - qd[5]) + Jbar[35] * e[5];
 
     /* Eq. (21), explicit Euler over dt, when adapting: phi_next and its test in one pass; overflow
-     * is tested before saturation and projection, which would clip an Inf */
+     * is tested before saturation and projection, which would clip an Inf.  A NaN or Inf phi_next
+     * is a NaN or Inf phi-hat's (NONFINITE_INPUT, untested so far when adapting) or an overflow. */
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
-    nonfinite_0 += 0.0 * tau[0];
-    nonfinite_1 += 0.0 * tau[1];
-    nonfinite_2 += 0.0 * tau[2];
-    nonfinite_3 += 0.0 * tau[3];
-    nonfinite_0 += 0.0 * tau[4];
-    nonfinite_1 += 0.0 * tau[5];
+    nonfinite_0 *= tau[0];
+    nonfinite_1 *= tau[1];
+    nonfinite_2 *= tau[2];
+    nonfinite_3 *= tau[3];
+    nonfinite_0 *= tau[4];
+    nonfinite_1 *= tau[5];
     if (s->adapt) {
         for (i = 0; i < 40; i += 4) {
-            phi_next[i] = s->phi[i] + s->dt * s->Gamma[i] * Ybar_T_r[i]; nonfinite_0 += 0.0 * phi_next[i];
-            phi_next[i + 1] = s->phi[i + 1] + s->dt * s->Gamma[i + 1] * Ybar_T_r[i + 1]; nonfinite_1 += 0.0 * phi_next[i + 1];
-            phi_next[i + 2] = s->phi[i + 2] + s->dt * s->Gamma[i + 2] * Ybar_T_r[i + 2]; nonfinite_2 += 0.0 * phi_next[i + 2];
-            phi_next[i + 3] = s->phi[i + 3] + s->dt * s->Gamma[i + 3] * Ybar_T_r[i + 3]; nonfinite_3 += 0.0 * phi_next[i + 3];
+            phi_next[i] = s->phi[i] + s->dt * s->Gamma[i] * Ybar_T_r[i]; nonfinite_0 *= phi_next[i];
+            phi_next[i + 1] = s->phi[i + 1] + s->dt * s->Gamma[i + 1] * Ybar_T_r[i + 1]; nonfinite_1 *= phi_next[i + 1];
+            phi_next[i + 2] = s->phi[i + 2] + s->dt * s->Gamma[i + 2] * Ybar_T_r[i + 2]; nonfinite_2 *= phi_next[i + 2];
+            phi_next[i + 3] = s->phi[i + 3] + s->dt * s->Gamma[i + 3] * Ybar_T_r[i + 3]; nonfinite_3 *= phi_next[i + 3];
         }
-        phi_next[40] = s->phi[40] + s->dt * s->Gamma[40] * Ybar_T_r[40]; nonfinite_0 += 0.0 * phi_next[40];
-        phi_next[41] = s->phi[41] + s->dt * s->Gamma[41] * Ybar_T_r[41]; nonfinite_1 += 0.0 * phi_next[41];
+        phi_next[40] = s->phi[40] + s->dt * s->Gamma[40] * Ybar_T_r[40]; nonfinite_0 *= phi_next[40];
+        phi_next[41] = s->phi[41] + s->dt * s->Gamma[41] * Ybar_T_r[41]; nonfinite_1 *= phi_next[41];
     }
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0)) {
-        for (i = 0; i < 6; ++i) {
-            tau[i] = 0.0;
-        }
-        return PUMA560_NONFINITE_RESULT;
+        return puma560_refuse(s, tau, puma560_phi_finite(s) ? PUMA560_NONFINITE_RESULT : PUMA560_NONFINITE_INPUT);
     }
     puma560_saturate(s, tau);
     if (s->adapt && s->project_parameters) {             /* clamped while stored */
