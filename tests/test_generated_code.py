@@ -156,6 +156,33 @@ def test_step_singular_and_nonfinite_inputs(libraries: dict):
             assert not tau.any() and not py_tau.any()
 
 
+def test_step_nonfinite_phi_hat(libraries: dict):
+    """A NaN or ±Inf in φ̂ is NONFINITE_INPUT (τ = 0, nothing saturated, φ̂ bitwise unchanged) on the
+    regular path and on the singular one (q = 0), adapting or not (when adapting the C tests φ̂ through
+    its update); a bad configuration is still BAD_CONFIG first; the Python module agrees."""
+    c = library(libraries, "planar3")
+    py = python_module("planar3")
+    qd, xd, zero = np.array([1.0, -2.0, 3.0]), np.array([0.25, 0.1, 0.05]), np.zeros(3)
+    for q, adapt, bad, gamma, expected in [
+            (np.array([0.3, 1.2, -0.7]), 1, np.nan, None, 2), (np.array([0.3, 1.2, -0.7]), 1, -np.inf, None, 2),
+            (np.array([0.3, 1.2, -0.7]), 0, np.inf, None, 2), (np.zeros(3), 1, np.nan, None, 2),
+            (np.zeros(3), 0, np.nan, None, 2), (np.array([0.3, 1.2, -0.7]), 1, np.nan, -1.0, 4),
+            (np.zeros(3), 1, np.inf, np.nan, 4)]:
+        state, py_state = c.init(), py.init()
+        for s in (state, py_state):
+            s.adapt, s.limit_torque, s.saturated = adapt, 1, 5
+            s.phi[2] = bad
+            if gamma is not None:
+                s.Gamma[1] = gamma
+        before = _phi(state)
+        status, tau = c.step(state, q, qd, xd, zero, zero)
+        py_status, py_tau = py.step(py_state, q, qd, xd, zero, zero)
+        assert (status, py_status) == (expected, expected), (q, adapt, bad, gamma)
+        assert not tau.any() and not np.asarray(py_tau).any() and state.saturated == 0
+        assert np.array_equal(_phi(state), before, equal_nan=True)
+        assert np.array_equal(py_state.phi, before, equal_nan=True)
+
+
 def test_step_saturation_freeze_and_projection(libraries: dict):
     c = library(libraries, "planar3")
     args = (np.array([0.3, 1.2, -0.7]), np.array([1.0, -2.0, 3.0]), np.array([0.25, 0.1, 0.05]),
