@@ -57,15 +57,16 @@ def entry_lines(target: str, entries: Sequence[str], term: str, spelling: dict[s
 
 
 def update_lines(target: str, name: str, length: int, update: str, term: str,
-                 spelling: dict[str, str]) -> list[str]:
+                 spelling: dict[str, str], save: str | None = None) -> list[str]:
     """``name``[i] = ``update`` (with ``{i}`` for the index) and its term in ``target``'s
     partial results in the same pass: one loop over the array instead of one to write it and one
-    to test it."""
+    to test it.  With ``save``, ``save``[i] keeps ``name``[i] first (the update then reads it there)."""
     add = _adder(target, term, spelling)
 
     def both(k: int, entry: str) -> str:
         index = entry[len(name) + 1:-1]
-        return f"{entry} = {update.format(i=index)}; {add(k, entry)}"
+        first = f"{save}[{index}] = {entry}; " if save else ""
+        return f"{first}{entry} = {update.format(i=index)}; {add(k, entry)}"
 
     return _group_lines([name], length, both)
 

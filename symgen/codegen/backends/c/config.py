@@ -148,16 +148,16 @@ def step_checks(n: int, p: int, zero: str, fabs: str, variable_rows: list[list[i
     gains test (`checks.sum_lines`).  ``variable_rows`` lists, per row of J̄, the joints whose entry
     is not an exact number (`collect.jbar_structure`): only those can be NaN or Inf."""
     spelling = {"zero": zero, "fabs": fabs}
-    # phi-hat unless adapting: then the test of its update phi_next (NaN or Inf where phi-hat is) covers it
+    # phi-hat unless adapting: then the test of its update (NaN or Inf where phi-hat is) covers it
     inputs = [(("q", "qd", "xbar_d", "xbar_d_dot", "xbar_d_ddot"), n), (("s->phi",), p, "!s->adapt")]
     variable = [f"Jbar[{i * n + j}]" for i, row in enumerate(variable_rows) for j in row]
     jbar = (sum_lines("nonfinite", [(("Jbar",), n * n)], FINITE_TERM, spelling) if len(variable) > n * n // 2 else
             [start_line("nonfinite", spelling), *entry_lines("nonfinite", variable, FINITE_TERM, spelling),
              end_line("nonfinite")])
-    # Eq. (21), explicit Euler over dt, and the test of the new estimate in the same pass; without
-    # adaptation phi-hat stays as it is, and it was tested on input
-    update = update_lines("nonfinite", "phi_next", p, "s->phi[{i}] + s->dt * s->Gamma[{i}] * Ybar_T_r[{i}]",
-                          FINITE_TERM, spelling)
+    # Eq. (21), explicit Euler over dt, in place (phi_before keeps phi-hat for a refusal) and the test of
+    # the new estimate in the same pass; without adaptation phi-hat stays as it is, and it was tested on input
+    update = update_lines("nonfinite", "s->phi", p, "phi_before[{i}] + s->dt * s->Gamma[{i}] * Ybar_T_r[{i}]",
+                          FINITE_TERM, spelling, save="phi_before")
     result = [start_line("nonfinite", spelling), *entry_lines("nonfinite", [f"tau[{i}]" for i in range(n)],
                                                               FINITE_TERM, spelling),
               "if (s->adapt) {", *(f"    {line}" for line in update), "}", end_line("nonfinite")]
