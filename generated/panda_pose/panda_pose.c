@@ -12991,7 +12991,7 @@ static int panda_pose_step_into(panda_pose_state *s, const panda_pose_real q[7],
     panda_pose_real xbar[7], Jbar[49], Jbar_dot_qr_d[7], LU[36], inv_diag[6];
     panda_pose_real frame[44];           /* joint axes, J-bar's point columns, R, E^-1 */
     panda_pose_real sincos[14], e[7], b[7], qr_d[7], qr_dd[7], Ybar_phi[7];
-    panda_pose_real Ybar_T_r[50], phi_next[50], e_dot, acc;
+    panda_pose_real Ybar_T_r[50], phi_before[50], e_dot, acc;
     panda_pose_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;     /* products from 0: NaN when some v is NaN or Inf */
     int pivot[6];
     int i, j;
@@ -13100,9 +13100,10 @@ static int panda_pose_step_into(panda_pose_state *s, const panda_pose_real q[7],
             + Jbar[33] * e[4] + Jbar[40] * e[5];
     tau[6] = Ybar_phi[6] + s->Kr[6] * (qr_d[6] - qd[6]) + Jbar[27] * e[3] + Jbar[34] * e[4] + Jbar[41] * e[5];
 
-    /* Eq. (21), explicit Euler over dt, when adapting: phi_next and its test in one pass; overflow
-     * is tested before saturation and projection, which would clip an Inf.  A NaN or Inf phi_next
-     * is a NaN or Inf phi-hat's (NONFINITE_INPUT, untested so far when adapting) or an overflow. */
+    /* Eq. (21), explicit Euler over dt, when adapting: phi-hat updated in place (phi_before keeps it) and
+     * tested in the same pass; overflow is tested before saturation and projection, which would clip an Inf.
+     * A NaN or Inf new phi-hat is a NaN or Inf phi-hat's (NONFINITE_INPUT, untested so far when adapting)
+     * or an overflow; either way phi-hat is put back as it was, bit for bit, before the step returns. */
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
     nonfinite_0 *= tau[0];
     nonfinite_1 *= tau[1];
@@ -13113,28 +13114,27 @@ static int panda_pose_step_into(panda_pose_state *s, const panda_pose_real q[7],
     nonfinite_2 *= tau[6];
     if (s->adapt) {
         for (i = 0; i < 48; i += 4) {
-            phi_next[i] = s->phi[i] + s->dt * s->Gamma[i] * Ybar_T_r[i]; nonfinite_0 *= phi_next[i];
-            phi_next[i + 1] = s->phi[i + 1] + s->dt * s->Gamma[i + 1] * Ybar_T_r[i + 1]; nonfinite_1 *= phi_next[i + 1];
-            phi_next[i + 2] = s->phi[i + 2] + s->dt * s->Gamma[i + 2] * Ybar_T_r[i + 2]; nonfinite_2 *= phi_next[i + 2];
-            phi_next[i + 3] = s->phi[i + 3] + s->dt * s->Gamma[i + 3] * Ybar_T_r[i + 3]; nonfinite_3 *= phi_next[i + 3];
+            phi_before[i] = s->phi[i]; s->phi[i] = phi_before[i] + s->dt * s->Gamma[i] * Ybar_T_r[i]; nonfinite_0 *= s->phi[i];
+            phi_before[i + 1] = s->phi[i + 1]; s->phi[i + 1] = phi_before[i + 1] + s->dt * s->Gamma[i + 1] * Ybar_T_r[i + 1]; nonfinite_1 *= s->phi[i + 1];
+            phi_before[i + 2] = s->phi[i + 2]; s->phi[i + 2] = phi_before[i + 2] + s->dt * s->Gamma[i + 2] * Ybar_T_r[i + 2]; nonfinite_2 *= s->phi[i + 2];
+            phi_before[i + 3] = s->phi[i + 3]; s->phi[i + 3] = phi_before[i + 3] + s->dt * s->Gamma[i + 3] * Ybar_T_r[i + 3]; nonfinite_3 *= s->phi[i + 3];
         }
-        phi_next[48] = s->phi[48] + s->dt * s->Gamma[48] * Ybar_T_r[48]; nonfinite_0 *= phi_next[48];
-        phi_next[49] = s->phi[49] + s->dt * s->Gamma[49] * Ybar_T_r[49]; nonfinite_1 *= phi_next[49];
+        phi_before[48] = s->phi[48]; s->phi[48] = phi_before[48] + s->dt * s->Gamma[48] * Ybar_T_r[48]; nonfinite_0 *= s->phi[48];
+        phi_before[49] = s->phi[49]; s->phi[49] = phi_before[49] + s->dt * s->Gamma[49] * Ybar_T_r[49]; nonfinite_1 *= s->phi[49];
     }
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0)) {
+        for (j = 0; s->adapt && j < 50; ++j) {
+            s->phi[j] = phi_before[j];
+        }
         return panda_pose_refuse(s, tau, panda_pose_phi_finite(s) ? PANDA_POSE_NONFINITE_RESULT : PANDA_POSE_NONFINITE_INPUT);
     }
     panda_pose_saturate(s, tau);
-    if (s->adapt && s->project_parameters) {             /* clamped while stored */
+    if (s->adapt && s->project_parameters) {             /* clamped once the update passed its test */
         for (j = 0; j < 50; ++j) {
-            acc = phi_next[j] < s->phi_min[j] ? s->phi_min[j] : phi_next[j];
+            acc = s->phi[j] < s->phi_min[j] ? s->phi_min[j] : s->phi[j];
             s->phi[j] = acc > s->phi_max[j] ? s->phi_max[j] : acc;
-        }
-    } else if (s->adapt) {                               /* without adaptation phi-hat is left as it is */
-        for (j = 0; j < 50; ++j) {
-            s->phi[j] = phi_next[j];
         }
     }
     return PANDA_POSE_OK;

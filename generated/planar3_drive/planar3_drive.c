@@ -2124,7 +2124,7 @@ static int planar3_drive_step_into(planar3_drive_state *s, const planar3_drive_r
     planar3_drive_real xbar[3], Jbar[9], Jbar_dot_qr_d[3], LU[9], inv_diag[3];
     planar3_drive_real frame[6];           /* joint axes, J-bar's point columns, R, E^-1 */
     planar3_drive_real sincos[6], e[3], b[3], qr_d[3], qr_dd[3], Ybar_phi[3];
-    planar3_drive_real Ybar_T_r[12], phi_next[12], e_dot, acc;
+    planar3_drive_real Ybar_T_r[12], phi_before[12], e_dot, acc;
     planar3_drive_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;     /* products from 0: NaN when some v is NaN or Inf */
     int pivot[3];
     int i, j;
@@ -2196,35 +2196,35 @@ static int planar3_drive_step_into(planar3_drive_state *s, const planar3_drive_r
     tau[1] = Ybar_phi[1] + s->Kr[1] * (qr_d[1] - qd[1]) + Jbar[1] * e[0] + Jbar[4] * e[1] + Jbar[7] * e[2];
     tau[2] = Ybar_phi[2] + s->Kr[2] * (qr_d[2] - qd[2]) + Jbar[2] * e[0] + Jbar[5] * e[1] + Jbar[8] * e[2];
 
-    /* Eq. (21), explicit Euler over dt, when adapting: phi_next and its test in one pass; overflow
-     * is tested before saturation and projection, which would clip an Inf.  A NaN or Inf phi_next
-     * is a NaN or Inf phi-hat's (NONFINITE_INPUT, untested so far when adapting) or an overflow. */
+    /* Eq. (21), explicit Euler over dt, when adapting: phi-hat updated in place (phi_before keeps it) and
+     * tested in the same pass; overflow is tested before saturation and projection, which would clip an Inf.
+     * A NaN or Inf new phi-hat is a NaN or Inf phi-hat's (NONFINITE_INPUT, untested so far when adapting)
+     * or an overflow; either way phi-hat is put back as it was, bit for bit, before the step returns. */
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
     nonfinite_0 *= tau[0];
     nonfinite_1 *= tau[1];
     nonfinite_2 *= tau[2];
     if (s->adapt) {
         for (i = 0; i < 12; i += 4) {
-            phi_next[i] = s->phi[i] + s->dt * s->Gamma[i] * Ybar_T_r[i]; nonfinite_0 *= phi_next[i];
-            phi_next[i + 1] = s->phi[i + 1] + s->dt * s->Gamma[i + 1] * Ybar_T_r[i + 1]; nonfinite_1 *= phi_next[i + 1];
-            phi_next[i + 2] = s->phi[i + 2] + s->dt * s->Gamma[i + 2] * Ybar_T_r[i + 2]; nonfinite_2 *= phi_next[i + 2];
-            phi_next[i + 3] = s->phi[i + 3] + s->dt * s->Gamma[i + 3] * Ybar_T_r[i + 3]; nonfinite_3 *= phi_next[i + 3];
+            phi_before[i] = s->phi[i]; s->phi[i] = phi_before[i] + s->dt * s->Gamma[i] * Ybar_T_r[i]; nonfinite_0 *= s->phi[i];
+            phi_before[i + 1] = s->phi[i + 1]; s->phi[i + 1] = phi_before[i + 1] + s->dt * s->Gamma[i + 1] * Ybar_T_r[i + 1]; nonfinite_1 *= s->phi[i + 1];
+            phi_before[i + 2] = s->phi[i + 2]; s->phi[i + 2] = phi_before[i + 2] + s->dt * s->Gamma[i + 2] * Ybar_T_r[i + 2]; nonfinite_2 *= s->phi[i + 2];
+            phi_before[i + 3] = s->phi[i + 3]; s->phi[i + 3] = phi_before[i + 3] + s->dt * s->Gamma[i + 3] * Ybar_T_r[i + 3]; nonfinite_3 *= s->phi[i + 3];
         }
     }
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0)) {
+        for (j = 0; s->adapt && j < 12; ++j) {
+            s->phi[j] = phi_before[j];
+        }
         return planar3_drive_refuse(s, tau, planar3_drive_phi_finite(s) ? PLANAR3_DRIVE_NONFINITE_RESULT : PLANAR3_DRIVE_NONFINITE_INPUT);
     }
     planar3_drive_saturate(s, tau);
-    if (s->adapt && s->project_parameters) {             /* clamped while stored */
+    if (s->adapt && s->project_parameters) {             /* clamped once the update passed its test */
         for (j = 0; j < 12; ++j) {
-            acc = phi_next[j] < s->phi_min[j] ? s->phi_min[j] : phi_next[j];
+            acc = s->phi[j] < s->phi_min[j] ? s->phi_min[j] : s->phi[j];
             s->phi[j] = acc > s->phi_max[j] ? s->phi_max[j] : acc;
-        }
-    } else if (s->adapt) {                               /* without adaptation phi-hat is left as it is */
-        for (j = 0; j < 12; ++j) {
-            s->phi[j] = phi_next[j];
         }
     }
     return PLANAR3_DRIVE_OK;

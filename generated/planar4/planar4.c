@@ -3051,7 +3051,7 @@ static int planar4_step_into(planar4_state *s, const planar4_real q[4], const pl
     planar4_real xbar[4], Jbar[16], Jbar_dot_qr_d[4], LU[9], inv_diag[3];
     planar4_real frame[8];           /* joint axes, J-bar's point columns, R, E^-1 */
     planar4_real sincos[8], e[4], b[4], qr_d[4], qr_dd[4], Ybar_phi[4];
-    planar4_real Ybar_T_r[10], phi_next[10], e_dot, acc;
+    planar4_real Ybar_T_r[10], phi_before[10], e_dot, acc;
     planar4_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;     /* products from 0: NaN when some v is NaN or Inf */
     int pivot[3];
     int i, j;
@@ -3130,9 +3130,10 @@ static int planar4_step_into(planar4_state *s, const planar4_real q[4], const pl
     tau[2] = Ybar_phi[2] + s->Kr[2] * (qr_d[2] - qd[2]) + Jbar[2] * e[0] + Jbar[6] * e[1] + Jbar[10] * e[2];
     tau[3] = Ybar_phi[3] + s->Kr[3] * (qr_d[3] - qd[3]) + Jbar[3] * e[0] + Jbar[7] * e[1] + Jbar[11] * e[2];
 
-    /* Eq. (21), explicit Euler over dt, when adapting: phi_next and its test in one pass; overflow
-     * is tested before saturation and projection, which would clip an Inf.  A NaN or Inf phi_next
-     * is a NaN or Inf phi-hat's (NONFINITE_INPUT, untested so far when adapting) or an overflow. */
+    /* Eq. (21), explicit Euler over dt, when adapting: phi-hat updated in place (phi_before keeps it) and
+     * tested in the same pass; overflow is tested before saturation and projection, which would clip an Inf.
+     * A NaN or Inf new phi-hat is a NaN or Inf phi-hat's (NONFINITE_INPUT, untested so far when adapting)
+     * or an overflow; either way phi-hat is put back as it was, bit for bit, before the step returns. */
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
     nonfinite_0 *= tau[0];
     nonfinite_1 *= tau[1];
@@ -3140,28 +3141,27 @@ static int planar4_step_into(planar4_state *s, const planar4_real q[4], const pl
     nonfinite_3 *= tau[3];
     if (s->adapt) {
         for (i = 0; i < 8; i += 4) {
-            phi_next[i] = s->phi[i] + s->dt * s->Gamma[i] * Ybar_T_r[i]; nonfinite_0 *= phi_next[i];
-            phi_next[i + 1] = s->phi[i + 1] + s->dt * s->Gamma[i + 1] * Ybar_T_r[i + 1]; nonfinite_1 *= phi_next[i + 1];
-            phi_next[i + 2] = s->phi[i + 2] + s->dt * s->Gamma[i + 2] * Ybar_T_r[i + 2]; nonfinite_2 *= phi_next[i + 2];
-            phi_next[i + 3] = s->phi[i + 3] + s->dt * s->Gamma[i + 3] * Ybar_T_r[i + 3]; nonfinite_3 *= phi_next[i + 3];
+            phi_before[i] = s->phi[i]; s->phi[i] = phi_before[i] + s->dt * s->Gamma[i] * Ybar_T_r[i]; nonfinite_0 *= s->phi[i];
+            phi_before[i + 1] = s->phi[i + 1]; s->phi[i + 1] = phi_before[i + 1] + s->dt * s->Gamma[i + 1] * Ybar_T_r[i + 1]; nonfinite_1 *= s->phi[i + 1];
+            phi_before[i + 2] = s->phi[i + 2]; s->phi[i + 2] = phi_before[i + 2] + s->dt * s->Gamma[i + 2] * Ybar_T_r[i + 2]; nonfinite_2 *= s->phi[i + 2];
+            phi_before[i + 3] = s->phi[i + 3]; s->phi[i + 3] = phi_before[i + 3] + s->dt * s->Gamma[i + 3] * Ybar_T_r[i + 3]; nonfinite_3 *= s->phi[i + 3];
         }
-        phi_next[8] = s->phi[8] + s->dt * s->Gamma[8] * Ybar_T_r[8]; nonfinite_0 *= phi_next[8];
-        phi_next[9] = s->phi[9] + s->dt * s->Gamma[9] * Ybar_T_r[9]; nonfinite_1 *= phi_next[9];
+        phi_before[8] = s->phi[8]; s->phi[8] = phi_before[8] + s->dt * s->Gamma[8] * Ybar_T_r[8]; nonfinite_0 *= s->phi[8];
+        phi_before[9] = s->phi[9]; s->phi[9] = phi_before[9] + s->dt * s->Gamma[9] * Ybar_T_r[9]; nonfinite_1 *= s->phi[9];
     }
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0)) {
+        for (j = 0; s->adapt && j < 10; ++j) {
+            s->phi[j] = phi_before[j];
+        }
         return planar4_refuse(s, tau, planar4_phi_finite(s) ? PLANAR4_NONFINITE_RESULT : PLANAR4_NONFINITE_INPUT);
     }
     planar4_saturate(s, tau);
-    if (s->adapt && s->project_parameters) {             /* clamped while stored */
+    if (s->adapt && s->project_parameters) {             /* clamped once the update passed its test */
         for (j = 0; j < 10; ++j) {
-            acc = phi_next[j] < s->phi_min[j] ? s->phi_min[j] : phi_next[j];
+            acc = s->phi[j] < s->phi_min[j] ? s->phi_min[j] : s->phi[j];
             s->phi[j] = acc > s->phi_max[j] ? s->phi_max[j] : acc;
-        }
-    } else if (s->adapt) {                               /* without adaptation phi-hat is left as it is */
-        for (j = 0; j < 10; ++j) {
-            s->phi[j] = phi_next[j];
         }
     }
     return PLANAR4_OK;

@@ -9528,7 +9528,7 @@ static int puma560_step_into(puma560_state *s, const puma560_real q[6], const pu
     puma560_real xbar[6], Jbar[36], Jbar_dot_qr_d[6], LU[9], inv_diag[3];
     puma560_real frame[30];           /* joint axes, J-bar's point columns, R, E^-1 */
     puma560_real sincos[12], e[6], b[6], qr_d[6], qr_dd[6], Ybar_phi[6];
-    puma560_real Ybar_T_r[42], phi_next[42], e_dot, acc;
+    puma560_real Ybar_T_r[42], phi_before[42], e_dot, acc;
     puma560_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;     /* products from 0: NaN when some v is NaN or Inf */
     int pivot[3];
     int i, j;
@@ -9629,9 +9629,10 @@ static int puma560_step_into(puma560_state *s, const puma560_real q[6], const pu
     tau[4] = Ybar_phi[4] + s->Kr[4] * (qr_d[4] - qd[4]) + Jbar[4] * e[0] + Jbar[10] * e[1] + Jbar[16] * e[2] + Jbar[28] * e[4];
     tau[5] = Ybar_phi[5] + s->Kr[5] * (qr_d[5] - qd[5]) + Jbar[35] * e[5];
 
-    /* Eq. (21), explicit Euler over dt, when adapting: phi_next and its test in one pass; overflow
-     * is tested before saturation and projection, which would clip an Inf.  A NaN or Inf phi_next
-     * is a NaN or Inf phi-hat's (NONFINITE_INPUT, untested so far when adapting) or an overflow. */
+    /* Eq. (21), explicit Euler over dt, when adapting: phi-hat updated in place (phi_before keeps it) and
+     * tested in the same pass; overflow is tested before saturation and projection, which would clip an Inf.
+     * A NaN or Inf new phi-hat is a NaN or Inf phi-hat's (NONFINITE_INPUT, untested so far when adapting)
+     * or an overflow; either way phi-hat is put back as it was, bit for bit, before the step returns. */
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
     nonfinite_0 *= tau[0];
     nonfinite_1 *= tau[1];
@@ -9641,28 +9642,27 @@ static int puma560_step_into(puma560_state *s, const puma560_real q[6], const pu
     nonfinite_1 *= tau[5];
     if (s->adapt) {
         for (i = 0; i < 40; i += 4) {
-            phi_next[i] = s->phi[i] + s->dt * s->Gamma[i] * Ybar_T_r[i]; nonfinite_0 *= phi_next[i];
-            phi_next[i + 1] = s->phi[i + 1] + s->dt * s->Gamma[i + 1] * Ybar_T_r[i + 1]; nonfinite_1 *= phi_next[i + 1];
-            phi_next[i + 2] = s->phi[i + 2] + s->dt * s->Gamma[i + 2] * Ybar_T_r[i + 2]; nonfinite_2 *= phi_next[i + 2];
-            phi_next[i + 3] = s->phi[i + 3] + s->dt * s->Gamma[i + 3] * Ybar_T_r[i + 3]; nonfinite_3 *= phi_next[i + 3];
+            phi_before[i] = s->phi[i]; s->phi[i] = phi_before[i] + s->dt * s->Gamma[i] * Ybar_T_r[i]; nonfinite_0 *= s->phi[i];
+            phi_before[i + 1] = s->phi[i + 1]; s->phi[i + 1] = phi_before[i + 1] + s->dt * s->Gamma[i + 1] * Ybar_T_r[i + 1]; nonfinite_1 *= s->phi[i + 1];
+            phi_before[i + 2] = s->phi[i + 2]; s->phi[i + 2] = phi_before[i + 2] + s->dt * s->Gamma[i + 2] * Ybar_T_r[i + 2]; nonfinite_2 *= s->phi[i + 2];
+            phi_before[i + 3] = s->phi[i + 3]; s->phi[i + 3] = phi_before[i + 3] + s->dt * s->Gamma[i + 3] * Ybar_T_r[i + 3]; nonfinite_3 *= s->phi[i + 3];
         }
-        phi_next[40] = s->phi[40] + s->dt * s->Gamma[40] * Ybar_T_r[40]; nonfinite_0 *= phi_next[40];
-        phi_next[41] = s->phi[41] + s->dt * s->Gamma[41] * Ybar_T_r[41]; nonfinite_1 *= phi_next[41];
+        phi_before[40] = s->phi[40]; s->phi[40] = phi_before[40] + s->dt * s->Gamma[40] * Ybar_T_r[40]; nonfinite_0 *= s->phi[40];
+        phi_before[41] = s->phi[41]; s->phi[41] = phi_before[41] + s->dt * s->Gamma[41] * Ybar_T_r[41]; nonfinite_1 *= s->phi[41];
     }
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0)) {
+        for (j = 0; s->adapt && j < 42; ++j) {
+            s->phi[j] = phi_before[j];
+        }
         return puma560_refuse(s, tau, puma560_phi_finite(s) ? PUMA560_NONFINITE_RESULT : PUMA560_NONFINITE_INPUT);
     }
     puma560_saturate(s, tau);
-    if (s->adapt && s->project_parameters) {             /* clamped while stored */
+    if (s->adapt && s->project_parameters) {             /* clamped once the update passed its test */
         for (j = 0; j < 42; ++j) {
-            acc = phi_next[j] < s->phi_min[j] ? s->phi_min[j] : phi_next[j];
+            acc = s->phi[j] < s->phi_min[j] ? s->phi_min[j] : s->phi[j];
             s->phi[j] = acc > s->phi_max[j] ? s->phi_max[j] : acc;
-        }
-    } else if (s->adapt) {                               /* without adaptation phi-hat is left as it is */
-        for (j = 0; j < 42; ++j) {
-            s->phi[j] = phi_next[j];
         }
     }
     return PUMA560_OK;

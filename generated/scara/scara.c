@@ -1931,7 +1931,7 @@ static int scara_step_into(scara_state *s, const scara_real q[4], const scara_re
     scara_real xbar[4], Jbar[16], Jbar_dot_qr_d[4], LU[9], inv_diag[3];
     scara_real frame[6];           /* joint axes, J-bar's point columns, R, E^-1 */
     scara_real sincos[6], e[4], b[4], qr_d[4], qr_dd[4], Ybar_phi[4];
-    scara_real Ybar_T_r[12], phi_next[12], e_dot, acc;
+    scara_real Ybar_T_r[12], phi_before[12], e_dot, acc;
     scara_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;     /* products from 0: NaN when some v is NaN or Inf */
     int pivot[3];
     int i, j;
@@ -2006,9 +2006,10 @@ static int scara_step_into(scara_state *s, const scara_real q[4], const scara_re
     tau[2] = Ybar_phi[2] + s->Kr[2] * (qr_d[2] - qd[2]) + Jbar[10] * e[2];
     tau[3] = Ybar_phi[3] + s->Kr[3] * (qr_d[3] - qd[3]) + Jbar[15] * e[3];
 
-    /* Eq. (21), explicit Euler over dt, when adapting: phi_next and its test in one pass; overflow
-     * is tested before saturation and projection, which would clip an Inf.  A NaN or Inf phi_next
-     * is a NaN or Inf phi-hat's (NONFINITE_INPUT, untested so far when adapting) or an overflow. */
+    /* Eq. (21), explicit Euler over dt, when adapting: phi-hat updated in place (phi_before keeps it) and
+     * tested in the same pass; overflow is tested before saturation and projection, which would clip an Inf.
+     * A NaN or Inf new phi-hat is a NaN or Inf phi-hat's (NONFINITE_INPUT, untested so far when adapting)
+     * or an overflow; either way phi-hat is put back as it was, bit for bit, before the step returns. */
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
     nonfinite_0 *= tau[0];
     nonfinite_1 *= tau[1];
@@ -2016,26 +2017,25 @@ static int scara_step_into(scara_state *s, const scara_real q[4], const scara_re
     nonfinite_3 *= tau[3];
     if (s->adapt) {
         for (i = 0; i < 12; i += 4) {
-            phi_next[i] = s->phi[i] + s->dt * s->Gamma[i] * Ybar_T_r[i]; nonfinite_0 *= phi_next[i];
-            phi_next[i + 1] = s->phi[i + 1] + s->dt * s->Gamma[i + 1] * Ybar_T_r[i + 1]; nonfinite_1 *= phi_next[i + 1];
-            phi_next[i + 2] = s->phi[i + 2] + s->dt * s->Gamma[i + 2] * Ybar_T_r[i + 2]; nonfinite_2 *= phi_next[i + 2];
-            phi_next[i + 3] = s->phi[i + 3] + s->dt * s->Gamma[i + 3] * Ybar_T_r[i + 3]; nonfinite_3 *= phi_next[i + 3];
+            phi_before[i] = s->phi[i]; s->phi[i] = phi_before[i] + s->dt * s->Gamma[i] * Ybar_T_r[i]; nonfinite_0 *= s->phi[i];
+            phi_before[i + 1] = s->phi[i + 1]; s->phi[i + 1] = phi_before[i + 1] + s->dt * s->Gamma[i + 1] * Ybar_T_r[i + 1]; nonfinite_1 *= s->phi[i + 1];
+            phi_before[i + 2] = s->phi[i + 2]; s->phi[i + 2] = phi_before[i + 2] + s->dt * s->Gamma[i + 2] * Ybar_T_r[i + 2]; nonfinite_2 *= s->phi[i + 2];
+            phi_before[i + 3] = s->phi[i + 3]; s->phi[i + 3] = phi_before[i + 3] + s->dt * s->Gamma[i + 3] * Ybar_T_r[i + 3]; nonfinite_3 *= s->phi[i + 3];
         }
     }
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
     if (!(nonfinite == 0.0)) {
+        for (j = 0; s->adapt && j < 12; ++j) {
+            s->phi[j] = phi_before[j];
+        }
         return scara_refuse(s, tau, scara_phi_finite(s) ? SCARA_NONFINITE_RESULT : SCARA_NONFINITE_INPUT);
     }
     scara_saturate(s, tau);
-    if (s->adapt && s->project_parameters) {             /* clamped while stored */
+    if (s->adapt && s->project_parameters) {             /* clamped once the update passed its test */
         for (j = 0; j < 12; ++j) {
-            acc = phi_next[j] < s->phi_min[j] ? s->phi_min[j] : phi_next[j];
+            acc = s->phi[j] < s->phi_min[j] ? s->phi_min[j] : s->phi[j];
             s->phi[j] = acc > s->phi_max[j] ? s->phi_max[j] : acc;
-        }
-    } else if (s->adapt) {                               /* without adaptation phi-hat is left as it is */
-        for (j = 0; j < 12; ++j) {
-            s->phi[j] = phi_next[j];
         }
     }
     return SCARA_OK;
