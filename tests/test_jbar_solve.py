@@ -106,17 +106,15 @@ def both_solves(plan: dict, n: int, real: str, folder: Path) -> ctypes.CDLL:
                  table("selection_joints", "int", [s[1] for s in selections]),
                  table("selection_inverse", "real", [s[2] for s in selections])]
     text.append(f'#include "{LOOPS_FIXTURE}"\n')
-    signatures = {"gather": "static void u_gather_block(const real Jbar[N * N], real A[K * K])",
-                  "factor": "static int u_lu_factor(real A[K * K], int pivot[K], real inv_diag[K], real tol)",
-                  "lu_solve": "static void u_lu_solve(const real LU[K * K], const int pivot[K], "
-                              "const real inv_diag[K], real b[K])",
+    signatures = {"factor": "static int u_lu_factor(const real Jbar[N * N], real A[K * K], int pivot[K], "
+                            "real inv_diag[K], real tol)",
                   "solve": "static void u_solve(const real LU[K * K], const int pivot[K], const real inv_diag[K], "
                            "const real Jbar[N * N], const real b[N], real x[N])"}
     for key, signature in signatures.items():
         text.append(signature + " {\n" + "".join(f"    {line}\n" for line in body[key]) + "}\n")
     text.append("int unrolled_factor_solve(const real *Jbar, const real *b, real tol, real *LU, int *pivot,\n"
                 "                          real *inv_diag, real *x) {\n"
-                "    u_gather_block(Jbar, LU);\n    if (!u_lu_factor(LU, pivot, inv_diag, tol)) {\n        return 0;\n"
+                "    if (!u_lu_factor(Jbar, LU, pivot, inv_diag, tol)) {\n        return 0;\n"
                 "    }\n    u_solve(LU, pivot, inv_diag, Jbar, b, x);\n    return 1;\n}\n")
     source = folder / "solves.c"
     source.write_text("".join(text))
@@ -133,6 +131,25 @@ def block_matrices(rng: np.random.Generator, k: int, huge: float) -> list[np.nda
             + near + [rng.normal(size=(k, k)) * huge, rng.normal(size=(k, k)) / huge, np.zeros((k, k))])
 
 
+def nonfinite_blocks(rng: np.random.Generator, k: int) -> list[np.ndarray]:
+    """Blocks with one NaN, +Inf or -Inf, at every entry in turn (random and small-integer blocks around it)."""
+    blocks = []
+    for index in range(k * k):
+        for value in (np.nan, np.inf, -np.inf):
+            block = rng.normal(size=(k, k)) if index % 2 else rng.integers(-2, 3, (k, k)).astype(float)
+            block.flat[index] = value
+            blocks.append(block)
+    return blocks
+
+
+def row_order(ipiv: list[int]) -> list[int]:
+    """The block row in each pivot position after the row swaps (i, ipiv[i]) in turn (LAPACK's pivot list)."""
+    order = list(range(len(ipiv)))
+    for i, other in enumerate(ipiv):
+        order[i], order[other] = order[other], order[i]
+    return order
+
+
 def full_jbar(block: np.ndarray, plan: dict, n: int, rng: np.random.Generator) -> np.ndarray:
     """J̄ with the block in its rows and joints, the selection rows c·e_j, the rest random."""
     jbar = rng.normal(size=(n, n))
@@ -146,14 +163,17 @@ def full_jbar(block: np.ndarray, plan: dict, n: int, rng: np.random.Generator) -
 @pytest.mark.parametrize("real", ["double", "float"])
 @pytest.mark.parametrize(("n", "k"), [(1, 1), (2, 1), (3, 3), (4, 2), (5, 5), (7, 6), (7, 3), (8, 8), (10, 7)])
 def test_straight_line_solve_is_bitwise_the_loops(n: int, k: int, real: str, tmp_path: Path):
-    """Status, LU, pivots, 1/U_kk and x bit for bit equal to the loops, for every block size that is
-    printed straight-line, with and without selections, on ties, singular and near-singular blocks."""
+    """Status, 1/U_kk and x bit for bit equal to the textbook right-looking loops (rows swapped in
+    place), and L and U the same numbers in the rows the pivots name, for every block size that is
+    printed straight-line, with and without selections, on ties, singular and near-singular blocks;
+    a NaN or Inf at any entry of the block is SINGULAR in both."""
     rng = np.random.default_rng(100 * n + k)
     ctype, dtype, _ = REAL[real]
     plan = random_plan(rng, n, k, CPrinter(real).literal)
     lib = both_solves(plan, n, real, tmp_path)
     seen = set()
-    for block in block_matrices(rng, k, 1e150 if real == "double" else 1e30):
+    blocks = block_matrices(rng, k, 1e150 if real == "double" else 1e30)
+    for block in blocks + nonfinite_blocks(rng, k):
         jbar = full_jbar(block, plan, n, rng).astype(dtype)
         b = rng.normal(size=n).astype(dtype)
         for tol in (1e-10, 1e-5, 0.3, 0.9):
@@ -162,9 +182,19 @@ def test_straight_line_solve_is_bitwise_the_loops(n: int, k: int, real: str, tmp
                 lu, inv_diag, x = (ctype * (k * k))(), (ctype * k)(), (ctype * n)()
                 pivot = (ctypes.c_int * k)(*([-1] * k))
                 status = function((ctype * (n * n))(*jbar.ravel()), (ctype * n)(*b), ctype(tol), lu, pivot, inv_diag, x)
-                results.append((status, bytes(lu), list(pivot), bytes(inv_diag), bytes(x)))
-            assert results[0] == results[1], (tol, block)
-            seen.add(results[0][0])
+                results.append((status, np.array(lu), list(pivot), bytes(inv_diag), bytes(x)))
+            (status, lu, ipiv, inv_diag, x), (status_u, lu_u, offsets, inv_diag_u, x_u) = results
+            assert status == status_u, (tol, block)
+            if not np.isfinite(block).all():
+                assert status == 0, (tol, block)
+            if status:  # (on SINGULAR the factors are left part-way, at a column that can differ)
+                assert (inv_diag, x) == (inv_diag_u, x_u), (tol, block)
+                # row i of the factors is kept in the storage of block row order[i]
+                order = row_order(ipiv)
+                assert offsets == [row * k for row in order]
+                off_diagonal = ~np.eye(k, dtype=bool)
+                np.testing.assert_array_equal(lu_u.reshape(k, k)[order][off_diagonal], lu.reshape(k, k)[off_diagonal])
+            seen.add(status)
     assert seen == {0, 1}  # both the SINGULAR and the solved path were compared
 
 
@@ -249,8 +279,8 @@ def test_step_with_the_straight_line_solve_is_bitwise_the_loop_step(name: str, l
     on the solved states τ and φ̂ also match NumPy's whole-J̄ solve."""
     loops_text = loop_sources(name).read_text()
     straight_text = (GENERATED / name / f"{name}.c").read_text()
-    assert f"for (k = 0; k < {metadata(name)['jbar_solve']['block_rows'].__len__()}; ++k)" in loops_text
-    assert "for (k = 0;" not in straight_text and f"{name}_block_rows" not in straight_text
+    assert f"for (col = 0; col < {metadata(name)['jbar_solve']['block_rows'].__len__()}; ++col)" in loops_text
+    assert "for (col = 0;" not in straight_text and f"{name}_block_rows" not in straight_text
     libs = [GeneratedLibrary(compile_shared(source, tmp_path / f"lib{tag}.so", "-O2"), metadata(name))
             for tag, source in (("straight", GENERATED / name / f"{name}.c"), ("loops", loop_sources(name)))]
     c = libs[0]

@@ -46,11 +46,10 @@ LANGUAGES = ("c", "python")
 # who calls whom inside <name>_step (for the worst-case stack, callees included)
 STEP_CALLS = {
     # step writes τ through step_into (which gcc may inline or not): both call the same kernels
-    "step": ("step_into", "step_kinematics", "gather_block", "lu_factor", "solve", "step_rates", "step_dynamics",
-             "saturate", "hold", "nonfinite_sum", "all_finite"),
-    "step_into": ("step_kinematics", "gather_block", "lu_factor", "solve", "step_rates", "step_dynamics", "saturate",
-                  "hold", "nonfinite_sum", "all_finite"),
-    "solve": ("lu_solve",),
+    "step": ("step_into", "step_kinematics", "lu_factor", "solve", "step_rates", "step_dynamics", "saturate", "hold",
+             "nonfinite_sum", "all_finite"),
+    "step_into": ("step_kinematics", "lu_factor", "solve", "step_rates", "step_dynamics", "saturate", "hold",
+                  "nonfinite_sum", "all_finite"),
     "hold": ("G", "saturate", "all_finite"),
     "all_finite": ("nonfinite_sum",),
 }

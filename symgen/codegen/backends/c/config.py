@@ -128,7 +128,8 @@ def context(job: RenderInput) -> dict:
     n = job.params.robot.n
     jbar_rows, jbar_dot_rows = jbar_structure(job.kernels)
     products = {"rates": rate_lines(jbar_rows, jbar_dot_rows, n), "torque": torque_lines(jbar_rows, n)}
-    checks = step_checks(n, job.params.p, printer.literal(0.0), "fabs" + printer.suffix, jbar_dot_rows)
+    checks = step_checks(n, job.params.p, printer.literal(0.0), "fabs" + printer.suffix, jbar_dot_rows,
+                         shared["solve"])
     trig = any(k["trig"] for k in kernels)
     joint_sincos = joint_sincos_lines(prefix, job.real, n, printer.literal, printer.suffix) if trig else []
     return {**shared, "unrolled": unrolled_solve(shared["solve"], n, spelling), "products": products, "checks": checks,
@@ -138,16 +139,20 @@ def context(job: RenderInput) -> dict:
             "ceil": "ceil" + printer.suffix, "pi": printer.literal(math.pi), "two_pi": printer.literal(2 * math.pi)}
 
 
-def step_checks(n: int, p: int, zero: str, fabs: str, variable_rows: list[list[int]]) -> dict[str, list[str]]:
+def step_checks(n: int, p: int, zero: str, fabs: str, variable_rows: list[list[int]],
+                solve: dict) -> dict[str, list[str]]:
     """The step's finiteness tests (a NaN sum when some entry is NaN or Inf) and `<name>_check`'s
     gains test (`checks.sum_lines`).  ``variable_rows`` lists, per row of J̄, the joints whose entry
-    is not an exact number (`collect.jbar_structure`): only those can be NaN or Inf."""
+    is not an exact number (`collect.jbar_structure`): only those can be NaN or Inf.  Of J̄ only the
+    entries outside the block of ``solve`` (`common.solve_context`) are tested: the selected joints'
+    columns in the block rows; the LU factorisation fails on a NaN or Inf in the block itself
+    (`solve.py`), and the selection rows are exact numbers."""
     spelling = {"zero": zero, "fabs": fabs}
     inputs = [(("q", "qd", "xbar_d", "xbar_d_dot", "xbar_d_ddot"), n), (("s->phi",), p)]
-    variable = [f"Jbar[{i * n + j}]" for i, row in enumerate(variable_rows) for j in row]
-    jbar = (sum_lines("nonfinite", [(("Jbar",), n * n)], FINITE_TERM, spelling) if len(variable) > n * n // 2 else
-            [start_line("nonfinite", spelling), *entry_lines("nonfinite", variable, FINITE_TERM, spelling),
-             end_line("nonfinite")])
+    selected = {joint for _, joint, _ in solve["selections"]}
+    outside = [f"Jbar[{r * n + j}]" for r in solve["free_rows"] for j in variable_rows[r] if j in selected]
+    jbar = ([start_line("nonfinite", spelling), *entry_lines("nonfinite", outside, FINITE_TERM, spelling),
+             end_line("nonfinite")] if outside else [])
     # Eq. (21), explicit Euler over dt, and the test of the new estimate in the same pass; without
     # adaptation phi-hat stays as it is, and it was tested on input
     update = update_lines("nonfinite", "phi_next", p, "s->phi[{i}] + s->dt * s->Gamma[{i}] * Ybar_T_r[{i}]",

@@ -1,16 +1,28 @@
 """The step's J̄ solve as straight-line C (README "The J̄ solve"): the statement lists of
-`<name>_gather_block`, `_lu_factor`, `_lu_solve` and `_solve` for the known plan, with literal
-indices and no loop counters.
+`<name>_lu_factor` and `<name>_solve` for the known plan, with literal indices and no loop counters.
 
 The statements are those of the generic loops of templates/c/source.c.jinja, unrolled: the same
 floating-point operations in the same order for every output, the same pivot rule (the first row
 with the largest |A_ik|, strict `>`; SINGULAR when `!(big > tol * scale)`), one division per
-column, and a branch-free row swap through the data-dependent pivot index. So the step computes
-bit for bit what the loops compute (tests/test_jbar_solve.py compares the two builds). Two
-changes that cannot alter a result: max|A_ij| is kept in four partial maxima (a maximum is exact,
-and each one ignores NaN as the single running maximum does), and the last column, whose pivot row
-is always its own, has no search and no swap. A selection with c = 1 is read off without a
-multiply (b·1.0 is b).
+column, and no data-dependent branch in the source.  So the step computes bit for bit what the
+loops compute (tests/test_jbar_solve.py compares the two builds, and both with the textbook
+right-looking loops of tests/c/jbar_solve_loops.c).
+
+The factorisation is left-looking (Doolittle by columns, as Crout orders it): each entry of L and U
+is its whole chain a − l0·u0 − l1·u1 − … in one expression, stored once, the same operations in the
+same order as the right-looking elimination that updates the trailing block after every column, so
+the factors are bit for bit those.  The rows are not moved: the k row pointers `r0` … are swapped
+by a compare and a select (a row's L entries stay in its own storage), and `pivot[i]` is the
+offset in LU of the block row that became row i, which `solve` reads b through, without swaps.
+The gather of the block and max|A_ij| are one pass; the last column, whose pivot row is always its
+own, has no search and no swap; a selection with c = 1 is read off without a multiply (b·1.0 is b).
+
+A NaN or ±Inf anywhere in the block ends the factorisation with 0 (SINGULAR), with no test of its
+own: an Inf makes scale infinite, so no pivot is above tol·scale; a NaN is never chosen as a pivot
+(`a > big` is false), and what it touches stays NaN (its row when it is in the pivot column, its
+column when it is in the pivot row), so it is the diagonal candidate of a later column at the
+latest in the last one, where `big` is NaN and the test fails.  The step tests only J̄'s other live
+entries, the selected joints' columns that `solve` reads.
 
 Above `UNROLL_MAX_BLOCK` the block keeps the loops: a k×k LU unrolled is about k³/3 statements
 (a 20×20 block, a 20-joint arm without selections, about 3400), where the loop overhead the
@@ -37,95 +49,86 @@ class Spelling(NamedTuple):
 
 
 def unrolled_solve(solve: dict, n: int, c: Spelling) -> dict[str, list[str]] | None:
-    """The bodies (C statements, one line each) of the four solve routines for the plan ``solve``
+    """The bodies (C statements, one line each) of the solve routines for the plan ``solve``
     (`common.solve_context`: selections as (row, joint, 1/c literal), free_rows, free_joints, k),
     or None when k > UNROLL_MAX_BLOCK (the template then prints its loops)."""
     k = solve["k"]
     if k > UNROLL_MAX_BLOCK:
         return None
-    return {"gather": _gather(solve, n), "factor": _factor(k, c), "lu_solve": _lu_solve(k, c.real),
-            "solve": _solve(solve, n, c)}
+    return {"factor": _factor(solve, n, c), "solve": _solve(solve, n, c)}
 
 
-def _gather(solve: dict, n: int) -> list[str]:
-    """A = the block of Jbar, one block row per line."""
-    k, rows, joints = solve["k"], solve["free_rows"], solve["free_joints"]
-    return [" ".join(f"A[{i * k + j}] = Jbar[{r * n + c}];" for j, c in enumerate(joints))
-            for i, r in enumerate(rows)]
-
-
-def _factor(k: int, c: Spelling) -> list[str]:
-    """In-place LU with partial pivoting of the k×k block; returns 0 on a pivot below tol·scale."""
-    partial = [f"s{p}" for p in range(min(4, k * k))]
-    names = ", ".join(f"{s} = {c.zero}" for s in partial)
-    lines = [f"{c.real} {names}, scale, big, inv{', a, l, t' if k > 1 else ''};", "int best;"]
-    for index in range(k * k):  # the loop's running maximum, spread over up to four maxima
-        s = partial[index % len(partial)]
-        lines.append(f"{s} = {c.fabs}(A[{index}]) > {s} ? {c.fabs}(A[{index}]) : {s};")
-    lines += _combine(partial)
+def _factor(solve: dict, n: int, c: Spelling) -> list[str]:
+    """PA = LU with partial pivoting of the block gathered from Jbar; returns 0 on a pivot not above tol·scale."""
+    k = solve["k"]
+    values = ", ".join(f"v{i}" for i in range(k))
+    rows = ", ".join(f"*r{i} = A + {i * k}" if i else "*r0 = A" for i in range(k))
+    search = ", big, inv" if k > 1 else ""  # a 1 x 1 block has no search and no column of L
+    lines = [f"{c.real} s0 = {c.zero}, s1 = {c.zero}, limit{search}, a, {values};",
+             f"{c.real} {rows}{', *best' if k > 1 else ''};"]
+    lines += _gather(solve, n, c)
     for col in range(k):
         lines += _column(k, col, c)
+    lines += [f"pivot[{i}] = (int)(r{i} - A);" for i in range(k)]
     lines.append("return 1;")
     return lines
 
 
-def _combine(partial: list[str]) -> list[str]:
-    """scale = the largest partial maximum, pairwise (in a tie both are the same value)."""
-    lines = []
-    while len(partial) > 1:
-        pairs = [(partial[i], partial[i + 1]) for i in range(0, len(partial) - 1, 2)]
-        lines += [f"{a} = {b} > {a} ? {b} : {a};" for a, b in pairs]
-        partial = [a for a, _ in pairs] + partial[len(pairs) * 2:]
-    return [*lines, f"scale = {partial[0]};"]
+def _gather(solve: dict, n: int, c: Spelling) -> list[str]:
+    """A = the block of Jbar and limit = tol·max|A_ij|, in one pass; the maximum in two partial
+    maxima (a maximum is exact in any order, so this is max|A_ij| bit for bit)."""
+    k, lines = solve["k"], []
+    for i, r in enumerate(solve["free_rows"]):
+        for j, joint in enumerate(solve["free_joints"]):
+            s = f"s{(i * k + j) % 2}"
+            lines.append(f"a = Jbar[{r * n + joint}]; A[{i * k + j}] = a; a = {c.fabs}(a); {s} = {s} > a ? {s} : a;")
+    return [*lines, "limit = tol * (s0 > s1 ? s0 : s1);"]
 
 
 def _column(k: int, col: int, c: Spelling) -> list[str]:
-    """Column ``col``: pivot search, the test, the swap, 1/U_kk and the elimination below it."""
-    diagonal = col * k + col
-    lines = [f"/* column {col} */", f"best = {col};", f"big = {c.fabs}(A[{diagonal}]);"]
-    for i in range(col + 1, k):
-        lines.append(f"a = {c.fabs}(A[{i * k + col}]); best = a > big ? {i} : best; big = a > big ? a : big;")
-    lines += ["if (!(big > tol * scale)) {", "    return 0;", "}", f"pivot[{col}] = best;"]
-    if col < k - 1:  # the last column's pivot row is its own: a swap with itself changes nothing
-        for j in range(k):
-            other = f"best * {k}" + (f" + {j}" if j else "")
-            lines.append(f"t = A[{col * k + j}]; A[{col * k + j}] = A[{other}]; A[{other}] = t;")
-    lines += [f"inv = {c.one} / A[{diagonal}];", f"inv_diag[{col}] = inv;"]
-    for i in range(col + 1, k):
-        lines.append(f"l = A[{i * k + col}] * inv;")
-        lines.append(f"A[{i * k + col}] = l;")
-        lines += [f"A[{i * k + j}] -= l * A[{col * k + j}];" for j in range(col + 1, k)]
-    return lines
-
-
-def _lu_solve(k: int, real: str) -> list[str]:
-    """b = (LU)^-1 P b in place: the row swaps, then each row's sum as one left-to-right expression,
-    the unknown solved last at its end (forward: b[i − 1], back: b[i + 1])."""
-    if k == 1:
-        return ["(void)LU;", "(void)pivot;                                     /* 1 x 1: nothing to swap */",
-                "b[0] = b[0] * inv_diag[0];"]
-    lines = [f"{real} t;"]
-    lines += [f"t = b[{i}]; b[{i}] = b[pivot[{i}]]; b[pivot[{i}]] = t;" for i in range(k - 1)]
-    for i in range(1, k):
-        lines.append(f"b[{i}] = b[{i}]" + "".join(f" - LU[{i * k + j}] * b[{j}]" for j in range(i)) + ";")
-    for i in range(k - 1, -1, -1):  # b[i + 1], solved just before, subtracted last: the critical path is short
-        terms = "".join(f" - LU[{i * k + j}] * b[{j}]" for j in range(k - 1, i, -1))
-        lines.append(f"b[{i}] = (b[{i}]{terms}) * inv_diag[{i}];" if terms else f"b[{i}] = b[{i}] * inv_diag[{i}];")
+    """Column ``col``: the candidates' chains, the pivot search, the test, 1/U_kk, the column of L,
+    the swap of the row pointers and the pivot row's U entries right of the diagonal."""
+    lines = [f"/* column {col} */"]
+    lines += [f"v{i} = r{i}[{col}]" + "".join(f" - r{i}[{m}] * r{m}[{col}]" for m in range(col)) + ";"
+              for i in range(col, k)]
+    if col == k - 1:  # its pivot row is its own: no search, no swap, no L
+        return [*lines, f"if (!({c.fabs}(v{col}) > limit)) {{", "    return 0;", "}",
+                f"inv_diag[{col}] = {c.one} / v{col};"]
+    lines.append(f"best = r{col}; big = {c.fabs}(v{col});")
+    lines += [f"a = {c.fabs}(v{i}); best = a > big ? r{i} : best; big = a > big ? a : big;" for i in range(col + 1, k)]
+    lines += ["if (!(big > limit)) {", "    return 0;", "}"]
+    lines += [f"r{i}[{col}] = v{i};" for i in range(col, k)]  # so that best[col] is the pivot
+    lines += [f"inv = {c.one} / best[{col}];", f"inv_diag[{col}] = inv;"]
+    lines += [f"r{i}[{col}] = v{i} * inv;" for i in range(col, k)]  # the pivot row's own is not read
+    lines += [f"r{i} = r{i} == best ? r{col} : r{i};" for i in range(col + 1, k)]
+    lines.append(f"r{col} = best;")
+    if col:  # row 0 of U is the gathered row as it is
+        lines += [f"r{col}[{j}] = r{col}[{j}]" + "".join(f" - r{col}[{m}] * r{m}[{j}]" for m in range(col)) + ";"
+                  for j in range(col + 1, k)]
     return lines
 
 
 def _solve(solve: dict, n: int, c: Spelling) -> list[str]:
-    """x = J̄^-1 b: the selections read off, the block rows less the selected joints, the block solve."""
-    selections = solve["selections"]
+    """x = J̄^-1 b: the selections read off, the block rows less the selected joints (t, at the block
+    rows' offsets in LU), then y = U^-1 L^-1 P t, each row's sum one left-to-right expression, the
+    unknown solved last at its end (forward: y[i − 1], back: y[i + 1])."""
+    k, selections = solve["k"], solve["selections"]
+    lines = [f"{c.real} t[{(k - 1) * k + 1}], {', '.join(f'y{i}' for i in range(k))};",
+             f"const {c.real} {', '.join(f'*r{i}' for i in range(k))};" if k > 1 else
+             "(void)LU;                                        /* 1 x 1: U is 1 / inv_diag[0] */"]
     if not selections:
-        return ["(void)Jbar;                                      /* no joint selection reads it */",
-                *[f"x[{i}] = b[{i}];" for i in range(n)], f"{c.prefix}_lu_solve(LU, pivot, inv_diag, x);"]
-    lines = [f"{c.real} y[{solve['k']}];"]
+        lines.append("(void)Jbar;                                      /* no joint selection reads it */")
     lines += [f"x[{joint}] = b[{row}];" if inverse == c.one else f"x[{joint}] = b[{row}] * {inverse};"
-             for row, joint, inverse in selections]
-    for i, r in enumerate(solve["free_rows"]):
-        lines.append(f"y[{i}] = b[{r}]" + "".join(f" - Jbar[{r * n + joint}] * x[{joint}]"
-                                                    for _, joint, _ in selections) + ";")
-    lines.append(f"{c.prefix}_lu_solve(LU, pivot, inv_diag, y);")
-    lines += [f"x[{joint}] = y[{i}];" for i, joint in enumerate(solve["free_joints"])]
+              for row, joint, inverse in selections]
+    for p, r in enumerate(solve["free_rows"]):
+        lines.append(f"t[{p * k}] = b[{r}]" + "".join(f" - Jbar[{r * n + joint}] * x[{joint}]"
+                                                       for _, joint, _ in selections) + ";")
+    for i in range(k):
+        if k > 1:
+            lines.append(f"r{i} = LU + pivot[{i}];")
+        lines.append(f"y{i} = t[pivot[{i}]]" + "".join(f" - r{i}[{m}] * y{m}" for m in range(i)) + ";")
+    for i, joint in reversed(list(enumerate(solve["free_joints"]))):
+        terms = "".join(f" - r{i}[{j}] * y{j}" for j in range(k - 1, i, -1))
+        lines.append(f"y{i} = (y{i}{terms}) * inv_diag[{i}];" if terms else f"y{i} = y{i} * inv_diag[{i}];")
+        lines.append(f"x[{joint}] = y{i};")
     return lines
