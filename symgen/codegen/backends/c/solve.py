@@ -63,7 +63,7 @@ def _factor(solve: dict, n: int, c: Spelling) -> list[str]:
     k = solve["k"]
     values = ", ".join(f"v{i}" for i in range(k))
     rows = ", ".join(f"*r{i} = A + {i * k}" if i else "*r0 = A" for i in range(k))
-    search = ", big, inv" if k > 1 else ""  # a 1 x 1 block has no search and no column of L
+    search = ", big, inv, pivot_value" if k > 1 else ""  # a 1 x 1 block has no search and no column of L
     lines = [f"{c.real} s0 = {c.zero}, s1 = {c.zero}, limit{search}, a, {values};",
              f"{c.real} {rows}{', *best' if k > 1 else ''};"]
     lines += _gather(solve, n, c)
@@ -94,11 +94,11 @@ def _column(k: int, col: int, c: Spelling) -> list[str]:
     if col == k - 1:  # its pivot row is its own: no search, no swap, no L
         return [*lines, f"if (!({c.fabs}(v{col}) > limit)) {{", "    return 0;", "}",
                 f"inv_diag[{col}] = {c.one} / v{col};"]
-    lines.append(f"best = r{col}; big = {c.fabs}(v{col});")
-    lines += [f"a = {c.fabs}(v{i}); best = a > big ? r{i} : best; big = a > big ? a : big;" for i in range(col + 1, k)]
+    lines.append(f"best = r{col}; pivot_value = v{col}; big = {c.fabs}(v{col});")
+    lines += [f"a = {c.fabs}(v{i}); best = a > big ? r{i} : best; pivot_value = a > big ? v{i} : pivot_value; "
+              "big = a > big ? a : big;" for i in range(col + 1, k)]
     lines += ["if (!(big > limit)) {", "    return 0;", "}"]
-    lines += [f"r{i}[{col}] = v{i};" for i in range(col, k)]  # so that best[col] is the pivot
-    lines += [f"inv = {c.one} / best[{col}];", f"inv_diag[{col}] = inv;"]
+    lines += [f"inv = {c.one} / pivot_value;", f"inv_diag[{col}] = inv;"]
     lines += [f"r{i}[{col}] = v{i} * inv;" for i in range(col, k)]  # the pivot row's own is not read
     lines += [f"r{i} = r{i} == best ? r{col} : r{i};" for i in range(col + 1, k)]
     lines.append(f"r{col} = best;")
