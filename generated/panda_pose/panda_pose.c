@@ -12612,291 +12612,227 @@ static panda_pose_real panda_pose_wrap_angle(panda_pose_real e) {
  * det J-bar = +-(prod c) det(block): J-bar is singular exactly when the block is.
  */
 
-static void panda_pose_gather_block(const panda_pose_real Jbar[49], panda_pose_real A[36]) {
-    A[0] = Jbar[0]; A[1] = Jbar[1]; A[2] = Jbar[3]; A[3] = Jbar[4]; A[4] = Jbar[5]; A[5] = Jbar[6];
-    A[6] = Jbar[7]; A[7] = Jbar[8]; A[8] = Jbar[10]; A[9] = Jbar[11]; A[10] = Jbar[12]; A[11] = Jbar[13];
-    A[12] = Jbar[14]; A[13] = Jbar[15]; A[14] = Jbar[17]; A[15] = Jbar[18]; A[16] = Jbar[19]; A[17] = Jbar[20];
-    A[18] = Jbar[21]; A[19] = Jbar[22]; A[20] = Jbar[24]; A[21] = Jbar[25]; A[22] = Jbar[26]; A[23] = Jbar[27];
-    A[24] = Jbar[28]; A[25] = Jbar[29]; A[26] = Jbar[31]; A[27] = Jbar[32]; A[28] = Jbar[33]; A[29] = Jbar[34];
-    A[30] = Jbar[35]; A[31] = Jbar[36]; A[32] = Jbar[38]; A[33] = Jbar[39]; A[34] = Jbar[40]; A[35] = Jbar[41];
-}
-
-/* In-place LU factorisation with partial pivoting of the block of J-bar: PA = LU, unit-diagonal L below the
- * diagonal, U on and above it, and 1 / U_kk in inv_diag (one division per column).
- * Returns 0 when a pivot is below tol * max|A_ij|.  The pivot search and the row swap have
- * no data-dependent branch: a row swapped with itself is unchanged. */
-static int panda_pose_lu_factor(panda_pose_real A[36], int pivot[6], panda_pose_real inv_diag[6],
-                                panda_pose_real tol) {
-    panda_pose_real s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0, scale, big, inv, a, l, t;
-    int best;
-    s0 = fabs(A[0]) > s0 ? fabs(A[0]) : s0;
-    s1 = fabs(A[1]) > s1 ? fabs(A[1]) : s1;
-    s2 = fabs(A[2]) > s2 ? fabs(A[2]) : s2;
-    s3 = fabs(A[3]) > s3 ? fabs(A[3]) : s3;
-    s0 = fabs(A[4]) > s0 ? fabs(A[4]) : s0;
-    s1 = fabs(A[5]) > s1 ? fabs(A[5]) : s1;
-    s2 = fabs(A[6]) > s2 ? fabs(A[6]) : s2;
-    s3 = fabs(A[7]) > s3 ? fabs(A[7]) : s3;
-    s0 = fabs(A[8]) > s0 ? fabs(A[8]) : s0;
-    s1 = fabs(A[9]) > s1 ? fabs(A[9]) : s1;
-    s2 = fabs(A[10]) > s2 ? fabs(A[10]) : s2;
-    s3 = fabs(A[11]) > s3 ? fabs(A[11]) : s3;
-    s0 = fabs(A[12]) > s0 ? fabs(A[12]) : s0;
-    s1 = fabs(A[13]) > s1 ? fabs(A[13]) : s1;
-    s2 = fabs(A[14]) > s2 ? fabs(A[14]) : s2;
-    s3 = fabs(A[15]) > s3 ? fabs(A[15]) : s3;
-    s0 = fabs(A[16]) > s0 ? fabs(A[16]) : s0;
-    s1 = fabs(A[17]) > s1 ? fabs(A[17]) : s1;
-    s2 = fabs(A[18]) > s2 ? fabs(A[18]) : s2;
-    s3 = fabs(A[19]) > s3 ? fabs(A[19]) : s3;
-    s0 = fabs(A[20]) > s0 ? fabs(A[20]) : s0;
-    s1 = fabs(A[21]) > s1 ? fabs(A[21]) : s1;
-    s2 = fabs(A[22]) > s2 ? fabs(A[22]) : s2;
-    s3 = fabs(A[23]) > s3 ? fabs(A[23]) : s3;
-    s0 = fabs(A[24]) > s0 ? fabs(A[24]) : s0;
-    s1 = fabs(A[25]) > s1 ? fabs(A[25]) : s1;
-    s2 = fabs(A[26]) > s2 ? fabs(A[26]) : s2;
-    s3 = fabs(A[27]) > s3 ? fabs(A[27]) : s3;
-    s0 = fabs(A[28]) > s0 ? fabs(A[28]) : s0;
-    s1 = fabs(A[29]) > s1 ? fabs(A[29]) : s1;
-    s2 = fabs(A[30]) > s2 ? fabs(A[30]) : s2;
-    s3 = fabs(A[31]) > s3 ? fabs(A[31]) : s3;
-    s0 = fabs(A[32]) > s0 ? fabs(A[32]) : s0;
-    s1 = fabs(A[33]) > s1 ? fabs(A[33]) : s1;
-    s2 = fabs(A[34]) > s2 ? fabs(A[34]) : s2;
-    s3 = fabs(A[35]) > s3 ? fabs(A[35]) : s3;
-    s0 = s1 > s0 ? s1 : s0;
-    s2 = s3 > s2 ? s3 : s2;
-    s0 = s2 > s0 ? s2 : s0;
-    scale = s0;
+/* PA = LU with partial pivoting of the block of J-bar, gathered into A in the same pass as max|A_ij|:
+ * unit-diagonal L left of the diagonal and U right of it in the block's own rows (which are not moved: pivot[i]
+ * is the offset in A of the row that became row i), 1 / U_kk in inv_diag (one division per column; A's diagonal
+ * is not kept).  Left-looking: each entry is its whole chain a - l0 u0 - l1 u1 - ..., the operations of the
+ * right-looking elimination in the same order.  Returns 0 when a pivot is not above tol * max|A_ij|, which
+ * includes a NaN or Inf anywhere in the block (see symgen/codegen/backends/c/solve.py).  The pivot search and
+ * the row swap have no data-dependent branch. */
+static int panda_pose_lu_factor(const panda_pose_real Jbar[49], panda_pose_real A[36], int pivot[6],
+                                panda_pose_real inv_diag[6], panda_pose_real tol) {
+    panda_pose_real s0 = 0.0, s1 = 0.0, limit, big, inv, pivot_value, a, v0, v1, v2, v3, v4, v5;
+    panda_pose_real *r0 = A, *r1 = A + 6, *r2 = A + 12, *r3 = A + 18, *r4 = A + 24, *r5 = A + 30, *best;
+    a = Jbar[0]; A[0] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[1]; A[1] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    a = Jbar[3]; A[2] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[4]; A[3] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    a = Jbar[5]; A[4] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[6]; A[5] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    a = Jbar[7]; A[6] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[8]; A[7] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    a = Jbar[10]; A[8] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[11]; A[9] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    a = Jbar[12]; A[10] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[13]; A[11] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    a = Jbar[14]; A[12] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[15]; A[13] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    a = Jbar[17]; A[14] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[18]; A[15] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    a = Jbar[19]; A[16] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[20]; A[17] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    a = Jbar[21]; A[18] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[22]; A[19] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    a = Jbar[24]; A[20] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[25]; A[21] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    a = Jbar[26]; A[22] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[27]; A[23] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    a = Jbar[28]; A[24] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[29]; A[25] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    a = Jbar[31]; A[26] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[32]; A[27] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    a = Jbar[33]; A[28] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[34]; A[29] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    a = Jbar[35]; A[30] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[36]; A[31] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    a = Jbar[38]; A[32] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[39]; A[33] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    a = Jbar[40]; A[34] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[41]; A[35] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    limit = tol * (s0 > s1 ? s0 : s1);
     /* column 0 */
-    best = 0;
-    big = fabs(A[0]);
-    a = fabs(A[6]); best = a > big ? 1 : best; big = a > big ? a : big;
-    a = fabs(A[12]); best = a > big ? 2 : best; big = a > big ? a : big;
-    a = fabs(A[18]); best = a > big ? 3 : best; big = a > big ? a : big;
-    a = fabs(A[24]); best = a > big ? 4 : best; big = a > big ? a : big;
-    a = fabs(A[30]); best = a > big ? 5 : best; big = a > big ? a : big;
-    if (!(big > tol * scale)) {
+    v0 = r0[0];
+    v1 = r1[0];
+    v2 = r2[0];
+    v3 = r3[0];
+    v4 = r4[0];
+    v5 = r5[0];
+    best = r0; pivot_value = v0; big = fabs(v0);
+    a = fabs(v1); best = a > big ? r1 : best; pivot_value = a > big ? v1 : pivot_value; big = a > big ? a : big;
+    a = fabs(v2); best = a > big ? r2 : best; pivot_value = a > big ? v2 : pivot_value; big = a > big ? a : big;
+    a = fabs(v3); best = a > big ? r3 : best; pivot_value = a > big ? v3 : pivot_value; big = a > big ? a : big;
+    a = fabs(v4); best = a > big ? r4 : best; pivot_value = a > big ? v4 : pivot_value; big = a > big ? a : big;
+    a = fabs(v5); best = a > big ? r5 : best; pivot_value = a > big ? v5 : pivot_value; big = a > big ? a : big;
+    if (!(big > limit)) {
         return 0;
     }
-    pivot[0] = best;
-    t = A[0]; A[0] = A[best * 6]; A[best * 6] = t;
-    t = A[1]; A[1] = A[best * 6 + 1]; A[best * 6 + 1] = t;
-    t = A[2]; A[2] = A[best * 6 + 2]; A[best * 6 + 2] = t;
-    t = A[3]; A[3] = A[best * 6 + 3]; A[best * 6 + 3] = t;
-    t = A[4]; A[4] = A[best * 6 + 4]; A[best * 6 + 4] = t;
-    t = A[5]; A[5] = A[best * 6 + 5]; A[best * 6 + 5] = t;
-    inv = 1.0 / A[0];
+    inv = 1.0 / pivot_value;
     inv_diag[0] = inv;
-    l = A[6] * inv;
-    A[6] = l;
-    A[7] -= l * A[1];
-    A[8] -= l * A[2];
-    A[9] -= l * A[3];
-    A[10] -= l * A[4];
-    A[11] -= l * A[5];
-    l = A[12] * inv;
-    A[12] = l;
-    A[13] -= l * A[1];
-    A[14] -= l * A[2];
-    A[15] -= l * A[3];
-    A[16] -= l * A[4];
-    A[17] -= l * A[5];
-    l = A[18] * inv;
-    A[18] = l;
-    A[19] -= l * A[1];
-    A[20] -= l * A[2];
-    A[21] -= l * A[3];
-    A[22] -= l * A[4];
-    A[23] -= l * A[5];
-    l = A[24] * inv;
-    A[24] = l;
-    A[25] -= l * A[1];
-    A[26] -= l * A[2];
-    A[27] -= l * A[3];
-    A[28] -= l * A[4];
-    A[29] -= l * A[5];
-    l = A[30] * inv;
-    A[30] = l;
-    A[31] -= l * A[1];
-    A[32] -= l * A[2];
-    A[33] -= l * A[3];
-    A[34] -= l * A[4];
-    A[35] -= l * A[5];
+    r0[0] = v0 * inv;
+    r1[0] = v1 * inv;
+    r2[0] = v2 * inv;
+    r3[0] = v3 * inv;
+    r4[0] = v4 * inv;
+    r5[0] = v5 * inv;
+    r1 = r1 == best ? r0 : r1;
+    r2 = r2 == best ? r0 : r2;
+    r3 = r3 == best ? r0 : r3;
+    r4 = r4 == best ? r0 : r4;
+    r5 = r5 == best ? r0 : r5;
+    r0 = best;
     /* column 1 */
-    best = 1;
-    big = fabs(A[7]);
-    a = fabs(A[13]); best = a > big ? 2 : best; big = a > big ? a : big;
-    a = fabs(A[19]); best = a > big ? 3 : best; big = a > big ? a : big;
-    a = fabs(A[25]); best = a > big ? 4 : best; big = a > big ? a : big;
-    a = fabs(A[31]); best = a > big ? 5 : best; big = a > big ? a : big;
-    if (!(big > tol * scale)) {
+    v1 = r1[1] - r1[0] * r0[1];
+    v2 = r2[1] - r2[0] * r0[1];
+    v3 = r3[1] - r3[0] * r0[1];
+    v4 = r4[1] - r4[0] * r0[1];
+    v5 = r5[1] - r5[0] * r0[1];
+    best = r1; pivot_value = v1; big = fabs(v1);
+    a = fabs(v2); best = a > big ? r2 : best; pivot_value = a > big ? v2 : pivot_value; big = a > big ? a : big;
+    a = fabs(v3); best = a > big ? r3 : best; pivot_value = a > big ? v3 : pivot_value; big = a > big ? a : big;
+    a = fabs(v4); best = a > big ? r4 : best; pivot_value = a > big ? v4 : pivot_value; big = a > big ? a : big;
+    a = fabs(v5); best = a > big ? r5 : best; pivot_value = a > big ? v5 : pivot_value; big = a > big ? a : big;
+    if (!(big > limit)) {
         return 0;
     }
-    pivot[1] = best;
-    t = A[6]; A[6] = A[best * 6]; A[best * 6] = t;
-    t = A[7]; A[7] = A[best * 6 + 1]; A[best * 6 + 1] = t;
-    t = A[8]; A[8] = A[best * 6 + 2]; A[best * 6 + 2] = t;
-    t = A[9]; A[9] = A[best * 6 + 3]; A[best * 6 + 3] = t;
-    t = A[10]; A[10] = A[best * 6 + 4]; A[best * 6 + 4] = t;
-    t = A[11]; A[11] = A[best * 6 + 5]; A[best * 6 + 5] = t;
-    inv = 1.0 / A[7];
+    inv = 1.0 / pivot_value;
     inv_diag[1] = inv;
-    l = A[13] * inv;
-    A[13] = l;
-    A[14] -= l * A[8];
-    A[15] -= l * A[9];
-    A[16] -= l * A[10];
-    A[17] -= l * A[11];
-    l = A[19] * inv;
-    A[19] = l;
-    A[20] -= l * A[8];
-    A[21] -= l * A[9];
-    A[22] -= l * A[10];
-    A[23] -= l * A[11];
-    l = A[25] * inv;
-    A[25] = l;
-    A[26] -= l * A[8];
-    A[27] -= l * A[9];
-    A[28] -= l * A[10];
-    A[29] -= l * A[11];
-    l = A[31] * inv;
-    A[31] = l;
-    A[32] -= l * A[8];
-    A[33] -= l * A[9];
-    A[34] -= l * A[10];
-    A[35] -= l * A[11];
+    r1[1] = v1 * inv;
+    r2[1] = v2 * inv;
+    r3[1] = v3 * inv;
+    r4[1] = v4 * inv;
+    r5[1] = v5 * inv;
+    r2 = r2 == best ? r1 : r2;
+    r3 = r3 == best ? r1 : r3;
+    r4 = r4 == best ? r1 : r4;
+    r5 = r5 == best ? r1 : r5;
+    r1 = best;
+    r1[2] = r1[2] - r1[0] * r0[2];
+    r1[3] = r1[3] - r1[0] * r0[3];
+    r1[4] = r1[4] - r1[0] * r0[4];
+    r1[5] = r1[5] - r1[0] * r0[5];
     /* column 2 */
-    best = 2;
-    big = fabs(A[14]);
-    a = fabs(A[20]); best = a > big ? 3 : best; big = a > big ? a : big;
-    a = fabs(A[26]); best = a > big ? 4 : best; big = a > big ? a : big;
-    a = fabs(A[32]); best = a > big ? 5 : best; big = a > big ? a : big;
-    if (!(big > tol * scale)) {
+    v2 = r2[2] - r2[0] * r0[2] - r2[1] * r1[2];
+    v3 = r3[2] - r3[0] * r0[2] - r3[1] * r1[2];
+    v4 = r4[2] - r4[0] * r0[2] - r4[1] * r1[2];
+    v5 = r5[2] - r5[0] * r0[2] - r5[1] * r1[2];
+    best = r2; pivot_value = v2; big = fabs(v2);
+    a = fabs(v3); best = a > big ? r3 : best; pivot_value = a > big ? v3 : pivot_value; big = a > big ? a : big;
+    a = fabs(v4); best = a > big ? r4 : best; pivot_value = a > big ? v4 : pivot_value; big = a > big ? a : big;
+    a = fabs(v5); best = a > big ? r5 : best; pivot_value = a > big ? v5 : pivot_value; big = a > big ? a : big;
+    if (!(big > limit)) {
         return 0;
     }
-    pivot[2] = best;
-    t = A[12]; A[12] = A[best * 6]; A[best * 6] = t;
-    t = A[13]; A[13] = A[best * 6 + 1]; A[best * 6 + 1] = t;
-    t = A[14]; A[14] = A[best * 6 + 2]; A[best * 6 + 2] = t;
-    t = A[15]; A[15] = A[best * 6 + 3]; A[best * 6 + 3] = t;
-    t = A[16]; A[16] = A[best * 6 + 4]; A[best * 6 + 4] = t;
-    t = A[17]; A[17] = A[best * 6 + 5]; A[best * 6 + 5] = t;
-    inv = 1.0 / A[14];
+    inv = 1.0 / pivot_value;
     inv_diag[2] = inv;
-    l = A[20] * inv;
-    A[20] = l;
-    A[21] -= l * A[15];
-    A[22] -= l * A[16];
-    A[23] -= l * A[17];
-    l = A[26] * inv;
-    A[26] = l;
-    A[27] -= l * A[15];
-    A[28] -= l * A[16];
-    A[29] -= l * A[17];
-    l = A[32] * inv;
-    A[32] = l;
-    A[33] -= l * A[15];
-    A[34] -= l * A[16];
-    A[35] -= l * A[17];
+    r2[2] = v2 * inv;
+    r3[2] = v3 * inv;
+    r4[2] = v4 * inv;
+    r5[2] = v5 * inv;
+    r3 = r3 == best ? r2 : r3;
+    r4 = r4 == best ? r2 : r4;
+    r5 = r5 == best ? r2 : r5;
+    r2 = best;
+    r2[3] = r2[3] - r2[0] * r0[3] - r2[1] * r1[3];
+    r2[4] = r2[4] - r2[0] * r0[4] - r2[1] * r1[4];
+    r2[5] = r2[5] - r2[0] * r0[5] - r2[1] * r1[5];
     /* column 3 */
-    best = 3;
-    big = fabs(A[21]);
-    a = fabs(A[27]); best = a > big ? 4 : best; big = a > big ? a : big;
-    a = fabs(A[33]); best = a > big ? 5 : best; big = a > big ? a : big;
-    if (!(big > tol * scale)) {
+    v3 = r3[3] - r3[0] * r0[3] - r3[1] * r1[3] - r3[2] * r2[3];
+    v4 = r4[3] - r4[0] * r0[3] - r4[1] * r1[3] - r4[2] * r2[3];
+    v5 = r5[3] - r5[0] * r0[3] - r5[1] * r1[3] - r5[2] * r2[3];
+    best = r3; pivot_value = v3; big = fabs(v3);
+    a = fabs(v4); best = a > big ? r4 : best; pivot_value = a > big ? v4 : pivot_value; big = a > big ? a : big;
+    a = fabs(v5); best = a > big ? r5 : best; pivot_value = a > big ? v5 : pivot_value; big = a > big ? a : big;
+    if (!(big > limit)) {
         return 0;
     }
-    pivot[3] = best;
-    t = A[18]; A[18] = A[best * 6]; A[best * 6] = t;
-    t = A[19]; A[19] = A[best * 6 + 1]; A[best * 6 + 1] = t;
-    t = A[20]; A[20] = A[best * 6 + 2]; A[best * 6 + 2] = t;
-    t = A[21]; A[21] = A[best * 6 + 3]; A[best * 6 + 3] = t;
-    t = A[22]; A[22] = A[best * 6 + 4]; A[best * 6 + 4] = t;
-    t = A[23]; A[23] = A[best * 6 + 5]; A[best * 6 + 5] = t;
-    inv = 1.0 / A[21];
+    inv = 1.0 / pivot_value;
     inv_diag[3] = inv;
-    l = A[27] * inv;
-    A[27] = l;
-    A[28] -= l * A[22];
-    A[29] -= l * A[23];
-    l = A[33] * inv;
-    A[33] = l;
-    A[34] -= l * A[22];
-    A[35] -= l * A[23];
+    r3[3] = v3 * inv;
+    r4[3] = v4 * inv;
+    r5[3] = v5 * inv;
+    r4 = r4 == best ? r3 : r4;
+    r5 = r5 == best ? r3 : r5;
+    r3 = best;
+    r3[4] = r3[4] - r3[0] * r0[4] - r3[1] * r1[4] - r3[2] * r2[4];
+    r3[5] = r3[5] - r3[0] * r0[5] - r3[1] * r1[5] - r3[2] * r2[5];
     /* column 4 */
-    best = 4;
-    big = fabs(A[28]);
-    a = fabs(A[34]); best = a > big ? 5 : best; big = a > big ? a : big;
-    if (!(big > tol * scale)) {
+    v4 = r4[4] - r4[0] * r0[4] - r4[1] * r1[4] - r4[2] * r2[4] - r4[3] * r3[4];
+    v5 = r5[4] - r5[0] * r0[4] - r5[1] * r1[4] - r5[2] * r2[4] - r5[3] * r3[4];
+    best = r4; pivot_value = v4; big = fabs(v4);
+    a = fabs(v5); best = a > big ? r5 : best; pivot_value = a > big ? v5 : pivot_value; big = a > big ? a : big;
+    if (!(big > limit)) {
         return 0;
     }
-    pivot[4] = best;
-    t = A[24]; A[24] = A[best * 6]; A[best * 6] = t;
-    t = A[25]; A[25] = A[best * 6 + 1]; A[best * 6 + 1] = t;
-    t = A[26]; A[26] = A[best * 6 + 2]; A[best * 6 + 2] = t;
-    t = A[27]; A[27] = A[best * 6 + 3]; A[best * 6 + 3] = t;
-    t = A[28]; A[28] = A[best * 6 + 4]; A[best * 6 + 4] = t;
-    t = A[29]; A[29] = A[best * 6 + 5]; A[best * 6 + 5] = t;
-    inv = 1.0 / A[28];
+    inv = 1.0 / pivot_value;
     inv_diag[4] = inv;
-    l = A[34] * inv;
-    A[34] = l;
-    A[35] -= l * A[29];
+    r4[4] = v4 * inv;
+    r5[4] = v5 * inv;
+    r5 = r5 == best ? r4 : r5;
+    r4 = best;
+    r4[5] = r4[5] - r4[0] * r0[5] - r4[1] * r1[5] - r4[2] * r2[5] - r4[3] * r3[5];
     /* column 5 */
-    best = 5;
-    big = fabs(A[35]);
-    if (!(big > tol * scale)) {
+    v5 = r5[5] - r5[0] * r0[5] - r5[1] * r1[5] - r5[2] * r2[5] - r5[3] * r3[5] - r5[4] * r4[5];
+    if (!(fabs(v5) > limit)) {
         return 0;
     }
-    pivot[5] = best;
-    inv = 1.0 / A[35];
-    inv_diag[5] = inv;
+    inv_diag[5] = 1.0 / v5;
+    pivot[0] = (int)(r0 - A);
+    pivot[1] = (int)(r1 - A);
+    pivot[2] = (int)(r2 - A);
+    pivot[3] = (int)(r3 - A);
+    pivot[4] = (int)(r4 - A);
+    pivot[5] = (int)(r5 - A);
     return 1;
 }
 
-/* Solves A x = b in place with the factors of panda_pose_lu_factor; each row's sum in a local, the
- * unknown solved last subtracted last (it ends the chain of dependent operations). */
-static void panda_pose_lu_solve(const panda_pose_real LU[36], const int pivot[6], const panda_pose_real inv_diag[6],
-                                panda_pose_real b[6]) {
-    panda_pose_real t;
-    t = b[0]; b[0] = b[pivot[0]]; b[pivot[0]] = t;
-    t = b[1]; b[1] = b[pivot[1]]; b[pivot[1]] = t;
-    t = b[2]; b[2] = b[pivot[2]]; b[pivot[2]] = t;
-    t = b[3]; b[3] = b[pivot[3]]; b[pivot[3]] = t;
-    t = b[4]; b[4] = b[pivot[4]]; b[pivot[4]] = t;
-    b[1] = b[1] - LU[6] * b[0];
-    b[2] = b[2] - LU[12] * b[0] - LU[13] * b[1];
-    b[3] = b[3] - LU[18] * b[0] - LU[19] * b[1] - LU[20] * b[2];
-    b[4] = b[4] - LU[24] * b[0] - LU[25] * b[1] - LU[26] * b[2] - LU[27] * b[3];
-    b[5] = b[5] - LU[30] * b[0] - LU[31] * b[1] - LU[32] * b[2] - LU[33] * b[3] - LU[34] * b[4];
-    b[5] = b[5] * inv_diag[5];
-    b[4] = (b[4] - LU[29] * b[5]) * inv_diag[4];
-    b[3] = (b[3] - LU[23] * b[5] - LU[22] * b[4]) * inv_diag[3];
-    b[2] = (b[2] - LU[17] * b[5] - LU[16] * b[4] - LU[15] * b[3]) * inv_diag[2];
-    b[1] = (b[1] - LU[11] * b[5] - LU[10] * b[4] - LU[9] * b[3] - LU[8] * b[2]) * inv_diag[1];
-    b[0] = (b[0] - LU[5] * b[5] - LU[4] * b[4] - LU[3] * b[3] - LU[2] * b[2] - LU[1] * b[1]) * inv_diag[0];
-}
-
-/* x = J-bar^-1 b with the block's factors (b is not changed). */
+/* x = J-bar^-1 b with the block's factors (b is not changed): the selections read off, t = the block rows of b
+ * less the selected joints, then forward and back substitution reading t and the rows through pivot; each row's
+ * sum in a local, the unknown solved last subtracted last (it ends the chain of dependent operations). */
 static void panda_pose_solve(const panda_pose_real LU[36], const int pivot[6], const panda_pose_real inv_diag[6],
                              const panda_pose_real Jbar[49], const panda_pose_real b[7], panda_pose_real x[7]) {
-    panda_pose_real y[6];
+    panda_pose_real t[31], y0, y1, y2, y3, y4, y5;
+    const panda_pose_real *r0, *r1, *r2, *r3, *r4, *r5;
     x[2] = b[6];
-    y[0] = b[0] - Jbar[2] * x[2];
-    y[1] = b[1] - Jbar[9] * x[2];
-    y[2] = b[2] - Jbar[16] * x[2];
-    y[3] = b[3] - Jbar[23] * x[2];
-    y[4] = b[4] - Jbar[30] * x[2];
-    y[5] = b[5] - Jbar[37] * x[2];
-    panda_pose_lu_solve(LU, pivot, inv_diag, y);
-    x[0] = y[0];
-    x[1] = y[1];
-    x[3] = y[2];
-    x[4] = y[3];
-    x[5] = y[4];
-    x[6] = y[5];
+    t[0] = b[0] - Jbar[2] * x[2];
+    t[6] = b[1] - Jbar[9] * x[2];
+    t[12] = b[2] - Jbar[16] * x[2];
+    t[18] = b[3] - Jbar[23] * x[2];
+    t[24] = b[4] - Jbar[30] * x[2];
+    t[30] = b[5] - Jbar[37] * x[2];
+    r0 = LU + pivot[0];
+    y0 = t[pivot[0]];
+    r1 = LU + pivot[1];
+    y1 = t[pivot[1]] - r1[0] * y0;
+    r2 = LU + pivot[2];
+    y2 = t[pivot[2]] - r2[0] * y0 - r2[1] * y1;
+    r3 = LU + pivot[3];
+    y3 = t[pivot[3]] - r3[0] * y0 - r3[1] * y1 - r3[2] * y2;
+    r4 = LU + pivot[4];
+    y4 = t[pivot[4]] - r4[0] * y0 - r4[1] * y1 - r4[2] * y2 - r4[3] * y3;
+    r5 = LU + pivot[5];
+    y5 = t[pivot[5]] - r5[0] * y0 - r5[1] * y1 - r5[2] * y2 - r5[3] * y3 - r5[4] * y4;
+    y5 = y5 * inv_diag[5];
+    x[6] = y5;
+    y4 = (y4 - r4[5] * y5) * inv_diag[4];
+    x[5] = y4;
+    y3 = (y3 - r3[5] * y5 - r3[4] * y4) * inv_diag[3];
+    x[4] = y3;
+    y2 = (y2 - r2[5] * y5 - r2[4] * y4 - r2[3] * y3) * inv_diag[2];
+    x[3] = y2;
+    y1 = (y1 - r1[5] * y5 - r1[4] * y4 - r1[3] * y3 - r1[2] * y2) * inv_diag[1];
+    x[1] = y1;
+    y0 = (y0 - r0[5] * y5 - r0[4] * y4 - r0[3] * y3 - r0[2] * y2 - r0[1] * y1) * inv_diag[0];
+    x[0] = y0;
 }
 
 /* |tau_i| <= tau_max[i] when limit_torque; records which joints were clipped. */
@@ -12985,18 +12921,17 @@ static int panda_pose_step_into(panda_pose_state *s, const panda_pose_real q[7],
         return PANDA_POSE_NONFINITE_INPUT;
     }
     panda_pose_step_kinematics(q, xbar, Jbar, sincos, frame);
-    panda_pose_gather_block(Jbar, LU);
+    /* J-bar's live entries outside the block (the selected joints' columns); the block's are tested by the LU */
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
-    for (i = 0; i < 48; i += 4) {
-        nonfinite_0 += 0.0 * Jbar[i];
-        nonfinite_1 += 0.0 * Jbar[i + 1];
-        nonfinite_2 += 0.0 * Jbar[i + 2];
-        nonfinite_3 += 0.0 * Jbar[i + 3];
-    }
-    nonfinite_0 += 0.0 * Jbar[48];
+    nonfinite_0 += 0.0 * Jbar[2];
+    nonfinite_1 += 0.0 * Jbar[9];
+    nonfinite_2 += 0.0 * Jbar[16];
+    nonfinite_3 += 0.0 * Jbar[23];
+    nonfinite_0 += 0.0 * Jbar[30];
+    nonfinite_1 += 0.0 * Jbar[37];
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
-    if (!(nonfinite == 0.0) || !panda_pose_lu_factor(LU, pivot, inv_diag, s->pivot_tolerance)) {
+    if (!(nonfinite == 0.0) || !panda_pose_lu_factor(Jbar, LU, pivot, inv_diag, s->pivot_tolerance)) {
         return panda_pose_hold(s, q, qd, tau);
     }
     /* Eq. (14): e = xbar_d - xbar (an Euler angle's wrapped); b = xbar_d_dot + alpha e, row by row */

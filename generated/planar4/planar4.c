@@ -2864,109 +2864,95 @@ int planar4_check(const planar4_state *s) {
  * det J-bar = +-(prod c) det(block): J-bar is singular exactly when the block is.
  */
 
-static void planar4_gather_block(const planar4_real Jbar[16], planar4_real A[9]) {
-    A[0] = Jbar[0]; A[1] = Jbar[2]; A[2] = Jbar[3];
-    A[3] = Jbar[4]; A[4] = Jbar[6]; A[5] = Jbar[7];
-    A[6] = Jbar[8]; A[7] = Jbar[10]; A[8] = Jbar[11];
-}
-
-/* In-place LU factorisation with partial pivoting of the block of J-bar: PA = LU, unit-diagonal L below the
- * diagonal, U on and above it, and 1 / U_kk in inv_diag (one division per column).
- * Returns 0 when a pivot is below tol * max|A_ij|.  The pivot search and the row swap have
- * no data-dependent branch: a row swapped with itself is unchanged. */
-static int planar4_lu_factor(planar4_real A[9], int pivot[3], planar4_real inv_diag[3],
-                             planar4_real tol) {
-    planar4_real s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0, scale, big, inv, a, l, t;
-    int best;
-    s0 = fabs(A[0]) > s0 ? fabs(A[0]) : s0;
-    s1 = fabs(A[1]) > s1 ? fabs(A[1]) : s1;
-    s2 = fabs(A[2]) > s2 ? fabs(A[2]) : s2;
-    s3 = fabs(A[3]) > s3 ? fabs(A[3]) : s3;
-    s0 = fabs(A[4]) > s0 ? fabs(A[4]) : s0;
-    s1 = fabs(A[5]) > s1 ? fabs(A[5]) : s1;
-    s2 = fabs(A[6]) > s2 ? fabs(A[6]) : s2;
-    s3 = fabs(A[7]) > s3 ? fabs(A[7]) : s3;
-    s0 = fabs(A[8]) > s0 ? fabs(A[8]) : s0;
-    s0 = s1 > s0 ? s1 : s0;
-    s2 = s3 > s2 ? s3 : s2;
-    s0 = s2 > s0 ? s2 : s0;
-    scale = s0;
+/* PA = LU with partial pivoting of the block of J-bar, gathered into A in the same pass as max|A_ij|:
+ * unit-diagonal L left of the diagonal and U right of it in the block's own rows (which are not moved: pivot[i]
+ * is the offset in A of the row that became row i), 1 / U_kk in inv_diag (one division per column; A's diagonal
+ * is not kept).  Left-looking: each entry is its whole chain a - l0 u0 - l1 u1 - ..., the operations of the
+ * right-looking elimination in the same order.  Returns 0 when a pivot is not above tol * max|A_ij|, which
+ * includes a NaN or Inf anywhere in the block (see symgen/codegen/backends/c/solve.py).  The pivot search and
+ * the row swap have no data-dependent branch. */
+static int planar4_lu_factor(const planar4_real Jbar[16], planar4_real A[9], int pivot[3],
+                             planar4_real inv_diag[3], planar4_real tol) {
+    planar4_real s0 = 0.0, s1 = 0.0, limit, big, inv, pivot_value, a, v0, v1, v2;
+    planar4_real *r0 = A, *r1 = A + 3, *r2 = A + 6, *best;
+    a = Jbar[0]; A[0] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[2]; A[1] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    a = Jbar[3]; A[2] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[4]; A[3] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    a = Jbar[6]; A[4] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[7]; A[5] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    a = Jbar[8]; A[6] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[10]; A[7] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    a = Jbar[11]; A[8] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    limit = tol * (s0 > s1 ? s0 : s1);
     /* column 0 */
-    best = 0;
-    big = fabs(A[0]);
-    a = fabs(A[3]); best = a > big ? 1 : best; big = a > big ? a : big;
-    a = fabs(A[6]); best = a > big ? 2 : best; big = a > big ? a : big;
-    if (!(big > tol * scale)) {
+    v0 = r0[0];
+    v1 = r1[0];
+    v2 = r2[0];
+    best = r0; pivot_value = v0; big = fabs(v0);
+    a = fabs(v1); best = a > big ? r1 : best; pivot_value = a > big ? v1 : pivot_value; big = a > big ? a : big;
+    a = fabs(v2); best = a > big ? r2 : best; pivot_value = a > big ? v2 : pivot_value; big = a > big ? a : big;
+    if (!(big > limit)) {
         return 0;
     }
-    pivot[0] = best;
-    t = A[0]; A[0] = A[best * 3]; A[best * 3] = t;
-    t = A[1]; A[1] = A[best * 3 + 1]; A[best * 3 + 1] = t;
-    t = A[2]; A[2] = A[best * 3 + 2]; A[best * 3 + 2] = t;
-    inv = 1.0 / A[0];
+    inv = 1.0 / pivot_value;
     inv_diag[0] = inv;
-    l = A[3] * inv;
-    A[3] = l;
-    A[4] -= l * A[1];
-    A[5] -= l * A[2];
-    l = A[6] * inv;
-    A[6] = l;
-    A[7] -= l * A[1];
-    A[8] -= l * A[2];
+    r0[0] = v0 * inv;
+    r1[0] = v1 * inv;
+    r2[0] = v2 * inv;
+    r1 = r1 == best ? r0 : r1;
+    r2 = r2 == best ? r0 : r2;
+    r0 = best;
     /* column 1 */
-    best = 1;
-    big = fabs(A[4]);
-    a = fabs(A[7]); best = a > big ? 2 : best; big = a > big ? a : big;
-    if (!(big > tol * scale)) {
+    v1 = r1[1] - r1[0] * r0[1];
+    v2 = r2[1] - r2[0] * r0[1];
+    best = r1; pivot_value = v1; big = fabs(v1);
+    a = fabs(v2); best = a > big ? r2 : best; pivot_value = a > big ? v2 : pivot_value; big = a > big ? a : big;
+    if (!(big > limit)) {
         return 0;
     }
-    pivot[1] = best;
-    t = A[3]; A[3] = A[best * 3]; A[best * 3] = t;
-    t = A[4]; A[4] = A[best * 3 + 1]; A[best * 3 + 1] = t;
-    t = A[5]; A[5] = A[best * 3 + 2]; A[best * 3 + 2] = t;
-    inv = 1.0 / A[4];
+    inv = 1.0 / pivot_value;
     inv_diag[1] = inv;
-    l = A[7] * inv;
-    A[7] = l;
-    A[8] -= l * A[5];
+    r1[1] = v1 * inv;
+    r2[1] = v2 * inv;
+    r2 = r2 == best ? r1 : r2;
+    r1 = best;
+    r1[2] = r1[2] - r1[0] * r0[2];
     /* column 2 */
-    best = 2;
-    big = fabs(A[8]);
-    if (!(big > tol * scale)) {
+    v2 = r2[2] - r2[0] * r0[2] - r2[1] * r1[2];
+    if (!(fabs(v2) > limit)) {
         return 0;
     }
-    pivot[2] = best;
-    inv = 1.0 / A[8];
-    inv_diag[2] = inv;
+    inv_diag[2] = 1.0 / v2;
+    pivot[0] = (int)(r0 - A);
+    pivot[1] = (int)(r1 - A);
+    pivot[2] = (int)(r2 - A);
     return 1;
 }
 
-/* Solves A x = b in place with the factors of planar4_lu_factor; each row's sum in a local, the
- * unknown solved last subtracted last (it ends the chain of dependent operations). */
-static void planar4_lu_solve(const planar4_real LU[9], const int pivot[3], const planar4_real inv_diag[3],
-                             planar4_real b[3]) {
-    planar4_real t;
-    t = b[0]; b[0] = b[pivot[0]]; b[pivot[0]] = t;
-    t = b[1]; b[1] = b[pivot[1]]; b[pivot[1]] = t;
-    b[1] = b[1] - LU[3] * b[0];
-    b[2] = b[2] - LU[6] * b[0] - LU[7] * b[1];
-    b[2] = b[2] * inv_diag[2];
-    b[1] = (b[1] - LU[5] * b[2]) * inv_diag[1];
-    b[0] = (b[0] - LU[2] * b[2] - LU[1] * b[1]) * inv_diag[0];
-}
-
-/* x = J-bar^-1 b with the block's factors (b is not changed). */
+/* x = J-bar^-1 b with the block's factors (b is not changed): the selections read off, t = the block rows of b
+ * less the selected joints, then forward and back substitution reading t and the rows through pivot; each row's
+ * sum in a local, the unknown solved last subtracted last (it ends the chain of dependent operations). */
 static void planar4_solve(const planar4_real LU[9], const int pivot[3], const planar4_real inv_diag[3],
                           const planar4_real Jbar[16], const planar4_real b[4], planar4_real x[4]) {
-    planar4_real y[3];
+    planar4_real t[7], y0, y1, y2;
+    const planar4_real *r0, *r1, *r2;
     x[1] = b[3];
-    y[0] = b[0] - Jbar[1] * x[1];
-    y[1] = b[1] - Jbar[5] * x[1];
-    y[2] = b[2] - Jbar[9] * x[1];
-    planar4_lu_solve(LU, pivot, inv_diag, y);
-    x[0] = y[0];
-    x[2] = y[1];
-    x[3] = y[2];
+    t[0] = b[0] - Jbar[1] * x[1];
+    t[3] = b[1] - Jbar[5] * x[1];
+    t[6] = b[2] - Jbar[9] * x[1];
+    r0 = LU + pivot[0];
+    y0 = t[pivot[0]];
+    r1 = LU + pivot[1];
+    y1 = t[pivot[1]] - r1[0] * y0;
+    r2 = LU + pivot[2];
+    y2 = t[pivot[2]] - r2[0] * y0 - r2[1] * y1;
+    y2 = y2 * inv_diag[2];
+    x[3] = y2;
+    y1 = (y1 - r1[2] * y2) * inv_diag[1];
+    x[2] = y1;
+    y0 = (y0 - r0[2] * y2 - r0[1] * y1) * inv_diag[0];
+    x[0] = y0;
 }
 
 /* |tau_i| <= tau_max[i] when limit_torque; records which joints were clipped. */
@@ -3052,17 +3038,14 @@ static int planar4_step_into(planar4_state *s, const planar4_real q[4], const pl
         return PLANAR4_NONFINITE_INPUT;
     }
     planar4_step_kinematics(q, xbar, Jbar, sincos, frame);
-    planar4_gather_block(Jbar, LU);
+    /* J-bar's live entries outside the block (the selected joints' columns); the block's are tested by the LU */
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
-    for (i = 0; i < 16; i += 4) {
-        nonfinite_0 += 0.0 * Jbar[i];
-        nonfinite_1 += 0.0 * Jbar[i + 1];
-        nonfinite_2 += 0.0 * Jbar[i + 2];
-        nonfinite_3 += 0.0 * Jbar[i + 3];
-    }
+    nonfinite_0 += 0.0 * Jbar[1];
+    nonfinite_1 += 0.0 * Jbar[5];
+    nonfinite_2 += 0.0 * Jbar[9];
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
-    if (!(nonfinite == 0.0) || !planar4_lu_factor(LU, pivot, inv_diag, s->pivot_tolerance)) {
+    if (!(nonfinite == 0.0) || !planar4_lu_factor(Jbar, LU, pivot, inv_diag, s->pivot_tolerance)) {
         return planar4_hold(s, q, qd, tau);
     }
     /* Eq. (14): e = xbar_d - xbar (an Euler angle's wrapped); b = xbar_d_dot + alpha e, row by row */
