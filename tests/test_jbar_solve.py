@@ -80,12 +80,14 @@ REAL = {"double": (ctypes.c_double, np.float64, "fabs"), "float": (ctypes.c_floa
 
 
 def random_plan(rng: np.random.Generator, n: int, k: int, literal) -> dict:  # noqa: ANN001
-    """A plan as `common.solve_context` gives it: n - k selections (row, joint, 1/c literal)."""
+    """A plan as `common.solve_context` gives it: n - k selections (row, joint, 1/c literal), and
+    about a fifth of the block's entries exact zeros."""
     rows, joints = rng.permutation(n), rng.permutation(n)
     coefficients = rng.choice([1.0, -1.0, 2.0, -0.5, 3.0], n - k)
     selections = [(int(r), int(j), literal(1 / c)) for r, j, c in zip(rows[k:], joints[k:], coefficients, strict=True)]
+    zeros = [(i, j) for i in range(k) for j in range(k) if rng.random() < 0.2]
     return {"selections": selections, "free_rows": sorted(int(r) for r in rows[:k]),
-            "free_joints": sorted(int(j) for j in joints[:k]), "k": k}
+            "free_joints": sorted(int(j) for j in joints[:k]), "k": k, "zeros": zeros}
 
 
 def table(name: str, ctype: str, values: list) -> str:
@@ -151,8 +153,12 @@ def row_order(ipiv: list[int]) -> list[int]:
 
 
 def full_jbar(block: np.ndarray, plan: dict, n: int, rng: np.random.Generator) -> np.ndarray:
-    """J̄ with the block in its rows and joints, the selection rows c·e_j, the rest random."""
+    """J̄ with the block in its rows and joints (0 at the plan's exact zeros), the selection rows c·e_j,
+    the rest random."""
     jbar = rng.normal(size=(n, n))
+    block = block.copy()
+    for i, j in plan["zeros"]:
+        block[i, j] = 0.0
     jbar[np.ix_(plan["free_rows"], plan["free_joints"])] = block
     for row, joint, inverse in plan["selections"]:
         jbar[row] = 0.0
@@ -165,8 +171,8 @@ def full_jbar(block: np.ndarray, plan: dict, n: int, rng: np.random.Generator) -
 def test_straight_line_solve_is_bitwise_the_loops(n: int, k: int, real: str, tmp_path: Path):
     """Status, 1/U_kk and x bit for bit equal to the textbook right-looking loops (rows swapped in
     place), and L and U the same numbers in the rows the pivots name, for every block size that is
-    printed straight-line, with and without selections, on ties, singular and near-singular blocks;
-    a NaN or Inf at any entry of the block is SINGULAR in both."""
+    printed straight-line, with and without selections and exact zeros, on ties, singular and
+    near-singular blocks; a NaN or Inf at any entry of the block is SINGULAR in both."""
     rng = np.random.default_rng(100 * n + k)
     ctype, dtype, _ = REAL[real]
     plan = random_plan(rng, n, k, CPrinter(real).literal)
@@ -185,7 +191,7 @@ def test_straight_line_solve_is_bitwise_the_loops(n: int, k: int, real: str, tmp
                 results.append((status, np.array(lu), list(pivot), bytes(inv_diag), bytes(x)))
             (status, lu, ipiv, inv_diag, x), (status_u, lu_u, offsets, inv_diag_u, x_u) = results
             assert status == status_u, (tol, block)
-            if not np.isfinite(block).all():
+            if not np.isfinite(jbar[np.ix_(plan["free_rows"], plan["free_joints"])]).all():
                 assert status == 0, (tol, block)
             if status:  # (on SINGULAR the factors are left part-way, at a column that can differ)
                 assert (inv_diag, x) == (inv_diag_u, x_u), (tol, block)

@@ -20,7 +20,7 @@ import numpy as np
 
 from ...controller import INIT_MARKER, PIVOT_TOLERANCE, STATUS_CODES, ControllerSettings
 from ...parameters import Parameterization
-from ..collect import jbar_solve_plan
+from ..collect import jbar_solve_plan, jbar_structure
 from ..kernel import Kernel
 from ..program import Program
 from .escape import FILTERS
@@ -89,10 +89,15 @@ def common_context(job: RenderInput, literal: Callable[[float], str], infinity: 
 
 def solve_context(job: RenderInput, literal: Callable[[float], str]) -> dict:
     """The step's J̄ solve (`collect.jbar_solve_plan`): the joint selections as (row, joint, 1/c literal),
-    the rows and joints of the factorised block, and its size k."""
+    the rows and joints of the factorised block, its size k, and the block's exact zeros as (i, j)
+    within it (`collect.jbar_structure`: every printed form evaluates them to exactly 0)."""
     plan = jbar_solve_plan(job.kernels)
+    nonzero = jbar_structure(job.kernels)[0]
+    zeros = [(i, j) for i, r in enumerate(plan.free_rows)
+             for j, c in enumerate(plan.free_joints) if c not in nonzero[r]]
     return {"selections": [(s.row, s.joint, literal(float(1 / s.coefficient))) for s in plan.selections],
-            "free_rows": list(plan.free_rows), "free_joints": list(plan.free_joints), "k": len(plan.free_rows)}
+            "free_rows": list(plan.free_rows), "free_joints": list(plan.free_joints), "k": len(plan.free_rows),
+            "zeros": zeros}
 
 
 @dataclass(frozen=True)

@@ -14,8 +14,11 @@ same order as the right-looking elimination that updates the trailing block afte
 the factors are bit for bit those.  The rows are not moved: the k row pointers `r0` … are swapped
 by a compare and a select (a row's L entries stay in its own storage), and `pivot[i]` is the
 offset in LU of the block row that became row i, which `solve` reads b through, without swaps.
-The gather of the block and max|A_ij| are one pass; the last column, whose pivot row is always its
-own, has no search and no swap; a selection with c = 1 is read off without a multiply (b·1.0 is b).
+The gather of the block and max|A_ij| are one pass; an exact zero of the block (`zeros` of the
+plan, `jbar_structure`) is stored as 0 without a load, and in column 0, where the candidates are
+J̄'s own entries, its row is neither searched nor swapped (|0| > big is never true); the last
+column, whose pivot row is always its own, has no search and no swap; a selection with c = 1 is
+read off without a multiply (b·1.0 is b).
 
 A NaN or ±Inf anywhere in the block ends the factorisation with 0 (SINGULAR), with no test of its
 own: an Inf makes scale infinite, so no pivot is above tol·scale; a NaN is never chosen as a pivot
@@ -67,8 +70,9 @@ def _factor(solve: dict, n: int, c: Spelling) -> list[str]:
     lines = [f"{c.real} s0 = {c.zero}, s1 = {c.zero}, limit{search}, a, {values};",
              f"{c.real} {rows}{', *best' if k > 1 else ''};"]
     lines += _gather(solve, n, c)
+    zeros = {j for j, col in solve.get("zeros", []) if col == 0}
     for col in range(k):
-        lines += _column(k, col, c)
+        lines += _column(k, col, c, zeros if col == 0 else set())
     lines += [f"pivot[{i}] = (int)(r{i} - A);" for i in range(k)]
     lines.append("return 1;")
     return lines
@@ -77,30 +81,34 @@ def _factor(solve: dict, n: int, c: Spelling) -> list[str]:
 def _gather(solve: dict, n: int, c: Spelling) -> list[str]:
     """A = the block of Jbar and limit = tol·max|A_ij|, in one pass; the maximum in two partial
     maxima (a maximum is exact in any order, so this is max|A_ij| bit for bit)."""
-    k, lines = solve["k"], []
+    k, lines, zeros = solve["k"], [], set(solve.get("zeros", []))
     for i, r in enumerate(solve["free_rows"]):
         for j, joint in enumerate(solve["free_joints"]):
             s = f"s{(i * k + j) % 2}"
-            lines.append(f"a = Jbar[{r * n + joint}]; A[{i * k + j}] = a; a = {c.fabs}(a); {s} = {s} > a ? {s} : a;")
+            lines.append(f"A[{i * k + j}] = {c.zero};" if (i, j) in zeros else
+                         f"a = Jbar[{r * n + joint}]; A[{i * k + j}] = a; a = {c.fabs}(a); {s} = {s} > a ? {s} : a;")
     return [*lines, "limit = tol * (s0 > s1 ? s0 : s1);"]
 
 
-def _column(k: int, col: int, c: Spelling) -> list[str]:
+def _column(k: int, col: int, c: Spelling, zeros: set[int]) -> list[str]:
     """Column ``col``: the candidates' chains, the pivot search, the test, 1/U_kk, the column of L,
-    the swap of the row pointers and the pivot row's U entries right of the diagonal."""
+    the swap of the row pointers and the pivot row's U entries right of the diagonal.  ``zeros``: the
+    rows whose candidate is an exact 0 (column 0 only, where the candidates are J̄'s own entries):
+    |0| > big is never true, so such a row is never the pivot and is neither searched nor swapped."""
     lines = [f"/* column {col} */"]
-    lines += [f"v{i} = r{i}[{col}]" + "".join(f" - r{i}[{m}] * r{m}[{col}]" for m in range(col)) + ";"
+    lines += [f"v{i} = {c.zero};" if i in zeros else
+              f"v{i} = r{i}[{col}]" + "".join(f" - r{i}[{m}] * r{m}[{col}]" for m in range(col)) + ";"
               for i in range(col, k)]
     if col == k - 1:  # its pivot row is its own: no search, no swap, no L
         return [*lines, f"if (!({c.fabs}(v{col}) > limit)) {{", "    return 0;", "}",
                 f"inv_diag[{col}] = {c.one} / v{col};"]
     lines.append(f"best = r{col}; pivot_value = v{col}; big = {c.fabs}(v{col});")
     lines += [f"a = {c.fabs}(v{i}); best = a > big ? r{i} : best; pivot_value = a > big ? v{i} : pivot_value; "
-              "big = a > big ? a : big;" for i in range(col + 1, k)]
+              "big = a > big ? a : big;" for i in range(col + 1, k) if i not in zeros]
     lines += ["if (!(big > limit)) {", "    return 0;", "}"]
     lines += [f"inv = {c.one} / pivot_value;", f"inv_diag[{col}] = inv;"]
     lines += [f"r{i}[{col}] = v{i} * inv;" for i in range(col, k)]  # the pivot row's own is not read
-    lines += [f"r{i} = r{i} == best ? r{col} : r{i};" for i in range(col + 1, k)]
+    lines += [f"r{i} = r{i} == best ? r{col} : r{i};" for i in range(col + 1, k) if i not in zeros]
     lines.append(f"r{col} = best;")
     if col:  # row 0 of U is the gathered row as it is
         lines += [f"r{col}[{j}] = r{col}[{j}]" + "".join(f" - r{col}[{m}] * r{m}[{j}]" for m in range(col)) + ";"
