@@ -12628,26 +12628,26 @@ static int panda_pose_lu_factor(const panda_pose_real Jbar[49], panda_pose_real 
     a = Jbar[3]; A[2] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
     a = Jbar[4]; A[3] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
     a = Jbar[5]; A[4] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[6]; A[5] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    A[5] = 0.0;
     a = Jbar[7]; A[6] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
     a = Jbar[8]; A[7] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
     a = Jbar[10]; A[8] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
     a = Jbar[11]; A[9] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
     a = Jbar[12]; A[10] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[13]; A[11] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[14]; A[12] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    A[11] = 0.0;
+    A[12] = 0.0;
     a = Jbar[15]; A[13] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
     a = Jbar[17]; A[14] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
     a = Jbar[18]; A[15] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
     a = Jbar[19]; A[16] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[20]; A[17] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[21]; A[18] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    A[17] = 0.0;
+    A[18] = 0.0;
     a = Jbar[22]; A[19] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
     a = Jbar[24]; A[20] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
     a = Jbar[25]; A[21] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
     a = Jbar[26]; A[22] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
     a = Jbar[27]; A[23] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[28]; A[24] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    A[24] = 0.0;
     a = Jbar[29]; A[25] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
     a = Jbar[31]; A[26] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
     a = Jbar[32]; A[27] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
@@ -12663,15 +12663,12 @@ static int panda_pose_lu_factor(const panda_pose_real Jbar[49], panda_pose_real 
     /* column 0 */
     v0 = r0[0];
     v1 = r1[0];
-    v2 = r2[0];
-    v3 = r3[0];
-    v4 = r4[0];
+    v2 = 0.0;
+    v3 = 0.0;
+    v4 = 0.0;
     v5 = r5[0];
     best = r0; pivot_value = v0; big = fabs(v0);
     a = fabs(v1); best = a > big ? r1 : best; pivot_value = a > big ? v1 : pivot_value; big = a > big ? a : big;
-    a = fabs(v2); best = a > big ? r2 : best; pivot_value = a > big ? v2 : pivot_value; big = a > big ? a : big;
-    a = fabs(v3); best = a > big ? r3 : best; pivot_value = a > big ? v3 : pivot_value; big = a > big ? a : big;
-    a = fabs(v4); best = a > big ? r4 : best; pivot_value = a > big ? v4 : pivot_value; big = a > big ? a : big;
     a = fabs(v5); best = a > big ? r5 : best; pivot_value = a > big ? v5 : pivot_value; big = a > big ? a : big;
     if (!(big > limit)) {
         return 0;
@@ -12685,9 +12682,6 @@ static int panda_pose_lu_factor(const panda_pose_real Jbar[49], panda_pose_real 
     r4[0] = v4 * inv;
     r5[0] = v5 * inv;
     r1 = r1 == best ? r0 : r1;
-    r2 = r2 == best ? r0 : r2;
-    r3 = r3 == best ? r0 : r3;
-    r4 = r4 == best ? r0 : r4;
     r5 = r5 == best ? r0 : r5;
     r0 = best;
     /* column 1 */

@@ -2881,17 +2881,16 @@ static int planar4_lu_factor(const planar4_real Jbar[16], planar4_real A[9], int
     a = Jbar[4]; A[3] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
     a = Jbar[6]; A[4] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
     a = Jbar[7]; A[5] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[8]; A[6] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    A[6] = 0.0;
     a = Jbar[10]; A[7] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
     a = Jbar[11]; A[8] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
     limit = tol * (s0 > s1 ? s0 : s1);
     /* column 0 */
     v0 = r0[0];
     v1 = r1[0];
-    v2 = r2[0];
+    v2 = 0.0;
     best = r0; pivot_value = v0; big = fabs(v0);
     a = fabs(v1); best = a > big ? r1 : best; pivot_value = a > big ? v1 : pivot_value; big = a > big ? a : big;
-    a = fabs(v2); best = a > big ? r2 : best; pivot_value = a > big ? v2 : pivot_value; big = a > big ? a : big;
     if (!(big > limit)) {
         return 0;
     }
@@ -2901,7 +2900,6 @@ static int planar4_lu_factor(const planar4_real Jbar[16], planar4_real A[9], int
     r1[0] = v1 * inv;
     r2[0] = v2 * inv;
     r1 = r1 == best ? r0 : r1;
-    r2 = r2 == best ? r0 : r2;
     r0 = best;
     /* column 1 */
     v1 = r1[1] - r1[0] * r0[1];

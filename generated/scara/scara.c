@@ -1759,10 +1759,10 @@ static int scara_lu_factor(const scara_real Jbar[16], scara_real A[9], int pivot
     scara_real *r0 = A, *r1 = A + 3, *r2 = A + 6, *best;
     a = Jbar[0]; A[0] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
     a = Jbar[1]; A[1] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[3]; A[2] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    A[2] = 0.0;
     a = Jbar[4]; A[3] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
     a = Jbar[5]; A[4] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[7]; A[5] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    A[5] = 0.0;
     a = Jbar[12]; A[6] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
     a = Jbar[13]; A[7] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
     a = Jbar[15]; A[8] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
