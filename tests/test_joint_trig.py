@@ -113,6 +113,20 @@ def test_joint_sincos_hands_special_angles_to_libm(real: str, tmp_path):
     assert rows[:, 3].all(), rows
 
 
+@pytest.mark.parametrize("real", ["double", "float"])
+def test_joint_sincos_hands_one_special_angle_among_ordinary_ones_to_libm(real: str, tmp_path):
+    """One special angle in a batch of ordinary ones (the routine tests the batch's sum of |q_i| first):
+    it is libm's value bit for bit, -0 included, and its neighbours stay within 2 ulp."""
+    bound = REDUCTION[real][3]
+    specials = [-0.0, 0.0, np.nan, np.inf, -np.inf, bound, -bound, 12345678.9]
+    ordinary = [0.5, -1.25, 2.0, 0.3, -0.7, 1.1]
+    batches = np.concatenate([ordinary[:k % 7] + [v] + ordinary[k % 7:] for k, v in enumerate(specials)])
+    rows = run_driver(real, batches, tmp_path)
+    special_rows = np.arange(len(specials)) * 7 + np.arange(len(specials)) % 7
+    assert rows[special_rows, 3].all(), rows[special_rows]
+    assert rows[np.setdiff1d(np.arange(len(rows)), special_rows), 1:3].max() <= 2.0
+
+
 def test_read_joint_trig_replaces_exactly_the_joint_angle_trig():
     """sin/cos of a joint angle become table reads, sin/cos of anything else stay; the values are the
     same (the interpreter of test_schedule runs both programs, the table filled from math.sin/cos)."""

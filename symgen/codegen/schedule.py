@@ -45,12 +45,17 @@ def step_dynamics_rank(output: Instruction) -> tuple[int, int]:
     return (0, output.index) if output.array == 1 else (1, -output.index)
 
 
-def step_kinematics_rank(n: int) -> Callable[[Instruction], tuple[int, int, int]]:
+def step_kinematics_rank(n: int, calls: frozenset[int] = frozenset()) -> Callable[[Instruction], tuple[int, int, int]]:
     """The sines and cosines (array 2) and x̄ (array 0) first, then J̄ (array 1) column by column from the
     last joint, then the frame data (array 3, the axes and J̄'s point columns: values J̄'s columns computed).
     With J̄̇ (before `step_rates`) each column of J̄ just before the same column of J̄̇ gave panda at -O2
-    6.5 KiB of machine code instead of 7.0 KiB, 1608 instructions per call instead of 1658 (callgrind)."""
+    6.5 KiB of machine code instead of 7.0 KiB, 1608 instructions per call instead of 1658 (callgrind).
+    The entries of x̄ that ``calls`` names (a pose task's Euler angles: libm atan2) come last: a call
+    clobbers every xmm register, so gcc spills each value live across it, and after J̄ and the frame data
+    only the calls' own arguments are (panda_pose: XXX)."""
     def rank(output: Instruction) -> tuple[int, int, int]:
+        if output.array == 0 and output.index in calls:
+            return (2, 0, output.index)
         if output.array in (0, 2):
             return (-2 * n, 2 - output.array, output.index)
         if output.array == 3:
@@ -61,10 +66,20 @@ def step_kinematics_rank(n: int) -> Callable[[Instruction], tuple[int, int, int]
 
 
 # kernel -> the rank of its outputs for the depth-first order, from the kernel's output sizes (n from x̄'s)
-STEP_RANKS: dict[str, Callable[[int], Callable[[Instruction], Any]]] = {
-    "step_dynamics": lambda n: step_dynamics_rank,
+# and the indices of the first output array's entries that are library calls (`library_call_outputs`)
+STEP_RANKS: dict[str, Callable[[int, frozenset[int]], Callable[[Instruction], Any]]] = {
+    "step_dynamics": lambda n, calls: step_dynamics_rank,
     "step_kinematics": step_kinematics_rank,
 }
+# the operations C prints as a libm call (sqrt and fabs are instructions at -O2)
+LIBRARY_CALLS = frozenset({"atan2", "atan", "asin", "acos", "sin", "cos", "tan", "exp", "log", "pow", "constpow"})
+
+
+def library_call_outputs(program: Program) -> frozenset[int]:
+    """The indices of output array 0's entries whose value is a libm call (`LIBRARY_CALLS`)."""
+    operands, _ = value_graph(program.instructions)
+    return frozenset(ins.index for k, ins in enumerate(program.instructions) if ins.op == "output" and ins.array == 0
+                     and program.instructions[operands[k][0]].op in LIBRARY_CALLS)
 
 
 def sweep_rank(n: int) -> Callable[[int], tuple[int, bool, int]]:
@@ -85,7 +100,7 @@ def schedule_program(program: Program) -> Program:
         return schedule_depth_first(program, sweep_rank(math.isqrt(entries)))
     if program.name in STEP_RANKS:
         n = sum(1 for ins in program.instructions if ins.op == "output" and ins.array == 0)
-        return schedule_outputs_depth_first(program, STEP_RANKS[program.name](n))
+        return schedule_outputs_depth_first(program, STEP_RANKS[program.name](n, library_call_outputs(program)))
     return program
 
 

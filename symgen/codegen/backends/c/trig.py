@@ -14,8 +14,13 @@ The method:
   cos adds 1 − r²/2 with its rounding error restored, so the large leading term loses nothing.
 * Quadrant: the quadrant j = k mod 4 (as −2 … 2) selects ±sin r or ±cos r.  The selection is made by
   products with factors that are exactly 0 or ±1, so nothing is rounded.
-* Outside the range (|x| ≥ 1e5 in double, 4000 in float), for NaN and ±Inf, and for 0 (whose sign sin
-  keeps), a second loop takes libm's value.
+* Signed zero: sin(−0) = −0.  r + r z s is written r − (0 − r z s), the same sum for every nonzero
+  term (a − (0 − t) = a + t exactly) but −0 at r = −0, and the quadrant's zero term is subtracted as
+  +0 (j is computed as −(k mod 4), which is +0, not −0, at k = 0), so −0 reaches the table.
+* Outside the range (|x| ≥ 1e5 in double, 4000 in float), for NaN and ±Inf, libm's value: one test of
+  Σ|q_i| (at least the largest |q_i|, NaN with any NaN) guards a loop that checks each angle, so the
+  ordinary case pays one add per joint and a branch (panda_pose, -O2: 436 instructions per call
+  instead of 519 with a test of every angle, callgrind).
 
 Measured against glibc in `tests/test_joint_trig.py`.
 
@@ -51,25 +56,25 @@ def _angle_body(t: str, real: str, literal: Callable[[float], str], suffix: str)
     two_over_pi, parts, shift, _ = REDUCTION[real]
     sin_terms = [(-1) ** (m // 2) / factorial(m) for m in range(3, SIN_DEGREE[real] + 1, 2)]
     cos_terms = [(-1) ** (m // 2) / factorial(m) for m in range(4, COS_DEGREE[real] + 1, 2)]
-    one, four, half, shifted = literal(1.0), literal(4.0), literal(0.5), literal(shift)
+    one, four, half, shifted, zero = literal(1.0), literal(4.0), literal(0.5), literal(shift), literal(0.0)
     return [
         f"{t} k, r, z, s, c, h, w, j, a, odd, even, sign;",
         f"k = (x * {literal(two_over_pi)} + {shifted}) - {shifted};       /* round(x / (pi/2)) */",
         "r = " + "(" * (len(parts) - 1) + "x" + ")".join(f" - k * {literal(c)}" for c in parts) + ";",
         "z = r * r;",
         *_horner("s", literal, sin_terms),
-        "s = r + r * z * s;",
+        f"s = r - ({zero} - r * z * s);   /* r + r z s, but -0 at r = -0 (sin keeps the sign of a zero) */",
         *_horner("c", literal, cos_terms),
         f"h = {half} * z;",
         f"w = {one} - h;",
         f"c = w + ((({one} - w) - h) + z * z * c);   /* 1 - z/2 with its rounding error kept */",
-        f"j = k - {four} * ((k * {literal(0.25)} + {shifted}) - {shifted});   /* k mod 4, as -2 .. 2 */",
+        f"j = {four} * ((k * {literal(0.25)} + {shifted}) - {shifted}) - k;   /* -(k mod 4), as -2 .. 2; +0 at 0 */",
         f"a = fabs{suffix}(j) - {one};",
         f"odd = {one} - a * a;",
         f"even = {one} - odd;",
         f"sign = {one} - {half} * j * j;                 /* +1 at j = 0, -1 at j = +-2 */",
-        "*sin_x = even * sign * s + odd * j * c;       /* exact: one term is 0 */",
-        "*cos_x = even * sign * c - odd * j * s;",
+        "*sin_x = even * sign * s - odd * j * c;       /* exact: one term is 0 (+0, so a -0 stays) */",
+        "*cos_x = even * sign * c + odd * j * s;",
     ]
 
 
@@ -88,13 +93,15 @@ def joint_sincos_lines(prefix: str, real: str, n: int, literal: Callable[[float]
                   f"        {prefix}_angle_sincos(q[i], &table[i], &table[{n} + i]);", "    }"]
     if n % 2:
         lines.append(f"    {prefix}_angle_sincos(q[{n - 1}], &table[{n - 1}], &table[{2 * n - 1}]);")
-    bound, zero = literal(REDUCTION[real][3]), literal(0.0)
+    bound = literal(REDUCTION[real][3])
+    total = " + ".join(f"fabs{suffix}(q[{i}])" for i in range(n))
     return lines + [
-        f"    for (i = 0; i < {n}; ++i) {{",
-        f"        if (!(fabs{suffix}(q[i]) < {bound}) || q[i] == {zero}) {{",
-        "            /* beyond the reduction's range, NaN and Inf; and 0, whose sign sin keeps */",
-        f"            table[i] = sin{suffix}(q[i]);",
-        f"            table[{n} + i] = cos{suffix}(q[i]);",
+        f"    if (!({total} < {bound})) {{   /* some angle may be beyond the reduction's range, NaN or Inf */",
+        f"        for (i = 0; i < {n}; ++i) {{",
+        f"            if (!(fabs{suffix}(q[i]) < {bound})) {{",
+        f"                table[i] = sin{suffix}(q[i]);",
+        f"                table[{n} + i] = cos{suffix}(q[i]);",
+        "            }",
         "        }",
         "    }",
         "}",
