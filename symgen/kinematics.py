@@ -323,10 +323,18 @@ def pose_name_rates(g: PoseGeometry, zero: Any) -> dict[str, list]:
         turned = [[_cross(a, col) for col in columns] if rev else [[zero] * 3] * 3
                   for a, rev in zip(g.axes, g.revolute, strict=True)]
         rates |= {name: [t[k % 3][k // 3] for t in turned] for k, name in enumerate(TASK_ROTATION)}
-        angle_columns = [[sum_of([g.rate_map[r * 3 + c] * a[c] for c in range(3)]) for r in range(3)] if rev
-                         else [zero] * 3 for a, rev in zip(g.axes, g.revolute, strict=True)]
+        angle_columns = [_euler_rates(g.rate_map, g.rotation[6], a) if rev else [zero] * 3
+                         for a, rev in zip(g.axes, g.revolute, strict=True)]
         rates |= {name: [c[k] for c in angle_columns] for k, name in enumerate(TASK_EULER)}
     return rates
+
+
+def _euler_rates(m: list, r31: Any, w: list) -> list:
+    """E⁻¹ w with `euler_rate_map`'s structure (row-major ``m``; m02 = m12 = 0, m22 = 1 and
+    (m20, m21) = −r31 (m00, m01)): the yaw rate is w_z − r31 ṙ, on the roll rate, as in
+    `pose_name_rate_derivatives` (panda_pose: 16 operations fewer than the full product)."""
+    roll = m[0] * w[0] + m[1] * w[1]
+    return [roll, m[3] * w[0] + m[4] * w[1], w[2] - r31 * roll]
 
 
 def pose_name_rate_derivatives(axes: list[list], columns: list[list], revolute: list[bool], rotation: list | None,

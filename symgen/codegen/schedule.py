@@ -52,7 +52,7 @@ def step_kinematics_rank(n: int, calls: frozenset[int] = frozenset()) -> Callabl
     6.5 KiB of machine code instead of 7.0 KiB, 1608 instructions per call instead of 1658 (callgrind).
     The entries of x̄ that ``calls`` names (a pose task's Euler angles: libm atan2) come last: a call
     clobbers every xmm register, so gcc spills each value live across it, and after J̄ and the frame data
-    only the calls' own arguments are (panda_pose: XXX)."""
+    only the calls' own arguments are (panda_pose at -O2: 733 instructions per call instead of 757)."""
     def rank(output: Instruction) -> tuple[int, int, int]:
         if output.array == 0 and output.index in calls:
             return (2, 0, output.index)
