@@ -40,7 +40,9 @@ SCHEDULES = {"registers": schedule_for_registers,
              "depth first, outputs reversed": lambda program: schedule_depth_first(program, lambda i: -i),
              "depth first, sweep of a 2 x 2": lambda program: schedule_depth_first(program, sweep_rank(2)),
              "depth first, second array first": lambda program: schedule_outputs_depth_first(program,
-                                                                                             step_dynamics_rank)}
+                                                                                             step_dynamics_rank),
+             "depth first, second array eager": lambda program: schedule_outputs_depth_first(
+                 program, lambda output: output.index, lambda output: output.array == 1)}
 
 
 @pytest.mark.parametrize("seed", range(8))
@@ -83,3 +85,18 @@ def test_step_ranks_order_the_outputs_as_their_recursions_run():
                for i in range(size)]
     assert [(o.array, o.index) for o in sorted(outputs, key=step_kinematics_rank(2))] == [
         (2, 0), (2, 1), (0, 0), (0, 1), (1, 1), (1, 3), (1, 0), (1, 2), (3, 0), (3, 1), (3, 2)]
+
+
+def test_an_eager_output_is_written_once_what_it_reads_is_computed():
+    """The eager outputs (array 1) come right after what they read: x0 x1 just after the product, before
+    the first ranked output's add; −x2 just after x2's load, before the second ranked output's square."""
+    x = ca.SX.sym("x", 3)
+    shared = x[0] * x[1]
+    function = ca.Function("f", [x], [ca.vertcat(shared + 1, x[2] * x[2] - x[1]), ca.vertcat(shared, -x[2])])
+    scheduled = schedule_outputs_depth_first(read_program(function), lambda output: output.index,
+                                             lambda output: output.array == 1)
+    written = [(i.array, i.index) for i in scheduled.instructions if i.op == "output"]
+    assert written == [(1, 0), (0, 0), (1, 1), (0, 1)]
+    assert [i.op for i in scheduled.instructions] == ["input", "input", "mul", "output", "const", "add", "output",
+                                                      "input", "neg", "output", "sq", "sub", "output"]
+    np.testing.assert_array_equal(run_program(scheduled, [np.array([0.5, -2.0, 3.0])], [2, 2])[1], [-1.0, -3.0])

@@ -47,7 +47,9 @@ def step_dynamics_rank(output: Instruction) -> tuple[int, int]:
 
 def step_kinematics_rank(n: int, calls: frozenset[int] = frozenset()) -> Callable[[Instruction], tuple[int, int, int]]:
     """The sines and cosines (array 2) and x̄ (array 0) first, then J̄ (array 1) column by column from the
-    last joint, then the frame data (array 3, the axes and J̄'s point columns: values J̄'s columns computed).
+    last joint, then the frame data (array 3, the axes and J̄'s point columns: values J̄'s columns computed;
+    `schedule_program` writes them eagerly instead, `STEP_EAGER`: panda_pose at -O2 666 instructions per
+    call instead of 720, panda 460 instead of 491, puma560 518 instead of 564).
     With J̄̇ (before `step_rates`) each column of J̄ just before the same column of J̄̇ gave panda at -O2
     6.5 KiB of machine code instead of 7.0 KiB, 1608 instructions per call instead of 1658 (callgrind).
     The entries of x̄ that ``calls`` names (a pose task's Euler angles: libm atan2) come last: a call
@@ -71,6 +73,9 @@ STEP_RANKS: dict[str, Callable[[int, frozenset[int]], Callable[[Instruction], An
     "step_dynamics": lambda n, calls: step_dynamics_rank,
     "step_kinematics": step_kinematics_rank,
 }
+# kernel -> the outputs written as soon as what they read is computed (`schedule_outputs_depth_first`):
+# step_kinematics' frame data (array 3), mostly J̄'s own point columns and the axes J̄'s columns read
+STEP_EAGER: dict[str, Callable[[Instruction], bool]] = {"step_kinematics": lambda output: output.array == 3}
 # the operations C prints as a libm call (sqrt and fabs are instructions at -O2)
 LIBRARY_CALLS = frozenset({"atan2", "atan", "asin", "acos", "sin", "cos", "tan", "exp", "log", "pow", "constpow"})
 
@@ -100,7 +105,8 @@ def schedule_program(program: Program) -> Program:
         return schedule_depth_first(program, sweep_rank(math.isqrt(entries)))
     if program.name in STEP_RANKS:
         n = sum(1 for ins in program.instructions if ins.op == "output" and ins.array == 0)
-        return schedule_outputs_depth_first(program, STEP_RANKS[program.name](n, library_call_outputs(program)))
+        return schedule_outputs_depth_first(program, STEP_RANKS[program.name](n, library_call_outputs(program)),
+                                            STEP_EAGER.get(program.name, lambda output: False))
     return program
 
 
@@ -110,15 +116,20 @@ def schedule_depth_first(program: Program, rank: Callable[[int], Any]) -> Progra
     return schedule_outputs_depth_first(program, lambda output: rank(output.index))
 
 
-def schedule_outputs_depth_first(program: Program, rank: Callable[[Instruction], Any]) -> Program:
+def schedule_outputs_depth_first(program: Program, rank: Callable[[Instruction], Any],
+                                 eager: Callable[[Instruction], bool] = lambda output: False) -> Program:
     """`schedule_depth_first` with the outputs ranked by their instruction (array and index), for
-    kernels with several output arrays."""
+    kernels with several output arrays.  The ``eager`` outputs are not ranked: each is written as soon as
+    the others' order has computed what it reads (its own operations then), so that a value two outputs
+    share is stored twice at once instead of kept live (or spilled) until a later write."""
     operands, _ = value_graph(program.instructions)
-    outputs = sorted((k for k, ins in enumerate(program.instructions) if ins.op == "output"),
-                     key=lambda k: (rank(program.instructions[k]), k))
+    instructions = program.instructions
+    outputs = [k for k, ins in enumerate(instructions) if ins.op == "output"]
+    ranked = sorted((k for k in outputs if not eager(instructions[k])), key=lambda k: (rank(instructions[k]), k))
     done = [False] * len(operands)
     order: list[int] = []
-    for root in outputs:
+
+    def visit(root: int) -> None:
         stack = [(root, False)]
         while stack:  # iterative post-order: an instruction after all of its operands
             k, expanded = stack.pop()
@@ -128,9 +139,42 @@ def schedule_outputs_depth_first(program: Program, rank: Callable[[Instruction],
                 done[k] = True
                 stack.append((k, True))
                 stack.extend((a, False) for a in reversed(operands[k]) if not done[a])
+
+    for root in ranked:
+        visit(root)
+    late = [k for k in outputs if eager(instructions[k])]
+    if late:
+        order = _with_eager_outputs(order, late, operands, done, visit)
     if len(order) != len(operands):  # an instruction no output reads: keep it, after the rest
         order += [k for k in range(len(operands)) if not done[k]]
     return allocate_registers(program, order, operands)
+
+
+def _with_eager_outputs(order: list[int], eager: list[int], operands: list[tuple[int, ...]], done: list[bool],
+                        visit: Callable[[int], None]) -> list[int]:
+    """``order`` with each of the ``eager`` outputs (and what only it reads) inserted right after the
+    last instruction of ``order`` it depends on; ``visit`` appends an output's missing operands depth
+    first to the list it was made with (then emptied and reused here)."""
+    position = {k: step for step, k in enumerate(order)}
+    ready: dict[int, int] = {}
+
+    def ready_at(k: int) -> int:  # the position in ``order`` after which k can be computed
+        if k not in ready:
+            ready[k] = position.get(k, max((ready_at(a) for a in operands[k]), default=-1))
+        return ready[k]
+
+    after: dict[int, list[int]] = {}
+    for k in eager:
+        after.setdefault(ready_at(k), []).append(k)
+    primary = list(order)
+    order.clear()
+    for k in after.get(-1, []):
+        visit(k)
+    for step, k in enumerate(primary):
+        order.append(k)
+        for output in after.get(step, []):
+            visit(output)
+    return order
 
 
 def schedule_for_registers(program: Program) -> Program:
