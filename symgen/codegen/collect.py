@@ -17,7 +17,7 @@ from ..controller import SolvePlan, solve_plan
 from ..derivation import Derivation
 from ..dynamics.printed_model import base_regressors, bias_forces, printed_dynamics, step_terms
 from .kernel import Array, Kernel, casadi_function, substitute_matrices, trig_symbols
-from .task_graph import TASK_KERNELS, StepRates, TaskDerivatives, step_rates
+from .task_graph import TASK_KERNELS, StepRates, TaskDerivatives, step_rates, step_rates_function
 
 
 def jbar_solve_plan(kernels: list[Kernel]) -> SolvePlan:
@@ -89,7 +89,12 @@ def collect_kernels(derivation: Derivation) -> list[Kernel]:
     kernels += step_kernels(derivation, phi, rates)
     derivatives = TaskDerivatives(derivation, next(k for k in kernels if k.name == "kinematics"), rates.entries)
     for kernel in kernels:
-        kernel.function = derivatives.function(kernel) if kernel.name in TASK_KERNELS else casadi_function(kernel)
+        if kernel.name in TASK_KERNELS:
+            kernel.function = derivatives.function(kernel)
+        elif kernel.name == "step_rates" and rates.entries:
+            kernel.function = step_rates_function(derivation, kernel, rates)
+        else:
+            kernel.function = casadi_function(kernel)
     return kernels
 
 

@@ -124,7 +124,7 @@ def generate(robot: Robot, options: GenerateOptions, derivation: Derivation | No
     with stages("collect"):
         kernels = collect_kernels(derivation)
         programs = [read_program(k.function) for k in kernels]
-        programs = [schedule_program(p) for p in programs]
+        programs = [schedule_program(p, [a.name for a in k.inputs]) for k, p in zip(kernels, programs, strict=True)]
     with stages("render"):
         meta = {
             "version": __version__, "source": source_label(robot.path),

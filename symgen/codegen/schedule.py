@@ -1,7 +1,8 @@
 """Reorder a `Program` for register pressure, then give its values work registers again.
 
-Two orders: a greedy list schedule (M), and depth first from the outputs taken in the order of the
-algorithm that built them (Vm's composite sweep, `SWEEP_SCHEDULED`; the step's two kernels, `STEP_RANKS`).
+Three orders: a greedy list schedule (M), depth first from the outputs taken in the order of the
+algorithm that built them (Vm's composite sweep, `SWEEP_SCHEDULED`; the step's two kernels, `STEP_RANKS`),
+and joint by joint (the step's J̄̇ q̇_r, `JOINT_SCHEDULED`).
 
 CasADi prints a function in its depth-first order.  For the composite-rigid-body M that order
 keeps many partial sums alive at once, and gcc spills them: a list schedule that always runs the
@@ -20,7 +21,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import Any
 
@@ -76,6 +77,10 @@ STEP_RANKS: dict[str, Callable[[int, frozenset[int]], Callable[[Instruction], An
 # kernel -> the outputs written as soon as what they read is computed (`schedule_outputs_depth_first`):
 # step_kinematics' frame data (array 3), mostly J̄'s own point columns and the axes J̄'s columns read
 STEP_EAGER: dict[str, Callable[[Instruction], bool]] = {"step_kinematics": lambda output: output.array == 3}
+# kernel -> its inputs indexed by joint, for `schedule_by_joint`: J̄̇ q̇_r accumulated joint by joint from the
+# base (`task_graph.step_rates_function`), panda_pose at -O2 519 instructions per call instead of 588 in
+# CasADi's order, panda 289 instead of 356, puma560 234 instead of 290 (callgrind)
+JOINT_SCHEDULED: dict[str, frozenset[str]] = {"step_rates": frozenset({"qd", "qr_d"})}
 # the operations C prints as a libm call (sqrt and fabs are instructions at -O2)
 LIBRARY_CALLS = frozenset({"atan2", "atan", "asin", "acos", "sin", "cos", "tan", "exp", "log", "pow", "constpow"})
 
@@ -96,8 +101,51 @@ def sweep_rank(n: int) -> Callable[[int], tuple[int, bool, int]]:
     return rank
 
 
-def schedule_program(program: Program) -> Program:
-    """The order each printed kernel is emitted in: `REGISTER_SCHEDULED`, `SWEEP_SCHEDULED`, else CasADi's."""
+def schedule_by_joint(program: Program, joint_inputs: frozenset[int]) -> Program:
+    """The same computation in the order of a loop over the joints: each instruction at the stage of
+    the last joint whose ``joint_inputs`` element (q̇_i, q̇_r,i: element i is joint i) it reads, directly
+    or through its operands, stages in joint order and CasADi's order within one; every other input is
+    loaded just before its first use.  A sum over the joints accumulated from the base then keeps its
+    partial sums and the recursion's current values live, not every joint's terms."""
+    operands, users = value_graph(program.instructions)
+    instructions = program.instructions
+    stage: list[int] = []
+    for k, ins in enumerate(instructions):
+        if ins.op == "input":
+            stage.append(ins.index if ins.array in joint_inputs else -1)
+        else:
+            stage.append(max((stage[a] for a in operands[k]), default=-1))
+    lazy = {k for k, ins in enumerate(instructions) if stage[k] < 0 and ins.op != "output"}
+    order: list[int] = []
+    placed = [False] * len(instructions)
+
+    def place(k: int) -> None:  # k after its operands not yet placed (the lazy ones), depth first
+        stack = [(k, False)]
+        while stack:
+            j, expanded = stack.pop()
+            if expanded:
+                order.append(j)
+            elif not placed[j]:
+                placed[j] = True
+                stack.append((j, True))
+                stack.extend((a, False) for a in reversed(operands[j]) if not placed[a])
+
+    for k in sorted(lazy):  # a libm call clobbers every register: first, while nothing is live
+        if instructions[k].op in LIBRARY_CALLS:
+            place(k)
+    for k in sorted((k for k in range(len(instructions)) if k not in lazy), key=lambda k: (stage[k], k)):
+        place(k)
+    for k in sorted(lazy):
+        place(k)
+    return allocate_registers(program, order, operands)
+
+
+def schedule_program(program: Program, input_names: Sequence[str] = ()) -> Program:
+    """The order each printed kernel is emitted in: `REGISTER_SCHEDULED`, `SWEEP_SCHEDULED`, `STEP_RANKS`,
+    `JOINT_SCHEDULED` (``input_names``: the kernel's inputs, in order), else CasADi's."""
+    if program.name in JOINT_SCHEDULED:
+        joint_inputs = frozenset(k for k, name in enumerate(input_names) if name in JOINT_SCHEDULED[program.name])
+        return schedule_by_joint(program, joint_inputs) if joint_inputs else program
     if program.name in REGISTER_SCHEDULED:
         return schedule_for_registers(program)
     if program.name in SWEEP_SCHEDULED:

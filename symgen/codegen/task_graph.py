@@ -7,7 +7,7 @@ May import: derivation, kinematics, the modules of its own package.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import casadi as ca
@@ -57,6 +57,11 @@ class StepRates:
     symbols: tuple[se.Symbol, ...]
     values: se.DenseMatrix  # the entries in q (what step_kinematics writes), trig symbols not substituted
     value: se.DenseMatrix
+    # what ``value`` is built from, for `step_rates_function`: per frame part its entries (an exact
+    # number or a frame symbol), the rows in q alone and the exact ∂f/∂name per row
+    parts: dict[str, list] = field(default_factory=dict)
+    second: se.DenseMatrix | None = None
+    coefficients: dict[str, list] = field(default_factory=dict)
 
 
 def step_rates(derivation: Derivation) -> StepRates:
@@ -84,20 +89,65 @@ def step_rates(derivation: Derivation) -> StepRates:
     def listed(part: str, size: int) -> list:
         return [exact[part, k] for k in range(size)]
 
-    axes, columns = listed("axis", 3 * n), listed("column", 3 * n)
-    derivatives = pose_name_rate_derivatives(
-        [axes[3 * i:3 * i + 3] for i in range(n)], [columns[3 * i:3 * i + 3] for i in range(n)],
-        [j.type == "revolute" for j in d.robot.joints], listed("rotation", 9) if g.rotation else None,
-        listed("rate_map", 9) if g.rate_map else None, list(qd), list(qr_d), se.Integer(0))
+    parts = {part: listed(part, sizes[part]) for part in FRAME_PARTS}
+    revolute = [j.type == "revolute" for j in d.robot.joints]
+    derivatives = rate_derivatives(parts, revolute, list(qd), list(qr_d), se.Integer(0))
     second = time_derivative(explicit, q, qd) * se.DenseMatrix(qr_d)  # rows in q: Σ ∂²f/∂q_i∂q_j q̇_i q̇_r,j
-    rows = [second[r] + sum((c[r] * derivatives[name] for name, c in by_name.items() if c[r] != 0), se.Integer(0))
-            for r in range(n)]
+    coefficients = {name: list(c) for name, c in by_name.items()}
+    rows = [second[r] + sum((c[r] * derivatives[name] for name, c in coefficients.items() if c[r] != 0),
+                            se.Integer(0)) for r in range(n)]
     value = substitute_matrices([se.DenseMatrix(rows)], mapping)[0]
     used = set().union(*(e.free_symbols for e in value))
     kept = [s for s in symbolic if s in used]
     entries = tuple(symbolic[s] for s in kept)
     values = se.DenseMatrix([frame_entry(g, rates, part, index) for part, index in entries])
-    return StepRates(entries, tuple(kept), values, value)
+    return StepRates(entries, tuple(kept), values, value, parts, substitute_matrices([second], mapping)[0],
+                     coefficients)
+
+
+def rate_derivatives(parts: dict[str, list], revolute: list[bool], qd: list, v: list, zero: Any) -> dict[str, Any]:
+    """`kinematics.pose_name_rate_derivatives` on the frame parts (`FRAME_PARTS`, flat lists)."""
+    n = len(revolute)
+    axes, columns = parts["axis"], parts["column"]
+    return pose_name_rate_derivatives(
+        [axes[3 * i:3 * i + 3] for i in range(n)], [columns[3 * i:3 * i + 3] for i in range(n)], revolute,
+        parts["rotation"] or None, parts["rate_map"] or None, qd, v, zero)
+
+
+def step_rates_function(derivation: Derivation, kernel: Kernel, rates: StepRates) -> ca.Function:
+    """`<name>_step_rates` (J̄̇ q̇_r from the frame data) built on CasADi's graph, in the order
+    `kinematics.pose_name_rate_derivatives` runs: its sums over the joints accumulate from the base, as
+    written, where SymEngine's would be reordered (its Add is a set), so the printed kernel can run as
+    one loop over the joints (`schedule.schedule_by_joint`; panda_pose at -O2: 519 instructions per
+    call, against 616 for SymEngine's graph in CasADi's order, callgrind).  The kernel's SymEngine form (``rates.value``) when the graph would read a frame entry that
+    SymEngine's simplification dropped."""
+    inputs = [ca.SX.sym(a.name, a.size) for a in kernel.inputs]
+    mapping = {s: inputs[k][i] for k, group in enumerate(kernel.symbols) for i, s in enumerate(group)}
+
+    dropped = ca.SX.sym("dropped")  # stands for every entry step_kinematics does not write
+
+    def converted(entry: se.Basic) -> Any:
+        return ca.SX(float(entry)) if entry.is_Number else mapping.get(entry, dropped)
+
+    parts = {part: [converted(e) for e in entries] for part, entries in rates.parts.items()}
+    named = {a.name: inputs[k] for k, a in enumerate(kernel.inputs)}
+    qd, qr_d = (named[name] for name in ("qd", "qr_d"))
+    n = derivation.robot.n
+    derivatives = rate_derivatives(parts, [j.type == "revolute" for j in derivation.robot.joints],
+                                   [qd[i] for i in range(n)], [qr_d[i] for i in range(n)], ca.SX(0))
+    second = to_casadi(list(rates.second), mapping, symengine_cse=n <= SYMENGINE_CSE_MAX_JOINTS)
+    rows = []
+    for r in range(n):
+        row = second[r]
+        for name, c in rates.coefficients.items():
+            if c[r] != 0:
+                row = row + float(c[r]) * derivatives[name]
+        rows.append(row)
+    output = ca.vertcat(*rows)
+    if ca.depends_on(output, dropped):
+        return casadi_function(kernel)
+    return ca.Function(kernel.name, inputs, [ca.densify(output)], [a.name for a in kernel.inputs],
+                       [f"out_{a.name}" for a in kernel.outputs], {"cse": True})
 
 
 class TaskDerivatives:
