@@ -15,6 +15,7 @@ from oracles import run_program
 
 from symgen.codegen.program import Instruction, read_program
 from symgen.codegen.schedule import (
+    schedule_by_joint,
     schedule_depth_first,
     schedule_for_registers,
     schedule_outputs_depth_first,
@@ -42,7 +43,8 @@ SCHEDULES = {"registers": schedule_for_registers,
              "depth first, second array first": lambda program: schedule_outputs_depth_first(program,
                                                                                              step_dynamics_rank),
              "depth first, second array eager": lambda program: schedule_outputs_depth_first(
-                 program, lambda output: output.index, lambda output: output.array == 1)}
+                 program, lambda output: output.index, lambda output: output.array == 1),
+             "joint by joint on y": lambda program: schedule_by_joint(program, frozenset({1}))}
 
 
 @pytest.mark.parametrize("seed", range(8))
@@ -100,3 +102,18 @@ def test_an_eager_output_is_written_once_what_it_reads_is_computed():
     assert [i.op for i in scheduled.instructions] == ["input", "input", "mul", "output", "const", "add", "output",
                                                       "input", "neg", "output", "sq", "sub", "output"]
     np.testing.assert_array_equal(run_program(scheduled, [np.array([0.5, -2.0, 3.0])], [2, 2])[1], [-1.0, -3.0])
+
+
+def test_joint_by_joint_runs_each_stage_after_the_joints_before_it():
+    """Stages by the last joint input read (y_i is joint i): y0's product, then y1's, the libm call on x
+    alone first of all and x's own product loaded just before its use."""
+    x, y = ca.SX.sym("x", 2), ca.SX.sym("y", 2)
+    total = (y[1] * x[0] + y[0] * x[1]) + ca.sin(x[0])
+    scheduled = schedule_by_joint(read_program(ca.Function("f", [x, y], [total])), frozenset({1}))
+    ops = [(i.op, i.array, i.index) if i.op == "input" else i.op for i in scheduled.instructions]
+    assert ops[:2] == [("input", 0, 0), "sin"]
+    assert ops.index(("input", 1, 0)) < ops.index(("input", 1, 1))
+    assert ops.index(("input", 0, 1)) == ops.index(("input", 1, 0)) + 1
+    np.testing.assert_array_equal(run_program(scheduled, [np.array([0.5, -2.0]), np.array([3.0, 0.25])], [1])[0],
+                                  [float(ca.evalf(ca.substitute(total, ca.vertcat(x, y), ca.DM([0.5, -2.0, 3.0,
+                                                                                               0.25]))))])
