@@ -53,7 +53,7 @@ def step_kinematics_rank(n: int, calls: frozenset[int] = frozenset()) -> Callabl
     call instead of 720, panda 460 instead of 491, puma560 518 instead of 564).
     With J̄̇ (before `step_rates`) each column of J̄ just before the same column of J̄̇ gave panda at -O2
     6.5 KiB of machine code instead of 7.0 KiB, 1608 instructions per call instead of 1658 (callgrind).
-    The entries of x̄ that ``calls`` names (a pose task's Euler angles: libm atan2) come last: a call
+    (The sines and cosines are eager as well.)  The entries of x̄ that ``calls`` names (a pose task's Euler angles: libm atan2) come last: a call
     clobbers every xmm register, so gcc spills each value live across it, and after J̄ and the frame data
     only the calls' own arguments are (panda_pose at -O2: 733 instructions per call instead of 757)."""
     def rank(output: Instruction) -> tuple[int, int, int]:
@@ -75,8 +75,10 @@ STEP_RANKS: dict[str, Callable[[int, frozenset[int]], Callable[[Instruction], An
     "step_kinematics": step_kinematics_rank,
 }
 # kernel -> the outputs written as soon as what they read is computed (`schedule_outputs_depth_first`):
-# step_kinematics' frame data (array 3), mostly J̄'s own point columns and the axes J̄'s columns read
-STEP_EAGER: dict[str, Callable[[Instruction], bool]] = {"step_kinematics": lambda output: output.array == 3}
+# step_kinematics' frame data (array 3), mostly J̄'s own point columns and the axes J̄'s columns read, and
+# its sines and cosines (array 2), each copied from the table where it is first read (panda_pose at -O2:
+# 646 instructions per call instead of 666 with the sines and cosines first; puma560 527 instead of 518)
+STEP_EAGER: dict[str, Callable[[Instruction], bool]] = {"step_kinematics": lambda output: output.array in (2, 3)}
 # kernel -> its inputs indexed by joint, for `schedule_by_joint`: J̄̇ q̇_r accumulated joint by joint from the
 # base (`task_graph.step_rates_function`), panda_pose at -O2 519 instructions per call instead of 588 in
 # CasADi's order, panda 289 instead of 356, puma560 234 instead of 290 (callgrind)
