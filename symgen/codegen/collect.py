@@ -92,10 +92,25 @@ def collect_kernels(derivation: Derivation) -> list[Kernel]:
         if kernel.name in TASK_KERNELS:
             kernel.function = derivatives.function(kernel)
         elif kernel.name == "step_rates" and rates.entries:
-            kernel.function = step_rates_function(derivation, kernel, rates)
+            signs = signs_of_frame(kernels, derivatives, rates)
+            kernel.function = step_rates_function(derivation, kernel, rates, signs)
         else:
             kernel.function = casadi_function(kernel)
     return kernels
+
+
+def signs_of_frame(kernels: list[Kernel], derivatives: TaskDerivatives, rates: StepRates) -> tuple[int, ...]:
+    """`TaskDerivatives.frame_signs`, written into the symbolic values the verification evaluates: the
+    frame data step_kinematics writes, and step_rates reading each flipped entry negated."""
+    signs = derivatives.frame_signs()
+    if all(sign > 0 for sign in signs):
+        return signs
+    writer = next(k for k in kernels if k.name == "step_kinematics")
+    writer.expressions[3] = se.DenseMatrix([sign * v for sign, v in zip(signs, rates.values, strict=True)])
+    reader = next(k for k in kernels if k.name == "step_rates")
+    flipped = {s: -s for s, sign in zip(rates.symbols, signs, strict=True) if sign < 0}
+    reader.expressions[0] = substitute_matrices([reader.expressions[0]], flipped)[0]
+    return signs
 
 
 def step_kernels(derivation: Derivation, phi: list[se.Symbol], rates: StepRates) -> list[Kernel]:

@@ -114,15 +114,19 @@ def rate_derivatives(parts: dict[str, list], revolute: list[bool], qd: list, v: 
         parts["rotation"] or None, parts["rate_map"] or None, qd, v, zero)
 
 
-def step_rates_function(derivation: Derivation, kernel: Kernel, rates: StepRates) -> ca.Function:
+def step_rates_function(derivation: Derivation, kernel: Kernel, rates: StepRates,
+                        signs: tuple[int, ...]) -> ca.Function:
     """`<name>_step_rates` (J̄̇ q̇_r from the frame data) built on CasADi's graph, in the order
     `kinematics.pose_name_rate_derivatives` runs: its sums over the joints accumulate from the base, as
     written, where SymEngine's would be reordered (its Add is a set), so the printed kernel can run as
     one loop over the joints (`schedule.schedule_by_joint`; panda_pose at -O2: 519 instructions per
-    call, against 616 for SymEngine's graph in CasADi's order, callgrind).  The kernel's SymEngine form (``rates.value``) when the graph would read a frame entry that
-    SymEngine's simplification dropped."""
+    call, against 616 for SymEngine's graph in CasADi's order, callgrind).  ``signs``: the entries
+    step_kinematics writes negated (`TaskDerivatives.frame_signs`).  The kernel's SymEngine form
+    (``rates.value``) when the graph would read a frame entry that SymEngine's simplification dropped."""
     inputs = [ca.SX.sym(a.name, a.size) for a in kernel.inputs]
     mapping = {s: inputs[k][i] for k, group in enumerate(kernel.symbols) for i, s in enumerate(group)}
+    frame = inputs[[a.name for a in kernel.inputs].index("frame")]
+    mapping |= {s: sign * frame[i] for i, (s, sign) in enumerate(zip(rates.symbols, signs, strict=True))}
 
     dropped = ca.SX.sym("dropped")  # stands for every entry step_kinematics does not write
 
@@ -173,6 +177,7 @@ class TaskDerivatives:
         self.frame = frame  # the frame data step_kinematics writes (`StepRates.entries`)
         self.n = derivation.robot.n
         self._graphs: dict[str, dict[str, ca.SX]] = {}
+        self._signs: dict[str, tuple[int, ...]] = {}
         self._form: str | None = None
 
     def graphs(self, form: str) -> dict[str, ca.SX]:
@@ -244,8 +249,22 @@ class TaskDerivatives:
         jbar_dot = ca.jtimes(jbar, ca.vertcat(s, q), ca.vertcat(*tangent, qd))
         trig_values = ca.vertcat(*[f(q[i]) for i in joints for f in (ca.sin, ca.cos)])
         xbar, jbar, jbar_dot, frame = ca.substitute([xbar, jbar, jbar_dot, frame], [s], [trig_values])
+        entries = [frame[i] for i in range(frame.numel())]
+        signs = tuple(-1 if e.is_op(ca.OP_NEG) else 1 for e in entries)
+        if entries:  # a negated entry is written as its operand, and step_rates reads it negated
+            frame = ca.vertcat(*(e.dep(0) if sign < 0 else e for e, sign in zip(entries, signs, strict=True)))
+        self._signs[form] = signs
         return {"q": q, "qd": qd, "xbar": xbar, "Jbar": jbar, "Jbar_dot": jbar_dot, "sincos": trig_values,
                 "frame": frame}
+
+    def frame_signs(self) -> tuple[int, ...]:
+        """Per frame entry, +1, or −1 where step_kinematics writes it negated (the operand of a negation in
+        the printed graph: panda_pose 13 negations fewer; CasADi folds the sign into step_rates' sums)."""
+        form = self.form()
+        if form == "symbolic":
+            return (1,) * len(self.frame)
+        self.graphs(form)
+        return self._signs[form]
 
     def function(self, kernel: Kernel) -> ca.Function:
         form = self.form()
