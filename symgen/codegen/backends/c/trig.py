@@ -9,8 +9,10 @@ The method:
   (1.5·2^23 in float).  r = x − k·π/2, with π/2 in three parts in double, four in float
   (Cody–Waite).  Every part but the last has 33 significant bits in double (12 in float), so k times
   it is exact for |k| < 2^20 (2^12).
-* Polynomials: Taylor polynomials of sin and cos on |r| ≤ π/4, with coefficients 1/m!.  sin goes to
-  r^17 in double (r^9 in float), cos to r^16 (r^10); each truncation error is below a tenth of an ulp.
+* Polynomials of sin and cos on |r| ≤ π/4: in double minimax ones, sin to r^13 and cos to r^14, error
+  below 2^-58 (fdlibm's coefficients, `MINIMAX`; Taylor's needed r^17 and r^16 for the same accuracy:
+  23 instructions per panda_pose call more); in float Taylor polynomials, coefficients 1/m!, sin to r^9
+  and cos to r^10.  Each truncation error is below a tenth of an ulp.
   cos adds 1 − r²/2 with its rounding error restored, so the large leading term loses nothing.
 * Quadrant: the quadrant j = k mod 4 (as −2 … 2) selects ±sin r or ±cos r.  The selection is made by
   products with factors that are exactly 0 or ±1, so nothing is rounded.
@@ -41,8 +43,26 @@ REDUCTION = {
     "float": (0.6366197466850281, (1.5703125, 0.0004837512969970703, 7.549533620476723e-08, 2.5633440682570896e-12),
               12582912.0, 4000.0),
 }
-SIN_DEGREE = {"double": 17, "float": 9}
-COS_DEGREE = {"double": 16, "float": 10}
+SIN_DEGREE = {"double": 13, "float": 9}
+COS_DEGREE = {"double": 14, "float": 10}
+# double: minimax coefficients on [-pi/4, pi/4] instead of 1/m!, two degrees fewer for sin and one for cos
+# at an error below 2^-58 (fdlibm's __kernel_sin S1-S6 and __kernel_cos C1-C6, Sun Microsystems, 1993);
+# float keeps Taylor's (`_coefficients`)
+MINIMAX = {
+    "double": ((-1.66666666666666324348e-01, 8.33333333332248946124e-03, -1.98412698298579493134e-04,
+                2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969099521155010221e-10),
+               (4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015872894767294178e-05,
+                -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11)),
+}
+
+
+def _coefficients(real: str) -> tuple[list[float], list[float]]:
+    """The sin polynomial's coefficients from r^3 on, the cos polynomial's from r^4 on (of z = r^2)."""
+    if real in MINIMAX:
+        sin_terms, cos_terms = MINIMAX[real]
+        return list(sin_terms), list(cos_terms)
+    return ([(-1) ** (m // 2) / factorial(m) for m in range(3, SIN_DEGREE[real] + 1, 2)],
+            [(-1) ** (m // 2) / factorial(m) for m in range(4, COS_DEGREE[real] + 1, 2)])
 
 
 def _horner(target: str, literal: Callable[[float], str], coefficients: list[float]) -> list[str]:
@@ -54,8 +74,7 @@ def _horner(target: str, literal: Callable[[float], str], coefficients: list[flo
 def _angle_body(t: str, real: str, literal: Callable[[float], str], suffix: str) -> list[str]:
     """sin x and cos x into *sin_x and *cos_x."""
     two_over_pi, parts, shift, _ = REDUCTION[real]
-    sin_terms = [(-1) ** (m // 2) / factorial(m) for m in range(3, SIN_DEGREE[real] + 1, 2)]
-    cos_terms = [(-1) ** (m // 2) / factorial(m) for m in range(4, COS_DEGREE[real] + 1, 2)]
+    sin_terms, cos_terms = _coefficients(real)
     one, four, half, shifted, zero = literal(1.0), literal(4.0), literal(0.5), literal(shift), literal(0.0)
     return [
         f"{t} k, r, z, s, c, h, w, j, a, odd, even, sign;",
