@@ -20,39 +20,36 @@
  * double is 32 bits) turns 16777217.0 into 16777216, and this array size into -1. */
 typedef char planar3_double_constants_keep_double_precision[((long)16777217.0 == 16777217L) ? 1 : -1];
 
-/* One loop without branches (Cody-Waite reduction by pi/2, Taylor polynomials on [-pi/4, pi/4]), so
- * that it vectorises; libm for very large, NaN and Inf angles and for 0. */
+/* One loop without branches (Cody-Waite reduction by pi/2, polynomials on [-pi/4, pi/4]), so
+ * that it vectorises; libm for very large, NaN and Inf angles (one test of their sum guards it). */
 static inline void planar3_angle_sincos(planar3_real x, planar3_real *sin_x, planar3_real *cos_x) {
     planar3_real k, r, z, s, c, h, w, j, a, odd, even, sign;
     k = (x * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;       /* round(x / (pi/2)) */
     r = ((x - k * 1.5707963267341256) - k * 6.077100506303966e-11) - k * 2.0222662487959506e-21;
     z = r * r;
-    s = 2.8114572543455206e-15;
-    s = -7.647163731819816e-13 + z * s;
-    s = 1.6059043836821613e-10 + z * s;
-    s = -2.505210838544172e-08 + z * s;
-    s = 2.7557319223985893e-06 + z * s;
-    s = -0.0001984126984126984 + z * s;
-    s = 0.008333333333333333 + z * s;
-    s = -0.16666666666666666 + z * s;
-    s = r + r * z * s;
-    c = 4.779477332387385e-14;
-    c = -1.1470745597729725e-11 + z * c;
-    c = 2.08767569878681e-09 + z * c;
-    c = -2.755731922398589e-07 + z * c;
-    c = 2.48015873015873e-05 + z * c;
-    c = -0.001388888888888889 + z * c;
-    c = 0.041666666666666664 + z * c;
+    s = 1.58969099521155e-10;
+    s = -2.5050760253406863e-08 + z * s;
+    s = 2.7557313707070068e-06 + z * s;
+    s = -0.0001984126982985795 + z * s;
+    s = 0.00833333333332249 + z * s;
+    s = -0.16666666666666632 + z * s;
+    s = r - (0.0 - r * z * s);   /* r + r z s, but -0 at r = -0 (sin keeps the sign of a zero) */
+    c = -1.1359647557788195e-11;
+    c = 2.087572321298175e-09 + z * c;
+    c = -2.7557314351390663e-07 + z * c;
+    c = 2.480158728947673e-05 + z * c;
+    c = -0.001388888888887411 + z * c;
+    c = 0.0416666666666666 + z * c;
     h = 0.5 * z;
     w = 1.0 - h;
     c = w + (((1.0 - w) - h) + z * z * c);   /* 1 - z/2 with its rounding error kept */
-    j = k - 4.0 * ((k * 0.25 + 6755399441055744.0) - 6755399441055744.0);   /* k mod 4, as -2 .. 2 */
+    j = 4.0 * ((k * 0.25 + 6755399441055744.0) - 6755399441055744.0) - k;   /* -(k mod 4), as -2 .. 2; +0 at 0 */
     a = fabs(j) - 1.0;
     odd = 1.0 - a * a;
     even = 1.0 - odd;
     sign = 1.0 - 0.5 * j * j;                 /* +1 at j = 0, -1 at j = +-2 */
-    *sin_x = even * sign * s + odd * j * c;       /* exact: one term is 0 */
-    *cos_x = even * sign * c - odd * j * s;
+    *sin_x = even * sign * s - odd * j * c;       /* exact: one term is 0 (+0, so a -0 stays) */
+    *cos_x = even * sign * c + odd * j * s;
 }
 
 void planar3_joint_sincos(const planar3_real q[restrict 3], planar3_real table[restrict 6]) {
@@ -61,11 +58,12 @@ void planar3_joint_sincos(const planar3_real q[restrict 3], planar3_real table[r
         planar3_angle_sincos(q[i], &table[i], &table[3 + i]);
     }
     planar3_angle_sincos(q[2], &table[2], &table[5]);
-    for (i = 0; i < 3; ++i) {
-        if (!(fabs(q[i]) < 100000.0) || q[i] == 0.0) {
-            /* beyond the reduction's range, NaN and Inf; and 0, whose sign sin keeps */
-            table[i] = sin(q[i]);
-            table[3 + i] = cos(q[i]);
+    if (!(fabs(q[0]) + fabs(q[1]) + fabs(q[2]) < 100000.0)) {   /* some angle may be beyond the reduction's range, NaN or Inf */
+        for (i = 0; i < 3; ++i) {
+            if (!(fabs(q[i]) < 100000.0)) {
+                table[i] = sin(q[i]);
+                table[3 + i] = cos(q[i]);
+            }
         }
     }
 }
@@ -1368,156 +1366,156 @@ void planar3_kinematics(const planar3_real q[3], const planar3_real qd[3], plana
 void planar3_step_kinematics(const planar3_real q[3], planar3_real xbar[3], planar3_real Jbar[9], planar3_real sincos[6], planar3_real frame[6]) {
     planar3_real joint_trig[6];
     planar3_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11;
-    planar3_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22;
+    planar3_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
     planar3_joint_sincos(q, joint_trig);
-    a0 = joint_trig[0];
-    sincos[0] = a0;
-    a1 = joint_trig[3];
-    sincos[1] = a1;
-    a2 = q[1];
-    a3 = joint_trig[1];
-    sincos[2] = a3;
-    a4 = joint_trig[4];
-    sincos[3] = a4;
-    a5 = q[2];
-    a6 = joint_trig[2];
-    sincos[4] = a6;
-    a7 = joint_trig[5];
-    sincos[5] = a7;
-    a8 = 0.127;
-    a7 = a8*a7;
-    a9 = a1*a4;
-    a10 = a3*a0;
-    a11 = a9 - a10;
-    a12 = a7*a11;
-    a6 = a8*a6;
-    a13 = a1*a3;
-    a14 = a0*a4;
+    a0 = 0.127;
+    a1 = q[2];
+    a2 = joint_trig[5];
+    sincos[5] = a2;
+    a2 = a0*a2;
+    a3 = joint_trig[3];
+    sincos[1] = a3;
+    a4 = q[1];
+    a5 = joint_trig[4];
+    sincos[3] = a5;
+    a6 = a3*a5;
+    a7 = joint_trig[1];
+    sincos[2] = a7;
+    a8 = joint_trig[0];
+    sincos[0] = a8;
+    a9 = a7*a8;
+    a10 = a6 - a9;
+    a11 = a2*a10;
+    a12 = joint_trig[2];
+    sincos[4] = a12;
+    a12 = a0*a12;
+    a13 = a3*a7;
+    a14 = a8*a5;
     a15 = a13 + a14;
-    a16 = a6*a15;
-    a16 = a12 - a16;
-    a17 = a8*a4;
-    a18 = a1*a17;
-    a3 = a8*a3;
-    a19 = a0*a3;
+    a16 = a12*a15;
+    a16 = a11 - a16;
+    frame[5] = a16;
+    a17 = a0*a5;
+    a18 = a3*a17;
+    a7 = a0*a7;
+    a19 = a8*a7;
     a18 = a18 - a19;
-    a19 = a8*a1;
+    a19 = a0*a3;
     a19 = a18 + a19;
     a19 = a16 + a19;
+    frame[1] = a19;
     xbar[0] = a19;
-    a11 = a11*a6;
+    a10 = a10*a12;
     a13 = a14 + a13;
-    a14 = a13*a7;
-    a14 = a11 + a14;
-    a0 = a8*a0;
-    a4 = a4*a0;
-    a1 = a1*a3;
-    a20 = a4 + a1;
-    a21 = a20 + a0;
-    a21 = a14 + a21;
-    xbar[1] = a21;
-    a22 = 0.0635;
-    a2 = a5 + a2;
-    a5 = cos(a2);
-    a5 = a8*a5;
-    a5 = a22 + a5;
-    a5 = a5 + a17;
-    xbar[2] = a5;
-    a5 = a7*a15;
-    a7 = a11 + a5;
-    a7 = -a7;
-    Jbar[2] = a7;
-    a7 = a13*a6;
-    a7 = a12 - a7;
-    Jbar[5] = a7;
-    a7 = -0.127;
-    a2 = sin(a2);
-    a2 = a7*a2;
-    Jbar[8] = a2;
-    a7 = a10 - a9;
-    a6 = a7*a6;
-    a1 = a6 - a1;
-    a4 = a4 + a5;
-    a1 = a1 - a4;
-    Jbar[1] = a1;
-    a4 = a16 + a18;
-    Jbar[4] = a4;
+    a14 = a13*a2;
+    a14 = a10 + a14;
+    a20 = -a14;
+    frame[4] = a20;
+    a8 = a0*a8;
+    a5 = a5*a8;
+    a3 = a3*a7;
+    a20 = a5 + a3;
+    a21 = a14 + a20;
+    a21 = -a21;
+    frame[2] = a21;
+    a20 = a20 + a8;
+    a14 = a14 + a20;
+    a20 = -a14;
+    frame[0] = a20;
+    xbar[1] = a14;
+    a14 = 0.0635;
+    a1 = a1 + a4;
+    a4 = cos(a1);
+    a0 = a0*a4;
+    a0 = a14 + a0;
+    a0 = a0 + a17;
+    xbar[2] = a0;
+    a0 = a2*a15;
+    a2 = a10 + a0;
+    a2 = -a2;
+    Jbar[2] = a2;
+    a2 = a13*a12;
+    a2 = a11 - a2;
+    Jbar[5] = a2;
+    a2 = -0.127;
+    a1 = sin(a1);
+    a1 = a2*a1;
+    Jbar[8] = a1;
+    a2 = a9 - a6;
+    a2 = a2*a12;
     a2 = a2 - a3;
-    Jbar[7] = a2;
-    a0 = a1 - a0;
+    a0 = a5 + a0;
+    a0 = a2 - a0;
+    Jbar[1] = a0;
+    a2 = a16 + a18;
+    frame[3] = a2;
+    Jbar[4] = a2;
+    a1 = a1 - a7;
+    Jbar[7] = a1;
+    a0 = a0 - a8;
     Jbar[0] = a0;
     Jbar[3] = a19;
     a0 = 0.0;
     Jbar[6] = a0;
-    a0 = -a21;
-    frame[0] = a0;
-    frame[1] = a19;
-    a0 = a14 + a20;
-    a0 = -a0;
-    frame[2] = a0;
-    frame[3] = a4;
-    a0 = -a14;
-    frame[4] = a0;
-    frame[5] = a16;
 }
 
 /* J̄̇ q̇_r of the second solve (the derivative of Eq. 16), J̄̇ not formed */
 void planar3_step_rates(const planar3_real sincos[6], const planar3_real q[3], const planar3_real frame[6], const planar3_real qd[3], const planar3_real qr_d[3], planar3_real Jbar_dot_qr_d[3]) {
-    planar3_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
-    a0 = qd[0];
-    a1 = qr_d[0];
-    a2 = a0*a1;
-    a3 = frame[1];
-    a3 = a2*a3;
-    a4 = qr_d[1];
-    a5 = a0*a4;
-    a1 = a1 + a4;
-    a6 = qd[1];
-    a7 = a1*a6;
-    a5 = a5 + a7;
-    a7 = frame[3];
-    a7 = a5*a7;
-    a3 = a3 + a7;
-    a0 = a0 + a6;
-    a7 = qr_d[2];
-    a0 = a0*a7;
-    a8 = qd[2];
-    a1 = a1 + a7;
-    a1 = a8*a1;
+    planar3_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9;
+    a0 = q[2];
+    a1 = q[1];
     a0 = a0 + a1;
-    a1 = frame[5];
-    a1 = a0*a1;
-    a3 = a3 + a1;
-    a3 = -a3;
-    Jbar_dot_qr_d[0] = a3;
-    a3 = frame[0];
-    a2 = a2*a3;
-    a3 = frame[2];
-    a5 = a5*a3;
+    a0 = cos(a0);
+    a1 = qd[0];
+    a2 = qr_d[0];
+    a3 = a1*a2;
+    a4 = frame[1];
+    a4 = a3*a4;
+    a5 = frame[0];
+    a3 = a3*a5;
+    a5 = qr_d[1];
+    a6 = a5*a1;
+    a7 = qd[1];
     a2 = a2 + a5;
-    a5 = frame[4];
-    a0 = a0*a5;
-    a2 = a2 + a0;
-    Jbar_dot_qr_d[1] = a2;
-    a2 = -0.127;
-    a0 = sincos[3];
-    a2 = a2*a0;
-    a0 = 0.127;
-    a5 = q[2];
-    a3 = q[1];
-    a5 = a5 + a3;
-    a5 = cos(a5);
-    a0 = a0*a5;
-    a2 = a2 - a0;
-    a2 = a6*a2;
-    a8 = a0*a8;
-    a2 = a2 - a8;
-    a4 = a4*a2;
-    a0 = a0*a6;
-    a0 = a0 + a8;
-    a7 = a7*a0;
-    a4 = a4 - a7;
-    Jbar_dot_qr_d[2] = a4;
+    a8 = a7*a2;
+    a6 = a6 + a8;
+    a8 = frame[3];
+    a8 = a6*a8;
+    a4 = a4 + a8;
+    a1 = a1 + a7;
+    a8 = frame[2];
+    a6 = a6*a8;
+    a3 = a3 + a6;
+    a6 = -0.127;
+    a8 = sincos[3];
+    a6 = a6*a8;
+    a8 = 0.127;
+    a0 = a8*a0;
+    a6 = a6 - a0;
+    a6 = a7*a6;
+    a7 = a0*a7;
+    a8 = qr_d[2];
+    a1 = a8*a1;
+    a9 = qd[2];
+    a2 = a2 + a8;
+    a2 = a9*a2;
+    a1 = a1 + a2;
+    a2 = frame[5];
+    a2 = a1*a2;
+    a2 = a4 + a2;
+    a2 = -a2;
+    Jbar_dot_qr_d[0] = a2;
+    a2 = frame[4];
+    a1 = a1*a2;
+    a1 = a3 + a1;
+    Jbar_dot_qr_d[1] = a1;
+    a0 = a0*a9;
+    a1 = a6 - a0;
+    a1 = a5*a1;
+    a0 = a7 + a0;
+    a0 = a8*a0;
+    a0 = a1 - a0;
+    Jbar_dot_qr_d[2] = a0;
 }
 
 /* Ȳ φ and Ȳᵀ (q̇_r − q̇) of Eqs. (19)-(21), Ȳ not formed; sincos from step_kinematics */

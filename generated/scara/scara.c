@@ -20,39 +20,36 @@
  * double is 32 bits) turns 16777217.0 into 16777216, and this array size into -1. */
 typedef char scara_double_constants_keep_double_precision[((long)16777217.0 == 16777217L) ? 1 : -1];
 
-/* One loop without branches (Cody-Waite reduction by pi/2, Taylor polynomials on [-pi/4, pi/4]), so
- * that it vectorises; libm for very large, NaN and Inf angles and for 0. */
+/* One loop without branches (Cody-Waite reduction by pi/2, polynomials on [-pi/4, pi/4]), so
+ * that it vectorises; libm for very large, NaN and Inf angles (one test of their sum guards it). */
 static inline void scara_angle_sincos(scara_real x, scara_real *sin_x, scara_real *cos_x) {
     scara_real k, r, z, s, c, h, w, j, a, odd, even, sign;
     k = (x * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;       /* round(x / (pi/2)) */
     r = ((x - k * 1.5707963267341256) - k * 6.077100506303966e-11) - k * 2.0222662487959506e-21;
     z = r * r;
-    s = 2.8114572543455206e-15;
-    s = -7.647163731819816e-13 + z * s;
-    s = 1.6059043836821613e-10 + z * s;
-    s = -2.505210838544172e-08 + z * s;
-    s = 2.7557319223985893e-06 + z * s;
-    s = -0.0001984126984126984 + z * s;
-    s = 0.008333333333333333 + z * s;
-    s = -0.16666666666666666 + z * s;
-    s = r + r * z * s;
-    c = 4.779477332387385e-14;
-    c = -1.1470745597729725e-11 + z * c;
-    c = 2.08767569878681e-09 + z * c;
-    c = -2.755731922398589e-07 + z * c;
-    c = 2.48015873015873e-05 + z * c;
-    c = -0.001388888888888889 + z * c;
-    c = 0.041666666666666664 + z * c;
+    s = 1.58969099521155e-10;
+    s = -2.5050760253406863e-08 + z * s;
+    s = 2.7557313707070068e-06 + z * s;
+    s = -0.0001984126982985795 + z * s;
+    s = 0.00833333333332249 + z * s;
+    s = -0.16666666666666632 + z * s;
+    s = r - (0.0 - r * z * s);   /* r + r z s, but -0 at r = -0 (sin keeps the sign of a zero) */
+    c = -1.1359647557788195e-11;
+    c = 2.087572321298175e-09 + z * c;
+    c = -2.7557314351390663e-07 + z * c;
+    c = 2.480158728947673e-05 + z * c;
+    c = -0.001388888888887411 + z * c;
+    c = 0.0416666666666666 + z * c;
     h = 0.5 * z;
     w = 1.0 - h;
     c = w + (((1.0 - w) - h) + z * z * c);   /* 1 - z/2 with its rounding error kept */
-    j = k - 4.0 * ((k * 0.25 + 6755399441055744.0) - 6755399441055744.0);   /* k mod 4, as -2 .. 2 */
+    j = 4.0 * ((k * 0.25 + 6755399441055744.0) - 6755399441055744.0) - k;   /* -(k mod 4), as -2 .. 2; +0 at 0 */
     a = fabs(j) - 1.0;
     odd = 1.0 - a * a;
     even = 1.0 - odd;
     sign = 1.0 - 0.5 * j * j;                 /* +1 at j = 0, -1 at j = +-2 */
-    *sin_x = even * sign * s + odd * j * c;       /* exact: one term is 0 */
-    *cos_x = even * sign * c - odd * j * s;
+    *sin_x = even * sign * s - odd * j * c;       /* exact: one term is 0 (+0, so a -0 stays) */
+    *cos_x = even * sign * c + odd * j * s;
 }
 
 void scara_joint_sincos(const scara_real q[restrict 4], scara_real table[restrict 8]) {
@@ -60,11 +57,12 @@ void scara_joint_sincos(const scara_real q[restrict 4], scara_real table[restric
     for (i = 0; i < 4; ++i) {
         scara_angle_sincos(q[i], &table[i], &table[4 + i]);
     }
-    for (i = 0; i < 4; ++i) {
-        if (!(fabs(q[i]) < 100000.0) || q[i] == 0.0) {
-            /* beyond the reduction's range, NaN and Inf; and 0, whose sign sin keeps */
-            table[i] = sin(q[i]);
-            table[4 + i] = cos(q[i]);
+    if (!(fabs(q[0]) + fabs(q[1]) + fabs(q[2]) + fabs(q[3]) < 100000.0)) {   /* some angle may be beyond the reduction's range, NaN or Inf */
+        for (i = 0; i < 4; ++i) {
+            if (!(fabs(q[i]) < 100000.0)) {
+                table[i] = sin(q[i]);
+                table[4 + i] = cos(q[i]);
+            }
         }
     }
 }
@@ -1279,72 +1277,72 @@ void scara_kinematics(const scara_real q[4], const scara_real qd[4], scara_real 
 /* x̄, J̄, the sines and cosines and the frame data the later parts read */
 void scara_step_kinematics(const scara_real q[4], scara_real xbar[4], scara_real Jbar[16], scara_real sincos[6], scara_real frame[6]) {
     scara_real joint_trig[8];
-    scara_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11;
+    scara_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10;
     scara_joint_sincos(q, joint_trig);
-    a0 = q[0];
-    a1 = joint_trig[0];
-    sincos[0] = a1;
-    a2 = joint_trig[4];
-    sincos[1] = a2;
-    a3 = q[1];
-    a4 = joint_trig[1];
-    sincos[2] = a4;
-    a5 = joint_trig[5];
-    sincos[3] = a5;
-    a6 = q[3];
+    a0 = q[1];
+    a1 = joint_trig[5];
+    sincos[3] = a1;
+    a2 = 0.3;
+    a3 = q[0];
+    a4 = joint_trig[4];
+    sincos[1] = a4;
+    a5 = a2*a4;
+    a6 = a1*a5;
+    a7 = joint_trig[1];
+    sincos[2] = a7;
+    a8 = joint_trig[0];
+    sincos[0] = a8;
+    a9 = a2*a8;
+    a10 = a7*a9;
+    a6 = a6 - a10;
+    frame[3] = a6;
+    a10 = 0.4;
+    a4 = a10*a4;
+    a4 = a6 + a4;
+    frame[1] = a4;
+    xbar[0] = a4;
+    a1 = a1*a9;
+    a5 = a7*a5;
+    a1 = a1 + a5;
+    a5 = a10*a8;
+    a5 = a1 + a5;
+    xbar[1] = a5;
+    a7 = q[2];
+    a2 = a2 - a7;
+    xbar[2] = a2;
+    a2 = q[3];
     a7 = joint_trig[3];
     sincos[4] = a7;
     a7 = joint_trig[7];
     sincos[5] = a7;
-    a7 = 0.3;
-    a8 = a7*a2;
-    a9 = a5*a8;
-    a10 = a7*a1;
-    a11 = a4*a10;
-    a9 = a9 - a11;
-    a11 = 0.4;
-    a2 = a11*a2;
-    a2 = a9 + a2;
-    xbar[0] = a2;
-    a5 = a5*a10;
-    a4 = a4*a8;
-    a4 = a5 + a4;
-    a1 = a11*a1;
-    a1 = a4 + a1;
-    xbar[1] = a1;
-    a5 = q[2];
-    a5 = a7 - a5;
-    xbar[2] = a5;
-    a3 = a3 - a6;
-    a0 = a3 + a0;
+    a0 = a0 - a2;
+    a0 = a0 + a3;
     xbar[3] = a0;
     a0 = 0.0;
+    frame[4] = a0;
+    frame[5] = a0;
     Jbar[3] = a0;
     Jbar[7] = a0;
     Jbar[11] = a0;
-    a3 = -1.0;
-    Jbar[15] = a3;
+    a2 = -1.0;
+    Jbar[15] = a2;
     Jbar[2] = a0;
     Jbar[6] = a0;
-    Jbar[10] = a3;
+    Jbar[10] = a2;
     Jbar[14] = a0;
-    a3 = -a4;
-    Jbar[1] = a3;
-    Jbar[5] = a9;
-    Jbar[9] = a0;
-    a4 = 1.0;
-    Jbar[13] = a4;
     a1 = -a1;
-    Jbar[0] = a1;
-    Jbar[4] = a2;
+    frame[2] = a1;
+    Jbar[1] = a1;
+    Jbar[5] = a6;
+    Jbar[9] = a0;
+    a1 = 1.0;
+    Jbar[13] = a1;
+    a2 = -a5;
+    frame[0] = a2;
+    Jbar[0] = a2;
+    Jbar[4] = a4;
     Jbar[8] = a0;
-    Jbar[12] = a4;
-    frame[0] = a1;
-    frame[1] = a2;
-    frame[2] = a3;
-    frame[3] = a9;
-    frame[4] = a0;
-    frame[5] = a0;
+    Jbar[12] = a1;
 }
 
 /* J̄̇ q̇_r of the second solve (the derivative of Eq. 16), J̄̇ not formed */
@@ -1352,44 +1350,44 @@ void scara_step_rates(const scara_real sincos[6], const scara_real q[4], const s
     scara_real a0, a1, a2, a3, a4, a5, a6;
     (void)sincos;
     (void)q;
+    a0 = 0.0;
+    Jbar_dot_qr_d[2] = a0;
+    Jbar_dot_qr_d[3] = a0;
     a0 = qd[0];
     a1 = qr_d[0];
     a2 = a0*a1;
     a3 = frame[1];
     a3 = a2*a3;
+    a4 = frame[0];
+    a2 = a2*a4;
     a4 = qr_d[1];
-    a5 = a0*a4;
+    a5 = a4*a0;
+    a6 = qd[1];
     a1 = a1 + a4;
-    a4 = qd[1];
-    a6 = a1*a4;
-    a5 = a5 + a6;
-    a6 = frame[3];
-    a6 = a5*a6;
-    a3 = a3 + a6;
-    a0 = a0 + a4;
-    a4 = qr_d[3];
-    a0 = a0*a4;
-    a6 = qd[3];
-    a1 = a1 - a4;
-    a6 = a6*a1;
+    a4 = a6*a1;
+    a4 = a5 + a4;
+    a5 = frame[3];
+    a5 = a4*a5;
+    a3 = a3 + a5;
     a0 = a0 + a6;
-    a6 = frame[5];
-    a6 = a0*a6;
-    a3 = a3 + a6;
-    a3 = -a3;
-    Jbar_dot_qr_d[0] = a3;
-    a3 = frame[0];
-    a2 = a2*a3;
-    a3 = frame[2];
-    a5 = a5*a3;
-    a2 = a2 + a5;
-    a5 = frame[4];
-    a0 = a0*a5;
-    a2 = a2 + a0;
-    Jbar_dot_qr_d[1] = a2;
-    a2 = 0.0;
-    Jbar_dot_qr_d[2] = a2;
-    Jbar_dot_qr_d[3] = a2;
+    a5 = frame[2];
+    a4 = a4*a5;
+    a2 = a2 + a4;
+    a4 = qr_d[3];
+    a0 = a4*a0;
+    a5 = qd[3];
+    a1 = a1 - a4;
+    a1 = a5*a1;
+    a0 = a0 + a1;
+    a1 = frame[5];
+    a1 = a0*a1;
+    a1 = a3 + a1;
+    a1 = -a1;
+    Jbar_dot_qr_d[0] = a1;
+    a1 = frame[4];
+    a0 = a0*a1;
+    a0 = a2 + a0;
+    Jbar_dot_qr_d[1] = a0;
 }
 
 /* Ȳ φ and Ȳᵀ (q̇_r − q̇) of Eqs. (19)-(21), Ȳ not formed; sincos from step_kinematics */
