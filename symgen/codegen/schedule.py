@@ -49,11 +49,11 @@ def step_dynamics_rank(output: Instruction) -> tuple[int, int]:
 def step_kinematics_rank(n: int, calls: frozenset[int] = frozenset()) -> Callable[[Instruction], tuple[int, int, int]]:
     """The sines and cosines (array 2) and x̄ (array 0) first, then J̄ (array 1) column by column from the
     last joint, then the frame data (array 3, the axes and J̄'s point columns: values J̄'s columns computed;
-    `schedule_program` writes them eagerly instead, `STEP_EAGER`: panda_pose at -O2 666 instructions per
-    call instead of 720, panda 460 instead of 491, puma560 518 instead of 564).
+    `schedule_program` writes them, and the sines and cosines, eagerly instead, `STEP_EAGER`: panda_pose at
+    -O2 666 instructions per call instead of 720, panda 460 instead of 491, puma560 518 instead of 564).
     With J̄̇ (before `step_rates`) each column of J̄ just before the same column of J̄̇ gave panda at -O2
     6.5 KiB of machine code instead of 7.0 KiB, 1608 instructions per call instead of 1658 (callgrind).
-    (The sines and cosines are eager as well.)  The entries of x̄ that ``calls`` names (a pose task's Euler angles: libm atan2) come last: a call
+    The entries of x̄ that ``calls`` names (a pose task's Euler angles: libm atan2) come last: a call
     clobbers every xmm register, so gcc spills each value live across it, and after J̄ and the frame data
     only the calls' own arguments are (panda_pose at -O2: 733 instructions per call instead of 757)."""
     def rank(output: Instruction) -> tuple[int, int, int]:
