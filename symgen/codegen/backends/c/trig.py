@@ -14,8 +14,9 @@ The method:
   23 instructions per panda_pose call more); in float Taylor polynomials, coefficients 1/m!, sin to r^9
   and cos to r^10.  Each truncation error is below a tenth of an ulp.
   cos adds 1 − r²/2 with its rounding error restored, so the large leading term loses nothing.
-* Quadrant: the quadrant j = k mod 4 (as −2 … 2) selects ±sin r or ±cos r.  The selection is made by
-  products with factors that are exactly 0 or ±1, so nothing is rounded.
+* Quadrant: the quadrant j = −(k mod 4) (as −2 … 2) selects ±sin r or ±cos r.  The selection is made
+  by products with factors that are exactly 0 or ±1 (a = 1 − |j| for the even quadrants, 1 − a² for
+  the odd ones), so nothing is rounded.
 * Signed zero: sin(−0) = −0.  r + r z s is written r − (0 − r z s), the same sum for every nonzero
   term (a − (0 − t) = a + t exactly) but −0 at r = −0, and the quadrant's zero term is subtracted as
   +0 (j is computed as −(k mod 4), which is +0, not −0, at k = 0), so −0 reaches the table.
@@ -77,7 +78,7 @@ def _angle_body(t: str, real: str, literal: Callable[[float], str], suffix: str)
     sin_terms, cos_terms = _coefficients(real)
     one, four, half, shifted, zero = literal(1.0), literal(4.0), literal(0.5), literal(shift), literal(0.0)
     return [
-        f"{t} k, r, z, s, c, h, w, j, a, odd, even, sign;",
+        f"{t} k, r, z, s, c, h, w, j, a, odd;",
         f"k = (x * {literal(two_over_pi)} + {shifted}) - {shifted};       /* round(x / (pi/2)) */",
         "r = " + "(" * (len(parts) - 1) + "x" + ")".join(f" - k * {literal(c)}" for c in parts) + ";",
         "z = r * r;",
@@ -88,12 +89,10 @@ def _angle_body(t: str, real: str, literal: Callable[[float], str], suffix: str)
         f"w = {one} - h;",
         f"c = w + ((({one} - w) - h) + z * z * c);   /* 1 - z/2 with its rounding error kept */",
         f"j = {four} * ((k * {literal(0.25)} + {shifted}) - {shifted}) - k;   /* -(k mod 4), as -2 .. 2; +0 at 0 */",
-        f"a = fabs{suffix}(j) - {one};",
-        f"odd = {one} - a * a;",
-        f"even = {one} - odd;",
-        f"sign = {one} - {half} * j * j;                 /* +1 at j = 0, -1 at j = +-2 */",
-        "*sin_x = even * sign * s - odd * j * c;       /* exact: one term is 0 (+0, so a -0 stays) */",
-        "*cos_x = even * sign * c + odd * j * s;",
+        f"a = {one} - fabs{suffix}(j);                  /* +1 at j = 0, 0 at j = +-1, -1 at j = +-2 */",
+        f"odd = {one} - a * a;                          /* 1 at j = +-1, else 0 */",
+        "*sin_x = a * s - odd * j * c;       /* exact: one term is 0 (+0, so a -0 stays) */",
+        "*cos_x = a * c + odd * j * s;",
     ]
 
 
