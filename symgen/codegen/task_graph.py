@@ -250,16 +250,18 @@ class TaskDerivatives:
         trig_values = ca.vertcat(*[f(q[i]) for i in joints for f in (ca.sin, ca.cos)])
         xbar, jbar, jbar_dot, frame = ca.substitute([xbar, jbar, jbar_dot, frame], [s], [trig_values])
         entries = [frame[i] for i in range(frame.numel())]
-        signs = tuple(-1 if e.is_op(ca.OP_NEG) else 1 for e in entries)
-        if entries:  # a negated entry is written as its operand, and step_rates reads it negated
+        written = {e.element_hash() for v in (xbar, jbar) for e in (v[i] for i in range(v.numel()))}
+        signs = tuple(-1 if e.is_op(ca.OP_NEG) and e.element_hash() not in written else 1 for e in entries)
+        if entries:  # such an entry is written as its operand, and step_rates reads it negated
             frame = ca.vertcat(*(e.dep(0) if sign < 0 else e for e, sign in zip(entries, signs, strict=True)))
         self._signs[form] = signs
         return {"q": q, "qd": qd, "xbar": xbar, "Jbar": jbar, "Jbar_dot": jbar_dot, "sincos": trig_values,
                 "frame": frame}
 
     def frame_signs(self) -> tuple[int, ...]:
-        """Per frame entry, +1, or −1 where step_kinematics writes it negated (the operand of a negation in
-        the printed graph: panda_pose 13 negations fewer; CasADi folds the sign into step_rates' sums)."""
+        """Per frame entry, +1, or −1 where step_kinematics writes it negated: the operand of a negation in
+        the printed graph that x̄ and J̄ do not write themselves (panda_pose: 8 negations fewer; CasADi folds
+        the sign into step_rates' sums)."""
         form = self.form()
         if form == "symbolic":
             return (1,) * len(self.frame)
