@@ -23,7 +23,7 @@ typedef char panda_double_constants_keep_double_precision[((long)16777217.0 == 1
 /* One loop without branches (Cody-Waite reduction by pi/2, polynomials on [-pi/4, pi/4]), so
  * that it vectorises; libm for very large, NaN and Inf angles (one test of their sum guards it). */
 static inline void panda_angle_sincos(panda_real x, panda_real *sin_x, panda_real *cos_x) {
-    panda_real k, r, z, s, c, h, w, j, a, odd, even, sign;
+    panda_real k, r, z, s, c, h, w, j, a, odd;
     k = (x * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;       /* round(x / (pi/2)) */
     r = ((x - k * 1.5707963267341256) - k * 6.077100506303966e-11) - k * 2.0222662487959506e-21;
     z = r * r;
@@ -44,12 +44,10 @@ static inline void panda_angle_sincos(panda_real x, panda_real *sin_x, panda_rea
     w = 1.0 - h;
     c = w + (((1.0 - w) - h) + z * z * c);   /* 1 - z/2 with its rounding error kept */
     j = 4.0 * ((k * 0.25 + 6755399441055744.0) - 6755399441055744.0) - k;   /* -(k mod 4), as -2 .. 2; +0 at 0 */
-    a = fabs(j) - 1.0;
-    odd = 1.0 - a * a;
-    even = 1.0 - odd;
-    sign = 1.0 - 0.5 * j * j;                 /* +1 at j = 0, -1 at j = +-2 */
-    *sin_x = even * sign * s - odd * j * c;       /* exact: one term is 0 (+0, so a -0 stays) */
-    *cos_x = even * sign * c + odd * j * s;
+    a = 1.0 - fabs(j);                  /* +1 at j = 0, 0 at j = +-1, -1 at j = +-2 */
+    odd = 1.0 - a * a;                          /* 1 at j = +-1, else 0 */
+    *sin_x = a * s - odd * j * c;       /* exact: one term is 0 (+0, so a -0 stays) */
+    *cos_x = a * c + odd * j * s;
 }
 
 void panda_joint_sincos(const panda_real q[restrict 7], panda_real table[restrict 14]) {
@@ -9539,7 +9537,6 @@ void panda_step_kinematics(const panda_real q[7], panda_real xbar[7], panda_real
     a40 = a40 - a41;
     frame[36] = a40;
     a38 = a38 + a39;
-    frame[17] = a38;
     xbar[1] = a38;
     a40 = 0.333;
     a11 = a11*a5;
@@ -9624,8 +9621,8 @@ void panda_step_kinematics(const panda_real q[7], panda_real xbar[7], panda_real
     frame[11] = a6;
     a19 = a6*a15;
     a3 = a3 + a19;
-    frame[32] = a3;
     a3 = -a3;
+    frame[32] = a3;
     Jbar[12] = a3;
     a3 = a6*a16;
     a6 = a20*a18;
@@ -9666,8 +9663,8 @@ void panda_step_kinematics(const panda_real q[7], panda_real xbar[7], panda_real
     a7 = a7*a3;
     a6 = a30*a6;
     a6 = a7 + a6;
-    frame[26] = a6;
     a6 = -a6;
+    frame[26] = a6;
     Jbar[10] = a6;
     a0 = a30*a0;
     a3 = a4*a3;
@@ -9710,14 +9707,15 @@ void panda_step_kinematics(const panda_real q[7], panda_real xbar[7], panda_real
     a0 = a8*a38;
     a1 = a1*a24;
     a0 = a0 + a1;
-    frame[21] = a0;
     a0 = -a0;
+    frame[21] = a0;
     Jbar[15] = a0;
     Jbar[22] = a2;
     Jbar[29] = a2;
     Jbar[36] = a2;
     Jbar[43] = a2;
     a0 = -a38;
+    frame[17] = a0;
     Jbar[0] = a0;
     Jbar[7] = a24;
     Jbar[14] = a2;
@@ -9746,28 +9744,28 @@ void panda_step_rates(const panda_real sincos[14], const panda_real q[7], const 
     a4 = frame[17];
     a2 = a2*a4;
     a4 = qd[1];
-    a5 = frame[1];
-    a6 = a4*a5;
-    a7 = qr_d[1];
-    a5 = a7*a5;
-    a8 = a4*a5;
+    a5 = qr_d[1];
+    a6 = frame[1];
+    a7 = a5*a6;
+    a8 = a4*a7;
     a9 = frame[21];
     a10 = a8*a9;
-    a11 = a7*a0;
+    a11 = a5*a0;
     a12 = a4*a1;
     a11 = a11 + a12;
     a12 = frame[20];
     a13 = a11*a12;
-    a10 = a10 + a13;
-    a3 = a3 + a10;
+    a10 = a10 - a13;
+    a3 = a10 - a3;
+    a6 = a4*a6;
     a10 = frame[19];
     a11 = a11*a10;
     a13 = frame[0];
-    a7 = a7*a13;
-    a14 = a4*a7;
+    a5 = a5*a13;
+    a14 = a4*a5;
     a9 = a14*a9;
-    a9 = a11 - a9;
-    a2 = a9 - a2;
+    a9 = a11 + a9;
+    a2 = a2 + a9;
     a4 = a4*a13;
     a9 = a14*a12;
     a8 = a8*a10;
@@ -9777,8 +9775,8 @@ void panda_step_rates(const panda_real sincos[14], const panda_real q[7], const 
     a11 = qd[2];
     a12 = frame[3];
     a13 = a9*a12;
-    a5 = a5 + a13;
-    a13 = a11*a5;
+    a7 = a7 + a13;
+    a13 = a11*a7;
     a10 = a10 + a13;
     a13 = frame[24];
     a14 = a10*a13;
@@ -9791,7 +9789,7 @@ void panda_step_rates(const panda_real sincos[14], const panda_real q[7], const 
     a17 = frame[23];
     a18 = a15*a17;
     a14 = a14 - a18;
-    a3 = a14 - a3;
+    a3 = a3 + a14;
     a12 = a11*a12;
     a6 = a6 + a12;
     a12 = a11*a16;
@@ -9800,8 +9798,8 @@ void panda_step_rates(const panda_real sincos[14], const panda_real q[7], const 
     a14 = a15*a12;
     a15 = frame[2];
     a16 = a9*a15;
-    a7 = a16 - a7;
-    a16 = a11*a7;
+    a5 = a16 - a5;
+    a16 = a11*a5;
     a9 = a9*a4;
     a9 = a16 - a9;
     a13 = a9*a13;
@@ -9818,8 +9816,8 @@ void panda_step_rates(const panda_real sincos[14], const panda_real q[7], const 
     a11 = qd[3];
     a12 = frame[6];
     a13 = a9*a12;
-    a5 = a5 - a13;
-    a13 = a11*a5;
+    a7 = a7 - a13;
+    a13 = a11*a7;
     a10 = a10 + a13;
     a13 = frame[27];
     a14 = a10*a13;
@@ -9831,7 +9829,7 @@ void panda_step_rates(const panda_real sincos[14], const panda_real q[7], const 
     a15 = a15 + a17;
     a17 = frame[26];
     a18 = a15*a17;
-    a14 = a14 + a18;
+    a14 = a14 - a18;
     a3 = a3 + a14;
     a12 = a11*a12;
     a6 = a6 - a12;
@@ -9842,8 +9840,8 @@ void panda_step_rates(const panda_real sincos[14], const panda_real q[7], const 
     a15 = a9*a4;
     a16 = frame[5];
     a9 = a9*a16;
-    a7 = a7 + a9;
-    a9 = a11*a7;
+    a5 = a5 + a9;
+    a9 = a11*a5;
     a9 = a15 + a9;
     a13 = a9*a13;
     a13 = a14 - a13;
@@ -9852,15 +9850,15 @@ void panda_step_rates(const panda_real sincos[14], const panda_real q[7], const 
     a4 = a4 + a11;
     a9 = a9*a17;
     a10 = a10*a12;
-    a9 = a9 + a10;
-    a8 = a8 - a9;
+    a9 = a9 - a10;
+    a8 = a8 + a9;
     a9 = qr_d[4];
     a10 = a9*a6;
     a11 = qd[4];
     a12 = frame[9];
     a13 = a9*a12;
-    a5 = a5 + a13;
-    a13 = a11*a5;
+    a7 = a7 + a13;
+    a13 = a11*a7;
     a10 = a10 + a13;
     a13 = frame[30];
     a14 = a10*a13;
@@ -9883,8 +9881,8 @@ void panda_step_rates(const panda_real sincos[14], const panda_real q[7], const 
     a15 = a9*a4;
     a16 = frame[8];
     a9 = a9*a16;
-    a7 = a7 + a9;
-    a9 = a11*a7;
+    a5 = a5 + a9;
+    a9 = a11*a5;
     a9 = a15 + a9;
     a13 = a9*a13;
     a13 = a14 - a13;
@@ -9900,8 +9898,8 @@ void panda_step_rates(const panda_real sincos[14], const panda_real q[7], const 
     a11 = qd[5];
     a12 = frame[12];
     a13 = a9*a12;
-    a5 = a5 - a13;
-    a13 = a11*a5;
+    a7 = a7 - a13;
+    a13 = a11*a7;
     a10 = a10 + a13;
     a13 = frame[33];
     a14 = a10*a13;
@@ -9913,7 +9911,7 @@ void panda_step_rates(const panda_real sincos[14], const panda_real q[7], const 
     a15 = a15 + a17;
     a17 = frame[32];
     a18 = a15*a17;
-    a14 = a14 + a18;
+    a14 = a14 - a18;
     a3 = a3 + a14;
     a12 = a11*a12;
     a6 = a6 - a12;
@@ -9924,8 +9922,8 @@ void panda_step_rates(const panda_real sincos[14], const panda_real q[7], const 
     a15 = a9*a4;
     a16 = frame[11];
     a9 = a9*a16;
-    a7 = a7 + a9;
-    a9 = a11*a7;
+    a5 = a5 + a9;
+    a9 = a11*a5;
     a9 = a15 + a9;
     a13 = a9*a13;
     a13 = a14 - a13;
@@ -9934,18 +9932,18 @@ void panda_step_rates(const panda_real sincos[14], const panda_real q[7], const 
     a4 = a4 + a11;
     a9 = a9*a17;
     a10 = a10*a12;
-    a9 = a9 + a10;
-    a8 = a8 - a9;
+    a9 = a9 - a10;
+    a8 = a8 + a9;
     a9 = qr_d[6];
     a6 = a9*a6;
     a10 = qd[6];
     a11 = frame[15];
     a11 = a9*a11;
-    a5 = a5 - a11;
-    a5 = a10*a5;
-    a5 = a6 + a5;
-    a6 = frame[36];
-    a11 = a5*a6;
+    a7 = a7 - a11;
+    a7 = a10*a7;
+    a6 = a6 + a7;
+    a7 = frame[36];
+    a11 = a6*a7;
     a0 = a9*a0;
     a12 = frame[16];
     a12 = a9*a12;
@@ -9962,15 +9960,15 @@ void panda_step_rates(const panda_real sincos[14], const panda_real q[7], const 
     a4 = a9*a4;
     a11 = frame[14];
     a9 = a9*a11;
-    a7 = a7 - a9;
-    a7 = a10*a7;
-    a4 = a4 + a7;
-    a6 = a4*a6;
-    a0 = a0 - a6;
+    a5 = a5 - a9;
+    a5 = a10*a5;
+    a4 = a4 + a5;
+    a5 = a4*a7;
+    a0 = a0 - a5;
     a0 = a2 + a0;
     Jbar_dot_qr_d[1] = a0;
     a0 = a4*a1;
-    a1 = a5*a3;
+    a1 = a6*a3;
     a0 = a0 - a1;
     a0 = a8 + a0;
     Jbar_dot_qr_d[2] = a0;

@@ -23,7 +23,7 @@ typedef char panda_pose_double_constants_keep_double_precision[((long)16777217.0
 /* One loop without branches (Cody-Waite reduction by pi/2, polynomials on [-pi/4, pi/4]), so
  * that it vectorises; libm for very large, NaN and Inf angles (one test of their sum guards it). */
 static inline void panda_pose_angle_sincos(panda_pose_real x, panda_pose_real *sin_x, panda_pose_real *cos_x) {
-    panda_pose_real k, r, z, s, c, h, w, j, a, odd, even, sign;
+    panda_pose_real k, r, z, s, c, h, w, j, a, odd;
     k = (x * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;       /* round(x / (pi/2)) */
     r = ((x - k * 1.5707963267341256) - k * 6.077100506303966e-11) - k * 2.0222662487959506e-21;
     z = r * r;
@@ -44,12 +44,10 @@ static inline void panda_pose_angle_sincos(panda_pose_real x, panda_pose_real *s
     w = 1.0 - h;
     c = w + (((1.0 - w) - h) + z * z * c);   /* 1 - z/2 with its rounding error kept */
     j = 4.0 * ((k * 0.25 + 6755399441055744.0) - 6755399441055744.0) - k;   /* -(k mod 4), as -2 .. 2; +0 at 0 */
-    a = fabs(j) - 1.0;
-    odd = 1.0 - a * a;
-    even = 1.0 - odd;
-    sign = 1.0 - 0.5 * j * j;                 /* +1 at j = 0, -1 at j = +-2 */
-    *sin_x = even * sign * s - odd * j * c;       /* exact: one term is 0 (+0, so a -0 stays) */
-    *cos_x = even * sign * c + odd * j * s;
+    a = 1.0 - fabs(j);                  /* +1 at j = 0, 0 at j = +-1, -1 at j = +-2 */
+    odd = 1.0 - a * a;                          /* 1 at j = +-1, else 0 */
+    *sin_x = a * s - odd * j * c;       /* exact: one term is 0 (+0, so a -0 stays) */
+    *cos_x = a * c + odd * j * s;
 }
 
 void panda_pose_joint_sincos(const panda_pose_real q[restrict 7], panda_pose_real table[restrict 14]) {
@@ -10209,7 +10207,6 @@ void panda_pose_step_kinematics(const panda_pose_real q[7], panda_pose_real xbar
     a40 = a40 - a41;
     frame[36] = a40;
     a38 = a38 + a39;
-    frame[17] = a38;
     xbar[1] = a38;
     a40 = 0.333;
     a11 = a11*a5;
@@ -10341,8 +10338,8 @@ void panda_pose_step_kinematics(const panda_pose_real q[7], panda_pose_real xbar
     a24 = a3*a19;
     a25 = a6*a15;
     a24 = a24 + a25;
-    frame[32] = a24;
     a24 = -a24;
+    frame[32] = a24;
     Jbar[12] = a24;
     a24 = a6*a21;
     a25 = a23*a19;
@@ -10401,8 +10398,8 @@ void panda_pose_step_kinematics(const panda_pose_real q[7], panda_pose_real xbar
     a10 = a7*a3;
     a6 = a28*a6;
     a6 = a10 + a6;
-    frame[26] = a6;
     a6 = -a6;
+    frame[26] = a6;
     Jbar[10] = a6;
     a0 = a28*a0;
     a3 = a4*a3;
@@ -10464,8 +10461,8 @@ void panda_pose_step_kinematics(const panda_pose_real q[7], panda_pose_real xbar
     a3 = a8*a38;
     a4 = a1*a31;
     a3 = a3 + a4;
-    frame[21] = a3;
     a3 = -a3;
+    frame[21] = a3;
     Jbar[15] = a3;
     a3 = a39*a1;
     a4 = a35*a8;
@@ -10480,6 +10477,7 @@ void panda_pose_step_kinematics(const panda_pose_real q[7], panda_pose_real xbar
     Jbar[36] = a1;
     Jbar[43] = a2;
     a1 = -a38;
+    frame[17] = a1;
     Jbar[0] = a1;
     Jbar[7] = a31;
     Jbar[14] = a2;
@@ -10515,41 +10513,41 @@ void panda_pose_step_rates(const panda_pose_real sincos[14], const panda_pose_re
     a4 = frame[17];
     a2 = a2*a4;
     a4 = qd[1];
-    a5 = frame[1];
-    a6 = a4*a5;
-    a7 = qr_d[1];
-    a5 = a7*a5;
-    a8 = a4*a5;
+    a5 = qr_d[1];
+    a6 = frame[1];
+    a7 = a5*a6;
+    a8 = a4*a7;
     a9 = frame[21];
     a10 = a8*a9;
-    a11 = a7*a0;
+    a11 = a5*a0;
     a12 = a4*a1;
     a11 = a11 + a12;
     a12 = frame[20];
     a13 = a11*a12;
-    a10 = a10 + a13;
-    a3 = a3 + a10;
+    a10 = a10 - a13;
+    a3 = a10 - a3;
+    a6 = a4*a6;
     a10 = frame[19];
     a11 = a11*a10;
     a13 = frame[0];
-    a7 = a7*a13;
-    a14 = a4*a7;
+    a5 = a5*a13;
+    a14 = a4*a5;
     a9 = a14*a9;
-    a9 = a11 - a9;
-    a2 = a9 - a2;
+    a9 = a11 + a9;
+    a2 = a2 + a9;
     a4 = a4*a13;
     a9 = a14*a12;
     a8 = a8*a10;
     a8 = a9 + a8;
-    a9 = a0*a5;
-    a10 = a0*a7;
+    a9 = a0*a7;
+    a10 = a0*a5;
     a11 = qr_d[2];
     a12 = a11*a6;
     a13 = qd[2];
     a14 = frame[3];
     a15 = a11*a14;
-    a5 = a5 + a15;
-    a16 = a13*a5;
+    a7 = a7 + a15;
+    a16 = a13*a7;
     a12 = a12 + a16;
     a16 = frame[24];
     a17 = a12*a16;
@@ -10562,7 +10560,7 @@ void panda_pose_step_rates(const panda_pose_real sincos[14], const panda_pose_re
     a21 = frame[23];
     a22 = a18*a21;
     a17 = a17 - a22;
-    a3 = a17 - a3;
+    a3 = a3 + a17;
     a14 = a13*a14;
     a14 = a6 + a14;
     a17 = a13*a19;
@@ -10571,8 +10569,8 @@ void panda_pose_step_rates(const panda_pose_real sincos[14], const panda_pose_re
     a18 = a18*a19;
     a22 = frame[2];
     a23 = a11*a22;
-    a7 = a23 - a7;
-    a24 = a13*a7;
+    a5 = a23 - a5;
+    a24 = a13*a5;
     a11 = a11*a4;
     a11 = a24 - a11;
     a16 = a11*a16;
@@ -10600,8 +10598,8 @@ void panda_pose_step_rates(const panda_pose_real sincos[14], const panda_pose_re
     a11 = qd[3];
     a12 = frame[6];
     a15 = a6*a12;
-    a5 = a5 - a15;
-    a16 = a11*a5;
+    a7 = a7 - a15;
+    a16 = a11*a7;
     a10 = a10 + a16;
     a16 = frame[27];
     a18 = a10*a16;
@@ -10613,7 +10611,7 @@ void panda_pose_step_rates(const panda_pose_real sincos[14], const panda_pose_re
     a19 = a19 + a22;
     a22 = frame[26];
     a23 = a19*a22;
-    a18 = a18 + a23;
+    a18 = a18 - a23;
     a3 = a3 + a18;
     a12 = a11*a12;
     a12 = a14 - a12;
@@ -10624,8 +10622,8 @@ void panda_pose_step_rates(const panda_pose_real sincos[14], const panda_pose_re
     a23 = a6*a13;
     a24 = frame[5];
     a6 = a6*a24;
-    a7 = a7 + a6;
-    a25 = a11*a7;
+    a5 = a5 + a6;
+    a25 = a11*a5;
     a23 = a23 + a25;
     a16 = a23*a16;
     a16 = a19 - a16;
@@ -10634,8 +10632,8 @@ void panda_pose_step_rates(const panda_pose_real sincos[14], const panda_pose_re
     a11 = a13 + a11;
     a16 = a23*a22;
     a10 = a10*a20;
-    a10 = a16 + a10;
-    a8 = a8 - a10;
+    a10 = a16 - a10;
+    a8 = a8 + a10;
     a10 = a17*a15;
     a16 = a14*a21;
     a10 = a10 - a16;
@@ -10653,8 +10651,8 @@ void panda_pose_step_rates(const panda_pose_real sincos[14], const panda_pose_re
     a13 = qd[4];
     a14 = frame[9];
     a15 = a6*a14;
-    a5 = a5 + a15;
-    a16 = a13*a5;
+    a7 = a7 + a15;
+    a16 = a13*a7;
     a10 = a10 + a16;
     a16 = frame[30];
     a17 = a10*a16;
@@ -10677,8 +10675,8 @@ void panda_pose_step_rates(const panda_pose_real sincos[14], const panda_pose_re
     a23 = a6*a11;
     a24 = frame[8];
     a6 = a6*a24;
-    a7 = a7 + a6;
-    a25 = a13*a7;
+    a5 = a5 + a6;
+    a25 = a13*a5;
     a23 = a23 + a25;
     a16 = a23*a16;
     a16 = a19 - a16;
@@ -10706,8 +10704,8 @@ void panda_pose_step_rates(const panda_pose_real sincos[14], const panda_pose_re
     a11 = qd[5];
     a12 = frame[12];
     a15 = a6*a12;
-    a5 = a5 - a15;
-    a16 = a11*a5;
+    a7 = a7 - a15;
+    a16 = a11*a7;
     a10 = a10 + a16;
     a16 = frame[33];
     a18 = a10*a16;
@@ -10719,7 +10717,7 @@ void panda_pose_step_rates(const panda_pose_real sincos[14], const panda_pose_re
     a19 = a19 + a22;
     a22 = frame[32];
     a23 = a19*a22;
-    a18 = a18 + a23;
+    a18 = a18 - a23;
     a3 = a3 + a18;
     a12 = a11*a12;
     a12 = a14 - a12;
@@ -10730,8 +10728,8 @@ void panda_pose_step_rates(const panda_pose_real sincos[14], const panda_pose_re
     a23 = a6*a13;
     a24 = frame[11];
     a6 = a6*a24;
-    a7 = a7 + a6;
-    a25 = a11*a7;
+    a5 = a5 + a6;
+    a25 = a11*a5;
     a23 = a23 + a25;
     a16 = a23*a16;
     a16 = a19 - a16;
@@ -10740,8 +10738,8 @@ void panda_pose_step_rates(const panda_pose_real sincos[14], const panda_pose_re
     a11 = a13 + a11;
     a16 = a23*a22;
     a10 = a10*a20;
-    a10 = a16 + a10;
-    a8 = a8 - a10;
+    a10 = a16 - a10;
+    a8 = a8 + a10;
     a10 = a17*a15;
     a16 = a14*a21;
     a10 = a10 - a16;
@@ -10759,8 +10757,8 @@ void panda_pose_step_rates(const panda_pose_real sincos[14], const panda_pose_re
     a13 = qd[6];
     a14 = frame[15];
     a15 = a6*a14;
-    a5 = a5 - a15;
-    a16 = a13*a5;
+    a7 = a7 - a15;
+    a16 = a13*a7;
     a10 = a10 + a16;
     a16 = frame[36];
     a17 = a10*a16;
@@ -10780,8 +10778,8 @@ void panda_pose_step_rates(const panda_pose_real sincos[14], const panda_pose_re
     a17 = a6*a11;
     a22 = frame[14];
     a6 = a6*a22;
-    a7 = a7 - a6;
-    a23 = a13*a7;
+    a5 = a5 - a6;
+    a23 = a13*a5;
     a17 = a17 + a23;
     a16 = a17*a16;
     a1 = a1 - a16;
@@ -10801,14 +10799,14 @@ void panda_pose_step_rates(const panda_pose_real sincos[14], const panda_pose_re
     a10 = frame[38];
     a14 = a8*a10;
     a3 = a3 - a14;
-    a14 = a3*a7;
+    a14 = a3*a5;
     a16 = frame[37];
     a8 = a8*a16;
     a13 = a13*a22;
     a13 = a11 - a13;
     a17 = a13*a2;
     a8 = a8 - a17;
-    a17 = a8*a5;
+    a17 = a8*a7;
     a14 = a14 + a17;
     a17 = frame[40];
     a19 = a17*a17;
@@ -10828,8 +10826,8 @@ void panda_pose_step_rates(const panda_pose_real sincos[14], const panda_pose_re
     a0 = a0 + a18;
     a18 = a20*a0;
     a14 = a14 + a18;
-    a18 = a17*a7;
-    a19 = a20*a5;
+    a18 = a17*a5;
+    a19 = a20*a7;
     a18 = a18 + a19;
     a19 = a18 + a18;
     a21 = a17*a3;
@@ -10838,8 +10836,8 @@ void panda_pose_step_rates(const panda_pose_real sincos[14], const panda_pose_re
     a19 = a19*a21;
     a14 = a14 - a19;
     Jbar_dot_qr_d[3] = a14;
-    a3 = a3*a5;
-    a8 = a8*a7;
+    a3 = a3*a7;
+    a8 = a8*a5;
     a3 = a3 - a8;
     a8 = frame[43];
     a17 = a17*a8;
@@ -10851,8 +10849,8 @@ void panda_pose_step_rates(const panda_pose_real sincos[14], const panda_pose_re
     a3 = a3 - a9;
     a0 = a8*a0;
     a0 = a3 + a0;
-    a3 = a8*a5;
-    a5 = a19*a7;
+    a3 = a8*a7;
+    a5 = a19*a5;
     a3 = a3 - a5;
     a3 = a3*a21;
     a0 = a0 - a3;

@@ -23,7 +23,7 @@ typedef char planar3_paper_double_constants_keep_double_precision[((long)1677721
 /* One loop without branches (Cody-Waite reduction by pi/2, polynomials on [-pi/4, pi/4]), so
  * that it vectorises; libm for very large, NaN and Inf angles (one test of their sum guards it). */
 static inline void planar3_paper_angle_sincos(planar3_paper_real x, planar3_paper_real *sin_x, planar3_paper_real *cos_x) {
-    planar3_paper_real k, r, z, s, c, h, w, j, a, odd, even, sign;
+    planar3_paper_real k, r, z, s, c, h, w, j, a, odd;
     k = (x * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;       /* round(x / (pi/2)) */
     r = ((x - k * 1.5707963267341256) - k * 6.077100506303966e-11) - k * 2.0222662487959506e-21;
     z = r * r;
@@ -44,12 +44,10 @@ static inline void planar3_paper_angle_sincos(planar3_paper_real x, planar3_pape
     w = 1.0 - h;
     c = w + (((1.0 - w) - h) + z * z * c);   /* 1 - z/2 with its rounding error kept */
     j = 4.0 * ((k * 0.25 + 6755399441055744.0) - 6755399441055744.0) - k;   /* -(k mod 4), as -2 .. 2; +0 at 0 */
-    a = fabs(j) - 1.0;
-    odd = 1.0 - a * a;
-    even = 1.0 - odd;
-    sign = 1.0 - 0.5 * j * j;                 /* +1 at j = 0, -1 at j = +-2 */
-    *sin_x = even * sign * s - odd * j * c;       /* exact: one term is 0 (+0, so a -0 stays) */
-    *cos_x = even * sign * c + odd * j * s;
+    a = 1.0 - fabs(j);                  /* +1 at j = 0, 0 at j = +-1, -1 at j = +-2 */
+    odd = 1.0 - a * a;                          /* 1 at j = +-1, else 0 */
+    *sin_x = a * s - odd * j * c;       /* exact: one term is 0 (+0, so a -0 stays) */
+    *cos_x = a * c + odd * j * s;
 }
 
 void planar3_paper_joint_sincos(const planar3_paper_real q[restrict 3], planar3_paper_real table[restrict 6]) {

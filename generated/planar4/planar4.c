@@ -23,7 +23,7 @@ typedef char planar4_double_constants_keep_double_precision[((long)16777217.0 ==
 /* One loop without branches (Cody-Waite reduction by pi/2, polynomials on [-pi/4, pi/4]), so
  * that it vectorises; libm for very large, NaN and Inf angles (one test of their sum guards it). */
 static inline void planar4_angle_sincos(planar4_real x, planar4_real *sin_x, planar4_real *cos_x) {
-    planar4_real k, r, z, s, c, h, w, j, a, odd, even, sign;
+    planar4_real k, r, z, s, c, h, w, j, a, odd;
     k = (x * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;       /* round(x / (pi/2)) */
     r = ((x - k * 1.5707963267341256) - k * 6.077100506303966e-11) - k * 2.0222662487959506e-21;
     z = r * r;
@@ -44,12 +44,10 @@ static inline void planar4_angle_sincos(planar4_real x, planar4_real *sin_x, pla
     w = 1.0 - h;
     c = w + (((1.0 - w) - h) + z * z * c);   /* 1 - z/2 with its rounding error kept */
     j = 4.0 * ((k * 0.25 + 6755399441055744.0) - 6755399441055744.0) - k;   /* -(k mod 4), as -2 .. 2; +0 at 0 */
-    a = fabs(j) - 1.0;
-    odd = 1.0 - a * a;
-    even = 1.0 - odd;
-    sign = 1.0 - 0.5 * j * j;                 /* +1 at j = 0, -1 at j = +-2 */
-    *sin_x = even * sign * s - odd * j * c;       /* exact: one term is 0 (+0, so a -0 stays) */
-    *cos_x = even * sign * c + odd * j * s;
+    a = 1.0 - fabs(j);                  /* +1 at j = 0, 0 at j = +-1, -1 at j = +-2 */
+    odd = 1.0 - a * a;                          /* 1 at j = +-1, else 0 */
+    *sin_x = a * s - odd * j * c;       /* exact: one term is 0 (+0, so a -0 stays) */
+    *cos_x = a * c + odd * j * s;
 }
 
 void planar4_joint_sincos(const planar4_real q[restrict 4], planar4_real table[restrict 8]) {
@@ -2303,7 +2301,6 @@ void planar4_step_kinematics(const planar4_real q[4], planar4_real xbar[4], plan
     a1 = a14 - a1;
     a1 = a21*a1;
     a1 = a7 + a1;
-    frame[0] = a1;
     xbar[1] = a1;
     a7 = a19 + a11;
     a10 = a12 + a5;
@@ -2319,8 +2316,8 @@ void planar4_step_kinematics(const planar4_real q[4], planar4_real xbar[4], plan
     a7 = a7 + a5;
     xbar[3] = a7;
     a7 = a1 - a13;
-    frame[6] = a7;
     a7 = -a7;
+    frame[6] = a7;
     Jbar[3] = a7;
     a7 = a16 - a15;
     frame[7] = a7;
@@ -2334,8 +2331,8 @@ void planar4_step_kinematics(const planar4_real q[4], planar4_real xbar[4], plan
     a9 = 0.0;
     Jbar[15] = a9;
     a4 = a1 - a4;
-    frame[4] = a4;
     a4 = -a4;
+    frame[4] = a4;
     Jbar[2] = a4;
     a4 = a16 - a8;
     frame[5] = a4;
@@ -2346,8 +2343,8 @@ void planar4_step_kinematics(const planar4_real q[4], planar4_real xbar[4], plan
     Jbar[10] = a4;
     Jbar[14] = a9;
     a0 = a1 - a0;
-    frame[2] = a0;
     a0 = -a0;
+    frame[2] = a0;
     Jbar[1] = a0;
     a0 = a16 - a2;
     frame[3] = a0;
@@ -2358,6 +2355,7 @@ void planar4_step_kinematics(const planar4_real q[4], planar4_real xbar[4], plan
     a0 = 1.0;
     Jbar[13] = a0;
     a0 = -a1;
+    frame[0] = a0;
     Jbar[0] = a0;
     Jbar[4] = a16;
     Jbar[8] = a9;
@@ -2438,7 +2436,6 @@ void planar4_step_rates(const planar4_real sincos[8], const planar4_real q[4], c
     a3 = frame[6];
     a2 = a2*a3;
     a2 = a4 + a2;
-    a2 = -a2;
     Jbar_dot_qr_d[1] = a2;
     a0 = a0*a12;
     a1 = a1 - a0;

@@ -2332,7 +2332,6 @@ def _step_kinematics(q):
     a2 = a14 - a2
     a2 = a21*a2
     a2 = a7 + a2
-    out_frame[0] = a2
     out_xbar[1] = a2
     a7 = a19 + a11
     a10 = a12 + a5
@@ -2348,8 +2347,8 @@ def _step_kinematics(q):
     a7 = a7 + a5
     out_xbar[3] = a7
     a7 = a2 - a13
-    out_frame[6] = a7
     a7 = -a7
+    out_frame[6] = a7
     out_Jbar[3] = a7
     a7 = a16 - a15
     out_frame[7] = a7
@@ -2363,8 +2362,8 @@ def _step_kinematics(q):
     a9 = 0.0
     out_Jbar[15] = a9
     a1 = a2 - a1
-    out_frame[4] = a1
     a1 = -a1
+    out_frame[4] = a1
     out_Jbar[2] = a1
     a1 = a16 - a8
     out_frame[5] = a1
@@ -2375,8 +2374,8 @@ def _step_kinematics(q):
     out_Jbar[10] = a1
     out_Jbar[14] = a9
     a0 = a2 - a0
-    out_frame[2] = a0
     a0 = -a0
+    out_frame[2] = a0
     out_Jbar[1] = a0
     a0 = a16 - a3
     out_frame[3] = a0
@@ -2387,6 +2386,7 @@ def _step_kinematics(q):
     a0 = 1.0
     out_Jbar[13] = a0
     a0 = -a2
+    out_frame[0] = a0
     out_Jbar[0] = a0
     out_Jbar[4] = a16
     out_Jbar[8] = a9
@@ -2471,7 +2471,6 @@ def _step_rates(sincos, q, frame, qd, qr_d):
     a3 = frame[6]
     a2 = a2*a3
     a2 = a4 + a2
-    a2 = -a2
     out_Jbar_dot_qr_d[1] = a2
     a0 = a0*a12
     a1 = a1 - a0

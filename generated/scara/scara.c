@@ -23,7 +23,7 @@ typedef char scara_double_constants_keep_double_precision[((long)16777217.0 == 1
 /* One loop without branches (Cody-Waite reduction by pi/2, polynomials on [-pi/4, pi/4]), so
  * that it vectorises; libm for very large, NaN and Inf angles (one test of their sum guards it). */
 static inline void scara_angle_sincos(scara_real x, scara_real *sin_x, scara_real *cos_x) {
-    scara_real k, r, z, s, c, h, w, j, a, odd, even, sign;
+    scara_real k, r, z, s, c, h, w, j, a, odd;
     k = (x * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;       /* round(x / (pi/2)) */
     r = ((x - k * 1.5707963267341256) - k * 6.077100506303966e-11) - k * 2.0222662487959506e-21;
     z = r * r;
@@ -44,12 +44,10 @@ static inline void scara_angle_sincos(scara_real x, scara_real *sin_x, scara_rea
     w = 1.0 - h;
     c = w + (((1.0 - w) - h) + z * z * c);   /* 1 - z/2 with its rounding error kept */
     j = 4.0 * ((k * 0.25 + 6755399441055744.0) - 6755399441055744.0) - k;   /* -(k mod 4), as -2 .. 2; +0 at 0 */
-    a = fabs(j) - 1.0;
-    odd = 1.0 - a * a;
-    even = 1.0 - odd;
-    sign = 1.0 - 0.5 * j * j;                 /* +1 at j = 0, -1 at j = +-2 */
-    *sin_x = even * sign * s - odd * j * c;       /* exact: one term is 0 (+0, so a -0 stays) */
-    *cos_x = even * sign * c + odd * j * s;
+    a = 1.0 - fabs(j);                  /* +1 at j = 0, 0 at j = +-1, -1 at j = +-2 */
+    odd = 1.0 - a * a;                          /* 1 at j = +-1, else 0 */
+    *sin_x = a * s - odd * j * c;       /* exact: one term is 0 (+0, so a -0 stays) */
+    *cos_x = a * c + odd * j * s;
 }
 
 void scara_joint_sincos(const scara_real q[restrict 4], scara_real table[restrict 8]) {
