@@ -166,7 +166,8 @@ class TaskDerivatives:
     (x̄, J̄, J̄̇ together: panda 1037 symbolic, 494 geometric; puma560 329 symbolic, the smallest), so
     up to SYMENGINE_CSE_MAX_JOINTS joints all three (symbolic J̄̇, tangent on either J̄) are built for
     `<name>_kinematics` and the smallest is printed for every task kernel (each evaluates the same
-    J̄, J̄̇; the verification compares the choice with the symbolic J̄̇); above it, the geometric
+    J̄, J̄̇; the verification compares the choice with the symbolic J̄̇), except `<name>_step_kinematics`,
+    which has no J̄̇ and takes the form smallest for itself (`function`); above it, the geometric
     tangent form (20 random joints: 4430 operations, against 19188 differentiated)."""
 
     FORMS = ("differentiated", "geometric")
@@ -179,6 +180,7 @@ class TaskDerivatives:
         self._graphs: dict[str, dict[str, ca.SX]] = {}
         self._signs: dict[str, tuple[int, ...]] = {}
         self._form: str | None = None
+        self._step_form: str | None = None  # the form step_kinematics is printed from (`function`)
 
     def graphs(self, form: str) -> dict[str, ca.SX]:
         if form not in self._graphs:
@@ -262,18 +264,33 @@ class TaskDerivatives:
         """Per frame entry, +1, or −1 where step_kinematics writes it negated: the operand of a negation in
         the printed graph that x̄ and J̄ do not write themselves (panda_pose: 8 negations fewer; CasADi folds
         the sign into step_rates' sums)."""
-        form = self.form()
+        form = self._step_form
+        if form is None:
+            raise RuntimeError("frame_signs needs step_kinematics' function first")
         if form == "symbolic":
             return (1,) * len(self.frame)
         self.graphs(form)
         return self._signs[form]
 
     def function(self, kernel: Kernel) -> ca.Function:
-        form = self.form()
+        """The kernel printed from `form`'s graph; step_kinematics (no J̄̇) from whichever graph gives it
+        the fewest operations itself (puma560: 136 geometric, against 227 in the symbolic form that is
+        smallest with J̄̇)."""
+        if kernel.name != "step_kinematics":
+            return self._function(kernel, self.form())
+        candidates = {form: self._function(kernel, form) for form in self._forms()}
+        self._step_form = min(candidates, key=lambda form: read_program(candidates[form]).operation_counts()["total"])
+        return candidates[self._step_form]
+
+    def _function(self, kernel: Kernel, form: str) -> ca.Function:
         return casadi_function(kernel) if form == "symbolic" else self._tangent_function(kernel, form)
 
+    def _forms(self) -> tuple[str, ...]:
+        """The forms `_choose` compares (only the geometric one above SYMENGINE_CSE_MAX_JOINTS)."""
+        return ("geometric",) if self.n > SYMENGINE_CSE_MAX_JOINTS else (*self.FORMS, "symbolic")
+
     def form(self) -> str:
-        """"symbolic", "differentiated" or "geometric": the graph every task kernel is printed from,
+        """"symbolic", "differentiated" or "geometric": the graph the task kernels are printed from,
         the one with the fewest operations for x̄, J̄, J̄̇ together (`<name>_kinematics`)."""
         if self._form is None:
             self._form = self._choose()
