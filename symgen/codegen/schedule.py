@@ -55,10 +55,11 @@ def step_kinematics_rank(n: int, calls: frozenset[int] = frozenset()) -> Callabl
     6.5 KiB of machine code instead of 7.0 KiB, 1608 instructions per call instead of 1658 (callgrind).
     The entries of x̄ that ``calls`` names (a pose task's Euler angles: libm atan2) come last: a call
     clobbers every xmm register, so gcc spills each value live across it, and after J̄ and the frame data
-    only the calls' own arguments are (panda_pose at -O2: 733 instructions per call instead of 757)."""
+    only the calls' own arguments are (panda_pose at -O2: 733 instructions per call instead of 757); the
+    last of them first (yaw, pitch, roll: 622 instead of 631 in x̄'s order, 630-633 in the other orders)."""
     def rank(output: Instruction) -> tuple[int, int, int]:
         if output.array == 0 and output.index in calls:
-            return (2, 0, output.index)
+            return (2, 0, -output.index)
         if output.array in (0, 2):
             return (-2 * n, 2 - output.array, output.index)
         if output.array == 3:
