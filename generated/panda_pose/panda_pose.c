@@ -10485,15 +10485,15 @@ void panda_pose_step_kinematics(const panda_pose_real q[7], panda_pose_real xbar
     Jbar[28] = a2;
     Jbar[35] = a0;
     Jbar[42] = a2;
+    a0 = atan2(a32, a22);
+    xbar[5] = a0;
+    a0 = -a20;
+    a0 = atan2(a0, a33);
+    xbar[4] = a0;
     a0 = a16 - a9;
     a1 = -a12;
     a0 = atan2(a0, a1);
     xbar[3] = a0;
-    a0 = -a20;
-    a0 = atan2(a0, a33);
-    xbar[4] = a0;
-    a0 = atan2(a32, a22);
-    xbar[5] = a0;
 }
 
 /* J̄̇ q̇_r of the second solve (the derivative of Eq. 16), J̄̇ not formed */

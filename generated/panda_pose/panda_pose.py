@@ -10498,15 +10498,15 @@ def _step_kinematics(q):
     out_Jbar[28] = a3
     out_Jbar[35] = a0
     out_Jbar[42] = a3
+    a0 = atan2(a32, a23)
+    out_xbar[5] = a0
+    a0 = -a20
+    a0 = atan2(a0, a33)
+    out_xbar[4] = a0
     a0 = a16 - a10
     a1 = -a9
     a0 = atan2(a0, a1)
     out_xbar[3] = a0
-    a0 = -a20
-    a0 = atan2(a0, a33)
-    out_xbar[4] = a0
-    a0 = atan2(a32, a23)
-    out_xbar[5] = a0
     return np.array(out_xbar), np.array(out_Jbar).reshape(7, 7), np.array(out_sincos), np.array(out_frame)
 
 
