@@ -17,7 +17,7 @@ from ..controller import SolvePlan, solve_plan
 from ..derivation import Derivation
 from ..dynamics.printed_model import base_regressors, bias_forces, printed_dynamics, step_terms
 from .kernel import Array, Kernel, casadi_function, substitute_matrices, trig_symbols
-from .task_graph import TASK_KERNELS, StepRates, TaskDerivatives, step_rates
+from .task_graph import TASK_KERNELS, StepRates, TaskDerivatives, step_rates, step_rates_function
 
 
 def jbar_solve_plan(kernels: list[Kernel]) -> SolvePlan:
@@ -89,8 +89,28 @@ def collect_kernels(derivation: Derivation) -> list[Kernel]:
     kernels += step_kernels(derivation, phi, rates)
     derivatives = TaskDerivatives(derivation, next(k for k in kernels if k.name == "kinematics"), rates.entries)
     for kernel in kernels:
-        kernel.function = derivatives.function(kernel) if kernel.name in TASK_KERNELS else casadi_function(kernel)
+        if kernel.name in TASK_KERNELS:
+            kernel.function = derivatives.function(kernel)
+        elif kernel.name == "step_rates" and rates.entries:
+            signs = signs_of_frame(kernels, derivatives, rates)
+            kernel.function = step_rates_function(derivation, kernel, rates, signs)
+        else:
+            kernel.function = casadi_function(kernel)
     return kernels
+
+
+def signs_of_frame(kernels: list[Kernel], derivatives: TaskDerivatives, rates: StepRates) -> tuple[int, ...]:
+    """`TaskDerivatives.frame_signs`, written into the symbolic values the verification evaluates: the
+    frame data step_kinematics writes, and step_rates reading each flipped entry negated."""
+    signs = derivatives.frame_signs()
+    if all(sign > 0 for sign in signs):
+        return signs
+    writer = next(k for k in kernels if k.name == "step_kinematics")
+    writer.expressions[3] = se.DenseMatrix([sign * v for sign, v in zip(signs, rates.values, strict=True)])
+    reader = next(k for k in kernels if k.name == "step_rates")
+    flipped = {s: -s for s, sign in zip(rates.symbols, signs, strict=True) if sign < 0}
+    reader.expressions[0] = substitute_matrices([reader.expressions[0]], flipped)[0]
+    return signs
 
 
 def step_kernels(derivation: Derivation, phi: list[se.Symbol], rates: StepRates) -> list[Kernel]:

@@ -1,7 +1,8 @@
 """Reorder a `Program` for register pressure, then give its values work registers again.
 
-Two orders: a greedy list schedule (M), and depth first from the outputs taken in the order of the
-algorithm that built them (Vm's composite sweep, `SWEEP_SCHEDULED`; the step's two kernels, `STEP_RANKS`).
+Three orders: a greedy list schedule (M), depth first from the outputs taken in the order of the
+algorithm that built them (Vm's composite sweep, `SWEEP_SCHEDULED`; the step's two kernels, `STEP_RANKS`),
+and joint by joint (the step's J̄̇ q̇_r, `JOINT_SCHEDULED`).
 
 CasADi prints a function in its depth-first order.  For the composite-rigid-body M that order
 keeps many partial sums alive at once, and gcc spills them: a list schedule that always runs the
@@ -20,7 +21,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import Any
 
@@ -45,12 +46,20 @@ def step_dynamics_rank(output: Instruction) -> tuple[int, int]:
     return (0, output.index) if output.array == 1 else (1, -output.index)
 
 
-def step_kinematics_rank(n: int) -> Callable[[Instruction], tuple[int, int, int]]:
+def step_kinematics_rank(n: int, calls: frozenset[int] = frozenset()) -> Callable[[Instruction], tuple[int, int, int]]:
     """The sines and cosines (array 2) and x̄ (array 0) first, then J̄ (array 1) column by column from the
-    last joint, then the frame data (array 3, the axes and J̄'s point columns: values J̄'s columns computed).
+    last joint, then the frame data (array 3, the axes and J̄'s point columns: values J̄'s columns computed;
+    `schedule_program` writes them, and the sines and cosines, eagerly instead, `STEP_EAGER`: panda_pose at
+    -O2 666 instructions per call instead of 720, panda 460 instead of 491, puma560 518 instead of 564).
     With J̄̇ (before `step_rates`) each column of J̄ just before the same column of J̄̇ gave panda at -O2
-    6.5 KiB of machine code instead of 7.0 KiB, 1608 instructions per call instead of 1658 (callgrind)."""
+    6.5 KiB of machine code instead of 7.0 KiB, 1608 instructions per call instead of 1658 (callgrind).
+    The entries of x̄ that ``calls`` names (a pose task's Euler angles: libm atan2) come last: a call
+    clobbers every xmm register, so gcc spills each value live across it, and after J̄ and the frame data
+    only the calls' own arguments are (panda_pose at -O2: 733 instructions per call instead of 757); the
+    last of them first (yaw, pitch, roll: 622 instead of 631 in x̄'s order, 630-633 in the other orders)."""
     def rank(output: Instruction) -> tuple[int, int, int]:
+        if output.array == 0 and output.index in calls:
+            return (2, 0, -output.index)
         if output.array in (0, 2):
             return (-2 * n, 2 - output.array, output.index)
         if output.array == 3:
@@ -61,10 +70,29 @@ def step_kinematics_rank(n: int) -> Callable[[Instruction], tuple[int, int, int]
 
 
 # kernel -> the rank of its outputs for the depth-first order, from the kernel's output sizes (n from x̄'s)
-STEP_RANKS: dict[str, Callable[[int], Callable[[Instruction], Any]]] = {
-    "step_dynamics": lambda n: step_dynamics_rank,
+# and the indices of the first output array's entries that are library calls (`library_call_outputs`)
+STEP_RANKS: dict[str, Callable[[int, frozenset[int]], Callable[[Instruction], Any]]] = {
+    "step_dynamics": lambda n, calls: step_dynamics_rank,
     "step_kinematics": step_kinematics_rank,
 }
+# kernel -> the outputs written as soon as what they read is computed (`schedule_outputs_depth_first`):
+# step_kinematics' frame data (array 3), mostly J̄'s own point columns and the axes J̄'s columns read, and
+# its sines and cosines (array 2), each copied from the table where it is first read (panda_pose at -O2:
+# 646 instructions per call instead of 666 with the sines and cosines first; puma560 527 instead of 518)
+STEP_EAGER: dict[str, Callable[[Instruction], bool]] = {"step_kinematics": lambda output: output.array in (2, 3)}
+# kernel -> its inputs indexed by joint, for `schedule_by_joint`: J̄̇ q̇_r accumulated joint by joint from the
+# base (`task_graph.step_rates_function`), panda_pose at -O2 519 instructions per call instead of 588 in
+# CasADi's order, panda 289 instead of 356, puma560 234 instead of 290 (callgrind)
+JOINT_SCHEDULED: dict[str, frozenset[str]] = {"step_rates": frozenset({"qd", "qr_d"})}
+# the operations C prints as a libm call (sqrt and fabs are instructions at -O2)
+LIBRARY_CALLS = frozenset({"atan2", "atan", "asin", "acos", "sin", "cos", "tan", "exp", "log", "pow", "constpow"})
+
+
+def library_call_outputs(program: Program) -> frozenset[int]:
+    """The indices of output array 0's entries whose value is a libm call (`LIBRARY_CALLS`)."""
+    operands, _ = value_graph(program.instructions)
+    return frozenset(ins.index for k, ins in enumerate(program.instructions) if ins.op == "output" and ins.array == 0
+                     and program.instructions[operands[k][0]].op in LIBRARY_CALLS)
 
 
 def sweep_rank(n: int) -> Callable[[int], tuple[int, bool, int]]:
@@ -76,8 +104,51 @@ def sweep_rank(n: int) -> Callable[[int], tuple[int, bool, int]]:
     return rank
 
 
-def schedule_program(program: Program) -> Program:
-    """The order each printed kernel is emitted in: `REGISTER_SCHEDULED`, `SWEEP_SCHEDULED`, else CasADi's."""
+def schedule_by_joint(program: Program, joint_inputs: frozenset[int]) -> Program:
+    """The same computation in the order of a loop over the joints: each instruction at the stage of
+    the last joint whose ``joint_inputs`` element (q̇_i, q̇_r,i: element i is joint i) it reads, directly
+    or through its operands, stages in joint order and CasADi's order within one; every other input is
+    loaded just before its first use.  A sum over the joints accumulated from the base then keeps its
+    partial sums and the recursion's current values live, not every joint's terms."""
+    operands, users = value_graph(program.instructions)
+    instructions = program.instructions
+    stage: list[int] = []
+    for k, ins in enumerate(instructions):
+        if ins.op == "input":
+            stage.append(ins.index if ins.array in joint_inputs else -1)
+        else:
+            stage.append(max((stage[a] for a in operands[k]), default=-1))
+    lazy = {k for k, ins in enumerate(instructions) if stage[k] < 0 and ins.op != "output"}
+    order: list[int] = []
+    placed = [False] * len(instructions)
+
+    def place(k: int) -> None:  # k after its operands not yet placed (the lazy ones), depth first
+        stack = [(k, False)]
+        while stack:
+            j, expanded = stack.pop()
+            if expanded:
+                order.append(j)
+            elif not placed[j]:
+                placed[j] = True
+                stack.append((j, True))
+                stack.extend((a, False) for a in reversed(operands[j]) if not placed[a])
+
+    for k in sorted(lazy):  # a libm call clobbers every register: first, while nothing is live
+        if instructions[k].op in LIBRARY_CALLS:
+            place(k)
+    for k in sorted((k for k in range(len(instructions)) if k not in lazy), key=lambda k: (stage[k], k)):
+        place(k)
+    for k in sorted(lazy):
+        place(k)
+    return allocate_registers(program, order, operands)
+
+
+def schedule_program(program: Program, input_names: Sequence[str] = ()) -> Program:
+    """The order each printed kernel is emitted in: `REGISTER_SCHEDULED`, `SWEEP_SCHEDULED`, `STEP_RANKS`,
+    `JOINT_SCHEDULED` (``input_names``: the kernel's inputs, in order), else CasADi's."""
+    if program.name in JOINT_SCHEDULED:
+        joint_inputs = frozenset(k for k, name in enumerate(input_names) if name in JOINT_SCHEDULED[program.name])
+        return schedule_by_joint(program, joint_inputs) if joint_inputs else program
     if program.name in REGISTER_SCHEDULED:
         return schedule_for_registers(program)
     if program.name in SWEEP_SCHEDULED:
@@ -85,7 +156,8 @@ def schedule_program(program: Program) -> Program:
         return schedule_depth_first(program, sweep_rank(math.isqrt(entries)))
     if program.name in STEP_RANKS:
         n = sum(1 for ins in program.instructions if ins.op == "output" and ins.array == 0)
-        return schedule_outputs_depth_first(program, STEP_RANKS[program.name](n))
+        return schedule_outputs_depth_first(program, STEP_RANKS[program.name](n, library_call_outputs(program)),
+                                            STEP_EAGER.get(program.name, lambda output: False))
     return program
 
 
@@ -95,15 +167,20 @@ def schedule_depth_first(program: Program, rank: Callable[[int], Any]) -> Progra
     return schedule_outputs_depth_first(program, lambda output: rank(output.index))
 
 
-def schedule_outputs_depth_first(program: Program, rank: Callable[[Instruction], Any]) -> Program:
+def schedule_outputs_depth_first(program: Program, rank: Callable[[Instruction], Any],
+                                 eager: Callable[[Instruction], bool] = lambda output: False) -> Program:
     """`schedule_depth_first` with the outputs ranked by their instruction (array and index), for
-    kernels with several output arrays."""
+    kernels with several output arrays.  The ``eager`` outputs are not ranked: each is written as soon as
+    the others' order has computed what it reads (its own operations then), so that a value two outputs
+    share is stored twice at once instead of kept live (or spilled) until a later write."""
     operands, _ = value_graph(program.instructions)
-    outputs = sorted((k for k, ins in enumerate(program.instructions) if ins.op == "output"),
-                     key=lambda k: (rank(program.instructions[k]), k))
+    instructions = program.instructions
+    outputs = [k for k, ins in enumerate(instructions) if ins.op == "output"]
+    ranked = sorted((k for k in outputs if not eager(instructions[k])), key=lambda k: (rank(instructions[k]), k))
     done = [False] * len(operands)
     order: list[int] = []
-    for root in outputs:
+
+    def visit(root: int) -> None:
         stack = [(root, False)]
         while stack:  # iterative post-order: an instruction after all of its operands
             k, expanded = stack.pop()
@@ -113,9 +190,42 @@ def schedule_outputs_depth_first(program: Program, rank: Callable[[Instruction],
                 done[k] = True
                 stack.append((k, True))
                 stack.extend((a, False) for a in reversed(operands[k]) if not done[a])
+
+    for root in ranked:
+        visit(root)
+    late = [k for k in outputs if eager(instructions[k])]
+    if late:
+        order = _with_eager_outputs(order, late, operands, done, visit)
     if len(order) != len(operands):  # an instruction no output reads: keep it, after the rest
         order += [k for k in range(len(operands)) if not done[k]]
     return allocate_registers(program, order, operands)
+
+
+def _with_eager_outputs(order: list[int], eager: list[int], operands: list[tuple[int, ...]], done: list[bool],
+                        visit: Callable[[int], None]) -> list[int]:
+    """``order`` with each of the ``eager`` outputs (and what only it reads) inserted right after the
+    last instruction of ``order`` it depends on; ``visit`` appends an output's missing operands depth
+    first to the list it was made with (then emptied and reused here)."""
+    position = {k: step for step, k in enumerate(order)}
+    ready: dict[int, int] = {}
+
+    def ready_at(k: int) -> int:  # the position in ``order`` after which k can be computed
+        if k not in ready:
+            ready[k] = position.get(k, max((ready_at(a) for a in operands[k]), default=-1))
+        return ready[k]
+
+    after: dict[int, list[int]] = {}
+    for k in eager:
+        after.setdefault(ready_at(k), []).append(k)
+    primary = list(order)
+    order.clear()
+    for k in after.get(-1, []):
+        visit(k)
+    for step, k in enumerate(primary):
+        order.append(k)
+        for output in after.get(step, []):
+            visit(output)
+    return order
 
 
 def schedule_for_registers(program: Program) -> Program:

@@ -7,7 +7,7 @@ May import: derivation, kinematics, the modules of its own package.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import casadi as ca
@@ -57,6 +57,11 @@ class StepRates:
     symbols: tuple[se.Symbol, ...]
     values: se.DenseMatrix  # the entries in q (what step_kinematics writes), trig symbols not substituted
     value: se.DenseMatrix
+    # what ``value`` is built from, for `step_rates_function`: per frame part its entries (an exact
+    # number or a frame symbol), the rows in q alone and the exact ∂f/∂name per row
+    parts: dict[str, list] = field(default_factory=dict)
+    second: se.DenseMatrix | None = None
+    coefficients: dict[str, list] = field(default_factory=dict)
 
 
 def step_rates(derivation: Derivation) -> StepRates:
@@ -84,20 +89,69 @@ def step_rates(derivation: Derivation) -> StepRates:
     def listed(part: str, size: int) -> list:
         return [exact[part, k] for k in range(size)]
 
-    axes, columns = listed("axis", 3 * n), listed("column", 3 * n)
-    derivatives = pose_name_rate_derivatives(
-        [axes[3 * i:3 * i + 3] for i in range(n)], [columns[3 * i:3 * i + 3] for i in range(n)],
-        [j.type == "revolute" for j in d.robot.joints], listed("rotation", 9) if g.rotation else None,
-        listed("rate_map", 9) if g.rate_map else None, list(qd), list(qr_d), se.Integer(0))
+    parts = {part: listed(part, sizes[part]) for part in FRAME_PARTS}
+    revolute = [j.type == "revolute" for j in d.robot.joints]
+    derivatives = rate_derivatives(parts, revolute, list(qd), list(qr_d), se.Integer(0))
     second = time_derivative(explicit, q, qd) * se.DenseMatrix(qr_d)  # rows in q: Σ ∂²f/∂q_i∂q_j q̇_i q̇_r,j
-    rows = [second[r] + sum((c[r] * derivatives[name] for name, c in by_name.items() if c[r] != 0), se.Integer(0))
-            for r in range(n)]
+    coefficients = {name: list(c) for name, c in by_name.items()}
+    rows = [second[r] + sum((c[r] * derivatives[name] for name, c in coefficients.items() if c[r] != 0),
+                            se.Integer(0)) for r in range(n)]
     value = substitute_matrices([se.DenseMatrix(rows)], mapping)[0]
     used = set().union(*(e.free_symbols for e in value))
     kept = [s for s in symbolic if s in used]
     entries = tuple(symbolic[s] for s in kept)
     values = se.DenseMatrix([frame_entry(g, rates, part, index) for part, index in entries])
-    return StepRates(entries, tuple(kept), values, value)
+    return StepRates(entries, tuple(kept), values, value, parts, substitute_matrices([second], mapping)[0],
+                     coefficients)
+
+
+def rate_derivatives(parts: dict[str, list], revolute: list[bool], qd: list, v: list, zero: Any) -> dict[str, Any]:
+    """`kinematics.pose_name_rate_derivatives` on the frame parts (`FRAME_PARTS`, flat lists)."""
+    n = len(revolute)
+    axes, columns = parts["axis"], parts["column"]
+    return pose_name_rate_derivatives(
+        [axes[3 * i:3 * i + 3] for i in range(n)], [columns[3 * i:3 * i + 3] for i in range(n)], revolute,
+        parts["rotation"] or None, parts["rate_map"] or None, qd, v, zero)
+
+
+def step_rates_function(derivation: Derivation, kernel: Kernel, rates: StepRates,
+                        signs: tuple[int, ...]) -> ca.Function:
+    """`<name>_step_rates` (J̄̇ q̇_r from the frame data) built on CasADi's graph, in the order
+    `kinematics.pose_name_rate_derivatives` runs: its sums over the joints accumulate from the base, as
+    written, where SymEngine's would be reordered (its Add is a set), so the printed kernel can run as
+    one loop over the joints (`schedule.schedule_by_joint`; panda_pose at -O2: 519 instructions per
+    call, against 616 for SymEngine's graph in CasADi's order, callgrind).  ``signs``: the entries
+    step_kinematics writes negated (`TaskDerivatives.frame_signs`).  The kernel's SymEngine form
+    (``rates.value``) when the graph would read a frame entry that SymEngine's simplification dropped."""
+    inputs = [ca.SX.sym(a.name, a.size) for a in kernel.inputs]
+    mapping = {s: inputs[k][i] for k, group in enumerate(kernel.symbols) for i, s in enumerate(group)}
+    frame = inputs[[a.name for a in kernel.inputs].index("frame")]
+    mapping |= {s: sign * frame[i] for i, (s, sign) in enumerate(zip(rates.symbols, signs, strict=True))}
+
+    dropped = ca.SX.sym("dropped")  # stands for every entry step_kinematics does not write
+
+    def converted(entry: se.Basic) -> Any:
+        return ca.SX(float(entry)) if entry.is_Number else mapping.get(entry, dropped)
+
+    parts = {part: [converted(e) for e in entries] for part, entries in rates.parts.items()}
+    named = {a.name: inputs[k] for k, a in enumerate(kernel.inputs)}
+    qd, qr_d = (named[name] for name in ("qd", "qr_d"))
+    n = derivation.robot.n
+    derivatives = rate_derivatives(parts, [j.type == "revolute" for j in derivation.robot.joints],
+                                   [qd[i] for i in range(n)], [qr_d[i] for i in range(n)], ca.SX(0))
+    second = to_casadi(list(rates.second), mapping, symengine_cse=n <= SYMENGINE_CSE_MAX_JOINTS)
+    rows = []
+    for r in range(n):
+        row = second[r]
+        for name, c in rates.coefficients.items():
+            if c[r] != 0:
+                row = row + float(c[r]) * derivatives[name]
+        rows.append(row)
+    output = ca.vertcat(*rows)
+    if ca.depends_on(output, dropped):
+        return casadi_function(kernel)
+    return ca.Function(kernel.name, inputs, [ca.densify(output)], [a.name for a in kernel.inputs],
+                       [f"out_{a.name}" for a in kernel.outputs], {"cse": True})
 
 
 class TaskDerivatives:
@@ -112,7 +166,8 @@ class TaskDerivatives:
     (x̄, J̄, J̄̇ together: panda 1037 symbolic, 494 geometric; puma560 329 symbolic, the smallest), so
     up to SYMENGINE_CSE_MAX_JOINTS joints all three (symbolic J̄̇, tangent on either J̄) are built for
     `<name>_kinematics` and the smallest is printed for every task kernel (each evaluates the same
-    J̄, J̄̇; the verification compares the choice with the symbolic J̄̇); above it, the geometric
+    J̄, J̄̇; the verification compares the choice with the symbolic J̄̇), except `<name>_step_kinematics`,
+    which has no J̄̇ and takes the form smallest for itself (`function`); above it, the geometric
     tangent form (20 random joints: 4430 operations, against 19188 differentiated)."""
 
     FORMS = ("differentiated", "geometric")
@@ -123,7 +178,9 @@ class TaskDerivatives:
         self.frame = frame  # the frame data step_kinematics writes (`StepRates.entries`)
         self.n = derivation.robot.n
         self._graphs: dict[str, dict[str, ca.SX]] = {}
+        self._signs: dict[str, tuple[int, ...]] = {}
         self._form: str | None = None
+        self._step_form: str | None = None  # the form step_kinematics is printed from (`function`)
 
     def graphs(self, form: str) -> dict[str, ca.SX]:
         if form not in self._graphs:
@@ -194,15 +251,46 @@ class TaskDerivatives:
         jbar_dot = ca.jtimes(jbar, ca.vertcat(s, q), ca.vertcat(*tangent, qd))
         trig_values = ca.vertcat(*[f(q[i]) for i in joints for f in (ca.sin, ca.cos)])
         xbar, jbar, jbar_dot, frame = ca.substitute([xbar, jbar, jbar_dot, frame], [s], [trig_values])
+        entries = [frame[i] for i in range(frame.numel())]
+        written = {e.element_hash() for v in (xbar, jbar) for e in (v[i] for i in range(v.numel()))}
+        signs = tuple(-1 if e.is_op(ca.OP_NEG) and e.element_hash() not in written else 1 for e in entries)
+        if entries:  # such an entry is written as its operand, and step_rates reads it negated
+            frame = ca.vertcat(*(e.dep(0) if sign < 0 else e for e, sign in zip(entries, signs, strict=True)))
+        self._signs[form] = signs
         return {"q": q, "qd": qd, "xbar": xbar, "Jbar": jbar, "Jbar_dot": jbar_dot, "sincos": trig_values,
                 "frame": frame}
 
+    def frame_signs(self) -> tuple[int, ...]:
+        """Per frame entry, +1, or −1 where step_kinematics writes it negated: the operand of a negation in
+        the printed graph that x̄ and J̄ do not write themselves (panda_pose: 8 negations fewer; CasADi folds
+        the sign into step_rates' sums)."""
+        form = self._step_form
+        if form is None:
+            raise RuntimeError("frame_signs needs step_kinematics' function first")
+        if form == "symbolic":
+            return (1,) * len(self.frame)
+        self.graphs(form)
+        return self._signs[form]
+
     def function(self, kernel: Kernel) -> ca.Function:
-        form = self.form()
+        """The kernel printed from `form`'s graph; step_kinematics (no J̄̇) from whichever graph gives it
+        the fewest operations itself (puma560: 136 geometric, against 227 in the symbolic form that is
+        smallest with J̄̇)."""
+        if kernel.name != "step_kinematics":
+            return self._function(kernel, self.form())
+        candidates = {form: self._function(kernel, form) for form in self._forms()}
+        self._step_form = min(candidates, key=lambda form: read_program(candidates[form]).operation_counts()["total"])
+        return candidates[self._step_form]
+
+    def _function(self, kernel: Kernel, form: str) -> ca.Function:
         return casadi_function(kernel) if form == "symbolic" else self._tangent_function(kernel, form)
 
+    def _forms(self) -> tuple[str, ...]:
+        """The forms `_choose` compares (only the geometric one above SYMENGINE_CSE_MAX_JOINTS)."""
+        return ("geometric",) if self.n > SYMENGINE_CSE_MAX_JOINTS else (*self.FORMS, "symbolic")
+
     def form(self) -> str:
-        """"symbolic", "differentiated" or "geometric": the graph every task kernel is printed from,
+        """"symbolic", "differentiated" or "geometric": the graph the task kernels are printed from,
         the one with the fewest operations for x̄, J̄, J̄̇ together (`<name>_kinematics`)."""
         if self._form is None:
             self._form = self._choose()
