@@ -84,6 +84,12 @@ STEP_EAGER: dict[str, Callable[[Instruction], bool]] = {"step_kinematics": lambd
 # base (`task_graph.step_rates_function`), panda_pose at -O2 519 instructions per call instead of 588 in
 # CasADi's order, panda 289 instead of 356, puma560 234 instead of 290 (callgrind)
 JOINT_SCHEDULED: dict[str, frozenset[str]] = {"step_rates": frozenset({"qd", "qr_d"})}
+# kernels whose input loads are printed once per reading instruction (`loads_per_use`), next to it: an input
+# element re-read from memory (often a memory operand of the arithmetic) costs less than a register kept
+# live across the kernel, which gcc spills and reloads; step_dynamics stores its outputs in between, so the
+# loads stay separate (panda and panda_pose at -O2: 2302 instructions per call instead of 2392, puma560 2077
+# instead of 2185, planar3 308 instead of 315, callgrind; copies of the constants as well measured mixed)
+LOADS_PER_USE = frozenset({"step_dynamics"})
 # the operations C prints as a libm call (sqrt and fabs are instructions at -O2)
 LIBRARY_CALLS = frozenset({"atan2", "atan", "asin", "acos", "sin", "cos", "tan", "exp", "log", "pow", "constpow"})
 
@@ -155,10 +161,39 @@ def schedule_program(program: Program, input_names: Sequence[str] = ()) -> Progr
         entries = sum(1 for ins in program.instructions if ins.op == "output")
         return schedule_depth_first(program, sweep_rank(math.isqrt(entries)))
     if program.name in STEP_RANKS:
+        if program.name in LOADS_PER_USE:
+            program = loads_per_use(program)
         n = sum(1 for ins in program.instructions if ins.op == "output" and ins.array == 0)
         return schedule_outputs_depth_first(program, STEP_RANKS[program.name](n, library_call_outputs(program)),
                                             STEP_EAGER.get(program.name, lambda output: False))
     return program
+
+
+def loads_per_use(program: Program) -> Program:
+    """The same computation with each input load copied once per instruction that reads it, every value
+    in its own register (SSA, for `allocate_registers`), so a depth-first order loads an input next to
+    each of its uses instead of keeping one load live across the whole kernel."""
+    operands, _ = value_graph(program.instructions)
+    old = program.instructions
+    new: list[Instruction] = []
+    renamed: dict[int, int] = {}  # an instruction that is not a load -> its position in ``new``
+    copies: dict[tuple[int, int], int] = {}  # (load, its reader) -> the copy's position in ``new``
+
+    def operand(a: int, reader: int) -> int:
+        if old[a].op != "input":
+            return renamed[a]
+        if (a, reader) not in copies:
+            copies[(a, reader)] = len(new)
+            new.append(replace(old[a], out=len(new)))
+        return copies[(a, reader)]
+
+    for k, ins in enumerate(old):
+        if ins.op == "input":
+            continue
+        args = tuple(operand(a, k) for a in operands[k])
+        renamed[k] = len(new)
+        new.append(replace(ins, out=ins.out if ins.op == "output" else len(new), args=args))
+    return replace(program, registers=len(new), instructions=tuple(new))
 
 
 def schedule_depth_first(program: Program, rank: Callable[[int], Any]) -> Program:
