@@ -153,6 +153,9 @@ def test_printed_forms_equal_their_values_exactly(name: str):
               step_terms(robot, geometry, q, qd, sym["qr_d"], sym["qr_dd"], phi, columns)]
     assert all(s.atoms for s in staged)  # the printed forms do use symbols
     for s in staged:
+        written = {}  # a symbol's definition may use earlier symbols (the step's wrenches use the motions')
+        for symbol, definition in s.atoms.items():
+            written[symbol] = definition.subs(written)
         for value, printed in zip(s.values, s.printed, strict=True):
-            written_out = printed.subs(s.atoms)
+            written_out = printed.subs(written)
             assert all(se.expand(a - b) == 0 for a, b in zip(value, written_out, strict=True))

@@ -25,6 +25,7 @@ from .rnea import (
     Geometry,
     LinkMotion,
     Pair,
+    WrenchNamer,
     link_motions,
     link_velocities,
     link_wrench_columns,
@@ -137,11 +138,13 @@ def per_joint_parameters(robot: Robot, phi_std: list[se.Basic]) -> dict[str, dic
 
 
 def joint_torques(robot: Robot, geometry: Geometry, q: list, qd: list, qr_d: list, qr_dd: list,
-                  phi_std: list[se.Basic], motions: list[LinkMotion] | None = None) -> se.DenseMatrix:
+                  phi_std: list[se.Basic], motions: list[LinkMotion] | None = None,
+                  name: WrenchNamer | None = None) -> se.DenseMatrix:
     """Ȳ_std(q, q̇, q̇_r, q̈_r)·φ_std with gravity and the per-joint terms F_V,i q̇_r,i + F_C,i sgn(q̇_r,i) +
-    I_a,i q̈_r,i (the inverse dynamics τ when q̇_r = q̇ and q̈_r = q̈); ``motions`` as in `rnea_torques`."""
+    I_a,i q̈_r,i (the inverse dynamics τ when q̇_r = q̇ and q̈_r = q̈); ``motions``, ``name`` as in `rnea_torques`."""
     joint = per_joint_parameters(robot, phi_std)
-    torque = rnea_torques(robot, q, qd, qr_d, qr_dd, phi_std, gravity=True, geometry=geometry, motions=motions)
+    torque = rnea_torques(robot, q, qd, qr_d, qr_dd, phi_std, gravity=True, geometry=geometry, motions=motions,
+                          name=name)
     return se.DenseMatrix([torque[i] + joint["FV"].get(i, 0) * qr_d[i] + joint["FC"].get(i, 0) * se.sign(qr_d[i])
                            + joint["IA"].get(i, 0) * qr_dd[i] for i in range(robot.n)])
 
@@ -186,7 +189,12 @@ def step_terms(robot: Robot, geometry: Geometry, q: list, qd: list, qr_d: list, 
     for column c of link k, so (Ȳ_stdᵀ r)_c = (J_v,k r)·f_c + (J_ω,k r)·n_c: one 6-vector per link
     instead of a sum over the rows of Ȳ (most of whose entries are structural zeros), and that
     6-vector is link k's velocity at joint rates r (`link_velocities`), not a Jacobian product.
-    Both also built from `Atoms` for the links' motions and velocities (``printed``)."""
+    Both also built from `Atoms` for the links' motions and velocities (``printed``), and for each link's
+    wrench and the wrench carried back from it: SymEngine flattens f_k + R F_{k+1} into one sum over the
+    links' terms, whose CSE then keeps every link's motion live until the backward recursion reads it;
+    with symbols for the wrenches it is the recursion (at -O2 in `codegen.schedule`'s order, callgrind:
+    panda 2245 instructions per call instead of 2302, puma560 2064 instead of 2077, planar3 312 instead
+    of 308; symbols for the sums before they are carried back measured worse)."""
     r = se.DenseMatrix([qr_d[i] - qd[i] for i in range(robot.n)])
     motions = link_motions(robot, q, qd, qr_d, qr_dd, local=geometry.local)
     # ω_k at r = q̇_r − q̇ from the pass above (the recursion is linear in the rates): ω_r − ω, no rotations
@@ -195,8 +203,13 @@ def step_terms(robot: Robot, geometry: Geometry, q: list, qd: list, qr_d: list, 
     atom_motions = [atoms.motion(m, k) for k, m in enumerate(motions)]
     atom_velocities = [(atoms.matrix(v, f"v{k}"), atoms.matrix(w, f"wv{k}")) for k, (v, w) in enumerate(velocities)]
 
-    def terms(motions: list[LinkMotion], velocities: list) -> list[se.DenseMatrix]:
-        torque = joint_torques(robot, geometry, q, qd, qr_d, qr_dd, phi_std, motions)
+    def wrench_atoms(kind: str, k: int, force: se.DenseMatrix, moment: se.DenseMatrix) -> tuple[se.DenseMatrix, ...]:
+        prefix = {"f": "fw", "F": "fc"}[kind]  # link k's own wrench, the one carried back from link k
+        return atoms.matrix(force, f"{prefix}f{k}"), atoms.matrix(moment, f"{prefix}m{k}")
+
+    def terms(motions: list[LinkMotion], velocities: list,
+              name: WrenchNamer | None = None) -> list[se.DenseMatrix]:
+        torque = joint_torques(robot, geometry, q, qd, qr_d, qr_dd, phi_std, motions, name)
         gradient: list[se.Basic] = []
         for k, (motion, link, (v, w)) in enumerate(zip(motions, robot.links, velocities, strict=True)):
             for force, moment in link_wrench_columns(motion):
@@ -205,4 +218,4 @@ def step_terms(robot: Robot, geometry: Geometry, q: list, qd: list, qr_d: list, 
             gradient += [per_joint[kind] * r[k] for kind, value in joint_parameter_values(link) if value is not None]
         return [torque, se.DenseMatrix([gradient[c] for c in kept_columns])]
 
-    return Staged(terms(motions, velocities), terms(atom_motions, atom_velocities), atoms.definitions)
+    return Staged(terms(motions, velocities), terms(atom_motions, atom_velocities, wrench_atoms), atoms.definitions)

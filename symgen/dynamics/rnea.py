@@ -29,6 +29,8 @@ from ..kinematics import base_pose, joint_parts, local_transforms
 from .lagrange import joint_parameter_count, joint_parameter_values, link_jacobians
 
 Vector = se.DenseMatrix
+# (kind, link index, force, moment) -> the wrench to use in their place (`joint_torques`)
+WrenchNamer = Callable[[str, int, Vector, Vector], tuple[Vector, Vector]]
 
 
 def _cross(a: Vector, b: Vector) -> Vector:
@@ -230,11 +232,12 @@ def rnea_regressor(robot: Robot, q: list, qd: list, qr_d: list, qr_dd: list,
 
 def rnea_torques(robot: Robot, q: list, qd: list, qr_d: list, qr_dd: list, phi_std: list,
                  gravity: bool = True, geometry: Geometry | None = None,
-                 motions: list[LinkMotion] | None = None) -> se.DenseMatrix:
+                 motions: list[LinkMotion] | None = None, name: WrenchNamer | None = None) -> se.DenseMatrix:
     """Ȳ_std(q, q̇, q̇_r, q̈_r)·φ_std without friction, with the parameters folded into each link's
     wrench before it is projected (what an inverse-dynamics routine does): far fewer operations
     than the regressor times φ when several such evaluations are needed.  ``motions`` as in
-    `rnea_regressor` (the forward recursion with this ``gravity``)."""
+    `rnea_regressor` (the forward recursion with this ``gravity``); ``name`` as in `joint_torques`,
+    also given each link's own wrench ("f", k)."""
     geometry = geometry or link_geometry(robot, q)
     wrenches, offset = [], 0
     motions = motions if motions is not None else link_motions(robot, q, qd, qr_d, qr_dd, gravity, geometry.local)
@@ -244,16 +247,18 @@ def rnea_torques(robot: Robot, q: list, qd: list, qr_d: list, qr_dd: list, phi_s
             if value != 0:
                 force, moment = force + f * value, moment + m * value
         offset += 10 + joint_parameter_count(link)
-        wrenches.append((force, moment))
-    return joint_torques(robot, geometry.local, wrenches)
+        wrenches.append(name("f", len(wrenches), force, moment) if name else (force, moment))
+    return joint_torques(robot, geometry.local, wrenches, name)
 
 
-def joint_torques(robot: Robot, local: list, wrenches: list[tuple[Vector, Vector]]) -> se.DenseMatrix:
+def joint_torques(robot: Robot, local: list, wrenches: list[tuple[Vector, Vector]],
+                  name: WrenchNamer | None = None) -> se.DenseMatrix:
     """τ from the link wrenches (force, moment about o_k, frame k) by the backward recursion: the
     wrench of links k…n is carried into frame k−1 (F' = R F, N' = R N + p × F') and projected on
     joint k's axis in its axis frame.  The same τ_i = Σ_k J_v,k[:, i]·f_k + J_ω,k[:, i]·n_k as the
     Jacobians give, in O(n) vector steps instead of O(n²) dot products (each R is an exact
-    rotation about one axis, each p mostly one number: a step is about 25 operations)."""
+    rotation about one axis, each p mostly one number: a step is about 25 operations).  ``name``, if
+    given, replaces each carried wrench ("F", k) by what it returns (symbols standing for it)."""
     n = robot.n
     torque: list[se.Basic] = [se.Integer(0)] * n
     force, moment = se.zeros(3, 1), se.zeros(3, 1)
@@ -265,6 +270,8 @@ def joint_torques(robot: Robot, local: list, wrenches: list[tuple[Vector, Vector
         rot, pos = local[k]
         force = rot * force
         moment = rot * moment + _cross(pos, force)
+        if name:
+            force, moment = name("F", k, force, moment)
         if parts.axis_in_parent:  # axis frame k − 1
             torque[k] = _along_axis(robot.joints[k].type, parts.axis, force, moment)
     return se.DenseMatrix(torque)
