@@ -90,6 +90,11 @@ JOINT_SCHEDULED: dict[str, frozenset[str]] = {"step_rates": frozenset({"qd", "qr
 # loads stay separate (panda and panda_pose at -O2: 2302 instructions per call instead of 2392, puma560 2077
 # instead of 2185, planar3 308 instead of 315, callgrind; copies of the constants as well measured mixed)
 LOADS_PER_USE = frozenset({"step_dynamics"})
+# kernels whose depth-first walk computes an instruction's operands in decreasing `register_need`
+# (Sethi–Ullman; CasADi's order otherwise): step_dynamics, with `LOADS_PER_USE` and the wrench symbols of
+# `dynamics.printed_model.step_terms`, panda at -O2 2230 instructions per call instead of 2245, puma560 2044
+# instead of 2064, planar3 308 instead of 312 (callgrind)
+NEEDIER_FIRST = frozenset({"step_dynamics"})
 # the operations C prints as a libm call (sqrt and fabs are instructions at -O2)
 LIBRARY_CALLS = frozenset({"atan2", "atan", "asin", "acos", "sin", "cos", "tan", "exp", "log", "pow", "constpow"})
 
@@ -165,7 +170,8 @@ def schedule_program(program: Program, input_names: Sequence[str] = ()) -> Progr
             program = loads_per_use(program)
         n = sum(1 for ins in program.instructions if ins.op == "output" and ins.array == 0)
         return schedule_outputs_depth_first(program, STEP_RANKS[program.name](n, library_call_outputs(program)),
-                                            STEP_EAGER.get(program.name, lambda output: False))
+                                            STEP_EAGER.get(program.name, lambda output: False),
+                                            program.name in NEEDIER_FIRST)
     return program
 
 
@@ -203,13 +209,16 @@ def schedule_depth_first(program: Program, rank: Callable[[int], Any]) -> Progra
 
 
 def schedule_outputs_depth_first(program: Program, rank: Callable[[Instruction], Any],
-                                 eager: Callable[[Instruction], bool] = lambda output: False) -> Program:
+                                 eager: Callable[[Instruction], bool] = lambda output: False,
+                                 needier_first: bool = False) -> Program:
     """`schedule_depth_first` with the outputs ranked by their instruction (array and index), for
     kernels with several output arrays.  The ``eager`` outputs are not ranked: each is written as soon as
     the others' order has computed what it reads (its own operations then), so that a value two outputs
-    share is stored twice at once instead of kept live (or spilled) until a later write."""
+    share is stored twice at once instead of kept live (or spilled) until a later write.  With
+    ``needier_first`` an instruction's operands are computed in decreasing `register_need`, else in order."""
     operands, _ = value_graph(program.instructions)
     instructions = program.instructions
+    need = register_need(operands) if needier_first else [0] * len(operands)
     outputs = [k for k, ins in enumerate(instructions) if ins.op == "output"]
     ranked = sorted((k for k in outputs if not eager(instructions[k])), key=lambda k: (rank(instructions[k]), k))
     done = [False] * len(operands)
@@ -224,7 +233,8 @@ def schedule_outputs_depth_first(program: Program, rank: Callable[[Instruction],
             elif not done[k]:
                 done[k] = True
                 stack.append((k, True))
-                stack.extend((a, False) for a in reversed(operands[k]) if not done[a])
+                todo = sorted((a for a in operands[k] if not done[a]), key=lambda a: -need[a])  # stable
+                stack.extend((a, False) for a in reversed(todo))
 
     for root in ranked:
         visit(root)
@@ -234,6 +244,16 @@ def schedule_outputs_depth_first(program: Program, rank: Callable[[Instruction],
     if len(order) != len(operands):  # an instruction no output reads: keep it, after the rest
         order += [k for k in range(len(operands)) if not done[k]]
     return allocate_registers(program, order, operands)
+
+
+def register_need(operands: list[tuple[int, ...]]) -> list[int]:
+    """Sethi–Ullman numbers on the value graph, shared values counted as trees: the registers an
+    instruction's value needs, max(n₁, n₂ + 1) for operands needing n₁ ≥ n₂, 1 for a leaf."""
+    need: list[int] = []
+    for reads in operands:
+        ns = sorted((need[a] for a in dict.fromkeys(reads)), reverse=True)
+        need.append(max(ns[0], ns[1] + 1) if len(ns) > 1 else ns[0] if ns else 1)
+    return need
 
 
 def _with_eager_outputs(order: list[int], eager: list[int], operands: list[tuple[int, ...]], done: list[bool],
