@@ -15,6 +15,8 @@ from oracles import run_program
 
 from symgen.codegen.program import Instruction, read_program
 from symgen.codegen.schedule import (
+    loads_per_use,
+    register_need,
     schedule_by_joint,
     schedule_depth_first,
     schedule_for_registers,
@@ -44,7 +46,9 @@ SCHEDULES = {"registers": schedule_for_registers,
                                                                                              step_dynamics_rank),
              "depth first, second array eager": lambda program: schedule_outputs_depth_first(
                  program, lambda output: output.index, lambda output: output.array == 1),
-             "joint by joint on y": lambda program: schedule_by_joint(program, frozenset({1}))}
+             "joint by joint on y": lambda program: schedule_by_joint(program, frozenset({1})),
+             "loads per use, needier operands first": lambda program: schedule_outputs_depth_first(
+                 loads_per_use(program), step_dynamics_rank, needier_first=True)}
 
 
 @pytest.mark.parametrize("seed", range(8))
@@ -54,7 +58,10 @@ def test_scheduled_program_matches_casadi_bit_for_bit(seed: int, schedule: str):
     function = random_function(rng, 60 + 40 * seed)
     original = read_program(function)
     scheduled = SCHEDULES[schedule](original)
-    assert sorted(i.op for i in scheduled.instructions) == sorted(i.op for i in original.instructions)
+    def operations(program):  # the loads may be copied (`loads_per_use`), nothing else
+        return sorted(i.op for i in program.instructions if i.op != "input")
+
+    assert operations(scheduled) == operations(original)
     for _ in range(5):
         inputs = [rng.uniform(-2, 2, 4), rng.uniform(-2, 2, 3)]
         expected = [np.asarray(v, dtype=float).ravel() for v in function(*inputs)]
@@ -102,6 +109,21 @@ def test_an_eager_output_is_written_once_what_it_reads_is_computed():
     assert [i.op for i in scheduled.instructions] == ["input", "input", "mul", "output", "const", "add", "output",
                                                       "input", "neg", "output", "sq", "sub", "output"]
     np.testing.assert_array_equal(run_program(scheduled, [np.array([0.5, -2.0, 3.0])], [2, 2])[1], [-1.0, -3.0])
+
+
+def test_loads_per_use_loads_an_input_next_to_each_reader():
+    """x0 is read by a product and by the add: two loads of it, the add's just before the add (after the
+    constant); the Sethi–Ullman need of (x0 x1)(x0 + x1) as a tree: leaves 1, each pair of leaves 2, the
+    product of the two pairs 3."""
+    x = ca.SX.sym("x", 2)
+    function = ca.Function("f", [x], [ca.vertcat(x[0] * x[1] * x[1], x[0] + 1)])
+    program = loads_per_use(read_program(function))
+    assert sum(1 for i in program.instructions if i.op == "input" and i.index == 0) == 2
+    scheduled = schedule_outputs_depth_first(program, lambda output: output.index, needier_first=True)
+    ops = [i.op for i in scheduled.instructions]
+    assert ops.index("input") < ops.index("mul") and ops[ops.index("add") - 2] == "input"
+    np.testing.assert_array_equal(run_program(scheduled, [np.array([3.0, -2.0])], [2])[0], [12.0, 4.0])
+    assert register_need([(), (), (0, 1), (), (), (3, 4), (2, 5)]) == [1, 1, 2, 1, 1, 2, 3]
 
 
 def test_joint_by_joint_runs_each_stage_after_the_joints_before_it():
