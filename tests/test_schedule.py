@@ -112,8 +112,8 @@ def test_an_eager_output_is_written_once_what_it_reads_is_computed():
 
 
 def test_loads_per_use_loads_an_input_next_to_each_reader():
-    """x0 is read by a product and by the add: two loads of it, the add's just before the add (after the
-    constant); the Sethi–Ullman need of (x0 x1)(x0 + x1) as a tree: leaves 1, each pair of leaves 2, the
+    """x0 is read by a product and by the add: two loads of it, the add's right before the add's constant
+    and the add; the Sethi–Ullman need of (x0 x1)(x0 + x1) as a tree: leaves 1, each pair of leaves 2, the
     product of the two pairs 3."""
     x = ca.SX.sym("x", 2)
     function = ca.Function("f", [x], [ca.vertcat(x[0] * x[1] * x[1], x[0] + 1)])
