@@ -131,7 +131,8 @@ def context(job: RenderInput) -> dict:
     spelling = Spelling(prefix, f"{prefix}_real", "fabs" + printer.suffix, printer.literal(1.0), printer.literal(0.0))
     n = job.params.robot.n
     jbar_rows, jbar_dot_rows = jbar_structure(job.kernels)
-    products = {"rates": rate_lines(jbar_rows, jbar_dot_rows, n), "torque": torque_lines(jbar_rows, n)}
+    units = jbar_units(job.kernels)
+    products = {"rates": rate_lines(jbar_rows, jbar_dot_rows, n, units), "torque": torque_lines(jbar_rows, n, units)}
     checks = step_checks(n, job.params.p, printer.literal(0.0), "fabs" + printer.suffix, jbar_dot_rows,
                          shared["solve"])
     trig = any(k["trig"] for k in kernels)
@@ -170,6 +171,14 @@ def step_checks(n: int, p: int, zero: str, fabs: str, variable_rows: list[list[i
             "torque": sum_lines("nonfinite", [(("tau",), n)], FINITE_TERM, spelling), "result": result,
             "phi": sum_lines("nonfinite", [(("s->phi",), p)], FINITE_TERM, spelling),
             "gains": sum_lines("negative", [(("s->alpha", "s->Kr"), n), (("s->Gamma",), p)], GAIN_TERM, spelling)}
+
+
+def jbar_units(kernels: list[Kernel]) -> dict[int, int]:
+    """The offsets in J̄ (row-major) of its entries that are exactly 1 or −1, with their signs (a
+    joint-selection row's c = 1): the step's products print them without a load or a multiply."""
+    jbar = next(k.expressions[0] for k in kernels if k.name == "Jbar")
+    return {i * jbar.cols + j: int(jbar[i, j]) for i in range(jbar.rows) for j in range(jbar.cols)
+            if jbar[i, j] == 1 or jbar[i, j] == -1}
 
 
 def sincos_size(kernels: list[Kernel]) -> int:
