@@ -137,7 +137,10 @@ def context(job: RenderInput) -> dict:
                          shared["solve"])
     trig = any(k["trig"] for k in kernels)
     joint_sincos = joint_sincos_lines(prefix, job.real, n, printer.literal, printer.suffix) if trig else []
-    return {**shared, "unrolled": unrolled_solve(shared["solve"], n, spelling), "products": products, "checks": checks,
+    outside = {r * n + j: units.get(r * n + j, 0) for r in shared["solve"]["free_rows"]
+               for _, j, _ in shared["solve"]["selections"] if j not in jbar_rows[r] or r * n + j in units}
+    unrolled = unrolled_solve({**shared["solve"], "outside": outside}, n, spelling)
+    return {**shared, "unrolled": unrolled, "products": products, "checks": checks,
             "joint_sincos": joint_sincos, "state_lines": state_lines(prefix, n, job.params.p),
             "kernels": kernels, "zero": printer.literal(0.0), "fabs": "fabs" + printer.suffix,
             "infinity": infinity, "sincos_size": sincos_size(job.kernels), "frame_size": frame_size(job.kernels),

@@ -18,7 +18,9 @@ The gather of the block and max|A_ij| are one pass; an exact zero of the block (
 plan, `jbar_structure`) is stored as 0 without a load, and in column 0, where the candidates are
 J̄'s own entries, its row is neither searched nor swapped (|0| > big is never true); the last
 column, whose pivot row is always its own, has no search and no swap; a selection with c = 1 is
-read off without a multiply (b·1.0 is b).
+read off without a multiply (b·1.0 is b).  In the block rows' selected columns (the plan's ``outside``, when
+given: offset in J̄ -> 0, 1 or −1 for its exact entries) an exact zero is left out of t and ±1 not
+multiplied, the same numbers up to the sign of an exactly zero t (as the step's products skip them).
 
 A NaN or ±Inf anywhere in the block ends the factorisation with 0 (SINGULAR), with no test of its
 own: an Inf makes scale infinite, so no pivot is above tol·scale; a NaN is never chosen as a pivot
@@ -128,9 +130,11 @@ def _solve(solve: dict, n: int, c: Spelling) -> list[str]:
         lines.append("(void)Jbar;                                      /* no joint selection reads it */")
     lines += [f"x[{joint}] = b[{row}];" if inverse == c.one else f"x[{joint}] = b[{row}] * {inverse};"
               for row, joint, inverse in selections]
+    signs = solve.get("outside", {})  # J̄'s exact entries in the selected columns: 0 or ±1 (absent: variable)
     for p, r in enumerate(solve["free_rows"]):
-        lines.append(f"t[{p * k}] = b[{r}]" + "".join(f" - Jbar[{r * n + joint}] * x[{joint}]"
-                                                       for _, joint, _ in selections) + ";")
+        terms = [(r * n + joint, f"x[{joint}]") for _, joint, _ in selections]
+        lines.append(f"t[{p * k}] = b[{r}]" + "".join(_minus(offset, x, signs.get(offset)) for offset, x in terms
+                                                       if signs.get(offset) != 0) + ";")
     for i in range(k):
         if k > 1:
             lines.append(f"r{i} = LU + pivot[{i}];")
@@ -140,3 +144,10 @@ def _solve(solve: dict, n: int, c: Spelling) -> list[str]:
         lines.append(f"y{i} = (y{i}{terms}) * inv_diag[{i}];" if terms else f"y{i} = y{i} * inv_diag[{i}];")
         lines.append(f"x[{joint}] = y{i};")
     return lines
+
+
+def _minus(offset: int, x: str, sign: int | None) -> str:
+    """`` - J̄[offset]·x``, or for an exact ±1 entry `` - x`` or `` + x`` (the same number)."""
+    if sign is None:
+        return f" - Jbar[{offset}] * {x}"
+    return f" - {x}" if sign > 0 else f" + {x}"
