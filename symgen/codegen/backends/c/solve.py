@@ -126,8 +126,6 @@ def _solve(solve: dict, n: int, c: Spelling) -> list[str]:
     lines = [f"{c.real} t[{(k - 1) * k + 1}], {', '.join(f'y{i}' for i in range(k))};",
              f"const {c.real} {', '.join(f'*r{i}' for i in range(k))};" if k > 1 else
              "(void)LU;                                        /* 1 x 1: U is 1 / inv_diag[0] */"]
-    if not selections:
-        lines.append("(void)Jbar;                                      /* no joint selection reads it */")
     lines += [f"x[{joint}] = b[{row}];" if inverse == c.one else f"x[{joint}] = b[{row}] * {inverse};"
               for row, joint, inverse in selections]
     signs = solve.get("outside", {})  # J̄'s exact entries in the selected columns: 0 or ±1 (absent: variable)
@@ -135,6 +133,8 @@ def _solve(solve: dict, n: int, c: Spelling) -> list[str]:
         terms = [(r * n + joint, f"x[{joint}]") for _, joint, _ in selections]
         lines.append(f"t[{p * k}] = b[{r}]" + "".join(_minus(offset, x, signs.get(offset)) for offset, x in terms
                                                        if signs.get(offset) != 0) + ";")
+    if not any("Jbar" in line for line in lines):
+        lines.insert(2, "(void)Jbar;                                      /* no joint selection reads it */")
     for i in range(k):
         if k > 1:
             lines.append(f"r{i} = LU + pivot[{i}];")
