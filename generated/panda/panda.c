@@ -11702,9 +11702,9 @@ static void panda_solve(const panda_real LU[9], const int pivot[3], const panda_
     x[4] = b[4];
     x[5] = b[5];
     x[6] = b[6];
-    t[0] = b[0] - Jbar[2] * x[2] - Jbar[4] * x[4] - Jbar[5] * x[5] - Jbar[6] * x[6];
-    t[3] = b[1] - Jbar[9] * x[2] - Jbar[11] * x[4] - Jbar[12] * x[5] - Jbar[13] * x[6];
-    t[6] = b[2] - Jbar[16] * x[2] - Jbar[18] * x[4] - Jbar[19] * x[5] - Jbar[20] * x[6];
+    t[0] = b[0] - Jbar[2] * x[2] - Jbar[4] * x[4] - Jbar[5] * x[5];
+    t[3] = b[1] - Jbar[9] * x[2] - Jbar[11] * x[4] - Jbar[12] * x[5];
+    t[6] = b[2] - Jbar[16] * x[2] - Jbar[18] * x[4] - Jbar[19] * x[5];
     r0 = LU + pivot[0];
     y0 = t[pivot[0]];
     r1 = LU + pivot[1];
@@ -11880,16 +11880,16 @@ static int panda_step_into(panda_state *s, const panda_real q[7], const panda_re
             - Jbar[19] * qd[5];
     acc = xbar_d_ddot[2] - Jbar_dot_qr_d[2];
     b[2] = acc + s->alpha[2] * e_dot;
-    e_dot = xbar_d_dot[3] - Jbar[23] * qd[2];
+    e_dot = xbar_d_dot[3] - qd[2];
     acc = xbar_d_ddot[3];
     b[3] = acc + s->alpha[3] * e_dot;
-    e_dot = xbar_d_dot[4] - Jbar[32] * qd[4];
+    e_dot = xbar_d_dot[4] - qd[4];
     acc = xbar_d_ddot[4];
     b[4] = acc + s->alpha[4] * e_dot;
-    e_dot = xbar_d_dot[5] - Jbar[40] * qd[5];
+    e_dot = xbar_d_dot[5] - qd[5];
     acc = xbar_d_ddot[5];
     b[5] = acc + s->alpha[5] * e_dot;
-    e_dot = xbar_d_dot[6] - Jbar[48] * qd[6];
+    e_dot = xbar_d_dot[6] - qd[6];
     acc = xbar_d_ddot[6];
     b[6] = acc + s->alpha[6] * e_dot;
 
@@ -11899,11 +11899,11 @@ static int panda_step_into(panda_state *s, const panda_real q[7], const panda_re
     /* Eq. (20): tau = Ybar phi + K_r (qr_d - qd) + Jbar^T e (structural zeros skipped) */
     tau[0] = Ybar_phi[0] + s->Kr[0] * (qr_d[0] - qd[0]) + Jbar[0] * e[0] + Jbar[7] * e[1];
     tau[1] = Ybar_phi[1] + s->Kr[1] * (qr_d[1] - qd[1]) + Jbar[1] * e[0] + Jbar[8] * e[1] + Jbar[15] * e[2];
-    tau[2] = Ybar_phi[2] + s->Kr[2] * (qr_d[2] - qd[2]) + Jbar[2] * e[0] + Jbar[9] * e[1] + Jbar[16] * e[2] + Jbar[23] * e[3];
+    tau[2] = Ybar_phi[2] + s->Kr[2] * (qr_d[2] - qd[2]) + Jbar[2] * e[0] + Jbar[9] * e[1] + Jbar[16] * e[2] + e[3];
     tau[3] = Ybar_phi[3] + s->Kr[3] * (qr_d[3] - qd[3]) + Jbar[3] * e[0] + Jbar[10] * e[1] + Jbar[17] * e[2];
-    tau[4] = Ybar_phi[4] + s->Kr[4] * (qr_d[4] - qd[4]) + Jbar[4] * e[0] + Jbar[11] * e[1] + Jbar[18] * e[2] + Jbar[32] * e[4];
-    tau[5] = Ybar_phi[5] + s->Kr[5] * (qr_d[5] - qd[5]) + Jbar[5] * e[0] + Jbar[12] * e[1] + Jbar[19] * e[2] + Jbar[40] * e[5];
-    tau[6] = Ybar_phi[6] + s->Kr[6] * (qr_d[6] - qd[6]) + Jbar[48] * e[6];
+    tau[4] = Ybar_phi[4] + s->Kr[4] * (qr_d[4] - qd[4]) + Jbar[4] * e[0] + Jbar[11] * e[1] + Jbar[18] * e[2] + e[4];
+    tau[5] = Ybar_phi[5] + s->Kr[5] * (qr_d[5] - qd[5]) + Jbar[5] * e[0] + Jbar[12] * e[1] + Jbar[19] * e[2] + e[5];
+    tau[6] = Ybar_phi[6] + s->Kr[6] * (qr_d[6] - qd[6]) + e[6];
 
     /* Eq. (21), explicit Euler over dt, when adapting: phi-hat updated in place (phi_before keeps it) and
      * tested in the same pass; overflow is tested before saturation and projection, which would clip an Inf.

@@ -12915,11 +12915,11 @@ static int panda_pose_step_into(panda_pose_state *s, const panda_pose_real q[7],
             - Jbar[33] * qd[5] - Jbar[34] * qd[6];
     acc = xbar_d_ddot[4] - Jbar_dot_qr_d[4];
     b[4] = acc + s->alpha[4] * e_dot;
-    e_dot = xbar_d_dot[5] - Jbar[35] * qd[0] - Jbar[36] * qd[1] - Jbar[37] * qd[2] - Jbar[38] * qd[3]
+    e_dot = xbar_d_dot[5] - qd[0] - Jbar[36] * qd[1] - Jbar[37] * qd[2] - Jbar[38] * qd[3]
             - Jbar[39] * qd[4] - Jbar[40] * qd[5] - Jbar[41] * qd[6];
     acc = xbar_d_ddot[5] - Jbar_dot_qr_d[5];
     b[5] = acc + s->alpha[5] * e_dot;
-    e_dot = xbar_d_dot[6] - Jbar[44] * qd[2];
+    e_dot = xbar_d_dot[6] - qd[2];
     acc = xbar_d_ddot[6];
     b[6] = acc + s->alpha[6] * e_dot;
 
@@ -12927,11 +12927,11 @@ static int panda_pose_step_into(panda_pose_state *s, const panda_pose_real q[7],
     /* Eq. (19): Ybar phi and Ybar^T r, r = qr_d - qd, without forming Ybar (sin, cos shared) */
     panda_pose_step_dynamics(sincos, q, qd, qr_d, qr_dd, s->phi, Ybar_phi, Ybar_T_r);
     /* Eq. (20): tau = Ybar phi + K_r (qr_d - qd) + Jbar^T e (structural zeros skipped) */
-    tau[0] = Ybar_phi[0] + s->Kr[0] * (qr_d[0] - qd[0]) + Jbar[0] * e[0] + Jbar[7] * e[1] + Jbar[35] * e[5];
+    tau[0] = Ybar_phi[0] + s->Kr[0] * (qr_d[0] - qd[0]) + Jbar[0] * e[0] + Jbar[7] * e[1] + e[5];
     tau[1] = Ybar_phi[1] + s->Kr[1] * (qr_d[1] - qd[1]) + Jbar[1] * e[0] + Jbar[8] * e[1] + Jbar[15] * e[2] + Jbar[22] * e[3]
             + Jbar[29] * e[4] + Jbar[36] * e[5];
     tau[2] = Ybar_phi[2] + s->Kr[2] * (qr_d[2] - qd[2]) + Jbar[2] * e[0] + Jbar[9] * e[1] + Jbar[16] * e[2] + Jbar[23] * e[3]
-            + Jbar[30] * e[4] + Jbar[37] * e[5] + Jbar[44] * e[6];
+            + Jbar[30] * e[4] + Jbar[37] * e[5] + e[6];
     tau[3] = Ybar_phi[3] + s->Kr[3] * (qr_d[3] - qd[3]) + Jbar[3] * e[0] + Jbar[10] * e[1] + Jbar[17] * e[2] + Jbar[24] * e[3]
             + Jbar[31] * e[4] + Jbar[38] * e[5];
     tau[4] = Ybar_phi[4] + s->Kr[4] * (qr_d[4] - qd[4]) + Jbar[4] * e[0] + Jbar[11] * e[1] + Jbar[18] * e[2] + Jbar[25] * e[3]

@@ -3094,7 +3094,7 @@ static int planar4_step_into(planar4_state *s, const planar4_real q[4], const pl
     e_dot = xbar_d_dot[2] - Jbar[9] * qd[1] - Jbar[10] * qd[2] - Jbar[11] * qd[3];
     acc = xbar_d_ddot[2] - Jbar_dot_qr_d[2];
     b[2] = acc + s->alpha[2] * e_dot;
-    e_dot = xbar_d_dot[3] - Jbar[13] * qd[1];
+    e_dot = xbar_d_dot[3] - qd[1];
     acc = xbar_d_ddot[3];
     b[3] = acc + s->alpha[3] * e_dot;
 
@@ -3103,7 +3103,7 @@ static int planar4_step_into(planar4_state *s, const planar4_real q[4], const pl
     planar4_step_dynamics(sincos, q, qd, qr_d, qr_dd, s->phi, Ybar_phi, Ybar_T_r);
     /* Eq. (20): tau = Ybar phi + K_r (qr_d - qd) + Jbar^T e (structural zeros skipped) */
     tau[0] = Ybar_phi[0] + s->Kr[0] * (qr_d[0] - qd[0]) + Jbar[0] * e[0] + Jbar[4] * e[1];
-    tau[1] = Ybar_phi[1] + s->Kr[1] * (qr_d[1] - qd[1]) + Jbar[1] * e[0] + Jbar[5] * e[1] + Jbar[9] * e[2] + Jbar[13] * e[3];
+    tau[1] = Ybar_phi[1] + s->Kr[1] * (qr_d[1] - qd[1]) + Jbar[1] * e[0] + Jbar[5] * e[1] + Jbar[9] * e[2] + e[3];
     tau[2] = Ybar_phi[2] + s->Kr[2] * (qr_d[2] - qd[2]) + Jbar[2] * e[0] + Jbar[6] * e[1] + Jbar[10] * e[2];
     tau[3] = Ybar_phi[3] + s->Kr[3] * (qr_d[3] - qd[3]) + Jbar[3] * e[0] + Jbar[7] * e[1] + Jbar[11] * e[2];
 

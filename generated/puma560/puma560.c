@@ -9312,9 +9312,9 @@ static void puma560_solve(const puma560_real LU[9], const int pivot[3], const pu
     x[3] = b[3];
     x[4] = b[4];
     x[5] = b[5];
-    t[0] = b[0] - Jbar[3] * x[3] - Jbar[4] * x[4] - Jbar[5] * x[5];
-    t[3] = b[1] - Jbar[9] * x[3] - Jbar[10] * x[4] - Jbar[11] * x[5];
-    t[6] = b[2] - Jbar[15] * x[3] - Jbar[16] * x[4] - Jbar[17] * x[5];
+    t[0] = b[0] - Jbar[3] * x[3] - Jbar[4] * x[4];
+    t[3] = b[1] - Jbar[9] * x[3] - Jbar[10] * x[4];
+    t[6] = b[2] - Jbar[15] * x[3] - Jbar[16] * x[4];
     r0 = LU + pivot[0];
     y0 = t[pivot[0]];
     r1 = LU + pivot[1];
@@ -9483,13 +9483,13 @@ static int puma560_step_into(puma560_state *s, const puma560_real q[6], const pu
     e_dot = xbar_d_dot[2] - Jbar[13] * qd[1] - Jbar[14] * qd[2] - Jbar[15] * qd[3] - Jbar[16] * qd[4];
     acc = xbar_d_ddot[2] - Jbar_dot_qr_d[2];
     b[2] = acc + s->alpha[2] * e_dot;
-    e_dot = xbar_d_dot[3] - Jbar[21] * qd[3];
+    e_dot = xbar_d_dot[3] - qd[3];
     acc = xbar_d_ddot[3];
     b[3] = acc + s->alpha[3] * e_dot;
-    e_dot = xbar_d_dot[4] - Jbar[28] * qd[4];
+    e_dot = xbar_d_dot[4] - qd[4];
     acc = xbar_d_ddot[4];
     b[4] = acc + s->alpha[4] * e_dot;
-    e_dot = xbar_d_dot[5] - Jbar[35] * qd[5];
+    e_dot = xbar_d_dot[5] - qd[5];
     acc = xbar_d_ddot[5];
     b[5] = acc + s->alpha[5] * e_dot;
 
@@ -9500,9 +9500,9 @@ static int puma560_step_into(puma560_state *s, const puma560_real q[6], const pu
     tau[0] = Ybar_phi[0] + s->Kr[0] * (qr_d[0] - qd[0]) + Jbar[0] * e[0] + Jbar[6] * e[1];
     tau[1] = Ybar_phi[1] + s->Kr[1] * (qr_d[1] - qd[1]) + Jbar[1] * e[0] + Jbar[7] * e[1] + Jbar[13] * e[2];
     tau[2] = Ybar_phi[2] + s->Kr[2] * (qr_d[2] - qd[2]) + Jbar[2] * e[0] + Jbar[8] * e[1] + Jbar[14] * e[2];
-    tau[3] = Ybar_phi[3] + s->Kr[3] * (qr_d[3] - qd[3]) + Jbar[3] * e[0] + Jbar[9] * e[1] + Jbar[15] * e[2] + Jbar[21] * e[3];
-    tau[4] = Ybar_phi[4] + s->Kr[4] * (qr_d[4] - qd[4]) + Jbar[4] * e[0] + Jbar[10] * e[1] + Jbar[16] * e[2] + Jbar[28] * e[4];
-    tau[5] = Ybar_phi[5] + s->Kr[5] * (qr_d[5] - qd[5]) + Jbar[35] * e[5];
+    tau[3] = Ybar_phi[3] + s->Kr[3] * (qr_d[3] - qd[3]) + Jbar[3] * e[0] + Jbar[9] * e[1] + Jbar[15] * e[2] + e[3];
+    tau[4] = Ybar_phi[4] + s->Kr[4] * (qr_d[4] - qd[4]) + Jbar[4] * e[0] + Jbar[10] * e[1] + Jbar[16] * e[2] + e[4];
+    tau[5] = Ybar_phi[5] + s->Kr[5] * (qr_d[5] - qd[5]) + e[5];
 
     /* Eq. (21), explicit Euler over dt, when adapting: phi-hat updated in place (phi_before keeps it) and
      * tested in the same pass; overflow is tested before saturation and projection, which would clip an Inf.

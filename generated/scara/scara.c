@@ -1817,10 +1817,11 @@ static void scara_solve(const scara_real LU[9], const int pivot[3], const scara_
                         const scara_real Jbar[16], const scara_real b[4], scara_real x[4]) {
     scara_real t[7], y0, y1, y2;
     const scara_real *r0, *r1, *r2;
+    (void)Jbar;                                      /* no joint selection reads it */
     x[2] = b[2] * -1.0;
-    t[0] = b[0] - Jbar[2] * x[2];
-    t[3] = b[1] - Jbar[6] * x[2];
-    t[6] = b[3] - Jbar[14] * x[2];
+    t[0] = b[0];
+    t[3] = b[1];
+    t[6] = b[3];
     r0 = LU + pivot[0];
     y0 = t[pivot[0]];
     r1 = LU + pivot[1];
@@ -1964,10 +1965,10 @@ static int scara_step_into(scara_state *s, const scara_real q[4], const scara_re
     e_dot = xbar_d_dot[1] - Jbar[4] * qd[0] - Jbar[5] * qd[1];
     acc = xbar_d_ddot[1] - Jbar_dot_qr_d[1];
     b[1] = acc + s->alpha[1] * e_dot;
-    e_dot = xbar_d_dot[2] - Jbar[10] * qd[2];
+    e_dot = xbar_d_dot[2] + qd[2];
     acc = xbar_d_ddot[2];
     b[2] = acc + s->alpha[2] * e_dot;
-    e_dot = xbar_d_dot[3] - Jbar[12] * qd[0] - Jbar[13] * qd[1] - Jbar[15] * qd[3];
+    e_dot = xbar_d_dot[3] - qd[0] - qd[1] + qd[3];
     acc = xbar_d_ddot[3];
     b[3] = acc + s->alpha[3] * e_dot;
 
@@ -1975,10 +1976,10 @@ static int scara_step_into(scara_state *s, const scara_real q[4], const scara_re
     /* Eq. (19): Ybar phi and Ybar^T r, r = qr_d - qd, without forming Ybar (sin, cos shared) */
     scara_step_dynamics(sincos, q, qd, qr_d, qr_dd, s->phi, Ybar_phi, Ybar_T_r);
     /* Eq. (20): tau = Ybar phi + K_r (qr_d - qd) + Jbar^T e (structural zeros skipped) */
-    tau[0] = Ybar_phi[0] + s->Kr[0] * (qr_d[0] - qd[0]) + Jbar[0] * e[0] + Jbar[4] * e[1] + Jbar[12] * e[3];
-    tau[1] = Ybar_phi[1] + s->Kr[1] * (qr_d[1] - qd[1]) + Jbar[1] * e[0] + Jbar[5] * e[1] + Jbar[13] * e[3];
-    tau[2] = Ybar_phi[2] + s->Kr[2] * (qr_d[2] - qd[2]) + Jbar[10] * e[2];
-    tau[3] = Ybar_phi[3] + s->Kr[3] * (qr_d[3] - qd[3]) + Jbar[15] * e[3];
+    tau[0] = Ybar_phi[0] + s->Kr[0] * (qr_d[0] - qd[0]) + Jbar[0] * e[0] + Jbar[4] * e[1] + e[3];
+    tau[1] = Ybar_phi[1] + s->Kr[1] * (qr_d[1] - qd[1]) + Jbar[1] * e[0] + Jbar[5] * e[1] + e[3];
+    tau[2] = Ybar_phi[2] + s->Kr[2] * (qr_d[2] - qd[2]) - e[2];
+    tau[3] = Ybar_phi[3] + s->Kr[3] * (qr_d[3] - qd[3]) - e[3];
 
     /* Eq. (21), explicit Euler over dt, when adapting: phi-hat updated in place (phi_before keeps it) and
      * tested in the same pass; overflow is tested before saturation and projection, which would clip an Inf.
