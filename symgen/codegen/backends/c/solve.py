@@ -41,6 +41,9 @@ from __future__ import annotations
 from typing import NamedTuple
 
 UNROLL_MAX_BLOCK = 8  # largest block size k printed straight-line; larger blocks keep the loops
+# smallest block whose max|A_ij| is taken as max(largest, -smallest) entry (callgrind, gcc 12 -O2: the
+# 6 x 6 block of panda_pose 23 instructions fewer per step, the 3 x 3 blocks 5 to 20 more; 4 and 5 unmeasured)
+EXTREMES_MIN_BLOCK = 6
 
 
 class Spelling(NamedTuple):
@@ -69,7 +72,8 @@ def _factor(solve: dict, n: int, c: Spelling) -> list[str]:
     values = ", ".join(f"v{i}" for i in range(k))
     rows = ", ".join(f"*r{i} = A + {i * k}" if i else "*r0 = A" for i in range(k))
     search = ", big, inv, pivot_value" if k > 1 else ""  # a 1 x 1 block has no search and no column of L
-    lines = [f"{c.real} s0 = {c.zero}, s1 = {c.zero}, limit{search}, a, {values};",
+    maxima = ("hi0", "hi1", "lo0", "lo1") if k >= EXTREMES_MIN_BLOCK else ("s0", "s1")
+    lines = [f"{c.real} {', '.join(f'{m} = {c.zero}' for m in maxima)}, limit{search}, a, {values};",
              f"{c.real} {rows}{', *best' if k > 1 else ''};"]
     lines += _gather(solve, n, c)
     zeros = {j for j, col in solve.get("zeros", []) if col == 0}
@@ -81,14 +85,26 @@ def _factor(solve: dict, n: int, c: Spelling) -> list[str]:
 
 
 def _gather(solve: dict, n: int, c: Spelling) -> list[str]:
-    """A = the block of Jbar and limit = tol·max|A_ij|, in one pass; the maximum in two partial
-    maxima (a maximum is exact in any order, so this is max|A_ij| bit for bit)."""
+    """A = the block of Jbar and limit = tol·max|A_ij|, in one pass, each maximum in two partial results
+    (a maximum is exact in any order, so this is max|A_ij| bit for bit on a finite block).  From
+    `EXTREMES_MIN_BLOCK` on, max|A_ij| is the larger of the largest entry and minus the smallest: no
+    |a| per entry, which costs SSE2 a copy and a mask (an Inf stays in its extreme, so the limit is
+    infinite as with |a|; a NaN is the factorisation's to catch, as there)."""
     k, lines, zeros = solve["k"], [], set(solve.get("zeros", []))
+    extremes = k >= EXTREMES_MIN_BLOCK
     for i, r in enumerate(solve["free_rows"]):
         for j, joint in enumerate(solve["free_joints"]):
-            s = f"s{(i * k + j) % 2}"
-            lines.append(f"A[{i * k + j}] = {c.zero};" if (i, j) in zeros else
-                         f"a = Jbar[{r * n + joint}]; A[{i * k + j}] = a; a = {c.fabs}(a); {s} = {s} > a ? {s} : a;")
+            lane = (i * k + j) % 2
+            load = f"a = Jbar[{r * n + joint}]; A[{i * k + j}] = a; "
+            if (i, j) in zeros:
+                lines.append(f"A[{i * k + j}] = {c.zero};")
+            elif extremes:
+                lines.append(f"{load}hi{lane} = hi{lane} > a ? hi{lane} : a; lo{lane} = lo{lane} < a ? lo{lane} : a;")
+            else:
+                lines.append(f"{load}a = {c.fabs}(a); s{lane} = s{lane} > a ? s{lane} : a;")
+    if extremes:
+        return [*lines, "hi0 = hi0 > hi1 ? hi0 : hi1;", "lo0 = lo0 < lo1 ? lo0 : lo1;",
+                "limit = tol * (hi0 > -lo0 ? hi0 : -lo0);"]
     return [*lines, "limit = tol * (s0 > s1 ? s0 : s1);"]
 
 
