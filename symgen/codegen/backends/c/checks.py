@@ -3,9 +3,8 @@
 A product started at 0 stays ±0 while every factor is finite and turns NaN at the first NaN or
 Inf (0 · Inf is NaN, and NaN times anything is NaN), so ``acc *= v`` over many arrays tests them
 all at one multiplication per entry (`FINITE_TERM`; the sum of 0 · v it replaced took two).
-The gains test of `<name>_check` (`gain_lines`) is such a product and a minimum, straight-line:
-every gain finite exactly when the product is 0, and >= 0 when the minimum is (minsd and mulsd,
-one load, per entry; the sum of v − |v| it replaced took a copy, a mask, a subtraction and an add).
+The gains test of `<name>_check` is a sum of v − |v|: 0 exactly when every gain is finite and
+>= 0, with no comparison per entry (`GAIN_TERM`).
 
 Each test is printed inline in the step with literal bounds and four partial results (no call per
 array, no chain of dependent operations): arrays of the joint count are tested side by side in one
@@ -24,7 +23,7 @@ from collections.abc import Callable, Sequence
 
 ACCUMULATORS = 4
 FINITE_TERM = "{acc} *= {v}"  # the partial results start at 0 (`start_line`)
-GAIN_PARTS = 2  # partial products and minima of the gains test (4: 7 instructions more per step on panda_pose)
+GAIN_TERM = "{acc} += {v} - {fabs}({v})"
 
 
 def sum_lines(target: str, groups: Sequence[tuple[Sequence[str], int]], term: str,
@@ -97,28 +96,3 @@ def _group_lines(names: Sequence[str], length: int, add: Callable[[int, str], st
     body = [add(k, f"{name}[i + {k}]" if k else f"{name}[i]") for k in range(ACCUMULATORS)]
     lines = [f"for (i = 0; i < {whole}; i += {ACCUMULATORS}) {{", *(f"    {line}" for line in body), "}"]
     return lines + [add(k, f"{name}[{whole + k}]") for k in range(length - whole)]
-
-
-def gain_lines(arrays: Sequence[tuple[str, int]], zero: str) -> list[str]:
-    """``gains_product`` (0 when every entry is finite: a NaN or Inf makes it NaN) and ``gains_lowest``
-    (their minimum, or 0) over every entry of the arrays ``(name, length)``, straight-line, each in
-    `GAIN_PARTS` partial results taken in turn.  A NaN can hide a negative entry from the minimum
-    (``lowest < NaN`` is false, and the next entry replaces it), never from the test: the product is
-    then NaN.  Straight-line, gcc -O2 keeps each entry to one load, a minsd and a mulsd; loops with
-    these terms (four partial results) were 64 instructions more on panda_pose (310 against 246)."""
-    parts = range(GAIN_PARTS)
-    lines = [" = ".join(f"gains_lowest_{k}" for k in parts) + f" = {zero};",
-             " = ".join(f"gains_product_{k}" for k in parts) + f" = {zero};"]
-    entries = [f"{name}[{i}]" for name, length in arrays for i in range(length)]
-    for index, v in enumerate(entries):
-        k = index % GAIN_PARTS
-        lines.append(f"gains_lowest_{k} = gains_lowest_{k} < {v} ? gains_lowest_{k} : {v}; gains_product_{k} *= {v};")
-    return lines + [_pairwise("gains_product", " + ", parts), _pairwise("gains_lowest", "min", parts)]
-
-
-def _pairwise(target: str, op: str, parts: range) -> str:
-    """``target`` from its partial results: their sum, or (op "min") their minimum."""
-    if op == "min":
-        first, second = f"{target}_0", f"{target}_1"
-        return f"{target} = {first} < {second} ? {first} : {second};"
-    return f"{target} = {op.join(f'{target}_{k}' for k in parts)};"

@@ -16,7 +16,7 @@ from ...joint_trig import read_joint_trig
 from ...kernel import Kernel
 from ...program import Program
 from ..common import Backend, RenderInput, common_context
-from .checks import FINITE_TERM, end_line, entry_lines, gain_lines, start_line, sum_lines, update_lines
+from .checks import FINITE_TERM, GAIN_TERM, end_line, entry_lines, start_line, sum_lines, update_lines
 from .printer import CPrinter, c_declarations
 from .products import rate_lines, torque_lines
 from .solve import Spelling, unrolled_solve
@@ -173,7 +173,7 @@ def step_checks(n: int, p: int, zero: str, fabs: str, variable_rows: list[list[i
     return {"inputs": sum_lines("nonfinite", inputs, FINITE_TERM, spelling), "jbar": jbar,
             "torque": sum_lines("nonfinite", [(("tau",), n)], FINITE_TERM, spelling), "result": result,
             "phi": sum_lines("nonfinite", [(("s->phi",), p)], FINITE_TERM, spelling),
-            "gains": gain_lines([("s->alpha", n), ("s->Kr", n), ("s->Gamma", p)], zero)}
+            "gains": sum_lines("negative", [(("s->alpha", "s->Kr"), n), (("s->Gamma",), p)], GAIN_TERM, spelling)}
 
 
 def jbar_units(kernels: list[Kernel]) -> dict[int, int]:
