@@ -12467,7 +12467,7 @@ void panda_pose_init(panda_pose_state *s) {
 }
 
 int panda_pose_check(const panda_pose_state *s) {
-    panda_pose_real gains_product, gains_product_0, gains_product_1, gains_lowest, gains_lowest_0, gains_lowest_1;
+    panda_pose_real negative, negative_0, negative_1, negative_2, negative_3;
     int i;
     if (s->init_marker != PANDA_POSE_INIT_MARKER) {
         return PANDA_POSE_BAD_CONFIG;                  /* never passed through panda_pose_init */
@@ -12479,78 +12479,28 @@ int panda_pose_check(const panda_pose_state *s) {
     if (!(isfinite(s->dt) && s->dt > 0.0) || !(s->pivot_tolerance > 0.0 && s->pivot_tolerance < 1.0)) {
         return PANDA_POSE_BAD_CONFIG;
     }
-    /* every gain finite and >= 0: a product from 0 is 0 while every g is finite (NaN from a NaN or Inf g on),
-     * their minimum >= 0 while none is negative; no branch per entry */
-    gains_lowest_0 = gains_lowest_1 = 0.0;
-    gains_product_0 = gains_product_1 = 0.0;
-    gains_lowest_0 = gains_lowest_0 < s->alpha[0] ? gains_lowest_0 : s->alpha[0]; gains_product_0 *= s->alpha[0];
-    gains_lowest_1 = gains_lowest_1 < s->alpha[1] ? gains_lowest_1 : s->alpha[1]; gains_product_1 *= s->alpha[1];
-    gains_lowest_0 = gains_lowest_0 < s->alpha[2] ? gains_lowest_0 : s->alpha[2]; gains_product_0 *= s->alpha[2];
-    gains_lowest_1 = gains_lowest_1 < s->alpha[3] ? gains_lowest_1 : s->alpha[3]; gains_product_1 *= s->alpha[3];
-    gains_lowest_0 = gains_lowest_0 < s->alpha[4] ? gains_lowest_0 : s->alpha[4]; gains_product_0 *= s->alpha[4];
-    gains_lowest_1 = gains_lowest_1 < s->alpha[5] ? gains_lowest_1 : s->alpha[5]; gains_product_1 *= s->alpha[5];
-    gains_lowest_0 = gains_lowest_0 < s->alpha[6] ? gains_lowest_0 : s->alpha[6]; gains_product_0 *= s->alpha[6];
-    gains_lowest_1 = gains_lowest_1 < s->Kr[0] ? gains_lowest_1 : s->Kr[0]; gains_product_1 *= s->Kr[0];
-    gains_lowest_0 = gains_lowest_0 < s->Kr[1] ? gains_lowest_0 : s->Kr[1]; gains_product_0 *= s->Kr[1];
-    gains_lowest_1 = gains_lowest_1 < s->Kr[2] ? gains_lowest_1 : s->Kr[2]; gains_product_1 *= s->Kr[2];
-    gains_lowest_0 = gains_lowest_0 < s->Kr[3] ? gains_lowest_0 : s->Kr[3]; gains_product_0 *= s->Kr[3];
-    gains_lowest_1 = gains_lowest_1 < s->Kr[4] ? gains_lowest_1 : s->Kr[4]; gains_product_1 *= s->Kr[4];
-    gains_lowest_0 = gains_lowest_0 < s->Kr[5] ? gains_lowest_0 : s->Kr[5]; gains_product_0 *= s->Kr[5];
-    gains_lowest_1 = gains_lowest_1 < s->Kr[6] ? gains_lowest_1 : s->Kr[6]; gains_product_1 *= s->Kr[6];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[0] ? gains_lowest_0 : s->Gamma[0]; gains_product_0 *= s->Gamma[0];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[1] ? gains_lowest_1 : s->Gamma[1]; gains_product_1 *= s->Gamma[1];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[2] ? gains_lowest_0 : s->Gamma[2]; gains_product_0 *= s->Gamma[2];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[3] ? gains_lowest_1 : s->Gamma[3]; gains_product_1 *= s->Gamma[3];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[4] ? gains_lowest_0 : s->Gamma[4]; gains_product_0 *= s->Gamma[4];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[5] ? gains_lowest_1 : s->Gamma[5]; gains_product_1 *= s->Gamma[5];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[6] ? gains_lowest_0 : s->Gamma[6]; gains_product_0 *= s->Gamma[6];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[7] ? gains_lowest_1 : s->Gamma[7]; gains_product_1 *= s->Gamma[7];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[8] ? gains_lowest_0 : s->Gamma[8]; gains_product_0 *= s->Gamma[8];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[9] ? gains_lowest_1 : s->Gamma[9]; gains_product_1 *= s->Gamma[9];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[10] ? gains_lowest_0 : s->Gamma[10]; gains_product_0 *= s->Gamma[10];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[11] ? gains_lowest_1 : s->Gamma[11]; gains_product_1 *= s->Gamma[11];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[12] ? gains_lowest_0 : s->Gamma[12]; gains_product_0 *= s->Gamma[12];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[13] ? gains_lowest_1 : s->Gamma[13]; gains_product_1 *= s->Gamma[13];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[14] ? gains_lowest_0 : s->Gamma[14]; gains_product_0 *= s->Gamma[14];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[15] ? gains_lowest_1 : s->Gamma[15]; gains_product_1 *= s->Gamma[15];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[16] ? gains_lowest_0 : s->Gamma[16]; gains_product_0 *= s->Gamma[16];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[17] ? gains_lowest_1 : s->Gamma[17]; gains_product_1 *= s->Gamma[17];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[18] ? gains_lowest_0 : s->Gamma[18]; gains_product_0 *= s->Gamma[18];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[19] ? gains_lowest_1 : s->Gamma[19]; gains_product_1 *= s->Gamma[19];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[20] ? gains_lowest_0 : s->Gamma[20]; gains_product_0 *= s->Gamma[20];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[21] ? gains_lowest_1 : s->Gamma[21]; gains_product_1 *= s->Gamma[21];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[22] ? gains_lowest_0 : s->Gamma[22]; gains_product_0 *= s->Gamma[22];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[23] ? gains_lowest_1 : s->Gamma[23]; gains_product_1 *= s->Gamma[23];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[24] ? gains_lowest_0 : s->Gamma[24]; gains_product_0 *= s->Gamma[24];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[25] ? gains_lowest_1 : s->Gamma[25]; gains_product_1 *= s->Gamma[25];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[26] ? gains_lowest_0 : s->Gamma[26]; gains_product_0 *= s->Gamma[26];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[27] ? gains_lowest_1 : s->Gamma[27]; gains_product_1 *= s->Gamma[27];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[28] ? gains_lowest_0 : s->Gamma[28]; gains_product_0 *= s->Gamma[28];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[29] ? gains_lowest_1 : s->Gamma[29]; gains_product_1 *= s->Gamma[29];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[30] ? gains_lowest_0 : s->Gamma[30]; gains_product_0 *= s->Gamma[30];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[31] ? gains_lowest_1 : s->Gamma[31]; gains_product_1 *= s->Gamma[31];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[32] ? gains_lowest_0 : s->Gamma[32]; gains_product_0 *= s->Gamma[32];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[33] ? gains_lowest_1 : s->Gamma[33]; gains_product_1 *= s->Gamma[33];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[34] ? gains_lowest_0 : s->Gamma[34]; gains_product_0 *= s->Gamma[34];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[35] ? gains_lowest_1 : s->Gamma[35]; gains_product_1 *= s->Gamma[35];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[36] ? gains_lowest_0 : s->Gamma[36]; gains_product_0 *= s->Gamma[36];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[37] ? gains_lowest_1 : s->Gamma[37]; gains_product_1 *= s->Gamma[37];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[38] ? gains_lowest_0 : s->Gamma[38]; gains_product_0 *= s->Gamma[38];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[39] ? gains_lowest_1 : s->Gamma[39]; gains_product_1 *= s->Gamma[39];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[40] ? gains_lowest_0 : s->Gamma[40]; gains_product_0 *= s->Gamma[40];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[41] ? gains_lowest_1 : s->Gamma[41]; gains_product_1 *= s->Gamma[41];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[42] ? gains_lowest_0 : s->Gamma[42]; gains_product_0 *= s->Gamma[42];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[43] ? gains_lowest_1 : s->Gamma[43]; gains_product_1 *= s->Gamma[43];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[44] ? gains_lowest_0 : s->Gamma[44]; gains_product_0 *= s->Gamma[44];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[45] ? gains_lowest_1 : s->Gamma[45]; gains_product_1 *= s->Gamma[45];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[46] ? gains_lowest_0 : s->Gamma[46]; gains_product_0 *= s->Gamma[46];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[47] ? gains_lowest_1 : s->Gamma[47]; gains_product_1 *= s->Gamma[47];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[48] ? gains_lowest_0 : s->Gamma[48]; gains_product_0 *= s->Gamma[48];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[49] ? gains_lowest_1 : s->Gamma[49]; gains_product_1 *= s->Gamma[49];
-    gains_product = gains_product_0 + gains_product_1;
-    gains_lowest = gains_lowest_0 < gains_lowest_1 ? gains_lowest_0 : gains_lowest_1;
+    /* every gain finite and >= 0: the sum of g - |g| is 0 (a negative g adds 2g < 0, a NaN or +Inf
+     * adds NaN; no term is positive, so none cancels another); no branch per entry */
+    negative_0 = negative_1 = negative_2 = negative_3 = 0.0;
+    for (i = 0; i < 6; i += 2) {
+        negative_0 += s->alpha[i] - fabs(s->alpha[i]);
+        negative_1 += s->alpha[i + 1] - fabs(s->alpha[i + 1]);
+        negative_2 += s->Kr[i] - fabs(s->Kr[i]);
+        negative_3 += s->Kr[i + 1] - fabs(s->Kr[i + 1]);
+    }
+    negative_0 += s->alpha[6] - fabs(s->alpha[6]);
+    negative_1 += s->Kr[6] - fabs(s->Kr[6]);
+    for (i = 0; i < 48; i += 4) {
+        negative_0 += s->Gamma[i] - fabs(s->Gamma[i]);
+        negative_1 += s->Gamma[i + 1] - fabs(s->Gamma[i + 1]);
+        negative_2 += s->Gamma[i + 2] - fabs(s->Gamma[i + 2]);
+        negative_3 += s->Gamma[i + 3] - fabs(s->Gamma[i + 3]);
+    }
+    negative_0 += s->Gamma[48] - fabs(s->Gamma[48]);
+    negative_1 += s->Gamma[49] - fabs(s->Gamma[49]);
+    negative = (negative_0 + negative_1) + (negative_2 + negative_3);
 
-    if (!(gains_product == 0.0 && gains_lowest >= 0.0)) {
+    if (!(negative == 0.0)) {
         return PANDA_POSE_BAD_CONFIG;                  /* a negative gain is positive feedback */
     }
     for (i = 0; s->limit_torque && i < 7; ++i) {

@@ -1693,7 +1693,7 @@ void scara_init(scara_state *s) {
 }
 
 int scara_check(const scara_state *s) {
-    scara_real gains_product, gains_product_0, gains_product_1, gains_lowest, gains_lowest_0, gains_lowest_1;
+    scara_real negative, negative_0, negative_1, negative_2, negative_3;
     int i;
     if (s->init_marker != SCARA_INIT_MARKER) {
         return SCARA_BAD_CONFIG;                  /* never passed through scara_init */
@@ -1705,34 +1705,24 @@ int scara_check(const scara_state *s) {
     if (!(isfinite(s->dt) && s->dt > 0.0) || !(s->pivot_tolerance > 0.0 && s->pivot_tolerance < 1.0)) {
         return SCARA_BAD_CONFIG;
     }
-    /* every gain finite and >= 0: a product from 0 is 0 while every g is finite (NaN from a NaN or Inf g on),
-     * their minimum >= 0 while none is negative; no branch per entry */
-    gains_lowest_0 = gains_lowest_1 = 0.0;
-    gains_product_0 = gains_product_1 = 0.0;
-    gains_lowest_0 = gains_lowest_0 < s->alpha[0] ? gains_lowest_0 : s->alpha[0]; gains_product_0 *= s->alpha[0];
-    gains_lowest_1 = gains_lowest_1 < s->alpha[1] ? gains_lowest_1 : s->alpha[1]; gains_product_1 *= s->alpha[1];
-    gains_lowest_0 = gains_lowest_0 < s->alpha[2] ? gains_lowest_0 : s->alpha[2]; gains_product_0 *= s->alpha[2];
-    gains_lowest_1 = gains_lowest_1 < s->alpha[3] ? gains_lowest_1 : s->alpha[3]; gains_product_1 *= s->alpha[3];
-    gains_lowest_0 = gains_lowest_0 < s->Kr[0] ? gains_lowest_0 : s->Kr[0]; gains_product_0 *= s->Kr[0];
-    gains_lowest_1 = gains_lowest_1 < s->Kr[1] ? gains_lowest_1 : s->Kr[1]; gains_product_1 *= s->Kr[1];
-    gains_lowest_0 = gains_lowest_0 < s->Kr[2] ? gains_lowest_0 : s->Kr[2]; gains_product_0 *= s->Kr[2];
-    gains_lowest_1 = gains_lowest_1 < s->Kr[3] ? gains_lowest_1 : s->Kr[3]; gains_product_1 *= s->Kr[3];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[0] ? gains_lowest_0 : s->Gamma[0]; gains_product_0 *= s->Gamma[0];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[1] ? gains_lowest_1 : s->Gamma[1]; gains_product_1 *= s->Gamma[1];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[2] ? gains_lowest_0 : s->Gamma[2]; gains_product_0 *= s->Gamma[2];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[3] ? gains_lowest_1 : s->Gamma[3]; gains_product_1 *= s->Gamma[3];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[4] ? gains_lowest_0 : s->Gamma[4]; gains_product_0 *= s->Gamma[4];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[5] ? gains_lowest_1 : s->Gamma[5]; gains_product_1 *= s->Gamma[5];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[6] ? gains_lowest_0 : s->Gamma[6]; gains_product_0 *= s->Gamma[6];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[7] ? gains_lowest_1 : s->Gamma[7]; gains_product_1 *= s->Gamma[7];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[8] ? gains_lowest_0 : s->Gamma[8]; gains_product_0 *= s->Gamma[8];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[9] ? gains_lowest_1 : s->Gamma[9]; gains_product_1 *= s->Gamma[9];
-    gains_lowest_0 = gains_lowest_0 < s->Gamma[10] ? gains_lowest_0 : s->Gamma[10]; gains_product_0 *= s->Gamma[10];
-    gains_lowest_1 = gains_lowest_1 < s->Gamma[11] ? gains_lowest_1 : s->Gamma[11]; gains_product_1 *= s->Gamma[11];
-    gains_product = gains_product_0 + gains_product_1;
-    gains_lowest = gains_lowest_0 < gains_lowest_1 ? gains_lowest_0 : gains_lowest_1;
+    /* every gain finite and >= 0: the sum of g - |g| is 0 (a negative g adds 2g < 0, a NaN or +Inf
+     * adds NaN; no term is positive, so none cancels another); no branch per entry */
+    negative_0 = negative_1 = negative_2 = negative_3 = 0.0;
+    for (i = 0; i < 4; i += 2) {
+        negative_0 += s->alpha[i] - fabs(s->alpha[i]);
+        negative_1 += s->alpha[i + 1] - fabs(s->alpha[i + 1]);
+        negative_2 += s->Kr[i] - fabs(s->Kr[i]);
+        negative_3 += s->Kr[i + 1] - fabs(s->Kr[i + 1]);
+    }
+    for (i = 0; i < 12; i += 4) {
+        negative_0 += s->Gamma[i] - fabs(s->Gamma[i]);
+        negative_1 += s->Gamma[i + 1] - fabs(s->Gamma[i + 1]);
+        negative_2 += s->Gamma[i + 2] - fabs(s->Gamma[i + 2]);
+        negative_3 += s->Gamma[i + 3] - fabs(s->Gamma[i + 3]);
+    }
+    negative = (negative_0 + negative_1) + (negative_2 + negative_3);
 
-    if (!(gains_product == 0.0 && gains_lowest >= 0.0)) {
+    if (!(negative == 0.0)) {
         return SCARA_BAD_CONFIG;                  /* a negative gain is positive feedback */
     }
     for (i = 0; s->limit_torque && i < 4; ++i) {
