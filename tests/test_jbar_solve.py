@@ -80,14 +80,17 @@ REAL = {"double": (ctypes.c_double, np.float64, "fabs"), "float": (ctypes.c_floa
 
 
 def random_plan(rng: np.random.Generator, n: int, k: int, literal) -> dict:  # noqa: ANN001
-    """A plan as `common.solve_context` gives it: n - k selections (row, joint, 1/c literal), and
-    about a fifth of the block's entries exact zeros."""
+    """A plan as `common.solve_context` gives it: n - k selections (row, joint, 1/c literal), about a
+    fifth of the block's entries exact zeros, and exact 0 and ±1 entries in the selected columns."""
     rows, joints = rng.permutation(n), rng.permutation(n)
     coefficients = rng.choice([1.0, -1.0, 2.0, -0.5, 3.0], n - k)
     selections = [(int(r), int(j), literal(1 / c)) for r, j, c in zip(rows[k:], joints[k:], coefficients, strict=True)]
     zeros = [(i, j) for i in range(k) for j in range(k) if rng.random() < 0.2]
+    # the block rows' entries in the selected columns: about half exact, 0, 1 and -1 in turn (`outside`)
+    exact = [int(r) * n + int(j) for r in rows[:k] for j in joints[k:] if rng.random() < 0.5]
+    outside = {offset: (0, 1, -1)[index % 3] for index, offset in enumerate(exact)}
     return {"selections": selections, "free_rows": sorted(int(r) for r in rows[:k]),
-            "free_joints": sorted(int(j) for j in joints[:k]), "k": k, "zeros": zeros}
+            "free_joints": sorted(int(j) for j in joints[:k]), "k": k, "zeros": zeros, "outside": outside}
 
 
 def table(name: str, ctype: str, values: list) -> str:
@@ -153,13 +156,15 @@ def row_order(ipiv: list[int]) -> list[int]:
 
 
 def full_jbar(block: np.ndarray, plan: dict, n: int, rng: np.random.Generator) -> np.ndarray:
-    """J̄ with the block in its rows and joints (0 at the plan's exact zeros), the selection rows c·e_j,
-    the rest random."""
+    """J̄ with the block in its rows and joints (0 at the plan's exact zeros), the plan's exact entries
+    in the selected columns, the selection rows c·e_j, the rest random."""
     jbar = rng.normal(size=(n, n))
     block = block.copy()
     for i, j in plan["zeros"]:
         block[i, j] = 0.0
     jbar[np.ix_(plan["free_rows"], plan["free_joints"])] = block
+    for offset, value in plan.get("outside", {}).items():
+        jbar.flat[offset] = value
     for row, joint, inverse in plan["selections"]:
         jbar[row] = 0.0
         jbar[row, joint] = 1 / float(inverse.rstrip("f"))
