@@ -12847,45 +12847,47 @@ static panda_pose_real panda_pose_wrap_angle(panda_pose_real e) {
  * the row swap have no data-dependent branch. */
 static int panda_pose_lu_factor(const panda_pose_real Jbar[49], panda_pose_real A[36], int pivot[6],
                                 panda_pose_real inv_diag[6], panda_pose_real tol) {
-    panda_pose_real s0 = 0.0, s1 = 0.0, limit, big, inv, pivot_value, a, v0, v1, v2, v3, v4, v5;
+    panda_pose_real hi0 = 0.0, hi1 = 0.0, lo0 = 0.0, lo1 = 0.0, limit, big, inv, pivot_value, a, v0, v1, v2, v3, v4, v5;
     panda_pose_real *r0 = A, *r1 = A + 6, *r2 = A + 12, *r3 = A + 18, *r4 = A + 24, *r5 = A + 30, *best;
-    a = Jbar[0]; A[0] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[1]; A[1] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[3]; A[2] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[4]; A[3] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[5]; A[4] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[0]; A[0] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = Jbar[1]; A[1] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = Jbar[3]; A[2] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = Jbar[4]; A[3] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = Jbar[5]; A[4] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
     A[5] = 0.0;
-    a = Jbar[7]; A[6] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[8]; A[7] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[10]; A[8] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[11]; A[9] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[12]; A[10] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[7]; A[6] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = Jbar[8]; A[7] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = Jbar[10]; A[8] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = Jbar[11]; A[9] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = Jbar[12]; A[10] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
     A[11] = 0.0;
     A[12] = 0.0;
-    a = Jbar[15]; A[13] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[17]; A[14] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[18]; A[15] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[19]; A[16] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    a = Jbar[15]; A[13] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = Jbar[17]; A[14] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = Jbar[18]; A[15] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = Jbar[19]; A[16] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
     A[17] = 0.0;
     A[18] = 0.0;
-    a = Jbar[22]; A[19] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[24]; A[20] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[25]; A[21] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[26]; A[22] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[27]; A[23] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
+    a = Jbar[22]; A[19] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = Jbar[24]; A[20] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = Jbar[25]; A[21] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = Jbar[26]; A[22] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = Jbar[27]; A[23] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
     A[24] = 0.0;
-    a = Jbar[29]; A[25] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[31]; A[26] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[32]; A[27] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[33]; A[28] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[34]; A[29] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[35]; A[30] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[36]; A[31] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[38]; A[32] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[39]; A[33] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[40]; A[34] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[41]; A[35] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    limit = tol * (s0 > s1 ? s0 : s1);
+    a = Jbar[29]; A[25] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = Jbar[31]; A[26] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = Jbar[32]; A[27] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = Jbar[33]; A[28] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = Jbar[34]; A[29] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = Jbar[35]; A[30] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = Jbar[36]; A[31] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = Jbar[38]; A[32] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = Jbar[39]; A[33] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = Jbar[40]; A[34] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = Jbar[41]; A[35] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    hi0 = hi0 > hi1 ? hi0 : hi1;
+    lo0 = lo0 < lo1 ? lo0 : lo1;
+    limit = tol * (hi0 > -lo0 ? hi0 : -lo0);
     /* column 0 */
     v0 = r0[0];
     v1 = r1[0];
@@ -13221,11 +13223,11 @@ static int panda_pose_step_into(panda_pose_state *s, const panda_pose_real q[7],
             - Jbar[33] * qd[5] - Jbar[34] * qd[6];
     acc = xbar_d_ddot[4] - Jbar_dot_qr_d[4];
     b[4] = acc + s->alpha[4] * e_dot;
-    e_dot = xbar_d_dot[5] - Jbar[35] * qd[0] - Jbar[36] * qd[1] - Jbar[37] * qd[2] - Jbar[38] * qd[3]
+    e_dot = xbar_d_dot[5] - qd[0] - Jbar[36] * qd[1] - Jbar[37] * qd[2] - Jbar[38] * qd[3]
             - Jbar[39] * qd[4] - Jbar[40] * qd[5] - Jbar[41] * qd[6];
     acc = xbar_d_ddot[5] - Jbar_dot_qr_d[5];
     b[5] = acc + s->alpha[5] * e_dot;
-    e_dot = xbar_d_dot[6] - Jbar[44] * qd[2];
+    e_dot = xbar_d_dot[6] - qd[2];
     acc = xbar_d_ddot[6];
     b[6] = acc + s->alpha[6] * e_dot;
 
@@ -13233,11 +13235,11 @@ static int panda_pose_step_into(panda_pose_state *s, const panda_pose_real q[7],
     /* Eq. (19): Ybar phi and Ybar^T r, r = qr_d - qd, without forming Ybar (sin, cos shared) */
     panda_pose_step_dynamics(sincos, q, qd, qr_d, qr_dd, s->phi, Ybar_phi, Ybar_T_r);
     /* Eq. (20): tau = Ybar phi + K_r (qr_d - qd) + Jbar^T e (structural zeros skipped) */
-    tau[0] = Ybar_phi[0] + s->Kr[0] * (qr_d[0] - qd[0]) + Jbar[0] * e[0] + Jbar[7] * e[1] + Jbar[35] * e[5];
+    tau[0] = Ybar_phi[0] + s->Kr[0] * (qr_d[0] - qd[0]) + Jbar[0] * e[0] + Jbar[7] * e[1] + e[5];
     tau[1] = Ybar_phi[1] + s->Kr[1] * (qr_d[1] - qd[1]) + Jbar[1] * e[0] + Jbar[8] * e[1] + Jbar[15] * e[2] + Jbar[22] * e[3]
             + Jbar[29] * e[4] + Jbar[36] * e[5];
     tau[2] = Ybar_phi[2] + s->Kr[2] * (qr_d[2] - qd[2]) + Jbar[2] * e[0] + Jbar[9] * e[1] + Jbar[16] * e[2] + Jbar[23] * e[3]
-            + Jbar[30] * e[4] + Jbar[37] * e[5] + Jbar[44] * e[6];
+            + Jbar[30] * e[4] + Jbar[37] * e[5] + e[6];
     tau[3] = Ybar_phi[3] + s->Kr[3] * (qr_d[3] - qd[3]) + Jbar[3] * e[0] + Jbar[10] * e[1] + Jbar[17] * e[2] + Jbar[24] * e[3]
             + Jbar[31] * e[4] + Jbar[38] * e[5];
     tau[4] = Ybar_phi[4] + s->Kr[4] * (qr_d[4] - qd[4]) + Jbar[4] * e[0] + Jbar[11] * e[1] + Jbar[18] * e[2] + Jbar[25] * e[3]

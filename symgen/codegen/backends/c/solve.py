@@ -18,7 +18,9 @@ The gather of the block and max|A_ij| are one pass; an exact zero of the block (
 plan, `jbar_structure`) is stored as 0 without a load, and in column 0, where the candidates are
 J̄'s own entries, its row is neither searched nor swapped (|0| > big is never true); the last
 column, whose pivot row is always its own, has no search and no swap; a selection with c = 1 is
-read off without a multiply (b·1.0 is b).
+read off without a multiply (b·1.0 is b).  In the block rows' selected columns (the plan's ``outside``, when
+given: offset in J̄ -> 0, 1 or −1 for its exact entries) an exact zero is left out of t and ±1 not
+multiplied, the same numbers up to the sign of an exactly zero t (as the step's products skip them).
 
 A NaN or ±Inf anywhere in the block ends the factorisation with 0 (SINGULAR), with no test of its
 own: an Inf makes scale infinite, so no pivot is above tol·scale; a NaN is never chosen as a pivot
@@ -39,6 +41,9 @@ from __future__ import annotations
 from typing import NamedTuple
 
 UNROLL_MAX_BLOCK = 8  # largest block size k printed straight-line; larger blocks keep the loops
+# smallest block whose max|A_ij| is taken as max(largest, -smallest) entry (callgrind, gcc 12 -O2: the
+# 6 x 6 block of panda_pose 23 instructions fewer per step, the 3 x 3 blocks 5 to 20 more; 4 and 5 unmeasured)
+EXTREMES_MIN_BLOCK = 6
 
 
 class Spelling(NamedTuple):
@@ -67,7 +72,8 @@ def _factor(solve: dict, n: int, c: Spelling) -> list[str]:
     values = ", ".join(f"v{i}" for i in range(k))
     rows = ", ".join(f"*r{i} = A + {i * k}" if i else "*r0 = A" for i in range(k))
     search = ", big, inv, pivot_value" if k > 1 else ""  # a 1 x 1 block has no search and no column of L
-    lines = [f"{c.real} s0 = {c.zero}, s1 = {c.zero}, limit{search}, a, {values};",
+    maxima = ("hi0", "hi1", "lo0", "lo1") if k >= EXTREMES_MIN_BLOCK else ("s0", "s1")
+    lines = [f"{c.real} {', '.join(f'{m} = {c.zero}' for m in maxima)}, limit{search}, a, {values};",
              f"{c.real} {rows}{', *best' if k > 1 else ''};"]
     lines += _gather(solve, n, c)
     zeros = {j for j, col in solve.get("zeros", []) if col == 0}
@@ -79,14 +85,26 @@ def _factor(solve: dict, n: int, c: Spelling) -> list[str]:
 
 
 def _gather(solve: dict, n: int, c: Spelling) -> list[str]:
-    """A = the block of Jbar and limit = tol·max|A_ij|, in one pass; the maximum in two partial
-    maxima (a maximum is exact in any order, so this is max|A_ij| bit for bit)."""
+    """A = the block of Jbar and limit = tol·max|A_ij|, in one pass, each maximum in two partial results
+    (a maximum is exact in any order, so this is max|A_ij| bit for bit on a finite block).  From
+    `EXTREMES_MIN_BLOCK` on, max|A_ij| is the larger of the largest entry and minus the smallest: no
+    |a| per entry, which costs SSE2 a copy and a mask (an Inf stays in its extreme, so the limit is
+    infinite as with |a|; a NaN is the factorisation's to catch, as there)."""
     k, lines, zeros = solve["k"], [], set(solve.get("zeros", []))
+    extremes = k >= EXTREMES_MIN_BLOCK
     for i, r in enumerate(solve["free_rows"]):
         for j, joint in enumerate(solve["free_joints"]):
-            s = f"s{(i * k + j) % 2}"
-            lines.append(f"A[{i * k + j}] = {c.zero};" if (i, j) in zeros else
-                         f"a = Jbar[{r * n + joint}]; A[{i * k + j}] = a; a = {c.fabs}(a); {s} = {s} > a ? {s} : a;")
+            lane = (i * k + j) % 2
+            load = f"a = Jbar[{r * n + joint}]; A[{i * k + j}] = a; "
+            if (i, j) in zeros:
+                lines.append(f"A[{i * k + j}] = {c.zero};")
+            elif extremes:
+                lines.append(f"{load}hi{lane} = hi{lane} > a ? hi{lane} : a; lo{lane} = lo{lane} < a ? lo{lane} : a;")
+            else:
+                lines.append(f"{load}a = {c.fabs}(a); s{lane} = s{lane} > a ? s{lane} : a;")
+    if extremes:
+        return [*lines, "hi0 = hi0 > hi1 ? hi0 : hi1;", "lo0 = lo0 < lo1 ? lo0 : lo1;",
+                "limit = tol * (hi0 > -lo0 ? hi0 : -lo0);"]
     return [*lines, "limit = tol * (s0 > s1 ? s0 : s1);"]
 
 
@@ -124,13 +142,15 @@ def _solve(solve: dict, n: int, c: Spelling) -> list[str]:
     lines = [f"{c.real} t[{(k - 1) * k + 1}], {', '.join(f'y{i}' for i in range(k))};",
              f"const {c.real} {', '.join(f'*r{i}' for i in range(k))};" if k > 1 else
              "(void)LU;                                        /* 1 x 1: U is 1 / inv_diag[0] */"]
-    if not selections:
-        lines.append("(void)Jbar;                                      /* no joint selection reads it */")
     lines += [f"x[{joint}] = b[{row}];" if inverse == c.one else f"x[{joint}] = b[{row}] * {inverse};"
               for row, joint, inverse in selections]
+    signs = solve.get("outside", {})  # J̄'s exact entries in the selected columns: 0 or ±1 (absent: variable)
     for p, r in enumerate(solve["free_rows"]):
-        lines.append(f"t[{p * k}] = b[{r}]" + "".join(f" - Jbar[{r * n + joint}] * x[{joint}]"
-                                                       for _, joint, _ in selections) + ";")
+        terms = [(r * n + joint, f"x[{joint}]") for _, joint, _ in selections]
+        lines.append(f"t[{p * k}] = b[{r}]" + "".join(_minus(offset, x, signs.get(offset)) for offset, x in terms
+                                                       if signs.get(offset) != 0) + ";")
+    if not any("Jbar" in line for line in lines):
+        lines.insert(2, "(void)Jbar;                                      /* no joint selection reads it */")
     for i in range(k):
         if k > 1:
             lines.append(f"r{i} = LU + pivot[{i}];")
@@ -140,3 +160,10 @@ def _solve(solve: dict, n: int, c: Spelling) -> list[str]:
         lines.append(f"y{i} = (y{i}{terms}) * inv_diag[{i}];" if terms else f"y{i} = y{i} * inv_diag[{i}];")
         lines.append(f"x[{joint}] = y{i};")
     return lines
+
+
+def _minus(offset: int, x: str, sign: int | None) -> str:
+    """`` - J̄[offset]·x``, or for an exact ±1 entry `` - x`` or `` + x`` (the same number)."""
+    if sign is None:
+        return f" - Jbar[{offset}] * {x}"
+    return f" - {x}" if sign > 0 else f" + {x}"
