@@ -134,15 +134,7 @@ def schedule_by_joint(program: Program, joint_inputs: frozenset[int]) -> Program
     placed = [False] * len(instructions)
 
     def place(k: int) -> None:  # k after its operands not yet placed (the lazy ones), depth first
-        stack = [(k, False)]
-        while stack:
-            j, expanded = stack.pop()
-            if expanded:
-                order.append(j)
-            elif not placed[j]:
-                placed[j] = True
-                stack.append((j, True))
-                stack.extend((a, False) for a in reversed(operands[j]) if not placed[a])
+        append_post_order(k, operands, placed, order)
 
     for k in sorted(lazy):  # a libm call clobbers every register: first, while nothing is live
         if instructions[k].op in LIBRARY_CALLS:
@@ -218,23 +210,14 @@ def schedule_outputs_depth_first(program: Program, rank: Callable[[Instruction],
     ``needier_first`` an instruction's operands are computed in decreasing `register_need`, else in order."""
     operands, _ = value_graph(program.instructions)
     instructions = program.instructions
-    need = register_need(operands) if needier_first else [0] * len(operands)
+    need = register_need(operands) if needier_first else None
     outputs = [k for k, ins in enumerate(instructions) if ins.op == "output"]
     ranked = sorted((k for k in outputs if not eager(instructions[k])), key=lambda k: (rank(instructions[k]), k))
     done = [False] * len(operands)
     order: list[int] = []
 
     def visit(root: int) -> None:
-        stack = [(root, False)]
-        while stack:  # iterative post-order: an instruction after all of its operands
-            k, expanded = stack.pop()
-            if expanded:
-                order.append(k)
-            elif not done[k]:
-                done[k] = True
-                stack.append((k, True))
-                todo = sorted((a for a in operands[k] if not done[a]), key=lambda a: -need[a])  # stable
-                stack.extend((a, False) for a in reversed(todo))
+        append_post_order(root, operands, done, order, need)
 
     for root in ranked:
         visit(root)
@@ -288,6 +271,25 @@ def schedule_for_registers(program: Program) -> Program:
     operands, users = value_graph(program.instructions)
     order = _greedy_order(operands, users)
     return allocate_registers(program, order, operands)
+
+
+def append_post_order(root: int, operands: list[tuple[int, ...]], done: list[bool], order: list[int],
+                      need: list[int] | None = None) -> None:
+    """Append ``root`` and the operands it needs that are not ``done`` to ``order``, each instruction
+    after all of its operands (iterative post-order, marking ``done``).  Operands are walked in their
+    order, or with ``need`` (`register_need`) in decreasing need, ties in their order."""
+    stack = [(root, False)]
+    while stack:
+        k, expanded = stack.pop()
+        if expanded:
+            order.append(k)
+        elif not done[k]:
+            done[k] = True
+            stack.append((k, True))
+            todo = [a for a in operands[k] if not done[a]]
+            if need is not None:
+                todo.sort(key=lambda a: -need[a])  # stable
+            stack.extend((a, False) for a in reversed(todo))
 
 
 def value_graph(instructions: tuple[Instruction, ...]) -> tuple[list[tuple[int, ...]], list[list[int]]]:
