@@ -78,7 +78,7 @@ def compile_split(source: Path, library: Path, real: str, functions: Mapping[str
     straight-line functions, whose -O2 compile time grows as instructions x live values (register
     allocation: see docs/performance.md, "Large arms")."""
     compiler, workdir = find_compiler(), library.parent
-    rest, units = split_functions(source.read_text(encoding="utf-8"), list(functions))
+    rest, units = share_static_functions(*split_functions(source.read_text(encoding="utf-8"), list(functions)))
     header = f'#include "{source.stem}.h"\n\n#include <math.h>\n\n'
     (workdir / f"{source.stem}.rest.c").write_text(rest, encoding="utf-8")
     jobs = [(source.name, "-O2", ["-fsyntax-only"]),
@@ -151,6 +151,20 @@ def split_functions(text: str, names: list[str]) -> tuple[str, dict[str, str]]:
         units[name] = text[start.start():end + 3]
         text = text[:start.start()] + text[end + 3:]
     return text, units
+
+
+def share_static_functions(rest: str, units: dict[str, str]) -> tuple[str, dict[str, str]]:
+    """Each `static` function of ``rest`` (`<name>_atan2`) copied before every unit that calls it, and
+    removed from ``rest`` when nothing left there calls it (-Werror=unused-function)."""
+    for match in list(re.finditer(r"^static [\w ]*?(\w+)\(", rest, re.M)):
+        name = match.group(1)
+        start = rest.find(match.group(0))
+        definition = rest[start:rest.find("\n}\n", start) + 3]
+        called = re.compile(rf"\b{re.escape(name)}\(")
+        units = {unit: definition + "\n" + text if called.search(text) else text for unit, text in units.items()}
+        if not called.search(rest.replace(definition, "")):
+            rest = rest.replace(definition, "")
+    return rest, units
 
 
 def read_stack_usage(workdir: Path) -> dict[str, int]:

@@ -16,6 +16,7 @@ from ...joint_trig import read_joint_trig
 from ...kernel import Kernel
 from ...program import Program
 from ..common import Backend, RenderInput, common_context
+from .atan2 import atan2_lines
 from .checks import FINITE_TERM, GAIN_TERM, end_line, entry_lines, start_line, sum_lines, update_lines
 from .printer import CPrinter, c_declarations
 from .products import rate_lines, torque_lines
@@ -123,8 +124,8 @@ def kernel_context(kernel: Kernel, program: Program, printer: CPrinter, prefix: 
 
 
 def context(job: RenderInput) -> dict:
-    printer = CPrinter(job.real)
     prefix = job.params.robot.name
+    printer = CPrinter(job.real, prefix)
     infinity = "HUGE_VALF" if job.real == "float" else "HUGE_VAL"
     kernels = [kernel_context(k, prog, printer, prefix) for k, prog in zip(job.kernels, job.programs, strict=True)]
     shared = common_context(job, printer.literal, infinity)
@@ -137,11 +138,14 @@ def context(job: RenderInput) -> dict:
                          shared["solve"])
     trig = any(k["trig"] for k in kernels)
     joint_sincos = joint_sincos_lines(prefix, job.real, n, printer.literal, printer.suffix) if trig else []
+    # printed only where a kernel calls it: an unused static function fails -Werror=unused-function
+    uses_atan2 = any(i.op == "atan2" for program in job.programs for i in program.instructions)
+    atan2 = atan2_lines(prefix, job.real, printer.literal, printer.suffix) if uses_atan2 else []
     outside = {r * n + j: units.get(r * n + j, 0) for r in shared["solve"]["free_rows"]
                for _, j, _ in shared["solve"]["selections"] if j not in jbar_rows[r] or r * n + j in units}
     unrolled = unrolled_solve({**shared["solve"], "outside": outside}, n, spelling)
     return {**shared, "unrolled": unrolled, "products": products, "checks": checks,
-            "joint_sincos": joint_sincos, "state_lines": state_lines(prefix, n, job.params.p),
+            "joint_sincos": joint_sincos, "atan2": atan2, "state_lines": state_lines(prefix, n, job.params.p),
             "kernels": kernels, "zero": printer.literal(0.0), "fabs": "fabs" + printer.suffix,
             "infinity": infinity, "sincos_size": sincos_size(job.kernels), "frame_size": frame_size(job.kernels),
             "ceil": "ceil" + printer.suffix, "pi": printer.literal(math.pi), "two_pi": printer.literal(2 * math.pi),

@@ -13,12 +13,16 @@ MATH_FUNCTIONS = ("sin", "cos", "tan", "asin", "acos", "atan", "atan2", "exp", "
 
 
 class CPrinter(Printer):
-    """C for one real type: float gets sinf/cosf and `f` literals, so nothing is promoted to double."""
+    """C for one real type: float gets sinf/cosf and `f` literals, so nothing is promoted to double.
 
-    def __init__(self, real: str) -> None:
+    With ``prefix``, atan2 is the generated `<prefix>_atan2` (`backends/c/atan2.py`), else libm's."""
+
+    def __init__(self, real: str, prefix: str | None = None) -> None:
         self.real = real
         self.suffix = "f" if real == "float" else ""
         fn = {name: name + self.suffix for name in MATH_FUNCTIONS}
+        if prefix is not None:
+            fn["atan2"] = f"{prefix}_atan2"
         self.templates = {
             "assign": "{0}", "add": "{0} + {1}", "sub": "{0} - {1}", "mul": "{0}*{1}", "div": "{0}/{1}",
             "neg": "-{0}", "sq": "{0}*{0}", "twice": "{0} + {0}", "inv": self.literal(1.0) + "/{0}",

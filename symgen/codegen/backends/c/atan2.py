@@ -1,0 +1,105 @@
+"""`<name>_atan2(y, x)`: atan2 without libm for ordinary arguments, within an ulp (double or float).
+
+The generated C calls it where CasADi's graph has OP_ATAN2 (a pose task's Euler angles, x̄ and its
+derivatives); it is printed only into files that call it (`CPrinter.atan2`).  libm's atan2 costs
+about 133 instructions per call on glibc (x86-64, -O2: `__ieee754_atan2_fma`, its wrapper, a PLT
+call), and sits outside the step's code.
+
+The method, for a = min(|y|, |x|) and b = max(|y|, |x|):
+* Reduction: atan(a/b) with a ≤ b/2, or π/4 + atan((a − b)/(a + b)) with a > b/2 (a − b is then
+  exact, Sterbenz; a + b is kept as a sum of two numbers, its rounding error restored).  The reduced
+  argument r = num/den lies in [−1/3, 1/2].
+* Division: one, 1/den; r = num · (1/den), then its remainder num − r·den exactly (Dekker's product
+  with Veltkamp's split, no FMA: `-std=c99` contracts nothing) and the correction
+  ρ = (remainder − r · den_low) / den, so r + ρ is the quotient to about 2^-100 relative.
+* Polynomial: atan(r + ρ) ≈ r + r z P(z) + ρ (1 − z) with z = r², P of degree 11 in z in double and
+  5 in float (`COEFFICIENTS`: a Chebyshev fit of (atan(√z)/√z − 1)/z on [0, 1/4], `mpmath.chebyfit`
+  at 200 bits, coefficients rounded to the real type; relative error of the approximation below
+  0.15 · 2^-53 in double and 0.08 · 2^-24 in float).
+* Octant: the angle is M·π/4 + S·atan(r) with integers M ∈ {−4 … 4} and S = ±1 from the reduction, the
+  swap (|y| > |x|: π/2 − angle), the sign of x (π − angle) and of y (−angle), computed without
+  branches.  π/4 is in two parts, the first with three trailing zero bits, so M times it is exact; its
+  sum with S·r keeps its rounding error (Fast2Sum), and only the last addition rounds.
+* Guard: one test, b < 2^450 and a > 2^-450 (2^40 and 2^-40 in float), false for NaN, ±Inf, zeros,
+  subnormals, huge arguments and quotients below the range where the remainder is exact; there the
+  function returns libm's atan2 (signed zeros, ±π/2 at x = 0, ±π at y = ±0, x < 0 exactly as libm).
+
+Measured against mpmath and glibc in `tests/test_atan2.py`.
+
+May import: nothing of symgen.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from math import pi
+
+# c_0 … c_k of P(z) ≈ (atan(√z)/√z − 1)/z on [0, 1/4] (|r| ≤ 1/2): mpmath.chebyfit(f, [0, 1/4], k + 1)
+# at 200 bits, each coefficient rounded to the real type
+COEFFICIENTS = {
+    "double": (-0.33333333333333326, 0.199999999999916, -0.14285714284106285, 0.11111110990139533,
+               -0.09090904370311348, 0.07692198451257941, -0.06665052856794013, 0.058664967492257074,
+               -0.05157516225552972, 0.04283578705573422, -0.02895352123252625, 0.011152908092096216),
+    "float": (-0.3333333432674408, 0.19999875128269196, -0.14279800653457642, 0.11006880551576614,
+              -0.0823550596833229, 0.042256858199834824),
+}
+# π/4 = high + low: high has three trailing zero bits (M·high exact for |M| ≤ 4); in double it is the
+# double nearest π/4 itself (0x3FE921FB54442D18)
+QUARTER_PI = {"double": (pi / 4, 3.061616997868383e-17), "float": (0.7853982448577881, -8.146034247147327e-08)}
+# Veltkamp's split constant 2^s + 1 (s = 27 in double, 12 in float), and the guard's range of a and b
+SPLIT = {"double": 134217729.0, "float": 4097.0}
+RANGE = {"double": (2.0 ** -450, 2.0 ** 450), "float": (2.0 ** -40, 2.0 ** 40)}
+
+
+def _horner(literal: Callable[[float], str], coefficients: tuple[float, ...]) -> list[str]:
+    """p = c0 + z (c1 + z (c2 + …)), one statement per coefficient."""
+    lines = [f"p = {literal(coefficients[-1])};"]
+    return lines + [f"p = {literal(c)} + z * p;" for c in reversed(coefficients[:-1])]
+
+
+def _body(t: str, real: str, literal: Callable[[float], str], suffix: str) -> list[str]:
+    """The statements of `<prefix>_atan2`, ending in its return."""
+    tiny, huge = (literal(v) for v in RANGE[real])
+    high, low = (literal(v) for v in QUARTER_PI[real])
+    one, zero = literal(1.0), literal(0.0)
+    return [
+        f"{t} ax = fabs{suffix}(x), ay = fabs{suffix}(y);",
+        f"{t} a = ax < ay ? ax : ay, b = ay < ax ? ax : ay;   /* min, max; |y| if either is NaN */",
+        f"{t} c, num, den, den_low, inv, r, hi, lo, r_hi, r_lo, d_hi, d_lo, p, rho, z, k, sigma, u, s;",
+        "int half, swap, neg, sign, m;",
+        f"if (!(ax + b < {huge} && a > {tiny})) {{   /* NaN, Inf, zero, subnormal, huge: libm */",
+        f"    return atan2{suffix}(y, x);",
+        "}",
+        f"half = a > {literal(0.5)} * b;       /* atan(a/b) = pi/4 + atan((a - b)/(a + b)) */",
+        f"c = half ? a : {zero};",
+        f"num = a - (half ? b : {zero});       /* exact: b/2 < a <= b */",
+        "den = b + c;",
+        "den_low = c - (den - b);              /* den + den_low = b + c exactly */",
+        f"inv = {one} / den;",
+        "r = num * inv;",
+        f"hi = {literal(SPLIT[real])} * r; r_hi = hi - (hi - r); r_lo = r - r_hi;",
+        f"hi = {literal(SPLIT[real])} * den; d_hi = hi - (hi - den); d_lo = den - d_hi;",
+        "lo = ((num - r_hi * d_hi) - r_hi * d_lo) - r_hi * den_low;   /* num - r_hi (den + den_low), 1st - exact */",
+        "rho = lo * inv - r_lo;               /* num/(den + den_low) = r + rho */",
+        "z = r * r;",
+        *_horner(literal, COEFFICIENTS[real]),
+        "p = r * z * p + (rho - rho * z);     /* atan(r + rho) - r */",
+        "swap = ax < ay;                       /* pi/2 - angle */",
+        f"neg = x < {zero};                     /* pi - angle */",
+        f"sign = 1 - 2 * (y < {zero});          /* -angle */",
+        "m = half + swap * (2 - 2 * half);",
+        "m = m + neg * (4 - 2 * m);",
+        f"k = ({t})(sign * m);                 /* the angle is k pi/4 + sigma atan(r + rho) */",
+        f"sigma = ({t})(sign * (1 - 2 * (swap ^ neg)));",
+        "u = sigma * r;",
+        f"s = k * {high} + u;                  /* k * high is exact; s + lo = k * high + u exactly */",
+        f"lo = (k * {high} - s) + u;",
+        f"return s + (lo + (k * {low} + sigma * p));",
+    ]
+
+
+def atan2_lines(prefix: str, real: str, literal: Callable[[float], str], suffix: str) -> list[str]:
+    """The C text of `static <prefix>_real <prefix>_atan2(<prefix>_real y, <prefix>_real x)`."""
+    t = f"{prefix}_real"
+    return [f"static {t} {prefix}_atan2({t} y, {t} x) {{", *(f"    {line}" for line in _body(t, real, literal, suffix)),
+            "}"]
