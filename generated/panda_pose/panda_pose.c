@@ -66,6 +66,54 @@ void panda_pose_joint_sincos(const panda_pose_real q[restrict 7], panda_pose_rea
     }
 }
 
+/* atan2 of the task angles: one division and a polynomial, within an ulp; libm's atan2 for zeros,
+ * NaN, Inf and extreme magnitudes (one test guards it). */
+static panda_pose_real panda_pose_atan2(panda_pose_real y, panda_pose_real x) {
+    panda_pose_real ax = fabs(x), ay = fabs(y);
+    panda_pose_real a = ax < ay ? ax : ay, b = ay < ax ? ax : ay;   /* min, max; |y| if either is NaN */
+    panda_pose_real c, num, den, den_low, inv, r, hi, lo, r_hi, r_lo, d_hi, d_lo, p, rho, z, k, sigma, u, s;
+    int half, swap, neg, sign, m;
+    if (!(ax + b < 2.9073548971824276e+135 && a > 3.4395525670743494e-136)) {   /* NaN, Inf, zero, subnormal, huge: libm */
+        return atan2(y, x);
+    }
+    half = a > 0.5 * b;       /* atan(a/b) = pi/4 + atan((a - b)/(a + b)) */
+    c = half ? a : 0.0;
+    num = a - (half ? b : 0.0);       /* exact: b/2 < a <= b */
+    den = b + c;
+    den_low = c - (den - b);              /* den + den_low = b + c exactly */
+    inv = 1.0 / den;
+    r = num * inv;
+    hi = 134217729.0 * r; r_hi = hi - (hi - r); r_lo = r - r_hi;
+    hi = 134217729.0 * den; d_hi = hi - (hi - den); d_lo = den - d_hi;
+    lo = ((num - r_hi * d_hi) - r_hi * d_lo) - r_hi * den_low;   /* num - r_hi (den + den_low), 1st - exact */
+    rho = lo * inv - r_lo;               /* num/(den + den_low) = r + rho */
+    z = r * r;
+    p = 0.011152908092096216;
+    p = -0.02895352123252625 + z * p;
+    p = 0.04283578705573422 + z * p;
+    p = -0.05157516225552972 + z * p;
+    p = 0.058664967492257074 + z * p;
+    p = -0.06665052856794013 + z * p;
+    p = 0.07692198451257941 + z * p;
+    p = -0.09090904370311348 + z * p;
+    p = 0.11111110990139533 + z * p;
+    p = -0.14285714284106285 + z * p;
+    p = 0.199999999999916 + z * p;
+    p = -0.33333333333333326 + z * p;
+    p = r * z * p + (rho - rho * z);     /* atan(r + rho) - r */
+    swap = ax < ay;                       /* pi/2 - angle */
+    neg = x < 0.0;                     /* pi - angle */
+    sign = 1 - 2 * (y < 0.0);          /* -angle */
+    m = half + swap * (2 - 2 * half);
+    m = m + neg * (4 - 2 * m);
+    k = (panda_pose_real)(sign * m);                 /* the angle is k pi/4 + sigma atan(r + rho) */
+    sigma = (panda_pose_real)(sign * (1 - 2 * (swap ^ neg)));
+    u = sigma * r;
+    s = k * 0.7853981633974483 + u;                  /* k * high is exact; s + lo = k * high + u exactly */
+    lo = (k * 0.7853981633974483 - s) + u;
+    return s + (lo + (k * 3.061616997868383e-17 + sigma * p));
+}
+
 /* mass matrix M(q, φ) */
 void panda_pose_M(const panda_pose_real q[7], const panda_pose_real phi[50], panda_pose_real M[49]) {
     panda_pose_real joint_trig[14];
@@ -8030,7 +8078,7 @@ void panda_pose_xbar(const panda_pose_real q[7], panda_pose_real xbar[7]) {
     a1 = a0*a1;
     a3 = a5 - a1;
     a7 = -a7;
-    a3 = atan2(a3, a7);
+    a3 = panda_pose_atan2(a3, a7);
     xbar[3] = a3;
     a1 = a5 + a1;
     a1 = -a1;
@@ -8062,9 +8110,9 @@ void panda_pose_xbar(const panda_pose_real q[7], panda_pose_real xbar[7]) {
     a2 = a0*a0;
     a2 = a5 + a2;
     a2 = sqrt(a2);
-    a1 = atan2(a1, a2);
+    a1 = panda_pose_atan2(a1, a2);
     xbar[4] = a1;
-    a0 = atan2(a0, a3);
+    a0 = panda_pose_atan2(a0, a3);
     xbar[5] = a0;
     xbar[6] = a8;
 }
@@ -9316,7 +9364,7 @@ void panda_pose_kinematics(const panda_pose_real q[7], const panda_pose_real qd[
     a64 = a59*a64;
     a65 = a61 - a64;
     a66 = -a58;
-    a65 = atan2(a65, a66);
+    a65 = panda_pose_atan2(a65, a66);
     xbar[3] = a65;
     a61 = a64 + a61;
     a64 = -a61;
@@ -9348,9 +9396,9 @@ void panda_pose_kinematics(const panda_pose_real q[7], const panda_pose_real qd[
     a70 = a69*a69;
     a67 = a67 + a70;
     a70 = sqrt(a67);
-    a64 = atan2(a64, a70);
+    a64 = panda_pose_atan2(a64, a70);
     xbar[4] = a64;
-    a64 = atan2(a66, a69);
+    a64 = panda_pose_atan2(a66, a69);
     xbar[5] = a64;
     xbar[6] = a2;
     a2 = -a45;
@@ -10485,14 +10533,14 @@ void panda_pose_step_kinematics(const panda_pose_real q[7], panda_pose_real xbar
     Jbar[28] = a2;
     Jbar[35] = a0;
     Jbar[42] = a2;
-    a0 = atan2(a32, a22);
+    a0 = panda_pose_atan2(a32, a22);
     xbar[5] = a0;
     a0 = -a20;
-    a0 = atan2(a0, a33);
+    a0 = panda_pose_atan2(a0, a33);
     xbar[4] = a0;
     a0 = a16 - a9;
     a1 = -a12;
-    a0 = atan2(a0, a1);
+    a0 = panda_pose_atan2(a0, a1);
     xbar[3] = a0;
 }
 
