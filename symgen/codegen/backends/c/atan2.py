@@ -1,26 +1,30 @@
 """`<name>_atan2(y, x)`: atan2 without libm for ordinary arguments, within an ulp (double or float).
 
-The generated C calls it where CasADi's graph has OP_ATAN2 (a pose task's Euler angles, x̄ and its
-derivatives); it is printed only into files that call it (`CPrinter.atan2`).  libm's atan2 costs
-about 133 instructions per call on glibc (x86-64, -O2: `__ieee754_atan2_fma`, its wrapper, a PLT
-call), and sits outside the step's code.
+The generated C calls it where CasADi's graph has OP_ATAN2 (a pose task's Euler angles in x̄); it is
+printed only into files that call it (`CPrinter` with the arm's prefix).  On panda_pose's step
+(callgrind, x86-64, -O2) it takes 119 instructions per call against glibc's 133
+(`__ieee754_atan2_fma`, 110, and its `atan2` wrapper, 23), and stays inside the step's code.
 
 The method, for a = min(|y|, |x|) and b = max(|y|, |x|):
 * Reduction: atan(a/b) with a ≤ b/2, or π/4 + atan((a − b)/(a + b)) with a > b/2 (a − b is then
   exact, Sterbenz; a + b is kept as a sum of two numbers, its rounding error restored).  The reduced
   argument r = num/den lies in [−1/3, 1/2].
-* Division: one, 1/den; r = num · (1/den), then its remainder num − r·den exactly (Dekker's product
-  with Veltkamp's split, no FMA: `-std=c99` contracts nothing) and the correction
-  ρ = (remainder − r · den_low) / den, so r + ρ is the quotient to about 2^-100 relative.
+* Division: one, 1/den; r = num · (1/den) (within about an ulp), then the exact quotient's remainder
+  without FMA (`-std=c99` contracts nothing): r = r_hi + r_lo and den = d_hi + d_lo by Veltkamp's
+  split (26 + 27 bits), num − r_hi·d_hi exact (an exact product within a factor 2 of num, Sterbenz),
+  minus r_hi·d_lo and r_hi·den_low, times 1/den, minus r_lo: ρ, with r + ρ the quotient
+  num/(den + den_low) to about 2^-75 relative.
 * Polynomial: atan(r + ρ) ≈ r + r z P(z) + ρ (1 − z) with z = r², P of degree 11 in z in double and
   5 in float (`COEFFICIENTS`: a Chebyshev fit of (atan(√z)/√z − 1)/z on [0, 1/4], `mpmath.chebyfit`
   at 200 bits, coefficients rounded to the real type; relative error of the approximation below
   0.15 · 2^-53 in double and 0.08 · 2^-24 in float).
-* Octant: the angle is M·π/4 + S·atan(r) with integers M ∈ {−4 … 4} and S = ±1 from the reduction, the
-  swap (|y| > |x|: π/2 − angle), the sign of x (π − angle) and of y (−angle), computed without
-  branches.  π/4 is in two parts, the first with three trailing zero bits, so M times it is exact; its
-  sum with S·r keeps its rounding error (Fast2Sum), and only the last addition rounds.
-* Guard: one test, b < 2^450 and a > 2^-450 (2^40 and 2^-40 in float), false for NaN, ±Inf, zeros,
+* Octant: the angle is k + σ·atan(r + ρ), k a multiple of π/4 and σ = ±1, from the reduction, the
+  swap (|y| > |x|: π/2 − angle), the sign of x (π − angle) and of y (−angle): a constant table of 16
+  rows (k, k_low, σ) indexed by these four tests, no branch and no int-to-real conversion (on
+  panda_pose the integer arithmetic it replaced cost 14 instructions per call more).  The multiples
+  of π/4 are ±m·high + ±m·low, high with three trailing zero bits, so each k is exact; k + σ r keeps
+  its rounding error (Fast2Sum), and only the last addition rounds.
+* Guard: one test, |x| + b < 2^450 and a > 2^-450 (2^40, 2^-40 in float), false for NaN, ±Inf, zeros,
   subnormals, huge arguments and quotients below the range where the remainder is exact; there the
   function returns libm's atan2 (signed zeros, ±π/2 at x = 0, ±π at y = ±0, x < 0 exactly as libm).
 
@@ -57,16 +61,34 @@ def _horner(literal: Callable[[float], str], coefficients: tuple[float, ...]) ->
     return lines + [f"p = {literal(c)} + z * p;" for c in reversed(coefficients[:-1])]
 
 
+def _octant_table(real: str, literal: Callable[[float], str]) -> list[str]:
+    """Rows of (k, k_low, sigma) for the octant index half + 2 swap + 4 (x < 0) + 8 (y < 0): the angle
+    is sign(y) (m π/4 ± atan(r)) with m = half, or 2 − half after the swap (π/2 − angle), or 4 − m for
+    x < 0 (π − angle); k = ±m·high is exact, k_low = ±m·low."""
+    high, low = QUARTER_PI[real]
+    rows = []
+    for index in range(16):
+        half, swap, negative_x, negative_y = (index >> bit & 1 for bit in range(4))
+        m = 2 - half if swap else half
+        m = 4 - m if negative_x else m
+        sign = -1 if negative_y else 1
+        sigma = -sign if swap != negative_x else sign
+        rows.append(f"    {literal(sign * m * high)}, {literal(sign * m * low)}, {literal(float(sigma))},")
+    return rows
+
+
 def _body(t: str, real: str, literal: Callable[[float], str], suffix: str) -> list[str]:
     """The statements of `<prefix>_atan2`, ending in its return."""
     tiny, huge = (literal(v) for v in RANGE[real])
-    high, low = (literal(v) for v in QUARTER_PI[real])
     one, zero = literal(1.0), literal(0.0)
     return [
         f"{t} ax = fabs{suffix}(x), ay = fabs{suffix}(y);",
         f"{t} a = ax < ay ? ax : ay, b = ay < ax ? ax : ay;   /* min, max; |y| if either is NaN */",
         f"{t} c, num, den, den_low, inv, r, hi, lo, r_hi, r_lo, d_hi, d_lo, p, rho, z, k, sigma, u, s;",
-        "int half, swap, neg, sign, m;",
+        "int half, swap, octant;",
+        f"static const {t} octants[48] = {{   /* k, k_low, sigma per (half, swap, x < 0, y < 0) */",
+        *_octant_table(real, literal),
+        "};",
         f"if (!(ax + b < {huge} && a > {tiny})) {{   /* NaN, Inf, zero, subnormal, huge: libm */",
         f"    return atan2{suffix}(y, x);",
         "}",
@@ -85,16 +107,13 @@ def _body(t: str, real: str, literal: Callable[[float], str], suffix: str) -> li
         *_horner(literal, COEFFICIENTS[real]),
         "p = r * z * p + (rho - rho * z);     /* atan(r + rho) - r */",
         "swap = ax < ay;                       /* pi/2 - angle */",
-        f"neg = x < {zero};                     /* pi - angle */",
-        f"sign = 1 - 2 * (y < {zero});          /* -angle */",
-        "m = half + swap * (2 - 2 * half);",
-        "m = m + neg * (4 - 2 * m);",
-        f"k = ({t})(sign * m);                 /* the angle is k pi/4 + sigma atan(r + rho) */",
-        f"sigma = ({t})(sign * (1 - 2 * (swap ^ neg)));",
+        f"octant = 3 * (half + 2 * swap + 4 * (x < {zero}) + 8 * (y < {zero}));   /* pi - angle, -angle */",
+        "k = octants[octant];                  /* the angle is k + k_low + sigma atan(r + rho) */",
+        "sigma = octants[octant + 2];",
         "u = sigma * r;",
-        f"s = k * {high} + u;                  /* k * high is exact; s + lo = k * high + u exactly */",
-        f"lo = (k * {high} - s) + u;",
-        f"return s + (lo + (k * {low} + sigma * p));",
+        "s = k + u;                           /* s + lo = k + u exactly (|u| <= 1/2 < |k| or k = 0) */",
+        "lo = (k - s) + u;",
+        "return s + (lo + (octants[octant + 1] + sigma * p));",
     ]
 
 
