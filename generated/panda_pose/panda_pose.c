@@ -72,7 +72,25 @@ static panda_pose_real panda_pose_atan2(panda_pose_real y, panda_pose_real x) {
     panda_pose_real ax = fabs(x), ay = fabs(y);
     panda_pose_real a = ax < ay ? ax : ay, b = ay < ax ? ax : ay;   /* min, max; |y| if either is NaN */
     panda_pose_real c, num, den, den_low, inv, r, hi, lo, r_hi, r_lo, d_hi, d_lo, p, rho, z, k, sigma, u, s;
-    int half, swap, neg, sign, m;
+    int half, swap, octant;
+    static const panda_pose_real octants[48] = {   /* k, k_low, sigma per (half, swap, x < 0, y < 0) */
+        0.0, 0.0, 1.0,
+        0.7853981633974483, 3.061616997868383e-17, 1.0,
+        1.5707963267948966, 6.123233995736766e-17, -1.0,
+        0.7853981633974483, 3.061616997868383e-17, -1.0,
+        3.141592653589793, 1.2246467991473532e-16, -1.0,
+        2.356194490192345, 9.184850993605148e-17, -1.0,
+        1.5707963267948966, 6.123233995736766e-17, 1.0,
+        2.356194490192345, 9.184850993605148e-17, 1.0,
+        0.0, 0.0, -1.0,
+        -0.7853981633974483, -3.061616997868383e-17, -1.0,
+        -1.5707963267948966, -6.123233995736766e-17, 1.0,
+        -0.7853981633974483, -3.061616997868383e-17, 1.0,
+        -3.141592653589793, -1.2246467991473532e-16, 1.0,
+        -2.356194490192345, -9.184850993605148e-17, 1.0,
+        -1.5707963267948966, -6.123233995736766e-17, -1.0,
+        -2.356194490192345, -9.184850993605148e-17, -1.0,
+    };
     if (!(ax + b < 2.9073548971824276e+135 && a > 3.4395525670743494e-136)) {   /* NaN, Inf, zero, subnormal, huge: libm */
         return atan2(y, x);
     }
@@ -102,16 +120,13 @@ static panda_pose_real panda_pose_atan2(panda_pose_real y, panda_pose_real x) {
     p = -0.33333333333333326 + z * p;
     p = r * z * p + (rho - rho * z);     /* atan(r + rho) - r */
     swap = ax < ay;                       /* pi/2 - angle */
-    neg = x < 0.0;                     /* pi - angle */
-    sign = 1 - 2 * (y < 0.0);          /* -angle */
-    m = half + swap * (2 - 2 * half);
-    m = m + neg * (4 - 2 * m);
-    k = (panda_pose_real)(sign * m);                 /* the angle is k pi/4 + sigma atan(r + rho) */
-    sigma = (panda_pose_real)(sign * (1 - 2 * (swap ^ neg)));
+    octant = 3 * (half + 2 * swap + 4 * (x < 0.0) + 8 * (y < 0.0));   /* pi - angle, -angle */
+    k = octants[octant];                  /* the angle is k + k_low + sigma atan(r + rho) */
+    sigma = octants[octant + 2];
     u = sigma * r;
-    s = k * 0.7853981633974483 + u;                  /* k * high is exact; s + lo = k * high + u exactly */
-    lo = (k * 0.7853981633974483 - s) + u;
-    return s + (lo + (k * 3.061616997868383e-17 + sigma * p));
+    s = k + u;                           /* s + lo = k + u exactly (|u| <= 1/2 < |k| or k = 0) */
+    lo = (k - s) + u;
+    return s + (lo + (octants[octant + 1] + sigma * p));
 }
 
 /* mass matrix M(q, φ) */
