@@ -15,7 +15,7 @@ The method, for a = min(|y|, |x|) and b = max(|y|, |x|):
   minus r_hi·d_lo and r_hi·den_low, times 1/den, minus r_lo: ρ, with r + ρ the quotient
   num/(den + den_low) to about 2^-75 relative.
 * Polynomial: atan(r + ρ) ≈ r + r z P(z) + ρ (1 − z) with z = r², P of degree 11 in z in double and
-  5 in float (`COEFFICIENTS`: a Chebyshev fit of (atan(√z)/√z − 1)/z on [0, 1/4], `mpmath.chebyfit`
+  5 in float, its even and odd coefficients in two chains (`_two_chains`) (`COEFFICIENTS`: a Chebyshev fit of (atan(√z)/√z − 1)/z on [0, 1/4], `mpmath.chebyfit`
   at 200 bits, coefficients rounded to the real type; relative error of the approximation below
   0.15 · 2^-53 in double and 0.08 · 2^-24 in float).
 * Octant: the angle is k + σ·atan(r + ρ), k a multiple of π/4 and σ = ±1, from the reduction, the
@@ -55,10 +55,16 @@ SPLIT = {"double": 134217729.0, "float": 4097.0}
 RANGE = {"double": (2.0 ** -450, 2.0 ** 450), "float": (2.0 ** -40, 2.0 ** 40)}
 
 
-def _horner(literal: Callable[[float], str], coefficients: tuple[float, ...]) -> list[str]:
-    """p = c0 + z (c1 + z (c2 + …)), one statement per coefficient."""
-    lines = [f"p = {literal(coefficients[-1])};"]
-    return lines + [f"p = {literal(c)} + z * p;" for c in reversed(coefficients[:-1])]
+def _two_chains(literal: Callable[[float], str], coefficients: tuple[float, ...]) -> list[str]:
+    """p = c0 + c1 z + c2 z^2 + … as E(z^2) + z O(z^2), the even and odd coefficients by Horner's rule in
+    z2 = z^2: two independent chains of half the length (the polynomial is most of the routine's
+    latency, and three calls of it end a pose task's x̄), two instructions more than one chain."""
+    even, odd = coefficients[0::2], coefficients[1::2]
+    lines = ["z2 = z * z;", f"p = {literal(even[-1])};", f"q = {literal(odd[-1])};"]
+    for k in range(max(len(even), len(odd)) - 2, -1, -1):
+        lines += [f"p = {literal(even[k])} + z2 * p;"] if k < len(even) - 1 else []
+        lines += [f"q = {literal(odd[k])} + z2 * q;"] if k < len(odd) - 1 else []
+    return [*lines, "p = p + z * q;"]
 
 
 def _octant_table(real: str, literal: Callable[[float], str]) -> list[str]:
@@ -85,6 +91,7 @@ def _body(t: str, real: str, literal: Callable[[float], str], suffix: str) -> li
         f"{t} ax = fabs{suffix}(x), ay = fabs{suffix}(y);",
         f"{t} a = ax < ay ? ax : ay, b = ay < ax ? ax : ay;   /* min, max; |y| if either is NaN */",
         f"{t} c, num, den, den_low, inv, r, hi, lo, r_hi, r_lo, d_hi, d_lo, p, rho, z, k, sigma, u, s;",
+        f"{t} z2, q;",
         "int half, swap, octant;",
         f"static const {t} octants[48] = {{   /* k, k_low, sigma per (half, swap, x < 0, y < 0) */",
         *_octant_table(real, literal),
@@ -104,7 +111,7 @@ def _body(t: str, real: str, literal: Callable[[float], str], suffix: str) -> li
         "lo = ((num - r_hi * d_hi) - r_hi * d_lo) - r_hi * den_low;   /* num - r_hi (den + den_low), 1st - exact */",
         "rho = lo * inv - r_lo;               /* num/(den + den_low) = r + rho */",
         "z = r * r;",
-        *_horner(literal, COEFFICIENTS[real]),
+        *_two_chains(literal, COEFFICIENTS[real]),
         "p = r * z * p + (rho - rho * z);     /* atan(r + rho) - r */",
         "swap = ax < ay;                       /* pi/2 - angle */",
         f"octant = 3 * (half + 2 * swap + 4 * (x < {zero}) + 8 * (y < {zero}));   /* pi - angle, -angle */",
