@@ -72,6 +72,7 @@ static panda_pose_real panda_pose_atan2(panda_pose_real y, panda_pose_real x) {
     panda_pose_real ax = fabs(x), ay = fabs(y);
     panda_pose_real a = ax < ay ? ax : ay, b = ay < ax ? ax : ay;   /* min, max; |y| if either is NaN */
     panda_pose_real c, num, den, den_low, inv, r, hi, lo, r_hi, r_lo, d_hi, d_lo, p, rho, z, k, sigma, u, s;
+    panda_pose_real z2, q;
     int half, swap, octant;
     static const panda_pose_real octants[48] = {   /* k, k_low, sigma per (half, swap, x < 0, y < 0) */
         0.0, 0.0, 1.0,
@@ -106,18 +107,20 @@ static panda_pose_real panda_pose_atan2(panda_pose_real y, panda_pose_real x) {
     lo = ((num - r_hi * d_hi) - r_hi * d_lo) - r_hi * den_low;   /* num - r_hi (den + den_low), 1st - exact */
     rho = lo * inv - r_lo;               /* num/(den + den_low) = r + rho */
     z = r * r;
-    p = 0.011152908092096216;
-    p = -0.02895352123252625 + z * p;
-    p = 0.04283578705573422 + z * p;
-    p = -0.05157516225552972 + z * p;
-    p = 0.058664967492257074 + z * p;
-    p = -0.06665052856794013 + z * p;
-    p = 0.07692198451257941 + z * p;
-    p = -0.09090904370311348 + z * p;
-    p = 0.11111110990139533 + z * p;
-    p = -0.14285714284106285 + z * p;
-    p = 0.199999999999916 + z * p;
-    p = -0.33333333333333326 + z * p;
+    z2 = z * z;
+    p = -0.02895352123252625;
+    q = 0.011152908092096216;
+    p = -0.05157516225552972 + z2 * p;
+    q = 0.04283578705573422 + z2 * q;
+    p = -0.06665052856794013 + z2 * p;
+    q = 0.058664967492257074 + z2 * q;
+    p = -0.09090904370311348 + z2 * p;
+    q = 0.07692198451257941 + z2 * q;
+    p = -0.14285714284106285 + z2 * p;
+    q = 0.11111110990139533 + z2 * q;
+    p = -0.33333333333333326 + z2 * p;
+    q = 0.199999999999916 + z2 * q;
+    p = p + z * q;
     p = r * z * p + (rho - rho * z);     /* atan(r + rho) - r */
     swap = ax < ay;                       /* pi/2 - angle */
     octant = 3 * (half + 2 * swap + 4 * (x < 0.0) + 8 * (y < 0.0));   /* pi - angle, -angle */
