@@ -2,7 +2,7 @@
 
 The generated C calls it where CasADi's graph has OP_ATAN2 (a pose task's Euler angles in x̄); it is
 printed only into files that call it (`CPrinter` with the arm's prefix).  On panda_pose's step
-(callgrind, x86-64, -O2) it takes 119 instructions per call against glibc's 133
+(callgrind, x86-64, -O2) it takes 122 instructions per call against glibc's 133
 (`__ieee754_atan2_fma`, 110, and its `atan2` wrapper, 23), and stays inside the step's code.
 
 The method, for a = min(|y|, |x|) and b = max(|y|, |x|):
@@ -15,13 +15,14 @@ The method, for a = min(|y|, |x|) and b = max(|y|, |x|):
   minus r_hi·d_lo and r_hi·den_low, times 1/den, minus r_lo: ρ, with r + ρ the quotient
   num/(den + den_low) to about 2^-75 relative.
 * Polynomial: atan(r + ρ) ≈ r + r z P(z) + ρ (1 − z) with z = r², P of degree 11 in z in double and
-  5 in float, its even and odd coefficients in two chains (`_two_chains`) (`COEFFICIENTS`: a Chebyshev fit of (atan(√z)/√z − 1)/z on [0, 1/4], `mpmath.chebyfit`
+  5 in float (`COEFFICIENTS`: a Chebyshev fit of (atan(√z)/√z − 1)/z on [0, 1/4], `mpmath.chebyfit`
   at 200 bits, coefficients rounded to the real type; relative error of the approximation below
-  0.15 · 2^-53 in double and 0.08 · 2^-24 in float).
+  0.15 · 2^-53 in double and 0.08 · 2^-24 in float), its even and odd coefficients in two chains
+  (`_two_chains`).
 * Octant: the angle is k + σ·atan(r + ρ), k a multiple of π/4 and σ = ±1, from the reduction, the
   swap (|y| > |x|: π/2 − angle), the sign of x (π − angle) and of y (−angle): a constant table of 16
   rows (k, k_low, σ) indexed by these four tests, no branch and no int-to-real conversion (on
-  panda_pose the integer arithmetic it replaced cost 14 instructions per call more).  The multiples
+  panda_pose the integer arithmetic it replaced cost 13 instructions per call more).  The multiples
   of π/4 are ±m·high + ±m·low, high with three trailing zero bits, so each k is exact; k + σ r keeps
   its rounding error (Fast2Sum), and only the last addition rounds.
 * Guard: one test, |x| + b < 2^450 and a > 2^-450 (2^40, 2^-40 in float), false for NaN, ±Inf, zeros,
