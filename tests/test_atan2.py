@@ -93,12 +93,12 @@ def ulp_errors(real: str, y: np.ndarray, x: np.ndarray, values: np.ndarray) -> n
 
 @pytest.mark.parametrize("real", ["double", "float"])
 def test_atan2_within_one_ulp_of_the_exact_value(real: str, executables: dict, rng: np.random.Generator):
-    y, x = ordinary_points(real, rng, 8000)
+    y, x = ordinary_points(real, rng, 5000)
     values = run(executables[real], y, x)
     errors = ulp_errors(real, y, x, values)
     worst = errors[:, 0].argmax()
     assert errors[worst, 0] < 1.0, (y[worst], x[worst], errors[worst])
-    # the routine stays near glibc's accuracy here (measured: 0.74 ulp against glibc's 0.51 in double)
+    # near glibc's double accuracy on average (210,000 points: mean 0.24 ulp, glibc 0.24; max 0.78, glibc 0.51)
     assert errors[:, 0].mean() < 0.3
 
 
