@@ -50,6 +50,7 @@ STEP_CALLS = {
              "nonfinite_sum", "all_finite"),
     "step_into": ("step_kinematics", "lu_factor", "solve", "step_rates", "step_dynamics", "saturate", "hold",
                   "nonfinite_sum", "all_finite"),
+    "step_kinematics": ("atan2",),  # a pose task's Euler angles (backends/c/atan2.py; absent otherwise: 0 bytes)
     "hold": ("G", "saturate", "all_finite"),
     "all_finite": ("nonfinite_sum",),
 }
