@@ -53,7 +53,7 @@ def step_kinematics_rank(n: int, calls: frozenset[int] = frozenset()) -> Callabl
     -O2 666 instructions per call instead of 720, panda 460 instead of 491, puma560 518 instead of 564).
     With J̄̇ (before `step_rates`) each column of J̄ just before the same column of J̄̇ gave panda at -O2
     6.5 KiB of machine code instead of 7.0 KiB, 1608 instructions per call instead of 1658 (callgrind).
-    The entries of x̄ that ``calls`` names (a pose task's Euler angles: libm atan2) come last: a call
+    The entries of x̄ that ``calls`` names (a pose task's Euler angles: atan2, `<name>_atan2`) come last: a call
     clobbers every xmm register, so gcc spills each value live across it, and after J̄ and the frame data
     only the calls' own arguments are (panda_pose at -O2: 733 instructions per call instead of 757); the
     last of them first (yaw, pitch, roll: 622 instead of 631 in x̄'s order, 630-633 in the other orders)."""
@@ -95,7 +95,7 @@ LOADS_PER_USE = frozenset({"step_dynamics"})
 # `dynamics.printed_model.step_terms`, panda at -O2 2230 instructions per call instead of 2245, puma560 2044
 # instead of 2064, planar3 308 instead of 312 (callgrind)
 NEEDIER_FIRST = frozenset({"step_dynamics"})
-# the operations C prints as a libm call (sqrt and fabs are instructions at -O2)
+# the operations C prints as a function call: libm's, or atan2's `<name>_atan2` (sqrt and fabs are instructions at -O2)
 LIBRARY_CALLS = frozenset({"atan2", "atan", "asin", "acos", "sin", "cos", "tan", "exp", "log", "pow", "constpow"})
 
 
