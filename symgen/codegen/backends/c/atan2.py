@@ -48,7 +48,7 @@ COEFFICIENTS = {
     "float": (-0.3333333432674408, 0.19999875128269196, -0.14279800653457642, 0.11006880551576614,
               -0.0823550596833229, 0.042256858199834824),
 }
-# π/4 = high + low: high has three trailing zero bits (M·high exact for |M| ≤ 4); in double it is the
+# π/4 = high + low: high has three trailing zero bits (m·high exact for m ≤ 4); in double it is the
 # double nearest π/4 itself (0x3FE921FB54442D18)
 QUARTER_PI = {"double": (pi / 4, 3.061616997868383e-17), "float": (0.7853982448577881, -8.146034247147327e-08)}
 # Veltkamp's split constant 2^s + 1 (s = 27 in double, 12 in float), and the guard's range of a and b
@@ -59,7 +59,8 @@ RANGE = {"double": (2.0 ** -450, 2.0 ** 450), "float": (2.0 ** -40, 2.0 ** 40)}
 def _two_chains(literal: Callable[[float], str], coefficients: tuple[float, ...]) -> list[str]:
     """p = c0 + c1 z + c2 z^2 + … as E(z^2) + z O(z^2), the even and odd coefficients by Horner's rule in
     z2 = z^2: two independent chains of half the length (the polynomial is most of the routine's
-    latency, and three calls of it end a pose task's x̄), two instructions more than one chain."""
+    latency, and three calls of it end a pose task's x̄); on panda_pose 3 instructions per call more than
+    one chain, 11.6-11.9 ns per call instead of 13.5 in a loop of independent calls."""
     even, odd = coefficients[0::2], coefficients[1::2]
     lines = ["z2 = z * z;", f"p = {literal(even[-1])};", f"q = {literal(odd[-1])};"]
     for k in range(max(len(even), len(odd)) - 2, -1, -1):
@@ -97,7 +98,7 @@ def _body(t: str, real: str, literal: Callable[[float], str], suffix: str) -> li
         f"static const {t} octants[48] = {{   /* k, k_low, sigma per (half, swap, x < 0, y < 0) */",
         *_octant_table(real, literal),
         "};",
-        f"if (!(ax + b < {huge} && a > {tiny})) {{   /* NaN, Inf, zero, subnormal, huge: libm */",
+        f"if (!(ax + b < {huge} && a > {tiny})) {{   /* NaN (ax + b: of x too), Inf, zero, subnormal, huge: libm */",
         f"    return atan2{suffix}(y, x);",
         "}",
         f"half = a > {literal(0.5)} * b;       /* atan(a/b) = pi/4 + atan((a - b)/(a + b)) */",
