@@ -92,7 +92,7 @@ static panda_pose_real panda_pose_atan2(panda_pose_real y, panda_pose_real x) {
         -1.5707963267948966, -6.123233995736766e-17, -1.0,
         -2.356194490192345, -9.184850993605148e-17, -1.0,
     };
-    if (!(ax + b < 2.9073548971824276e+135 && a > 3.4395525670743494e-136)) {   /* NaN, Inf, zero, subnormal, huge: libm */
+    if (!(ax + b < 2.9073548971824276e+135 && a > 3.4395525670743494e-136)) {   /* NaN (ax + b: of x too), Inf, zero, subnormal, huge: libm */
         return atan2(y, x);
     }
     half = a > 0.5 * b;       /* atan(a/b) = pi/4 + atan((a - b)/(a + b)) */
