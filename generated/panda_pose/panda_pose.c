@@ -19,6 +19,14 @@
 /* A double constant must keep double precision: -fsingle-precision-constant (or a compiler whose
  * double is 32 bits) turns 16777217.0 into 16777216, and this array size into -1. */
 typedef char panda_pose_double_constants_keep_double_precision[((long)16777217.0 == 16777217L) ? 1 : -1];
+/* The step's rare paths (a refusal, the singular fallback, a wrap of a far angle) out of line and out of
+ * its hot code: gcc and clang place a cold function and the branches to it away from the straight path,
+ * which keeps the step's hot instructions fewer bytes (instruction cache); other compilers ignore it. */
+#if defined(__GNUC__)
+#define PANDA_POSE_COLD __attribute__((cold, noinline))
+#else
+#define PANDA_POSE_COLD
+#endif
 
 /* One loop without branches (Cody-Waite reduction by pi/2, polynomials on [-pi/4, pi/4]), so
  * that it vectorises; libm for very large, NaN and Inf angles (one test of their sum guards it). */
@@ -12824,12 +12832,14 @@ int panda_pose_check(const panda_pose_state *s) {
 
 /* An Euler-angle row's error, wrapped to (-pi, pi]: e - 2 pi ceil((e - pi) / (2 pi)).  For |e| <= 3.14159
  * (a margin below pi far wider than the rounding of e - pi) the quotient lies in (-1, 0), its ceil is -0
- * and the result e - 2 pi (-0) is e + 0: the same number (and zero sign) without the division and ceil. */
-static panda_pose_real panda_pose_wrap_angle(panda_pose_real e) {
-    if (fabs(e) <= 3.14159) {
-        return e + 0.0;
-    }
+ * and the result e - 2 pi (-0) is e + 0: the same number (and zero sign) without the division and ceil.
+ * The division and ceil, rare, are one out-of-line function shared by the angle rows. */
+static PANDA_POSE_COLD panda_pose_real panda_pose_wrap_far_angle(panda_pose_real e) {
     return e - 6.283185307179586 * ceil((e - 3.141592653589793) / 6.283185307179586);
+}
+
+static panda_pose_real panda_pose_wrap_angle(panda_pose_real e) {
+    return fabs(e) <= 3.14159 ? e + 0.0 : panda_pose_wrap_far_angle(e);
 }
 
 /* The step solves J-bar x = b by the plan of the generated J-bar (Eq. 16 and its derivative):
@@ -13058,7 +13068,7 @@ static void panda_pose_solve(const panda_pose_real LU[36], const int pivot[6], c
 }
 
 /* tau = 0 and no joint clipped: the step's answer with BAD_CONFIG, NONFINITE_INPUT and NONFINITE_RESULT. */
-static int panda_pose_refuse(panda_pose_state *s, panda_pose_real tau[7], int status) {
+static PANDA_POSE_COLD int panda_pose_refuse(panda_pose_state *s, panda_pose_real tau[7], int status) {
     int i;
     for (i = 0; i < 7; ++i) {
         tau[i] = 0.0;
@@ -13106,7 +13116,7 @@ static void panda_pose_saturate(panda_pose_state *s, panda_pose_real tau[7]) {
 
 /* Fallback when J-bar is singular: gravity compensation with the current estimate plus damping.  phi-hat
  * is tested first: a NaN or Inf phi-hat is NONFINITE_INPUT, which comes before SINGULAR. */
-static int panda_pose_hold(panda_pose_state *s, const panda_pose_real q[7], const panda_pose_real qd[7], panda_pose_real tau[7]) {
+static PANDA_POSE_COLD int panda_pose_hold(panda_pose_state *s, const panda_pose_real q[7], const panda_pose_real qd[7], panda_pose_real tau[7]) {
     panda_pose_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;
     int i;
     if (!panda_pose_phi_finite(s)) {

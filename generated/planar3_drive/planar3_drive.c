@@ -19,6 +19,14 @@
 /* A double constant must keep double precision: -fsingle-precision-constant (or a compiler whose
  * double is 32 bits) turns 16777217.0 into 16777216, and this array size into -1. */
 typedef char planar3_drive_double_constants_keep_double_precision[((long)16777217.0 == 16777217L) ? 1 : -1];
+/* The step's rare paths (a refusal, the singular fallback, a wrap of a far angle) out of line and out of
+ * its hot code: gcc and clang place a cold function and the branches to it away from the straight path,
+ * which keeps the step's hot instructions fewer bytes (instruction cache); other compilers ignore it. */
+#if defined(__GNUC__)
+#define PLANAR3_DRIVE_COLD __attribute__((cold, noinline))
+#else
+#define PLANAR3_DRIVE_COLD
+#endif
 
 /* One loop without branches (Cody-Waite reduction by pi/2, polynomials on [-pi/4, pi/4]), so
  * that it vectorises; libm for very large, NaN and Inf angles (one test of their sum guards it). */
@@ -2088,7 +2096,7 @@ static void planar3_drive_solve(const planar3_drive_real LU[9], const int pivot[
 }
 
 /* tau = 0 and no joint clipped: the step's answer with BAD_CONFIG, NONFINITE_INPUT and NONFINITE_RESULT. */
-static int planar3_drive_refuse(planar3_drive_state *s, planar3_drive_real tau[3], int status) {
+static PLANAR3_DRIVE_COLD int planar3_drive_refuse(planar3_drive_state *s, planar3_drive_real tau[3], int status) {
     int i;
     for (i = 0; i < 3; ++i) {
         tau[i] = 0.0;
@@ -2134,7 +2142,7 @@ static void planar3_drive_saturate(planar3_drive_state *s, planar3_drive_real ta
 
 /* Fallback when J-bar is singular: gravity compensation with the current estimate plus damping.  phi-hat
  * is tested first: a NaN or Inf phi-hat is NONFINITE_INPUT, which comes before SINGULAR. */
-static int planar3_drive_hold(planar3_drive_state *s, const planar3_drive_real q[3], const planar3_drive_real qd[3], planar3_drive_real tau[3]) {
+static PLANAR3_DRIVE_COLD int planar3_drive_hold(planar3_drive_state *s, const planar3_drive_real q[3], const planar3_drive_real qd[3], planar3_drive_real tau[3]) {
     planar3_drive_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;
     int i;
     if (!planar3_drive_phi_finite(s)) {

@@ -19,6 +19,14 @@
 /* A double constant must keep double precision: -fsingle-precision-constant (or a compiler whose
  * double is 32 bits) turns 16777217.0 into 16777216, and this array size into -1. */
 typedef char planar4_double_constants_keep_double_precision[((long)16777217.0 == 16777217L) ? 1 : -1];
+/* The step's rare paths (a refusal, the singular fallback, a wrap of a far angle) out of line and out of
+ * its hot code: gcc and clang place a cold function and the branches to it away from the straight path,
+ * which keeps the step's hot instructions fewer bytes (instruction cache); other compilers ignore it. */
+#if defined(__GNUC__)
+#define PLANAR4_COLD __attribute__((cold, noinline))
+#else
+#define PLANAR4_COLD
+#endif
 
 /* One loop without branches (Cody-Waite reduction by pi/2, polynomials on [-pi/4, pi/4]), so
  * that it vectorises; libm for very large, NaN and Inf angles (one test of their sum guards it). */
@@ -3023,7 +3031,7 @@ static void planar4_solve(const planar4_real LU[9], const int pivot[3], const pl
 }
 
 /* tau = 0 and no joint clipped: the step's answer with BAD_CONFIG, NONFINITE_INPUT and NONFINITE_RESULT. */
-static int planar4_refuse(planar4_state *s, planar4_real tau[4], int status) {
+static PLANAR4_COLD int planar4_refuse(planar4_state *s, planar4_real tau[4], int status) {
     int i;
     for (i = 0; i < 4; ++i) {
         tau[i] = 0.0;
@@ -3071,7 +3079,7 @@ static void planar4_saturate(planar4_state *s, planar4_real tau[4]) {
 
 /* Fallback when J-bar is singular: gravity compensation with the current estimate plus damping.  phi-hat
  * is tested first: a NaN or Inf phi-hat is NONFINITE_INPUT, which comes before SINGULAR. */
-static int planar4_hold(planar4_state *s, const planar4_real q[4], const planar4_real qd[4], planar4_real tau[4]) {
+static PLANAR4_COLD int planar4_hold(planar4_state *s, const planar4_real q[4], const planar4_real qd[4], planar4_real tau[4]) {
     planar4_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;
     int i;
     if (!planar4_phi_finite(s)) {

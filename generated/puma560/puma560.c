@@ -19,6 +19,14 @@
 /* A double constant must keep double precision: -fsingle-precision-constant (or a compiler whose
  * double is 32 bits) turns 16777217.0 into 16777216, and this array size into -1. */
 typedef char puma560_double_constants_keep_double_precision[((long)16777217.0 == 16777217L) ? 1 : -1];
+/* The step's rare paths (a refusal, the singular fallback, a wrap of a far angle) out of line and out of
+ * its hot code: gcc and clang place a cold function and the branches to it away from the straight path,
+ * which keeps the step's hot instructions fewer bytes (instruction cache); other compilers ignore it. */
+#if defined(__GNUC__)
+#define PUMA560_COLD __attribute__((cold, noinline))
+#else
+#define PUMA560_COLD
+#endif
 
 /* One loop without branches (Cody-Waite reduction by pi/2, polynomials on [-pi/4, pi/4]), so
  * that it vectorises; libm for very large, NaN and Inf angles (one test of their sum guards it). */
@@ -9615,7 +9623,7 @@ static void puma560_solve(const puma560_real LU[9], const int pivot[3], const pu
 }
 
 /* tau = 0 and no joint clipped: the step's answer with BAD_CONFIG, NONFINITE_INPUT and NONFINITE_RESULT. */
-static int puma560_refuse(puma560_state *s, puma560_real tau[6], int status) {
+static PUMA560_COLD int puma560_refuse(puma560_state *s, puma560_real tau[6], int status) {
     int i;
     for (i = 0; i < 6; ++i) {
         tau[i] = 0.0;
@@ -9663,7 +9671,7 @@ static void puma560_saturate(puma560_state *s, puma560_real tau[6]) {
 
 /* Fallback when J-bar is singular: gravity compensation with the current estimate plus damping.  phi-hat
  * is tested first: a NaN or Inf phi-hat is NONFINITE_INPUT, which comes before SINGULAR. */
-static int puma560_hold(puma560_state *s, const puma560_real q[6], const puma560_real qd[6], puma560_real tau[6]) {
+static PUMA560_COLD int puma560_hold(puma560_state *s, const puma560_real q[6], const puma560_real qd[6], puma560_real tau[6]) {
     puma560_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;
     int i;
     if (!puma560_phi_finite(s)) {

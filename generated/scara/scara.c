@@ -19,6 +19,14 @@
 /* A double constant must keep double precision: -fsingle-precision-constant (or a compiler whose
  * double is 32 bits) turns 16777217.0 into 16777216, and this array size into -1. */
 typedef char scara_double_constants_keep_double_precision[((long)16777217.0 == 16777217L) ? 1 : -1];
+/* The step's rare paths (a refusal, the singular fallback, a wrap of a far angle) out of line and out of
+ * its hot code: gcc and clang place a cold function and the branches to it away from the straight path,
+ * which keeps the step's hot instructions fewer bytes (instruction cache); other compilers ignore it. */
+#if defined(__GNUC__)
+#define SCARA_COLD __attribute__((cold, noinline))
+#else
+#define SCARA_COLD
+#endif
 
 /* One loop without branches (Cody-Waite reduction by pi/2, polynomials on [-pi/4, pi/4]), so
  * that it vectorises; libm for very large, NaN and Inf angles (one test of their sum guards it). */
@@ -1906,7 +1914,7 @@ static void scara_solve(const scara_real LU[9], const int pivot[3], const scara_
 }
 
 /* tau = 0 and no joint clipped: the step's answer with BAD_CONFIG, NONFINITE_INPUT and NONFINITE_RESULT. */
-static int scara_refuse(scara_state *s, scara_real tau[4], int status) {
+static SCARA_COLD int scara_refuse(scara_state *s, scara_real tau[4], int status) {
     int i;
     for (i = 0; i < 4; ++i) {
         tau[i] = 0.0;
@@ -1952,7 +1960,7 @@ static void scara_saturate(scara_state *s, scara_real tau[4]) {
 
 /* Fallback when J-bar is singular: gravity compensation with the current estimate plus damping.  phi-hat
  * is tested first: a NaN or Inf phi-hat is NONFINITE_INPUT, which comes before SINGULAR. */
-static int scara_hold(scara_state *s, const scara_real q[4], const scara_real qd[4], scara_real tau[4]) {
+static SCARA_COLD int scara_hold(scara_state *s, const scara_real q[4], const scara_real qd[4], scara_real tau[4]) {
     scara_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;
     int i;
     if (!scara_phi_finite(s)) {
