@@ -45,13 +45,13 @@ from .verify import (
 LANGUAGES = ("c", "python")
 # who calls whom inside <name>_step (for the worst-case stack, callees included)
 STEP_CALLS = {
-    # step writes τ through step_into (which gcc may inline or not): both call the same kernels
-    "step": ("step_into", "step_kinematics", "lu_factor", "solve", "step_rates", "step_dynamics", "saturate", "hold",
-             "nonfinite_sum", "all_finite"),
-    "step_into": ("step_kinematics", "lu_factor", "solve", "step_rates", "step_dynamics", "saturate", "hold",
-                  "nonfinite_sum", "all_finite"),
-    "hold": ("G", "saturate", "all_finite"),
-    "all_finite": ("nonfinite_sum",),
+    # step writes τ through step_into (which gcc may inline or not): both call the same functions; the rare
+    # paths (refuse, hold, wrap_far_angle) are out of line (templates/c/source.c.jinja: <NAME>_COLD)
+    "step": ("step_into", "check", "step_kinematics", "lu_factor", "solve", "step_rates", "step_dynamics",
+             "saturate", "hold", "refuse", "phi_finite", "wrap_far_angle"),
+    "step_into": ("check", "step_kinematics", "lu_factor", "solve", "step_rates", "step_dynamics", "saturate",
+                  "hold", "refuse", "phi_finite", "wrap_far_angle"),
+    "hold": ("G", "saturate", "phi_finite", "refuse"),
 }
 
 
