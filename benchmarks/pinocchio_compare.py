@@ -11,7 +11,9 @@ flag set the first time).  For every arm, a C driver written from
 numbers of the robot file (the head/tail DH split of ``tests/oracles.py``), checks it against
 the generated code, and times both sides in the same process: per pair, repetitions that
 each run one batch of the generated function and one batch of the Pinocchio counterpart over
-64 pre-drawn random inputs; the figure is the median over repetitions of ns per call.  The
+64 pre-drawn random inputs; the figure is the median over repetitions of ns per call (the ratio
+is the two medians'; the results also keep the ratio of the fastest batches and the median of each
+repetition's own ratio, which a drift of the machine's speed between repetitions moves less).  The
 generated code is read from ``generated/`` when the script runs (a snapshot is copied into
 the build folder, its SHA-256 goes into the JSON).  Both sides get the same flags, plus
 ``-DNDEBUG``.  See docs/performance.md.  A measurement, never a test.
@@ -199,11 +201,11 @@ def run_arm(exe: Path, reps: int, batch_ms: float) -> dict:
     timing = {}
     out = subprocess.run([str(exe), "time", str(reps), str(batch_ms)], check=True, capture_output=True, text=True)
     for line in out.stdout.splitlines():
-        _, label, gen, pin, gen_min, pin_min = line.split()
+        _, label, gen, pin, gen_min, pin_min, paired = line.split()
         row = {"generated_ns": float(gen), "generated_min_ns": float(gen_min)}
         if pin != "nan":
             row |= {"pinocchio_ns": float(pin), "pinocchio_min_ns": float(pin_min), "ratio": float(gen) / float(pin),
-                    "min_ratio": float(gen_min) / float(pin_min)}
+                    "min_ratio": float(gen_min) / float(pin_min), "paired_ratio": float(paired)}
         timing[label] = row
     return {"checks": checks, "ns_per_call": timing}
 
@@ -244,14 +246,15 @@ def uptime() -> str:
 
 def print_table(flags: str, arms: dict) -> None:
     print(f"\n{flags} (+ -DNDEBUG): ns per call, median of interleaved batches; ratio = generated / Pinocchio;"
-          " min ratio = ratio of the fastest batches")
-    print(f"{'arm':<14}{'quantity':<11}{'generated':>11}{'Pinocchio':>11}{'ratio':>8}{'min ratio':>11}")
+          " min ratio = ratio of the fastest batches; paired = median of each repetition's own ratio")
+    print(f"{'arm':<14}{'quantity':<11}{'generated':>11}{'Pinocchio':>11}{'ratio':>8}{'min ratio':>11}{'paired':>8}")
     for arm, result in arms.items():
         for label, *_ in ROWS:
             row = result["ns_per_call"].get(label)
             if row is None:
                 continue
-            pin = (f"{row['pinocchio_ns']:11.0f}{row['ratio']:8.2f}{row['min_ratio']:11.2f}" if "ratio" in row
+            pin = (f"{row['pinocchio_ns']:11.0f}{row['ratio']:8.2f}{row['min_ratio']:11.2f}{row['paired_ratio']:8.2f}"
+                   if "ratio" in row
                    else f"{'-':>11}")
             print(f"{arm:<14}{label:<11}{row['generated_ns']:11.0f}{pin}")
 
@@ -347,7 +350,7 @@ def target_misses(flags: str, arms: dict) -> list[str]:
         if res["n"] == 7 and versus and flags in STEP_RNEA_TARGETS and versus["ratio"] > STEP_RNEA_TARGETS[flags]:
             misses.append(f"{arm} step / rnea: {versus['ratio']:.2f}x > {STEP_RNEA_TARGETS[flags]} "
                           f"({versus['generated_ns']:.0f} vs {versus['pinocchio_ns']:.0f} ns; ratio of the minima "
-                          f"{versus['min_ratio']:.2f})")
+                          f"{versus['min_ratio']:.2f}, median of the paired ratios {versus['paired_ratio']:.2f})")
     return misses
 
 
