@@ -97,21 +97,23 @@ def compare(row: dict, folder: Path) -> dict:
                  @ phi_b).reshape(n, -1).T
     error = np.sqrt(np.mean((predicted - measured) ** 2, axis=0) / np.mean(measured**2, axis=0))
     return {"arm": arm, "p_figaroh": len(base), "p_symgen": row["p"], "seconds": seconds,
-            "samples": len(t), "validation_percent": (100 * error).tolist(),
-            "symgen_wls_validation_percent": row["methods"]["wls"]["validation_percent"],
-            "symgen_wls_seconds": row["methods"]["wls"]["seconds"]}
+            "samples": len(t), "validation_percent": (100 * error).tolist()}
 
 
 def markdown_tables(results: dict) -> dict[str, str]:
+    """FIGAROH's rows (results["figaroh"], figaroh.json) beside symgen's `--method wls` on the same logs,
+    read from symgen's own results (results["identification"]), so a new identification run shows here."""
+    symgen = {row["arm"]: row["methods"]["wls"] for row in results["identification"]["arms"]}
     lines = ["| arm | base parameters: FIGAROH, symgen | FIGAROH validation error per joint [%] | "
              "symgen wls [%] | FIGAROH [s] | symgen identify --method wls [s] |",
              "| --- | --- | --- | --- | --- | --- |"]
-    for row in results["arms"]:
-        def cells(values: list[float]) -> str:
-            return ", ".join(f"{v:.2f}" for v in values)
+
+    def cells(values: list[float]) -> str:
+        return ", ".join(f"{v:.2f}" for v in values)
+    for row in results["figaroh"]["arms"]:
+        wls = symgen[row["arm"]]
         lines.append(f"| {row['arm']} | {row['p_figaroh']}, {row['p_symgen']} | {cells(row['validation_percent'])} | "
-                     f"{cells(row['symgen_wls_validation_percent'])} | {row['seconds']:.1f} | "
-                     f"{row['symgen_wls_seconds']:.1f} |")
+                     f"{cells(wls['validation_percent'])} | {row['seconds']:.1f} | {wls['seconds']:.1f} |")
     return {"figaroh_compare": "\n".join(lines)}
 
 
@@ -123,7 +125,7 @@ def main() -> int:
     if args.table:
         from tables import print_tables
 
-        return print_tables(markdown_tables, RESULTS / "figaroh.json")
+        return print_tables(markdown_tables, RESULTS / "figaroh.json", RESULTS / "identification.json")
     sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
     import figaroh  # noqa: F401 - fails here, saying so, where FIGAROH does not install
 
@@ -134,7 +136,7 @@ def main() -> int:
 
     results = {"figaroh": version("figaroh"), "arms": rows}
     (RESULTS / "figaroh.json").write_text(json.dumps(results, indent=2) + "\n")
-    print(markdown_tables(results)["figaroh_compare"])
+    print(markdown_tables({"figaroh": results, "identification": source})["figaroh_compare"])
     return 0
 
 

@@ -27,7 +27,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
-# benchmark script (module in benchmarks/) -> the results file its tables are printed from
+# benchmark script (module in benchmarks/) -> the results file its tables are printed from, or several
+# (the script's markdown_tables then gets {file stem: its results}, `load_results`)
 SOURCES = {
     "pinocchio_compare": "pinocchio_compare.json",
     "firmware_footprint": "firmware.json",
@@ -35,15 +36,21 @@ SOURCES = {
     "urdf_generate": "urdf_generate.json",
     "peers": "peers.json",
     "identification": "identification.json",
-    "figaroh_compare": "figaroh.json",
+    "figaroh_compare": ("figaroh.json", "identification.json"),  # FIGAROH's runs beside symgen's own
     "published_arms": "published_arms.json",
 }
 MARKER = re.compile(r"<!-- table: (?P<name>[a-z0-9_]+) -->(?P<body>.*?)<!-- end table -->", re.S)
 
 
-def print_tables(markdown_tables: Callable[[dict], dict[str, str]], results: str | Path) -> int:
-    """A script's `--table`: its markdown tables from a results JSON, between the docs' markers."""
-    for name, table in markdown_tables(json.loads(Path(results).read_text(encoding="utf-8"))).items():
+def load_results(*files: str | Path) -> dict:
+    """One results JSON, or for several {file stem: its results} (a table drawn from two runs)."""
+    loaded = {Path(f).stem: json.loads(Path(f).read_text(encoding="utf-8")) for f in files}
+    return next(iter(loaded.values())) if len(files) == 1 else loaded
+
+
+def print_tables(markdown_tables: Callable[[dict], dict[str, str]], *results: str | Path) -> int:
+    """A script's `--table`: its markdown tables from its results JSON (`load_results`), between the docs' markers."""
+    for name, table in markdown_tables(load_results(*results)).items():
         print(f"<!-- table: {name} -->\n{table}\n<!-- end table -->\n")
     return 0
 
@@ -61,8 +68,8 @@ def script(module: str) -> Callable[[dict], dict[str, str]]:
 def all_tables(results: Path = RESULTS) -> dict[str, str]:
     """Every table name -> its markdown, from the results files."""
     tables: dict[str, str] = {}
-    for module, file in SOURCES.items():
-        tables |= script(module)(json.loads((results / file).read_text(encoding="utf-8")))
+    for module, files in SOURCES.items():
+        tables |= script(module)(load_results(*(results / f for f in ((files,) if isinstance(files, str) else files))))
     return tables
 
 
