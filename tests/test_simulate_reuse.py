@@ -24,7 +24,7 @@ import symgen
 import symgen.codegen
 from symgen.cli import main
 from symgen.codegen.cache import GeneratedFolderError
-from symgen.codegen.digest import controller_sha256
+from symgen.codegen.digest import controller_sha256, generator_sha256
 from symgen.simulation import cache_entry, simulate
 
 pytest.importorskip("pinocchio")
@@ -72,7 +72,8 @@ def test_simulation_edits_reuse_the_controller_and_controller_edits_regenerate(
     assert status == 0, err
     assert "generating it into" in out and len(calls) == before + 1
     entry = cache_entry(symgen.load_robot(base))
-    assert entries(runs) == [entry.name] and entry.name == f"reuse3-{controller_sha256(symgen.load_robot(base))[:16]}"
+    assert entries(runs) == [entry.name]
+    assert entry.name == f"reuse3-{controller_sha256(symgen.load_robot(base))[:16]}-{generator_sha256()[:12]}"
     meta = json.loads((entry / "reuse3.json").read_text())
     assert meta["controller_sha256"] == controller_sha256(symgen.load_robot(base))
     assert (entry.stat().st_mode & 0o777) == 0o700
@@ -101,6 +102,24 @@ def test_simulation_edits_reuse_the_controller_and_controller_edits_regenerate(
     assert len(entries(runs)) == 3
     # and each is reused from then on
     assert simulate(gain, duration=0.01).source == cache_entry(gain) and len(calls) == before + 3
+
+
+def test_another_generator_does_not_reuse_the_cache_entry(runs: dict, tmp_path: Path,
+                                                          monkeypatch: pytest.MonkeyPatch):
+    """The version string stays the same between commits while the generated code changes: a cache
+    entry written by other generator code (another `generator_sha256`) is not reused, the controller
+    is generated again into an entry of its own, and the first entry is left as it was."""
+    calls = runs["calls"]
+    robot = symgen.load_robot(write(tmp_path / "base", ARM))
+    first = simulate(robot, duration=0.01).source  # generated now or by the test above
+    stamp = {p.name: p.stat().st_mtime_ns for p in first.iterdir()}
+    before = len(calls)
+    import symgen.simulation.controllers as controllers
+
+    monkeypatch.setattr(controllers, "generator_sha256", lambda: "f" * 64)
+    second = simulate(robot, duration=0.01).source
+    assert second != first and second.name.endswith("-" + "f" * 12) and len(calls) == before + 1
+    assert {p.name: p.stat().st_mtime_ns for p in first.iterdir()} == stamp
 
 
 def test_named_folder_is_reused_by_digest_else_the_cache(runs: dict, tmp_path: Path):

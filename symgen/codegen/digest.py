@@ -25,14 +25,20 @@ The digest is SHA-256 of ``"symgen-controller-content <version>\\n"`` followed b
 (``sort_keys``, no spaces, ASCII); no `hash()` anywhere, so it is the same in every process.
 Any other type raises TypeError: a new Robot field of a new kind must be given a form here.
 
+`generator_sha256()` is the other half of a cache key for generated code: the digest of symgen's own
+source and templates.
+
 May import: description; nothing else of symgen.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
+import importlib.resources
 import json
+from pathlib import Path
 from typing import Any
 
 import symengine as se
@@ -131,3 +137,24 @@ def _leaf(node: se.Basic) -> str:
     if isinstance(node, se.Symbol):
         return node.name
     return str(node)  # Integer, Rational (p/q), pi, E, infinities: exact in SymEngine's text
+
+
+@functools.cache
+def generator_sha256() -> str:
+    """SHA-256 of the generator itself: every .py file of the symgen package and every file of its
+    templates package (`symgen.templates`), by relative path and bytes, in sorted order.  The version
+    string stays 0.1.0 between commits while the generated code changes, so a per-user cache of
+    *generated* code (`simulation.controllers.cache_entry`) must be keyed by this as well, or code
+    written by an older generator is reused (measured: a `symgen simulate` ran an older Coulomb
+    column).  Computed once per process (a few milliseconds)."""
+    digest = hashlib.sha256(b"symgen-generator 1\n")
+    package = importlib.resources.files("symgen")
+    templates = importlib.resources.files("symgen.templates")
+    for label, root, pattern in (("symgen", package, "*.py"), ("templates", templates, "*")):
+        base = Path(str(root))
+        for path in sorted(p for p in base.rglob(pattern) if p.is_file() and "__pycache__" not in p.parts):
+            relative = path.relative_to(base).as_posix()
+            if label == "symgen" and relative.startswith("templates/"):
+                continue  # hashed as the templates package (an installed wheel nests it here)
+            digest.update(f"{label}/{relative}\0".encode() + path.read_bytes() + b"\0")
+    return digest.hexdigest()

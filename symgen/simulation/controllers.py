@@ -8,8 +8,9 @@ are attributes.  The Python controller *is* that module, executed from the bytes
 the C one is `symgen.load`'s `CModule` (compiled once per content hash into the per-user cache).
 
 Where the code comes from: a folder the caller names (``folder``, or `simulate --generated DIR`), else
-the per-user cache entry ``<cache>/generated/<name>-<controller_sha256[:16]>/``, generated there when
-absent.  Never a folder relative to the current one.  Reuse is decided by the controller digest.
+the per-user cache entry ``<cache>/generated/<name>-<controller_sha256[:16]>-<generator_sha256[:12]>/``,
+generated there when absent.  Never a folder relative to the current one.  Reuse is decided by the
+controller digest, and for the cache by the generator's as well.
 
 May import: codegen, description, errors, the modules of its own package (reuse).
 """
@@ -23,15 +24,17 @@ from typing import Any
 
 from ..codegen.cache import GeneratedFolderError, private_cache_folder
 from ..codegen.cmodule import load
-from ..codegen.digest import controller_sha256
+from ..codegen.digest import controller_sha256, generator_sha256
 from ..description import Robot
 from ..errors import printable
 from .reuse import LANGUAGE_FILES, CheckedFolder, checked_folder, make_private, reuse_problem
 
 
 def cache_entry(robot: Robot) -> Path:
-    """The per-user cache folder of this arm's controller: named by its controller digest."""
-    return private_cache_folder("generated") / f"{robot.name}-{controller_sha256(robot)[:16]}"
+    """The per-user cache folder of this arm's controller: named by its controller digest and by the
+    generator's (`generator_sha256`: another symgen, even of the same version, writes other code)."""
+    return (private_cache_folder("generated")
+            / f"{robot.name}-{controller_sha256(robot)[:16]}-{generator_sha256()[:12]}")
 
 
 def generated_folder(robot: Robot, folder: str | Path | None = None, log: Any = None) -> Path:
