@@ -9,6 +9,9 @@ model are built once per session and shared by all tests.
 from __future__ import annotations
 
 import dataclasses
+import os
+import shutil
+import tempfile
 from collections import defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -152,6 +155,31 @@ def check(arm: Arm):  # noqa: ANN201 - returns the checker
         )
 
     return _check
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """One private per-user cache (``$XDG_CACHE_HOME/symgen``) for the whole run, its workers and the
+    commands they start, removed at the end: what a test compiles or reuses never depends on this
+    machine's ~/.cache/symgen (stale entries, its permissions), and a run leaves nothing there."""
+    if hasattr(config, "workerinput"):  # a pytest-xdist worker: the controller set it before starting it
+        return
+    folder = tempfile.mkdtemp(prefix="symgen-tests-cache-")
+    config.stash[_CACHE_KEY] = (folder, os.environ.get("XDG_CACHE_HOME"))
+    os.environ["XDG_CACHE_HOME"] = folder
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    if _CACHE_KEY not in config.stash:
+        return
+    folder, before = config.stash[_CACHE_KEY]
+    if before is None:
+        os.environ.pop("XDG_CACHE_HOME", None)
+    else:
+        os.environ["XDG_CACHE_HOME"] = before
+    shutil.rmtree(folder, ignore_errors=True)
+
+
+_CACHE_KEY = pytest.StashKey[tuple]()
 
 
 def pytest_terminal_summary(terminalreporter, exitstatus, config) -> None:  # noqa: ANN001
