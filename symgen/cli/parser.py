@@ -104,7 +104,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _register_simulate(sub: argparse._SubParsersAction) -> None:
-    from ..simulation import register
+    from ..simulation.cli import register
 
     register(sub)
 

@@ -10,16 +10,22 @@ files of a run) and :mod:`.cli` (`symgen simulate`).
 
 from __future__ import annotations
 
-from .analysis import VERDICTS, Lyapunov, Verdict, judge, lyapunov, print_summary, summarize
-from .cli import cmd_simulate, register
-from .controllers import cache_entry, generated_folder, load_controller, open_controller
-from .loop import DivergenceError, SimulationResult, simulate
-from .plots import plot, write_outputs
-from .spec import DesiredTrajectory, SimulationSpec, desired_samples, simulation_spec, task_values
-
 __all__ = [
     "VERDICTS", "DesiredTrajectory", "DivergenceError", "Lyapunov", "SimulationResult", "SimulationSpec", "Verdict",
     "cache_entry", "cmd_simulate", "desired_samples", "generated_folder", "judge", "load_controller", "lyapunov",
     "open_controller", "plot", "print_summary", "register", "simulate", "simulation_spec", "summarize", "task_values",
     "write_outputs",
 ]
+
+
+def __getattr__(name: str) -> object:
+    """The names of ``__all__``, each from its module on first use: `symgen --help`, a bad robot file
+    and every other command stay quick (the closed loop's modules import SymPy, CasADi, Pinocchio);
+    `symgen.cli` reaches `simulate`'s options through :mod:`.cli` alone."""
+    if name not in __all__:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    from . import analysis, cli, controllers, loop, plots, spec
+
+    value = next(getattr(m, name) for m in (analysis, cli, controllers, loop, plots, spec) if hasattr(m, name))
+    globals()[name] = value
+    return value

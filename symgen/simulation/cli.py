@@ -23,19 +23,15 @@ import argparse
 import math
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from ..codegen.cache import GeneratedFolderError
-from ..codegen.digest import controller_sha256
-from ..description import Robot, load_robot
-from ..description.sections import DEFAULT_DT
 from ..errors import RobotFileError, printable
-from ..output import OutputFolderError
-from .analysis import CONVERGED, print_summary, summarize
-from .loop import P_BOUND_PER_JOINT, DivergenceError, duration_problem, simulate
-from .plots import check_out_folder, write_outputs
-from .reuse import checked_folder
-from .spec import simulation_spec
 
+if TYPE_CHECKING:
+    from ..description import Robot
+
+# The closed loop's modules (and the description's, SymPy's) are imported by `cmd_simulate`, not here:
+# symgen.cli registers this command at every start, `symgen --help` included.
 
 def _torque_limit_argument(text: str | None, n: int) -> list[float] | None:
     """`--torque-limit`: one value or n comma-separated values in N m (none/inf: unlimited)."""
@@ -53,6 +49,16 @@ def _torque_limit_argument(text: str | None, n: int) -> list[float] | None:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
+    from ..codegen.cache import GeneratedFolderError
+    from ..description import load_robot
+    from ..description.sections import DEFAULT_DT
+    from ..output import OutputFolderError
+    from .analysis import CONVERGED, print_summary, summarize
+    from .loop import P_BOUND_PER_JOINT, DivergenceError, duration_problem, simulate
+    from .plots import check_out_folder, write_outputs
+    from .reuse import checked_folder
+    from .spec import simulation_spec
+
     robot = load_robot(args.robot)
     spec = simulation_spec(robot)  # bad input fails here, before anything is generated
     try:
@@ -179,6 +185,8 @@ def _stale(robot: Robot, folder: Path) -> bool:
     """Whether ``folder`` holds another controller than the robot file's (another controller_sha256;
     a note, not an error: editing only `simulation:`, comments or formatting keeps the digest)."""
     import json
+
+    from ..codegen.digest import controller_sha256
 
     try:
         meta = json.loads((folder / f"{robot.name}.json").read_text(encoding="utf-8"))
