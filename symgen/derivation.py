@@ -118,10 +118,12 @@ class Derivation:
 
     # --- the Lagrangian, numerically (energy formulation, independent of Newton–Euler) -------
     def lagrangian_standard(self, q: np.ndarray, qd: np.ndarray, qr_d: np.ndarray, qr_dd: np.ndarray) -> np.ndarray:
-        """Ȳ_std(q, q̇, q̇_r, q̈_r) of the Lagrangian (Eq. 19), n × (standard parameters)."""
+        """Ȳ_std(q, q̇, q̇_r, q̈_r) of the Lagrangian (Eq. 19), n × (standard parameters); for N states
+        stacked (N × n arrays), N × n × (standard parameters) from one batched evaluation."""
         parts = self.energy.regressor(q, qd, qr_d, qr_dd)
         return parts["inertial"] + parts["coriolis"] + parts["static"]
 
     def lagrangian_dynamics(self, name: str, q: np.ndarray, qd: np.ndarray, phi_std: np.ndarray) -> np.ndarray:
-        """M, Vm (Christoffel), G or Ṁ of the Lagrangian at standard parameters ``phi_std``."""
+        """M, Vm (Christoffel), G or Ṁ of the Lagrangian at standard parameters ``phi_std`` (at one state,
+        or a leading axis for N stacked ones)."""
         return self.energy.dynamics(name, q, qd, phi_std)

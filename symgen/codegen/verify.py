@@ -228,13 +228,15 @@ def _direct_model_references(derivation: Derivation, rng, joint_types) -> dict[s
     nominal, phi_std = params.nominal, np.array([float(v) for v in params.standard_nominal])
     found = {}
     for name in ("M", "Vm", "G"):
-        samples, reference = [], []
+        samples, states = [], []
         for _ in range(SAMPLES):
             q = random_configurations(joint_types, 1, rng)[0]
             qd = rng.uniform(-2, 2, n)
             samples.append([q, qd, nominal] if name == "Vm" else [q, nominal])
-            reference.append(derivation.lagrangian_dynamics(name, q, qd, phi_std).ravel())
-        found[f"{name}_vs_derived"] = (samples, reference)
+            states.append((q, qd))
+        q_all, qd_all = (np.array(column) for column in zip(*states, strict=True))
+        values = derivation.lagrangian_dynamics(name, q_all, qd_all, phi_std)  # all states in one call
+        found[f"{name}_vs_derived"] = (samples, list(values.reshape(SAMPLES, -1)))
     return found
 
 
@@ -245,20 +247,25 @@ def _regressor_references(derivation: Derivation, kernels, rng, joint_types) -> 
     by_name = {k.name: k for k in kernels}
     kept, nominal = params.kept_columns, params.nominal
 
-    def reference(name: str, arrays: list[np.ndarray]) -> np.ndarray:
+    def reference(name: str, samples: list[list[np.ndarray]]) -> list[np.ndarray]:
+        """The Lagrangian values at all ``samples`` of one check, from one batched Ȳ_std."""
+        arrays = [np.array(column) for column in zip(*samples, strict=True)]  # per input, states × size
         if name == "Ybar":
-            return derivation.lagrangian_standard(*arrays)[:, kept].ravel()
+            return list(derivation.lagrangian_standard(*arrays)[:, :, kept].reshape(len(samples), -1))
+        q, qd = arrays[:2]
         if name == "bias":  # h = Y(q, q̇, 0) φ = Vm q̇ + G + friction
-            q, qd, phi = arrays
-            return derivation.lagrangian_standard(q, qd, qd, np.zeros_like(q))[:, kept] @ phi
-        q, qd, qdd = arrays[:3]
-        y = derivation.lagrangian_standard(q, qd, qd, qdd)[:, kept]
-        return y.ravel() if name == "Y" else y @ arrays[3]
+            y, phi = derivation.lagrangian_standard(q, qd, qd, np.zeros_like(q))[:, :, kept], arrays[2]
+        else:
+            y = derivation.lagrangian_standard(q, qd, qd, arrays[2])[:, :, kept]
+            if name == "Y":
+                return list(y.reshape(len(samples), -1))
+            phi = arrays[3]
+        return list((y @ phi[:, :, None])[:, :, 0])
 
     found = {}
     for name in ("Y", "Ybar", "tau", "bias"):
         samples = [random_inputs(by_name[name], joint_types, nominal, rng) for _ in range(SAMPLES)]
-        found[f"{name}_vs_derived"] = (samples, [reference(name, s) for s in samples])
+        found[f"{name}_vs_derived"] = (samples, reference(name, samples))
     return found
 
 

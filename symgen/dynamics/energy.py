@@ -22,8 +22,6 @@ May import: description, kinematics, numeric, the modules of its own package.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import symengine as se
 
@@ -37,18 +35,12 @@ FIRST_MOMENTS = (1, 2, 3)  # MX, MY, MZ
 INERTIA_ENTRIES = {4: (0, 0), 5: (0, 1), 6: (0, 2), 7: (1, 1), 8: (1, 2), 9: (2, 2)}  # XX XY XZ YY YZ ZZ
 
 
-@dataclass
-class LinkTerms:
-    """Per standard parameter p (rows of the arrays): M^(p), ∂M^(p)/∂q_k and G^(p) at one q."""
-
-    mass: np.ndarray  # (N, n, n)
-    mass_derivative: np.ndarray | None  # (N, n, n, n): [p, k] = ∂M^(p)/∂q_k (None: not computed)
-    gravity: np.ndarray  # (N, n)
-    joint_kind: list[tuple[str, int] | None]  # per p: ("FV" | "FC" | "IA", joint) or None (a link parameter)
-
-
 class EnergyModel:
-    """The Lagrangian dynamics of ``robot`` as numbers, linear in the standard parameters."""
+    """The Lagrangian dynamics of ``robot`` as numbers, linear in the standard parameters.
+
+    Every method takes one state (arrays of n) or N states stacked (N × n arrays, one row a state):
+    the link Jacobians of all N come from one call of the compiled function and every product
+    below runs over the leading state axis (verification evaluates 50 states per check at once)."""
 
     def __init__(self, robot: Robot, q: list[se.Symbol], local: list, frames: Frames) -> None:
         self.robot, self.n = robot, robot.n
@@ -67,110 +59,91 @@ class EnergyModel:
         for i, link in enumerate(robot.links):
             self._joint_kind += [None] * len(PARAMETER_KINDS)
             self._joint_kind += [(kind, i) for kind, value in joint_parameter_values(link) if value is not None]
+        self._link_rows = [k for k, joint in enumerate(self._joint_kind) if joint is None]
 
-    def terms(self, q: np.ndarray, derivatives: bool = True) -> LinkTerms:
-        """M^(p), G^(p) and, unless ``derivatives`` is False (M and G need none), ∂M^(p)/∂q_k at ``q``."""
+    def _links(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """At N states (N × n): J = [J_v; J_ω] (N × links × 6 × n), ∂J/∂q_k (N × links × n × 6 × n,
+        [.., k] = ∂J/∂q_k) and g in each link's frame (N × links × 3), from one batched call."""
         n = self.n
-        values = self._evaluate(q)
-        mass, derivative, gravity = [], [], []
-        for i, link in enumerate(self.robot.links):
-            jacobian, d_jacobian, g = values[3 * i], values[3 * i + 1].reshape(n, 6, n), values[3 * i + 2].ravel()
-            m, dm, gr = _link_terms(jacobian[:3], jacobian[3:], d_jacobian[:, :3], d_jacobian[:, 3:], g, derivatives)
-            mass.append(m)
-            derivative.append(dm)
-            gravity.append(gr)
-            for kind, value in joint_parameter_values(link):  # FV, FC: no inertia; IA: I_a q̈_i on M's diagonal
-                if value is not None:
-                    armature = np.zeros((1, n, n))
-                    armature[0, i, i] = 1.0 if kind == "IA" else 0.0
-                    mass.append(armature)
-                    derivative.append(np.zeros((1, n, n, n)) if derivatives else None)
-                    gravity.append(np.zeros((1, n)))
-        return LinkTerms(np.concatenate(mass), np.concatenate(derivative) if derivatives else None,
-                         np.concatenate(gravity), self._joint_kind)
+        values = self._evaluate.batch(q).reshape(len(q), n, 6 * n + 6 * n * n + 3)  # per link: J, ∂J, g
+        jacobian = values[..., :6 * n].reshape(len(q), n, 6, n)
+        d_jacobian = values[..., 6 * n:6 * n + 6 * n * n].reshape(len(q), n, n, 6, n)
+        return jacobian, d_jacobian, values[..., -3:]
 
     def regressor(self, q: np.ndarray, qd: np.ndarray, qr_d: np.ndarray, qr_dd: np.ndarray) -> dict[str, np.ndarray]:
-        """The columns of Ȳ_std (Eq. 19) by parts, each (n, N): "inertial" ∂(M q̈_r)/∂φ, "coriolis"
-        ∂(Vm q̇_r)/∂φ with the Christoffel Vm, "static" ∂(G + F_d q̇)/∂φ.
+        """The columns of Ȳ_std (Eq. 19) by parts, each (n, N_std) (N × n × N_std for N stacked states):
+        "inertial" ∂(M q̈_r)/∂φ, "coriolis" ∂(Vm q̇_r)/∂φ with the Christoffel Vm, "static" ∂(G + F_d q̇)/∂φ.
 
         Per link, M^(p) = Jᵀ B_p J with J = [J_v; J_ω] and B_p the parameter's 6 × 6 basis of the spatial
         inertia (`_INERTIA_BASIS`), so Vm q̇_r = ½ Σ_ij (∂_i M_kj + ∂_j M_ki − ∂_k M_ij) q̇_i q̇_r,j is
-        formed from ∂J/∂q contracted with q̇ and q̇_r first, never from the n × n × n ∂M/∂q (`terms`):
+        formed from ∂J/∂q contracted with q̇ and q̇_r first, never from the n × n × n ∂M/∂q:
         O(n²) numbers per parameter instead of O(n³)."""
-        n, links = self.n, len(self.robot.links)
-        values = self._evaluate(q)
-        jacobian = np.array([values[3 * i] for i in range(links)])  # [link] = [J_v; J_ω], 6 × n
-        d_jacobian = np.array([values[3 * i + 1].reshape(n, 6, n) for i in range(links)])  # [link, k] = ∂J/∂q_k
-        g = np.array([values[3 * i + 2].ravel() for i in range(links)])  # [link] = g in its frame
-        inertial = _inertia_products(jacobian, jacobian @ qr_dd)
+        single = np.ndim(q) == 1
+        q, qd, qr_d, qr_dd = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (q, qd, qr_d, qr_dd))
+        n, states = self.n, len(q)
+        jacobian, d_jacobian, g = self._links(q)
+        inertial = _inertia_products(jacobian, _apply(jacobian, qr_dd))
         coriolis = _christoffel_products(jacobian, d_jacobian, qd, qr_d)
-        static = _link_gravity(jacobian[:, :3], jacobian[:, 3:], g)
+        static = _link_gravity(jacobian[..., :3, :], jacobian[..., 3:, :], g)
         kinds = self._joint_kind  # per standard parameter: None (a link's ten, link by link) or (kind, joint)
-        link_rows = [k for k, joint in enumerate(kinds) if joint is None]
-        out = {name: np.zeros((len(kinds), n)) for name in ("inertial", "coriolis", "static")}
+        out = {name: np.zeros((states, len(kinds), n)) for name in ("inertial", "coriolis", "static")}
         for name, of_links in (("inertial", inertial), ("coriolis", coriolis), ("static", static)):
-            out[name][link_rows] = of_links.reshape(-1, n)
+            out[name][:, self._link_rows] = of_links.reshape(states, -1, n)
         for k, joint in enumerate(kinds):  # F_v q̇_r, F_c sgn(q̇_r) (sgn(0) = 0), I_a q̈_r,i
             if joint is not None:
                 kind, i = joint
-                part, value = {"IA": ("inertial", qr_dd[i]), "FV": ("static", qr_d[i]),
-                               "FC": ("static", np.sign(qr_d[i]))}[kind]
-                out[part][k, i] = value
-        return {name: rows.T for name, rows in out.items()}
+                part, value = {"IA": ("inertial", qr_dd[:, i]), "FV": ("static", qr_d[:, i]),
+                               "FC": ("static", np.sign(qr_d[:, i]))}[kind]
+                out[part][:, k, i] = value
+        return {name: (rows[0] if single else rows).swapaxes(-1, -2) for name, rows in out.items()}
 
     def dynamics(self, name: str, q: np.ndarray, qd: np.ndarray, phi_std: np.ndarray) -> np.ndarray:
-        """M, Vm, G or Ṁ at standard parameters ``phi_std``."""
-        t = self.terms(q, derivatives=name not in ("M", "G"))
-        if name == "M":
-            return np.einsum("pij,p->ij", t.mass, phi_std)
+        """M, Vm, G or Ṁ at standard parameters ``phi_std`` (n × n or n; a leading axis for N states).
+
+        Per link the spatial inertia B = Σ_p φ_p B_p (6 × 6) at the link's origin: M = Σ_i J_iᵀ B_i J_i
+        (+ the armature on the diagonal), ∂_v M = J̇_vᵀ B J + Jᵀ B J̇_v with J̇_v = Σ_i v_i ∂J/∂q_i, and
+        Vm_kj = ½ Σ_i (∂_i M_kj + ∂_j M_ki − ∂_k M_ij) q̇_i = ½ (Ṁ + A − Aᵀ), A[:, j] = (∂M/∂q_j) q̇
+        (Property 2's Christoffel form)."""
+        single = np.ndim(q) == 1
+        q, qd = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (q, qd))
+        jacobian, d_jacobian, g = self._links(q)
+        phi_links = np.asarray(phi_std, dtype=float)[self._link_rows].reshape(self.n, len(PARAMETER_KINDS))
         if name == "G":
-            return t.gravity.T @ phi_std
-        derivative = np.einsum("pkij,p->kij", t.mass_derivative, phi_std)  # [k] = ∂M/∂q_k
-        if name == "Mdot":
-            return np.einsum("kij,k->ij", derivative, qd)
-        if name == "Vm":  # Vm_kj = ½ Σ_i (∂_i M_kj + ∂_j M_ki − ∂_k M_ij) q̇_i
-            return 0.5 * (np.einsum("ikj,i->kj", derivative, qd) + np.einsum("jki,i->kj", derivative, qd)
-                          - np.einsum("kij,i->kj", derivative, qd))
-        raise KeyError(name)
+            static = _link_gravity(jacobian[..., :3, :], jacobian[..., 3:, :], g)  # N × links × 10 × n
+            found = np.einsum("slpa,lp->sa", static, phi_links)
+        else:
+            inertia = np.tensordot(phi_links, _INERTIA_BASIS, axes=1)  # links × 6 × 6
+            weighted = inertia @ jacobian  # B J
+            if name == "M":
+                found = (jacobian.swapaxes(-1, -2) @ weighted).sum(axis=1) + np.diag(self._armature(phi_std))
+            elif name in ("Mdot", "Vm"):
+                rate = np.einsum("si,slirc->slrc", qd, d_jacobian)  # J̇ = Σ_i q̇_i ∂J/∂q_i
+                half = rate.swapaxes(-1, -2) @ weighted
+                found = (half + half.swapaxes(-1, -2)).sum(axis=1)  # Ṁ
+                if name == "Vm":  # A[k, j] = (∂_j J)ᵀ B (J q̇) + Jᵀ B (∂_j J q̇), summed over the links
+                    pushed = (inertia @ _apply(jacobian, qd)[..., None])[..., 0]  # B J q̇: N × links × 6
+                    first = (pushed[:, :, None, None, :] @ d_jacobian)[..., 0, :].sum(axis=1)  # [j, k]
+                    second = (weighted.swapaxes(-1, -2) @ _apply(d_jacobian, qd).swapaxes(-1, -2)).sum(axis=1)
+                    a = first.swapaxes(-1, -2) + second
+                    found = 0.5 * (found + a - a.swapaxes(-1, -2))
+            else:
+                raise KeyError(name)
+        return found[0] if single else found
+
+    def _armature(self, phi_std: np.ndarray) -> np.ndarray:
+        """The armature I_a,i of each joint (0 where the file models none), from φ_std."""
+        armature = np.zeros(self.n)
+        for k, joint in enumerate(self._joint_kind):
+            if joint is not None and joint[0] == "IA":
+                armature[joint[1]] = phi_std[k]
+        return armature
 
 
-def _link_terms(jv: np.ndarray, jw: np.ndarray, djv: np.ndarray, djw: np.ndarray, g: np.ndarray,
-                derivatives: bool = True) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
-    """M^(p), ∂M^(p)/∂q_k (None unless ``derivatives``: most of the work) and G^(p) of one link's ten
-    parameters (order of PARAMETER_KINDS), each kind of parameter in one array operation (this runs at
-    every verification state)."""
-    derivative = _link_mass_derivative(jv, jw, djv, djw) if derivatives else None
-    return _link_mass(jv, jw), derivative, _link_gravity(jv, jw, g)
-
-
-def _link_mass_derivative(jv: np.ndarray, jw: np.ndarray, djv: np.ndarray, djw: np.ndarray) -> np.ndarray:
-    """∂M^(p)/∂q_k of `_link_mass`'s terms, [p, k], from the Jacobians' derivatives (product rule)."""
-    n = jv.shape[1]
-    derivative = np.empty((len(PARAMETER_KINDS), n, n, n))
-    d = np.einsum("kra,rb->kab", djv, jv)
-    derivative[0] = d + d.transpose(0, 2, 1)
-    crossed = np.einsum("crs,sb->crb", _SKEWS, jv)  # [c] = S(e_c) J_v
-    d_crossed = np.einsum("crs,ksb->ckrb", _SKEWS, djv)
-    d_value = np.einsum("kra,crb->ckab", djw, crossed) + np.einsum("ra,ckrb->ckab", jw, d_crossed)
-    derivative[1:4] = d_value + d_value.transpose(0, 1, 3, 2)
-    d_outer = np.einsum("kai,bj->abkij", djw, jw) + np.einsum("ai,kbj->abkij", jw, djw)
-    for index, (a, b) in INERTIA_ENTRIES.items():
-        derivative[index] = d_outer[a, a] if a == b else d_outer[a, b] + d_outer[b, a]
-    return derivative
-
-
-def _link_mass(jv: np.ndarray, jw: np.ndarray) -> np.ndarray:
-    """M^(p) of one link's ten parameters."""
-    n = jv.shape[1]
-    mass = np.empty((len(PARAMETER_KINDS), n, n))
-    mass[0] = jv.T @ jv  # m: ½ m|v|², M = J_vᵀJ_v
-    # h = e_c: ω·(e_c × v), M = J_ωᵀS(e_c)J_v + its transpose; e_c × v = rows of S(e_c) J_v
-    value = np.einsum("ra,crb->cab", jw, np.einsum("crs,sb->crb", _SKEWS, jv))
-    mass[1:4] = value + value.transpose(0, 2, 1)
-    outer = np.einsum("ai,bj->abij", jw, jw)  # I_o: ωᵀI_oω, entry (a, b) with its symmetric twin
-    for index, (a, b) in INERTIA_ENTRIES.items():
-        mass[index] = outer[a, a] if a == b else outer[a, b] + outer[b, a]
-    return mass
+def _apply(matrices: np.ndarray, vectors: np.ndarray) -> np.ndarray:
+    """matrices @ vector per state: (N, .., r, c) with (N, c) -> (N, .., r), the vector of state s
+    broadcast over the middle axes (links, joints)."""
+    shape = (len(vectors),) + (1,) * (matrices.ndim - 3) + (vectors.shape[-1], 1)
+    return (matrices @ vectors.reshape(shape))[..., 0]
 
 
 def _link_gravity(jv: np.ndarray, jw: np.ndarray, g: np.ndarray) -> np.ndarray:
@@ -183,23 +156,30 @@ def _link_gravity(jv: np.ndarray, jw: np.ndarray, g: np.ndarray) -> np.ndarray:
 
 
 def _inertia_products(jacobian: np.ndarray, twist: np.ndarray) -> np.ndarray:
-    """[link, p] = M^(p) w = Jᵀ B_p (J w) of every link's ten parameters, given J (links × 6 × n) and
-    J w (``twist``, links × 6)."""
-    return np.einsum("lsa,pst,lt->lpa", jacobian, _INERTIA_BASIS, twist)
+    """[.., link, p] = M^(p) w = Jᵀ B_p (J w) of every link's ten parameters, given J (.. × links × 6 × n)
+    and J w (``twist``, .. × links × 6): B_p (J w) for all p in one product, then Jᵀ (matmul, not a
+    three-operand einsum)."""
+    pushed = twist @ _BASIS_ROWS  # [.., p·6 + s] = (B_p J w)_s (B_p symmetric)
+    return pushed.reshape(*twist.shape[:-1], len(PARAMETER_KINDS), 6) @ jacobian
 
 
 def _christoffel_products(jacobian: np.ndarray, d_jacobian: np.ndarray, qd: np.ndarray, qr_d: np.ndarray) -> np.ndarray:
-    """[link, p] = Vm^(p) q̇_r of every link's ten parameters, Vm^(p)_kj = ½ Σ_i (∂_i M_kj + ∂_j M_ki −
-    ∂_k M_ij) q̇_i (Property 2's Christoffel form), with M^(p) = Jᵀ B_p J and ``d_jacobian`` [link, i] =
+    """[state, link, p] = Vm^(p) q̇_r of every link's ten parameters, Vm^(p)_kj = ½ Σ_i (∂_i M_kj + ∂_j M_ki −
+    ∂_k M_ij) q̇_i (Property 2's Christoffel form), with M^(p) = Jᵀ B_p J and ``d_jacobian`` [.., link, i] =
     ∂J/∂q_i: ½ [(∂_q̇ M) q̇_r + (∂_q̇_r M) q̇ − (q̇ᵀ ∂_k M q̇_r)_k], ∂_v M = J̇_vᵀ B J + Jᵀ B J̇_v with
     J̇_v = Σ_i v_i ∂J/∂q_i."""
-    def along(v: np.ndarray, w: np.ndarray) -> np.ndarray:  # (∂_v M^(p)) w
-        rate = np.einsum("i,lirc->lrc", v, d_jacobian)  # J̇_v
-        return (np.einsum("lsa,pst,lt->lpa", rate, _INERTIA_BASIS, jacobian @ w)
-                + np.einsum("lsa,pst,lt->lpa", jacobian, _INERTIA_BASIS, rate @ w))
-    per_joint = (np.einsum("lks,pst,lt->lpk", d_jacobian @ qd, _INERTIA_BASIS, jacobian @ qr_d)
-                 + np.einsum("ls,pst,lkt->lpk", jacobian @ qd, _INERTIA_BASIS, d_jacobian @ qr_d))  # q̇ᵀ ∂_k M q̇_r
-    return 0.5 * (along(qd, qr_d) + along(qr_d, qd) - per_joint)
+    twist, twist_r = _apply(jacobian, qd), _apply(jacobian, qr_d)  # J q̇, J q̇_r
+
+    def along(v: np.ndarray, w: np.ndarray, jw: np.ndarray) -> np.ndarray:  # (∂_v M^(p)) w
+        rate = np.einsum("si,slirc->slrc", v, d_jacobian)  # J̇_v
+        return _inertia_products(rate, jw) + _inertia_products(jacobian, _apply(rate, w))
+    # q̇ᵀ ∂_k M q̇_r = (∂_k J q̇)ᵀ B (J q̇_r) + (J q̇)ᵀ B (∂_k J q̇_r): B_p applied to the twists once
+    k = len(PARAMETER_KINDS)
+    pushed_r = (twist_r @ _BASIS_ROWS).reshape(*twist_r.shape[:-1], k, 6)  # B_p J q̇_r
+    pushed = (twist @ _BASIS_ROWS).reshape(*twist.shape[:-1], k, 6)  # B_p J q̇
+    per_joint = (pushed_r @ _apply(d_jacobian, qd).swapaxes(-1, -2)
+                 + pushed @ _apply(d_jacobian, qr_d).swapaxes(-1, -2))
+    return 0.5 * (along(qd, qr_d, twist_r) + along(qr_d, qd, twist) - per_joint)
 
 
 _SKEWS = np.array([[[0, 0, 0], [0, 0, -1], [0, 1, 0]],
@@ -221,3 +201,4 @@ def _inertia_basis() -> np.ndarray:
 
 
 _INERTIA_BASIS = _inertia_basis()
+_BASIS_ROWS = _INERTIA_BASIS.transpose(2, 0, 1).reshape(6, -1)  # w @ it: [p·6 + s] = (B_p w)_s
