@@ -38,6 +38,7 @@ def lambdify(args: Sequence[se.Symbol], matrix: se.DenseMatrix) -> Callable[...,
         return evaluate(*arrays)[0]
 
     single.batch = evaluate.batch  # type: ignore[attr-defined]  # N × len(args) -> N × (entries)
+    single.broadcast = evaluate.broadcast  # type: ignore[attr-defined]
     return single
 
 
@@ -56,7 +57,17 @@ def lambdify_many(args: Sequence[se.Symbol], matrices: Sequence[se.DenseMatrix])
 
     # N states at once: an N × len(args) array -> N × (all entries, row-major, the matrices in order)
     evaluate.batch = lambda stacked: np.asarray(lam(np.asarray(stacked, dtype=float)), dtype=float)  # type: ignore
+    evaluate.broadcast = lambda arguments: _broadcast_batch(evaluate.batch, arguments)  # type: ignore
     return evaluate
+
+
+def _broadcast_batch(batch: Callable[[np.ndarray], np.ndarray], arguments: Sequence[np.ndarray | float]) -> np.ndarray:
+    """`GraphEvaluator.broadcast`'s interface by a function of N stacked states (every argument
+    broadcast to the full shape first)."""
+    arrays = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in arguments))
+    shape = arrays[0].shape
+    result = batch(np.stack([a.ravel() for a in arrays], axis=1))
+    return result.reshape(*shape, result.shape[-1])
 
 
 # The SymEngine node types `GraphEvaluator` evaluates, by type name, as NumPy functions.
@@ -71,17 +82,27 @@ class _UnsupportedNodeError(Exception):
     """A node type the graph evaluator does not know: the caller falls back to `lambdify_many`."""
 
 
+def _holds(total: np.ndarray | float, operand: np.ndarray | float) -> bool:
+    """Whether ``total`` is an array the result of an elementwise operation with ``operand`` fits in
+    (of the same shape, or ``operand`` broadcasting into it: `GraphEvaluator.broadcast`)."""
+    if not isinstance(total, np.ndarray):
+        return False
+    shape = np.shape(operand)
+    return shape == total.shape or (len(shape) <= total.ndim and all(
+        size in (1, into) for size, into in zip(reversed(shape), reversed(total.shape), strict=False)))
+
+
 def _add(*terms: np.ndarray) -> np.ndarray:
     total = terms[0] + terms[1]
     for term in terms[2:]:  # into the new array the first sum made, where it is one
-        total = np.add(total, term, out=total) if isinstance(total, np.ndarray) else total + term
+        total = np.add(total, term, out=total) if _holds(total, term) else total + term
     return total
 
 
 def _multiply(*factors: np.ndarray) -> np.ndarray:
     product = factors[0] * factors[1]
     for factor in factors[2:]:
-        product = np.multiply(product, factor, out=product) if isinstance(product, np.ndarray) else product * factor
+        product = np.multiply(product, factor, out=product) if _holds(product, factor) else product * factor
     return product
 
 
@@ -184,6 +205,24 @@ class GraphEvaluator:
             result[:, column] = values[slot]
         return result
 
+    def broadcast(self, arguments: Sequence[np.ndarray | float]) -> np.ndarray:
+        """The entries at the arguments given as arrays that broadcast against each other (one per
+        argument): shape (their broadcast shape) × (entries).  A node reading only arguments of a small
+        shape is evaluated at that shape, once: Ȳ at q̇_r = e_j for every j and N configurations takes
+        q as N values and q̇_r,k as the n values δ_jk, so the nodes of q alone (the trigonometry, the
+        link Jacobians) run at N values, not n·N.  Per element the same operations as `batch`."""
+        values: list = [np.asarray(a, dtype=float) for a in arguments]
+        zero = tuple(i for i, value in enumerate(values) if not value.any())
+        shape = np.broadcast_shapes(*(value.shape for value in values))
+        append = values.append
+        with np.errstate(all="ignore"):
+            for function, operands in self._without(zero) if zero else self.steps:
+                append(function(*[values[i] for i in operands]))
+        result = np.empty((*shape, len(self.outputs)))
+        for column, slot in enumerate(self.outputs):
+            result[..., column] = values[slot]
+        return result
+
 
 def evaluate_many(args: Sequence[se.Symbol], matrices: Sequence[se.DenseMatrix]) -> Callable[..., tuple]:
     """`lambdify_many`'s interface (a call on one state and ``.batch``) by `GraphEvaluator`, without
@@ -203,6 +242,7 @@ def evaluate_many(args: Sequence[se.Symbol], matrices: Sequence[se.DenseMatrix])
                      for start, stop, shape in zip(bounds[:-1], bounds[1:], shapes, strict=True))
 
     evaluate.batch = graph.batch  # type: ignore[attr-defined]
+    evaluate.broadcast = graph.broadcast  # type: ignore[attr-defined]
     return evaluate
 
 
@@ -214,6 +254,7 @@ def evaluate_matrix(args: Sequence[se.Symbol], matrix: se.DenseMatrix) -> Callab
         return evaluate(*arrays)[0]
 
     single.batch = evaluate.batch  # type: ignore[attr-defined]
+    single.broadcast = evaluate.broadcast  # type: ignore[attr-defined]
     return single
 
 

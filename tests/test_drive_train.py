@@ -103,6 +103,41 @@ def test_model_matches_pinocchio_with_armature_and_friction(n: int, convention: 
         assert np.abs(y_std(q, qd, qdd) @ phi_std - tau_ref).max() <= 1e-10 * scale
 
 
+def test_lagrangian_over_stacked_states_matches_pinocchio_and_the_per_state_calls():
+    """The energy model's batched M, G, Ṁ, Vm and Ȳ_std (verification's references: N states in one
+    call) against Pinocchio at each state, and equal to the one-state calls: crba (with armature),
+    computeGeneralizedGravity, Ṁ = C + Cᵀ of computeCoriolisMatrix, τ = M q̈ + Vm q̇ + G + friction
+    = rnea + friction, and Ȳ_std φ_std = τ."""
+    rng = np.random.default_rng(7)
+    robot, data = drive_arm(rng, 4, "modified")
+    model, pdata, fv, fc = oracle(robot, data)
+    derivation = Derivation(robot)
+    phi_std = np.array([float(v) for v in parameterize(robot).standard_nominal])
+    states = [random_state(rng, robot) for _ in range(12)]
+    q, qd, qdd = (np.array(column) for column in zip(*states, strict=True))
+    stacked = {name: derivation.lagrangian_dynamics(name, q, qd, phi_std) for name in ("M", "G", "Mdot", "Vm")}
+    regressor = derivation.lagrangian_standard(q, qd, qd, qdd)
+    assert regressor.shape == (len(q), robot.n, len(phi_std))
+    for k in range(len(q)):
+        m_ref = pin.crba(model, pdata, q[k])
+        m_ref = np.triu(m_ref) + np.triu(m_ref, 1).T
+        g_ref = pin.computeGeneralizedGravity(model, pdata, q[k])
+        c_ref = pin.computeCoriolisMatrix(model, pdata, q[k], qd[k])
+        tau_ref = pin.rnea(model, pdata, q[k], qd[k], qdd[k]) + fv * qd[k] + fc * np.sign(qd[k])
+        tau = stacked["M"][k] @ qdd[k] + stacked["Vm"][k] @ qd[k] + stacked["G"][k] + fv * qd[k] + fc * np.sign(qd[k])
+        scale = max(np.abs(tau_ref).max(), 1.0)
+        assert np.abs(stacked["M"][k] - m_ref).max() <= 1e-10 * np.abs(m_ref).max()
+        assert np.abs(stacked["G"][k] - g_ref).max() <= 1e-10 * max(np.abs(g_ref).max(), 1.0)
+        assert np.abs(stacked["Mdot"][k] - c_ref - c_ref.T).max() <= 1e-10 * max(np.abs(c_ref).max(), 1.0)
+        assert np.abs(tau - tau_ref).max() <= 1e-10 * scale
+        assert np.abs(regressor[k] @ phi_std - tau_ref).max() <= 1e-10 * scale
+        for name, values in stacked.items():  # one state alone: the same numbers to rounding
+            single = derivation.lagrangian_dynamics(name, q[k], qd[k], phi_std)
+            assert np.allclose(single, values[k], rtol=0, atol=1e-14 * max(np.abs(values).max(), 1.0))
+        single = derivation.lagrangian_standard(q[k], qd[k], qd[k], qdd[k])
+        assert np.allclose(single, regressor[k], rtol=0, atol=1e-14 * np.abs(regressor).max())
+
+
 def pinocchio_regressor_rank(robot: symgen.Robot, data: dict, rng: np.random.Generator) -> int:
     """Rank of Pinocchio's joint-torque regressor stacked over random states, extended per modelled
     joint by the columns q̈_i (armature), q̇_i (viscous) and sgn(q̇_i) (Coulomb)."""

@@ -111,6 +111,14 @@ def test_graph_evaluator_against_symengine_evaluation():
             expected = np.array([float(e.subs(values).evalf()) for e in entries])
             assert np.allclose(row, expected, rtol=1e-13, atol=0)
             assert np.array_equal(evaluate(point[:1], point[1:])[0].ravel(), row)
+    # broadcast arguments (x at 6 points, y at 3 values down a new axis, z = 0): the grid's entries
+    grid = evaluate.broadcast([points[:, 0], points[:3, 1][:, None], 0.0])
+    assert grid.shape == (3, 6, len(entries))
+    for i, j in np.ndindex(3, 6):
+        values = {x: points[j, 0], y: points[i, 1], z: 0.0}
+        expected = np.array([float(e.subs(values).evalf()) for e in entries])
+        assert np.allclose(grid[i, j], expected, rtol=1e-13, atol=0)
+        assert np.array_equal(grid[i, j], evaluate.batch([[points[j, 0], points[i, 1], 0.0]])[0])
 
 
 def test_missing_compiler_is_an_environment_error(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,

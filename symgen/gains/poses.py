@@ -65,6 +65,7 @@ class RegressorEvaluator:
         # q̈_r), not a second compile of the symbolic Ȳ (on iCub's unsnapped 10-joint chain that
         # compile was most of `import`, `check` and `generate`)
         self._batch = params.regressors.evaluate_ybar.batch
+        self._broadcast = params.regressors.evaluate_ybar.broadcast
         self._standard = params.regressors.ybar.cols
         self._kept = np.asarray(params.kept_columns)
         self.names = params.names
@@ -77,6 +78,30 @@ class RegressorEvaluator:
         """N × n × p for N × n inputs."""
         batch = np.concatenate([q, qd, qr_d, qr_dd], axis=1)
         return self._batch(batch).reshape(len(q), self.n, self._standard)[:, :, self._kept]
+
+    def along_units(self, q: np.ndarray, argument: str) -> np.ndarray:
+        """Ȳ(q, 0, e_j, 0) (``argument`` "qr_d") or Ȳ(q, 0, 0, e_j) ("qr_dd") for every j, n × N × n × p,
+        in one evaluation: the nodes of q alone run once for all j (`GraphEvaluator.broadcast`)."""
+        n, count = self.n, len(q)
+        units = [np.eye(n)[:, k][:, None] for k in range(n)]  # argument k, at j: δ_jk
+        zeros = [0.0] * n
+        rates = units if argument == "qr_d" else zeros
+        accelerations = units if argument == "qr_dd" else zeros
+        values = self._broadcast([*q.T, *zeros, *rates, *accelerations])
+        return self._kept_columns(values.reshape(n, count, n, self._standard))
+
+    def at_shifted(self, q: np.ndarray, step: float) -> np.ndarray:
+        """Ȳ(q + step·e_j, 0, 0, 0) for every j, n × N × n × p, in one evaluation."""
+        n, count = self.n, len(q)
+        shifted = [q[:, i][None, :] + step * np.eye(n)[:, i][:, None] for i in range(n)]  # [j] = q_i + step δ_ij
+        values = self._broadcast([*shifted, *[0.0] * (3 * n)])
+        return self._kept_columns(values.reshape(n, count, n, self._standard))
+
+    def _kept_columns(self, standard: np.ndarray) -> np.ndarray:
+        """Ȳ's columns of Ȳ_std, in C order: the products with φ (`pose_models`) then sum in the order
+        of the per-j arrays they replace (a fancy index leaves another memory order, which moves
+        BLAS's sums in the last digit)."""
+        return np.ascontiguousarray(standard[..., self._kept])
 
     def coulomb_free(self, phi: np.ndarray) -> np.ndarray:
         """φ with the Coulomb parameters (FC…) zeroed: sgn(q̇) has no linearisation at q̇ = 0."""
@@ -98,16 +123,11 @@ def pose_models(derivation: Derivation, configurations: np.ndarray,
         if np.allclose(estimates["phi0"], ev.nominal, rtol=0, atol=0):
             estimates = {"nominal": ev.nominal}
     y_g = ev(q, zeros, zeros, zeros)  # Eq. (19) at the pose: G only
-    inertial = np.empty((n, count, n, ev.p))  # column j of M: Ȳ(q, 0, 0, e_j) − Y_G (Ȳ is linear in q̈_r)
-    friction = np.empty((n, count, n, ev.p))  # F_d e_j (+ F_c sgn): Ȳ(q, 0, e_j, 0) − Y_G (q̇ = 0: no Vm)
-    gravity_rate = np.empty((n, count, n, ev.p))
-    for j in range(n):
-        unit = np.zeros((count, n))
-        unit[:, j] = 1.0
-        inertial[j] = ev(q, zeros, zeros, unit) - y_g
-        friction[j] = ev(q, zeros, unit, zeros) - y_g  # Ȳ's friction columns are at q̇_r (Eq. 19)
-        step = FD_STEP * unit
-        gravity_rate[j] = (ev(q + step, zeros, zeros, zeros) - ev(q - step, zeros, zeros, zeros)) / (2 * FD_STEP)
+    # column j of M: Ȳ(q, 0, 0, e_j) − Y_G (Ȳ is linear in q̈_r); F_d e_j (+ F_c sgn): Ȳ(q, 0, e_j, 0) − Y_G
+    # (q̇ = 0: no Vm; Ȳ's friction columns are at q̇_r, Eq. 19); ∂Y_G/∂q_j by central differences
+    inertial = ev.along_units(q, "qr_dd") - y_g
+    friction = ev.along_units(q, "qr_d") - y_g
+    gravity_rate = (ev.at_shifted(q, FD_STEP) - ev.at_shifted(q, -FD_STEP)) / (2 * FD_STEP)
 
     def columns(regressor: np.ndarray, phi: np.ndarray) -> np.ndarray:
         return np.moveaxis(regressor @ phi, 0, -1)  # (n_j, N, n) -> N × n × n with column j
