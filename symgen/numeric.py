@@ -57,16 +57,18 @@ def lambdify_many(args: Sequence[se.Symbol], matrices: Sequence[se.DenseMatrix])
 
     # N states at once: an N × len(args) array -> N × (all entries, row-major, the matrices in order)
     evaluate.batch = lambda stacked: np.asarray(lam(np.asarray(stacked, dtype=float)), dtype=float)  # type: ignore
-    evaluate.broadcast = lambda arguments: _broadcast_batch(evaluate.batch, arguments)  # type: ignore
+    evaluate.broadcast = lambda arguments, entries=None: _broadcast_batch(evaluate.batch, arguments, entries)  # type: ignore
     return evaluate
 
 
-def _broadcast_batch(batch: Callable[[np.ndarray], np.ndarray], arguments: Sequence[np.ndarray | float]) -> np.ndarray:
+def _broadcast_batch(batch: Callable[[np.ndarray], np.ndarray], arguments: Sequence[np.ndarray | float],
+                     entries: Sequence[int] | None = None) -> np.ndarray:
     """`GraphEvaluator.broadcast`'s interface by a function of N stacked states (every argument
     broadcast to the full shape first)."""
     arrays = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in arguments))
     shape = arrays[0].shape
     result = batch(np.stack([a.ravel() for a in arrays], axis=1))
+    result = result if entries is None else result[:, list(entries)]
     return result.reshape(*shape, result.shape[-1])
 
 
@@ -161,6 +163,7 @@ class GraphEvaluator:
                 self._append(slots, node, function, tuple(slots[a] for a in operands))
         self.outputs = [slots[entry] for entry in flat]
         self._specialised: dict[tuple[int, ...], list] = {}
+        self._plans: dict[tuple, list[tuple[bool, tuple[int, ...]]]] = {}
 
     def _append(self, slots: dict, node: se.Basic, function: Callable[..., np.ndarray],
                 operands: tuple[int, ...]) -> None:
@@ -205,23 +208,51 @@ class GraphEvaluator:
             result[:, column] = values[slot]
         return result
 
-    def broadcast(self, arguments: Sequence[np.ndarray | float]) -> np.ndarray:
-        """The entries at the arguments given as arrays that broadcast against each other (one per
-        argument): shape (their broadcast shape) × (entries).  A node reading only arguments of a small
-        shape is evaluated at that shape, once: Ȳ at q̇_r = e_j for every j and N configurations takes
-        q as N values and q̇_r,k as the n values δ_jk, so the nodes of q alone (the trigonometry, the
-        link Jacobians) run at N values, not n·N.  Per element the same operations as `batch`."""
+    def broadcast(self, arguments: Sequence[np.ndarray | float], entries: Sequence[int] | None = None) -> np.ndarray:
+        """The entries (all, or those of index ``entries``) at the arguments given as arrays that broadcast
+        against each other (one per argument): shape (their broadcast shape) × (entries).  A node reading
+        only arguments of a small shape is evaluated at that shape, once: Ȳ at q̇_r = e_j for every j and
+        N configurations takes q as N values and q̇_r,k as the n values δ_jk, so the nodes of q alone (the
+        trigonometry, the link Jacobians) run at N values, not n·N.  Per element the same operations as
+        `batch`; only the nodes the entries need run, and each value is dropped after its last reader
+        (n·N values per node would otherwise all stay)."""
         values: list = [np.asarray(a, dtype=float) for a in arguments]
         zero = tuple(i for i, value in enumerate(values) if not value.any())
         shape = np.broadcast_shapes(*(value.shape for value in values))
+        outputs = self.outputs if entries is None else [self.outputs[i] for i in entries]
+        steps = self._without(zero) if zero else self.steps
         append = values.append
         with np.errstate(all="ignore"):
-            for function, operands in self._without(zero) if zero else self.steps:
-                append(function(*[values[i] for i in operands]))
-        result = np.empty((*shape, len(self.outputs)))
-        for column, slot in enumerate(self.outputs):
+            for (function, operands), (needed, dead) in zip(steps, self._plan(zero, outputs, steps), strict=True):
+                append(function(*[values[i] for i in operands]) if needed else None)
+                for slot in dead:
+                    values[slot] = None
+        result = np.empty((*shape, len(outputs)))
+        for column, slot in enumerate(outputs):
             result[..., column] = values[slot]
         return result
+
+    def _plan(self, zero: tuple[int, ...], outputs: list[int], steps: list) -> list[tuple[bool, tuple[int, ...]]]:
+        """Per step of ``steps``: whether one of ``outputs`` needs it, and the slots it is the last to
+        read (none of ``outputs``); cached per set of zero arguments and outputs."""
+        key = (zero, tuple(outputs))
+        if key not in self._plans:
+            needed = set(outputs)
+            for k in range(len(steps) - 1, -1, -1):
+                if self.width + k in needed:
+                    needed.update(steps[k][1])
+            last: dict[int, int] = {}
+            for k, (_function, operands) in enumerate(steps):
+                if self.width + k in needed:
+                    for slot in operands:
+                        last[slot] = k
+            dead: list[list[int]] = [[] for _ in steps]
+            kept = set(outputs)
+            for slot, k in last.items():
+                if slot not in kept:
+                    dead[k].append(slot)
+            self._plans[key] = [(self.width + k in needed, tuple(d)) for k, d in enumerate(dead)]
+        return self._plans[key]
 
 
 def evaluate_many(args: Sequence[se.Symbol], matrices: Sequence[se.DenseMatrix]) -> Callable[..., tuple]:

@@ -68,6 +68,10 @@ class RegressorEvaluator:
         self._broadcast = params.regressors.evaluate_ybar.broadcast
         self._standard = params.regressors.ybar.cols
         self._kept = np.asarray(params.kept_columns)
+        # Ȳ's entries among Ȳ_std's (row-major), for `along_units`: the result is then in C order, and the
+        # products with φ in `pose_models` sum in the order of the per-j arrays they replaced (another
+        # memory order moves BLAS's sums in the last digit)
+        self._entries = [row * self._standard + column for row in range(self.n) for column in params.kept_columns]
         self.names = params.names
         self.nominal = params.nominal.astype(float)
         for i, name in enumerate(self.names):
@@ -87,21 +91,13 @@ class RegressorEvaluator:
         zeros = [0.0] * n
         rates = units if argument == "qr_d" else zeros
         accelerations = units if argument == "qr_dd" else zeros
-        values = self._broadcast([*q.T, *zeros, *rates, *accelerations])
-        return self._kept_columns(values.reshape(n, count, n, self._standard))
+        return self._broadcast([*q.T, *zeros, *rates, *accelerations], self._entries).reshape(n, count, n, self.p)
 
     def at_shifted(self, q: np.ndarray, step: float) -> np.ndarray:
         """Ȳ(q + step·e_j, 0, 0, 0) for every j, n × N × n × p, in one evaluation."""
         n, count = self.n, len(q)
         shifted = [q[:, i][None, :] + step * np.eye(n)[:, i][:, None] for i in range(n)]  # [j] = q_i + step δ_ij
-        values = self._broadcast([*shifted, *[0.0] * (3 * n)])
-        return self._kept_columns(values.reshape(n, count, n, self._standard))
-
-    def _kept_columns(self, standard: np.ndarray) -> np.ndarray:
-        """Ȳ's columns of Ȳ_std, in C order: the products with φ (`pose_models`) then sum in the order
-        of the per-j arrays they replace (a fancy index leaves another memory order, which moves
-        BLAS's sums in the last digit)."""
-        return np.ascontiguousarray(standard[..., self._kept])
+        return self._broadcast([*shifted, *[0.0] * (3 * n)], self._entries).reshape(n, count, n, self.p)
 
     def coulomb_free(self, phi: np.ndarray) -> np.ndarray:
         """φ with the Coulomb parameters (FC…) zeroed: sgn(q̇) has no linearisation at q̇ = 0."""
@@ -116,12 +112,13 @@ def pose_models(derivation: Derivation, configurations: np.ndarray,
     """The linearisation data at each configuration, once per controller estimate in ``estimates``
     (default: φ̂(0) of the `controller:` section and the nominal φ; equal ones once)."""
     ev = evaluator or RegressorEvaluator(derivation)
-    n, q = derivation.robot.n, np.atleast_2d(np.asarray(configurations, dtype=float))
-    count, zeros = len(q), np.zeros((len(q), n))
+    q = np.atleast_2d(np.asarray(configurations, dtype=float))
+    count = len(q)
     if estimates is None:
         estimates = {"phi0": derivation.controller.phi0, "nominal": ev.nominal}
         if np.allclose(estimates["phi0"], ev.nominal, rtol=0, atol=0):
             estimates = {"nominal": ev.nominal}
+    zeros = np.zeros_like(q)
     y_g = ev(q, zeros, zeros, zeros)  # Eq. (19) at the pose: G only
     # column j of M: Ȳ(q, 0, 0, e_j) − Y_G (Ȳ is linear in q̈_r); F_d e_j (+ F_c sgn): Ȳ(q, 0, e_j, 0) − Y_G
     # (q̇ = 0: no Vm; Ȳ's friction columns are at q̇_r, Eq. 19); ∂Y_G/∂q_j by central differences
