@@ -125,30 +125,35 @@ def generate(robot: Robot, options: GenerateOptions, derivation: Derivation | No
         kernels = collect_kernels(derivation)
         programs = [read_program(k.function) for k in kernels]
         programs = [schedule_program(p, [a.name for a in k.inputs]) for k, p in zip(kernels, programs, strict=True)]
-    with stages("render"):
-        meta = {
-            "version": __version__, "source": source_label(robot.path),
-            "source_sha256": robot.source_sha256,  # of the bytes parsed, not of the file as it is now
-            "controller_sha256": controller_sha256(robot), "robot": robot.name,
-            "n": robot.n, "m": len(robot.task), "p": params.p, "real": options.real,
-            "options_text": options.command_line(),
-        }
-        job = RenderInput(params, settings, kernels, programs, options.real, meta)
-        files: dict[str, str] = {}
-        for language in LANGUAGES:
-            if language in options.languages:
-                files.update(render(language, job))
-    with interrupt.scratch_folder("symgen-verify-") as tmp:
-        for name, text in files.items():
-            (Path(tmp) / name).write_text(text, encoding="utf-8")
+    with interrupt.scratch_folder("symgen-verify-") as tmp, \
+            ThreadPoolExecutor(1, thread_name_prefix="symgen-compile") as pool:
         c_source = Path(tmp) / f"{robot.name}.c" if "c" in options.languages else None
         python_path = Path(tmp) / f"{robot.name}.py" if "python" in options.languages else None
-        with stages("compile"), ThreadPoolExecutor(1, thread_name_prefix="symgen-compile") as pool:
+        build = None
+        with stages("render"):
+            meta = {
+                "version": __version__, "source": source_label(robot.path),
+                "source_sha256": robot.source_sha256,  # of the bytes parsed, not of the file as it is now
+                "controller_sha256": controller_sha256(robot), "robot": robot.name,
+                "n": robot.n, "m": len(robot.task), "p": params.p, "real": options.real,
+                "options_text": options.command_line(),
+            }
+            job = RenderInput(params, settings, kernels, programs, options.real, meta)
+            files: dict[str, str] = {}
+            for language in LANGUAGES:
+                if language in options.languages:
+                    rendered = render(language, job)
+                    files.update(rendered)
+                    for name, text in rendered.items():
+                        (Path(tmp) / name).write_text(text, encoding="utf-8")
+                    if language == "c":  # gcc starts on the C while the other backends render
+                        build = pool.submit(build_generated, kernels, params, c_source, options.real, Path(tmp))
+        with stages("compile"):
             # gcc runs in its own processes while this one computes everything that does not need the code:
             # verification's samples and reference values (SymEngine's graph, the Lagrangian, the NumPy
             # step), the caller's ``while_compiling``, the NumPy module's import (Python compiles it);
             # on two cores the Python and gcc overlap
-            build = pool.submit(build_generated, kernels, params, c_source, options.real, Path(tmp))
+            build = build or pool.submit(build_generated, kernels, params, None, options.real, Path(tmp))
             expected = references(derivation, kernels)
             alongside = while_compiling() if while_compiling is not None else None
             python = import_generated(python_path, robot.name) if python_path is not None else None
