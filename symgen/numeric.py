@@ -163,7 +163,7 @@ class GraphEvaluator:
                 self._append(slots, node, function, tuple(slots[a] for a in operands))
         self.outputs = [slots[entry] for entry in flat]
         self._specialised: dict[tuple[int, ...], list] = {}
-        self._plans: dict[tuple, list[tuple[bool, tuple[int, ...]]]] = {}
+        self._plans: dict[tuple, list[tuple[bool, tuple[int, ...], tuple[int, ...]]]] = {}
 
     def _append(self, slots: dict, node: se.Basic, function: Callable[..., np.ndarray],
                 operands: tuple[int, ...]) -> None:
@@ -215,26 +215,32 @@ class GraphEvaluator:
         N configurations takes q as N values and q̇_r,k as the n values δ_jk, so the nodes of q alone (the
         trigonometry, the link Jacobians) run at N values, not n·N.  Per element the same operations as
         `batch`; only the nodes the entries need run, and each value is dropped after its last reader
-        (n·N values per node would otherwise all stay)."""
+        and written into the result when computed (n·N values per node would otherwise all stay)."""
         values: list = [np.asarray(a, dtype=float) for a in arguments]
         zero = tuple(i for i, value in enumerate(values) if not value.any())
         shape = np.broadcast_shapes(*(value.shape for value in values))
         outputs = self.outputs if entries is None else [self.outputs[i] for i in entries]
         steps = self._without(zero) if zero else self.steps
-        append = values.append
-        with np.errstate(all="ignore"):
-            for (function, operands), (needed, dead) in zip(steps, self._plan(zero, outputs, steps), strict=True):
-                append(function(*[values[i] for i in operands]) if needed else None)
-                for slot in dead:
-                    values[slot] = None
         result = np.empty((*shape, len(outputs)))
         for column, slot in enumerate(outputs):
-            result[..., column] = values[slot]
+            if slot < self.width:  # an entry that is an argument
+                result[..., column] = values[slot]
+        append = values.append
+        with np.errstate(all="ignore"):
+            for (function, operands), (needed, columns, dead) in zip(steps, self._plan(zero, outputs, steps),
+                                                                     strict=True):
+                append(function(*[values[i] for i in operands]) if needed else None)
+                for column in columns:  # an entry is written when computed, not kept to the end
+                    result[..., column] = values[-1]
+                for slot in dead:
+                    values[slot] = None
         return result
 
-    def _plan(self, zero: tuple[int, ...], outputs: list[int], steps: list) -> list[tuple[bool, tuple[int, ...]]]:
-        """Per step of ``steps``: whether one of ``outputs`` needs it, and the slots it is the last to
-        read (none of ``outputs``); cached per set of zero arguments and outputs."""
+    def _plan(self, zero: tuple[int, ...], outputs: list[int],
+              steps: list) -> list[tuple[bool, tuple[int, ...], tuple[int, ...]]]:
+        """Per step of ``steps``: whether one of ``outputs`` needs it, the columns of ``outputs`` it is,
+        and the slots to drop after it (their last reader, or itself where only an output reads it);
+        cached per set of zero arguments and outputs."""
         key = (zero, tuple(outputs))
         if key not in self._plans:
             needed = set(outputs)
@@ -244,14 +250,19 @@ class GraphEvaluator:
             last: dict[int, int] = {}
             for k, (_function, operands) in enumerate(steps):
                 if self.width + k in needed:
+                    last[self.width + k] = k  # read by no later step: dropped once written
                     for slot in operands:
                         last[slot] = k
+            columns: list[list[int]] = [[] for _ in steps]
+            for column, slot in enumerate(outputs):
+                if slot >= self.width:
+                    columns[slot - self.width].append(column)
             dead: list[list[int]] = [[] for _ in steps]
-            kept = set(outputs)
             for slot, k in last.items():
-                if slot not in kept:
+                if slot >= self.width:  # the arguments stay (the caller's arrays)
                     dead[k].append(slot)
-            self._plans[key] = [(self.width + k in needed, tuple(d)) for k, d in enumerate(dead)]
+            self._plans[key] = [(self.width + k in needed, tuple(c), tuple(d))
+                                for k, (c, d) in enumerate(zip(columns, dead, strict=True))]
         return self._plans[key]
 
 

@@ -122,9 +122,14 @@ def pose_models(derivation: Derivation, configurations: np.ndarray,
     y_g = ev(q, zeros, zeros, zeros)  # Eq. (19) at the pose: G only
     # column j of M: Ȳ(q, 0, 0, e_j) − Y_G (Ȳ is linear in q̈_r); F_d e_j (+ F_c sgn): Ȳ(q, 0, e_j, 0) − Y_G
     # (q̇ = 0: no Vm; Ȳ's friction columns are at q̇_r, Eq. 19); ∂Y_G/∂q_j by central differences
-    inertial = ev.along_units(q, "qr_dd") - y_g
-    friction = ev.along_units(q, "qr_d") - y_g
-    gravity_rate = (ev.at_shifted(q, FD_STEP) - ev.at_shifted(q, -FD_STEP)) / (2 * FD_STEP)
+    # (in place: each array n × N × n × p, as large as all of Ȳ's evaluations at the poses)
+    inertial = ev.along_units(q, "qr_dd")
+    inertial -= y_g
+    friction = ev.along_units(q, "qr_d")
+    friction -= y_g
+    gravity_rate = ev.at_shifted(q, FD_STEP)
+    gravity_rate -= ev.at_shifted(q, -FD_STEP)
+    gravity_rate /= 2 * FD_STEP
 
     def columns(regressor: np.ndarray, phi: np.ndarray) -> np.ndarray:
         return np.moveaxis(regressor @ phi, 0, -1)  # (n_j, N, n) -> N × n × n with column j
