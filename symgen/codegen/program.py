@@ -44,6 +44,11 @@ class Instruction:
     array: int = 0  # for `input` / `output`
     index: int = 0
 
+    def moved(self, out: int, args: tuple[int, ...]) -> Instruction:
+        """The same operation on other registers (`dataclasses.replace` without its generic field walk:
+        the schedulers call this once per instruction of every kernel)."""
+        return Instruction(self.op, out, args, self.value, self.array, self.index)
+
 
 @dataclass(frozen=True)
 class Program:

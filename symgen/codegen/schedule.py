@@ -182,7 +182,7 @@ def loads_per_use(program: Program) -> Program:
             return renamed[a]
         if (a, reader) not in copies:
             copies[(a, reader)] = len(new)
-            new.append(replace(old[a], out=len(new)))
+            new.append(old[a].moved(len(new), old[a].args))
         return copies[(a, reader)]
 
     for k, ins in enumerate(old):
@@ -190,7 +190,7 @@ def loads_per_use(program: Program) -> Program:
             continue
         args = tuple(operand(a, k) for a in operands[k])
         renamed[k] = len(new)
-        new.append(replace(ins, out=ins.out if ins.op == "output" else len(new), args=args))
+        new.append(ins.moved(ins.out if ins.op == "output" else len(new), args))
     return replace(program, registers=len(new), instructions=tuple(new))
 
 
@@ -298,9 +298,9 @@ def value_graph(instructions: tuple[Instruction, ...]) -> tuple[list[tuple[int, 
     operands: list[tuple[int, ...]] = []
     users: list[list[int]] = [[] for _ in instructions]
     for k, ins in enumerate(instructions):
-        reads = tuple(writer[r] for r in ins.args)
+        reads = tuple([writer[r] for r in ins.args])
         operands.append(reads)
-        for a in dict.fromkeys(reads):
+        for a in (reads if len(reads) < 2 else dict.fromkeys(reads)):
             users[a].append(k)
         if ins.op != "output":
             writer[ins.out] = k
@@ -362,20 +362,22 @@ def allocate_registers(program: Program, order: list[int], operands: list[tuple[
     free: list[int] = []
     registers = 0
     instructions = []
+    push, pop = heapq.heappush, heapq.heappop
     for step, k in enumerate(order):
         ins = program.instructions[k]
-        args = tuple(register[a] for a in operands[k])
-        for a in dict.fromkeys(operands[k]):
+        reads = operands[k]
+        args = tuple([register[a] for a in reads])
+        for a in (reads if len(reads) < 2 else dict.fromkeys(reads)):
             if last_read[a] == step:
-                heapq.heappush(free, register[a])
+                push(free, register[a])
         out = ins.out
         if ins.op != "output":
             if free:
-                out = heapq.heappop(free)
+                out = pop(free)
             else:
                 out, registers = registers, registers + 1
             register[k] = out
             if k not in last_read:  # never read: its register is free at once
-                heapq.heappush(free, out)
-        instructions.append(replace(ins, out=out, args=args))
+                push(free, out)
+        instructions.append(ins.moved(out, args))
     return replace(program, registers=registers, instructions=tuple(instructions))
