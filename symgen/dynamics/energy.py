@@ -8,11 +8,13 @@ energy of link i in its own frame is T_i = ½(m|v|² + 2ω·(h × v) + ωᵀI_o�
 + J_ωᵀ I_o J_ω] is linear in the standard parameters.  Only the link Jacobians and their
 derivatives ∂J/∂q_k are symbolic (small, compiled once); M, its derivatives and the Christoffel
 symbols Vm_kj = ½ Σ_i (∂M_kj/∂q_i + ∂M_ki/∂q_j − ∂M_ij/∂q_k) q̇_i (Property 2) are formed
-numerically at each state; the regressor's columns (`EnergyModel.regressor`) write M^(p) = Jᵀ B_p J with
-J = [J_v; J_ω] and B_p the parameter's basis of the spatial inertia, and contract ∂J/∂q with q̇ and q̇_r
-before any product, so they never form the n × n × n ∂M/∂q.  This is what verification compares the
-generated code with: an energy (Lagrange) formulation, independent of the Newton–Euler recursion that the code prints,
-that costs O(n⁴) numbers per state and no expanded symbolic form, so it scales to
+numerically, for one state or N stacked ones at once: at given parameters (`EnergyModel.dynamics`)
+through each link's spatial inertia B = Σ_p φ_p B_p, M = Σ_i J_iᵀ B_i J_i; the regressor's columns
+(`EnergyModel.regressor`) write M^(p) = Jᵀ B_p J with J = [J_v; J_ω] and B_p the parameter's basis of
+the spatial inertia, and contract ∂J/∂q with q̇ and q̇_r before any product, so they never form the
+n × n × n ∂M/∂q.  This is what verification compares the generated code with: an energy (Lagrange)
+formulation, independent of the Newton–Euler recursion that the code prints, that costs O(n³) numbers
+per state and no expanded symbolic form, so it scales to
 hyper-redundant arms.  G = ∂U/∂q, U = −Σ gᵀ(m o_i + R_i h_i): ∂o_i/∂q_k = R_i J_v,i[:, k] and
 ∂R_i/∂q_k = S(R_i J_ω,i[:, k]) R_i give G_k = −Σ_i g_iᵀ(m J_v,i[:, k] + J_ω,i[:, k] × h_i) with
 g_i = R_iᵀ g.
