@@ -91,21 +91,24 @@ def parse(text: str, names: Mapping[str, se.Basic]) -> se.Basic:
 
 
 def post_order(roots: Iterable[se.Basic], done: Container[se.Basic],
-               descend: Callable[[se.Basic], bool] = lambda node: bool(node.args)) -> Iterator[se.Basic]:
+               descend: Callable[[se.Basic], bool] | None = None) -> Iterator[se.Basic]:
     """Every distinct node reachable from ``roots`` and not in ``done``, its arguments before it (for the
-    nodes ``descend`` accepts; the others are yielded as leaves).  The caller records each yielded node
-    in ``done`` before taking the next, so a shared subtree is visited once: linear in the distinct
-    nodes, and iterative, so a deep expression does not reach Python's recursion limit."""
+    nodes ``descend`` accepts, default: every node with arguments; the others are yielded as leaves).
+    The caller records each yielded node in ``done`` before taking the next, so a shared subtree is
+    visited once: linear in the distinct nodes, and iterative, so a deep expression does not reach
+    Python's recursion limit.  (``node.args`` builds a new tuple of wrappers, ~1 µs: read once a node.)"""
     for root in roots:
         stack = [(root, False)]
         while stack:
             node, children_done = stack.pop()
             if node in done:
                 continue
-            if not children_done and descend(node):
-                stack.append((node, True))
-                stack.extend((arg, False) for arg in node.args if arg not in done)
-                continue
+            if not children_done:
+                args = node.args if descend is None or descend(node) else ()
+                if args:
+                    stack.append((node, True))
+                    stack.extend((arg, False) for arg in args if arg not in done)
+                    continue
             yield node
 
 
