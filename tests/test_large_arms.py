@@ -18,7 +18,7 @@ from ccode import GENERATED, REPO_ROOT, compile_shared, metadata
 
 from symgen.cli import main
 from symgen.codegen import verify
-from symgen.codegen.casadi_graph import substitute
+from symgen.codegen.casadi_graph import substitute, to_casadi
 from symgen.codegen.cmodule import CModule
 from symgen.codegen.compile import BuildError, compile_split, split_functions
 
@@ -134,3 +134,30 @@ def test_substitute_equals_subs_and_keeps_untouched_nodes():
     assert result == [e.subs(mapping) for e in expressions]
     assert result[2] is expressions[2]  # no replaced descendant: the node itself, not a copy
     assert substitute([se.sin(q1)], mapping) == [s1]
+
+
+def test_to_casadi_equals_symengine_and_shares_each_node():
+    """The level-by-level conversion (`casadi_graph._Graph`: each level's sums and products in one vector
+    call) against SymEngine's own evaluation, on sums and products of many terms, every power form,
+    negation and the functions, with subexpressions shared between entries and across levels; a shared
+    subexpression is one SX node (CasADi's instruction count with its own CSE off)."""
+    import casadi as ca
+
+    x, y, z = se.symbols("x y z")
+    shared = se.sin(x) * se.cos(y) + z**2
+    entries = [shared * shared + x * y * z * shared, -shared + se.sqrt(2 + x**2) + 1 / (1 + y**2),
+               sum((k + 1) * x**k for k in range(7)) + (3 + z) ** x + se.exp(y) / (2 + z) ** 2,
+               se.atan2(y, 1 + x**2) * se.Abs(z) + se.sign(x) * shared ** 3, se.Integer(5), y]
+    symbols = ca.SX.sym("v", 3)
+    values = to_casadi(entries, {x: symbols[0], y: symbols[1], z: symbols[2]}, symengine_cse=False)
+    function = ca.Function("f", [symbols], [ca.vertcat(*values)], {"cse": False})
+    for point in np.random.default_rng(3).uniform(-1.5, 1.5, (5, 3)):
+        got = np.array(function(point)).ravel()
+        expected = [float(e.subs({x: point[0], y: point[1], z: point[2]}).evalf()) for e in entries]
+        assert np.allclose(got, expected, rtol=1e-13, atol=0)
+    once = ca.Function("g", [symbols], [to_casadi([shared], {x: symbols[0], y: symbols[1], z: symbols[2]},
+                                                  symengine_cse=False)[0]], {"cse": False})
+    twice = ca.Function("h", [symbols], [ca.vertcat(*to_casadi([shared, 2 * shared], {
+        x: symbols[0], y: symbols[1], z: symbols[2]}, symengine_cse=False))], {"cse": False})
+    # the second entry adds one product (and its constant), not a copy of shared's operations
+    assert twice.n_instructions() - once.n_instructions() <= 4
