@@ -18,12 +18,12 @@ MAX_SAMPLES = 100_000  # `check --samples`: one J̄ and its SVD each (time measu
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from ..checks import check_robot, findings_as_data
-
     if not 1 <= args.samples <= MAX_SAMPLES:
         print(f"error: --samples: expected a whole number from 1 to {MAX_SAMPLES}, got {args.samples}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    robot = load_warned(args)
+    robot = load_warned(args)  # a bad file fails here, before SymPy and CasADi are imported (~1 s)
+    from ..checks import check_robot, findings_as_data
+
     stages = Stages(enabled=show_progress(args))
     if stages.enabled:
         print(f"symgen check {printable(robot.path)}: {robot.name}, n = {robot.n}", file=sys.stderr)

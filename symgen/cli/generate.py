@@ -19,6 +19,7 @@ from .common import EXIT_BAD_INPUT, EXIT_OK, load_warned, show_progress
 def cmd_generate(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    robot = load_warned(args)  # a bad file fails here, before SymPy and CasADi are imported (~1 s)
     from ..codegen import GenerateOptions, generate, write_output
     from ..codegen.generate import LANGUAGES, default_output
     from ..codegen.targets import TARGETS
@@ -35,7 +36,6 @@ def cmd_generate(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
     from ..derivation import Derivation
 
-    robot = load_warned(args)
     derivation = Derivation(robot)
     options = GenerateOptions(real=args.real or (target.real if target else "double"), languages=languages,
                               target=args.target)
