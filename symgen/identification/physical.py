@@ -79,7 +79,7 @@ def solve(model: IdentificationModel, W: np.ndarray, b: np.ndarray, weights: np.
     target = np.linalg.solve(R.T, Ww.T @ bw)
     noise = max(float(bw @ bw - target @ target), 1e-30 * float(bw @ bw))  # ‖least-squares residual‖²
     prior = model.prior_standard
-    spread = _scales(model)
+    spread = _scales(model, Ww, bw)
     u = cp.Variable(len(prior))  # x = prior + spread·u: unknowns of order 1 for the solver
     x = prior + cp.multiply(spread, u)
     residual = (R @ model.P @ np.diag(spread)) @ u - (target - R @ model.P @ prior)
@@ -109,19 +109,28 @@ def _pseudo_inertia_expression(cp, v):  # noqa: ANN001, ANN202 - cvxpy objects
                     [mx, my, mz, m]])
 
 
-def _scales(model: IdentificationModel) -> np.ndarray:
+def _scales(model: IdentificationModel, W: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Per standard parameter the size the regularisation measures it in: the prior's mass m, m·r and
-    m·r² of its link (r = its radius of gyration about the link origin, at least 1 cm), the largest
-    friction or armature of the prior for the joint parameters (or 1)."""
+    m·r² of its link (r = its radius of gyration about the link origin, at least 1 cm); for a joint's
+    FV, FC, IA the larger of the prior's value and the one that would carry that joint's whole RMS
+    torque in the logs, ‖b_j‖ / ‖(W P)_j,k‖ (W P: the standard parameters' regressor, Y_std = Y_b P).
+
+    Why the data: the prior has no friction (CAD gives none), so a scale from the prior alone (1e-2)
+    made a large friction, 20 N s/m on a quill, cost 10⁻⁴ (20/10⁻²)² = 400 noise units and pulled it
+    1.6 % low (the Coulomb and gravity columns of that joint absorbing the rest): not "far below the noise"."""
     prior = model.prior_standard
+    n = model.n
     spread = np.ones(len(prior))
-    for start, joint in link_slices(model):
+    for i, (start, joint) in enumerate(link_slices(model)):
         m = prior[start]
         inertia = prior[start + 4] + prior[start + 7] + prior[start + 9]
         r = max(np.sqrt(max(inertia, 0) / (2 * m)), 0.01)
         spread[start] = m
         spread[start + 1:start + 4] = m * r
         spread[start + 4:start + 10] = m * r * r
+        torque = np.linalg.norm(b[i::n])
         for k in joint.values():
-            spread[k] = max(abs(prior[k]), 1e-2)
+            column = np.linalg.norm((W[i::n] @ model.P[:, k]))
+            carried = torque / column if column > 0 else 0.0
+            spread[k] = max(abs(prior[k]), carried, 1e-2)
     return spread
