@@ -298,3 +298,37 @@ def test_an_mjcf_prior_is_identified_and_written_out_inline(tmp_path: Path):
     assert (error < 0.03).all(), error
     assert abs(float(identified.links[0].viscous) - 0.05) < 0.01  # the MJCF's damping
     assert abs(float(identified.links[1].armature) - 0.01) < 0.002  # and its armature
+
+
+def test_the_physical_estimate_keeps_a_large_friction_the_prior_lacks(tmp_path: Path):
+    """Joint friction far above 10⁻² (20 N m s/rad; the prior, as a CAD one, has none) is estimated as
+    least squares estimates it: the regulariser toward the prior stays far below the noise (with the
+    prior's 10⁻² as FV's scale it pulled FV1 200 σ low).  Oracle: the true torque by Pinocchio (rnea
+    with the friction) at random states, 1 % noise; the true φ is strictly physical (every friction
+    > 0), so the LMIs and FV, FC ≥ 0 are inactive and the estimate must be the least-squares one."""
+    import yaml
+
+    from symgen.identification import estimation, physical
+    from symgen.identification.model import identification_model
+
+    data = yaml.safe_load((REPO_ROOT / "robots" / "planar3.yaml").read_text())
+    friction = {"FV": (20.0, 5.0, 1.0), "FC": (1.0, 0.5, 0.2)}
+    for link, viscous, coulomb in zip(data["links"], *friction.values(), strict=True):
+        link["viscous"], link["coulomb"] = viscous, coulomb
+    (tmp_path / "true.yaml").write_text(yaml.safe_dump(data))
+    (tmp_path / "prior.yaml").write_text(plant_logs.wrong_prior(yaml.safe_dump(data)))
+    true, prior = load_robot(tmp_path / "true.yaml"), load_robot(tmp_path / "prior.yaml")
+    model = identification_model(prior)
+    rng = np.random.default_rng(5)
+    q, qd, qdd = rng.uniform(-2, 2, (300, 3)), rng.normal(0, 1, (300, 3)), rng.normal(0, 3, (300, 3))
+    tau = plant_logs.true_torque(true, q, qd, qdd)
+    b = (tau + 0.01 * np.sqrt(np.mean(tau**2, axis=0)) * rng.standard_normal(tau.shape)).reshape(-1)
+    W = model.regressor(q, qd, qdd).reshape(-1, model.p)
+    wls = estimation.weighted(W, b, model.n)
+    estimate = physical.solve(model, W, b, estimation.row_weights(wls, len(b)))
+    for kind, values in friction.items():
+        for i, value in enumerate(values):
+            k = model.names.index(f"{kind}{i + 1}")
+            assert abs(wls.phi[k] - value) < 4 * wls.sigma[k], (kind, i, wls.phi[k], wls.sigma[k])
+    shift = np.abs(estimate.phi - wls.phi) / wls.sigma
+    assert shift.max() < 0.2, dict(zip(model.names, shift, strict=True))

@@ -130,7 +130,7 @@ def _scales(model: IdentificationModel, W: np.ndarray, b: np.ndarray) -> np.ndar
         spread[start + 4:start + 10] = m * r * r
         torque = np.linalg.norm(b[i::n])
         for k in joint.values():
-            column = np.linalg.norm((W[i::n] @ model.P[:, k]))
+            column = np.linalg.norm(W[i::n] @ model.P[:, k])
             carried = torque / column if column > 0 else 0.0
             spread[k] = max(abs(prior[k]), carried, 1e-2)
     return spread
