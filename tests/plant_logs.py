@@ -14,7 +14,7 @@ import yaml
 from symgen.description import Robot
 from symgen.plant import Plant, pinocchio_model
 
-ENCODER_COUNTS = 2**14  # per turn (per metre for a prismatic joint: 1/16384 m)
+ENCODER_COUNTS = 2**14  # per turn; a prismatic joint gets the same step in metres (2π/16384 m, 0.38 mm)
 
 
 def true_torque(robot: Robot, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
