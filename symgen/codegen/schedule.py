@@ -97,16 +97,19 @@ LOADS_PER_USE = frozenset({"step_dynamics"})
 NEEDIER_FIRST = frozenset({"step_dynamics"})
 # Measured for step_dynamics and not used (panda at -O2, instructions per call, 2230 in the order above; a
 # straight-line kernel, so objdump's count is callgrind's): a list schedule taking first the ready instruction
-# that frees as many registers as it defines, else the order above, 2354 (2253 if it must free one more); each
-# of Ȳφ's values that reads only computed values computed as soon as that ends a live value (a link's own wrench
-# after its Ȳᵀr columns), at most 68-87 values live instead of 125, yet 2286-2373 (and 180-203 spill stores
-# instead of 148 with a variable per value, below); operands of equal need by fewer or more readers first 2276,
-# 2279; Ȳφ from the base 2260-2304; add and mul with their operands swapped (every one, or the dying one first)
-# 2230: gcc puts them in its own order.  The C variables matter more than the order: every value in its own
-# variable 2223 (puma560 1997 instead of 2044, planar3 298 instead of 308), the dying operand's variable for the
-# result 2260, the earliest or the latest freed variable 2235, 2267; ten random orders of operands of equal need
-# measured 2224-2305 with the variables of `allocate_registers`, 2192-2241 with one per value, so differences of
-# ±20 are gcc's register allocator, not a better order.
+# that frees as many registers as it defines, else the order above, 2354 (2253 if it must free one more,
+# 2260-2269 if it picks only among the next 2-16 of that order); each of Ȳφ's values that reads only computed
+# values computed as soon as that ends a live value (a link's own wrench after its Ȳᵀr columns), at most 68-87
+# values live instead of 125, yet 2286-2373 (and 180-203 spill stores instead of 148 with a variable per value,
+# below); operands of equal need by fewer or more readers first 2276, 2279; Ȳφ from the base 2260-2304; add and
+# mul with their operands swapped (every one, or the dying one first) 2230: gcc puts them in its own order.  The
+# C variables matter more than the order: every value in its own variable 2223 (puma560 1997 instead of 2044,
+# planar3 298 instead of 308), the dying operand's variable for the result 2260, the earliest or the latest
+# freed variable 2235, 2267; ten random orders of operands of equal need measured 2224-2305 with the variables
+# of `allocate_registers`, 2192-2241 with one per value, so differences of ±20 are gcc's register allocator, not
+# a better order. Ȳφ's 118 values read after the last Ȳᵀr entry stored to a scratch array and read back (gcc
+# then spills within Ȳᵀr only) 2214 with a variable per value; Ȳᵀr and Ȳφ computed apart, the 505 operations
+# they share twice, 1522 + 1604.
 # the operations C prints as a function call: libm's, or atan2's `<name>_atan2` (sqrt and fabs are instructions at -O2)
 LIBRARY_CALLS = frozenset({"atan2", "atan", "asin", "acos", "sin", "cos", "tan", "exp", "log", "pow", "constpow"})
 
