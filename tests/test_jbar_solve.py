@@ -111,16 +111,15 @@ def both_solves(plan: dict, n: int, real: str, folder: Path) -> ctypes.CDLL:
                  table("selection_joints", "int", [s[1] for s in selections]),
                  table("selection_inverse", "real", [s[2] for s in selections])]
     text.append(f'#include "{LOOPS_FIXTURE}"\n')
-    signatures = {"factor": "static int u_lu_factor(const real Jbar[N * N], real A[K * K], int pivot[K], "
-                            "real inv_diag[K], real tol)",
-                  "solve": "static void u_solve(const real LU[K * K], const int pivot[K], const real inv_diag[K], "
+    # the straight-line factors have J-bar's layout, in the array J-bar heads (JA: J-bar, then LU)
+    signatures = {"factor": "static int u_lu_factor(real JA[2 * N * N], int pivot[K], real inv_diag[K], real tol)",
+                  "solve": "static void u_solve(const real LU[N * N], const int pivot[K], const real inv_diag[K], "
                            "const real Jbar[N * N], const real b[N], real x[N])"}
     for key, signature in signatures.items():
         text.append(signature + " {\n" + "".join(f"    {line}\n" for line in body[key]) + "}\n")
-    text.append("int unrolled_factor_solve(const real *Jbar, const real *b, real tol, real *LU, int *pivot,\n"
-                "                          real *inv_diag, real *x) {\n"
-                "    if (!u_lu_factor(Jbar, LU, pivot, inv_diag, tol)) {\n        return 0;\n"
-                "    }\n    u_solve(LU, pivot, inv_diag, Jbar, b, x);\n    return 1;\n}\n")
+    text.append("int unrolled_factor_solve(real *JA, const real *b, real tol, int *pivot, real *inv_diag, real *x) {\n"
+                "    if (!u_lu_factor(JA, pivot, inv_diag, tol)) {\n        return 0;\n"
+                "    }\n    u_solve(JA + N * N, pivot, inv_diag, JA, b, x);\n    return 1;\n}\n")
     source = folder / "solves.c"
     source.write_text("".join(text))
     extra = (*FLOAT_STRICT, "-Wno-unused-function") if real == "float" else ("-Wno-unused-function",)
@@ -188,23 +187,28 @@ def test_straight_line_solve_is_bitwise_the_loops(n: int, k: int, real: str, tmp
         jbar = full_jbar(block, plan, n, rng).astype(dtype)
         b = rng.normal(size=n).astype(dtype)
         for tol in (1e-10, 1e-5, 0.3, 0.9):
-            results = []
-            for function in (lib.loops_factor_solve, lib.unrolled_factor_solve):
-                lu, inv_diag, x = (ctype * (k * k))(), (ctype * k)(), (ctype * n)()
-                pivot = (ctypes.c_int * k)(*([-1] * k))
-                status = function((ctype * (n * n))(*jbar.ravel()), (ctype * n)(*b), ctype(tol), lu, pivot, inv_diag, x)
-                results.append((status, np.array(lu), list(pivot), bytes(inv_diag), bytes(x)))
-            (status, lu, ipiv, inv_diag, x), (status_u, lu_u, offsets, inv_diag_u, x_u) = results
+            jbar_c, b_c = (ctype * (n * n))(*jbar.ravel()), (ctype * n)(*b)
+            lu, inv_diag, x = (ctype * (k * k))(), (ctype * k)(), (ctype * n)()
+            ipiv = (ctypes.c_int * k)(*([-1] * k))
+            status = lib.loops_factor_solve(jbar_c, b_c, ctype(tol), lu, ipiv, inv_diag, x)
+            ja, inv_diag_u, x_u = (ctype * (2 * n * n))(*jbar.ravel()), (ctype * k)(), (ctype * n)()
+            offsets = (ctypes.c_int * k)(*([-1] * k))
+            status_u = lib.unrolled_factor_solve(ja, b_c, ctype(tol), offsets, inv_diag_u, x_u)
             assert status == status_u, (tol, block)
+            assert bytes(ja)[:n * n * dtype().itemsize] == bytes(jbar_c)  # J-bar itself is only read
             if not np.isfinite(jbar[np.ix_(plan["free_rows"], plan["free_joints"])]).all():
                 assert status == 0, (tol, block)
             if status:  # (on SINGULAR the factors are left part-way, at a column that can differ)
-                assert (inv_diag, x) == (inv_diag_u, x_u), (tol, block)
-                # row i of the factors is kept in the storage of block row order[i]
-                order = row_order(ipiv)
-                assert offsets == [row * k for row in order]
+                assert (bytes(inv_diag), bytes(x)) == (bytes(inv_diag_u), bytes(x_u)), (tol, block)
+                # row i of the factors is kept in J-bar's layout, in the storage of block row order[i]
+                # (row 0 of U is that row of J-bar as it is: read there, in the first half of JA)
+                order = row_order(list(ipiv))
+                assert list(offsets) == [plan["free_rows"][row] * n for row in order]
+                stored, joints = np.array(ja), plan["free_joints"]
+                factors = np.array([[stored[(0 if i == 0 and j > i else n * n) + offsets[i] + joints[j]]
+                                     for j in range(k)] for i in range(k)])
                 off_diagonal = ~np.eye(k, dtype=bool)
-                np.testing.assert_array_equal(lu_u.reshape(k, k)[order][off_diagonal], lu.reshape(k, k)[off_diagonal])
+                np.testing.assert_array_equal(factors[off_diagonal], np.array(lu).reshape(k, k)[off_diagonal])
             seen.add(status)
     assert seen == {0, 1}  # both the SINGULAR and the solved path were compared
 

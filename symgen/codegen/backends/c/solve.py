@@ -11,16 +11,21 @@ right-looking loops of tests/c/jbar_solve_loops.c).
 The factorisation is left-looking (Doolittle by columns, as Crout orders it): each entry of L and U
 is its whole chain a − l0·u0 − l1·u1 − … in one expression, stored once, the same operations in the
 same order as the right-looking elimination that updates the trailing block after every column, so
-the factors are bit for bit those.  The rows are not moved: the k row pointers `r0` … are swapped
-by a compare and a select (a row's L entries stay in its own storage), and `pivot[i]` is the
-offset in LU of the block row that became row i, which `solve` reads b through, without swaps.
-The gather of the block and max|A_ij| are one pass; an exact zero of the block (`zeros` of the
-plan, `jbar_structure`) is stored as 0 without a load, and in column 0, where the candidates are
-J̄'s own entries, its row is neither searched nor swapped (|0| > big is never true); the last
-column, whose pivot row is always its own, has no search and no swap; a selection with c = 1 is
-read off without a multiply (b·1.0 is b).  In the block rows' selected columns (the plan's ``outside``, when
-given: offset in J̄ -> 0, 1 or −1 for its exact entries) an exact zero is left out of t and ±1 not
-multiplied, the same numbers up to the sign of an exactly zero t (as the step's products skip them).
+the factors are bit for bit those.  The block is not copied: `lu_factor` gets one array JA, J̄ and
+then the factors A in J̄'s layout (block row r, joint j at r·n + j), so an entry's own value, the
+first term of its chain, is read in J̄ n² before its place in A, at a constant displacement from
+the row pointer (no address arithmetic; a copy cost its stores and, inlined, no fewer instructions
+elsewhere), and row 0 of U, the pivot row as it is, is read in J̄ by `solve` too.  The rows are not
+moved: the k row pointers `r0` … are swapped by a compare and a select (a row's L entries stay in
+its own storage), and `pivot[i]` is the offset in A of the block row that became row i, which
+`solve` reads t and J̄ through, without swaps.  max|A_ij| is one pass over the block's entries in
+J̄; an exact zero of the block (`zeros` of the plan, `jbar_structure`) is left out of it, and in
+column 0, where the candidates are J̄'s own entries, its row is neither searched nor swapped
+(|0| > big is never true); the last column, whose pivot row is always its own, has no search and
+no swap; a selection with c = 1 is read off without a multiply (b·1.0 is b).  In the block rows'
+selected columns (the plan's ``outside``, when given: offset in J̄ -> 0, 1 or −1 for its exact
+entries) an exact zero is left out of t and ±1 not multiplied, the same numbers up to the sign of
+an exactly zero t (as the step's products skip them).
 
 A NaN or ±Inf anywhere in the block ends the factorisation with 0 (SINGULAR), with no test of its
 own: an Inf makes scale infinite, so no pivot is above tol·scale; a NaN is never chosen as a pivot
@@ -59,7 +64,8 @@ class Spelling(NamedTuple):
 def unrolled_solve(solve: dict, n: int, c: Spelling) -> dict[str, list[str]] | None:
     """The bodies (C statements, one line each) of the solve routines for the plan ``solve``
     (`common.solve_context`: selections as (row, joint, 1/c literal), free_rows, free_joints, k),
-    or None when k > UNROLL_MAX_BLOCK (the template then prints its loops)."""
+    or None when k > UNROLL_MAX_BLOCK (the template then prints its loops).  `lu_factor` gets one
+    array JA of 2 n² entries, J̄ and then the factors A in J̄'s layout; `solve` gets A as LU and J̄."""
     k = solve["k"]
     if k > UNROLL_MAX_BLOCK:
         return None
@@ -67,56 +73,71 @@ def unrolled_solve(solve: dict, n: int, c: Spelling) -> dict[str, list[str]] | N
 
 
 def _factor(solve: dict, n: int, c: Spelling) -> list[str]:
-    """PA = LU with partial pivoting of the block gathered from Jbar; returns 0 on a pivot not above tol·scale."""
-    k = solve["k"]
+    """PA = LU with partial pivoting of the block, read in J̄ where it is; 0 on a pivot not above tol·scale."""
+    k, rows = solve["k"], solve["free_rows"]
     values = ", ".join(f"v{i}" for i in range(k))
-    rows = ", ".join(f"*r{i} = A + {i * k}" if i else "*r0 = A" for i in range(k))
+    pointers = ", ".join(f"*r{i} = A + {rows[i] * n}" if rows[i] else f"*r{i} = A" for i in range(k))
     search = ", big, inv, pivot_value" if k > 1 else ""  # a 1 x 1 block has no search and no column of L
     maxima = ("hi0", "hi1", "lo0", "lo1") if k >= EXTREMES_MIN_BLOCK else ("s0", "s1")
     lines = [f"{c.real} {', '.join(f'{m} = {c.zero}' for m in maxima)}, limit{search}, a, {values};",
-             f"{c.real} {rows}{', *best' if k > 1 else ''};"]
-    lines += _gather(solve, n, c)
-    zeros = {j for j, col in solve.get("zeros", []) if col == 0}
+             f"{c.real} *A = JA + {n * n}, {pointers}{', *best' if k > 1 else ''};   /* JA: J-bar, then A */"]
+    lines += _scale(solve, n, c)
+    zeros = {i for i, col in solve.get("zeros", []) if col == 0}
     for col in range(k):
-        lines += _column(k, col, c, zeros if col == 0 else set())
+        lines += _column(solve, n, col, c, zeros if col == 0 else set())
     lines += [f"pivot[{i}] = (int)(r{i} - A);" for i in range(k)]
     lines.append("return 1;")
     return lines
 
 
-def _gather(solve: dict, n: int, c: Spelling) -> list[str]:
-    """A = the block of Jbar and limit = tol·max|A_ij|, in one pass, each maximum in two partial results
-    (a maximum is exact in any order, so this is max|A_ij| bit for bit on a finite block).  From
-    `EXTREMES_MIN_BLOCK` on, max|A_ij| is the larger of the largest entry and minus the smallest: no
-    |a| per entry, which costs SSE2 a copy and a mask (an Inf stays in its extreme, so the limit is
-    infinite as with |a|; a NaN is the factorisation's to catch, as there)."""
+def _scale(solve: dict, n: int, c: Spelling) -> list[str]:
+    """limit = tol·max|A_ij| over the block's entries in Jbar (its exact zeros left out: |0| adds nothing
+    to a maximum from 0), each maximum in two partial results (a maximum is exact in any order, so this
+    is max|A_ij| bit for bit on a finite block).  From `EXTREMES_MIN_BLOCK` on, max|A_ij| is the larger
+    of the largest entry and minus the smallest: no |a| per entry, which costs SSE2 a copy and a mask
+    (an Inf stays in its extreme, so the limit is infinite as with |a|; a NaN is the factorisation's to
+    catch, as there)."""
     k, lines, zeros = solve["k"], [], set(solve.get("zeros", []))
     extremes = k >= EXTREMES_MIN_BLOCK
     for i, r in enumerate(solve["free_rows"]):
         for j, joint in enumerate(solve["free_joints"]):
             lane = (i * k + j) % 2
-            load = f"a = Jbar[{r * n + joint}]; A[{i * k + j}] = a; "
             if (i, j) in zeros:
-                lines.append(f"A[{i * k + j}] = {c.zero};")
-            elif extremes:
-                lines.append(f"{load}hi{lane} = hi{lane} > a ? hi{lane} : a; lo{lane} = lo{lane} < a ? lo{lane} : a;")
+                continue
+            if extremes:
+                lines.append(f"a = JA[{r * n + joint}]; hi{lane} = hi{lane} > a ? hi{lane} : a; "
+                             f"lo{lane} = lo{lane} < a ? lo{lane} : a;")
             else:
-                lines.append(f"{load}a = {c.fabs}(a); s{lane} = s{lane} > a ? s{lane} : a;")
+                lines.append(f"a = {c.fabs}(JA[{r * n + joint}]); s{lane} = s{lane} > a ? s{lane} : a;")
     if extremes:
         return [*lines, "hi0 = hi0 > hi1 ? hi0 : hi1;", "lo0 = lo0 < lo1 ? lo0 : lo1;",
                 "limit = tol * (hi0 > -lo0 ? hi0 : -lo0);"]
     return [*lines, "limit = tol * (s0 > s1 ? s0 : s1);"]
 
 
-def _column(k: int, col: int, c: Spelling, zeros: set[int]) -> list[str]:
+def _entry(solve: dict, n: int, i: int, col: int) -> str:
+    """The block's own entry in the row r{i} points at and column ``col``: in Jbar, whose layout A has
+    (column 0 before any swap: the row's plan offset)."""
+    joint = solve["free_joints"][col]
+    return f"JA[{solve['free_rows'][i] * n + joint}]" if col == 0 else f"r{i}[{joint} - {n * n}]"
+
+
+def _chain(solve: dict, n: int, i: int, col: int) -> str:
+    """a − l0·u0 − l1·u1 − … of the entry (r{i}, ``col``): L from A, U of row 0 from Jbar (the block's row as it is)."""
+    joints = solve["free_joints"]
+    terms = "".join(f" - r{i}[{joints[m]}] * " + (_entry(solve, n, 0, col) if m == 0 else f"r{m}[{joints[col]}]")
+                    for m in range(min(i, col)))
+    return _entry(solve, n, i, col) + terms
+
+
+def _column(solve: dict, n: int, col: int, c: Spelling, zeros: set[int]) -> list[str]:
     """Column ``col``: the candidates' chains, the pivot search, the test, 1/U_kk, the column of L,
     the swap of the row pointers and the pivot row's U entries right of the diagonal.  ``zeros``: the
     rows whose candidate is an exact 0 (column 0 only, where the candidates are J̄'s own entries):
     |0| > big is never true, so such a row is never the pivot and is neither searched nor swapped."""
+    k, joint = solve["k"], solve["free_joints"][col]
     lines = [f"/* column {col} */"]
-    lines += [f"v{i} = {c.zero};" if i in zeros else
-              f"v{i} = r{i}[{col}]" + "".join(f" - r{i}[{m}] * r{m}[{col}]" for m in range(col)) + ";"
-              for i in range(col, k)]
+    lines += [f"v{i} = {c.zero};" if i in zeros else f"v{i} = {_chain(solve, n, i, col)};" for i in range(col, k)]
     if col == k - 1:  # its pivot row is its own: no search, no swap, no L
         return [*lines, f"if (!({c.fabs}(v{col}) > limit)) {{", "    return 0;", "}",
                 f"inv_diag[{col}] = {c.one} / v{col};"]
@@ -125,38 +146,37 @@ def _column(k: int, col: int, c: Spelling, zeros: set[int]) -> list[str]:
               "big = a > big ? a : big;" for i in range(col + 1, k) if i not in zeros]
     lines += ["if (!(big > limit)) {", "    return 0;", "}"]
     lines += [f"inv = {c.one} / pivot_value;", f"inv_diag[{col}] = inv;"]
-    lines += [f"r{i}[{col}] = v{i} * inv;" for i in range(col, k)]  # the pivot row's own is not read
+    lines += [f"r{i}[{joint}] = v{i} * inv;" for i in range(col, k)]  # the pivot row's own is not read
     lines += [f"r{i} = r{i} == best ? r{col} : r{i};" for i in range(col + 1, k) if i not in zeros]
     lines.append(f"r{col} = best;")
-    if col:  # row 0 of U is the gathered row as it is
-        lines += [f"r{col}[{j}] = r{col}[{j}]" + "".join(f" - r{col}[{m}] * r{m}[{j}]" for m in range(col)) + ";"
-                  for j in range(col + 1, k)]
+    if col:  # row 0 of U is the block's row in Jbar as it is
+        lines += [f"r{col}[{solve['free_joints'][j]}] = {_chain(solve, n, col, j)};" for j in range(col + 1, k)]
     return lines
 
 
 def _solve(solve: dict, n: int, c: Spelling) -> list[str]:
     """x = J̄^-1 b: the selections read off, the block rows less the selected joints (t, at the block
-    rows' offsets in LU), then y = U^-1 L^-1 P t, each row's sum one left-to-right expression, the
-    unknown solved last at its end (forward: y[i − 1], back: y[i + 1])."""
-    k, selections = solve["k"], solve["selections"]
-    lines = [f"{c.real} t[{(k - 1) * k + 1}], {', '.join(f'y{i}' for i in range(k))};",
+    rows' offsets in LU, J̄'s), then y = U^-1 L^-1 P t, each row's sum one left-to-right expression, the
+    unknown solved last at its end (forward: y[i − 1], back: y[i + 1]); row 0 of U is read in J̄."""
+    k, selections, joints = solve["k"], solve["selections"], solve["free_joints"]
+    lines = [f"{c.real} t[{max(solve['free_rows']) * n + 1}], {', '.join(f'y{i}' for i in range(k))};",
              f"const {c.real} {', '.join(f'*r{i}' for i in range(k))};" if k > 1 else
              "(void)LU;                                        /* 1 x 1: U is 1 / inv_diag[0] */"]
     lines += [f"x[{joint}] = b[{row}];" if inverse == c.one else f"x[{joint}] = b[{row}] * {inverse};"
               for row, joint, inverse in selections]
     signs = solve.get("outside", {})  # J̄'s exact entries in the selected columns: 0 or ±1 (absent: variable)
-    for p, r in enumerate(solve["free_rows"]):
+    for r in solve["free_rows"]:
         terms = [(r * n + joint, f"x[{joint}]") for _, joint, _ in selections]
-        lines.append(f"t[{p * k}] = b[{r}]" + "".join(_minus(offset, x, signs.get(offset)) for offset, x in terms
-                                                       if signs.get(offset) != 0) + ";")
-    if not any("Jbar" in line for line in lines):
+        lines.append(f"t[{r * n}] = b[{r}]" + "".join(_minus(offset, x, signs.get(offset)) for offset, x in terms
+                                                      if signs.get(offset) != 0) + ";")
+    if k == 1 and not any("Jbar" in line for line in lines):
         lines.insert(2, "(void)Jbar;                                      /* no joint selection reads it */")
     for i in range(k):
         if k > 1:
-            lines.append(f"r{i} = LU + pivot[{i}];")
-        lines.append(f"y{i} = t[pivot[{i}]]" + "".join(f" - r{i}[{m}] * y{m}" for m in range(i)) + ";")
-    for i, joint in reversed(list(enumerate(solve["free_joints"]))):
-        terms = "".join(f" - r{i}[{j}] * y{j}" for j in range(k - 1, i, -1))
+            lines.append(f"r{i} = {'Jbar' if i == 0 else 'LU'} + pivot[{i}];")
+        lines.append(f"y{i} = t[pivot[{i}]]" + "".join(f" - r{i}[{joints[m]}] * y{m}" for m in range(i)) + ";")
+    for i, joint in reversed(list(enumerate(joints))):
+        terms = "".join(f" - r{i}[{joints[j]}] * y{j}" for j in range(k - 1, i, -1))
         lines.append(f"y{i} = (y{i}{terms}) * inv_diag[{i}];" if terms else f"y{i} = y{i} * inv_diag[{i}];")
         lines.append(f"x[{joint}] = y{i};")
     return lines
