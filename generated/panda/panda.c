@@ -27,6 +27,16 @@ typedef char panda_double_constants_keep_double_precision[((long)16777217.0 == 1
 #else
 #define PANDA_COLD
 #endif
+/* A compiler barrier where the step's products with J-bar begin (after step_rates, after step_dynamics):
+ * gcc and clang load J-bar's entries there again instead of keeping the values loaded before those calls in
+ * spill slots across them (a store each: they can see that the calls leave J-bar as it is; 117 instructions
+ * of 6238 per step on a 7-joint pose task, gcc 12 -O2).  It emits no instruction and changes no value;
+ * other compilers get nothing. */
+#if defined(__GNUC__)
+#define PANDA_RELOAD() __asm__ __volatile__("" ::: "memory")
+#else
+#define PANDA_RELOAD() ((void)0)
+#endif
 
 /* One loop without branches (Cody-Waite reduction by pi/2, polynomials on [-pi/4, pi/4]), so
  * that it vectorises; libm for very large, NaN and Inf angles (one test of their sum guards it). */
@@ -11941,30 +11951,30 @@ int panda_check(const panda_state *s) {
  * det J-bar = +-(prod c) det(block): J-bar is singular exactly when the block is.
  */
 
-/* PA = LU with partial pivoting of the block of J-bar, gathered into A in the same pass as max|A_ij|:
- * unit-diagonal L left of the diagonal and U right of it in the block's own rows (which are not moved: pivot[i]
- * is the offset in A of the row that became row i), 1 / U_kk in inv_diag (one division per column; A's diagonal
- * is not kept).  Left-looking: each entry is its whole chain a - l0 u0 - l1 u1 - ..., the operations of the
- * right-looking elimination in the same order.  Returns 0 when a pivot is not above tol * max|A_ij|, which
- * includes a NaN or Inf anywhere in the block (see symgen/codegen/backends/c/solve.py).  The pivot search and
- * the row swap have no data-dependent branch. */
-static int panda_lu_factor(const panda_real Jbar[49], panda_real A[9], int pivot[3],
-                           panda_real inv_diag[3], panda_real tol) {
+/* PA = LU with partial pivoting of the block of J-bar, read where it is: JA holds J-bar and then A, which has
+ * J-bar's layout (row r, joint j at r * 7 + j) and receives unit-diagonal L left of the diagonal and U right of
+ * it in the block's own rows (which are not moved: pivot[i] is the offset in A of the row that became row i);
+ * row 0 of U is the block's row in J-bar as it is (a row pointer's entry in J-bar is 49 before it in JA).
+ * 1 / U_kk in inv_diag (one division per column; the diagonal is not kept).  Left-looking: each entry is its
+ * whole chain a - l0 u0 - l1 u1 - ..., the operations of the right-looking elimination in the same order.
+ * Returns 0 when a pivot is not above tol * max|A_ij|, which includes a NaN or Inf anywhere in the block (see
+ * symgen/codegen/backends/c/solve.py).  The pivot search and the row swap have no data-dependent branch. */
+static int panda_lu_factor(panda_real JA[98], int pivot[3], panda_real inv_diag[3],
+                           panda_real tol) {
     panda_real s0 = 0.0, s1 = 0.0, limit, big, inv, pivot_value, a, v0, v1, v2;
-    panda_real *r0 = A, *r1 = A + 3, *r2 = A + 6, *best;
-    a = Jbar[0]; A[0] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[1]; A[1] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[3]; A[2] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[7]; A[3] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[8]; A[4] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[10]; A[5] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    A[6] = 0.0;
-    a = Jbar[15]; A[7] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[17]; A[8] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    panda_real *A = JA + 49, *r0 = A, *r1 = A + 7, *r2 = A + 14, *best;   /* JA: J-bar, then A */
+    a = fabs(JA[0]); s0 = s0 > a ? s0 : a;
+    a = fabs(JA[1]); s1 = s1 > a ? s1 : a;
+    a = fabs(JA[3]); s0 = s0 > a ? s0 : a;
+    a = fabs(JA[7]); s1 = s1 > a ? s1 : a;
+    a = fabs(JA[8]); s0 = s0 > a ? s0 : a;
+    a = fabs(JA[10]); s1 = s1 > a ? s1 : a;
+    a = fabs(JA[15]); s1 = s1 > a ? s1 : a;
+    a = fabs(JA[17]); s0 = s0 > a ? s0 : a;
     limit = tol * (s0 > s1 ? s0 : s1);
     /* column 0 */
-    v0 = r0[0];
-    v1 = r1[0];
+    v0 = JA[0];
+    v1 = JA[7];
     v2 = 0.0;
     best = r0; pivot_value = v0; big = fabs(v0);
     a = fabs(v1); best = a > big ? r1 : best; pivot_value = a > big ? v1 : pivot_value; big = a > big ? a : big;
@@ -11979,8 +11989,8 @@ static int panda_lu_factor(const panda_real Jbar[49], panda_real A[9], int pivot
     r1 = r1 == best ? r0 : r1;
     r0 = best;
     /* column 1 */
-    v1 = r1[1] - r1[0] * r0[1];
-    v2 = r2[1] - r2[0] * r0[1];
+    v1 = r1[1 - 49] - r1[0] * r0[1 - 49];
+    v2 = r2[1 - 49] - r2[0] * r0[1 - 49];
     best = r1; pivot_value = v1; big = fabs(v1);
     a = fabs(v2); best = a > big ? r2 : best; pivot_value = a > big ? v2 : pivot_value; big = a > big ? a : big;
     if (!(big > limit)) {
@@ -11992,9 +12002,9 @@ static int panda_lu_factor(const panda_real Jbar[49], panda_real A[9], int pivot
     r2[1] = v2 * inv;
     r2 = r2 == best ? r1 : r2;
     r1 = best;
-    r1[2] = r1[2] - r1[0] * r0[2];
+    r1[3] = r1[3 - 49] - r1[0] * r0[3 - 49];
     /* column 2 */
-    v2 = r2[2] - r2[0] * r0[2] - r2[1] * r1[2];
+    v2 = r2[3 - 49] - r2[0] * r0[3 - 49] - r2[1] * r1[3];
     if (!(fabs(v2) > limit)) {
         return 0;
     }
@@ -12006,20 +12016,21 @@ static int panda_lu_factor(const panda_real Jbar[49], panda_real A[9], int pivot
 }
 
 /* x = J-bar^-1 b with the block's factors (b is not changed): the selections read off, t = the block rows of b
- * less the selected joints, then forward and back substitution reading t and the rows through pivot; each row's
- * sum in a local, the unknown solved last subtracted last (it ends the chain of dependent operations). */
-static void panda_solve(const panda_real LU[9], const int pivot[3], const panda_real inv_diag[3],
+ * less the selected joints, then forward and back substitution reading t and the rows through pivot (row 0 of U in
+ * J-bar); each row's sum in a local, the unknown solved last subtracted last (it ends the chain of
+ * dependent operations). */
+static void panda_solve(const panda_real LU[49], const int pivot[3], const panda_real inv_diag[3],
                         const panda_real Jbar[49], const panda_real b[7], panda_real x[7]) {
-    panda_real t[7], y0, y1, y2;
+    panda_real t[15], y0, y1, y2;
     const panda_real *r0, *r1, *r2;
     x[2] = b[3];
     x[4] = b[4];
     x[5] = b[5];
     x[6] = b[6];
     t[0] = b[0] - Jbar[2] * x[2] - Jbar[4] * x[4] - Jbar[5] * x[5];
-    t[3] = b[1] - Jbar[9] * x[2] - Jbar[11] * x[4] - Jbar[12] * x[5];
-    t[6] = b[2] - Jbar[16] * x[2] - Jbar[18] * x[4] - Jbar[19] * x[5];
-    r0 = LU + pivot[0];
+    t[7] = b[1] - Jbar[9] * x[2] - Jbar[11] * x[4] - Jbar[12] * x[5];
+    t[14] = b[2] - Jbar[16] * x[2] - Jbar[18] * x[4] - Jbar[19] * x[5];
+    r0 = Jbar + pivot[0];
     y0 = t[pivot[0]];
     r1 = LU + pivot[1];
     y1 = t[pivot[1]] - r1[0] * y0;
@@ -12027,9 +12038,9 @@ static void panda_solve(const panda_real LU[9], const int pivot[3], const panda_
     y2 = t[pivot[2]] - r2[0] * y0 - r2[1] * y1;
     y2 = y2 * inv_diag[2];
     x[3] = y2;
-    y1 = (y1 - r1[2] * y2) * inv_diag[1];
+    y1 = (y1 - r1[3] * y2) * inv_diag[1];
     x[1] = y1;
-    y0 = (y0 - r0[2] * y2 - r0[1] * y1) * inv_diag[0];
+    y0 = (y0 - r0[3] * y2 - r0[1] * y1) * inv_diag[0];
     x[0] = y0;
 }
 
@@ -12113,7 +12124,8 @@ static PANDA_COLD int panda_hold(panda_state *s, const panda_real q[7], const pa
 static int panda_step_into(panda_state *s, const panda_real q[7], const panda_real qd[7],
                           const panda_real xbar_d[7], const panda_real xbar_d_dot[7],
                           const panda_real xbar_d_ddot[7], panda_real tau[restrict 7]) {
-    panda_real xbar[7], Jbar[49], Jbar_dot_qr_d[7], LU[9], inv_diag[3];
+    panda_real JA[98], *const Jbar = JA, *const LU = JA + 49;   /* J-bar, then its factors (lu_factor) */
+    panda_real xbar[7], Jbar_dot_qr_d[7], inv_diag[3];
     panda_real frame[37];           /* joint axes, J-bar's point columns, R, E^-1 */
     panda_real sincos[14], e[7], b[7], qr_d[7], qr_dd[7], Ybar_phi[7];
     panda_real Ybar_T_r[50], phi_before[50], e_dot, acc;
@@ -12161,7 +12173,7 @@ static int panda_step_into(panda_state *s, const panda_real q[7], const panda_re
     nonfinite_0 *= Jbar[19];
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
-    if (!(nonfinite == 0.0) || !panda_lu_factor(Jbar, LU, pivot, inv_diag, s->pivot_tolerance)) {
+    if (!(nonfinite == 0.0) || !panda_lu_factor(JA, pivot, inv_diag, s->pivot_tolerance)) {
         return panda_hold(s, q, qd, tau);
     }
     /* Eq. (14): e = xbar_d - xbar (an Euler angle's wrapped); b = xbar_d_dot + alpha e, row by row */
@@ -12181,6 +12193,7 @@ static int panda_step_into(panda_state *s, const panda_real q[7], const panda_re
     b[6] = xbar_d_dot[6] + s->alpha[6] * e[6];
     panda_solve(LU, pivot, inv_diag, Jbar, b, qr_d);  /* Eq. (16): qr_d = Jbar^-1 (xbar_d_dot + alpha e) */
     panda_step_rates(sincos, q, frame, qd, qr_d, Jbar_dot_qr_d);
+    PANDA_RELOAD();                                  /* J-bar from memory again (see the macro) */
     /* Eq. (15): e_dot = xbar_d_dot - Jbar qd; b = xbar_d_ddot - Jbar_dot qr_d + alpha e_dot (structural zeros skipped) */
     e_dot = xbar_d_dot[0] - Jbar[0] * qd[0] - Jbar[1] * qd[1] - Jbar[2] * qd[2] - Jbar[3] * qd[3]
             - Jbar[4] * qd[4] - Jbar[5] * qd[5];
@@ -12210,6 +12223,7 @@ static int panda_step_into(panda_state *s, const panda_real q[7], const panda_re
     panda_solve(LU, pivot, inv_diag, Jbar, b, qr_dd); /* d/dt of Eq. (16) */
     /* Eq. (19): Ybar phi and Ybar^T r, r = qr_d - qd, without forming Ybar (sin, cos shared) */
     panda_step_dynamics(sincos, q, qd, qr_d, qr_dd, s->phi, Ybar_phi, Ybar_T_r);
+    PANDA_RELOAD();
     /* Eq. (20): tau = Ybar phi + K_r (qr_d - qd) + Jbar^T e (structural zeros skipped) */
     tau[0] = Ybar_phi[0] + s->Kr[0] * (qr_d[0] - qd[0]) + Jbar[0] * e[0] + Jbar[7] * e[1];
     tau[1] = Ybar_phi[1] + s->Kr[1] * (qr_d[1] - qd[1]) + Jbar[1] * e[0] + Jbar[8] * e[1] + Jbar[15] * e[2];

@@ -27,6 +27,16 @@ typedef char panda_pose_double_constants_keep_double_precision[((long)16777217.0
 #else
 #define PANDA_POSE_COLD
 #endif
+/* A compiler barrier where the step's products with J-bar begin (after step_rates, after step_dynamics):
+ * gcc and clang load J-bar's entries there again instead of keeping the values loaded before those calls in
+ * spill slots across them (a store each: they can see that the calls leave J-bar as it is; 117 instructions
+ * of 6238 per step on a 7-joint pose task, gcc 12 -O2).  It emits no instruction and changes no value;
+ * other compilers get nothing. */
+#if defined(__GNUC__)
+#define PANDA_POSE_RELOAD() __asm__ __volatile__("" ::: "memory")
+#else
+#define PANDA_POSE_RELOAD() ((void)0)
+#endif
 
 /* One loop without branches (Cody-Waite reduction by pi/2, polynomials on [-pi/4, pi/4]), so
  * that it vectorises; libm for very large, NaN and Inf angles (one test of their sum guards it). */
@@ -12914,63 +12924,58 @@ static panda_pose_real panda_pose_wrap_angle(panda_pose_real e) {
  * det J-bar = +-(prod c) det(block): J-bar is singular exactly when the block is.
  */
 
-/* PA = LU with partial pivoting of the block of J-bar, gathered into A in the same pass as max|A_ij|:
- * unit-diagonal L left of the diagonal and U right of it in the block's own rows (which are not moved: pivot[i]
- * is the offset in A of the row that became row i), 1 / U_kk in inv_diag (one division per column; A's diagonal
- * is not kept).  Left-looking: each entry is its whole chain a - l0 u0 - l1 u1 - ..., the operations of the
- * right-looking elimination in the same order.  Returns 0 when a pivot is not above tol * max|A_ij|, which
- * includes a NaN or Inf anywhere in the block (see symgen/codegen/backends/c/solve.py).  The pivot search and
- * the row swap have no data-dependent branch. */
-static int panda_pose_lu_factor(const panda_pose_real Jbar[49], panda_pose_real A[36], int pivot[6],
-                                panda_pose_real inv_diag[6], panda_pose_real tol) {
+/* PA = LU with partial pivoting of the block of J-bar, read where it is: JA holds J-bar and then A, which has
+ * J-bar's layout (row r, joint j at r * 7 + j) and receives unit-diagonal L left of the diagonal and U right of
+ * it in the block's own rows (which are not moved: pivot[i] is the offset in A of the row that became row i);
+ * row 0 of U is the block's row in J-bar as it is (a row pointer's entry in J-bar is 49 before it in JA).
+ * 1 / U_kk in inv_diag (one division per column; the diagonal is not kept).  Left-looking: each entry is its
+ * whole chain a - l0 u0 - l1 u1 - ..., the operations of the right-looking elimination in the same order.
+ * Returns 0 when a pivot is not above tol * max|A_ij|, which includes a NaN or Inf anywhere in the block (see
+ * symgen/codegen/backends/c/solve.py).  The pivot search and the row swap have no data-dependent branch. */
+static int panda_pose_lu_factor(panda_pose_real JA[98], int pivot[6], panda_pose_real inv_diag[6],
+                                panda_pose_real tol) {
     panda_pose_real hi0 = 0.0, hi1 = 0.0, lo0 = 0.0, lo1 = 0.0, limit, big, inv, pivot_value, a, v0, v1, v2, v3, v4, v5;
-    panda_pose_real *r0 = A, *r1 = A + 6, *r2 = A + 12, *r3 = A + 18, *r4 = A + 24, *r5 = A + 30, *best;
-    a = Jbar[0]; A[0] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
-    a = Jbar[1]; A[1] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
-    a = Jbar[3]; A[2] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
-    a = Jbar[4]; A[3] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
-    a = Jbar[5]; A[4] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
-    A[5] = 0.0;
-    a = Jbar[7]; A[6] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
-    a = Jbar[8]; A[7] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
-    a = Jbar[10]; A[8] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
-    a = Jbar[11]; A[9] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
-    a = Jbar[12]; A[10] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
-    A[11] = 0.0;
-    A[12] = 0.0;
-    a = Jbar[15]; A[13] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
-    a = Jbar[17]; A[14] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
-    a = Jbar[18]; A[15] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
-    a = Jbar[19]; A[16] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
-    A[17] = 0.0;
-    A[18] = 0.0;
-    a = Jbar[22]; A[19] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
-    a = Jbar[24]; A[20] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
-    a = Jbar[25]; A[21] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
-    a = Jbar[26]; A[22] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
-    a = Jbar[27]; A[23] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
-    A[24] = 0.0;
-    a = Jbar[29]; A[25] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
-    a = Jbar[31]; A[26] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
-    a = Jbar[32]; A[27] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
-    a = Jbar[33]; A[28] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
-    a = Jbar[34]; A[29] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
-    a = Jbar[35]; A[30] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
-    a = Jbar[36]; A[31] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
-    a = Jbar[38]; A[32] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
-    a = Jbar[39]; A[33] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
-    a = Jbar[40]; A[34] = a; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
-    a = Jbar[41]; A[35] = a; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    panda_pose_real *A = JA + 49, *r0 = A, *r1 = A + 7, *r2 = A + 14, *r3 = A + 21, *r4 = A + 28, *r5 = A + 35, *best;   /* JA: J-bar, then A */
+    a = JA[0]; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = JA[1]; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = JA[3]; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = JA[4]; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = JA[5]; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = JA[7]; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = JA[8]; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = JA[10]; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = JA[11]; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = JA[12]; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = JA[15]; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = JA[17]; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = JA[18]; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = JA[19]; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = JA[22]; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = JA[24]; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = JA[25]; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = JA[26]; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = JA[27]; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = JA[29]; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = JA[31]; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = JA[32]; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = JA[33]; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = JA[34]; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = JA[35]; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = JA[36]; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = JA[38]; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = JA[39]; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
+    a = JA[40]; hi0 = hi0 > a ? hi0 : a; lo0 = lo0 < a ? lo0 : a;
+    a = JA[41]; hi1 = hi1 > a ? hi1 : a; lo1 = lo1 < a ? lo1 : a;
     hi0 = hi0 > hi1 ? hi0 : hi1;
     lo0 = lo0 < lo1 ? lo0 : lo1;
     limit = tol * (hi0 > -lo0 ? hi0 : -lo0);
     /* column 0 */
-    v0 = r0[0];
-    v1 = r1[0];
+    v0 = JA[0];
+    v1 = JA[7];
     v2 = 0.0;
     v3 = 0.0;
     v4 = 0.0;
-    v5 = r5[0];
+    v5 = JA[35];
     best = r0; pivot_value = v0; big = fabs(v0);
     a = fabs(v1); best = a > big ? r1 : best; pivot_value = a > big ? v1 : pivot_value; big = a > big ? a : big;
     a = fabs(v5); best = a > big ? r5 : best; pivot_value = a > big ? v5 : pivot_value; big = a > big ? a : big;
@@ -12989,11 +12994,11 @@ static int panda_pose_lu_factor(const panda_pose_real Jbar[49], panda_pose_real 
     r5 = r5 == best ? r0 : r5;
     r0 = best;
     /* column 1 */
-    v1 = r1[1] - r1[0] * r0[1];
-    v2 = r2[1] - r2[0] * r0[1];
-    v3 = r3[1] - r3[0] * r0[1];
-    v4 = r4[1] - r4[0] * r0[1];
-    v5 = r5[1] - r5[0] * r0[1];
+    v1 = r1[1 - 49] - r1[0] * r0[1 - 49];
+    v2 = r2[1 - 49] - r2[0] * r0[1 - 49];
+    v3 = r3[1 - 49] - r3[0] * r0[1 - 49];
+    v4 = r4[1 - 49] - r4[0] * r0[1 - 49];
+    v5 = r5[1 - 49] - r5[0] * r0[1 - 49];
     best = r1; pivot_value = v1; big = fabs(v1);
     a = fabs(v2); best = a > big ? r2 : best; pivot_value = a > big ? v2 : pivot_value; big = a > big ? a : big;
     a = fabs(v3); best = a > big ? r3 : best; pivot_value = a > big ? v3 : pivot_value; big = a > big ? a : big;
@@ -13014,15 +13019,15 @@ static int panda_pose_lu_factor(const panda_pose_real Jbar[49], panda_pose_real 
     r4 = r4 == best ? r1 : r4;
     r5 = r5 == best ? r1 : r5;
     r1 = best;
-    r1[2] = r1[2] - r1[0] * r0[2];
-    r1[3] = r1[3] - r1[0] * r0[3];
-    r1[4] = r1[4] - r1[0] * r0[4];
-    r1[5] = r1[5] - r1[0] * r0[5];
+    r1[3] = r1[3 - 49] - r1[0] * r0[3 - 49];
+    r1[4] = r1[4 - 49] - r1[0] * r0[4 - 49];
+    r1[5] = r1[5 - 49] - r1[0] * r0[5 - 49];
+    r1[6] = r1[6 - 49] - r1[0] * r0[6 - 49];
     /* column 2 */
-    v2 = r2[2] - r2[0] * r0[2] - r2[1] * r1[2];
-    v3 = r3[2] - r3[0] * r0[2] - r3[1] * r1[2];
-    v4 = r4[2] - r4[0] * r0[2] - r4[1] * r1[2];
-    v5 = r5[2] - r5[0] * r0[2] - r5[1] * r1[2];
+    v2 = r2[3 - 49] - r2[0] * r0[3 - 49] - r2[1] * r1[3];
+    v3 = r3[3 - 49] - r3[0] * r0[3 - 49] - r3[1] * r1[3];
+    v4 = r4[3 - 49] - r4[0] * r0[3 - 49] - r4[1] * r1[3];
+    v5 = r5[3 - 49] - r5[0] * r0[3 - 49] - r5[1] * r1[3];
     best = r2; pivot_value = v2; big = fabs(v2);
     a = fabs(v3); best = a > big ? r3 : best; pivot_value = a > big ? v3 : pivot_value; big = a > big ? a : big;
     a = fabs(v4); best = a > big ? r4 : best; pivot_value = a > big ? v4 : pivot_value; big = a > big ? a : big;
@@ -13032,21 +13037,21 @@ static int panda_pose_lu_factor(const panda_pose_real Jbar[49], panda_pose_real 
     }
     inv = 1.0 / pivot_value;
     inv_diag[2] = inv;
-    r2[2] = v2 * inv;
-    r3[2] = v3 * inv;
-    r4[2] = v4 * inv;
-    r5[2] = v5 * inv;
+    r2[3] = v2 * inv;
+    r3[3] = v3 * inv;
+    r4[3] = v4 * inv;
+    r5[3] = v5 * inv;
     r3 = r3 == best ? r2 : r3;
     r4 = r4 == best ? r2 : r4;
     r5 = r5 == best ? r2 : r5;
     r2 = best;
-    r2[3] = r2[3] - r2[0] * r0[3] - r2[1] * r1[3];
-    r2[4] = r2[4] - r2[0] * r0[4] - r2[1] * r1[4];
-    r2[5] = r2[5] - r2[0] * r0[5] - r2[1] * r1[5];
+    r2[4] = r2[4 - 49] - r2[0] * r0[4 - 49] - r2[1] * r1[4];
+    r2[5] = r2[5 - 49] - r2[0] * r0[5 - 49] - r2[1] * r1[5];
+    r2[6] = r2[6 - 49] - r2[0] * r0[6 - 49] - r2[1] * r1[6];
     /* column 3 */
-    v3 = r3[3] - r3[0] * r0[3] - r3[1] * r1[3] - r3[2] * r2[3];
-    v4 = r4[3] - r4[0] * r0[3] - r4[1] * r1[3] - r4[2] * r2[3];
-    v5 = r5[3] - r5[0] * r0[3] - r5[1] * r1[3] - r5[2] * r2[3];
+    v3 = r3[4 - 49] - r3[0] * r0[4 - 49] - r3[1] * r1[4] - r3[3] * r2[4];
+    v4 = r4[4 - 49] - r4[0] * r0[4 - 49] - r4[1] * r1[4] - r4[3] * r2[4];
+    v5 = r5[4 - 49] - r5[0] * r0[4 - 49] - r5[1] * r1[4] - r5[3] * r2[4];
     best = r3; pivot_value = v3; big = fabs(v3);
     a = fabs(v4); best = a > big ? r4 : best; pivot_value = a > big ? v4 : pivot_value; big = a > big ? a : big;
     a = fabs(v5); best = a > big ? r5 : best; pivot_value = a > big ? v5 : pivot_value; big = a > big ? a : big;
@@ -13055,17 +13060,17 @@ static int panda_pose_lu_factor(const panda_pose_real Jbar[49], panda_pose_real 
     }
     inv = 1.0 / pivot_value;
     inv_diag[3] = inv;
-    r3[3] = v3 * inv;
-    r4[3] = v4 * inv;
-    r5[3] = v5 * inv;
+    r3[4] = v3 * inv;
+    r4[4] = v4 * inv;
+    r5[4] = v5 * inv;
     r4 = r4 == best ? r3 : r4;
     r5 = r5 == best ? r3 : r5;
     r3 = best;
-    r3[4] = r3[4] - r3[0] * r0[4] - r3[1] * r1[4] - r3[2] * r2[4];
-    r3[5] = r3[5] - r3[0] * r0[5] - r3[1] * r1[5] - r3[2] * r2[5];
+    r3[5] = r3[5 - 49] - r3[0] * r0[5 - 49] - r3[1] * r1[5] - r3[3] * r2[5];
+    r3[6] = r3[6 - 49] - r3[0] * r0[6 - 49] - r3[1] * r1[6] - r3[3] * r2[6];
     /* column 4 */
-    v4 = r4[4] - r4[0] * r0[4] - r4[1] * r1[4] - r4[2] * r2[4] - r4[3] * r3[4];
-    v5 = r5[4] - r5[0] * r0[4] - r5[1] * r1[4] - r5[2] * r2[4] - r5[3] * r3[4];
+    v4 = r4[5 - 49] - r4[0] * r0[5 - 49] - r4[1] * r1[5] - r4[3] * r2[5] - r4[4] * r3[5];
+    v5 = r5[5 - 49] - r5[0] * r0[5 - 49] - r5[1] * r1[5] - r5[3] * r2[5] - r5[4] * r3[5];
     best = r4; pivot_value = v4; big = fabs(v4);
     a = fabs(v5); best = a > big ? r5 : best; pivot_value = a > big ? v5 : pivot_value; big = a > big ? a : big;
     if (!(big > limit)) {
@@ -13073,13 +13078,13 @@ static int panda_pose_lu_factor(const panda_pose_real Jbar[49], panda_pose_real 
     }
     inv = 1.0 / pivot_value;
     inv_diag[4] = inv;
-    r4[4] = v4 * inv;
-    r5[4] = v5 * inv;
+    r4[5] = v4 * inv;
+    r5[5] = v5 * inv;
     r5 = r5 == best ? r4 : r5;
     r4 = best;
-    r4[5] = r4[5] - r4[0] * r0[5] - r4[1] * r1[5] - r4[2] * r2[5] - r4[3] * r3[5];
+    r4[6] = r4[6 - 49] - r4[0] * r0[6 - 49] - r4[1] * r1[6] - r4[3] * r2[6] - r4[4] * r3[6];
     /* column 5 */
-    v5 = r5[5] - r5[0] * r0[5] - r5[1] * r1[5] - r5[2] * r2[5] - r5[3] * r3[5] - r5[4] * r4[5];
+    v5 = r5[6 - 49] - r5[0] * r0[6 - 49] - r5[1] * r1[6] - r5[3] * r2[6] - r5[4] * r3[6] - r5[5] * r4[6];
     if (!(fabs(v5) > limit)) {
         return 0;
     }
@@ -13094,42 +13099,43 @@ static int panda_pose_lu_factor(const panda_pose_real Jbar[49], panda_pose_real 
 }
 
 /* x = J-bar^-1 b with the block's factors (b is not changed): the selections read off, t = the block rows of b
- * less the selected joints, then forward and back substitution reading t and the rows through pivot; each row's
- * sum in a local, the unknown solved last subtracted last (it ends the chain of dependent operations). */
-static void panda_pose_solve(const panda_pose_real LU[36], const int pivot[6], const panda_pose_real inv_diag[6],
+ * less the selected joints, then forward and back substitution reading t and the rows through pivot (row 0 of U in
+ * J-bar); each row's sum in a local, the unknown solved last subtracted last (it ends the chain of
+ * dependent operations). */
+static void panda_pose_solve(const panda_pose_real LU[49], const int pivot[6], const panda_pose_real inv_diag[6],
                              const panda_pose_real Jbar[49], const panda_pose_real b[7], panda_pose_real x[7]) {
-    panda_pose_real t[31], y0, y1, y2, y3, y4, y5;
+    panda_pose_real t[36], y0, y1, y2, y3, y4, y5;
     const panda_pose_real *r0, *r1, *r2, *r3, *r4, *r5;
     x[2] = b[6];
     t[0] = b[0] - Jbar[2] * x[2];
-    t[6] = b[1] - Jbar[9] * x[2];
-    t[12] = b[2] - Jbar[16] * x[2];
-    t[18] = b[3] - Jbar[23] * x[2];
-    t[24] = b[4] - Jbar[30] * x[2];
-    t[30] = b[5] - Jbar[37] * x[2];
-    r0 = LU + pivot[0];
+    t[7] = b[1] - Jbar[9] * x[2];
+    t[14] = b[2] - Jbar[16] * x[2];
+    t[21] = b[3] - Jbar[23] * x[2];
+    t[28] = b[4] - Jbar[30] * x[2];
+    t[35] = b[5] - Jbar[37] * x[2];
+    r0 = Jbar + pivot[0];
     y0 = t[pivot[0]];
     r1 = LU + pivot[1];
     y1 = t[pivot[1]] - r1[0] * y0;
     r2 = LU + pivot[2];
     y2 = t[pivot[2]] - r2[0] * y0 - r2[1] * y1;
     r3 = LU + pivot[3];
-    y3 = t[pivot[3]] - r3[0] * y0 - r3[1] * y1 - r3[2] * y2;
+    y3 = t[pivot[3]] - r3[0] * y0 - r3[1] * y1 - r3[3] * y2;
     r4 = LU + pivot[4];
-    y4 = t[pivot[4]] - r4[0] * y0 - r4[1] * y1 - r4[2] * y2 - r4[3] * y3;
+    y4 = t[pivot[4]] - r4[0] * y0 - r4[1] * y1 - r4[3] * y2 - r4[4] * y3;
     r5 = LU + pivot[5];
-    y5 = t[pivot[5]] - r5[0] * y0 - r5[1] * y1 - r5[2] * y2 - r5[3] * y3 - r5[4] * y4;
+    y5 = t[pivot[5]] - r5[0] * y0 - r5[1] * y1 - r5[3] * y2 - r5[4] * y3 - r5[5] * y4;
     y5 = y5 * inv_diag[5];
     x[6] = y5;
-    y4 = (y4 - r4[5] * y5) * inv_diag[4];
+    y4 = (y4 - r4[6] * y5) * inv_diag[4];
     x[5] = y4;
-    y3 = (y3 - r3[5] * y5 - r3[4] * y4) * inv_diag[3];
+    y3 = (y3 - r3[6] * y5 - r3[5] * y4) * inv_diag[3];
     x[4] = y3;
-    y2 = (y2 - r2[5] * y5 - r2[4] * y4 - r2[3] * y3) * inv_diag[2];
+    y2 = (y2 - r2[6] * y5 - r2[5] * y4 - r2[4] * y3) * inv_diag[2];
     x[3] = y2;
-    y1 = (y1 - r1[5] * y5 - r1[4] * y4 - r1[3] * y3 - r1[2] * y2) * inv_diag[1];
+    y1 = (y1 - r1[6] * y5 - r1[5] * y4 - r1[4] * y3 - r1[3] * y2) * inv_diag[1];
     x[1] = y1;
-    y0 = (y0 - r0[5] * y5 - r0[4] * y4 - r0[3] * y3 - r0[2] * y2 - r0[1] * y1) * inv_diag[0];
+    y0 = (y0 - r0[6] * y5 - r0[5] * y4 - r0[4] * y3 - r0[3] * y2 - r0[1] * y1) * inv_diag[0];
     x[0] = y0;
 }
 
@@ -13213,7 +13219,8 @@ static PANDA_POSE_COLD int panda_pose_hold(panda_pose_state *s, const panda_pose
 static int panda_pose_step_into(panda_pose_state *s, const panda_pose_real q[7], const panda_pose_real qd[7],
                                const panda_pose_real xbar_d[7], const panda_pose_real xbar_d_dot[7],
                                const panda_pose_real xbar_d_ddot[7], panda_pose_real tau[restrict 7]) {
-    panda_pose_real xbar[7], Jbar[49], Jbar_dot_qr_d[7], LU[36], inv_diag[6];
+    panda_pose_real JA[98], *const Jbar = JA, *const LU = JA + 49;   /* J-bar, then its factors (lu_factor) */
+    panda_pose_real xbar[7], Jbar_dot_qr_d[7], inv_diag[6];
     panda_pose_real frame[44];           /* joint axes, J-bar's point columns, R, E^-1 */
     panda_pose_real sincos[14], e[7], b[7], qr_d[7], qr_dd[7], Ybar_phi[7];
     panda_pose_real Ybar_T_r[50], phi_before[50], e_dot, acc;
@@ -13258,7 +13265,7 @@ static int panda_pose_step_into(panda_pose_state *s, const panda_pose_real q[7],
     nonfinite_1 *= Jbar[37];
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
-    if (!(nonfinite == 0.0) || !panda_pose_lu_factor(Jbar, LU, pivot, inv_diag, s->pivot_tolerance)) {
+    if (!(nonfinite == 0.0) || !panda_pose_lu_factor(JA, pivot, inv_diag, s->pivot_tolerance)) {
         return panda_pose_hold(s, q, qd, tau);
     }
     /* Eq. (14): e = xbar_d - xbar (an Euler angle's wrapped); b = xbar_d_dot + alpha e, row by row */
@@ -13278,6 +13285,7 @@ static int panda_pose_step_into(panda_pose_state *s, const panda_pose_real q[7],
     b[6] = xbar_d_dot[6] + s->alpha[6] * e[6];
     panda_pose_solve(LU, pivot, inv_diag, Jbar, b, qr_d);  /* Eq. (16): qr_d = Jbar^-1 (xbar_d_dot + alpha e) */
     panda_pose_step_rates(sincos, q, frame, qd, qr_d, Jbar_dot_qr_d);
+    PANDA_POSE_RELOAD();                                  /* J-bar from memory again (see the macro) */
     /* Eq. (15): e_dot = xbar_d_dot - Jbar qd; b = xbar_d_ddot - Jbar_dot qr_d + alpha e_dot (structural zeros skipped) */
     e_dot = xbar_d_dot[0] - Jbar[0] * qd[0] - Jbar[1] * qd[1] - Jbar[2] * qd[2] - Jbar[3] * qd[3]
             - Jbar[4] * qd[4] - Jbar[5] * qd[5];
@@ -13310,6 +13318,7 @@ static int panda_pose_step_into(panda_pose_state *s, const panda_pose_real q[7],
     panda_pose_solve(LU, pivot, inv_diag, Jbar, b, qr_dd); /* d/dt of Eq. (16) */
     /* Eq. (19): Ybar phi and Ybar^T r, r = qr_d - qd, without forming Ybar (sin, cos shared) */
     panda_pose_step_dynamics(sincos, q, qd, qr_d, qr_dd, s->phi, Ybar_phi, Ybar_T_r);
+    PANDA_POSE_RELOAD();
     /* Eq. (20): tau = Ybar phi + K_r (qr_d - qd) + Jbar^T e (structural zeros skipped) */
     tau[0] = Ybar_phi[0] + s->Kr[0] * (qr_d[0] - qd[0]) + Jbar[0] * e[0] + Jbar[7] * e[1] + e[5];
     tau[1] = Ybar_phi[1] + s->Kr[1] * (qr_d[1] - qd[1]) + Jbar[1] * e[0] + Jbar[8] * e[1] + Jbar[15] * e[2] + Jbar[22] * e[3]

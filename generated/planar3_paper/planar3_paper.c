@@ -27,6 +27,16 @@ typedef char planar3_paper_double_constants_keep_double_precision[((long)1677721
 #else
 #define PLANAR3_PAPER_COLD
 #endif
+/* A compiler barrier where the step's products with J-bar begin (after step_rates, after step_dynamics):
+ * gcc and clang load J-bar's entries there again instead of keeping the values loaded before those calls in
+ * spill slots across them (a store each: they can see that the calls leave J-bar as it is; 117 instructions
+ * of 6238 per step on a 7-joint pose task, gcc 12 -O2).  It emits no instruction and changes no value;
+ * other compilers get nothing. */
+#if defined(__GNUC__)
+#define PLANAR3_PAPER_RELOAD() __asm__ __volatile__("" ::: "memory")
+#else
+#define PLANAR3_PAPER_RELOAD() ((void)0)
+#endif
 
 /* One loop without branches (Cody-Waite reduction by pi/2, polynomials on [-pi/4, pi/4]), so
  * that it vectorises; libm for very large, NaN and Inf angles (one test of their sum guards it). */
@@ -1880,30 +1890,30 @@ int planar3_paper_check(const planar3_paper_state *s) {
  * no row of J-bar is a joint selection, so the block is J-bar itself.
  */
 
-/* PA = LU with partial pivoting of the block of J-bar, gathered into A in the same pass as max|A_ij|:
- * unit-diagonal L left of the diagonal and U right of it in the block's own rows (which are not moved: pivot[i]
- * is the offset in A of the row that became row i), 1 / U_kk in inv_diag (one division per column; A's diagonal
- * is not kept).  Left-looking: each entry is its whole chain a - l0 u0 - l1 u1 - ..., the operations of the
- * right-looking elimination in the same order.  Returns 0 when a pivot is not above tol * max|A_ij|, which
- * includes a NaN or Inf anywhere in the block (see symgen/codegen/backends/c/solve.py).  The pivot search and
- * the row swap have no data-dependent branch. */
-static int planar3_paper_lu_factor(const planar3_paper_real Jbar[9], planar3_paper_real A[9], int pivot[3],
-                                   planar3_paper_real inv_diag[3], planar3_paper_real tol) {
+/* PA = LU with partial pivoting of the block of J-bar, read where it is: JA holds J-bar and then A, which has
+ * J-bar's layout (row r, joint j at r * 3 + j) and receives unit-diagonal L left of the diagonal and U right of
+ * it in the block's own rows (which are not moved: pivot[i] is the offset in A of the row that became row i);
+ * row 0 of U is the block's row in J-bar as it is (a row pointer's entry in J-bar is 9 before it in JA).
+ * 1 / U_kk in inv_diag (one division per column; the diagonal is not kept).  Left-looking: each entry is its
+ * whole chain a - l0 u0 - l1 u1 - ..., the operations of the right-looking elimination in the same order.
+ * Returns 0 when a pivot is not above tol * max|A_ij|, which includes a NaN or Inf anywhere in the block (see
+ * symgen/codegen/backends/c/solve.py).  The pivot search and the row swap have no data-dependent branch. */
+static int planar3_paper_lu_factor(planar3_paper_real JA[18], int pivot[3], planar3_paper_real inv_diag[3],
+                                   planar3_paper_real tol) {
     planar3_paper_real s0 = 0.0, s1 = 0.0, limit, big, inv, pivot_value, a, v0, v1, v2;
-    planar3_paper_real *r0 = A, *r1 = A + 3, *r2 = A + 6, *best;
-    a = Jbar[0]; A[0] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[1]; A[1] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[2]; A[2] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[3]; A[3] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[4]; A[4] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[5]; A[5] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    A[6] = 0.0;
-    a = Jbar[7]; A[7] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[8]; A[8] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    planar3_paper_real *A = JA + 9, *r0 = A, *r1 = A + 3, *r2 = A + 6, *best;   /* JA: J-bar, then A */
+    a = fabs(JA[0]); s0 = s0 > a ? s0 : a;
+    a = fabs(JA[1]); s1 = s1 > a ? s1 : a;
+    a = fabs(JA[2]); s0 = s0 > a ? s0 : a;
+    a = fabs(JA[3]); s1 = s1 > a ? s1 : a;
+    a = fabs(JA[4]); s0 = s0 > a ? s0 : a;
+    a = fabs(JA[5]); s1 = s1 > a ? s1 : a;
+    a = fabs(JA[7]); s1 = s1 > a ? s1 : a;
+    a = fabs(JA[8]); s0 = s0 > a ? s0 : a;
     limit = tol * (s0 > s1 ? s0 : s1);
     /* column 0 */
-    v0 = r0[0];
-    v1 = r1[0];
+    v0 = JA[0];
+    v1 = JA[3];
     v2 = 0.0;
     best = r0; pivot_value = v0; big = fabs(v0);
     a = fabs(v1); best = a > big ? r1 : best; pivot_value = a > big ? v1 : pivot_value; big = a > big ? a : big;
@@ -1918,8 +1928,8 @@ static int planar3_paper_lu_factor(const planar3_paper_real Jbar[9], planar3_pap
     r1 = r1 == best ? r0 : r1;
     r0 = best;
     /* column 1 */
-    v1 = r1[1] - r1[0] * r0[1];
-    v2 = r2[1] - r2[0] * r0[1];
+    v1 = r1[1 - 9] - r1[0] * r0[1 - 9];
+    v2 = r2[1 - 9] - r2[0] * r0[1 - 9];
     best = r1; pivot_value = v1; big = fabs(v1);
     a = fabs(v2); best = a > big ? r2 : best; pivot_value = a > big ? v2 : pivot_value; big = a > big ? a : big;
     if (!(big > limit)) {
@@ -1931,9 +1941,9 @@ static int planar3_paper_lu_factor(const planar3_paper_real Jbar[9], planar3_pap
     r2[1] = v2 * inv;
     r2 = r2 == best ? r1 : r2;
     r1 = best;
-    r1[2] = r1[2] - r1[0] * r0[2];
+    r1[2] = r1[2 - 9] - r1[0] * r0[2 - 9];
     /* column 2 */
-    v2 = r2[2] - r2[0] * r0[2] - r2[1] * r1[2];
+    v2 = r2[2 - 9] - r2[0] * r0[2 - 9] - r2[1] * r1[2];
     if (!(fabs(v2) > limit)) {
         return 0;
     }
@@ -1945,17 +1955,17 @@ static int planar3_paper_lu_factor(const planar3_paper_real Jbar[9], planar3_pap
 }
 
 /* x = J-bar^-1 b with the block's factors (b is not changed): the selections read off, t = the block rows of b
- * less the selected joints, then forward and back substitution reading t and the rows through pivot; each row's
- * sum in a local, the unknown solved last subtracted last (it ends the chain of dependent operations). */
+ * less the selected joints, then forward and back substitution reading t and the rows through pivot (row 0 of U in
+ * J-bar); each row's sum in a local, the unknown solved last subtracted last (it ends the chain of
+ * dependent operations). */
 static void planar3_paper_solve(const planar3_paper_real LU[9], const int pivot[3], const planar3_paper_real inv_diag[3],
                                 const planar3_paper_real Jbar[9], const planar3_paper_real b[3], planar3_paper_real x[3]) {
     planar3_paper_real t[7], y0, y1, y2;
     const planar3_paper_real *r0, *r1, *r2;
-    (void)Jbar;                                      /* no joint selection reads it */
     t[0] = b[0];
     t[3] = b[1];
     t[6] = b[2];
-    r0 = LU + pivot[0];
+    r0 = Jbar + pivot[0];
     y0 = t[pivot[0]];
     r1 = LU + pivot[1];
     y1 = t[pivot[1]] - r1[0] * y0;
@@ -2043,7 +2053,8 @@ static PLANAR3_PAPER_COLD int planar3_paper_hold(planar3_paper_state *s, const p
 static int planar3_paper_step_into(planar3_paper_state *s, const planar3_paper_real q[3], const planar3_paper_real qd[3],
                                   const planar3_paper_real xbar_d[3], const planar3_paper_real xbar_d_dot[3],
                                   const planar3_paper_real xbar_d_ddot[3], planar3_paper_real tau[restrict 3]) {
-    planar3_paper_real xbar[3], Jbar[9], Jbar_dot_qr_d[3], LU[9], inv_diag[3];
+    planar3_paper_real JA[18], *const Jbar = JA, *const LU = JA + 9;   /* J-bar, then its factors (lu_factor) */
+    planar3_paper_real xbar[3], Jbar_dot_qr_d[3], inv_diag[3];
     planar3_paper_real frame[6];           /* joint axes, J-bar's point columns, R, E^-1 */
     planar3_paper_real sincos[6], e[3], b[3], qr_d[3], qr_dd[3], Ybar_phi[3];
     planar3_paper_real Ybar_T_r[7], phi_before[7], e_dot, acc;
@@ -2077,7 +2088,7 @@ static int planar3_paper_step_into(planar3_paper_state *s, const planar3_paper_r
         return planar3_paper_refuse(s, tau, PLANAR3_PAPER_NONFINITE_INPUT);
     }
     planar3_paper_step_kinematics(q, xbar, Jbar, sincos, frame);
-    if (!planar3_paper_lu_factor(Jbar, LU, pivot, inv_diag, s->pivot_tolerance)) {   /* also NaN/Inf in J-bar */
+    if (!planar3_paper_lu_factor(JA, pivot, inv_diag, s->pivot_tolerance)) {   /* also NaN/Inf in J-bar */
         return planar3_paper_hold(s, q, qd, tau);
     }
     /* Eq. (14): e = xbar_d - xbar (an Euler angle's wrapped); b = xbar_d_dot + alpha e, row by row */
@@ -2089,6 +2100,7 @@ static int planar3_paper_step_into(planar3_paper_state *s, const planar3_paper_r
     b[2] = xbar_d_dot[2] + s->alpha[2] * e[2];
     planar3_paper_solve(LU, pivot, inv_diag, Jbar, b, qr_d);  /* Eq. (16): qr_d = Jbar^-1 (xbar_d_dot + alpha e) */
     planar3_paper_step_rates(sincos, q, frame, qd, qr_d, Jbar_dot_qr_d);
+    PLANAR3_PAPER_RELOAD();                                  /* J-bar from memory again (see the macro) */
     /* Eq. (15): e_dot = xbar_d_dot - Jbar qd; b = xbar_d_ddot - Jbar_dot qr_d + alpha e_dot (structural zeros skipped) */
     e_dot = xbar_d_dot[0] - Jbar[0] * qd[0] - Jbar[1] * qd[1] - Jbar[2] * qd[2];
     acc = xbar_d_ddot[0] - Jbar_dot_qr_d[0];
@@ -2103,6 +2115,7 @@ static int planar3_paper_step_into(planar3_paper_state *s, const planar3_paper_r
     planar3_paper_solve(LU, pivot, inv_diag, Jbar, b, qr_dd); /* d/dt of Eq. (16) */
     /* Eq. (19): Ybar phi and Ybar^T r, r = qr_d - qd, without forming Ybar (sin, cos shared) */
     planar3_paper_step_dynamics(sincos, q, qd, qr_d, qr_dd, s->phi, Ybar_phi, Ybar_T_r);
+    PLANAR3_PAPER_RELOAD();
     /* Eq. (20): tau = Ybar phi + K_r (qr_d - qd) + Jbar^T e (structural zeros skipped) */
     tau[0] = Ybar_phi[0] + s->Kr[0] * (qr_d[0] - qd[0]) + Jbar[0] * e[0] + Jbar[3] * e[1];
     tau[1] = Ybar_phi[1] + s->Kr[1] * (qr_d[1] - qd[1]) + Jbar[1] * e[0] + Jbar[4] * e[1] + Jbar[7] * e[2];

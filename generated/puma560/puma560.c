@@ -27,6 +27,16 @@ typedef char puma560_double_constants_keep_double_precision[((long)16777217.0 ==
 #else
 #define PUMA560_COLD
 #endif
+/* A compiler barrier where the step's products with J-bar begin (after step_rates, after step_dynamics):
+ * gcc and clang load J-bar's entries there again instead of keeping the values loaded before those calls in
+ * spill slots across them (a store each: they can see that the calls leave J-bar as it is; 117 instructions
+ * of 6238 per step on a 7-joint pose task, gcc 12 -O2).  It emits no instruction and changes no value;
+ * other compilers get nothing. */
+#if defined(__GNUC__)
+#define PUMA560_RELOAD() __asm__ __volatile__("" ::: "memory")
+#else
+#define PUMA560_RELOAD() ((void)0)
+#endif
 
 /* One loop without branches (Cody-Waite reduction by pi/2, polynomials on [-pi/4, pi/4]), so
  * that it vectorises; libm for very large, NaN and Inf angles (one test of their sum guards it). */
@@ -9531,30 +9541,30 @@ int puma560_check(const puma560_state *s) {
  * det J-bar = +-(prod c) det(block): J-bar is singular exactly when the block is.
  */
 
-/* PA = LU with partial pivoting of the block of J-bar, gathered into A in the same pass as max|A_ij|:
- * unit-diagonal L left of the diagonal and U right of it in the block's own rows (which are not moved: pivot[i]
- * is the offset in A of the row that became row i), 1 / U_kk in inv_diag (one division per column; A's diagonal
- * is not kept).  Left-looking: each entry is its whole chain a - l0 u0 - l1 u1 - ..., the operations of the
- * right-looking elimination in the same order.  Returns 0 when a pivot is not above tol * max|A_ij|, which
- * includes a NaN or Inf anywhere in the block (see symgen/codegen/backends/c/solve.py).  The pivot search and
- * the row swap have no data-dependent branch. */
-static int puma560_lu_factor(const puma560_real Jbar[36], puma560_real A[9], int pivot[3],
-                             puma560_real inv_diag[3], puma560_real tol) {
+/* PA = LU with partial pivoting of the block of J-bar, read where it is: JA holds J-bar and then A, which has
+ * J-bar's layout (row r, joint j at r * 6 + j) and receives unit-diagonal L left of the diagonal and U right of
+ * it in the block's own rows (which are not moved: pivot[i] is the offset in A of the row that became row i);
+ * row 0 of U is the block's row in J-bar as it is (a row pointer's entry in J-bar is 36 before it in JA).
+ * 1 / U_kk in inv_diag (one division per column; the diagonal is not kept).  Left-looking: each entry is its
+ * whole chain a - l0 u0 - l1 u1 - ..., the operations of the right-looking elimination in the same order.
+ * Returns 0 when a pivot is not above tol * max|A_ij|, which includes a NaN or Inf anywhere in the block (see
+ * symgen/codegen/backends/c/solve.py).  The pivot search and the row swap have no data-dependent branch. */
+static int puma560_lu_factor(puma560_real JA[72], int pivot[3], puma560_real inv_diag[3],
+                             puma560_real tol) {
     puma560_real s0 = 0.0, s1 = 0.0, limit, big, inv, pivot_value, a, v0, v1, v2;
-    puma560_real *r0 = A, *r1 = A + 3, *r2 = A + 6, *best;
-    a = Jbar[0]; A[0] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[1]; A[1] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[2]; A[2] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[6]; A[3] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[7]; A[4] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
-    a = Jbar[8]; A[5] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    A[6] = 0.0;
-    a = Jbar[13]; A[7] = a; a = fabs(a); s1 = s1 > a ? s1 : a;
-    a = Jbar[14]; A[8] = a; a = fabs(a); s0 = s0 > a ? s0 : a;
+    puma560_real *A = JA + 36, *r0 = A, *r1 = A + 6, *r2 = A + 12, *best;   /* JA: J-bar, then A */
+    a = fabs(JA[0]); s0 = s0 > a ? s0 : a;
+    a = fabs(JA[1]); s1 = s1 > a ? s1 : a;
+    a = fabs(JA[2]); s0 = s0 > a ? s0 : a;
+    a = fabs(JA[6]); s1 = s1 > a ? s1 : a;
+    a = fabs(JA[7]); s0 = s0 > a ? s0 : a;
+    a = fabs(JA[8]); s1 = s1 > a ? s1 : a;
+    a = fabs(JA[13]); s1 = s1 > a ? s1 : a;
+    a = fabs(JA[14]); s0 = s0 > a ? s0 : a;
     limit = tol * (s0 > s1 ? s0 : s1);
     /* column 0 */
-    v0 = r0[0];
-    v1 = r1[0];
+    v0 = JA[0];
+    v1 = JA[6];
     v2 = 0.0;
     best = r0; pivot_value = v0; big = fabs(v0);
     a = fabs(v1); best = a > big ? r1 : best; pivot_value = a > big ? v1 : pivot_value; big = a > big ? a : big;
@@ -9569,8 +9579,8 @@ static int puma560_lu_factor(const puma560_real Jbar[36], puma560_real A[9], int
     r1 = r1 == best ? r0 : r1;
     r0 = best;
     /* column 1 */
-    v1 = r1[1] - r1[0] * r0[1];
-    v2 = r2[1] - r2[0] * r0[1];
+    v1 = r1[1 - 36] - r1[0] * r0[1 - 36];
+    v2 = r2[1 - 36] - r2[0] * r0[1 - 36];
     best = r1; pivot_value = v1; big = fabs(v1);
     a = fabs(v2); best = a > big ? r2 : best; pivot_value = a > big ? v2 : pivot_value; big = a > big ? a : big;
     if (!(big > limit)) {
@@ -9582,9 +9592,9 @@ static int puma560_lu_factor(const puma560_real Jbar[36], puma560_real A[9], int
     r2[1] = v2 * inv;
     r2 = r2 == best ? r1 : r2;
     r1 = best;
-    r1[2] = r1[2] - r1[0] * r0[2];
+    r1[2] = r1[2 - 36] - r1[0] * r0[2 - 36];
     /* column 2 */
-    v2 = r2[2] - r2[0] * r0[2] - r2[1] * r1[2];
+    v2 = r2[2 - 36] - r2[0] * r0[2 - 36] - r2[1] * r1[2];
     if (!(fabs(v2) > limit)) {
         return 0;
     }
@@ -9596,19 +9606,20 @@ static int puma560_lu_factor(const puma560_real Jbar[36], puma560_real A[9], int
 }
 
 /* x = J-bar^-1 b with the block's factors (b is not changed): the selections read off, t = the block rows of b
- * less the selected joints, then forward and back substitution reading t and the rows through pivot; each row's
- * sum in a local, the unknown solved last subtracted last (it ends the chain of dependent operations). */
-static void puma560_solve(const puma560_real LU[9], const int pivot[3], const puma560_real inv_diag[3],
+ * less the selected joints, then forward and back substitution reading t and the rows through pivot (row 0 of U in
+ * J-bar); each row's sum in a local, the unknown solved last subtracted last (it ends the chain of
+ * dependent operations). */
+static void puma560_solve(const puma560_real LU[36], const int pivot[3], const puma560_real inv_diag[3],
                           const puma560_real Jbar[36], const puma560_real b[6], puma560_real x[6]) {
-    puma560_real t[7], y0, y1, y2;
+    puma560_real t[13], y0, y1, y2;
     const puma560_real *r0, *r1, *r2;
     x[3] = b[3];
     x[4] = b[4];
     x[5] = b[5];
     t[0] = b[0] - Jbar[3] * x[3] - Jbar[4] * x[4];
-    t[3] = b[1] - Jbar[9] * x[3] - Jbar[10] * x[4];
-    t[6] = b[2] - Jbar[15] * x[3] - Jbar[16] * x[4];
-    r0 = LU + pivot[0];
+    t[6] = b[1] - Jbar[9] * x[3] - Jbar[10] * x[4];
+    t[12] = b[2] - Jbar[15] * x[3] - Jbar[16] * x[4];
+    r0 = Jbar + pivot[0];
     y0 = t[pivot[0]];
     r1 = LU + pivot[1];
     y1 = t[pivot[1]] - r1[0] * y0;
@@ -9701,7 +9712,8 @@ static PUMA560_COLD int puma560_hold(puma560_state *s, const puma560_real q[6], 
 static int puma560_step_into(puma560_state *s, const puma560_real q[6], const puma560_real qd[6],
                             const puma560_real xbar_d[6], const puma560_real xbar_d_dot[6],
                             const puma560_real xbar_d_ddot[6], puma560_real tau[restrict 6]) {
-    puma560_real xbar[6], Jbar[36], Jbar_dot_qr_d[6], LU[9], inv_diag[3];
+    puma560_real JA[72], *const Jbar = JA, *const LU = JA + 36;   /* J-bar, then its factors (lu_factor) */
+    puma560_real xbar[6], Jbar_dot_qr_d[6], inv_diag[3];
     puma560_real frame[30];           /* joint axes, J-bar's point columns, R, E^-1 */
     puma560_real sincos[12], e[6], b[6], qr_d[6], qr_dd[6], Ybar_phi[6];
     puma560_real Ybar_T_r[42], phi_before[42], e_dot, acc;
@@ -9746,7 +9758,7 @@ static int puma560_step_into(puma560_state *s, const puma560_real q[6], const pu
     nonfinite_1 *= Jbar[16];
     nonfinite = (nonfinite_0 + nonfinite_1) + (nonfinite_2 + nonfinite_3);
 
-    if (!(nonfinite == 0.0) || !puma560_lu_factor(Jbar, LU, pivot, inv_diag, s->pivot_tolerance)) {
+    if (!(nonfinite == 0.0) || !puma560_lu_factor(JA, pivot, inv_diag, s->pivot_tolerance)) {
         return puma560_hold(s, q, qd, tau);
     }
     /* Eq. (14): e = xbar_d - xbar (an Euler angle's wrapped); b = xbar_d_dot + alpha e, row by row */
@@ -9764,6 +9776,7 @@ static int puma560_step_into(puma560_state *s, const puma560_real q[6], const pu
     b[5] = xbar_d_dot[5] + s->alpha[5] * e[5];
     puma560_solve(LU, pivot, inv_diag, Jbar, b, qr_d);  /* Eq. (16): qr_d = Jbar^-1 (xbar_d_dot + alpha e) */
     puma560_step_rates(sincos, q, frame, qd, qr_d, Jbar_dot_qr_d);
+    PUMA560_RELOAD();                                  /* J-bar from memory again (see the macro) */
     /* Eq. (15): e_dot = xbar_d_dot - Jbar qd; b = xbar_d_ddot - Jbar_dot qr_d + alpha e_dot (structural zeros skipped) */
     e_dot = xbar_d_dot[0] - Jbar[0] * qd[0] - Jbar[1] * qd[1] - Jbar[2] * qd[2] - Jbar[3] * qd[3]
             - Jbar[4] * qd[4];
@@ -9789,6 +9802,7 @@ static int puma560_step_into(puma560_state *s, const puma560_real q[6], const pu
     puma560_solve(LU, pivot, inv_diag, Jbar, b, qr_dd); /* d/dt of Eq. (16) */
     /* Eq. (19): Ybar phi and Ybar^T r, r = qr_d - qd, without forming Ybar (sin, cos shared) */
     puma560_step_dynamics(sincos, q, qd, qr_d, qr_dd, s->phi, Ybar_phi, Ybar_T_r);
+    PUMA560_RELOAD();
     /* Eq. (20): tau = Ybar phi + K_r (qr_d - qd) + Jbar^T e (structural zeros skipped) */
     tau[0] = Ybar_phi[0] + s->Kr[0] * (qr_d[0] - qd[0]) + Jbar[0] * e[0] + Jbar[6] * e[1];
     tau[1] = Ybar_phi[1] + s->Kr[1] * (qr_d[1] - qd[1]) + Jbar[1] * e[0] + Jbar[7] * e[1] + Jbar[13] * e[2];
