@@ -22,7 +22,8 @@ The method, for a = min(|y|, |x|) and b = max(|y|, |x|):
 * Octant: the angle is k + σ·atan(r + ρ), k a multiple of π/4 and σ = ±1, from the reduction, the
   swap (|y| > |x|: π/2 − angle), the sign of x (π − angle) and of y (−angle): a constant table of 16
   rows (k, k_low, σ) indexed by these four tests, no branch and no int-to-real conversion (on
-  panda_pose the integer arithmetic it replaced cost 13 instructions per call more).  The multiples
+  panda_pose the integer arithmetic it replaced cost 13 instructions per call more), read through
+  one pointer to the row (an index for each of its three loads cost 3 instructions per call).  The multiples
   of π/4 are ±m·high + ±m·low, high with three trailing zero bits, so each k is exact; k + σ r keeps
   its rounding error (Fast2Sum), and only the last addition rounds.
 * Guard: one test, |x| + b < 2^450 and a > 2^-450 (2^40, 2^-40 in float), false for NaN, ±Inf, zeros,
@@ -94,7 +95,8 @@ def _body(t: str, real: str, literal: Callable[[float], str], suffix: str) -> li
         f"{t} a = ax < ay ? ax : ay, b = ay < ax ? ax : ay;   /* min, max; |y| if either is NaN */",
         f"{t} c, num, den, den_low, inv, r, hi, lo, r_hi, r_lo, d_hi, d_lo, p, rho, z, k, sigma, u, s;",
         f"{t} z2, q;",
-        "int half, swap, octant;",
+        f"const {t} *row;",
+        "int half, swap;",
         f"static const {t} octants[48] = {{   /* k, k_low, sigma per (half, swap, x < 0, y < 0) */",
         *_octant_table(real, literal),
         "};",
@@ -116,13 +118,13 @@ def _body(t: str, real: str, literal: Callable[[float], str], suffix: str) -> li
         *_two_chains(literal, COEFFICIENTS[real]),
         "p = r * z * p + (rho - rho * z);     /* atan(r + rho) - r */",
         "swap = ax < ay;                       /* pi/2 - angle */",
-        f"octant = 3 * (half + 2 * swap + 4 * (x < {zero}) + 8 * (y < {zero}));   /* pi - angle, -angle */",
-        "k = octants[octant];                  /* the angle is k + k_low + sigma atan(r + rho) */",
-        "sigma = octants[octant + 2];",
+        f"row = octants + 3 * (half + 2 * swap + 4 * (x < {zero}) + 8 * (y < {zero}));   /* pi - angle, -angle */",
+        "k = row[0];                           /* the angle is k + k_low + sigma atan(r + rho) */",
+        "sigma = row[2];                       /* (one address for the row's three loads) */",
         "u = sigma * r;",
         "s = k + u;                           /* s + lo = k + u exactly (|u| <= 1/2 < |k| or k = 0) */",
         "lo = (k - s) + u;",
-        "return s + (lo + (octants[octant + 1] + sigma * p));",
+        "return s + (lo + (row[1] + sigma * p));",
     ]
 
 
