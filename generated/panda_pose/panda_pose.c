@@ -91,7 +91,8 @@ static panda_pose_real panda_pose_atan2(panda_pose_real y, panda_pose_real x) {
     panda_pose_real a = ax < ay ? ax : ay, b = ay < ax ? ax : ay;   /* min, max; |y| if either is NaN */
     panda_pose_real c, num, den, den_low, inv, r, hi, lo, r_hi, r_lo, d_hi, d_lo, p, rho, z, k, sigma, u, s;
     panda_pose_real z2, q;
-    int half, swap, octant;
+    const panda_pose_real *row;
+    int half, swap;
     static const panda_pose_real octants[48] = {   /* k, k_low, sigma per (half, swap, x < 0, y < 0) */
         0.0, 0.0, 1.0,
         0.7853981633974483, 3.061616997868383e-17, 1.0,
@@ -141,13 +142,13 @@ static panda_pose_real panda_pose_atan2(panda_pose_real y, panda_pose_real x) {
     p = p + z * q;
     p = r * z * p + (rho - rho * z);     /* atan(r + rho) - r */
     swap = ax < ay;                       /* pi/2 - angle */
-    octant = 3 * (half + 2 * swap + 4 * (x < 0.0) + 8 * (y < 0.0));   /* pi - angle, -angle */
-    k = octants[octant];                  /* the angle is k + k_low + sigma atan(r + rho) */
-    sigma = octants[octant + 2];
+    row = octants + 3 * (half + 2 * swap + 4 * (x < 0.0) + 8 * (y < 0.0));   /* pi - angle, -angle */
+    k = row[0];                           /* the angle is k + k_low + sigma atan(r + rho) */
+    sigma = row[2];                       /* (one address for the row's three loads) */
     u = sigma * r;
     s = k + u;                           /* s + lo = k + u exactly (|u| <= 1/2 < |k| or k = 0) */
     lo = (k - s) + u;
-    return s + (lo + (octants[octant + 1] + sigma * p));
+    return s + (lo + (row[1] + sigma * p));
 }
 
 /* mass matrix M(q, φ) */
