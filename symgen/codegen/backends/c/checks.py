@@ -8,7 +8,8 @@ The gains test of `<name>_check` is a sum of v − |v|: 0 exactly when every gai
 
 Each test is printed inline in the step with literal bounds and four partial results (no call per
 array, no chain of dependent operations): arrays of the joint count are tested side by side in one
-loop (two entries of each per pass when two arrays share it, so that gcc pairs them in SSE2 lanes),
+loop (two entries of each per pass when two or more arrays share it, so that gcc pairs them in SSE2
+lanes: the five step inputs of panda_pose so cost 10 instructions fewer than one entry of each),
 a longer array by a loop over four entries at a time plus its literal remainder.  gcc vectorises
 these loops (SSE2 pairs at -O2, AVX at -O3 -march=native); a fully straight-line version was 3 %
 faster at -O2 but 5 % slower at -O3 -march=native on panda_pose, where these loops turn into a
@@ -81,9 +82,9 @@ def _adder(target: str, term: str, spelling: dict[str, str]) -> Callable[[int, s
 def _group_lines(names: Sequence[str], length: int, add: Callable[[int, str], str]) -> list[str]:
     if length == 0:
         return []
-    if len(names) == ACCUMULATORS // 2 and length >= 4:  # two arrays side by side, two entries of each per pass
-        whole = length - length % 2
-        body = [add(2 * a + k, f"{name}[i + {k}]" if k else f"{name}[i]") for a, name in enumerate(names)
+    if len(names) >= ACCUMULATORS // 2 and length >= 4:  # arrays side by side, two entries of each per pass
+        whole = length - length % 2  # (the arrays in turn on accumulators 0, 1 and 2, 3: SSE2 pairs)
+        body = [add(2 * (a % 2) + k, f"{name}[i + {k}]" if k else f"{name}[i]") for a, name in enumerate(names)
                 for k in range(2)]
         lines = [f"for (i = 0; i < {whole}; i += 2) {{", *(f"    {line}" for line in body), "}"]
         return lines + [add(a, f"{name}[{whole}]") for a, name in enumerate(names) if whole < length]
