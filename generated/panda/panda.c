@@ -12137,13 +12137,23 @@ static int panda_step_into(panda_state *s, const panda_real q[7], const panda_re
     }
     /* the inputs, and phi-hat unless adapting (then its update's test below covers it; hold tests it) */
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
-    for (i = 0; i < 7; ++i) {
+    for (i = 0; i < 6; i += 2) {
         nonfinite_0 *= q[i];
-        nonfinite_1 *= qd[i];
-        nonfinite_2 *= xbar_d[i];
-        nonfinite_3 *= xbar_d_dot[i];
+        nonfinite_1 *= q[i + 1];
+        nonfinite_2 *= qd[i];
+        nonfinite_3 *= qd[i + 1];
+        nonfinite_0 *= xbar_d[i];
+        nonfinite_1 *= xbar_d[i + 1];
+        nonfinite_2 *= xbar_d_dot[i];
+        nonfinite_3 *= xbar_d_dot[i + 1];
         nonfinite_0 *= xbar_d_ddot[i];
+        nonfinite_1 *= xbar_d_ddot[i + 1];
     }
+    nonfinite_0 *= q[6];
+    nonfinite_1 *= qd[6];
+    nonfinite_2 *= xbar_d[6];
+    nonfinite_3 *= xbar_d_dot[6];
+    nonfinite_0 *= xbar_d_ddot[6];
     if (!s->adapt) {
         for (i = 0; i < 48; i += 4) {
             nonfinite_0 *= s->phi[i];

@@ -2010,12 +2010,17 @@ static int scara_step_into(scara_state *s, const scara_real q[4], const scara_re
     }
     /* the inputs, and phi-hat unless adapting (then its update's test below covers it; hold tests it) */
     nonfinite_0 = nonfinite_1 = nonfinite_2 = nonfinite_3 = 0.0;
-    for (i = 0; i < 4; ++i) {
+    for (i = 0; i < 4; i += 2) {
         nonfinite_0 *= q[i];
-        nonfinite_1 *= qd[i];
-        nonfinite_2 *= xbar_d[i];
-        nonfinite_3 *= xbar_d_dot[i];
+        nonfinite_1 *= q[i + 1];
+        nonfinite_2 *= qd[i];
+        nonfinite_3 *= qd[i + 1];
+        nonfinite_0 *= xbar_d[i];
+        nonfinite_1 *= xbar_d[i + 1];
+        nonfinite_2 *= xbar_d_dot[i];
+        nonfinite_3 *= xbar_d_dot[i + 1];
         nonfinite_0 *= xbar_d_ddot[i];
+        nonfinite_1 *= xbar_d_ddot[i + 1];
     }
     if (!s->adapt) {
         for (i = 0; i < 12; i += 4) {
