@@ -111,15 +111,18 @@ def both_solves(plan: dict, n: int, real: str, folder: Path) -> ctypes.CDLL:
                  table("selection_joints", "int", [s[1] for s in selections]),
                  table("selection_inverse", "real", [s[2] for s in selections])]
     text.append(f'#include "{LOOPS_FIXTURE}"\n')
-    # the straight-line factors have J-bar's layout, in the array J-bar heads (JA: J-bar, then LU)
-    signatures = {"factor": "static int u_lu_factor(real JA[2 * N * N], int pivot[K], real inv_diag[K], real tol)",
-                  "solve": "static void u_solve(const real LU[N * N], const int pivot[K], const real inv_diag[K], "
+    # the straight-line factors have J-bar's layout, in the array J-bar heads (JA: J-bar, LU, the solve's t),
+    # and the row pointers for pivots
+    signatures = {"factor": "static int u_lu_factor(real JA[3 * N * N], real *pivot[K], real inv_diag[K], real tol)",
+                  "solve": "static void u_solve(real LU[2 * N * N], real *const pivot[K], const real inv_diag[K], "
                            "const real Jbar[N * N], const real b[N], real x[N])"}
     for key, signature in signatures.items():
         text.append(signature + " {\n" + "".join(f"    {line}\n" for line in body[key]) + "}\n")
-    text.append("int unrolled_factor_solve(real *JA, const real *b, real tol, int *pivot, real *inv_diag, real *x) {\n"
-                "    if (!u_lu_factor(JA, pivot, inv_diag, tol)) {\n        return 0;\n"
-                "    }\n    u_solve(JA + N * N, pivot, inv_diag, JA, b, x);\n    return 1;\n}\n")
+    text.append("int unrolled_factor_solve(real *JA, const real *b, real tol, int *offsets, real *inv_diag,\n"
+                "                          real *x) {\n    real *rows[K];\n    int i;\n"
+                "    if (!u_lu_factor(JA, rows, inv_diag, tol)) {\n        return 0;\n    }\n"
+                "    for (i = 0; i < K; ++i) {\n        offsets[i] = (int)(rows[i] - (JA + N * N));\n    }\n"
+                "    u_solve(JA + N * N, rows, inv_diag, JA, b, x);\n    return 1;\n}\n")
     source = folder / "solves.c"
     source.write_text("".join(text))
     extra = (*FLOAT_STRICT, "-Wno-unused-function") if real == "float" else ("-Wno-unused-function",)
@@ -191,7 +194,7 @@ def test_straight_line_solve_is_bitwise_the_loops(n: int, k: int, real: str, tmp
             lu, inv_diag, x = (ctype * (k * k))(), (ctype * k)(), (ctype * n)()
             ipiv = (ctypes.c_int * k)(*([-1] * k))
             status = lib.loops_factor_solve(jbar_c, b_c, ctype(tol), lu, ipiv, inv_diag, x)
-            ja, inv_diag_u, x_u = (ctype * (2 * n * n))(*jbar.ravel()), (ctype * k)(), (ctype * n)()
+            ja, inv_diag_u, x_u = (ctype * (3 * n * n))(*jbar.ravel()), (ctype * k)(), (ctype * n)()
             offsets = (ctypes.c_int * k)(*([-1] * k))
             status_u = lib.unrolled_factor_solve(ja, b_c, ctype(tol), offsets, inv_diag_u, x_u)
             assert status == status_u, (tol, block)
@@ -200,7 +203,8 @@ def test_straight_line_solve_is_bitwise_the_loops(n: int, k: int, real: str, tmp
                 assert status == 0, (tol, block)
             if status:  # (on SINGULAR the factors are left part-way, at a column that can differ)
                 assert (bytes(inv_diag), bytes(x)) == (bytes(inv_diag_u), bytes(x_u)), (tol, block)
-                # row i of the factors is kept in J-bar's layout, in the storage of block row order[i]
+                # row i of the factors is kept in J-bar's layout, in the storage of block row order[i] (offsets:
+                # of the row pointers, in A)
                 # (row 0 of U is that row of J-bar as it is: read there, in the first half of JA)
                 order = row_order(list(ipiv))
                 assert list(offsets) == [plan["free_rows"][row] * n for row in order]

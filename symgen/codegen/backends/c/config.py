@@ -144,9 +144,7 @@ def context(job: RenderInput) -> dict:
     outside = {r * n + j: units.get(r * n + j, 0) for r in shared["solve"]["free_rows"]
                for _, j, _ in shared["solve"]["selections"] if j not in jbar_rows[r] or r * n + j in units}
     unrolled = unrolled_solve({**shared["solve"], "outside": outside}, n, spelling)
-    k = shared["solve"]["k"]  # the straight-line factors have J̄'s layout (backends/c/solve.py)
-    return {**shared, "unrolled": unrolled, "lu_size": n * n if unrolled else k * k,
-            "products": products, "checks": checks,
+    return {**shared, "unrolled": unrolled, "products": products, "checks": checks,
             "joint_sincos": joint_sincos, "atan2": atan2, "state_lines": state_lines(prefix, n, job.params.p),
             "kernels": kernels, "zero": printer.literal(0.0), "fabs": "fabs" + printer.suffix,
             "infinity": infinity, "sincos_size": sincos_size(job.kernels), "frame_size": frame_size(job.kernels),
