@@ -12925,15 +12925,15 @@ static panda_pose_real panda_pose_wrap_angle(panda_pose_real e) {
  * det J-bar = +-(prod c) det(block): J-bar is singular exactly when the block is.
  */
 
-/* PA = LU with partial pivoting of the block of J-bar, read where it is: JA holds J-bar and then A, which has
- * J-bar's layout (row r, joint j at r * 7 + j) and receives unit-diagonal L left of the diagonal and U right of
- * it in the block's own rows (which are not moved: pivot[i] is the offset in A of the row that became row i);
- * row 0 of U is the block's row in J-bar as it is (a row pointer's entry in J-bar is 49 before it in JA).
+/* PA = LU with partial pivoting of the block of J-bar, read where it is: JA holds J-bar, A and solve's t, each in
+ * J-bar's layout (row r, joint j at r * 7 + j); A receives unit-diagonal L left of the diagonal and U right of
+ * it in the block's own rows (which are not moved: pivot[i] points at the row that became row i in A); row 0 of
+ * U is the block's row in J-bar as it is (a row pointer's entry in J-bar is 49 before it in JA).
  * 1 / U_kk in inv_diag (one division per column; the diagonal is not kept).  Left-looking: each entry is its
  * whole chain a - l0 u0 - l1 u1 - ..., the operations of the right-looking elimination in the same order.
  * Returns 0 when a pivot is not above tol * max|A_ij|, which includes a NaN or Inf anywhere in the block (see
  * symgen/codegen/backends/c/solve.py).  The pivot search and the row swap have no data-dependent branch. */
-static int panda_pose_lu_factor(panda_pose_real JA[98], int pivot[6], panda_pose_real inv_diag[6],
+static int panda_pose_lu_factor(panda_pose_real JA[147], panda_pose_real *pivot[6], panda_pose_real inv_diag[6],
                                 panda_pose_real tol) {
     panda_pose_real hi0 = 0.0, hi1 = 0.0, lo0 = 0.0, lo1 = 0.0, limit, big, inv, pivot_value, a, v0, v1, v2, v3, v4, v5;
     panda_pose_real *A = JA + 49, *r0 = A, *r1 = A + 7, *r2 = A + 14, *r3 = A + 21, *r4 = A + 28, *r5 = A + 35, *best;   /* JA: J-bar, then A */
@@ -13090,42 +13090,42 @@ static int panda_pose_lu_factor(panda_pose_real JA[98], int pivot[6], panda_pose
         return 0;
     }
     inv_diag[5] = 1.0 / v5;
-    pivot[0] = (int)(r0 - A);
-    pivot[1] = (int)(r1 - A);
-    pivot[2] = (int)(r2 - A);
-    pivot[3] = (int)(r3 - A);
-    pivot[4] = (int)(r4 - A);
-    pivot[5] = (int)(r5 - A);
+    pivot[0] = r0;
+    pivot[1] = r1;
+    pivot[2] = r2;
+    pivot[3] = r3;
+    pivot[4] = r4;
+    pivot[5] = r5;
     return 1;
 }
 
 /* x = J-bar^-1 b with the block's factors (b is not changed): the selections read off, t = the block rows of b
- * less the selected joints, then forward and back substitution reading t and the rows through pivot (row 0 of U in
- * J-bar); each row's sum in a local, the unknown solved last subtracted last (it ends the chain of
- * dependent operations). */
-static void panda_pose_solve(const panda_pose_real LU[49], const int pivot[6], const panda_pose_real inv_diag[6],
+ * less the selected joints (written 49 after the rows in LU), then forward and back substitution reading t
+ * and the rows through the row pointers (row 0 of U in J-bar, 49 before); each row's sum in a local, the
+ * unknown solved last subtracted last (it ends the chain of dependent operations). */
+static void panda_pose_solve(panda_pose_real LU[98], panda_pose_real *const pivot[6], const panda_pose_real inv_diag[6],
                              const panda_pose_real Jbar[49], const panda_pose_real b[7], panda_pose_real x[7]) {
-    panda_pose_real t[36], y0, y1, y2, y3, y4, y5;
+    panda_pose_real y0, y1, y2, y3, y4, y5;
     const panda_pose_real *r0, *r1, *r2, *r3, *r4, *r5;
     x[2] = b[6];
-    t[0] = b[0] - Jbar[2] * x[2];
-    t[7] = b[1] - Jbar[9] * x[2];
-    t[14] = b[2] - Jbar[16] * x[2];
-    t[21] = b[3] - Jbar[23] * x[2];
-    t[28] = b[4] - Jbar[30] * x[2];
-    t[35] = b[5] - Jbar[37] * x[2];
-    r0 = Jbar + pivot[0];
-    y0 = t[pivot[0]];
-    r1 = LU + pivot[1];
-    y1 = t[pivot[1]] - r1[0] * y0;
-    r2 = LU + pivot[2];
-    y2 = t[pivot[2]] - r2[0] * y0 - r2[1] * y1;
-    r3 = LU + pivot[3];
-    y3 = t[pivot[3]] - r3[0] * y0 - r3[1] * y1 - r3[3] * y2;
-    r4 = LU + pivot[4];
-    y4 = t[pivot[4]] - r4[0] * y0 - r4[1] * y1 - r4[3] * y2 - r4[4] * y3;
-    r5 = LU + pivot[5];
-    y5 = t[pivot[5]] - r5[0] * y0 - r5[1] * y1 - r5[3] * y2 - r5[4] * y3 - r5[5] * y4;
+    LU[49] = b[0] - Jbar[2] * x[2];
+    LU[56] = b[1] - Jbar[9] * x[2];
+    LU[63] = b[2] - Jbar[16] * x[2];
+    LU[70] = b[3] - Jbar[23] * x[2];
+    LU[77] = b[4] - Jbar[30] * x[2];
+    LU[84] = b[5] - Jbar[37] * x[2];
+    r0 = pivot[0];
+    y0 = r0[49];
+    r1 = pivot[1];
+    y1 = r1[49] - r1[0] * y0;
+    r2 = pivot[2];
+    y2 = r2[49] - r2[0] * y0 - r2[1] * y1;
+    r3 = pivot[3];
+    y3 = r3[49] - r3[0] * y0 - r3[1] * y1 - r3[3] * y2;
+    r4 = pivot[4];
+    y4 = r4[49] - r4[0] * y0 - r4[1] * y1 - r4[3] * y2 - r4[4] * y3;
+    r5 = pivot[5];
+    y5 = r5[49] - r5[0] * y0 - r5[1] * y1 - r5[3] * y2 - r5[4] * y3 - r5[5] * y4;
     y5 = y5 * inv_diag[5];
     x[6] = y5;
     y4 = (y4 - r4[6] * y5) * inv_diag[4];
@@ -13136,7 +13136,7 @@ static void panda_pose_solve(const panda_pose_real LU[49], const int pivot[6], c
     x[3] = y2;
     y1 = (y1 - r1[6] * y5 - r1[5] * y4 - r1[4] * y3 - r1[3] * y2) * inv_diag[1];
     x[1] = y1;
-    y0 = (y0 - r0[6] * y5 - r0[5] * y4 - r0[4] * y3 - r0[3] * y2 - r0[1] * y1) * inv_diag[0];
+    y0 = (y0 - r0[6 - 49] * y5 - r0[5 - 49] * y4 - r0[4 - 49] * y3 - r0[3 - 49] * y2 - r0[1 - 49] * y1) * inv_diag[0];
     x[0] = y0;
 }
 
@@ -13220,13 +13220,13 @@ static PANDA_POSE_COLD int panda_pose_hold(panda_pose_state *s, const panda_pose
 static int panda_pose_step_into(panda_pose_state *s, const panda_pose_real q[7], const panda_pose_real qd[7],
                                const panda_pose_real xbar_d[7], const panda_pose_real xbar_d_dot[7],
                                const panda_pose_real xbar_d_ddot[7], panda_pose_real tau[restrict 7]) {
-    panda_pose_real JA[98], *const Jbar = JA, *const LU = JA + 49;   /* J-bar, then its factors (lu_factor) */
+    panda_pose_real JA[147], *const Jbar = JA, *const LU = JA + 49;   /* J-bar, A, t: lu_factor, solve */
+    panda_pose_real *pivot[6];
     panda_pose_real xbar[7], Jbar_dot_qr_d[7], inv_diag[6];
     panda_pose_real frame[44];           /* joint axes, J-bar's point columns, R, E^-1 */
     panda_pose_real sincos[14], e[7], b[7], qr_d[7], qr_dd[7], Ybar_phi[7];
     panda_pose_real Ybar_T_r[50], phi_before[50], e_dot, acc;
     panda_pose_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;     /* products from 0: NaN when some v is NaN or Inf */
-    int pivot[6];
     int i, j;
     if (panda_pose_check(s) != PANDA_POSE_OK) {
         return panda_pose_refuse(s, tau, PANDA_POSE_BAD_CONFIG);

@@ -1890,15 +1890,15 @@ int planar3_check(const planar3_state *s) {
  * no row of J-bar is a joint selection, so the block is J-bar itself.
  */
 
-/* PA = LU with partial pivoting of the block of J-bar, read where it is: JA holds J-bar and then A, which has
- * J-bar's layout (row r, joint j at r * 3 + j) and receives unit-diagonal L left of the diagonal and U right of
- * it in the block's own rows (which are not moved: pivot[i] is the offset in A of the row that became row i);
- * row 0 of U is the block's row in J-bar as it is (a row pointer's entry in J-bar is 9 before it in JA).
+/* PA = LU with partial pivoting of the block of J-bar, read where it is: JA holds J-bar, A and solve's t, each in
+ * J-bar's layout (row r, joint j at r * 3 + j); A receives unit-diagonal L left of the diagonal and U right of
+ * it in the block's own rows (which are not moved: pivot[i] points at the row that became row i in A); row 0 of
+ * U is the block's row in J-bar as it is (a row pointer's entry in J-bar is 9 before it in JA).
  * 1 / U_kk in inv_diag (one division per column; the diagonal is not kept).  Left-looking: each entry is its
  * whole chain a - l0 u0 - l1 u1 - ..., the operations of the right-looking elimination in the same order.
  * Returns 0 when a pivot is not above tol * max|A_ij|, which includes a NaN or Inf anywhere in the block (see
  * symgen/codegen/backends/c/solve.py).  The pivot search and the row swap have no data-dependent branch. */
-static int planar3_lu_factor(planar3_real JA[18], int pivot[3], planar3_real inv_diag[3],
+static int planar3_lu_factor(planar3_real JA[27], planar3_real *pivot[3], planar3_real inv_diag[3],
                              planar3_real tol) {
     planar3_real s0 = 0.0, s1 = 0.0, limit, big, inv, pivot_value, a, v0, v1, v2;
     planar3_real *A = JA + 9, *r0 = A, *r1 = A + 3, *r2 = A + 6, *best;   /* JA: J-bar, then A */
@@ -1948,34 +1948,35 @@ static int planar3_lu_factor(planar3_real JA[18], int pivot[3], planar3_real inv
         return 0;
     }
     inv_diag[2] = 1.0 / v2;
-    pivot[0] = (int)(r0 - A);
-    pivot[1] = (int)(r1 - A);
-    pivot[2] = (int)(r2 - A);
+    pivot[0] = r0;
+    pivot[1] = r1;
+    pivot[2] = r2;
     return 1;
 }
 
 /* x = J-bar^-1 b with the block's factors (b is not changed): the selections read off, t = the block rows of b
- * less the selected joints, then forward and back substitution reading t and the rows through pivot (row 0 of U in
- * J-bar); each row's sum in a local, the unknown solved last subtracted last (it ends the chain of
- * dependent operations). */
-static void planar3_solve(const planar3_real LU[9], const int pivot[3], const planar3_real inv_diag[3],
+ * less the selected joints (written 9 after the rows in LU), then forward and back substitution reading t
+ * and the rows through the row pointers (row 0 of U in J-bar, 9 before); each row's sum in a local, the
+ * unknown solved last subtracted last (it ends the chain of dependent operations). */
+static void planar3_solve(planar3_real LU[18], planar3_real *const pivot[3], const planar3_real inv_diag[3],
                           const planar3_real Jbar[9], const planar3_real b[3], planar3_real x[3]) {
-    planar3_real t[7], y0, y1, y2;
+    planar3_real y0, y1, y2;
     const planar3_real *r0, *r1, *r2;
-    t[0] = b[0];
-    t[3] = b[1];
-    t[6] = b[2];
-    r0 = Jbar + pivot[0];
-    y0 = t[pivot[0]];
-    r1 = LU + pivot[1];
-    y1 = t[pivot[1]] - r1[0] * y0;
-    r2 = LU + pivot[2];
-    y2 = t[pivot[2]] - r2[0] * y0 - r2[1] * y1;
+    (void)Jbar;                                      /* no joint selection reads it */
+    LU[9] = b[0];
+    LU[12] = b[1];
+    LU[15] = b[2];
+    r0 = pivot[0];
+    y0 = r0[9];
+    r1 = pivot[1];
+    y1 = r1[9] - r1[0] * y0;
+    r2 = pivot[2];
+    y2 = r2[9] - r2[0] * y0 - r2[1] * y1;
     y2 = y2 * inv_diag[2];
     x[2] = y2;
     y1 = (y1 - r1[2] * y2) * inv_diag[1];
     x[1] = y1;
-    y0 = (y0 - r0[2] * y2 - r0[1] * y1) * inv_diag[0];
+    y0 = (y0 - r0[2 - 9] * y2 - r0[1 - 9] * y1) * inv_diag[0];
     x[0] = y0;
 }
 
@@ -2053,13 +2054,13 @@ static PLANAR3_COLD int planar3_hold(planar3_state *s, const planar3_real q[3], 
 static int planar3_step_into(planar3_state *s, const planar3_real q[3], const planar3_real qd[3],
                             const planar3_real xbar_d[3], const planar3_real xbar_d_dot[3],
                             const planar3_real xbar_d_ddot[3], planar3_real tau[restrict 3]) {
-    planar3_real JA[18], *const Jbar = JA, *const LU = JA + 9;   /* J-bar, then its factors (lu_factor) */
+    planar3_real JA[27], *const Jbar = JA, *const LU = JA + 9;   /* J-bar, A, t: lu_factor, solve */
+    planar3_real *pivot[3];
     planar3_real xbar[3], Jbar_dot_qr_d[3], inv_diag[3];
     planar3_real frame[6];           /* joint axes, J-bar's point columns, R, E^-1 */
     planar3_real sincos[6], e[3], b[3], qr_d[3], qr_dd[3], Ybar_phi[3];
     planar3_real Ybar_T_r[7], phi_before[7], e_dot, acc;
     planar3_real nonfinite, nonfinite_0, nonfinite_1, nonfinite_2, nonfinite_3;     /* products from 0: NaN when some v is NaN or Inf */
-    int pivot[3];
     int i, j;
     if (planar3_check(s) != PLANAR3_OK) {
         return planar3_refuse(s, tau, PLANAR3_BAD_CONFIG);
