@@ -20,7 +20,7 @@ from .atan2 import atan2_lines
 from .checks import FINITE_TERM, GAIN_TERM, end_line, entry_lines, start_line, sum_lines, update_lines
 from .printer import CPrinter, c_declarations
 from .products import rate_lines, torque_lines
-from .solve import Spelling, unrolled_solve
+from .solve import Spelling, unrolled_solve, workspace_size
 from .trig import joint_sincos_lines
 
 TEMPLATES = ((".h", "c/header.h.jinja"), (".c", "c/source.c.jinja"))
@@ -144,7 +144,8 @@ def context(job: RenderInput) -> dict:
     outside = {r * n + j: units.get(r * n + j, 0) for r in shared["solve"]["free_rows"]
                for _, j, _ in shared["solve"]["selections"] if j not in jbar_rows[r] or r * n + j in units}
     unrolled = unrolled_solve({**shared["solve"], "outside": outside}, n, spelling)
-    return {**shared, "unrolled": unrolled, "products": products, "checks": checks,
+    return {**shared, "unrolled": unrolled, "workspace": workspace_size(shared["solve"], n),
+            "products": products, "checks": checks,
             "joint_sincos": joint_sincos, "atan2": atan2, "state_lines": state_lines(prefix, n, job.params.p),
             "kernels": kernels, "zero": printer.literal(0.0), "fabs": "fabs" + printer.suffix,
             "infinity": infinity, "sincos_size": sincos_size(job.kernels), "frame_size": frame_size(job.kernels),

@@ -11,17 +11,17 @@ right-looking loops of tests/c/jbar_solve_loops.c).
 The factorisation is left-looking (Doolittle by columns, as Crout orders it): each entry of L and U
 is its whole chain a − l0·u0 − l1·u1 − … in one expression, stored once, the same operations in the
 same order as the right-looking elimination that updates the trailing block after every column, so
-the factors are bit for bit those.  The block is not copied: `lu_factor` gets one array JA of 3n²
-entries, J̄, then the factors A and then `solve`'s t, each in J̄'s layout (block row r, joint j at
-r·n + j), so an entry's own value, the first term of its chain, is read in J̄ n² before its place
-in A, at a constant displacement from the row pointer (no address arithmetic; a copy cost its
-stores and, inlined, no fewer instructions elsewhere), and row 0 of U, the pivot row as it is, is
-read in J̄ by `solve` too.  The rows are not moved: the k row pointers `r0` … are swapped by a
-compare and a select (a row's L entries stay in its own storage), and `pivot[i]` is the pointer
-to the block row that became row i, which `solve` reads the row's t (n² after it), L and U through,
-without swaps or offsets (int offsets cost panda_pose 41 instructions per step more).  max|A_ij|
-is one pass over the block's entries in
-J̄; an exact zero of the block (`zeros` of the plan, `jbar_structure`) is left out of it, and in
+the factors are bit for bit those.  The block is not copied: `lu_factor` gets one array JA, J̄ and
+then the factors A in J̄'s layout (block row r, joint j at r·n + j), so an entry's own value, the
+first term of its chain, is read in J̄ n² before its place in A, at a constant displacement from
+the row pointer (no address arithmetic; a copy cost its stores and, inlined, no fewer instructions
+elsewhere), and row 0 of U, the pivot row as it is, is read in J̄ by `solve` too.  The rows are not
+moved: the k row pointers `r0` … are swapped by a compare and a select (a row's L entries stay in
+its own storage), and `pivot[i]` is the pointer to the block row that became row i, which `solve`
+reads the row's t, L and U through, without swaps or offsets (int offsets cost panda_pose 41
+instructions per step more): t in a selected joint's column of the row, unused in A, or with no
+selection in a region after A (`t_offset`).  max|A_ij| is one pass over the block's entries in J̄;
+an exact zero of the block (`zeros` of the plan, `jbar_structure`) is left out of it, and in
 column 0, where the candidates are J̄'s own entries, its row is neither searched nor swapped
 (|0| > big is never true); the last column, whose pivot row is always its own, has no search and
 no swap; a selection with c = 1 is read off without a multiply (b·1.0 is b).  In the block rows'
@@ -67,12 +67,23 @@ def unrolled_solve(solve: dict, n: int, c: Spelling) -> dict[str, list[str]] | N
     """The bodies (C statements, one line each) of the solve routines for the plan ``solve``
     (`common.solve_context`: selections as (row, joint, 1/c literal), free_rows, free_joints, k),
     or None when k > UNROLL_MAX_BLOCK (the template then prints its loops).  `lu_factor` gets one
-    array JA of 3 n² entries, J̄, the factors A and t in J̄'s layout, and sets `pivot` (row pointers
-    into A); `solve` gets LU = JA + n² (A and t, t written), the row pointers and J̄."""
+    array JA (`workspace_size`): J̄, the factors A in J̄'s layout and t's place, and sets `pivot` (row
+    pointers into A); `solve` gets LU = JA + n² (A and t, t written), the row pointers and J̄."""
     k = solve["k"]
     if k > UNROLL_MAX_BLOCK:
         return None
     return {"factor": _factor(solve, n, c), "solve": _solve(solve, n, c)}
+
+
+def t_offset(solve: dict, n: int) -> int:
+    """Where `solve` keeps a block row's t, from the row's pointer into A: in a selected joint's column,
+    which A leaves unused in every row, or with no selection n² after A (a region of its own)."""
+    return solve["selections"][0][1] if solve["selections"] else n * n
+
+
+def workspace_size(solve: dict, n: int) -> int:
+    """Entries of JA: J̄, A (J̄'s layout) and, with no selection, t's region after A (rows' first entries)."""
+    return 2 * n * n + (0 if solve["selections"] else max(solve["free_rows"]) * n + 1)
 
 
 def _factor(solve: dict, n: int, c: Spelling) -> list[str]:
@@ -158,11 +169,11 @@ def _column(solve: dict, n: int, col: int, c: Spelling, zeros: set[int]) -> list
 
 
 def _solve(solve: dict, n: int, c: Spelling) -> list[str]:
-    """x = J̄^-1 b: the selections read off, the block rows less the selected joints (t, in the region
-    after A, in J̄'s layout: a row pointer's t is n² after it), then y = U^-1 L^-1 P t, each row's sum
+    """x = J̄^-1 b: the selections read off, the block rows less the selected joints (t, `t_offset` after
+    the row's pointer into A), then y = U^-1 L^-1 P t, each row's sum
     one left-to-right expression, the unknown solved last at its end (forward: y[i − 1], back:
     y[i + 1]); row 0 of U is read in J̄ (n² before its row pointer)."""
-    k, selections, joints, nn = solve["k"], solve["selections"], solve["free_joints"], n * n
+    k, selections, joints, nn, t = solve["k"], solve["selections"], solve["free_joints"], n * n, t_offset(solve, n)
     lines = [f"{c.real} {', '.join(f'y{i}' for i in range(k))};",
              f"const {c.real} {', '.join(f'*r{i}' for i in range(k))};"]
     lines += [f"x[{joint}] = b[{row}];" if inverse == c.one else f"x[{joint}] = b[{row}] * {inverse};"
@@ -170,13 +181,13 @@ def _solve(solve: dict, n: int, c: Spelling) -> list[str]:
     signs = solve.get("outside", {})  # J̄'s exact entries in the selected columns: 0 or ±1 (absent: variable)
     for r in solve["free_rows"]:
         terms = [(r * n + joint, f"x[{joint}]") for _, joint, _ in selections]
-        lines.append(f"LU[{nn + r * n}] = b[{r}]" + "".join(_minus(offset, x, signs.get(offset)) for offset, x in terms
+        lines.append(f"LU[{r * n + t}] = b[{r}]" + "".join(_minus(offset, x, signs.get(offset)) for offset, x in terms
                                                            if signs.get(offset) != 0) + ";")
     if not any("Jbar" in line for line in lines):  # (row 0 of U is read through its row pointer)
         lines.insert(2, "(void)Jbar;                                      /* no joint selection reads it */")
     for i in range(k):
         lines.append(f"r{i} = pivot[{i}];")
-        lines.append(f"y{i} = r{i}[{nn}]" + "".join(f" - r{i}[{joints[m]}] * y{m}" for m in range(i)) + ";")
+        lines.append(f"y{i} = r{i}[{t}]" + "".join(f" - r{i}[{joints[m]}] * y{m}" for m in range(i)) + ";")
     for i, joint in reversed(list(enumerate(joints))):
         terms = "".join(f" - r{i}[{joints[j]}{f' - {nn}' if i == 0 else ''}] * y{j}" for j in range(k - 1, i, -1))
         lines.append(f"y{i} = (y{i}{terms}) * inv_diag[{i}];" if terms else f"y{i} = y{i} * inv_diag[{i}];")
