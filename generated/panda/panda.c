@@ -11951,15 +11951,15 @@ int panda_check(const panda_state *s) {
  * det J-bar = +-(prod c) det(block): J-bar is singular exactly when the block is.
  */
 
-/* PA = LU with partial pivoting of the block of J-bar, read where it is: JA holds J-bar, A and solve's t, each in
- * J-bar's layout (row r, joint j at r * 7 + j); A receives unit-diagonal L left of the diagonal and U right of
+/* PA = LU with partial pivoting of the block of J-bar, read where it is: JA holds J-bar, then A in J-bar's layout
+ * (row r, joint j at r * 7 + j); A receives unit-diagonal L left of the diagonal and U right of
  * it in the block's own rows (which are not moved: pivot[i] points at the row that became row i in A); row 0 of
  * U is the block's row in J-bar as it is (a row pointer's entry in J-bar is 49 before it in JA).
  * 1 / U_kk in inv_diag (one division per column; the diagonal is not kept).  Left-looking: each entry is its
  * whole chain a - l0 u0 - l1 u1 - ..., the operations of the right-looking elimination in the same order.
  * Returns 0 when a pivot is not above tol * max|A_ij|, which includes a NaN or Inf anywhere in the block (see
  * symgen/codegen/backends/c/solve.py).  The pivot search and the row swap have no data-dependent branch. */
-static int panda_lu_factor(panda_real JA[147], panda_real *pivot[3], panda_real inv_diag[3],
+static int panda_lu_factor(panda_real JA[98], panda_real *pivot[3], panda_real inv_diag[3],
                            panda_real tol) {
     panda_real s0 = 0.0, s1 = 0.0, limit, big, inv, pivot_value, a, v0, v1, v2;
     panda_real *A = JA + 49, *r0 = A, *r1 = A + 7, *r2 = A + 14, *best;   /* JA: J-bar, then A */
@@ -12016,10 +12016,10 @@ static int panda_lu_factor(panda_real JA[147], panda_real *pivot[3], panda_real 
 }
 
 /* x = J-bar^-1 b with the block's factors (b is not changed): the selections read off, t = the block rows of b
- * less the selected joints (written 49 after the rows in LU), then forward and back substitution reading t
+ * less the selected joints (written in column 2 of its row, unused in LU), then forward and back substitution reading t
  * and the rows through the row pointers (row 0 of U in J-bar, 49 before); each row's sum in a local, the
  * unknown solved last subtracted last (it ends the chain of dependent operations). */
-static void panda_solve(panda_real LU[98], panda_real *const pivot[3], const panda_real inv_diag[3],
+static void panda_solve(panda_real LU[49], panda_real *const pivot[3], const panda_real inv_diag[3],
                         const panda_real Jbar[49], const panda_real b[7], panda_real x[7]) {
     panda_real y0, y1, y2;
     const panda_real *r0, *r1, *r2;
@@ -12027,15 +12027,15 @@ static void panda_solve(panda_real LU[98], panda_real *const pivot[3], const pan
     x[4] = b[4];
     x[5] = b[5];
     x[6] = b[6];
-    LU[49] = b[0] - Jbar[2] * x[2] - Jbar[4] * x[4] - Jbar[5] * x[5];
-    LU[56] = b[1] - Jbar[9] * x[2] - Jbar[11] * x[4] - Jbar[12] * x[5];
-    LU[63] = b[2] - Jbar[16] * x[2] - Jbar[18] * x[4] - Jbar[19] * x[5];
+    LU[2] = b[0] - Jbar[2] * x[2] - Jbar[4] * x[4] - Jbar[5] * x[5];
+    LU[9] = b[1] - Jbar[9] * x[2] - Jbar[11] * x[4] - Jbar[12] * x[5];
+    LU[16] = b[2] - Jbar[16] * x[2] - Jbar[18] * x[4] - Jbar[19] * x[5];
     r0 = pivot[0];
-    y0 = r0[49];
+    y0 = r0[2];
     r1 = pivot[1];
-    y1 = r1[49] - r1[0] * y0;
+    y1 = r1[2] - r1[0] * y0;
     r2 = pivot[2];
-    y2 = r2[49] - r2[0] * y0 - r2[1] * y1;
+    y2 = r2[2] - r2[0] * y0 - r2[1] * y1;
     y2 = y2 * inv_diag[2];
     x[3] = y2;
     y1 = (y1 - r1[3] * y2) * inv_diag[1];
@@ -12124,7 +12124,7 @@ static PANDA_COLD int panda_hold(panda_state *s, const panda_real q[7], const pa
 static int panda_step_into(panda_state *s, const panda_real q[7], const panda_real qd[7],
                           const panda_real xbar_d[7], const panda_real xbar_d_dot[7],
                           const panda_real xbar_d_ddot[7], panda_real tau[restrict 7]) {
-    panda_real JA[147], *const Jbar = JA, *const LU = JA + 49;   /* J-bar, A, t: lu_factor, solve */
+    panda_real JA[98], *const Jbar = JA, *const LU = JA + 49;   /* J-bar, A, t: lu_factor, solve */
     panda_real *pivot[3];
     panda_real xbar[7], Jbar_dot_qr_d[7], inv_diag[3];
     panda_real frame[37];           /* joint axes, J-bar's point columns, R, E^-1 */

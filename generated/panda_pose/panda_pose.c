@@ -12925,15 +12925,15 @@ static panda_pose_real panda_pose_wrap_angle(panda_pose_real e) {
  * det J-bar = +-(prod c) det(block): J-bar is singular exactly when the block is.
  */
 
-/* PA = LU with partial pivoting of the block of J-bar, read where it is: JA holds J-bar, A and solve's t, each in
- * J-bar's layout (row r, joint j at r * 7 + j); A receives unit-diagonal L left of the diagonal and U right of
+/* PA = LU with partial pivoting of the block of J-bar, read where it is: JA holds J-bar, then A in J-bar's layout
+ * (row r, joint j at r * 7 + j); A receives unit-diagonal L left of the diagonal and U right of
  * it in the block's own rows (which are not moved: pivot[i] points at the row that became row i in A); row 0 of
  * U is the block's row in J-bar as it is (a row pointer's entry in J-bar is 49 before it in JA).
  * 1 / U_kk in inv_diag (one division per column; the diagonal is not kept).  Left-looking: each entry is its
  * whole chain a - l0 u0 - l1 u1 - ..., the operations of the right-looking elimination in the same order.
  * Returns 0 when a pivot is not above tol * max|A_ij|, which includes a NaN or Inf anywhere in the block (see
  * symgen/codegen/backends/c/solve.py).  The pivot search and the row swap have no data-dependent branch. */
-static int panda_pose_lu_factor(panda_pose_real JA[147], panda_pose_real *pivot[6], panda_pose_real inv_diag[6],
+static int panda_pose_lu_factor(panda_pose_real JA[98], panda_pose_real *pivot[6], panda_pose_real inv_diag[6],
                                 panda_pose_real tol) {
     panda_pose_real hi0 = 0.0, hi1 = 0.0, lo0 = 0.0, lo1 = 0.0, limit, big, inv, pivot_value, a, v0, v1, v2, v3, v4, v5;
     panda_pose_real *A = JA + 49, *r0 = A, *r1 = A + 7, *r2 = A + 14, *r3 = A + 21, *r4 = A + 28, *r5 = A + 35, *best;   /* JA: J-bar, then A */
@@ -13100,32 +13100,32 @@ static int panda_pose_lu_factor(panda_pose_real JA[147], panda_pose_real *pivot[
 }
 
 /* x = J-bar^-1 b with the block's factors (b is not changed): the selections read off, t = the block rows of b
- * less the selected joints (written 49 after the rows in LU), then forward and back substitution reading t
+ * less the selected joints (written in column 2 of its row, unused in LU), then forward and back substitution reading t
  * and the rows through the row pointers (row 0 of U in J-bar, 49 before); each row's sum in a local, the
  * unknown solved last subtracted last (it ends the chain of dependent operations). */
-static void panda_pose_solve(panda_pose_real LU[98], panda_pose_real *const pivot[6], const panda_pose_real inv_diag[6],
+static void panda_pose_solve(panda_pose_real LU[49], panda_pose_real *const pivot[6], const panda_pose_real inv_diag[6],
                              const panda_pose_real Jbar[49], const panda_pose_real b[7], panda_pose_real x[7]) {
     panda_pose_real y0, y1, y2, y3, y4, y5;
     const panda_pose_real *r0, *r1, *r2, *r3, *r4, *r5;
     x[2] = b[6];
-    LU[49] = b[0] - Jbar[2] * x[2];
-    LU[56] = b[1] - Jbar[9] * x[2];
-    LU[63] = b[2] - Jbar[16] * x[2];
-    LU[70] = b[3] - Jbar[23] * x[2];
-    LU[77] = b[4] - Jbar[30] * x[2];
-    LU[84] = b[5] - Jbar[37] * x[2];
+    LU[2] = b[0] - Jbar[2] * x[2];
+    LU[9] = b[1] - Jbar[9] * x[2];
+    LU[16] = b[2] - Jbar[16] * x[2];
+    LU[23] = b[3] - Jbar[23] * x[2];
+    LU[30] = b[4] - Jbar[30] * x[2];
+    LU[37] = b[5] - Jbar[37] * x[2];
     r0 = pivot[0];
-    y0 = r0[49];
+    y0 = r0[2];
     r1 = pivot[1];
-    y1 = r1[49] - r1[0] * y0;
+    y1 = r1[2] - r1[0] * y0;
     r2 = pivot[2];
-    y2 = r2[49] - r2[0] * y0 - r2[1] * y1;
+    y2 = r2[2] - r2[0] * y0 - r2[1] * y1;
     r3 = pivot[3];
-    y3 = r3[49] - r3[0] * y0 - r3[1] * y1 - r3[3] * y2;
+    y3 = r3[2] - r3[0] * y0 - r3[1] * y1 - r3[3] * y2;
     r4 = pivot[4];
-    y4 = r4[49] - r4[0] * y0 - r4[1] * y1 - r4[3] * y2 - r4[4] * y3;
+    y4 = r4[2] - r4[0] * y0 - r4[1] * y1 - r4[3] * y2 - r4[4] * y3;
     r5 = pivot[5];
-    y5 = r5[49] - r5[0] * y0 - r5[1] * y1 - r5[3] * y2 - r5[4] * y3 - r5[5] * y4;
+    y5 = r5[2] - r5[0] * y0 - r5[1] * y1 - r5[3] * y2 - r5[4] * y3 - r5[5] * y4;
     y5 = y5 * inv_diag[5];
     x[6] = y5;
     y4 = (y4 - r4[6] * y5) * inv_diag[4];
@@ -13220,7 +13220,7 @@ static PANDA_POSE_COLD int panda_pose_hold(panda_pose_state *s, const panda_pose
 static int panda_pose_step_into(panda_pose_state *s, const panda_pose_real q[7], const panda_pose_real qd[7],
                                const panda_pose_real xbar_d[7], const panda_pose_real xbar_d_dot[7],
                                const panda_pose_real xbar_d_ddot[7], panda_pose_real tau[restrict 7]) {
-    panda_pose_real JA[147], *const Jbar = JA, *const LU = JA + 49;   /* J-bar, A, t: lu_factor, solve */
+    panda_pose_real JA[98], *const Jbar = JA, *const LU = JA + 49;   /* J-bar, A, t: lu_factor, solve */
     panda_pose_real *pivot[6];
     panda_pose_real xbar[7], Jbar_dot_qr_d[7], inv_diag[6];
     panda_pose_real frame[44];           /* joint axes, J-bar's point columns, R, E^-1 */

@@ -1890,15 +1890,15 @@ int planar3_check(const planar3_state *s) {
  * no row of J-bar is a joint selection, so the block is J-bar itself.
  */
 
-/* PA = LU with partial pivoting of the block of J-bar, read where it is: JA holds J-bar, A and solve's t, each in
- * J-bar's layout (row r, joint j at r * 3 + j); A receives unit-diagonal L left of the diagonal and U right of
+/* PA = LU with partial pivoting of the block of J-bar, read where it is: JA holds J-bar, then A in J-bar's layout
+ * (row r, joint j at r * 3 + j) and solve's t; A receives unit-diagonal L left of the diagonal and U right of
  * it in the block's own rows (which are not moved: pivot[i] points at the row that became row i in A); row 0 of
  * U is the block's row in J-bar as it is (a row pointer's entry in J-bar is 9 before it in JA).
  * 1 / U_kk in inv_diag (one division per column; the diagonal is not kept).  Left-looking: each entry is its
  * whole chain a - l0 u0 - l1 u1 - ..., the operations of the right-looking elimination in the same order.
  * Returns 0 when a pivot is not above tol * max|A_ij|, which includes a NaN or Inf anywhere in the block (see
  * symgen/codegen/backends/c/solve.py).  The pivot search and the row swap have no data-dependent branch. */
-static int planar3_lu_factor(planar3_real JA[27], planar3_real *pivot[3], planar3_real inv_diag[3],
+static int planar3_lu_factor(planar3_real JA[25], planar3_real *pivot[3], planar3_real inv_diag[3],
                              planar3_real tol) {
     planar3_real s0 = 0.0, s1 = 0.0, limit, big, inv, pivot_value, a, v0, v1, v2;
     planar3_real *A = JA + 9, *r0 = A, *r1 = A + 3, *r2 = A + 6, *best;   /* JA: J-bar, then A */
@@ -1955,10 +1955,10 @@ static int planar3_lu_factor(planar3_real JA[27], planar3_real *pivot[3], planar
 }
 
 /* x = J-bar^-1 b with the block's factors (b is not changed): the selections read off, t = the block rows of b
- * less the selected joints (written 9 after the rows in LU), then forward and back substitution reading t
+ * less the selected joints (written 9 after its row in LU), then forward and back substitution reading t
  * and the rows through the row pointers (row 0 of U in J-bar, 9 before); each row's sum in a local, the
  * unknown solved last subtracted last (it ends the chain of dependent operations). */
-static void planar3_solve(planar3_real LU[18], planar3_real *const pivot[3], const planar3_real inv_diag[3],
+static void planar3_solve(planar3_real LU[16], planar3_real *const pivot[3], const planar3_real inv_diag[3],
                           const planar3_real Jbar[9], const planar3_real b[3], planar3_real x[3]) {
     planar3_real y0, y1, y2;
     const planar3_real *r0, *r1, *r2;
@@ -2054,7 +2054,7 @@ static PLANAR3_COLD int planar3_hold(planar3_state *s, const planar3_real q[3], 
 static int planar3_step_into(planar3_state *s, const planar3_real q[3], const planar3_real qd[3],
                             const planar3_real xbar_d[3], const planar3_real xbar_d_dot[3],
                             const planar3_real xbar_d_ddot[3], planar3_real tau[restrict 3]) {
-    planar3_real JA[27], *const Jbar = JA, *const LU = JA + 9;   /* J-bar, A, t: lu_factor, solve */
+    planar3_real JA[25], *const Jbar = JA, *const LU = JA + 9;   /* J-bar, A, t: lu_factor, solve */
     planar3_real *pivot[3];
     planar3_real xbar[3], Jbar_dot_qr_d[3], inv_diag[3];
     planar3_real frame[6];           /* joint axes, J-bar's point columns, R, E^-1 */

@@ -2951,15 +2951,15 @@ int planar4_check(const planar4_state *s) {
  * det J-bar = +-(prod c) det(block): J-bar is singular exactly when the block is.
  */
 
-/* PA = LU with partial pivoting of the block of J-bar, read where it is: JA holds J-bar, A and solve's t, each in
- * J-bar's layout (row r, joint j at r * 4 + j); A receives unit-diagonal L left of the diagonal and U right of
+/* PA = LU with partial pivoting of the block of J-bar, read where it is: JA holds J-bar, then A in J-bar's layout
+ * (row r, joint j at r * 4 + j); A receives unit-diagonal L left of the diagonal and U right of
  * it in the block's own rows (which are not moved: pivot[i] points at the row that became row i in A); row 0 of
  * U is the block's row in J-bar as it is (a row pointer's entry in J-bar is 16 before it in JA).
  * 1 / U_kk in inv_diag (one division per column; the diagonal is not kept).  Left-looking: each entry is its
  * whole chain a - l0 u0 - l1 u1 - ..., the operations of the right-looking elimination in the same order.
  * Returns 0 when a pivot is not above tol * max|A_ij|, which includes a NaN or Inf anywhere in the block (see
  * symgen/codegen/backends/c/solve.py).  The pivot search and the row swap have no data-dependent branch. */
-static int planar4_lu_factor(planar4_real JA[48], planar4_real *pivot[3], planar4_real inv_diag[3],
+static int planar4_lu_factor(planar4_real JA[32], planar4_real *pivot[3], planar4_real inv_diag[3],
                              planar4_real tol) {
     planar4_real s0 = 0.0, s1 = 0.0, limit, big, inv, pivot_value, a, v0, v1, v2;
     planar4_real *A = JA + 16, *r0 = A, *r1 = A + 4, *r2 = A + 8, *best;   /* JA: J-bar, then A */
@@ -3016,23 +3016,23 @@ static int planar4_lu_factor(planar4_real JA[48], planar4_real *pivot[3], planar
 }
 
 /* x = J-bar^-1 b with the block's factors (b is not changed): the selections read off, t = the block rows of b
- * less the selected joints (written 16 after the rows in LU), then forward and back substitution reading t
+ * less the selected joints (written in column 1 of its row, unused in LU), then forward and back substitution reading t
  * and the rows through the row pointers (row 0 of U in J-bar, 16 before); each row's sum in a local, the
  * unknown solved last subtracted last (it ends the chain of dependent operations). */
-static void planar4_solve(planar4_real LU[32], planar4_real *const pivot[3], const planar4_real inv_diag[3],
+static void planar4_solve(planar4_real LU[16], planar4_real *const pivot[3], const planar4_real inv_diag[3],
                           const planar4_real Jbar[16], const planar4_real b[4], planar4_real x[4]) {
     planar4_real y0, y1, y2;
     const planar4_real *r0, *r1, *r2;
     x[1] = b[3];
-    LU[16] = b[0] - Jbar[1] * x[1];
-    LU[20] = b[1] - Jbar[5] * x[1];
-    LU[24] = b[2] - Jbar[9] * x[1];
+    LU[1] = b[0] - Jbar[1] * x[1];
+    LU[5] = b[1] - Jbar[5] * x[1];
+    LU[9] = b[2] - Jbar[9] * x[1];
     r0 = pivot[0];
-    y0 = r0[16];
+    y0 = r0[1];
     r1 = pivot[1];
-    y1 = r1[16] - r1[0] * y0;
+    y1 = r1[1] - r1[0] * y0;
     r2 = pivot[2];
-    y2 = r2[16] - r2[0] * y0 - r2[2] * y1;
+    y2 = r2[1] - r2[0] * y0 - r2[2] * y1;
     y2 = y2 * inv_diag[2];
     x[3] = y2;
     y1 = (y1 - r1[3] * y2) * inv_diag[1];
@@ -3118,7 +3118,7 @@ static PLANAR4_COLD int planar4_hold(planar4_state *s, const planar4_real q[4], 
 static int planar4_step_into(planar4_state *s, const planar4_real q[4], const planar4_real qd[4],
                             const planar4_real xbar_d[4], const planar4_real xbar_d_dot[4],
                             const planar4_real xbar_d_ddot[4], planar4_real tau[restrict 4]) {
-    planar4_real JA[48], *const Jbar = JA, *const LU = JA + 16;   /* J-bar, A, t: lu_factor, solve */
+    planar4_real JA[32], *const Jbar = JA, *const LU = JA + 16;   /* J-bar, A, t: lu_factor, solve */
     planar4_real *pivot[3];
     planar4_real xbar[4], Jbar_dot_qr_d[4], inv_diag[3];
     planar4_real frame[8];           /* joint axes, J-bar's point columns, R, E^-1 */

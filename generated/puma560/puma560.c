@@ -9541,15 +9541,15 @@ int puma560_check(const puma560_state *s) {
  * det J-bar = +-(prod c) det(block): J-bar is singular exactly when the block is.
  */
 
-/* PA = LU with partial pivoting of the block of J-bar, read where it is: JA holds J-bar, A and solve's t, each in
- * J-bar's layout (row r, joint j at r * 6 + j); A receives unit-diagonal L left of the diagonal and U right of
+/* PA = LU with partial pivoting of the block of J-bar, read where it is: JA holds J-bar, then A in J-bar's layout
+ * (row r, joint j at r * 6 + j); A receives unit-diagonal L left of the diagonal and U right of
  * it in the block's own rows (which are not moved: pivot[i] points at the row that became row i in A); row 0 of
  * U is the block's row in J-bar as it is (a row pointer's entry in J-bar is 36 before it in JA).
  * 1 / U_kk in inv_diag (one division per column; the diagonal is not kept).  Left-looking: each entry is its
  * whole chain a - l0 u0 - l1 u1 - ..., the operations of the right-looking elimination in the same order.
  * Returns 0 when a pivot is not above tol * max|A_ij|, which includes a NaN or Inf anywhere in the block (see
  * symgen/codegen/backends/c/solve.py).  The pivot search and the row swap have no data-dependent branch. */
-static int puma560_lu_factor(puma560_real JA[108], puma560_real *pivot[3], puma560_real inv_diag[3],
+static int puma560_lu_factor(puma560_real JA[72], puma560_real *pivot[3], puma560_real inv_diag[3],
                              puma560_real tol) {
     puma560_real s0 = 0.0, s1 = 0.0, limit, big, inv, pivot_value, a, v0, v1, v2;
     puma560_real *A = JA + 36, *r0 = A, *r1 = A + 6, *r2 = A + 12, *best;   /* JA: J-bar, then A */
@@ -9606,25 +9606,25 @@ static int puma560_lu_factor(puma560_real JA[108], puma560_real *pivot[3], puma5
 }
 
 /* x = J-bar^-1 b with the block's factors (b is not changed): the selections read off, t = the block rows of b
- * less the selected joints (written 36 after the rows in LU), then forward and back substitution reading t
+ * less the selected joints (written in column 3 of its row, unused in LU), then forward and back substitution reading t
  * and the rows through the row pointers (row 0 of U in J-bar, 36 before); each row's sum in a local, the
  * unknown solved last subtracted last (it ends the chain of dependent operations). */
-static void puma560_solve(puma560_real LU[72], puma560_real *const pivot[3], const puma560_real inv_diag[3],
+static void puma560_solve(puma560_real LU[36], puma560_real *const pivot[3], const puma560_real inv_diag[3],
                           const puma560_real Jbar[36], const puma560_real b[6], puma560_real x[6]) {
     puma560_real y0, y1, y2;
     const puma560_real *r0, *r1, *r2;
     x[3] = b[3];
     x[4] = b[4];
     x[5] = b[5];
-    LU[36] = b[0] - Jbar[3] * x[3] - Jbar[4] * x[4];
-    LU[42] = b[1] - Jbar[9] * x[3] - Jbar[10] * x[4];
-    LU[48] = b[2] - Jbar[15] * x[3] - Jbar[16] * x[4];
+    LU[3] = b[0] - Jbar[3] * x[3] - Jbar[4] * x[4];
+    LU[9] = b[1] - Jbar[9] * x[3] - Jbar[10] * x[4];
+    LU[15] = b[2] - Jbar[15] * x[3] - Jbar[16] * x[4];
     r0 = pivot[0];
-    y0 = r0[36];
+    y0 = r0[3];
     r1 = pivot[1];
-    y1 = r1[36] - r1[0] * y0;
+    y1 = r1[3] - r1[0] * y0;
     r2 = pivot[2];
-    y2 = r2[36] - r2[0] * y0 - r2[1] * y1;
+    y2 = r2[3] - r2[0] * y0 - r2[1] * y1;
     y2 = y2 * inv_diag[2];
     x[2] = y2;
     y1 = (y1 - r1[2] * y2) * inv_diag[1];
@@ -9712,7 +9712,7 @@ static PUMA560_COLD int puma560_hold(puma560_state *s, const puma560_real q[6], 
 static int puma560_step_into(puma560_state *s, const puma560_real q[6], const puma560_real qd[6],
                             const puma560_real xbar_d[6], const puma560_real xbar_d_dot[6],
                             const puma560_real xbar_d_ddot[6], puma560_real tau[restrict 6]) {
-    puma560_real JA[108], *const Jbar = JA, *const LU = JA + 36;   /* J-bar, A, t: lu_factor, solve */
+    puma560_real JA[72], *const Jbar = JA, *const LU = JA + 36;   /* J-bar, A, t: lu_factor, solve */
     puma560_real *pivot[3];
     puma560_real xbar[6], Jbar_dot_qr_d[6], inv_diag[3];
     puma560_real frame[30];           /* joint axes, J-bar's point columns, R, E^-1 */
