@@ -261,14 +261,16 @@ def print_table(flags: str, arms: dict) -> None:
 
 # -- the docs' tables (benchmarks/tables.py rewrites them between marker comments) -----------------------
 FUNCTION_ROWS = ("M", "Vm", "G", "ID_tau", "bias", "Y", "step", "step_rnea")
-# callgrind kernels: (label, generated, Pinocchio)
-CALLGRIND_ROWS = (("M / crba", "gen_M", "pin_crba"), ("Vm / computeCoriolisMatrix", "gen_Vm", "pin_coriolis"),
-                  ("G / computeGeneralizedGravity", "gen_G", "pin_gravity"), ("tau / rnea", "gen_id_tau", "pin_rnea"),
-                  ("h / nonLinearEffects", "gen_bias", "pin_nle"),
-                  ("Y / computeJointTorqueRegressor", "gen_Y", "pin_regressor"),
-                  ("step / assembled step", "gen_step", "pin_step"),
-                  ("Y·φ (composite) / rnea", "gen_id_Y", "pin_rnea"),
-                  ("M, Vm, G (composite) / rnea", "gen_id_MVG", "pin_rnea"))
+# callgrind kernels: (row the driver times, label in the docs' table, generated kernel, Pinocchio kernel)
+CALLGRIND_ROWS = (("M", "M / crba", "gen_M", "pin_crba"),
+                  ("Vm", "Vm / computeCoriolisMatrix", "gen_Vm", "pin_coriolis"),
+                  ("G", "G / computeGeneralizedGravity", "gen_G", "pin_gravity"),
+                  ("ID_tau", "tau / rnea", "gen_id_tau", "pin_rnea"),
+                  ("bias", "h / nonLinearEffects", "gen_bias", "pin_nle"),
+                  ("Y", "Y / computeJointTorqueRegressor", "gen_Y", "pin_regressor"),
+                  ("step", "step / assembled step", "gen_step", "pin_step"),
+                  ("ID_Yphi", "Y·φ (composite) / rnea", "gen_id_Y", "pin_rnea"),
+                  ("ID_MVG", "M, Vm, G (composite) / rnea", "gen_id_MVG", "pin_rnea"))
 
 
 def _ratio(row: dict) -> str:
@@ -314,7 +316,7 @@ def callgrind_table(result: dict, flags: str = "-O2") -> str:
     arms = {arm: res["callgrind_per_call"] for arm, res in result["runs"][flags].items()
             if "Ir" in next(iter(res.get("callgrind_per_call", {"": {}}).values()), {})}
     lines = ["| kernel, generated / Pinocchio | " + " | ".join(arms) + " |", "| --- |" + " ---: |" * len(arms)]
-    for label, gen, pin in CALLGRIND_ROWS:
+    for _, label, gen, pin in CALLGRIND_ROWS:
         if not all(gen in counts for counts in arms.values()):
             continue  # counted before the row existed
         cells = [f"{counts[gen]['Ir']:.0f} / {counts[pin]['Ir']:.0f}" for counts in arms.values()]
@@ -348,10 +350,27 @@ def target_misses(flags: str, arms: dict) -> list[str]:
                           f"(fastest batch {step['generated_min_ns']:.0f} ns)")
         versus = res["ns_per_call"].get("step_rnea")
         if res["n"] == 7 and versus and flags in STEP_RNEA_TARGETS and versus["ratio"] > STEP_RNEA_TARGETS[flags]:
+            counts = res.get("callgrind_per_call", {})
+            counted = (f"; instructions {counts['gen_step']['Ir']:.0f} vs {counts['pin_rnea']['Ir']:.0f}"
+                     if {"gen_step", "pin_rnea"} <= counts.keys() else "")
             misses.append(f"{arm} step / rnea: {versus['ratio']:.2f}x > {STEP_RNEA_TARGETS[flags]} "
                           f"({versus['generated_ns']:.0f} vs {versus['pinocchio_ns']:.0f} ns; ratio of the minima "
-                          f"{versus['min_ratio']:.2f}, median of the paired ratios {versus['paired_ratio']:.2f})")
+                          f"{versus['min_ratio']:.2f}, median of the paired ratios {versus['paired_ratio']:.2f}"
+                          f"{counted})")
     return misses
+
+
+def ns_per_instruction(res: dict) -> dict[str, tuple[float, float]]:
+    """Per timed pair whose kernels callgrind counted: ns per instruction of the generated side and of
+    Pinocchio's, this run's medians over its counts.  Their quotient is the pair's time ratio over its
+    instruction ratio: below 1 where the generated straight-line code runs more instructions per ns than
+    Pinocchio's loops (a quiet machine), near 1 where both run alike (docs/performance.md)."""
+    counts, timed = res.get("callgrind_per_call", {}), res["ns_per_call"]
+    pairs = {timed_row: (gen, pin) for timed_row, _, gen, pin in CALLGRIND_ROWS}
+    pairs["step_rnea"] = ("gen_step", "pin_rnea")
+    return {label: (timed[label]["generated_ns"] / counts[gen]["Ir"], timed[label]["pinocchio_ns"] / counts[pin]["Ir"])
+            for label, (gen, pin) in pairs.items()
+            if label in timed and "pinocchio_ns" in timed[label] and {gen, pin} <= counts.keys()}
 
 
 def main() -> int:
@@ -416,6 +435,9 @@ def main() -> int:
                         print(f"  {value}")
                         continue
                     print(f"  {key:<18}{value['Ir']:12.0f}{value['I1mr']:10.1f}{value['D1mr']:10.1f}")
+                print("  ns per instruction in this run, generated / Pinocchio (time ratio over instruction ratio):")
+                for label, (gen, pin) in ns_per_instruction(res).items():
+                    print(f"  {label:<18}{gen:8.4f} / {pin:.4f} ({gen / pin:.2f})")
     print(f"\n{result['uptime_after']}")
     out = Path(args.json)
     out.parent.mkdir(parents=True, exist_ok=True)
