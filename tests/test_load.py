@@ -215,9 +215,11 @@ def test_cache_is_reused_and_private(private_cache: Path):
     assert first.compiled and oct(private_cache.stat().st_mode & 0o777) == "0o700"
     (entry,) = entries(private_cache)
     assert entry == first.library and entry.stat().st_mode & 0o077 == 0 and cache_folder() == private_cache
-    mtime = entry.stat().st_mtime_ns
+    built = entry.stat()
     second = symgen.load(GENERATED / "planar3")
-    assert not second.compiled and entry.stat().st_mtime_ns == mtime and entries(private_cache) == [entry]
+    reused = entry.stat()  # the same file (a rebuild renames a new one into place), marked used (cache_prune.py)
+    assert not second.compiled and reused.st_ino == built.st_ino and entries(private_cache) == [entry]
+    assert reused.st_mtime_ns >= built.st_mtime_ns
     assert [p.name for p in private_cache.iterdir() if p.suffix == ".tmp"] == []
     q = np.linspace(-1, 1, 3)
     assert np.array_equal(second.jbar(q), first.jbar(q))

@@ -9,6 +9,7 @@ Pipeline (one module per step):
   compile.py       compile the C (verification's split build, the library `symgen.load` caches)
   cmodule.py       the C through ctypes from the json's layout (`CModule`); `symgen.load`
   cache.py         the per-user cache of compiled libraries; reading an output folder
+  cache_prune.py   the cache kept bounded (least recently used entries first)
   verify.py        compare with the symbolic model and a NumPy step (C through cmodule.py)
   generate.py      the whole job, metadata, and the atomic write of the output folder
 

@@ -8,10 +8,11 @@ The cache (issue 16, item 5): `$XDG_CACHE_HOME/symgen` or `~/.cache/symgen`, cre
 0700.  The folder and every entry must be owned by the current user and not writable by
 group or others; nothing is followed through a symbolic link (O_NOFOLLOW, checks on the
 open descriptor); an entry is written to a temporary name and renamed into place, so a
-concurrent or interrupted build never leaves half a library under the final name.
+concurrent or interrupted build never leaves half a library under the final name.  A hit marks
+the entry used, a build prunes the least recently used entries (cache_prune.py).
 
 May import: errors, interrupt, output (the folder lock and metadata test), the modules of its own package (compile,
-layout_check); nothing else of symgen.
+layout_check, cache_prune); nothing else of symgen.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from pathlib import Path
 from .. import interrupt
 from ..errors import GenerationError, HostEnvironmentError, printable
 from ..output import outputs_in, settled
+from .cache_prune import mark_used, max_bytes, prune
 from .compile import compile_flags, compile_library, find_compiler
 from .layout_check import layout_problem, name_problem
 
@@ -61,6 +63,7 @@ def cached_library(folder: Path, optimisation: str) -> tuple[dict, Path, ctypes.
     """The C of ``folder`` compiled at ``optimisation``, loaded from the cache (built into it first
     when absent): (<name>.json, the cache entry, the loaded library, whether this call compiled it)."""
     meta, sources = _read_output_folder(folder)
+    max_bytes()  # a malformed SYMGEN_CACHE_MAX_MB is refused before anything is built
     compiler = find_compiler()
     flags = compile_flags(meta["options"]["real"], optimisation)
     key = _cache_key(sources, shutil.which(compiler) or compiler, flags)
@@ -76,6 +79,9 @@ def cached_library(folder: Path, optimisation: str) -> tuple[dict, Path, ctypes.
             if fd is None:
                 raise CacheError(f"{cache_folder() / entry}: the cache entry changed while it was built "
                                  "(another symgen.load?); try again")
+            prune(str(cache_folder()), keep=entry)
+        else:
+            mark_used(fd)
         handle = _dlopen(fd, cache_folder() / entry)
     finally:
         os.close(directory)

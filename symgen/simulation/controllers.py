@@ -22,7 +22,8 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from ..codegen.cache import GeneratedFolderError, private_cache_folder
+from ..codegen.cache import GeneratedFolderError, cache_folder, private_cache_folder
+from ..codegen.cache_prune import mark_used, max_bytes, prune
 from ..codegen.cmodule import load
 from ..codegen.digest import controller_sha256, generator_sha256
 from ..description import Robot
@@ -52,6 +53,7 @@ def checked_generated_folder(robot: Robot, folder: str | Path | None = None, log
     from ..codegen import GenerateOptions, generate, write_output
 
     digest = controller_sha256(robot)
+    max_bytes()  # a malformed SYMGEN_CACHE_MAX_MB is refused before anything is generated
     cached = cache_entry(robot)
     why = None
     if folder is not None:
@@ -67,6 +69,7 @@ def checked_generated_folder(robot: Robot, folder: str | Path | None = None, log
             raise GeneratedFolderError(f"{exc} (a cache entry: delete {cached}/ to regenerate it)") from None
         problem = reuse_problem(entry, digest)
         if problem is None:
+            mark_used(str(cached))
             return entry
         why = why or f"the cache entry {cached}/ {problem}"
     if log is not None:
@@ -75,6 +78,7 @@ def checked_generated_folder(robot: Robot, folder: str | Path | None = None, log
     code = generate(robot, GenerateOptions(real="double", languages=("c", "python")))
     write_output(code, cached)
     make_private(cached, code.metadata)
+    prune(str(cache_folder()), keep=f"{cached.parent.name}/{cached.name}")
     return checked_folder(cached, robot.name)
 
 
