@@ -63,5 +63,14 @@ def _main(argv: list[str] | None, exit_on_interrupt: bool) -> int:
 
 
 def entry() -> None:
-    """The `symgen` console script."""
-    sys.exit(main(exit_on_interrupt=True))
+    """The `symgen` console script.  The process ends as soon as the command has returned and its
+    output is flushed: every file the command writes is closed by then, and the interpreter's
+    teardown would only free the symbolic and CasADi graphs object by object (0.35-0.4 s after a
+    7-DOF `symgen generate`, docs/performance.md)."""
+    status = main(exit_on_interrupt=True)
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe (`| head`) or stream: nothing more can be said
+            pass
+    os._exit(status)
