@@ -4,7 +4,8 @@ At random states, every generated function (C through ctypes, and the Python mod
 is compared with the symbolic model evaluated by SymEngine (an evaluation path that
 does not go through CasADi), M, Vm, G at the nominal φ also with the directly derived
 model, and `step` with the NumPy transcription `controller.reference_outcome` (statuses first).
-Errors are relative to the largest magnitude the reference takes over the samples.
+Errors are relative to the largest magnitude the reference takes over the samples (for Vm and h at
+least a rounding-sized share of M's: `SCALED_BY_INERTIA`).
 
 May import: controller, derivation, errors, numeric, the modules of its own package.
 """
@@ -29,6 +30,15 @@ from .kernel import Kernel
 
 TOLERANCE = {"double": 1e-10, "float": 1e-4}
 SAMPLES = 50
+# Vm and h can vanish identically while the arm's inertia does not (coaxial first joints; a link
+# length of 10 nm leaves them ~1e-9 of M): their evaluations then differ by rounding alone, about
+# eps x the inertia terms they sum, and relative to their own size that is any number (1.2 for the
+# coaxial two-link arm).  Their errors are therefore relative to at least the size at which
+# ROUNDING_TERMS ulps of M's largest entry reach the tolerance; a wrong term, of the size of the terms
+# themselves, still fails.
+SCALED_BY_INERTIA = ("Vm", "bias")
+ROUNDING_TERMS = 100
+EPSILON = {"double": float(np.finfo(np.float64).eps), "float": float(np.finfo(np.float32).eps)}
 
 
 class VerificationError(GenerationError):
@@ -66,11 +76,11 @@ def c_metadata(kernels: list[Kernel], params, real: str) -> dict:
             "layout": function_layout(kernels), "state": state_layout(robot.name, real, robot.n, params.p)}
 
 
-def relative_error(values: list[np.ndarray], reference: list[np.ndarray]) -> float:
-    """max |v − r| over the samples, over max |r| (absolute where the reference is all zero)."""
+def relative_error(values: list[np.ndarray], reference: list[np.ndarray], floor: float = 0.0) -> float:
+    """max |v − r| over the samples, over max |r| or ``floor`` if larger (absolute where both are zero)."""
     if not all(np.isfinite(v).all() for v in values):
         return float("inf")
-    scale = max(float(np.abs(r).max()) for r in reference)
+    scale = max(floor, *(float(np.abs(r).max()) for r in reference))
     diff = max(float(np.abs(v - r).max()) for v, r in zip(values, reference, strict=True))
     return diff / scale if scale > 0 else diff
 
@@ -175,11 +185,16 @@ def verify(derivation: Derivation, kernels: list[Kernel], code: BuiltCode, real:
     result = Verification(stack_bytes=code.stack_bytes, compiler=code.compiler, reduced=code.reduced)
     c, py = code.c, code.python
     by_name = {k.name: k for k in kernels}
+    inertia = max((float(np.abs(r).max()) for r in refs.kernels["M"][1]), default=0.0) if "M" in refs.kernels else 0.0
+    floor = ROUNDING_TERMS * EPSILON[real] / TOLERANCE[real] * inertia
     for kernel in kernels:
         samples, reference = refs.kernels[kernel.name]
-        result.errors[kernel.name] = _errors(kernel, samples, reference, c, py)
+        result.errors[kernel.name] = _errors(kernel, samples, reference, c, py,
+                                             floor if kernel.name in SCALED_BY_INERTIA else 0.0)
     for check, (samples, reference) in refs.derived.items():
-        result.errors[check] = _errors(by_name[check.removesuffix("_vs_derived")], samples, reference, c, py)
+        kernel = by_name[check.removesuffix("_vs_derived")]
+        result.errors[check] = _errors(kernel, samples, reference, c, py,
+                                       floor if kernel.name in SCALED_BY_INERTIA else 0.0)
     result.errors.update(_step_errors(derivation, refs.step, c, py))
     worst = result.worst()
     if worst > TOLERANCE[real]:
@@ -189,14 +204,16 @@ def verify(derivation: Derivation, kernels: list[Kernel], code: BuiltCode, real:
 
 
 def _errors(kernel: Kernel, samples: list, reference: list[np.ndarray], c: _KernelCalls | None,
-            py: ModuleType | None) -> dict[str, float]:
-    """Relative error of the C and the Python function of ``kernel`` (all outputs stacked)."""
+            py: ModuleType | None, floor: float = 0.0) -> dict[str, float]:
+    """Relative error of the C and the Python function of ``kernel`` (all outputs stacked; the
+    scale at least ``floor``: `SCALED_BY_INERTIA`)."""
     row = {}
     if c is not None:
         row["c"] = relative_error([np.concatenate([o.ravel() for o in c.call(kernel, *s)]) for s in samples],
-                                  reference)
+                                  reference, floor)
     if py is not None:
-        row["python"] = relative_error([_flat(getattr(py, kernel.python_name)(*s)) for s in samples], reference)
+        row["python"] = relative_error([_flat(getattr(py, kernel.python_name)(*s)) for s in samples], reference,
+                                       floor)
     return row
 
 
