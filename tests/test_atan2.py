@@ -24,7 +24,8 @@ from symgen.codegen.backends.c.atan2 import RANGE, atan2_lines
 from symgen.codegen.backends.c.printer import CPrinter
 from symgen.codegen.compile import share_static_functions
 
-GENERATED = Path(__file__).resolve().parents[1] / "generated"
+REPO_ROOT = Path(__file__).resolve().parents[1]
+GENERATED = REPO_ROOT / "generated"
 
 DRIVER = r"""
 #include <math.h>
@@ -125,6 +126,36 @@ def test_share_static_functions_copies_a_helper_to_the_units_that_call_it():
     assert helper not in new_rest and new_units["arm_xbar"].startswith(helper) and new_units["arm_M"] == units["arm_M"]
     used = rest + "double arm_g(void) {\n    return arm_atan2(1, 1);\n}\n"
     assert helper in share_static_functions(used, units)[0]
+
+
+def test_small_kernels_that_share_a_unit_share_one_atan2(tmp_path: Path):
+    """A small arm with atan2 in its task: x̄, kinematics and the step's kinematics all call
+    `<name>_atan2` and are small enough to share one translation unit of the verification build.
+    Each got its own copy of the helper, so the unit defined it three times and `symgen generate`
+    failed ("does not compile cleanly": found by fuzzing).  The C must now build, verify and match
+    the same task's x̄ computed with NumPy's arctan2."""
+    import yaml
+
+    import symgen
+    from symgen.codegen import GenerateOptions, generate, write_output
+
+    doc = yaml.safe_load((REPO_ROOT / "robots" / "planar3.yaml").read_text())
+    doc["task"] = ["ee_x", "atan2(ee_y, ee_x)"]
+    path = tmp_path / "planar3.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    robot = symgen.load_robot(path)
+    write_output(generate(robot, GenerateOptions(real="double", languages=("c",))), tmp_path / "out")
+    text = (tmp_path / "out" / "planar3.c").read_text()
+    assert text.count("static planar3_real planar3_atan2(") == 1 and text.count("planar3_atan2(") > 3
+    arm = symgen.load(tmp_path / "out")
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        q = rng.uniform(-3, 3, 3)
+        xbar = arm.xbar(q)
+        tip = np.array([0.0, 0.0])
+        for angle, length in zip(np.cumsum(q), (doc["constants"][c] for c in ("l1", "l2", "l3")), strict=True):
+            tip += length * np.array([np.cos(angle), np.sin(angle)])
+        assert abs(xbar[0] - tip[0]) < 1e-14 and abs(xbar[1] - np.arctan2(tip[1], tip[0])) < 1e-14
 
 
 @pytest.mark.parametrize("arm", sorted(p.name for p in GENERATED.iterdir() if p.is_dir()))

@@ -78,15 +78,22 @@ def compile_split(source: Path, library: Path, real: str, functions: Mapping[str
     straight-line functions, whose -O2 compile time grows as instructions x live values (register
     allocation: see docs/performance.md, "Large arms")."""
     compiler, workdir = find_compiler(), library.parent
-    rest, units = share_static_functions(*split_functions(source.read_text(encoding="utf-8"), list(functions)))
+    text, bodies = split_functions(source.read_text(encoding="utf-8"), list(functions))
+    # packed by each function's size with the static functions it calls, as if it were compiled alone;
+    # a unit then gets each static function once, however many of its functions call it
+    _, alone = share_static_functions(text, bodies)
+    packed = pack_units({name: len(unit) for name, unit in alone.items()}, functions)
+    grouped = {names[0] if len(names) == 1 else f"{source.stem}.unit{index}": names
+               for index, names in enumerate(packed)}
+    rest, units = share_static_functions(text, {unit: "\n".join(bodies[n] for n in names)
+                                                for unit, names in grouped.items()})
     header = f'#include "{source.stem}.h"\n\n#include <math.h>\n\n'
     (workdir / f"{source.stem}.rest.c").write_text(rest, encoding="utf-8")
     jobs = [(source.name, "-O2", ["-fsyntax-only"]),
             (f"{source.stem}.rest.c", "-O2", ["-c", "-o", f"{source.stem}.rest.o"])]
     objects = [f"{source.stem}.rest.o"]
-    for index, names in enumerate(pack_units({name: len(text) for name, text in units.items()}, functions)):
-        name = names[0] if len(names) == 1 else f"{source.stem}.unit{index}"
-        (workdir / f"{name}.c").write_text(header + "\n".join(units[n] for n in names), encoding="utf-8")
+    for name, names in grouped.items():
+        (workdir / f"{name}.c").write_text(header + units[name], encoding="utf-8")
         jobs.append((f"{name}.c", functions[names[0]], ["-c", "-o", f"{name}.o"]))
         objects.append(f"{name}.o")
     usage = ["-fstack-usage"] if stack_usage else []
@@ -154,8 +161,9 @@ def split_functions(text: str, names: list[str]) -> tuple[str, dict[str, str]]:
 
 
 def share_static_functions(rest: str, units: dict[str, str]) -> tuple[str, dict[str, str]]:
-    """Each `static` function of ``rest`` (`<name>_atan2`) copied before every unit that calls it, and
-    removed from ``rest`` when nothing left there calls it (-Werror=unused-function)."""
+    """Each `static` function of ``rest`` (`<name>_atan2`) copied once before every unit (a translation
+    unit's text, one function or several) that calls it, and removed from ``rest`` when nothing left
+    there calls it (-Werror=unused-function)."""
     for match in list(re.finditer(r"^static [\w ]*?(\w+)\(", rest, re.M)):
         name = match.group(1)
         start = rest.find(match.group(0))
