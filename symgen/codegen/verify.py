@@ -185,22 +185,27 @@ def verify(derivation: Derivation, kernels: list[Kernel], code: BuiltCode, real:
     result = Verification(stack_bytes=code.stack_bytes, compiler=code.compiler, reduced=code.reduced)
     c, py = code.c, code.python
     by_name = {k.name: k for k in kernels}
-    inertia = max((float(np.abs(r).max()) for r in refs.kernels["M"][1]), default=0.0) if "M" in refs.kernels else 0.0
-    floor = ROUNDING_TERMS * EPSILON[real] / TOLERANCE[real] * inertia
+    floor = _inertia_floor(refs, real)
     for kernel in kernels:
         samples, reference = refs.kernels[kernel.name]
-        result.errors[kernel.name] = _errors(kernel, samples, reference, c, py,
-                                             floor if kernel.name in SCALED_BY_INERTIA else 0.0)
+        result.errors[kernel.name] = _errors(kernel, samples, reference, c, py, floor.get(kernel.name, 0.0))
     for check, (samples, reference) in refs.derived.items():
         kernel = by_name[check.removesuffix("_vs_derived")]
-        result.errors[check] = _errors(kernel, samples, reference, c, py,
-                                       floor if kernel.name in SCALED_BY_INERTIA else 0.0)
+        result.errors[check] = _errors(kernel, samples, reference, c, py, floor.get(kernel.name, 0.0))
     result.errors.update(_step_errors(derivation, refs.step, c, py))
     worst = result.worst()
     if worst > TOLERANCE[real]:
         bad = {f: e for f, e in result.errors.items() if max(e.values(), default=0) > TOLERANCE[real]}
         raise VerificationError(f"generated code differs from the symbolic model beyond {TOLERANCE[real]:g}: {bad}")
     return result
+
+
+def _inertia_floor(refs: References, real: str) -> dict[str, float]:
+    """The least scale of each of `SCALED_BY_INERTIA`'s errors: where ROUNDING_TERMS ulps of M's largest
+    entry over its samples reach the tolerance (none without an M kernel)."""
+    samples = refs.kernels.get("M", ([], []))[1]
+    inertia = max((float(np.abs(r).max()) for r in samples), default=0.0)
+    return dict.fromkeys(SCALED_BY_INERTIA, ROUNDING_TERMS * EPSILON[real] / TOLERANCE[real] * inertia)
 
 
 def _errors(kernel: Kernel, samples: list, reference: list[np.ndarray], c: _KernelCalls | None,
