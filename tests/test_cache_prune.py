@@ -119,6 +119,29 @@ def test_stale_partial_writes_are_removed(tmp_path: Path, monkeypatch: pytest.Mo
     assert not stale.exists() and fresh.exists()
 
 
+def test_a_delete_cut_short_leaves_no_half_entry(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
+    """Ctrl-C inside the removal of a generated folder: the entry's name is gone already (renamed
+    first), so no half controller is found under it; the next prune removes what was left."""
+    import shutil
+
+    monkeypatch.setenv("SYMGEN_CACHE_MAX_MB", "0")
+    entry = generated(tmp_path, "arm-0123456789abcdef-0123456789ab", days=30)
+    real_rmtree = shutil.rmtree
+
+    def interrupted(path, *args, **kwargs):  # noqa: ANN001, ANN002, ANN003, ARG001
+        os.unlink(os.path.join(path, "arm.c"))  # some files gone, then the interrupt
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(shutil, "rmtree", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        prune(str(tmp_path))
+    assert not entry.exists()
+    (trash,) = [p for p in (tmp_path / "generated").iterdir()]
+    assert trash.name.startswith(".pruned-arm-0123456789abcdef-0123456789ab.") and (trash / "sub" / "arm.py").exists()
+    monkeypatch.setattr(shutil, "rmtree", real_rmtree)
+    assert prune(str(tmp_path)) == [] and list((tmp_path / "generated").iterdir()) == []
+
+
 @pytest.mark.parametrize("text", ["abc", "-1", "1e3", "2.5", " 7 x", "\u0661\u0662", "1" * 10])
 def test_a_malformed_bound_is_refused_in_one_line(text: str, monkeypatch: pytest.MonkeyPatch):
     monkeypatch.setenv("SYMGEN_CACHE_MAX_MB", text)

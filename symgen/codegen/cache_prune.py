@@ -11,7 +11,8 @@ A use is the entry's modification time: a cache hit marks it (`mark_used`).
 What it may delete, and nothing else: a regular file or a folder of the user's whose name has the
 shape of an entry, not a symbolic link, last used more than `RECENT_SECONDS` ago (an entry in
 use by another process, or being written, is newer than that), and the partial files of an
-interrupted write (``.<entry>.<pid>-<hex>.tmp``) older than that.  A user's own files in the cache
+interrupted write (``.<entry>.<pid>-<hex>.tmp``) older than that, and what a delete cut short left
+(`TRASH`).  A user's own files in the cache
 folder are never touched.  A file that cannot be deleted is left as it is (the next prune tries
 again): pruning never fails the job that triggered it.
 
@@ -22,6 +23,7 @@ from __future__ import annotations
 
 import os
 import re
+import secrets
 import shutil
 import stat
 import time
@@ -37,6 +39,9 @@ LIBRARY = re.compile(r"[a-z][a-z0-9_]{0,63}-[0-9a-f]{32}\.so")
 RECORD_SUFFIX = ".sha256"
 GENERATED = re.compile(r"[a-z][a-z0-9_]{0,63}-[0-9a-f]{16}(-[0-9a-f]{12})?")
 PARTIAL = re.compile(r"\..+\.[0-9]+-[0-9a-f]{8}\.tmp")
+# a generated folder is renamed to this before its files go, so that a delete cut short (Ctrl-C, a
+# kill) leaves no half entry under the entry's name: only this, which the next prune removes
+TRASH = re.compile(r"\.pruned-" + GENERATED.pattern + r"\.[0-9]+-[0-9a-f]{8}")
 
 
 @dataclass(frozen=True)
@@ -109,6 +114,8 @@ def _entries(folder: str, now: float) -> list[Entry]:
         elif stat.S_ISREG(info.st_mode) and LIBRARY.fullmatch(item.name):
             record = _regular_size(folder, item.name + RECORD_SUFFIX)
             entries.append(Entry(folder, item.name, info.st_size + record, info.st_mtime, False))
+        elif stat.S_ISDIR(info.st_mode) and TRASH.fullmatch(item.name):
+            shutil.rmtree(item.path, ignore_errors=True)
         elif stat.S_ISDIR(info.st_mode) and GENERATED.fullmatch(item.name):
             entries.append(Entry(folder, item.name, _folder_size(item.path), info.st_mtime, True))
     return entries
@@ -143,16 +150,19 @@ def _folder_size(path: str) -> int:
 
 
 def _delete(entry: Entry) -> bool:
-    """Delete one entry: a library and its record, or a generated folder (`shutil.rmtree`, which
-    on this platform removes through descriptors and never follows a symbolic link)."""
+    """Delete one entry: a library and its record (either alone is rebuilt, never loaded), or a
+    generated folder, renamed to `TRASH` first and then removed by `shutil.rmtree`, which on this
+    platform works through descriptors and never follows a symbolic link."""
     if not entry.is_folder:
         removed = _unlink(entry.folder, entry.name)
         _unlink(entry.folder, entry.name + RECORD_SUFFIX)
         return removed
+    trash = os.path.join(entry.folder, f".pruned-{entry.name}.{os.getpid()}-{secrets.token_hex(4)}")
     try:
-        shutil.rmtree(os.path.join(entry.folder, entry.name))
+        os.rename(os.path.join(entry.folder, entry.name), trash)
     except OSError:
         return False
+    shutil.rmtree(trash, ignore_errors=True)  # what is left of it, the next prune removes
     return True
 
 
