@@ -131,22 +131,47 @@ def chain_from_tree(reader: Tree, base: str, tip: str | None, snap_tolerance: fl
     """The chain base → tip of a kinematic tree (a URDF's, or an MJCF model's as :mod:`symgen.description.mjcf`
     builds it); ``extra``: further :class:`Chain` fields (kind, gravity, notes)."""
     where = str(reader.path)
-    kind = reader.kind_of_link
-    if tip is None:
-        if base not in reader.links:
-            raise reader.fail(f"{where}: no {kind} '{base}' (--base); {kind}s: {listing(reader.links)}")
-        tips = reader.candidate_tips(base)
-        if not tips:
-            raise reader.fail(f"{where}: no moving joint below '{base}'")
-        if len(tips) != 1:
-            raise reader.fail(f"{where}: several tips below '{base}'; candidate tips: {listing(tips)} "
-                              "(choose one with --tip)")
-        tip = tips[0]
+    tip = tip if tip is not None else _only_tip(reader, base)
     joints = reader.chain_path(base, tip)
     moving = [j for j in joints if j.type in MOVING]
     degree_warnings = [line for j in joints for line in reader.degree_warnings.get(j.name, [])]
     if strict and degree_warnings:
         raise reader.fail(degree_warnings[0] + " (--strict)")
+    _check_moving(reader, moving, base, tip)
+    snapper = _Snapper(snap_tolerance, only_snap)
+    rows, tool = _joint_rows(joints, snapper)
+    merge = _Merge(reader, {j.name for j in joints})
+    links = [merge.chain_link(joint) for joint in moving]
+    _check_mass_matrix(rows, links, [j.name for j in moving], where)
+    placeholder = choose_task(rows, tool) if choose else None
+    efforts = [joint.effort for joint in moving]
+    gravity = np.array([float(g) for g in extra.get("gravity", ("0", "0", "-9.81"))])
+    start = choose_start(rows, links, tool, placeholder, efforts, gravity=gravity) if choose else None
+    return Chain(placeholder=placeholder, start=start, efforts=efforts,
+                 name=reader.name, sha256=reader.sha256, base=base, tip=tip,
+                 joints=rows, links=links, tool=tool,
+                 joint_names=[j.name for j in moving], continuous=[j.type == "continuous" for j in moving],
+                 snaps=snapper.snaps, locked=sorted(merge.locked), merged=sorted(set(merge.merged)),
+                 accepted=list(dict.fromkeys(merge.accepted)), degree_warnings=degree_warnings, **extra)
+
+
+def _only_tip(reader: Tree, base: str) -> str:
+    """The tip when none is given: the only link (body) below ``base`` that ends a chain of moving joints."""
+    where, kind = str(reader.path), reader.kind_of_link
+    if base not in reader.links:
+        raise reader.fail(f"{where}: no {kind} '{base}' (--base); {kind}s: {listing(reader.links)}")
+    tips = reader.candidate_tips(base)
+    if not tips:
+        raise reader.fail(f"{where}: no moving joint below '{base}'")
+    if len(tips) != 1:
+        raise reader.fail(f"{where}: several tips below '{base}'; candidate tips: {listing(tips)} "
+                          "(choose one with --tip)")
+    return tips[0]
+
+
+def _check_moving(reader: Tree, moving: list[_Joint], base: str, tip: str) -> None:
+    """The chain's moving joints: at least one, at most `MAX_JOINTS`, none a mimic joint."""
+    where = str(reader.path)
     if not moving:
         raise reader.fail(f"{where}: no moving joint between '{base}' and '{tip}'")
     if len(moving) > MAX_JOINTS:  # refused before the placeholder task and the start (n³ in the mass matrix)
@@ -154,25 +179,35 @@ def chain_from_tree(reader: Tree, base: str, tip: str | None, snap_tolerance: fl
     for joint in moving:
         if joint.mimic:
             raise reader.fail(f"{where}: joint '{joint.name}': mimic joints are not supported")
-    snaps: list[Snap] = []
 
-    def angle(literal: str, place: str) -> str:
-        exact = snap_angle(literal, snap_tolerance)
+
+@dataclass
+class _Snapper:
+    """Snaps the origins' angles (:func:`.snap.snap_angle`) and lists every snap; with ``only`` set, applies
+    only the snap of that index."""
+
+    tolerance: float | None
+    only: int | None
+    snaps: list[Snap] = field(default_factory=list)
+
+    def angle(self, literal: str, place: str) -> str:
+        exact = snap_angle(literal, self.tolerance)
         if exact is None:
             return literal
-        snaps.append(Snap(place, literal, exact))
-        return exact if only_snap is None or only_snap == len(snaps) - 1 else literal
+        self.snaps.append(Snap(place, literal, exact))
+        return exact if self.only is None or self.only == len(self.snaps) - 1 else literal
 
-    def placement(joint: _Joint) -> dict:
-        rpy = [angle(v, f"joint '{joint.name}' origin rpy[{k}]") for k, v in enumerate(joint.rpy)]
+    def placement(self, joint: _Joint) -> dict:
+        rpy = [self.angle(v, f"joint '{joint.name}' origin rpy[{k}]") for k, v in enumerate(joint.rpy)]
         return {"xyz": list(joint.xyz), "rpy": rpy}
 
-    chain_links = [j.child for j in moving]
-    on_path = {j.name for j in joints}
-    rows, links, names, continuous, pending = [], [], [], [], []
-    locked, merged, accepted = [], [], []
+
+def _joint_rows(joints: list[_Joint], snapper: _Snapper) -> tuple[list[dict], list[dict]]:
+    """The robot file's joint rows of the path's moving joints (each origin preceded by those of the fixed
+    joints since the last moving one), and the tool frame: the fixed joints after the last moving one."""
+    rows, pending = [], []
     for joint in joints:
-        pending.append(placement(joint))
+        pending.append(snapper.placement(joint))
         if joint.type not in MOVING:
             continue
         row = {"type": "prismatic" if joint.type == "prismatic" else "revolute",
@@ -184,12 +219,45 @@ def chain_from_tree(reader: Tree, base: str, tip: str | None, snap_tolerance: fl
         if joint.velocity is not None:
             row["velocity_limit"] = joint.velocity
         rows.append(row)
-        names.append(joint.name)
-        continuous.append(joint.type == "continuous")
         pending = []
-    # the bodies of each chain link: the link, and everything below it that is not the next chain joint
-    for k, link in enumerate(chain_links):
-        body, bodies = _Body(), 0
+    return rows, pending or [{"xyz": ["0", "0", "0"], "rpy": ["0", "0", "0"]}]
+
+
+@dataclass
+class _Merge:
+    """Each chain link's body: the link and everything that hangs off it (through fixed joints, or moving
+    joints off the chain, locked at q = 0), with what was merged, locked and accepted on the way."""
+
+    reader: Tree
+    on_path: set[str]  # the names of the path's joints
+    locked: list[str] = field(default_factory=list)
+    merged: list[str] = field(default_factory=list)
+    accepted: list[str] = field(default_factory=list)
+
+    def chain_link(self, joint: _Joint) -> dict:
+        """The robot file's link data of the link ``joint`` (a moving joint of the chain) moves."""
+        reader, link, kind = self.reader, joint.child, self.reader.kind_of_link
+        where = str(reader.path)
+        body, bodies = self._body(link)
+        if body.mass <= 0:
+            raise reader.fail(f"{where}: {kind} '{link}': no inertial data (mass) on a moving {kind}")
+        data = body.link_data(reader.inertia_scale)
+        verdict = _check_body(data, f"{where}: {kind} '{link}'", reader.inertia_scale, reader.error)
+        own = reader.links[link]
+        if verdict and (bodies > 1 or own is None or own.accepted is None):  # else said above
+            self.accepted.append(f"chain {kind} '{link}' (with the {kind}s merged into it): {verdict}")
+        if joint.damping is not None:
+            data["viscous"] = joint.damping
+        if joint.friction is not None:  # Coulomb friction F_c sgn(q̇) (the drive train's `coulomb`)
+            data["coulomb"] = joint.friction
+        if joint.armature is not None:
+            data["armature"] = joint.armature
+        return data
+
+    def _body(self, link: str) -> tuple[_Body, int]:
+        """The inertial data of ``link`` and of everything below it that is not the next chain joint, in
+        ``link``'s frame, and how many of them have mass."""
+        reader, body, bodies = self.reader, _Body(), 0
         stack = [(link, np.eye(4))]
         while stack:
             name, pose = stack.pop()
@@ -197,44 +265,19 @@ def chain_from_tree(reader: Tree, base: str, tip: str | None, snap_tolerance: fl
             if inertial is not None and inertial.problem is not None:
                 raise reader.fail(inertial.problem)
             if inertial is not None and inertial.accepted is not None:
-                accepted.append(inertial.accepted)
+                self.accepted.append(inertial.accepted)
             if inertial is not None and inertial.mass > 0:
                 body.add(inertial, pose)
                 bodies += 1
             if name != link:
-                merged.append(name)
+                self.merged.append(name)
             for child in reader.children(name):
-                if child.name in on_path and child.type in MOVING:
+                if child.name in self.on_path and child.type in MOVING:
                     continue  # the next moving joint of the chain starts the next link
                 if child.type in MOVING:
-                    locked.append(child.name)
+                    self.locked.append(child.name)
                 stack.append((child.child, pose @ _pose(child)))
-        if body.mass <= 0:
-            raise reader.fail(f"{where}: {kind} '{link}': no inertial data (mass) on a moving {kind}")
-        data = body.link_data(reader.inertia_scale)
-        verdict = _check_body(data, f"{where}: {kind} '{link}'", reader.inertia_scale, reader.error)
-        own = reader.links[link]
-        if verdict and (bodies > 1 or own is None or own.accepted is None):  # else said above
-            accepted.append(f"chain {kind} '{link}' (with the {kind}s merged into it): {verdict}")
-        if moving[k].damping is not None:
-            data["viscous"] = moving[k].damping
-        if moving[k].friction is not None:  # Coulomb friction F_c sgn(q̇) (the drive train's `coulomb`)
-            data["coulomb"] = moving[k].friction
-        if moving[k].armature is not None:
-            data["armature"] = moving[k].armature
-        links.append(data)
-    tool = pending or [{"xyz": ["0", "0", "0"], "rpy": ["0", "0", "0"]}]
-    _check_mass_matrix(rows, links, names, where)
-    placeholder = choose_task(rows, tool) if choose else None
-    efforts = [joint.effort for joint in moving]
-    gravity = np.array([float(g) for g in extra.get("gravity", ("0", "0", "-9.81"))])
-    start = choose_start(rows, links, tool, placeholder, efforts, gravity=gravity) if choose else None
-    return Chain(placeholder=placeholder, start=start, efforts=efforts,
-                 name=reader.name, sha256=reader.sha256, base=base, tip=tip,
-                 joints=rows, links=links, tool=tool,
-                 joint_names=names, continuous=continuous, snaps=snaps, locked=sorted(locked),
-                 merged=sorted(set(merged)), accepted=list(dict.fromkeys(accepted)),
-                 degree_warnings=degree_warnings, **extra)
+        return body, bodies
 
 
 def _check_body(data: dict, where: str, scale: float, error: type[ValueError] = UrdfError) -> str:
