@@ -28,7 +28,8 @@ from .backends.c import function_layout, state_layout, symbol_clash
 from .backends.escape import display_text
 from .collect import collect_kernels, jbar_solve_plan
 from .digest import controller_sha256
-from .program import read_program
+from .kernel import Kernel
+from .program import Program, read_program
 from .schedule import schedule_program
 from .targets import TARGETS, footprint
 from .verify import (
@@ -115,39 +116,20 @@ def generate(robot: Robot, options: GenerateOptions, derivation: Derivation | No
     derivation = derivation or Derivation(robot)
     stages = stages or Stages(enabled=False)
     start = time.perf_counter()
-    with stages("derive"):
-        derivation.geometry  # noqa: B018 - forces the joint transforms, frames and link Jacobians
-        derivation.energy  # noqa: B018 - and the compiled Lagrangian (verification's reference)
-        refuse_unusable_jbar(derivation)
-    with stages("parameterize"):
-        params, settings = derivation.parameterization, derivation.controller
-    with stages("collect"):
-        kernels = collect_kernels(derivation)
-        programs = [read_program(k.function) for k in kernels]
-        programs = [schedule_program(p, [a.name for a in k.inputs]) for k, p in zip(kernels, programs, strict=True)]
+    params, settings, kernels, programs = derive_and_collect(derivation, stages)
     with interrupt.scratch_folder("symgen-verify-") as tmp, \
             ThreadPoolExecutor(1, thread_name_prefix="symgen-compile") as pool:
         c_source = Path(tmp) / f"{robot.name}.c" if "c" in options.languages else None
         python_path = Path(tmp) / f"{robot.name}.py" if "python" in options.languages else None
-        build = None
+        meta = run_metadata(robot, options, params.p)
         with stages("render"):
-            meta = {
-                "version": __version__, "source": source_label(robot.path),
-                "source_sha256": robot.source_sha256,  # of the bytes parsed, not of the file as it is now
-                "controller_sha256": controller_sha256(robot), "robot": robot.name,
-                "n": robot.n, "m": len(robot.task), "p": params.p, "real": options.real,
-                "options_text": options.command_line(),
-            }
             job = RenderInput(params, settings, kernels, programs, options.real, meta)
             files: dict[str, str] = {}
-            for language in LANGUAGES:
-                if language in options.languages:
-                    rendered = render(language, job)
-                    files.update(rendered)
-                    for name, text in rendered.items():
-                        (Path(tmp) / name).write_text(text, encoding="utf-8")
-                    if language == "c":  # gcc starts on the C while the other backends render
-                        build = pool.submit(build_generated, kernels, params, c_source, options.real, Path(tmp))
+            build = None
+            for language in (name for name in LANGUAGES if name in options.languages):
+                files.update(render_into(language, job, Path(tmp)))
+                if language == "c":  # gcc starts on the C while the other backends render
+                    build = pool.submit(build_generated, kernels, params, c_source, options.real, Path(tmp))
         with stages("compile"):
             # gcc runs in its own processes while this one computes everything that does not need the code:
             # verification's samples and reference values (SymEngine's graph, the Lagrangian, the NumPy
@@ -169,6 +151,43 @@ def generate(robot: Robot, options: GenerateOptions, derivation: Derivation | No
     seconds = {**stages.seconds, "total": time.perf_counter() - start}
     report = measurement_report(metadata, verification, target, seconds)
     return GeneratedCode(files, metadata, verification, seconds, report, alongside)
+
+
+def derive_and_collect(derivation: Derivation, stages: Stages) -> tuple[Parameterization, ControllerSettings,
+                                                                        list[Kernel], list[Program]]:
+    """The stages before rendering: the model, its base parameters and the controller's settings, then the
+    kernels and their instruction lists in the order the printers print them."""
+    with stages("derive"):
+        derivation.geometry  # noqa: B018 - forces the joint transforms, frames and link Jacobians
+        derivation.energy  # noqa: B018 - and the compiled Lagrangian (verification's reference)
+        refuse_unusable_jbar(derivation)
+    with stages("parameterize"):
+        params, settings = derivation.parameterization, derivation.controller
+    with stages("collect"):
+        kernels = collect_kernels(derivation)
+        programs = [read_program(k.function) for k in kernels]
+        programs = [schedule_program(p, [a.name for a in k.inputs]) for k, p in zip(kernels, programs, strict=True)]
+    return params, settings, kernels, programs
+
+
+def run_metadata(robot: Robot, options: GenerateOptions, p: int) -> dict:
+    """What the preambles and `<name>.json` say of the run: symgen's version, the robot file and its digests,
+    the sizes, the options."""
+    return {
+        "version": __version__, "source": source_label(robot.path),
+        "source_sha256": robot.source_sha256,  # of the bytes parsed, not of the file as it is now
+        "controller_sha256": controller_sha256(robot), "robot": robot.name,
+        "n": robot.n, "m": len(robot.task), "p": p, "real": options.real,
+        "options_text": options.command_line(),
+    }
+
+
+def render_into(language: str, job: RenderInput, folder: Path) -> dict[str, str]:
+    """One backend's files for ``job``, also written into ``folder``, where the verification's build reads them."""
+    rendered = render(language, job)
+    for name, text in rendered.items():
+        (folder / name).write_text(text, encoding="utf-8")
+    return rendered
 
 
 def refuse_unusable_jbar(derivation: Derivation) -> None:
