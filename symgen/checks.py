@@ -234,20 +234,15 @@ def jbar_rank(robot: Robot, derivation: Derivation, samples: int, rng: np.random
     zeros = np.zeros(robot.n)
     configurations = random_configurations([j.type for j in robot.joints], samples, rng,
                                            [j.limits for j in robot.joints])
-    conditions, smallest, nonfinite = [], [], 0
     with np.errstate(all="ignore"):  # a NaN or Inf here is reported, not warned about
-        for q in configurations:
-            value = jbar(q, zeros)
-            if not np.isfinite(value).all():
-                nonfinite += 1
-                continue
-            conditions.append(skeel_condition(value))
-            smallest.append(np.linalg.svd(value, compute_uv=False)[-1])
-    if nonfinite:
-        message = (f"J̄ is not finite (NaN or ±Inf) at {nonfinite} of {samples} random configurations: a task or "
-                   "subtask leaves its real domain (sqrt, log, acos of out-of-range values) or overflows")
-        return Finding("jbar_rank", "fail", message, {"samples": samples, "nonfinite": nonfinite})
-    conditions = np.array(conditions)
+        values = [jbar(q, zeros) for q in configurations]
+        nonfinite = sum(not np.isfinite(value).all() for value in values)
+        if nonfinite:
+            message = (f"J̄ is not finite (NaN or ±Inf) at {nonfinite} of {samples} random configurations: a task "
+                       "or subtask leaves its real domain (sqrt, log, acos of out-of-range values) or overflows")
+            return Finding("jbar_rank", "fail", message, {"samples": samples, "nonfinite": nonfinite})
+        conditions = np.array([skeel_condition(value) for value in values])
+        smallest = [np.linalg.svd(value, compute_uv=False)[-1] for value in values]
     data = {
         "samples": samples,
         "fraction_singular": float(np.mean(conditions > SINGULAR)),
@@ -258,16 +253,23 @@ def jbar_rank(robot: Robot, derivation: Derivation, samples: int, rng: np.random
     }
     q0 = robot.simulation_q0
     if q0 is not None:
-        value0 = jbar(np.array(q0, dtype=float), zeros)
+        with np.errstate(all="ignore"):
+            value0 = jbar(np.array(q0, dtype=float), zeros)
         if not np.isfinite(value0).all():
             return Finding("jbar_rank", "fail", "J̄ is not finite (NaN or ±Inf) at simulation.q0", {"samples": samples})
         data["initial_smallest_singular_value"] = float(np.linalg.svd(value0, compute_uv=False)[-1])
         data["initial_condition"] = skeel_condition(value0)
         data["initial_singular"] = bool(data["initial_condition"] > SINGULAR)
-    text = (f"J̄ over {samples} random configurations: median condition {data['median_condition']:.3g} "
+    return _jbar_verdict(data)
+
+
+def _jbar_verdict(data: dict) -> Finding:
+    """`jbar_rank`'s finding from its measurements: fail where `generate` or `simulate` could not use J̄,
+    warn where it loses rank in part of the range."""
+    text = (f"J̄ over {data['samples']} random configurations: median condition {data['median_condition']:.3g} "
             f"(Skeel's, independent of the task's units), {100 * data['fraction_singular']:.1f} % singular, "
             f"{100 * data['fraction_ill_conditioned']:.1f} % with condition > {WELL_CONDITIONED:g}")
-    if q0 is not None:
+    if "initial_condition" in data:
         text += f"; at the initial state condition {data['initial_condition']:.3g}"
     if data["fraction_singular"] == 1.0:
         return Finding("jbar_rank", "fail", "J̄ is singular everywhere (a subtask duplicates the task?); " + text, data)
@@ -275,10 +277,10 @@ def jbar_rank(robot: Robot, derivation: Derivation, samples: int, rng: np.random
         return Finding("jbar_rank", "fail", f"J̄ is ill-conditioned almost everywhere (well conditioned at fewer "
                        f"than {100 * MIN_WELL_CONDITIONED_FRACTION:g} % of configurations: `generate` cannot "
                        "verify the step); " + text, data)
-    if data.get("initial_singular"):  # issue 16, item 13: `simulate` refuses this start too
+    if data.get("initial_singular"):  # `simulate` refuses this start too
         return Finding("jbar_rank", "fail", "J̄ is singular at simulation.q0: the controller cannot take a regular "
                        "first step there (it would only hold, status SINGULAR); " + text, data)
-    if data["fraction_singular"] > 0 or data["fraction_ill_conditioned"] > 0 or data.get("initial_singular"):
+    if data["fraction_singular"] > 0 or data["fraction_ill_conditioned"] > 0:
         return Finding("jbar_rank", "warn", "J̄ loses rank in part of the range (Remark 3); " + text, data)
     return Finding("jbar_rank", "pass", text, data)
 

@@ -20,30 +20,21 @@ def cmd_generate(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     robot = load_warned(args)  # a bad file fails here, before SymPy and CasADi are imported (~1 s)
-    from ..codegen import GenerateOptions, generate, write_output
-    from ..codegen.generate import LANGUAGES, default_output
-    from ..codegen.targets import TARGETS
+    from ..codegen import generate, write_output
+    from ..codegen.generate import default_output
     from ..output import OutputFolderError, OutputInterrupted, check_output
 
-    languages = tuple(lang.strip() for lang in args.lang.split(",") if lang.strip())
-    unknown = [lang for lang in languages if lang not in LANGUAGES]
-    if unknown or not languages:
-        print(f"error: --lang: expected a comma-separated list of {', '.join(LANGUAGES)}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    target = TARGETS[args.target] if args.target is not None else None
-    if target is not None and args.real not in (None, *target.reals):
-        print(f"error: --real {args.real}: target {args.target} uses {' or '.join(target.reals)}", file=sys.stderr)
+    options = generate_options(args)
+    if options is None:
         return EXIT_BAD_INPUT
     from ..derivation import Derivation
 
     derivation = Derivation(robot)
-    options = GenerateOptions(real=args.real or (target.real if target else "double"), languages=languages,
-                              target=args.target)
     directory = Path(args.output) if args.output else default_output(robot, options)
     report_path = Path(args.report) if args.report else None
     stages = Stages(enabled=show_progress(args))
     try:
-        check_output(directory, robot.name, languages)  # a folder that is not symgen's: refused before the work
+        check_output(directory, robot.name, options.languages)  # a folder that is not symgen's: refused before the work
         if report_path is not None:
             check_report_path(report_path, directory)
         if stages.enabled:
@@ -61,16 +52,7 @@ def cmd_generate(args: argparse.Namespace) -> int:
     except OutputInterrupted as exc:
         print(f"error: interrupted: {exc}", file=sys.stderr)
         return 130
-    tolerance = code.metadata["verification"]["tolerance"]
-    samples = code.metadata["verification"]["samples_per_function"]
-    print(f"symgen generate {printable(robot.path)}  ({robot.name}: n = {robot.n}, p = {code.metadata['p']}, "
-          f"{options.real})")
-    print(f"  verified against the symbolic model at {samples} random states per function (tolerance {tolerance:g}):")
-    for name, row in code.verification.errors.items():
-        cells = "  ".join(f"{lang} {error:.1e}" for lang, error in row.items())
-        print(f"    {name:<18} {cells}")
-    if "target" in code.metadata:
-        print_footprint(code.metadata["target"]["name"], code.report["target_footprint"])
+    print_verification(robot, code, options.real)
     total = code.seconds["total"] + stages.seconds["write"]
     print(f"  wrote {', '.join(sorted(code.files))} to {directory}/  ({total:.1f} s)")
     if report_path is not None:
@@ -79,6 +61,39 @@ def cmd_generate(args: argparse.Namespace) -> int:
         print(f"  kept {', '.join(written.kept)}: no longer generated, but edited since symgen wrote it")
     warn_sampled_data(code.alongside)
     return EXIT_OK
+
+
+def generate_options(args: argparse.Namespace):  # noqa: ANN201 - GenerateOptions | None
+    """The options of --lang, --real and --target; None (the error said in one line) where they do not fit."""
+    from ..codegen import GenerateOptions
+    from ..codegen.generate import LANGUAGES
+    from ..codegen.targets import TARGETS
+
+    languages = tuple(lang.strip() for lang in args.lang.split(",") if lang.strip())
+    unknown = [lang for lang in languages if lang not in LANGUAGES]
+    if unknown or not languages:
+        print(f"error: --lang: expected a comma-separated list of {', '.join(LANGUAGES)}", file=sys.stderr)
+        return None
+    target = TARGETS[args.target] if args.target is not None else None
+    if target is not None and args.real not in (None, *target.reals):
+        print(f"error: --real {args.real}: target {args.target} uses {' or '.join(target.reals)}", file=sys.stderr)
+        return None
+    return GenerateOptions(real=args.real or (target.real if target else "double"), languages=languages,
+                           target=args.target)
+
+
+def print_verification(robot, code, real: str) -> None:  # noqa: ANN001 - Robot, GeneratedCode
+    """What the verification measured, function by function, and the target's footprint."""
+    tolerance = code.metadata["verification"]["tolerance"]
+    samples = code.metadata["verification"]["samples_per_function"]
+    print(f"symgen generate {printable(robot.path)}  ({robot.name}: n = {robot.n}, p = {code.metadata['p']}, "
+          f"{real})")
+    print(f"  verified against the symbolic model at {samples} random states per function (tolerance {tolerance:g}):")
+    for name, row in code.verification.errors.items():
+        cells = "  ".join(f"{lang} {error:.1e}" for lang, error in row.items())
+        print(f"    {name:<18} {cells}")
+    if "target" in code.metadata:
+        print_footprint(code.metadata["target"]["name"], code.report["target_footprint"])
 
 
 def failing_sampled_data(derivation):  # noqa: ANN001, ANN201 - Derivation -> MarginReport | None
