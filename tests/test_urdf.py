@@ -27,6 +27,7 @@ from symgen.derivation import Derivation  # noqa: E402
 from symgen.description import load_robot  # noqa: E402
 from symgen.description.parser import RobotParser  # noqa: E402
 from symgen.description.urdf import chain_yaml, read_chain  # noqa: E402
+from symgen.description.urdf.reader import degrees_suspect  # noqa: E402
 from symgen.description.urdf.snap import _value as snap_value  # noqa: E402
 from symgen.description.urdf.snap import snap_angle  # noqa: E402
 from symgen.kinematics import end_effector, tool_rotation  # noqa: E402
@@ -336,3 +337,21 @@ def test_urdf_friction_and_effort_become_the_drive_train(name: str):
         theirs = (reference.dynamics(q, qd, qdd)["tau"] + model.damping[index] * qd
                   + model.friction[index] * np.sign(qd))
         assert relative(ours, theirs) <= 1e-10
+
+
+def test_two_pi_rounded_as_printed_is_not_taken_for_degrees(tmp_path: Path):
+    """UR5's published URDF gives its limits as ±6.28318530718, 2π rounded up in the last digit (by 4e-13):
+    no degrees warning on import, nor on the robot file it writes; 6.3 and 170 still warn."""
+    urdf = ROBOTS / "ur_description/urdf/ur5_robot.urdf"
+    assert 'lower="-6.28318530718"' in urdf.read_text()  # the oracle: the vendor's own file
+    out = tmp_path / "ur5.yaml"
+    done = subprocess.run([sys.executable, "-m", "symgen.cli", "import", str(urdf), "--base", "base_link",
+                           "--tip", "tool0", "-o", str(out)], capture_output=True, text=True, cwd=REPO)
+    assert done.returncode == 0, done.stderr
+    assert "degrees?" not in done.stderr
+    assert "-6.28318530718" in out.read_text()
+    check = subprocess.run([sys.executable, "-m", "symgen.cli", "check", str(out), "--samples", "20", "-q"],
+                           capture_output=True, text=True, cwd=REPO)
+    assert "degrees?" not in check.stderr
+    assert [degrees_suspect(v, "limit") is None for v in (6.2832, -6.28318531, 6.3, 170.0)] == \
+        [True, True, False, False]

@@ -310,10 +310,16 @@ class _Reader(Tree):
                       element.find("mimic") is not None, friction, effort, velocity=velocity)
 
 
+# 2π as a file prints it, rounded to 3 or more decimals, can lie above 2π: 6.2832 (+1.5e-5, the most),
+# 6.28319 (UR's published limits, +4.7e-6); no angle in degrees is that close to 6.283
+TWO_PI_AS_PRINTED = 2 * math.pi + 2e-5
+
+
 def degrees_suspect(value: float, what: str) -> str | None:
     """A radian quantity that looks like degrees: an angle above 2π in magnitude (``what`` 'angle'),
-    or a revolute range reaching beyond ±2π ('limit'); the message, or None."""
-    if abs(value) <= 2 * math.pi:
+    or a revolute range reaching beyond ±2π ('limit'), 2π rounded as printed counting as 2π; the message,
+    or None."""
+    if abs(value) <= TWO_PI_AS_PRINTED:
         return None
     kind = "wider than ±2π" if what == "limit" else "above 2π in magnitude"
     return f"{value:g} is {kind}: degrees? angles are radians (write pi/2 for 90°)"
