@@ -34,6 +34,10 @@ EXPECTED = {  # file -> what its one line says (after "error: <file>: ")
     "too_few_samples.csv": "150 samples; identification needs at least 200",
     "poor_excitation.csv": "excitation too poor to identify FV2, FC2, FV3, FC3",
     "short_log.csv": "excitation too poor to identify FV1, MX2R, ZZ2R",
+    "duplicate_column.csv": "column q2: given twice (columns 3 and 8)",
+    "huge_value.csv": "column q2: row 122: 1e+200 is outside the accepted range (|x| <= 1e+06 in SI units)",
+    "zero_torque.csv": "tau1..tau3 below 1e-09 N m in every row (no torque logged, or not in N m)",
+    "too_fast_sampling.csv": "column t: Δt = 1e-310 s: sampled faster than 1e+09 Hz",
 }
 
 
@@ -51,6 +55,39 @@ def test_bad_log_is_refused_with_one_line(name: str, tmp_path: Path, capsys: pyt
     lines = err.strip().splitlines()
     assert len(lines) == 1, err
     assert lines[0].startswith(f"error: {path}: {EXPECTED[name]}"), lines[0]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_byte_order_mark_is_skipped(tmp_path: Path):
+    """A spreadsheet's "CSV UTF-8" starts with U+FEFF: the header's first column is still `t` (it was
+    refused as "column t: missing")."""
+    from symgen.identification.log import read_log
+
+    text = (BAD_LOGS / "nan_value.csv").read_text().replace("nan", "0.5")
+    (tmp_path / "plain.csv").write_text(text)
+    (tmp_path / "bom.csv").write_text("\ufeff" + text)
+    plain, marked = read_log(tmp_path / "plain.csv", 3), read_log(tmp_path / "bom.csv", 3)
+    assert np.array_equal(plain.t, marked.t) and np.array_equal(plain.tau, marked.tau)
+    assert np.array_equal(plain.t, np.loadtxt(tmp_path / "plain.csv", delimiter=",", skiprows=1)[:, 0])
+
+
+def test_weighted_least_squares_of_an_exact_fit_is_finite():
+    """An exact fit leaves σ_j = 0 on every joint: the weights 1/σ_j were infinite and WLS NaN (the
+    physical estimate then failed in cvxpy with a traceback); the least-squares solution of W φ = 0 is 0."""
+    from symgen.identification import estimation
+
+    W = np.random.default_rng(3).normal(size=(300, 5))
+    estimate = estimation.weighted(W, np.zeros(300), 3)
+    assert np.array_equal(estimate.phi, np.zeros(5)) and np.isfinite(estimate.sigma).all()
+
+
+def test_excite_refuses_more_samples_than_the_bound(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    """--duration 1e300 was a NumPy traceback after the whole optimisation (and 1e6 s asked for 7 GB):
+    now one line before any work, nothing written."""
+    for options in (["--period", "10", "--duration", "1e300"], ["--period", "1e6"]):
+        status = main(["excite", str(REPO_ROOT / "robots" / "planar3.yaml"), "-o", str(tmp_path / "t.csv"), *options])
+        lines = capsys.readouterr().err.strip().splitlines()
+        assert status == 2 and len(lines) == 1 and "samples at dt = 0.001 s, more than 1e+06" in lines[0], lines
     assert list(tmp_path.iterdir()) == []
 
 

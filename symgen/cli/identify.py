@@ -26,7 +26,7 @@ def cmd_excite(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from ..description import load_robot
-    from ..identification.excitation import csv_text, design, samples
+    from ..identification.excitation import MAX_SAMPLES, csv_text, design, samples
     from ..identification.model import identification_model
     from ..identification.report import save_figure, trajectory_plot
     from ..outfile import refuse_output, write_atomically
@@ -48,6 +48,11 @@ def cmd_excite(args: argparse.Namespace) -> int:
         print(f"error: --duration {duration:g}: expected a whole number of periods ({period:g} s), so that the "
               "trajectory ends at rest", file=sys.stderr)
         return EXIT_BAD_INPUT
+    dt = robot.controller.dt if robot.controller is not None else 0.001
+    if duration / dt > MAX_SAMPLES:  # before the work: np.arange of 1e300 samples is a traceback
+        print(f"error: --duration {duration:g}: {duration / dt + 1:.3g} samples at dt = {dt:g} s, more than "
+              f"{MAX_SAMPLES:g} (a shorter log, or several)", file=sys.stderr)
+        return EXIT_BAD_INPUT
     output = Path(args.output)
     side = _side_files(output, (".json", ".png"))
     for target in (output, *side):  # refused before the work: never the robot file, nothing over a file
@@ -64,7 +69,6 @@ def cmd_excite(args: argparse.Namespace) -> int:
     with stages(f"optimise {args.harmonics} harmonics per joint"):
         excitation = design(model, robot, period=period, harmonics=args.harmonics, seed=args.seed,
                             iterations=args.iterations)
-    dt = robot.controller.dt if robot.controller is not None else 0.001
     t, q, qd, qdd = samples(excitation.trajectory, duration, dt)
     data = {"generator": "symgen excite", "robot": robot.name, "duration": duration, "dt": dt,
             "harmonics": args.harmonics, "trajectory": excitation.trajectory.as_data(),

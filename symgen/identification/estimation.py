@@ -100,7 +100,7 @@ def ordinary(W: np.ndarray, b: np.ndarray, n: int) -> Estimate:
 
 def weighted(W: np.ndarray, b: np.ndarray, n: int) -> Estimate:
     first = ordinary(W, b, n)
-    weights = np.tile(1 / np.maximum(first.joint_sigma, 1e-12 * first.joint_sigma.max()), len(b) // n)
+    weights = row_weights(first, len(b))
     phi, F = _least_squares(W * weights[:, None], b * weights)
     residual = b - W @ phi
     joint = np.sqrt(np.mean(residual.reshape(-1, n) ** 2, axis=0))
@@ -109,8 +109,11 @@ def weighted(W: np.ndarray, b: np.ndarray, n: int) -> Estimate:
 
 def row_weights(estimate: Estimate, rows: int) -> np.ndarray:
     """The WLS weights 1/σ_j of ``rows`` stacked rows (joint j = row mod n)."""
-    n = len(estimate.joint_sigma)
-    return np.tile(1 / np.maximum(estimate.joint_sigma, 1e-12 * estimate.joint_sigma.max()), rows // n)
+    sigma = estimate.joint_sigma
+    n = len(sigma)
+    if not sigma.max() > 0:  # an exact fit on every joint: nothing to weigh by (1/0 would make W infinite)
+        return np.ones(rows)
+    return np.tile(1 / np.maximum(sigma, 1e-12 * sigma.max()), rows // n)
 
 
 def confidence_bounds(phi: np.ndarray, sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

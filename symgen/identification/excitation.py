@@ -39,6 +39,7 @@ DEFAULT_ACCELERATION = {"revolute": 10.0, "prismatic": 2.0}
 LIMIT_MARGIN = 0.05  # of the joint range, kept free at each end
 RANDOM_DRAWS = 10
 BOUND_MARGIN = 0.005  # kept free below each kinematic bound
+MAX_SAMPLES = 1_000_000  # rows of TRAJ.csv (1000 s at 1 kHz; ~500 MB of text for 7 joints)
 
 
 @dataclass(frozen=True)

@@ -3,9 +3,13 @@
 Part of the identification stage.  Required columns: `t`, `q1..qn`, `tau1..taun`; optional `qd1..qdn`
 and `qdd1..qddn` (all of a kind or none); other columns are ignored.  Every problem is one
 :class:`LogError` line naming the file and the column (and the row where there is one): a missing
-column, a cell that is not a number, NaN or infinity, a time that does not increase, a sampling that is
-not uniform (within `UNIFORM_TOLERANCE`: zero-phase filtering needs a fixed rate), fewer than
-`MIN_SAMPLES` rows.  The file is read as text and parsed by `float` only (nothing evaluated).
+column, a column given twice, a cell that is not a number, NaN or infinity, a q, q̇, q̈ or τ beyond
+`MAX_VALUE` (the robot file's bound on every number: larger ones overflow the regressor's products), a
+torque below `MIN_TORQUE` in every row and column (nothing logged: no residual to weigh by), a time
+that does not increase, a sampling that is not uniform (within `UNIFORM_TOLERANCE`: zero-phase
+filtering needs a fixed rate) or faster than `MIN_STEP`, fewer than `MIN_SAMPLES` rows.  The file is
+read as text (a UTF-8 byte-order mark, as spreadsheets write, is skipped) and parsed by `float` only
+(nothing evaluated).
 
 May import: errors, the modules of its own package.
 """
@@ -24,6 +28,9 @@ from ..errors import printable
 MIN_SAMPLES = 200
 UNIFORM_TOLERANCE = 0.01  # largest |Δt − median Δt| / median Δt
 MAX_LOG_BYTES = 2 << 30
+MAX_VALUE = 1e6  # |q|, |q̇|, |q̈|, |τ| in SI units: the bound of every number of a robot file (docs/robot-file.md)
+MIN_TORQUE = 1e-9  # N m: a log whose every torque is below it carries no information
+MIN_STEP = 1e-9  # s: a log sampled faster than 1 GHz is not in seconds (and 1/Δt must stay finite)
 
 
 class LogError(ValueError):
@@ -51,7 +58,12 @@ class Log:
 def read_log(path: str | os.PathLike, n: int) -> Log:
     """The log at ``path`` for an arm of ``n`` joints, checked (see the module docstring)."""
     header, rows = _read_rows(Path(path))
-    columns = {name.strip(): k for k, name in enumerate(header)}
+    columns: dict[str, int] = {}
+    twice: dict[str, tuple[int, int]] = {}  # a column the log names twice: which one is meant is unknown
+    for k, name in enumerate(header):
+        if name.strip() in columns:
+            twice.setdefault(name.strip(), (columns[name.strip()] + 1, k + 1))
+        columns.setdefault(name.strip(), k)
     required = ["t"] + [f"q{i}" for i in range(1, n + 1)] + [f"tau{i}" for i in range(1, n + 1)]
     for name in required:
         if name not in columns:
@@ -65,6 +77,9 @@ def read_log(path: str | os.PathLike, n: int) -> Log:
             raise LogError(path, missing, f"missing ({', '.join(present)} given: all of {kind}1..{kind}{n} or none)")
         if present:
             optional[kind] = names
+    for name in required + [name for names in optional.values() for name in names]:
+        if name in twice:
+            raise LogError(path, name, "given twice (columns {} and {})".format(*twice[name]))
     if len(rows) < MIN_SAMPLES:
         raise LogError(path, None, f"{len(rows)} samples; identification needs at least {MIN_SAMPLES}")
 
@@ -77,7 +92,13 @@ def read_log(path: str | os.PathLike, n: int) -> Log:
         bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
             r = int(bad[0])
-            raise LogError(path, name, f"row {r + 2}: {rows[r][k].strip()} (NaN or infinite)")
+            raise LogError(path, name, f"row {r + 2}: {printable(rows[r][k].strip())} (NaN or infinite)")
+        if name != "t":
+            large = np.flatnonzero(np.abs(values) > MAX_VALUE)
+            if large.size:
+                r = int(large[0])
+                raise LogError(path, name, f"row {r + 2}: {values[r]:g} is outside the accepted range "
+                                           f"(|x| <= {MAX_VALUE:g} in SI units)")
         return values
 
     t = column("t")
@@ -86,6 +107,8 @@ def read_log(path: str | os.PathLike, n: int) -> Log:
         r = int(np.argmax(steps <= 0))
         raise LogError(path, "t", f"row {r + 3}: t = {t[r + 1]:g} does not increase (after {t[r]:g})")
     median = float(np.median(steps))
+    if median < MIN_STEP:
+        raise LogError(path, "t", f"Δt = {median:g} s: sampled faster than {1 / MIN_STEP:g} Hz (t in seconds?)")
     if np.abs(steps - median).max() > UNIFORM_TOLERANCE * median:
         r = int(np.argmax(np.abs(steps - median)))
         raise LogError(path, "t", f"row {r + 3}: not uniformly sampled (Δt = {steps[r]:g} s, median {median:g} s; "
@@ -94,7 +117,11 @@ def read_log(path: str | os.PathLike, n: int) -> Log:
     def block(kind: str) -> np.ndarray:
         return np.column_stack([column(f"{kind}{i}") for i in range(1, n + 1)])
 
-    return Log(str(path), t, block("q"), block("tau"), block("qd") if "qd" in optional else None,
+    tau = block("tau")
+    if not (np.abs(tau) >= MIN_TORQUE).any():  # no residual to weigh by, no scale for the physical estimate
+        raise LogError(path, None, f"tau1..tau{n} below {MIN_TORQUE:g} N m in every row (no torque logged, or not "
+                                   "in N m)")
+    return Log(str(path), t, block("q"), tau, block("qd") if "qd" in optional else None,
                block("qdd") if "qdd" in optional else None)
 
 
@@ -115,7 +142,7 @@ def _read_rows(path: Path) -> tuple[list[str], list[list[str]]]:
             raise LogError(path, None, "not a regular file")
         if path.stat().st_size > MAX_LOG_BYTES:
             raise LogError(path, None, f"larger than {MAX_LOG_BYTES >> 30} GiB")
-        with open(path, encoding="utf-8", newline="") as file:
+        with open(path, encoding="utf-8-sig", newline="") as file:
             reader = csv.reader(file)
             header = next(reader, None)
             if header is None:

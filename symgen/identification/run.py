@@ -109,6 +109,9 @@ def identify(robot: Robot, logs: list[str], validate: list[str], method: str, st
     estimates = {"ols": ols.phi, "wls": wls.phi}
     if method == "physical":
         begin = time.perf_counter()
+        if not all(np.isfinite(v).all() for v in (ols.phi, wls.phi, wls.joint_sigma)):  # cvxpy's input
+            raise BadLogError(f"{', '.join(printable(p) for p in logs)}: the least-squares estimate is not finite "
+                              "(torques and positions in SI units?)")
         with stages("physically consistent estimate (LMIs, cvxpy)"):
             consistent = physical.solve(model, stacked.W, stacked.b, estimation.row_weights(wls, len(stacked.b)))
         seconds["physical"] = time.perf_counter() - begin
@@ -116,6 +119,9 @@ def identify(robot: Robot, logs: list[str], validate: list[str], method: str, st
     phi = estimates[method]
     sigma = wls.sigma if method != "ols" else ols.sigma
     bounds = estimation.confidence_bounds(phi, sigma)
+    if not all(np.isfinite(v).all() for v in (*estimates.values(), ols.sigma, wls.sigma, *bounds)):
+        raise BadLogError(f"{', '.join(printable(p) for p in logs)}: the estimate is not finite (torques and "
+                          "positions in SI units?)")
     residual = _residuals(stacked, model, estimates)
     validation, plots = {}, []
     for log in checks:
