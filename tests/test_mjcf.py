@@ -315,6 +315,63 @@ def test_ref_joint_pos_slide_degrees_and_euler_mean_what_mujoco_says(tmp_path: P
         assert relative(g, theirs["G"]) <= 1e-9
 
 
+DISABLED = """<mujoco model="flags">
+  <option gravity="0 -3 -9.81"><flag gravity="disable" damper="disable" frictionloss="disable"/></option>
+  <worldbody><body name="base" euler="0.3 0.2 0.1">
+    <body name="a" pos="0 0 0.1"><joint name="ja" axis="0 1 1" damping="2" frictionloss="0.5" armature="0.1"/>
+      <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.03"/>
+      <body name="b" pos="0.3 0 0" quat="0.9 0.1 0.3 0"><joint name="jb" type="slide" axis="1 0 0" damping="1"/>
+        <inertial pos="0.1 0.02 0" mass="0.7" diaginertia="0.01 0.02 0.025"/></body></body>
+  </body></worldbody>
+</mujoco>
+"""
+
+
+def test_disabled_gravity_damping_and_frictionloss_are_left_out(tmp_path: Path):
+    """`<flag gravity="disable">` takes gravity out of MuJoCo's dynamics (qfrc_bias): the import wrote
+    the option's gravity anyway, G off by the whole of it; damper and frictionloss flags likewise."""
+    (tmp_path / "arm.xml").write_text(DISABLED)
+    chain, tree = read_mjcf_chain(tmp_path / "arm.xml", "base", "b")
+    robot = RobotParser("arm.yaml").robot(yaml.safe_load(chain_yaml(chain, "arm.xml", "base", "b", 1e-9)))
+    assert all(link.viscous is None and link.coulomb is None for link in robot.links)
+    derivation = Derivation(robot)
+    mass, gravity, coriolis = (derivation.function(k) for k in ("M", "G", "Vm"))
+    reference = MujocoReference(tree, chain.joint_names)
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        q, qd = rng.uniform(-1, 1, 2), rng.normal(size=2)
+        theirs = reference.at(q, qd)
+        g = gravity(q, qd).ravel()
+        assert relative(mass(q, qd), theirs["M"]) <= 1e-9
+        assert relative(coriolis(q, qd) @ qd + g, theirs["bias"]) <= 1e-9
+        assert np.abs(g).max() <= 1e-12 and np.abs(theirs["G"]).max() <= 1e-12
+
+
+def test_not_modelled_notes_print_mjcf_names_escaped(tmp_path: Path, capsys):  # noqa: ANN001
+    """A joint name with a newline and U+009B (the one-character CSI) in the "not modelled" note reached
+    the terminal raw: the note split into two lines and the CSI drove the terminal."""
+    (tmp_path / "arm.xml").write_text('<mujoco><worldbody><body name="base"><body name="a">'
+                                      '<joint name="j&#10;evil: 1&#x9b;x" axis="0 0 1" stiffness="1"/>'
+                                      '<geom size="0.1"/></body></body></worldbody></mujoco>')
+    assert main(["import", str(tmp_path / "arm.xml"), "--base", "base", "-o", str(tmp_path / "a.yaml")]) == 0
+    err = capsys.readouterr().err
+    assert "\x9b" not in err and "\nevil" not in err
+    assert "  not modelled: joint stiffness (springs) of j\\nevil: 1\\x9bx" in err.splitlines()
+
+
+def test_a_compiler_warning_writes_no_file_in_the_current_folder(tmp_path: Path, monkeypatch, capsys):  # noqa: ANN001
+    """MuJoCo's default warning handler appended to MUJOCO_LOG.TXT in the current folder, on a successful
+    import too: the warning is now one of the import's notes and the folder holds only what -o names."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "arm.xml").write_text(
+        '<mujoco><worldbody><flexcomp name="f" type="grid" count="3 3 1" spacing="0.1 0.1 0.1" radius="0.01" '
+        'dim="2"/><body name="base"><body name="a"><joint axis="0 0 1"/><geom size="0.1"/></body></body>'
+        '</worldbody></mujoco>')
+    assert main(["import", "arm.xml", "--base", "base", "-o", "a.yaml"]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.yaml", "arm.xml"]
+    assert "not modelled: MuJoCo's compiler warned: flex 'f' is not rigid" in capsys.readouterr().err
+
+
 def test_mujoco_plant_of_a_urdf_arm_equals_pinocchios_urdf_parser():
     """--plant mujoco on a URDF-described arm (UR5 of example-robot-data, its Kinova Jaco with continuous
     joints): the MuJoCo model built from the imported description has the M (mj_fullM) and the tool frame

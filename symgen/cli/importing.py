@@ -60,7 +60,7 @@ def cmd_import(args: argparse.Namespace) -> int:
         print(f"  {len(snaps)} angle(s) within 1e-9 rad of a multiple of pi/12 made exact" if snaps
               else "  no angle snapped", file=sys.stderr)
         for note in imported.chain.notes:
-            print(f"  not modelled: {note}", file=sys.stderr)
+            print(f"  not modelled: {printable(note)}", file=sys.stderr)  # notes name MJCF joints
     else:
         _report_snaps(args, imported.chain, imported.chain.tip)
     return EXIT_OK

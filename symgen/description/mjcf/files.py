@@ -34,6 +34,7 @@ May import: defusedxml, the standard library and :mod:`symgen.description.files`
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import re
 from dataclasses import dataclass, field
@@ -46,7 +47,12 @@ MAX_ASSET_BYTES = 64 << 20  # one mesh, texture, ...
 MAX_TOTAL_BYTES = 256 << 20  # everything one model reads
 MAX_FILES = 1000  # includes and assets together
 MAX_INCLUDE_DEPTH = 16
-MAX_COPIES = 10_000  # bodies <replicate> may make, nested counts multiplied (an arm has tens)
+MAX_COPIES = 1000  # copies <replicate> may make, nested counts multiplied, summed (an arm has tens)
+MAX_REPLICATE_WORK = 100_000  # <replicate> expansions x elements of the expanded model (~2 s in MuJoCo)
+MAX_TEXELS = 16 << 20  # builtin textures' width x height, summed (48 MB of RGB)
+MAX_HFIELD_SAMPLES = 16 << 20  # file-less height fields' nrow x ncol, summed (64 MB of floats)
+MAX_BUILTIN_VERTICES = 10_000  # one builtin mesh (<mesh builtin params>): a cone of 3000 edges took 1.6 s
+MAX_GENERATED_POINTS = 10_000  # one <flexcomp> or <composite> (count multiplied; 300 x 300 took 600 MB)
 FILE_ATTRIBUTES = {  # element -> (its file attributes, the compiler folder it is relative to)
     "mesh": (("file",), "meshdir"),
     "skin": (("file",), "meshdir"),
@@ -257,18 +263,93 @@ def _own_geoms(body):  # noqa: ANN001, ANN202 - Elements
             yield from _own_geoms(child)
 
 
-def _check_copies(element, path: Path, factor: int = 1) -> None:  # noqa: ANN001
-    """<replicate count> nests multiply: 1e4 copies at most, before MuJoCo expands them."""
-    for child in element:
-        if not isinstance(child.tag, str):
-            continue
-        count = factor
-        if child.tag == "replicate":
+def _check_copies(root, path: Path) -> None:  # noqa: ANN001
+    """<replicate>s bounded before MuJoCo expands them.  MuJoCo's expansion is slow beyond linear
+    (measured with MuJoCo 4.2: one <replicate count> of 1000 compiles in 0.5 s, 3000 in 6 s, 6000 in 40 s;
+    1000 <replicate>s of one copy each beside 1000 bodies in 12 s), so both are bounded: the copies made
+    (counts of nested <replicate>s multiplied, summed over every <replicate>) at `MAX_COPIES`, and the
+    expansions times the elements of the expanded model at `MAX_REPLICATE_WORK`."""
+    totals = {"copies": 0, "expansions": 0, "elements": 0}
+
+    def walk(element, factor: int) -> None:  # noqa: ANN001
+        for child in element:
+            if not isinstance(child.tag, str):
+                continue
+            totals["elements"] += factor
+            if child.tag != "replicate":
+                walk(child, factor)
+                continue
             text = child.get("count", "1").strip()
-            if not text.isdigit() or factor * int(text) > MAX_COPIES:
+            if not re.fullmatch(r"[0-9]{1,9}", text):  # str.isdigit() is true of '²', which int() refuses
+                raise MjcfError(f"{path}: <replicate> count='{text}': expected a whole number of copies")
+            totals["copies"] += factor * int(text)
+            totals["expansions"] += factor
+            if totals["copies"] > MAX_COPIES:
                 raise MjcfError(f"{path}: <replicate> count='{text}': more than {MAX_COPIES} copies (refused)")
-            count = factor * int(text)
-        _check_copies(child, path, count)
+            walk(child, factor * int(text))
+
+    walk(root, 1)
+    if totals["expansions"] * totals["elements"] > MAX_REPLICATE_WORK:
+        raise MjcfError(f"{path}: <replicate>: {totals['expansions']} expansions of a model of {totals['elements']} "
+                        f"elements: more than {MAX_REPLICATE_WORK:g} element copies for MuJoCo to make (refused)")
+
+
+def _check_generated_sizes(root, path: Path) -> None:  # noqa: ANN001
+    """What MuJoCo allocates from a few attributes, bounded: a builtin <texture>'s width x height (RGB
+    bytes; 60000 x 60000 is 10 GB from one line), a builtin <mesh>'s resolution, a <flexcomp>'s or
+    <composite>'s count and a file-less <hfield>'s nrow x ncol (floats)."""
+    texels = samples = 0
+    for element in root.iter():
+        if element.tag == "texture":
+            width, height = _whole(element, "width", path), _whole(element, "height", path)
+            # a cube or skybox (MuJoCo's default type) has six faces of up to width x width
+            texels += width * height if element.get("type") == "2d" else 6 * width * max(width, height)
+            if texels > MAX_TEXELS:
+                raise MjcfError(f"{path}: <texture> width='{width}' height='{height}': more than {MAX_TEXELS:g} "
+                                "texels in the model's textures (refused)")
+        elif element.tag == "mesh" and element.get("builtin") is not None:
+            vertices = _builtin_vertices(element)
+            if vertices > MAX_BUILTIN_VERTICES:
+                raise MjcfError(f"{path}: <mesh builtin='{element.get('builtin')}'> params='{element.get('params')}': "
+                                f"about {vertices:.3g} vertices, more than {MAX_BUILTIN_VERTICES:g} (refused)")
+        elif element.tag in ("flexcomp", "composite"):
+            counts = [_number(v) for v in (element.get("count") or "").split()]
+            if math.prod(counts) > MAX_GENERATED_POINTS:
+                raise MjcfError(f"{path}: <{element.tag}> count='{element.get('count')}': more than "
+                                f"{MAX_GENERATED_POINTS:g} points (refused)")
+        elif element.tag == "hfield" and element.get("file") is None:
+            samples += _whole(element, "nrow", path) * _whole(element, "ncol", path)
+            if samples > MAX_HFIELD_SAMPLES:
+                raise MjcfError(f"{path}: <hfield> nrow='{element.get('nrow')}' ncol='{element.get('ncol')}': more "
+                                f"than {MAX_HFIELD_SAMPLES:g} height samples in the model's height fields (refused)")
+
+
+def _number(text: str) -> float:
+    """A number of an attribute's list, for the bounds only: what is not one is MuJoCo's to refuse (0)."""
+    try:
+        value = float(text)
+    except ValueError:
+        return 0.0
+    return value if math.isfinite(value) else 0.0
+
+
+def _builtin_vertices(mesh) -> float:  # noqa: ANN001
+    """The vertices MuJoCo makes for a builtin mesh, from its resolution params (its compile time grows
+    with them: a cone of 3000 edges took 1.6 s, of 1e5 more than 100 s; a supersphere of resolution 300,
+    9e4 vertices, 2.5 s); sphere and hemisphere are bounded by MuJoCo (subdivision <= 4)."""
+    params = [abs(_number(v)) for v in (mesh.get("params") or "").split()] + [1.0, 1.0]
+    kind = mesh.get("builtin", "").strip()
+    if kind in ("supersphere", "supertorus"):
+        return params[0] ** 2
+    if kind in ("plate", "wedge"):
+        return params[0] * params[1]
+    return 2 * params[0]  # a cone: a ring of `nedge` vertices at each end
+
+
+def _whole(element, attribute: str, path: Path) -> int:  # noqa: ANN001
+    """A size attribute as MuJoCo reads it (absent: 0); anything but a whole number is MuJoCo's to refuse."""
+    text = (element.get(attribute) or "0").strip()
+    return int(text) if re.fullmatch(r"[0-9]{1,9}", text) else 0
 
 
 def read_model_files(path: Path, asset_dirs: tuple[Path, ...] = ()) -> ModelFiles:
@@ -291,11 +372,13 @@ def read_model_files(path: Path, asset_dirs: tuple[Path, ...] = ()) -> ModelFile
     has_files = any(isinstance(e.tag, str) and (e.tag == "include" or any(a.startswith("file") for a in e.attrib)
                                                  or any(a in FOLDERS for a in e.attrib)) for e in root.iter())
     _check_copies(root, path)
+    _check_generated_sizes(root, path)
     if not has_files:  # MuJoCo reads the text as written: its messages' line numbers are the file's
         text = raw.decode("utf-8", errors="replace")
         return ModelFiles(path, text, {}, files.digest.hexdigest(), [], root.get("model") or "robot")
     files.expand(root, path, (path.resolve(),))
     _check_copies(root, path)  # the included files' too
+    _check_generated_sizes(root, path)
     assets = files.assets(root)
     text = ElementTree.tostring(root, encoding="unicode")
     return ModelFiles(path, text, assets, files.digest.hexdigest(), files.read, root.get("model") or "robot",

@@ -52,15 +52,22 @@ def _mujoco():  # noqa: ANN202 - module object
     return mujoco
 
 
-def compile_model(files: ModelFiles):  # noqa: ANN201 - mujoco.MjModel
-    """MuJoCo's compiled model of ``files``; a compiler error is one :class:`MjcfError` line."""
+def compile_model(files: ModelFiles, warnings: list[str] | None = None):  # noqa: ANN201 - mujoco.MjModel
+    """MuJoCo's compiled model of ``files``; a compiler error is one :class:`MjcfError` line.  The
+    compiler's warnings go to ``warnings`` (MuJoCo's default handler appends them to MUJOCO_LOG.TXT in the
+    current folder: a file symgen was not asked to write)."""
     mujoco = _mujoco()
+    previous = mujoco.get_mju_user_warning()
+    collected = [] if warnings is None else warnings
+    mujoco.set_mju_user_warning(lambda text: collected.append(" ".join(str(text).split())))
     try:
         return mujoco.MjModel.from_xml_string(files.xml, files.assets)
-    except ValueError as exc:
+    except (ValueError, RuntimeError) as exc:  # RuntimeError: "Caught an unknown exception!" (a builtin mesh's)
         message = " ".join(str(exc).split())
         note = " (in the model with its includes expanded)" if files.read else ""
         raise MjcfError(f"{files.path}: MuJoCo{note}: {message}") from None
+    finally:
+        mujoco.set_mju_user_warning(previous)
 
 
 def text(value: float) -> str:
@@ -101,7 +108,8 @@ class MjcfTree(Tree):
         files = read_model_files(path, asset_dirs)
         self.path, self.sha256, self.files = path, files.sha256, files
         mujoco = self.mujoco = _mujoco()
-        model = self.model = compile_model(files)
+        self.warnings: list[str] = []  # MuJoCo's compiler warnings (not_modelled lists them)
+        model = self.model = compile_model(files, self.warnings)
         self.name = files.name
         self.body_names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or f"body{b}"
                            for b in range(model.nbody)]
@@ -179,8 +187,9 @@ class MjcfTree(Tree):
 
         return _Joint(name, "revolute" if model.jnt_type[j] == HINGE else "prismatic",
                       self.body_names[int(model.body_parentid[body])], self.body_names[body], xyz, rpy, axis, limits,
-                      positive(model.dof_damping[dof], "damping"), False,
-                      friction=positive(model.dof_frictionloss[dof], "frictionloss"),
+                      None if self.disabled("DAMPER") else positive(model.dof_damping[dof], "damping"), False,
+                      friction=None if self.disabled("FRICTIONLOSS") else
+                      positive(model.dof_frictionloss[dof], "frictionloss"),
                       effort=self.torque_limit(j), armature=positive(model.dof_armature[dof], "armature"),
                       offset=text(-ref) if ref != 0 else None)
 
@@ -208,9 +217,18 @@ class MjcfTree(Tree):
             return None
         return text(float(self._checked(total, f"joint '{self.joint_names[j]}' actuator bound")))
 
+    def disabled(self, flag: str) -> bool:
+        """Whether `<option><flag name="disable"/>` turns off what mjDSBL_<flag> names (GRAVITY, DAMPER,
+        FRICTIONLOSS): MuJoCo then leaves it out of its dynamics (qfrc_bias has no gravity), and so does
+        the import."""
+        return bool(int(self.model.opt.disableflags) & int(getattr(self.mujoco.mjtDisableBit, f"mjDSBL_{flag}")))
+
     def gravity_in(self, base: str) -> tuple[str, str, str]:
-        """MuJoCo's gravity in the base body's frame at qpos0 (symgen's world is the base body)."""
+        """MuJoCo's gravity in the base body's frame at qpos0 (symgen's world is the base body); zero where
+        the model disables gravity."""
         mujoco, model = self.mujoco, self.model
+        if self.disabled("GRAVITY"):
+            return ("0", "0", "0")
         data = mujoco.MjData(model)
         mujoco.mj_kinematics(model, data)
         body = self.body_names.index(base)
@@ -246,7 +264,7 @@ class MjcfTree(Tree):
             notes.append(f"{model.ntendon} tendon(s) of the model")
         if np.any(model.body_gravcomp != 0):
             notes.append("gravity compensation (gravcomp) of some bodies")
-        return notes + self.files.unread
+        return notes + self.files.unread + [f"MuJoCo's compiler warned: {text}" for text in self.warnings]
 
 
 def _symmetric(bounds: np.ndarray) -> float:
