@@ -91,6 +91,19 @@ def test_excite_refuses_more_samples_than_the_bound(tmp_path: Path, capsys: pyte
     assert list(tmp_path.iterdir()) == []
 
 
+def test_excite_refuses_a_torque_limit_no_trajectory_meets(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    """planar3 with a 1 µN m torque limit: the shrunk trajectory still needed 2-3 mN m, and excite wrote it
+    with exit 0.  The oracle: the prior's torque Y φ along the trajectory the command would write."""
+    prior = tmp_path / "arm.yaml"
+    prior.write_text((REPO_ROOT / "robots" / "planar3.yaml").read_text().replace("  dt: 0.001\n",
+                                                                                "  dt: 0.001\n  torque_limit: 1.0e-6\n"))
+    status = main(["excite", str(prior), "-o", str(tmp_path / "t.csv"), "--iterations", "0", "--harmonics", "2",
+                   "--period", "4", "--no-plots"])
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert status == 2 and len(lines) == 1 and "joint 1: the prior needs" in lines[0], lines
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["arm.yaml"]
+
+
 def test_excite_writes_a_trajectory_at_rest_at_both_ends_within_the_limits(tmp_path: Path,
                                                                           capsys: pytest.CaptureFixture[str]):
     text = (REPO_ROOT / "robots" / "planar3.yaml").read_text()

@@ -26,7 +26,7 @@ def cmd_excite(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from ..description import load_robot
-    from ..identification.excitation import MAX_SAMPLES, csv_text, design, samples
+    from ..identification.excitation import MAX_SAMPLES, csv_text, design, samples, torque_excess
     from ..identification.model import identification_model
     from ..identification.report import save_figure, trajectory_plot
     from ..outfile import refuse_output, write_atomically
@@ -70,6 +70,13 @@ def cmd_excite(args: argparse.Namespace) -> int:
         excitation = design(model, robot, period=period, harmonics=args.harmonics, seed=args.seed,
                             iterations=args.iterations)
     t, q, qd, qdd = samples(excitation.trajectory, duration, dt)
+    excess = torque_excess(model, robot, q, qd, qdd)
+    if excess is not None:  # the trajectory the rig would run breaks the file's torque limit: written, it was exit 0
+        joint, peak, limit = excess
+        print(f"error: {printable(robot.path)}: joint {joint + 1}: the prior needs {peak:.3g} N m along every "
+              f"trajectory tried, above its torque limit {limit:.3g} N m (controller.torque_limit, "
+              "motor_torque_limit)", file=sys.stderr)
+        return EXIT_BAD_INPUT
     data = {"generator": "symgen excite", "robot": robot.name, "duration": duration, "dt": dt,
             "harmonics": args.harmonics, "trajectory": excitation.trajectory.as_data(),
             "condition_number": excitation.condition,

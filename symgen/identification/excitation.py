@@ -39,6 +39,7 @@ DEFAULT_ACCELERATION = {"revolute": 10.0, "prismatic": 2.0}
 LIMIT_MARGIN = 0.05  # of the joint range, kept free at each end
 RANDOM_DRAWS = 10
 BOUND_MARGIN = 0.005  # kept free below each kinematic bound
+TORQUE_SLACK = 0.01  # of the torque limit, for the peaks between the 100 samples per period
 MAX_SAMPLES = 1_000_000  # rows of TRAJ.csv (1000 s at 1 kHz; ~500 MB of text for 7 joints)
 
 
@@ -217,6 +218,19 @@ def refine(designer: Designer, z: np.ndarray, budget: int, rng: np.random.Genera
         else:
             step *= 0.9
     return z
+
+
+def torque_excess(model: IdentificationModel, robot: Robot, q: np.ndarray, qd: np.ndarray,
+                  qdd: np.ndarray) -> tuple[int, float, float] | None:
+    """(joint, peak |Y φ_prior|, limit) of the first joint whose torque limit the samples exceed, or None.
+    `Designer._within_torque` shrinks a trajectory at most 30 times by 0.85; a limit below the torque the
+    prior needs that close to rest (gravity, or a limit of µN m) is still exceeded after it.  The shrinking
+    tests 100 samples per period, the samples here are the controller's: `TORQUE_SLACK` allows the peaks
+    between the former."""
+    limit = joint_bounds(robot).torque
+    peak = np.abs(model.torque(model.prior_base, q, qd, qdd)).max(axis=0)
+    over = np.flatnonzero(peak > (1 + TORQUE_SLACK) * limit)
+    return None if not over.size else (int(over[0]), float(peak[over[0]]), float(limit[over[0]]))
 
 
 def condition_number(W: np.ndarray) -> float:
