@@ -95,8 +95,8 @@ def test_excite_refuses_a_torque_limit_no_trajectory_meets(tmp_path: Path, capsy
     """planar3 with a 1 µN m torque limit: the shrunk trajectory still needed 2-3 mN m, and excite wrote it
     with exit 0.  The oracle: the prior's torque Y φ along the trajectory the command would write."""
     prior = tmp_path / "arm.yaml"
-    prior.write_text((REPO_ROOT / "robots" / "planar3.yaml").read_text().replace("  dt: 0.001\n",
-                                                                                "  dt: 0.001\n  torque_limit: 1.0e-6\n"))
+    text = (REPO_ROOT / "robots" / "planar3.yaml").read_text()
+    prior.write_text(text.replace("  dt: 0.001\n", "  dt: 0.001\n  torque_limit: 1.0e-6\n"))
     status = main(["excite", str(prior), "-o", str(tmp_path / "t.csv"), "--iterations", "0", "--harmonics", "2",
                    "--period", "4", "--no-plots"])
     lines = capsys.readouterr().err.strip().splitlines()
