@@ -26,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from .description import Robot
+from .description.mjcf.reader import collected_warnings
 from .errors import HostEnvironmentError, RobotFileError
 from .plant import _placement_matrix, _shift, armature_vector, coulomb_vector, split_row, viscous_vector
 
@@ -55,7 +56,9 @@ def mujoco_model(robot: Robot, timestep: float = 1e-4, friction: bool = True):  
     spec.option.gravity = [float(g) for g in robot.gravity]
     spec.option.timestep = timestep
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
-    spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(mujoco.mjtDisableBit.mjDSBL_LIMIT)
+    # no contacts, no joint limits, and no silent reset to q = 0 when q̈ is not finite (`MujocoPlant.advance`)
+    spec.option.disableflags |= (int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(mujoco.mjtDisableBit.mjDSBL_LIMIT)
+                                 | int(mujoco.mjtDisableBit.mjDSBL_AUTORESET))
     viscous, coulomb, armature = viscous_vector(robot), coulomb_vector(robot), armature_vector(robot)
     base = robot.base
     parent = spec.worldbody
@@ -127,13 +130,18 @@ class MujocoPlant:
     def advance(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, h: float,
                 steps: int) -> tuple[np.ndarray, np.ndarray]:
         """``steps`` MuJoCo RK4 steps of size h with τ held constant (zero-order hold)."""
-        model, data = self.model, self.data
+        model, data, mujoco = self.model, self.data, self.mujoco
         model.opt.timestep = h
         self._set(q, qd)
         data.qfrc_applied[:] = tau
         data.time = 0.0
-        for _ in range(steps):
-            self.mujoco.mj_step(model, data)
+        bad = data.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)]
+        before = bad.number
+        with collected_warnings(mujoco, []):  # not MUJOCO_LOG.TXT: the loop reports the divergence
+            for _ in range(steps):
+                mujoco.mj_step(model, data)
+                if bad.number > before:  # q̈ NaN, Inf or huge: the state is no longer a number (NaN), as
+                    return np.full(self.n, np.nan), np.full(self.n, np.nan)  # the Pinocchio plant's would be
         return np.array(data.qpos), np.array(data.qvel)
 
 

@@ -264,6 +264,26 @@ def test_closed_loop_in_both_plants_is_the_same_without_dry_friction():
     assert summarize(ours)[0]["plant"] == "mujoco" and summarize(theirs)[0]["plant"] == "pinocchio"
 
 
+def test_a_blown_up_mujoco_plant_is_not_finite_and_writes_nothing(tmp_path: Path, monkeypatch, capfd):  # noqa: ANN001
+    """A torque no arm survives: the Pinocchio plant's state is no longer finite, and so is the MuJoCo
+    plant's (MuJoCo would reset it to q = 0, at rest, and the loop would go on from there), with no
+    MUJOCO_LOG.TXT in the current folder and no line of MuJoCo's; a sane torque still steps."""
+    from symgen.mujoco_plant import MujocoPlant
+    from symgen.plant import Plant
+
+    robot = load_robot(REPO / "robots" / "planar3.yaml")
+    monkeypatch.chdir(tmp_path)
+    huge = np.full(3, 1e300)
+    for plant in (Plant(robot), MujocoPlant(robot)):
+        q, qd = plant.advance(np.zeros(3), np.zeros(3), huge, 1e-3, 4)
+        assert not (np.isfinite(q).any() or np.isfinite(qd).any()), type(plant).__name__
+    ours, theirs = (plant.advance(np.zeros(3), np.zeros(3), np.array([1.0, 0, 0]), 1e-3, 4)
+                    for plant in (MujocoPlant(robot), Plant(robot)))
+    assert np.abs(ours[0] - theirs[0]).max() < 1e-9
+    assert list(tmp_path.iterdir()) == []
+    assert capfd.readouterr().out == ""
+
+
 SYNTHETIC = """<mujoco model="ref arm">
   <compiler angle="degree" eulerseq="zyx"/>
   <option gravity="0 -3 -9"/>

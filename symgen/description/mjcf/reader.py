@@ -30,6 +30,8 @@ May import: NumPy, MuJoCo (lazily), the standard library, :mod:`symgen.errors`, 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -57,15 +59,24 @@ def compile_model(files: ModelFiles, warnings: list[str] | None = None):  # noqa
     compiler's warnings go to ``warnings`` (MuJoCo's default handler appends them to MUJOCO_LOG.TXT in the
     current folder: a file symgen was not asked to write)."""
     mujoco = _mujoco()
+    with collected_warnings(mujoco, [] if warnings is None else warnings):
+        try:
+            return mujoco.MjModel.from_xml_string(files.xml, files.assets)
+        except (ValueError, RuntimeError) as exc:  # RuntimeError: "Caught an unknown exception!" (a builtin mesh's)
+            message = " ".join(str(exc).split())
+            note = " (in the model with its includes expanded)" if files.read else ""
+            raise MjcfError(f"{files.path}: MuJoCo{note}: {message}") from None
+
+
+@contextmanager
+def collected_warnings(mujoco, sink: list[str]) -> Iterator[list[str]]:  # noqa: ANN001 - the mujoco module
+    """MuJoCo's warnings (each on one line) appended to ``sink`` while the block runs, instead of its default
+    handler's: a line on stdout and an entry in MUJOCO_LOG.TXT in the current folder, a file symgen was not
+    asked to write."""
     previous = mujoco.get_mju_user_warning()
-    collected = [] if warnings is None else warnings
-    mujoco.set_mju_user_warning(lambda text: collected.append(" ".join(str(text).split())))
+    mujoco.set_mju_user_warning(lambda text: sink.append(" ".join(str(text).split())))
     try:
-        return mujoco.MjModel.from_xml_string(files.xml, files.assets)
-    except (ValueError, RuntimeError) as exc:  # RuntimeError: "Caught an unknown exception!" (a builtin mesh's)
-        message = " ".join(str(exc).split())
-        note = " (in the model with its includes expanded)" if files.read else ""
-        raise MjcfError(f"{files.path}: MuJoCo{note}: {message}") from None
+        yield sink
     finally:
         mujoco.set_mju_user_warning(previous)
 
