@@ -67,3 +67,16 @@ def test_every_verb_has_its_function():
                  "excite": symgen.excite, "identify": symgen.identify}
     assert set(functions) == parser_verbs and all(callable(f) and f.__doc__ for f in functions.values())
     assert symgen.load_generated is symgen.load
+
+
+def test_every_verb_that_writes_a_file_or_folder_takes_dash_o():
+    """-o/--output names what a command writes, for every command that writes (simulate's first
+    spelling, --out, still works)."""
+    from symgen.cli import build_parser
+
+    parser = build_parser()
+    for verb, extra in {"generate": [], "import": ["--base", "b"], "tune": [], "simulate": [], "excite": [],
+                        "identify": ["log.csv"]}.items():
+        for flag in ("-o", "--output") + (("--out",) if verb == "simulate" else ()):
+            args = parser.parse_args([verb, "arm.yaml", *extra, flag, "DIR"])
+            assert (args.out if verb == "simulate" else args.output) == "DIR", (verb, flag)

@@ -203,8 +203,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     sim.add_argument("--duration", type=float,
                      help="simulated seconds (default: simulation.duration); at least dt, and the whole time "
                           "series must fit in memory (refused before the run otherwise)")
-    sim.add_argument("--out", help="output folder (default: simulation/<name>/): absent, empty, or an earlier "
-                                   "symgen simulation (only the files its symgen-simulation.json lists are replaced)")
+    # -o/--output as every other command that writes; --out, its first name, still works
+    sim.add_argument("-o", "--output", "--out", dest="out",
+                     help="output folder (default: simulation/<name>/): absent, empty, or an earlier "
+                          "symgen simulation (only the files its symgen-simulation.json lists are replaced)")
     sim.add_argument("--controller", choices=("c", "python"), default="c",
                      help="generated C through ctypes (default) or the generated Python module")
     sim.add_argument("--plant", choices=("pinocchio", "mujoco"), default="pinocchio",
