@@ -17,8 +17,10 @@ May import: errors, the modules of its own package.
 from __future__ import annotations
 
 import csv
+import math
 import os
-from dataclasses import dataclass
+from array import array
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -57,42 +59,12 @@ class Log:
 
 def read_log(path: str | os.PathLike, n: int) -> Log:
     """The log at ``path`` for an arm of ``n`` joints, checked (see the module docstring)."""
-    header, rows = _read_rows(Path(path))
-    columns: dict[str, int] = {}
-    twice: dict[str, tuple[int, int]] = {}  # a column the log names twice: which one is meant is unknown
-    for k, name in enumerate(header):
-        if name.strip() in columns:
-            twice.setdefault(name.strip(), (columns[name.strip()] + 1, k + 1))
-        columns.setdefault(name.strip(), k)
-    required = ["t"] + [f"q{i}" for i in range(1, n + 1)] + [f"tau{i}" for i in range(1, n + 1)]
-    for name in required:
-        if name not in columns:
-            raise LogError(path, name, f"missing (a log needs t, q1..q{n}, tau1..tau{n})")
-    optional = {}
-    for kind in ("qd", "qdd"):
-        names = [f"{kind}{i}" for i in range(1, n + 1)]
-        present = [name for name in names if name in columns]
-        if present and len(present) != n:
-            missing = next(name for name in names if name not in columns)
-            raise LogError(path, missing, f"missing ({', '.join(present)} given: all of {kind}1..{kind}{n} or none)")
-        if present:
-            optional[kind] = names
-    for name in required + [name for names in optional.values() for name in names]:
-        if name in twice:
-            raise LogError(path, name, "given twice (columns {} and {})".format(*twice[name]))
-    if len(rows) < MIN_SAMPLES:
-        raise LogError(path, None, f"{len(rows)} samples; identification needs at least {MIN_SAMPLES}")
+    table = _read_table(Path(path), n)
+    if table.rows < MIN_SAMPLES:
+        raise LogError(path, None, f"{table.rows} samples; identification needs at least {MIN_SAMPLES}")
 
     def column(name: str) -> np.ndarray:
-        k = columns[name]
-        try:  # the fast path: NumPy parses the whole column
-            values = np.array([row[k] for row in rows], dtype=float)
-        except (ValueError, IndexError):
-            values = _slow_column(path, name, k, rows)  # finds the cell and names it
-        bad = np.flatnonzero(~np.isfinite(values))
-        if bad.size:
-            r = int(bad[0])
-            raise LogError(path, name, f"row {r + 2}: {printable(rows[r][k].strip())} (NaN or infinite)")
+        values = table.checked(name)
         if name != "t":
             large = np.flatnonzero(np.abs(values) > MAX_VALUE)
             if large.size:
@@ -121,22 +93,77 @@ def read_log(path: str | os.PathLike, n: int) -> Log:
     if not (np.abs(tau) >= MIN_TORQUE).any():  # no residual to weigh by, no scale for the physical estimate
         raise LogError(path, None, f"tau1..tau{n} below {MIN_TORQUE:g} N m in every row (no torque logged, or not "
                                    "in N m)")
-    return Log(str(path), t, block("q"), tau, block("qd") if "qd" in optional else None,
-               block("qdd") if "qdd" in optional else None)
+    return Log(str(path), t, block("q"), tau, block("qd") if "qd" in table.kinds else None,
+               block("qdd") if "qdd" in table.kinds else None)
 
 
-def _slow_column(path: str | os.PathLike, name: str, k: int, rows: list[list[str]]) -> np.ndarray:
-    values = np.empty(len(rows))
-    for r, row in enumerate(rows):
-        cell = row[k].strip() if k < len(row) else ""
-        try:
-            values[r] = float(cell)
-        except ValueError:
-            raise LogError(path, name, f"row {r + 2}: {printable(cell[:40])!r} is not a number") from None
-    return values
+def _used_columns(path: Path, header: list[str], n: int) -> tuple[dict[str, int], list[str]]:
+    """The header's index of every column the identification reads, and which of the optional kinds (qd,
+    qdd) the log has; a column missing, or given twice, is an error."""
+    columns: dict[str, int] = {}
+    twice: dict[str, tuple[int, int]] = {}  # a column the log names twice: which one is meant is unknown
+    for k, name in enumerate(header):
+        if name.strip() in columns:
+            twice.setdefault(name.strip(), (columns[name.strip()] + 1, k + 1))
+        columns.setdefault(name.strip(), k)
+    required = ["t"] + [f"q{i}" for i in range(1, n + 1)] + [f"tau{i}" for i in range(1, n + 1)]
+    for name in required:
+        if name not in columns:
+            raise LogError(path, name, f"missing (a log needs t, q1..q{n}, tau1..tau{n})")
+    kinds = []
+    for kind in ("qd", "qdd"):
+        names = [f"{kind}{i}" for i in range(1, n + 1)]
+        present = [name for name in names if name in columns]
+        if present and len(present) != n:
+            missing = next(name for name in names if name not in columns)
+            raise LogError(path, missing, f"missing ({', '.join(present)} given: all of {kind}1..{kind}{n} or none)")
+        if present:
+            kinds.append(kind)
+            required += names
+    for name in required:
+        if name in twice:
+            raise LogError(path, name, "given twice (columns {} and {})".format(*twice[name]))
+    return {name: columns[name] for name in required}, kinds
 
 
-def _read_rows(path: Path) -> tuple[list[str], list[list[str]]]:
+@dataclass
+class _Table:
+    """The used columns as numbers, parsed while the file is read (a float per cell, not the text of every
+    row: a log of 200,000 rows took 129 MB as text), with the first cell of each that is not a number or
+    not finite, kept to name it."""
+
+    path: Path
+    values: dict[str, array]
+    kinds: list[str]
+    rows: int = 0
+    text: dict[str, tuple[int, str]] = field(default_factory=dict)  # column -> (row, cell) not a number
+    nonfinite: dict[str, tuple[int, str]] = field(default_factory=dict)  # column -> (row, cell) NaN or ±Inf
+
+    def add(self, row: list[str], columns: dict[str, int]) -> None:
+        for name, k in columns.items():
+            cell = row[k] if k < len(row) else ""
+            try:
+                value = float(cell)
+            except ValueError:
+                value = math.nan
+                self.text.setdefault(name, (self.rows, cell.strip()))
+            if not math.isfinite(value):
+                self.nonfinite.setdefault(name, (self.rows, cell.strip()))
+            self.values[name].append(value)
+        self.rows += 1
+
+    def checked(self, name: str) -> np.ndarray:
+        """The column ``name``, or the error naming its first cell that is not a number, or else not finite."""
+        if name in self.text:
+            r, cell = self.text[name]
+            raise LogError(self.path, name, f"row {r + 2}: {printable(cell[:40])!r} is not a number")
+        if name in self.nonfinite:
+            r, cell = self.nonfinite[name]
+            raise LogError(self.path, name, f"row {r + 2}: {printable(cell)} (NaN or infinite)")
+        return np.frombuffer(self.values[name], dtype=float).copy()
+
+
+def _read_table(path: Path, n: int) -> _Table:
     try:
         if not path.is_file():
             raise LogError(path, None, "not a regular file")
@@ -147,7 +174,11 @@ def _read_rows(path: Path) -> tuple[list[str], list[list[str]]]:
             header = next(reader, None)
             if header is None:
                 raise LogError(path, None, "empty (expected a header line: t, q1.., tau1..)")
-            rows = [row for row in reader if row]
+            columns, kinds = _used_columns(path, header, n)
+            table = _Table(path, {name: array("d") for name in columns}, kinds)
+            for row in reader:
+                if row:
+                    table.add(row, columns)
     except UnicodeDecodeError:
         raise LogError(path, None, "not UTF-8 text (expected a CSV file)") from None
     except csv.Error as exc:
@@ -156,4 +187,4 @@ def _read_rows(path: Path) -> tuple[list[str], list[list[str]]]:
         raise LogError(path, None, "no such file") from None
     except OSError as exc:
         raise LogError(path, None, exc.strerror or str(exc)) from None
-    return header, rows
+    return table
