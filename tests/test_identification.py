@@ -71,6 +71,23 @@ def test_a_byte_order_mark_is_skipped(tmp_path: Path):
     assert np.array_equal(plain.t, np.loadtxt(tmp_path / "plain.csv", delimiter=",", skiprows=1)[:, 0])
 
 
+@pytest.mark.parametrize("cell", ["1_0", "\uff11\uff12", "\u0661"])
+def test_a_cell_python_alone_would_read_is_not_a_number(tmp_path: Path, cell: str):
+    """Underscores, full-width or Arabic-Indic digits: `float` reads them (1_0 as 10, \uff11\uff12 as 12),
+    no rig writes them, and NumPy's own reader refuses them: the cell is named as not a number."""
+    from symgen.identification.log import LogError, read_log
+
+    rows = (BAD_LOGS / "nan_value.csv").read_text().replace("nan", "0.5").splitlines()
+    cells = rows[20].split(",")
+    cells[2] = cell
+    rows[20] = ",".join(cells)
+    (tmp_path / "odd.csv").write_text("\n".join(rows) + "\n", encoding="utf-8")
+    with pytest.raises(ValueError):
+        np.loadtxt([rows[20]], delimiter=",")
+    with pytest.raises(LogError, match=r"column q2: row 21: .* is not a number$"):
+        read_log(tmp_path / "odd.csv", 3)
+
+
 def test_weighted_least_squares_of_an_exact_fit_is_finite():
     """An exact fit leaves σ_j = 0 on every joint: the weights 1/σ_j were infinite and WLS NaN (the
     physical estimate then failed in cvxpy with a traceback); the least-squares solution of W φ = 0 is 0."""

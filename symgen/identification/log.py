@@ -9,7 +9,7 @@ torque below `MIN_TORQUE` in every row and column (nothing logged: no residual t
 that does not increase, a sampling that is not uniform (within `UNIFORM_TOLERANCE`: zero-phase
 filtering needs a fixed rate) or faster than `MIN_STEP`, fewer than `MIN_SAMPLES` rows.  The file is
 read as text (a UTF-8 byte-order mark, as spreadsheets write, is skipped) and parsed by `float` only
-(nothing evaluated).
+(nothing evaluated), ASCII cells without `_` only (`float` alone reads １２ as 12 and 1_0 as 10).
 
 May import: errors, the modules of its own package.
 """
@@ -142,8 +142,8 @@ class _Table:
     def add(self, row: list[str], columns: dict[str, int]) -> None:
         for name, k in columns.items():
             cell = row[k] if k < len(row) else ""
-            try:
-                value = float(cell)
+            try:  # ASCII and no "_": Python's float would read １２ as 12 and 1_0 as 10
+                value = float(cell) if cell.isascii() and "_" not in cell else float("?")
             except ValueError:
                 value = math.nan
                 self.text.setdefault(name, (self.rows, cell.strip()))
