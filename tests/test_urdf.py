@@ -355,3 +355,20 @@ def test_two_pi_rounded_as_printed_is_not_taken_for_degrees(tmp_path: Path):
     assert "degrees?" not in check.stderr
     assert [degrees_suspect(v, "limit") is None for v in (6.2832, -6.28318531, 6.3, 170.0)] == \
         [True, True, False, False]
+
+
+@pytest.mark.parametrize("digits", ["\uff11.2", "\u0661.2"])
+def test_a_number_in_other_digits_is_refused_as_urdfdom_does(tmp_path: Path, digits: str):
+    """A mass written in full-width or Arabic-Indic digits: urdfdom (Pinocchio's parser) does not read it
+    (it drops the link's inertial), and the import refused nothing and read 1.2; now one line, exit 2."""
+    path = tmp_path / "digits.urdf"
+    path.write_text((REPO / "tests" / "urdf" / "point_masses.urdf").read_text()
+                    .replace('<mass value="1.2"/>', f'<mass value="{digits}"/>', 1), encoding="utf-8")
+    def total_mass(urdf: Path) -> float:
+        return sum(inertia.mass for inertia in pin.buildModelFromUrdf(str(urdf)).inertias)
+    assert total_mass(path) == pytest.approx(total_mass(REPO / "tests" / "urdf" / "point_masses.urdf") - 1.2)
+    out = tmp_path / "digits.yaml"
+    done = subprocess.run([sys.executable, "-m", "symgen.cli", "import", str(path), "--base", "base", "--tip", "tip",
+                           "-o", str(out)], capture_output=True, text=True, cwd=REPO)
+    assert done.returncode == 2 and not out.exists()
+    assert done.stderr.strip() == f"error: {path}: link 'l1' inertial mass: expected 1 numbers, got '{digits}'"

@@ -28,7 +28,7 @@ from ..walker import MAX_PHYSICAL
 MAX_URDF_BYTES = 16 << 20
 MOVING = ("revolute", "continuous", "prismatic")
 KNOWN_TYPES = (*MOVING, "fixed")
-NUMBER_RE = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?\Z")
+NUMBER_RE = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?\Z", re.ASCII)  # ASCII: \d is any Unicode digit
 # every URDF number is a length (m), angle (rad), mass (kg), inertia (kg m^2), damping, friction or effort in
 # SI units: beyond this it is a typo or an attack (1e200 overflows the parallel-axis rule to inf); the range
 # robot files have too
