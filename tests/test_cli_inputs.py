@@ -47,7 +47,8 @@ def test_singular_start_fails_check_and_simulate(tmp_path: Path, capsys: pytest.
 @pytest.mark.parametrize("duration, message", [("inf", "expected a finite number"), ("nan", "expected a finite"),
                                                ("1e-4", "at least one controller period"),
                                                ("-1", "at least one controller period"),
-                                               ("1e7", "GiB of time series"), ("3e5", "GiB of time series")])
+                                               ("1e7", "GiB of time series"), ("3e5", "GiB of time series"),
+                                               ("1e308", "more than a float counts")])
 def test_simulate_duration_validated_before_anything(duration: str, message: str, tmp_path: Path,
                                                      capsys: pytest.CaptureFixture[str]):
     """Class: a duration that crashes (OverflowError, zero-size array) or exhausts memory."""

@@ -153,10 +153,14 @@ def duration_problem(duration: float, dt: float, n: int, p: int) -> str | None:
         return f"expected a finite number of seconds, got {duration!r}"
     if not duration >= dt:
         return f"expected at least one controller period (dt = {dt:g} s), got {duration:g} s"
-    need, limit = series_bytes(int(round(duration / dt)), n, p), memory_limit()
+    # duration / dt is inf beyond a float (1e308 s at 1 ms): no int of it, and far above any limit
+    periods = duration / dt
+    limit = memory_limit()
+    need = series_bytes(int(round(periods)), n, p) if math.isfinite(periods) else math.inf
     if need > limit:
-        longest = duration * limit / need
-        return (f"{duration:g} s at dt = {dt:g} s keeps about {need / 2**30:.1f} GiB of time series in memory, "
+        longest = dt * (limit / series_bytes(0, n, p) - 1)  # the periods whose samples fit
+        size = f"about {need / 2**30:.3g} GiB" if math.isfinite(need) else "more than a float counts"
+        return (f"{duration:g} s at dt = {dt:g} s keeps {size} of time series in memory, "
                 f"more than the {limit / 2**30:.1f} GiB allowed; at most about {longest:.4g} s")
     return None
 
