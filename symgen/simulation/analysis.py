@@ -73,7 +73,10 @@ def lyapunov(result: SimulationResult) -> Lyapunov:
     for k in range(samples):
         x, jbar, _ = ctrl.kinematics(result.q[k], result.qd[k])
         e[k] = wrapped(result.robot, result.xbar_d[k] - x)
-        r[k] = np.linalg.solve(jbar, result.xbar_d_dot[k] + result.alpha * e[k]) - result.qd[k]
+        try:
+            r[k] = np.linalg.solve(jbar, result.xbar_d_dot[k] + result.alpha * e[k]) - result.qd[k]
+        except np.linalg.LinAlgError:  # J̄ exactly singular at this sample: r (Eq. 16), hence V, undefined
+            r[k] = np.nan
         tilde = phi_true - result.phi[k]  # Eq. (22)
         M = plant.mass_matrix(result.q[k])
         V[k] = 0.5 * e[k] @ e[k] + 0.5 * r[k] @ M @ r[k] + 0.5 * tilde @ (gamma_inv * tilde)
@@ -89,6 +92,13 @@ def _stats(values: np.ndarray, mask: np.ndarray) -> dict[str, list[float]]:
 
 def summarize(result: SimulationResult) -> tuple[dict, dict[str, np.ndarray]]:
     """summary.json content (with the verdict, see :func:`judge`) and the derived time series (x̄, e, r, V)."""
+    # an overflow (V of a 1e308 reference, say) is judged by `judge` as a non-finite V, not printed as
+    # NumPy's RuntimeWarning lines on stderr, where the one line of the verdict goes
+    with np.errstate(all="ignore"):
+        return _summarize(result)
+
+
+def _summarize(result: SimulationResult) -> tuple[dict, dict[str, np.ndarray]]:
     robot, m = result.robot, result.robot.m
     xbar = task_values(robot, result.plant, result.q)  # independent of the generated kinematics
     ly = lyapunov(result)
@@ -190,6 +200,13 @@ def judge(result: SimulationResult, error: np.ndarray, V: np.ndarray, kinds: lis
         causes.append((result.diverged_at, result.diverged_reason or "the loop stopped"))
     V0 = float(V[0])
     floor = V_ROUND_OFF_PER_ROW * result.robot.n
+    # V of Eq. (25) and the error must stay numbers: an inf or NaN compares false against every bound
+    # below, so without this a run with V = inf at every sample passed every criterion
+    k = _first(~(np.isfinite(V) & np.isfinite(error).all(axis=1)))
+    if k is not None:
+        which = "V (Eq. 25)" if not np.isfinite(V[k]) else "the task error"
+        causes.append((float(t[k]), f"{which} is not finite at t = {t[k]:.4g} s ({V[k]:.3g}); a reference far "
+                                    "beyond the arm, or an overflow in the step"))
     if c.V_bound is not None and V0 > 0:
         k = _first(V > c.V_bound * max(V0, floor))
         if k is not None:
