@@ -12,14 +12,68 @@ from pathlib import Path
 import numpy as np
 import pytest
 from ccode import one_line, robot_variant
+from closed_loop import closed_loop
 
+import symgen
 from symgen.cli import main
+from symgen.derivation import Derivation
+from symgen.gains import propose, tune
 
 
 def run_cli(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
     status = main(args)
     captured = capsys.readouterr()
     return status, captured.out, captured.err
+
+
+# -- tune -------------------------------------------------------------------------------------
+def test_tune_exits_1_and_writes_nothing_when_no_gains_hold(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    """Class: an unstable proposal printed as FAIL and still exit 0, with -o writing it. At dt = 1 s the
+    J̄ᵀe stiffness of Eq. (20) outruns the zero-order hold for every gain; the proposed gains, run in
+    closed loop (generated C, Pinocchio plant, 1 s periods), blow a 1 mm step up."""
+    path = robot_variant(tmp_path, "slow.yaml", {"  dt: 0.001": "  dt: 1"})
+    out = tmp_path / "tuned.yaml"
+    status, stdout, err = run_cli(["tune", str(path), "-o", str(out)], capsys)
+    assert status == 1 and one_line(err) and err.startswith("error: no gains found that hold at dt = 1 s:")
+    assert "nothing written" in err and not out.exists()
+    assert "FAIL" in stdout and "wrote" not in stdout
+    from symgen.gains import ProposalError
+
+    with pytest.raises(ProposalError, match="nothing written"):
+        tune(path, output=tmp_path / "api.yaml")
+    assert not (tmp_path / "api.yaml").exists()
+    # the judge: those gains at dt = 1 s, from rest at planar3's q0, toward a 1 mm step of ee_x
+    robot = symgen.load_robot(path)
+    gains = {**propose(Derivation(robot)).state_fields(), "dt": 1.0}
+    run = closed_loop(robot, 12, np.array([0.0, np.pi / 2, np.pi / 3]), gains, offset=np.array([1e-3, 0, 0]))
+    assert not run.finite or np.abs(run.error[-1]).max() > 100 * 1e-3
+
+
+@pytest.mark.parametrize("dt", ["1e-300", "1e300"])
+def test_tune_refuses_a_period_it_cannot_compute_with(dt: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    """Class: a LinAlgError traceback (K_r M⁻¹ K_r overflowing to inf, or underflowing to a singular 0)."""
+    path = robot_variant(tmp_path, "period.yaml", {"  dt: 0.001": f"  dt: {dt}"})
+    out = tmp_path / "tuned.yaml"
+    status, _, err = run_cli(["tune", str(path), "-o", str(out)], capsys)
+    assert status == 2 and one_line(err)
+    assert f"period.yaml: controller.dt: {float(dt):g} s is a controller period" in err
+    assert not out.exists()
+
+
+def test_tune_on_an_arm_without_a_well_conditioned_pose_is_one_line(tmp_path: Path,
+                                                                    capsys: pytest.CaptureFixture[str]):
+    """Class: a ValueError traceback. The subtask repeats ee_x, so J̄ has two equal rows everywhere."""
+    ee_x = "l1*cos(q1) + l2*cos(q1 + q2) + l3*cos(q1 + q2 + q3)"
+    tracer = 'expr: "l1/2 + l2*cos(q2) + l3*cos(q2 + q3)"'
+    path = robot_variant(tmp_path, "degenerate.yaml", {tracer: f'expr: "{ee_x}"'})
+    robot = symgen.load_robot(path)
+    jbar = Derivation(robot).function("Jbar")
+    q = np.random.default_rng(0).uniform(-3, 3, size=3)
+    assert np.allclose(jbar(q, np.zeros(3))[0], jbar(q, np.zeros(3))[2], atol=1e-12)  # ee_x twice
+    out = tmp_path / "tuned.yaml"
+    status, _, err = run_cli(["tune", str(path), "-o", str(out)], capsys)
+    assert status == 1 and one_line(err) and "well-conditioned J̄" in err and "degenerate.yaml" in err
+    assert not out.exists()
 
 
 # -- simulate ---------------------------------------------------------------------------------

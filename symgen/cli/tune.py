@@ -10,7 +10,7 @@ import argparse
 import sys
 
 from ..errors import RobotFileError, printable
-from .common import EXIT_BAD_INPUT, EXIT_OK, STATUS_MARK
+from .common import EXIT_BAD_INPUT, EXIT_CHECK_FAILED, EXIT_OK, STATUS_MARK
 
 
 def cmd_tune(args: argparse.Namespace) -> int:
@@ -19,7 +19,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
 
     from ..derivation import Derivation
     from ..description import load_robot
-    from ..gains import DEFAULT_BANDWIDTH_HZ, TuneFileError, propose, write_tuned
+    from ..gains import DEFAULT_BANDWIDTH_HZ, ProposalError, TuneFileError, propose, write_tuned
     from ..outfile import refuse_output
 
     if args.bandwidth is not None and not (args.bandwidth > 0 and args.bandwidth < float("inf")):
@@ -31,7 +31,13 @@ def cmd_tune(args: argparse.Namespace) -> int:
     output = Path(args.output) if args.output else None
     if output is not None:  # refused before the work
         refuse_output(output, [Path(robot.path)], args.force)
-    proposal = propose(Derivation(robot), args.bandwidth)
+    try:
+        proposal = propose(Derivation(robot), args.bandwidth)
+    except ProposalError as exc:
+        if exc.key is not None:
+            raise RobotFileError(robot.path, exc.key, str(exc)) from None
+        print(f"error: {printable(robot.path)}: {exc}", file=sys.stderr)
+        return EXIT_CHECK_FAILED
     values = proposal.yaml_values()
     bandwidth = DEFAULT_BANDWIDTH_HZ if args.bandwidth is None else args.bandwidth
     print(f"symgen tune {printable(robot.path)}  ({robot.name}: dt = {proposal.report.dt:g} s, target bandwidth "
@@ -42,6 +48,11 @@ def cmd_tune(args: argparse.Namespace) -> int:
         print(f"  note: {note}")
     for margin in proposal.report.margins.values():
         print(f"  {STATUS_MARK[margin.status]}  {margin.line(proposal.report.dt)}")
+    if proposal.report.status == "fail":  # an unstable proposal is a failure, never written
+        worst = proposal.report.worst()
+        print(f"error: no gains found that hold at dt = {proposal.report.dt:g} s: {worst.line(proposal.report.dt)}"
+              + ("; nothing written" if output is not None else ""), file=sys.stderr)
+        return EXIT_CHECK_FAILED
     if output is not None:
         try:
             write_tuned(Path(robot.path), output, proposal, force=args.force, source_text=robot.source_text)

@@ -48,6 +48,7 @@ from .proposal import (
     TUNE_FACTOR,
     VELOCITY_POLE,
     Proposal,
+    ProposalError,
     propose,
 )
 from .tune_file import TuneFileError, tune, tuned_text, write_tuned
@@ -55,7 +56,8 @@ from .tune_file import TuneFileError, tune, tuned_text, write_tuned
 __all__ = [
     "BANDWIDTH_PER_RATE", "BISECTIONS", "DEFAULT_BANDWIDTH_HZ", "FD_STEP", "GAINS", "HOPELESS", "LABEL",
     "MAX_POSES", "STEP_ERROR", "TORQUE_SHARE", "TUNE_FACTOR", "UNBOUNDED", "VELOCITY_POLE", "WARN_FACTOR",
-    "LinearMap", "Margin", "MarginReport", "PoseModels", "Proposal", "RegressorEvaluator", "TuneFileError",
+    "LinearMap", "Margin", "MarginReport", "PoseModels", "Proposal", "ProposalError", "RegressorEvaluator",
+    "TuneFileError",
     "best_conditioned", "cos_pitch", "expm", "largest_factor", "margins", "plant_discretisation",
     "pose_models", "propose", "range_projector", "sample_configurations", "settings_gains", "tune",
     "tuned_text", "usable_poses", "write_tuned",

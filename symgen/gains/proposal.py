@@ -26,6 +26,16 @@ VELOCITY_POLE = 0.1  # K_r·dt/M_ii at the lightest pose: the velocity loop's de
 TORQUE_SHARE = 0.5  # ... whose feedback torque stays below this share of the torque limit
 
 
+class ProposalError(ValueError):
+    """No gains can be proposed: no well-conditioned configuration in the sample (``key`` None: the arm
+    fails, as `check` fails it), or a value of the robot file at which the proposal's own numbers
+    overflow (``key``: its key path, bad input)."""
+
+    def __init__(self, message: str, key: str | None = None) -> None:
+        super().__init__(message)
+        self.key = key
+
+
 @dataclass
 class Proposal:
     """Gains proposed by `tune`, why, and their margins."""
@@ -85,7 +95,8 @@ def propose(derivation: Derivation, bandwidth_hz: float | None = None, samples: 
         notes.append(f"bandwidth {requested:g} Hz lowered to {f_b:g} Hz (1/200 of the {rate:g} Hz rate)")
     configurations = usable_poses(derivation, sample_configurations(robot, samples, seed))
     if not len(configurations):
-        raise ValueError("no configuration of the sample has a well-conditioned J̄")
+        raise ProposalError("no configuration of the sample has a well-conditioned J̄ (Skeel's cond ≤ 1e3): "
+                            "a subtask may repeat the task, or the task be degenerate (`symgen check` fails it too)")
     ev = RegressorEvaluator(derivation)
     models = pose_models(derivation, configurations, None, ev)  # φ̂(0) and φ̂ = φ, as `check` reads them
     alpha = 2 * math.pi * f_b
@@ -113,7 +124,12 @@ def propose(derivation: Derivation, bandwidth_hz: float | None = None, samples: 
         if scale < 1:
             alpha, kr = alpha * scale, kr * scale
             notes.append(f"α and K_r scaled by {scale:.3g} for the torque limits")
-    gamma = _adaptation_gain(ev, models, alpha, kr, derivation.controller)
+    with np.errstate(all="ignore"):  # an absurd dt overflows K_r M⁻¹ K_r: refused below, not a traceback
+        gamma = _adaptation_gain(ev, models, alpha, kr, derivation.controller)
+    if not all(math.isfinite(v) for v in (alpha, gamma, *kr)):
+        raise ProposalError(f"{settings.dt:g} s is a controller period the proposal cannot compute with: "
+                            f"α = {alpha:.3g}, K_r from {float(np.min(kr)):.3g} to {float(np.max(kr)):.3g}, "
+                            "and K_r M⁻¹ K_r (step 4) leaves the range of a float", key="controller.dt")
     proposal_settings = replace(settings, alpha=np.full(robot.n, alpha), Kr=kr, Gamma=_gamma_vector(settings, gamma),
                                 adapt=True)
     linear = LinearMap.build(models, settings.dt)
@@ -156,7 +172,12 @@ def _adaptation_gain(ev: RegressorEvaluator, models: PoseModels, alpha: float, k
     regressor = regressor[:, :, estimated]
     spread = regressor @ np.swapaxes(regressor, 1, 2)
     damping = kr[:, None] * np.linalg.inv(models.M) * kr[None, :]  # K_r M⁻¹ K_r
-    worst = np.abs(np.linalg.eigvals(np.linalg.solve(damping, spread))).max(axis=1)
+    if not (np.isfinite(damping).all() and np.isfinite(spread).all()):
+        return math.nan  # beyond a float (an absurd dt): `propose` refuses it
+    try:
+        worst = np.abs(np.linalg.eigvals(np.linalg.solve(damping, spread))).max(axis=1)
+    except np.linalg.LinAlgError:  # K_r M⁻¹ K_r underflowed to a singular matrix (an absurdly long dt)
+        return math.nan
     with np.errstate(divide="ignore"):
         allowed = np.where(worst > 0, 1.0 / (4 * worst), np.inf)
     value = float(allowed.min())

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..derivation import Derivation
 from ..description import Robot
-from .proposal import Proposal, propose
+from .proposal import Proposal, ProposalError, propose
 
 _TOP_KEY = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)\s*:(.*)$")
 _CONTROLLER = re.compile(r"^controller\s*:\s*(#.*)?$")
@@ -99,7 +99,8 @@ def write_tuned(source: Path, output: Path, proposal: Proposal, force: bool = Fa
 def tune(robot: Robot | str | os.PathLike, bandwidth_hz: float | None = None,
          output: str | os.PathLike | None = None, force: bool = False, samples: int = 300) -> Proposal:
     """`symgen tune` as a function: the proposed gains of ``robot`` (a Robot or a robot file), and with
-    ``output`` a new robot file carrying them (see `write_tuned`)."""
+    ``output`` a new robot file carrying them (see `write_tuned`); a proposal whose margins fail is
+    never written (`ProposalError`)."""
     from ..description import load_robot
 
     loaded = robot if isinstance(robot, Robot) else load_robot(robot)
@@ -107,5 +108,8 @@ def tune(robot: Robot | str | os.PathLike, bandwidth_hz: float | None = None,
         raise TuneFileError("links: missing (the gains depend on the inertia)")
     proposal = propose(Derivation(loaded), bandwidth_hz, samples=samples)
     if output is not None:
+        if proposal.report.status == "fail":
+            raise ProposalError(f"no gains found that hold at dt = {proposal.report.dt:g} s: "
+                                f"{proposal.report.worst().line(proposal.report.dt)}; nothing written")
         write_tuned(Path(loaded.path), Path(output), proposal, force, loaded.source_text)
     return proposal
