@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from ccode import one_line, robot_variant
+from ccode import PLANAR3, one_line, robot_variant
 from closed_loop import closed_loop
 
 import symgen
@@ -73,6 +73,40 @@ def test_tune_on_an_arm_without_a_well_conditioned_pose_is_one_line(tmp_path: Pa
     out = tmp_path / "tuned.yaml"
     status, _, err = run_cli(["tune", str(path), "-o", str(out)], capsys)
     assert status == 1 and one_line(err) and "well-conditioned J̄" in err and "degenerate.yaml" in err
+    assert not out.exists()
+
+
+def test_tune_writes_the_section_before_a_document_end_marker(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    """Class: a valid file that `tune -o` cannot write. planar3 without `controller:` ending in YAML's
+    document end marker `...`: the section was appended after it, the text did not load, and the error
+    (exit 2) named the temporary file. Oracle: the written file loads, carries the proposed gains, and
+    holds every line of the input in order."""
+    text = PLANAR3.read_text()
+    start, end = text.index("\ncontroller:\n") + 1, text.index("\n# Experiment of the paper") + 1
+    source = tmp_path / "ended.yaml"
+    source.write_text(text[:start] + text[end:] + "...\n# after the end\n")
+    out = tmp_path / "tuned.yaml"
+    status, _, err = run_cli(["tune", str(source), "-o", str(out)], capsys)
+    assert status == 0, err
+    written = out.read_text().splitlines()
+    assert written[-2:] == ["...", "# after the end"]
+    lines = iter(written)
+    assert all(line in lines for line in source.read_text().splitlines())  # a subsequence: nothing dropped
+    proposal = propose(Derivation(symgen.load_robot(source)))
+    controller = symgen.load_robot(out).controller
+    assert controller.alpha == (proposal.alpha,) * 3 and controller.Kr == proposal.Kr
+    assert controller.Gamma == proposal.Gamma
+
+
+def test_tune_refusal_of_a_flow_style_section_names_the_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    """Class: a bad-input line that does not name the file (`controller: {...}` on one line)."""
+    text = PLANAR3.read_text()
+    start, end = text.index("\ncontroller:\n") + 1, text.index("\n# Experiment of the paper") + 1
+    source = tmp_path / "flow.yaml"
+    source.write_text(text[:start] + "controller: {dt: 0.001}\n" + text[end:])
+    out = tmp_path / "tuned.yaml"
+    status, _, err = run_cli(["tune", str(source), "-o", str(out)], capsys)
+    assert status == 2 and one_line(err) and err.startswith(f"error: {source}: controller: is written in flow style")
     assert not out.exists()
 
 

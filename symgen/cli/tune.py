@@ -57,7 +57,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
         try:
             write_tuned(Path(robot.path), output, proposal, force=args.force, source_text=robot.source_text)
         except TuneFileError as exc:
-            print(f"error: {printable(str(exc))}", file=sys.stderr)
+            print(f"error: {printable(robot.path)}: {printable(str(exc))}", file=sys.stderr)
             return EXIT_BAD_INPUT
         print(f"  wrote {printable(str(output))} (the input with only controller.alpha, Kr and Gamma changed)")
     return EXIT_OK

@@ -1,7 +1,7 @@
 """`symgen tune`'s robot file: the input's text with only the gain lines of `controller:` replaced,
 written beside the output and read back before it is renamed; `tune`, the verb as a function.
 
-May import: description, derivation, outfile, the modules of its own package (:mod:`.proposal`).
+May import: description, derivation, errors, outfile, the modules of its own package (:mod:`.proposal`).
 """
 
 from __future__ import annotations
@@ -14,10 +14,12 @@ import numpy as np
 
 from ..derivation import Derivation
 from ..description import Robot
+from ..errors import RobotFileError
 from .proposal import Proposal, ProposalError, propose
 
 _TOP_KEY = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)\s*:(.*)$")
 _CONTROLLER = re.compile(r"^controller\s*:\s*(#.*)?$")
+_DOCUMENT_END = re.compile(r"^\.\.\.(\s+#.*|\s*)$")
 
 
 class TuneFileError(ValueError):
@@ -38,9 +40,13 @@ def tuned_text(text: str, values: dict[str, str]) -> str:
     if start is None:
         if any(line.startswith("controller") and _TOP_KEY.match(line) for line in lines):
             raise TuneFileError("controller: is written in flow style on one line; rewrite it as a block mapping")
+        block = f"controller:{newline}" + "".join(f"  {key}: {value}{newline}" for key, value in values.items())
+        # before a document end marker `...`: after it YAML allows no more content (only comments)
+        end = next((i for i, line in enumerate(lines) if _DOCUMENT_END.match(line.rstrip("\r\n"))), None)
+        if end is not None:
+            return "".join(lines[:end]) + block + "".join(lines[end:])
         tail = "" if not lines or lines[-1].endswith(("\n", "\r")) else newline
-        block = "".join(f"  {key}: {value}{newline}" for key, value in values.items())
-        return text + tail + f"controller:{newline}" + block
+        return text + tail + block
     end = start + 1
     while end < len(lines) and (not lines[end].strip() or lines[end][0] in " \t#"):
         end += 1
@@ -84,7 +90,11 @@ def write_tuned(source: Path, output: Path, proposal: Proposal, force: bool = Fa
     loaded: list[Robot] = []
 
     def reads_back(written: Path) -> None:  # what it writes must load, with the gains it claims
-        robot = load_robot(written)
+        try:
+            robot = load_robot(written)
+        except RobotFileError as exc:  # named after OUT, not after the temporary file that is removed
+            message = str(exc).removeprefix(f"{written}: ")
+            raise TuneFileError(f"-o {output}: the rewritten text does not load ({message})") from None
         section = robot.controller
         if section is None or not (np.allclose(section.alpha, proposal.alpha, rtol=1e-15, atol=0)
                                    and np.allclose(section.Kr, proposal.Kr, rtol=1e-15, atol=0)):
