@@ -32,11 +32,15 @@ def refuse_output(output: Path, inputs: list[Path], force: bool) -> None:
         if same:
             raise OutputFileError(f"-o {shown}: is the input file {printable(str(source))}; "
                                   "it is never overwritten (choose another name)")
-    if output.is_dir():
+    try:  # a name the OS refuses to look up (too long, a loop of links) is an OS error, not a traceback
+        folder, parent, present = output.is_dir(), output.parent.is_dir(), output.exists() or output.is_symlink()
+    except OSError as exc:
+        raise HostEnvironmentError(f"-o {shown}: {exc.strerror or exc}") from None
+    if folder:
         raise OutputFileError(f"-o {shown}: is a folder; give the file to write")
-    if not output.parent.is_dir():  # before the work, not after it
+    if not parent:  # before the work, not after it
         raise HostEnvironmentError(f"-o {shown}: the folder {printable(str(output.parent))} does not exist")
-    if (output.exists() or output.is_symlink()) and not force:
+    if present and not force:
         raise OutputFileError(f"-o {shown}: exists; not replaced (--force replaces it)")
 
 

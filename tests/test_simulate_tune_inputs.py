@@ -110,6 +110,20 @@ def test_tune_refusal_of_a_flow_style_section_names_the_file(tmp_path: Path, cap
     assert not out.exists()
 
 
+def test_tune_output_names_the_os_refuses_or_empty(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                   monkeypatch: pytest.MonkeyPatch):
+    """Class: an -o that is a traceback (OSError: File name too long) or silently ignored (-o "": exit 0,
+    nothing written). Oracle: the exit status, one line, the folder's listing before and after."""
+    monkeypatch.chdir(tmp_path)
+    source = tmp_path / "planar3.yaml"
+    source.write_text(PLANAR3.read_text())
+    status, _, err = run_cli(["tune", str(source), "-o", "a" * 300 + ".yaml"], capsys)
+    assert status == 3 and one_line(err) and "File name too long" in err
+    status, stdout, err = run_cli(["tune", str(source), "-o", ""], capsys)
+    assert status == 2 and one_line(err) and "is a folder" in err and "wrote" not in stdout
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["planar3.yaml"]
+
+
 # -- simulate ---------------------------------------------------------------------------------
 def test_simulate_does_not_pass_a_run_whose_lyapunov_function_is_not_finite(tmp_path: Path,
                                                                            capsys: pytest.CaptureFixture[str]):
@@ -143,3 +157,14 @@ def test_simulate_overflowing_run_prints_one_line(tmp_path: Path, capsys: pytest
         status, _, err = run_cli(["simulate", str(path), "--out", str(tmp_path / "sim"), "--no-plots",
                                   "--torque-limit", "1e308"], capsys)
     assert status == 1 and one_line(err) and "Warning" not in err
+
+
+def test_simulate_empty_out_is_the_current_folder_not_the_default(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                                  monkeypatch: pytest.MonkeyPatch):
+    """Class: an option silently ignored: `--out ""` (an unset variable) wrote into simulation/<name>/.
+    It is the current folder, refused here because it holds a file symgen did not write."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "notes.txt").write_text("mine")
+    status, stdout, err = run_cli(["simulate", str(PLANAR3), "--duration", "0.01", "--out", "", "--no-plots"], capsys)
+    assert status == 2 and one_line(err) and err.startswith("error: --out: .:") and stdout == ""
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]

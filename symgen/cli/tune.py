@@ -28,7 +28,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
     if robot.links is None:
         raise RobotFileError(robot.path, "links", "missing required key (the gains depend on the inertia)")
-    output = Path(args.output) if args.output else None
+    output = Path(args.output) if args.output is not None else None  # -o "": refused below, not ignored
     if output is not None:  # refused before the work
         refuse_output(output, [Path(robot.path)], args.force)
     try:

@@ -81,7 +81,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         if problem is not None:
             print(f"error: --plant-file: {problem}", file=sys.stderr)
             return 2
-    out = Path(args.out) if args.out else Path("simulation") / robot.name
+    # --out "" (an unset variable, say) is the current folder, checked as any other, never the default
+    out = Path(args.out) if args.out is not None else Path("simulation") / robot.name
     try:
         check_out_folder(out)  # before the run: a folder symgen must not touch, or cannot write
     except OutputFolderError as exc:
