@@ -49,12 +49,14 @@ def test_tune_exits_1_and_writes_nothing_when_no_gains_hold(tmp_path: Path, caps
     assert not run.finite or np.abs(run.error[-1]).max() > 100 * 1e-3
 
 
-@pytest.mark.parametrize("dt", ["1e-300", "1e300"])
+@pytest.mark.parametrize("dt", ["5e-324", "1e-300", "1e300"])
 def test_tune_refuses_a_period_it_cannot_compute_with(dt: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]):
     """Class: a LinAlgError traceback (K_r M⁻¹ K_r overflowing to inf, or underflowing to a singular 0)."""
     path = robot_variant(tmp_path, "period.yaml", {"  dt: 0.001": f"  dt: {dt}"})
     out = tmp_path / "tuned.yaml"
-    status, _, err = run_cli(["tune", str(path), "-o", str(out)], capsys)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no RuntimeWarning line either
+        status, _, err = run_cli(["tune", str(path), "-o", str(out)], capsys)
     assert status == 2 and one_line(err)
     assert f"period.yaml: controller.dt: {float(dt):g} s is a controller period" in err
     assert not out.exists()

@@ -102,7 +102,8 @@ def propose(derivation: Derivation, bandwidth_hz: float | None = None, samples: 
     alpha = 2 * math.pi * f_b
     heaviest = np.max(np.diagonal(models.M, axis1=1, axis2=2), axis=0)
     lightest = np.min(np.diagonal(models.M, axis1=1, axis2=2), axis=0)
-    kr = np.maximum(2 * alpha * heaviest, VELOCITY_POLE * lightest / settings.dt)  # step 2
+    with np.errstate(all="ignore"):  # an absurd dt (5e-324 s) overflows K_r: refused after step 4
+        kr = np.maximum(2 * alpha * heaviest, VELOCITY_POLE * lightest / settings.dt)  # step 2
     # step 3: the feedback torque of a unit-size task step, per joint, worst over the sample and rows
     limit = np.asarray(settings.torque_limit, float)
     if np.isfinite(limit).any():
