@@ -170,3 +170,23 @@ def test_simulate_empty_out_is_the_current_folder_not_the_default(tmp_path: Path
     status, stdout, err = run_cli(["simulate", str(PLANAR3), "--duration", "0.01", "--out", "", "--no-plots"], capsys)
     assert status == 2 and one_line(err) and err.startswith("error: --out: .:") and stdout == ""
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
+
+
+def test_duration_shorter_than_the_generated_codes_period_is_one_line(tmp_path: Path,
+                                                                      capsys: pytest.CaptureFixture[str]):
+    """Class: a ValueError traceback. `--generated DIR` made at dt = 0.1 s runs at its own period; a
+    duration of 0.05 s (at least the robot file's 1 ms) is less than one of those periods."""
+    slow = robot_variant(tmp_path, "slow.yaml", {"  dt: 0.001": "  dt: 0.1"})
+    folder = tmp_path / "gen"
+    assert main(["generate", str(slow), "-o", str(folder), "-q", "--lang", "c"]) == 0
+    capsys.readouterr()
+    out = tmp_path / "sim"
+    status, _, err = run_cli(["simulate", str(PLANAR3), "--generated", str(folder), "--duration", "0.05",
+                              "--out", str(out), "--no-plots"], capsys)
+    assert status == 2 and one_line(err)
+    assert err.startswith("error: --duration: expected at least one controller period (dt = 0.1 s), got 0.05 s")
+    short = robot_variant(tmp_path, "planar3.yaml", {"  duration: 60": "  duration: 0.05"})
+    status, _, err = run_cli(["simulate", str(short), "--generated", str(folder), "--out", str(out), "--no-plots"],
+                             capsys)
+    assert status == 2 and one_line(err) and f"{short}: simulation.duration: expected at least one" in err
+    assert not out.exists()

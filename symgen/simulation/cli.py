@@ -54,7 +54,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from ..description.sections import DEFAULT_DT
     from ..output import OutputFolderError
     from .analysis import CONVERGED, print_summary, summarize
-    from .loop import P_BOUND_PER_JOINT, DivergenceError, duration_problem, simulate
+    from .loop import P_BOUND_PER_JOINT, DivergenceError, DurationError, duration_problem, simulate
     from .plots import check_out_folder, write_outputs
     from .reuse import checked_folder
     from .spec import simulation_spec
@@ -111,6 +111,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         result = simulate(robot, duration=duration, controller=args.controller, torque_limit=torque_limit,
                           progress=tty, log=sys.stdout, generated=generated, plant=args.plant,
                           plant_robot=plant_robot)
+    except DurationError as exc:  # at the period of a --generated folder made with another controller.dt
+        if args.duration is None:
+            raise RobotFileError(robot.path, "simulation.duration", exc.problem) from None
+        print(f"error: --duration: {exc.problem}", file=sys.stderr)
+        return 2
     except DivergenceError as exc:
         print(f"error: {exc}; verdict diverged (nothing written)", file=sys.stderr)
         return 1

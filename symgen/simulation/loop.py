@@ -103,6 +103,15 @@ class _Samples:
     wall: float
 
 
+class DurationError(ValueError):
+    """A duration that cannot be simulated at the controller's period (`duration_problem`): bad input.
+    The message (without the "duration: " prefix) is in ``problem``."""
+
+    def __init__(self, problem: str) -> None:
+        super().__init__(f"duration: {problem}")
+        self.problem = problem
+
+
 class DivergenceError(Exception):
     """The closed loop blew up in its first controller period: nothing to report but the time."""
 
@@ -194,7 +203,7 @@ def simulate(robot: Robot, duration: float | None = None, controller: str = "c",
     spec = simulation_spec(robot)
     duration = spec.duration if duration is None else float(duration)
     if not (math.isfinite(duration) and duration > 0):
-        raise ValueError(f"duration: expected a positive finite number of seconds, got {duration!r}")
+        raise DurationError(f"expected a positive finite number of seconds, got {duration!r}")
     plant_kind = plant
     if plant_robot is not None:
         difference = kinematic_difference(robot, plant_robot)
@@ -206,7 +215,7 @@ def simulate(robot: Robot, duration: float | None = None, controller: str = "c",
     period = float(dt) if dt is not None else robot.controller.dt if robot.controller is not None else DEFAULT_DT
     problem = duration_problem(duration, period, robot.n, P_BOUND_PER_JOINT * robot.n)
     if problem is not None:
-        raise ValueError(f"duration: {problem}")
+        raise DurationError(problem)
     desired = desired_samples(robot, spec, np.arange(int(round(duration / period)) + 1) * period)  # bad input first
     expected = None if generated is not None else checked_generated_folder(robot, folder, log)
     source = Path(generated) if generated is not None else expected.path
@@ -227,11 +236,14 @@ def simulate(robot: Robot, duration: float | None = None, controller: str = "c",
                          "dt > 0, gains >= 0 and finite, tau_max >= 0 (see the README's state table)")
     if float(state.dt) != period:  # a generated folder made with another controller.dt
         period = float(state.dt)
+        problem = duration_problem(duration, period, n, p)  # before sampling the reference at that period
+        if problem is not None:
+            raise DurationError(f"{problem} (the period of the generated code)")
         desired = desired_samples(robot, spec, np.arange(int(round(duration / period)) + 1) * period)
     dt = period
     problem = duration_problem(duration, dt, n, p)
     if problem is not None:
-        raise ValueError(f"duration: {problem}")
+        raise DurationError(problem)
     steps = int(round(duration / dt))
     t = np.arange(steps + 1) * dt
     xd, xd_dot, xd_ddot = desired
