@@ -149,16 +149,21 @@ def test_simulate_does_not_pass_a_run_whose_lyapunov_function_is_not_finite(tmp_
         assert not np.isfinite(0.5 * tracer ** 2).any()
 
 
-def test_simulate_overflowing_run_prints_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+def test_simulate_overflowing_run_prints_one_line_and_its_plots(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
     """Class: NumPy's RuntimeWarning lines (overflow in the Lyapunov function and the statistics) on
-    stderr beside the verdict's one line; default criteria."""
+    stderr beside the verdict's one line, and matplotlib's OverflowError traceback on the plots of a
+    1e308 reference (and a 1e308 torque limit line), with nothing written; default criteria."""
     path = robot_variant(tmp_path, "huge.yaml", {"  duration: 60": "  duration: 0.05",
                                                   "  subtasks: [0]\n": "  subtasks: [1e308]\n"})
+    out = tmp_path / "sim"
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a RuntimeWarning is an exception, hence a failure, here
-        status, _, err = run_cli(["simulate", str(path), "--out", str(tmp_path / "sim"), "--no-plots",
-                                  "--torque-limit", "1e308"], capsys)
+        status, _, err = run_cli(["simulate", str(path), "--out", str(out), "--torque-limit", "1e308"], capsys)
     assert status == 1 and one_line(err) and "Warning" not in err
+    listed = json.loads((out / "symgen-simulation.json").read_text())["files"]
+    pngs = [name for name in listed if name.endswith(".png")]
+    assert {"subtasks.png", "torques.png", "lyapunov.png"} <= set(pngs)
+    assert all((out / name).read_bytes().startswith(b"\x89PNG\r\n\x1a\n") for name in pngs)
 
 
 def test_simulate_empty_out_is_the_current_folder_not_the_default(tmp_path: Path, capsys: pytest.CaptureFixture[str],

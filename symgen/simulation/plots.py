@@ -99,6 +99,16 @@ def write_outputs(result: SimulationResult, summary: dict, series: dict[str, np.
     return [out / name for name in files]
 
 
+PLOT_LIMIT = 1e100  # |values| drawn at most this far out: matplotlib's ticker overflows on a range near 1e308
+
+
+def _shown(values: Any) -> np.ndarray:
+    """``values`` as drawn: clipped to ±PLOT_LIMIT (inf at the edge, NaN left out), so that a run with a
+    1e308 reference or an overflowing V is still plotted instead of ending in matplotlib's OverflowError."""
+    with np.errstate(invalid="ignore"):
+        return np.clip(np.asarray(values, dtype=float), -PLOT_LIMIT, PLOT_LIMIT)
+
+
 def _short(label: str, width: int = 24) -> str:
     """An axis label: the row's expression, cut to ``width`` characters."""
     return label if len(label) <= width else label[:width - 1] + "…"
@@ -137,22 +147,22 @@ def plot(result: SimulationResult, summary: dict, series: dict[str, np.ndarray])
     fig, axes = figure(m)  # Figs. 3, 9
     for i, ax in enumerate(axes):
         scale, unit = SCALE[kinds[i]]
-        ax.plot(t, scale * series["error"][:, i], lw=1)
+        ax.plot(t, _shown(scale * series["error"][:, i]), lw=1)
         ax.set_ylabel(f"e({_short(labels[i])}) [{unit}]")
     save(fig, "task_errors.png", "operational space tracking errors e(t)")
 
     fig, axes = figure(m)  # Figs. 4, 10
     for i, ax in enumerate(axes):
-        ax.plot(t, result.xbar_d[:, i], "--", lw=1.2, label="desired")
-        ax.plot(t, series["xbar"][:, i], lw=1, label="actual")
+        ax.plot(t, _shown(result.xbar_d[:, i]), "--", lw=1.2, label="desired")
+        ax.plot(t, _shown(series["xbar"][:, i]), lw=1, label="actual")
         ax.set_ylabel(f"{_short(labels[i])} [{UNITS[kinds[i]]}]")
     axes[0].legend(loc="best", fontsize=8)
     save(fig, "task_path.png", "desired and actual task trajectories")
     if m == 2:  # the path in the plane
         fig, ax = plt.subplots(figsize=(5, 5))
-        ax.plot(result.xbar_d[:, 0], result.xbar_d[:, 1], "--", label="desired")
-        ax.plot(series["xbar"][:, 0], series["xbar"][:, 1], lw=1, label="actual")
-        ax.plot(*series["xbar"][0, :2], "o", label="start")
+        ax.plot(_shown(result.xbar_d[:, 0]), _shown(result.xbar_d[:, 1]), "--", label="desired")
+        ax.plot(_shown(series["xbar"][:, 0]), _shown(series["xbar"][:, 1]), lw=1, label="actual")
+        ax.plot(*_shown(series["xbar"][0, :2]), "o", label="start")
         ax.set_xlabel(f"{_short(labels[0])} [{UNITS[kinds[0]]}]")
         ax.set_ylabel(f"{_short(labels[1])} [{UNITS[kinds[1]]}]")
         ax.set_aspect("equal", adjustable="datalim")
@@ -162,38 +172,38 @@ def plot(result: SimulationResult, summary: dict, series: dict[str, np.ndarray])
 
     fig, axes = figure(n)  # Figs. 5, 11
     for i, ax in enumerate(axes):
-        ax.plot(tk, result.tau[:, i], lw=1)
+        ax.plot(tk, _shown(result.tau[:, i]), lw=1)
         if np.isfinite(result.torque_limit[i]):
             for sign in (1, -1):
-                ax.axhline(sign * result.torque_limit[i], color="r", lw=0.8, ls=":")
+                ax.axhline(float(_shown(sign * result.torque_limit[i])), color="r", lw=0.8, ls=":")
         ax.set_ylabel(f"tau_{i + 1} [N m]")
     save(fig, "torques.png", "control input torques")
 
     if n > m:  # Figs. 6, 12
         fig, axes = figure(n - m)
         for j, ax in enumerate(axes):
-            ax.plot(t, result.xbar_d[:, m + j], "--", lw=1.2, label="desired")
-            ax.plot(t, series["xbar"][:, m + j], lw=1, label="actual")
+            ax.plot(t, _shown(result.xbar_d[:, m + j]), "--", lw=1.2, label="desired")
+            ax.plot(t, _shown(series["xbar"][:, m + j]), lw=1, label="actual")
             ax.set_ylabel(f"{_short(labels[m + j])} [{UNITS[kinds[m + j]]}]")
         axes[0].legend(loc="best", fontsize=8)
         save(fig, "subtasks.png", "subtask functions")
 
     fig, axes = figure(n)  # Fig. 13
     for i, ax in enumerate(axes):
-        ax.plot(t, result.q[:, i], lw=1)
+        ax.plot(t, _shown(result.q[:, i]), lw=1)
         ax.set_ylabel(f"q{i + 1} [rad]")
     save(fig, "joints.png", "joint positions")
 
     fig, axes = figure(1, 3.6)  # Figs. 7, 14
     for j, name in enumerate(result.names):
         if name in summary["adapted"]:
-            axes[0].plot(t, result.phi[:, j], lw=1, label=name)
+            axes[0].plot(t, _shown(result.phi[:, j]), lw=1, label=name)
     axes[0].set_ylabel("phi-hat")
     axes[0].legend(loc="best", fontsize=7, ncol=2)
     save(fig, "parameters.png", "parameter estimates")
 
     fig, axes = figure(1, 3.0)  # Eq. (25)
-    axes[0].semilogy(t, np.maximum(series["V"], 1e-300), lw=1)
+    axes[0].semilogy(t, _shown(np.maximum(series["V"], 1e-300)), lw=1)
     axes[0].set_ylabel("V (Eq. 25)")
     save(fig, "lyapunov.png", "Lyapunov function V")
     return files
