@@ -62,6 +62,30 @@ def test_tune_refuses_a_period_it_cannot_compute_with(dt: str, tmp_path: Path, c
     assert not out.exists()
 
 
+def test_tune_with_an_overflowing_initial_estimate_fails_with_one_line(tmp_path: Path,
+                                                                      capsys: pytest.CaptureFixture[str]):
+    """Class: a LinAlgError traceback (`tune`), and `check` passing with sampled_data "not evaluated".
+    φ̂(0) with ZZ1R = 1e308 makes the linear map at φ̂(0) overflow (its K_v = −M̂A − K_r). Oracle: the
+    committed generated planar4 C step at that estimate, against the Pinocchio plant, from its q0 with
+    q̇ = 1 mrad/s: the state is not finite within a few periods."""
+    planar4 = PLANAR3.parent / "planar4.yaml"
+    path = robot_variant(tmp_path, "planar4.yaml", {"phi0: {ZZ1R: 0,": "phi0: {ZZ1R: 1e308,"}, source=planar4)
+    out = tmp_path / "tuned.yaml"
+    status, _, err = run_cli(["tune", str(path), "-o", str(out)], capsys)
+    assert status == 1 and one_line(err) and "spectral radius inf > 1" in err and "(φ̂(0))" in err
+    assert not out.exists()
+    status, stdout, _ = run_cli(["check", str(path), "--samples", "100"], capsys)
+    assert status == 1 and "FAIL  sampled_data" in stdout
+    robot = symgen.load_robot(planar4)
+    names = [p["name"] for p in json.loads((planar4.parent.parent / "generated" / "planar4" / "planar4.json")
+                                            .read_text())["parameters"]]
+    phi = np.array([1e308 if name == "ZZ1R" else 0.0 for name in names])
+    q0 = np.array([np.pi / 10, 2 * np.pi / 5, np.pi / 10, np.pi / 4])
+    with np.errstate(all="ignore"):
+        run = closed_loop(robot, 5, q0, {}, qd0=np.full(4, 1e-3), phi=phi)
+    assert not run.finite
+
+
 def test_tune_on_an_arm_without_a_well_conditioned_pose_is_one_line(tmp_path: Path,
                                                                     capsys: pytest.CaptureFixture[str]):
     """Class: a ValueError traceback. The subtask repeats ee_x, so J̄ has two equal rows everywhere."""

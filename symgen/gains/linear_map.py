@@ -91,8 +91,15 @@ class LinearMap:
         return out
 
     def radius(self, alpha: np.ndarray, Kr: np.ndarray, Gamma: np.ndarray) -> np.ndarray:
-        """Spectral radius of T at every pose."""
-        return np.abs(np.linalg.eigvals(self.matrices(alpha, Kr, Gamma))).max(axis=1)
+        """Spectral radius of T at every pose; inf where T is not finite (an estimate such as φ̂(0) = 1e308
+        overflows M̂ q̈_r: the step itself would return NONFINITE_RESULT there, so the pose does not hold)."""
+        with np.errstate(all="ignore"):
+            matrices = self.matrices(alpha, Kr, Gamma)
+        finite = np.isfinite(matrices).all(axis=(1, 2))
+        radius = np.full(len(matrices), np.inf)
+        if finite.any():
+            radius[finite] = np.abs(np.linalg.eigvals(matrices[finite])).max(axis=1)
+        return radius
 
 
 def range_projector(h: np.ndarray) -> np.ndarray:
