@@ -219,3 +219,19 @@ def test_duration_shorter_than_the_generated_codes_period_is_one_line(tmp_path: 
                              capsys)
     assert status == 2 and one_line(err) and f"{short}: simulation.duration: expected at least one" in err
     assert not out.exists()
+def test_plots_of_a_run_without_adapted_parameters_warn_nothing(tmp_path: Path):
+    """Class: a warning line on stderr beside the verdict (matplotlib's "No artists with labels found to
+    put in legend" for parameters.png when no parameter is adapted, e.g. `adapt: false`)."""
+    pytest.importorskip("matplotlib")
+    from symgen.simulation import simulate, summarize
+    from symgen.simulation.plots import write_outputs
+
+    robot = symgen.load_robot(PLANAR3)
+    p = len(json.loads((PLANAR3.parent.parent / "generated" / "planar3" / "planar3.json").read_text())["parameters"])
+    result = simulate(robot, duration=0.01, gains={"Gamma": np.zeros(p)})
+    summary, series = summarize(result)
+    assert summary["adapted"] == []
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        written = write_outputs(result, summary, series, tmp_path / "sim")
+    assert (tmp_path / "sim" / "parameters.png") in written

@@ -199,7 +199,10 @@ def plot(result: SimulationResult, summary: dict, series: dict[str, np.ndarray])
         if name in summary["adapted"]:
             axes[0].plot(t, _shown(result.phi[:, j]), lw=1, label=name)
     axes[0].set_ylabel("phi-hat")
-    axes[0].legend(loc="best", fontsize=7, ncol=2)
+    if summary["adapted"]:  # no estimate adapted (adapt: false, all known): no legend, and no UserWarning line
+        axes[0].legend(loc="best", fontsize=7, ncol=2)
+    else:
+        axes[0].text(0.5, 0.5, "no parameter adapted", ha="center", va="center", transform=axes[0].transAxes)
     save(fig, "parameters.png", "parameter estimates")
 
     fig, axes = figure(1, 3.0)  # Eq. (25)
