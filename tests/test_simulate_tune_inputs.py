@@ -219,6 +219,8 @@ def test_duration_shorter_than_the_generated_codes_period_is_one_line(tmp_path: 
                              capsys)
     assert status == 2 and one_line(err) and f"{short}: simulation.duration: expected at least one" in err
     assert not out.exists()
+
+
 def test_plots_of_a_run_without_adapted_parameters_warn_nothing(tmp_path: Path):
     """Class: a warning line on stderr beside the verdict (matplotlib's "No artists with labels found to
     put in legend" for parameters.png when no parameter is adapted, e.g. `adapt: false`)."""
