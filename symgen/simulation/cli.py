@@ -54,7 +54,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from ..description.sections import DEFAULT_DT
     from ..output import OutputFolderError
     from .analysis import CONVERGED, print_summary, summarize
-    from .loop import P_BOUND_PER_JOINT, DivergenceError, duration_problem, simulate
+    from .loop import P_BOUND_PER_JOINT, DivergenceError, DurationError, duration_problem, simulate
     from .plots import check_out_folder, write_outputs
     from .reuse import checked_folder
     from .spec import simulation_spec
@@ -81,7 +81,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         if problem is not None:
             print(f"error: --plant-file: {problem}", file=sys.stderr)
             return 2
-    out = Path(args.out) if args.out else Path("simulation") / robot.name
+    # --out "" (an unset variable, say) is the current folder, checked as any other, never the default
+    out = Path(args.out) if args.out is not None else Path("simulation") / robot.name
     try:
         check_out_folder(out)  # before the run: a folder symgen must not touch, or cannot write
     except OutputFolderError as exc:
@@ -110,6 +111,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         result = simulate(robot, duration=duration, controller=args.controller, torque_limit=torque_limit,
                           progress=tty, log=sys.stdout, generated=generated, plant=args.plant,
                           plant_robot=plant_robot)
+    except DurationError as exc:  # at the period of a --generated folder made with another controller.dt
+        if args.duration is None:
+            raise RobotFileError(robot.path, "simulation.duration", exc.problem) from None
+        print(f"error: --duration: {exc.problem}", file=sys.stderr)
+        return 2
     except DivergenceError as exc:
         print(f"error: {exc}; verdict diverged (nothing written)", file=sys.stderr)
         return 1
