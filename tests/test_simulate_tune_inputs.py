@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from ccode import PLANAR3, one_line, robot_variant
+from ccode import PLANAR3, REPO_ROOT, one_line, robot_variant
 from closed_loop import closed_loop
 
 import symgen
@@ -198,6 +198,21 @@ def test_simulate_empty_out_is_the_current_folder_not_the_default(tmp_path: Path
     (tmp_path / "notes.txt").write_text("mine")
     status, stdout, err = run_cli(["simulate", str(PLANAR3), "--duration", "0.01", "--out", "", "--no-plots"], capsys)
     assert status == 2 and one_line(err) and err.startswith("error: --out: .:") and stdout == ""
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
+
+
+@pytest.mark.parametrize("verb", ["generate", "import"])
+def test_generate_and_import_empty_output_is_not_ignored(verb: str, tmp_path: Path,
+                                                         capsys: pytest.CaptureFixture[str],
+                                                         monkeypatch: pytest.MonkeyPatch):
+    """The same class in `generate -o ""` (it wrote into generated/<name>/) and `import -o ""` (it printed
+    the robot file on stdout): "" is the current folder, refused here (a foreign folder; not a file)."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "notes.txt").write_text("mine")
+    source = [str(PLANAR3)] if verb == "generate" else [str(REPO_ROOT / "tests" / "urdf" / "roll_arm.urdf"), "--base",
+                                                           "base"]
+    status, stdout, err = run_cli([verb, *source, "-o", ""], capsys)
+    assert status == 2 and one_line(err) and stdout == ""
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
 
 

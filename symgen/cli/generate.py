@@ -30,7 +30,7 @@ def cmd_generate(args: argparse.Namespace) -> int:
     from ..derivation import Derivation
 
     derivation = Derivation(robot)
-    directory = Path(args.output) if args.output else default_output(robot, options)
+    directory = Path(args.output) if args.output is not None else default_output(robot, options)  # -o "": "."
     report_path = Path(args.report) if args.report else None
     stages = Stages(enabled=show_progress(args))
     try:

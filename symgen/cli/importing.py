@@ -36,7 +36,7 @@ def cmd_import(args: argparse.Namespace) -> int:
         print(f"error: --snap-tolerance: expected a finite angle from 0 to below pi/24 rad, got {args.snap_tolerance}",
               file=sys.stderr)
         return EXIT_BAD_INPUT
-    if args.output:  # refused before the work: never the URDF itself, nothing existing without --force
+    if args.output is not None:  # refused before the work (-o "" too): never the URDF, nothing existing w/o --force
         refuse_output(Path(args.output), [Path(args.urdf)], args.force)
     try:
         imported = (import_mjcf(args.urdf, args.base, args.tip, args.output, args.asset_dir) if mjcf else
@@ -48,7 +48,7 @@ def cmd_import(args: argparse.Namespace) -> int:
         print(f"warning: {printable(warning)} (--strict: an error)", file=sys.stderr)
     for note in imported.notes:  # notes name URDF links and joints: escaped, one line each
         print(f"note: {printable(note)}", file=sys.stderr)
-    if args.output:  # loaded with the strict loader before it replaces anything
+    if args.output is not None:  # loaded with the strict loader before it replaces anything
         write_atomically(Path(args.output), imported.text,
                          lambda written: robot_from_text(written.read_text(encoding="utf-8"), args.output))
         print(printable(f"symgen import {args.urdf}: {args.base} -> {imported.chain.tip}, n = {imported.robot.n}; "
