@@ -187,19 +187,52 @@ def _first(flags: np.ndarray) -> int | None:
 def judge(result: SimulationResult, error: np.ndarray, V: np.ndarray, kinds: list[str]) -> Verdict:
     """The criteria of `simulation.pass` on a run, in the order of VERDICTS (error: x̄_d − x̄ from the plant,
     wrapped; V: Eq. 25 with the true M and φ; kinds: the row kinds of x̄)."""
-    c, t, robot, m = result.spec.criteria, result.t, result.robot, result.robot.m
-    checks: dict[str, dict] = {}
+    run = _Run(result, error, V, kinds)
+    diverged = _divergence(run)
+    checks = {"diverged": _diverged(run, diverged), "unstable": _unstable(run), "saturated": _saturated(run),
+              "joint_limits": _joint_limits(run), "not_converged": _not_converged(run),
+              "step_error": _step_error(run)}
+    failed = [name for name in VERDICTS if not checks[name]["passed"]]
+    first = failed[0] if failed else None
+    return Verdict(verdict=first or CONVERGED, detail=checks[first]["detail"] if first else "every criterion holds",
+                   at=checks[first]["at"] if first else None, failed=failed, criteria=checks,
+                   diverged_at=diverged[0] if diverged else None, diverged_reason=diverged[1] if diverged else None)
 
-    def record(name: str, passed: bool, value: object, limit: object, at: float | None, detail: str) -> None:
-        checks[name] = {"passed": bool(passed), "value": value, "limit": limit, "at": at, "detail": detail}
 
-    # 1. diverged: the loop stopped (non-finite state, joint speed), V beyond V_bound·V(0), a position
-    #    row of the task error beyond max_task_error
+@dataclass(frozen=True)
+class _Run:
+    """What `judge` reads of a run: the result, x̄_d − x̄ (wrapped), V (Eq. 25) and the rows' kinds."""
+
+    result: SimulationResult
+    error: np.ndarray
+    V: np.ndarray
+    kinds: list[str]
+
+    @property
+    def criteria(self) -> PassCriteria:
+        return self.result.spec.criteria
+
+    @property
+    def V0(self) -> float:
+        return float(self.V[0])
+
+    @property
+    def floor(self) -> float:  # V's round-off: below it, no increase counts
+        return V_ROUND_OFF_PER_ROW * self.result.robot.n
+
+
+def _check(passed: bool, value: object, limit: object, at: float | None, detail: str) -> dict:
+    """One criterion's entry of summary.json's `criteria`."""
+    return {"passed": bool(passed), "value": value, "limit": limit, "at": at, "detail": detail}
+
+
+def _divergence(run: _Run) -> tuple[float, str] | None:
+    """The earliest cause of `diverged`, (time, why): the loop stopped (non-finite state, joint speed), V or
+    the task error not finite, V beyond V_bound·V(0), a position row of the task error beyond max_task_error."""
+    c, t, V, error, result = run.criteria, run.result.t, run.V, run.error, run.result
     causes: list[tuple[float, str]] = []
     if result.diverged_at is not None:
         causes.append((result.diverged_at, result.diverged_reason or "the loop stopped"))
-    V0 = float(V[0])
-    floor = V_ROUND_OFF_PER_ROW * result.robot.n
     # V of Eq. (25) and the error must stay numbers: an inf or NaN compares false against every bound
     # below, so without this a run with V = inf at every sample passed every criterion
     k = _first(~(np.isfinite(V) & np.isfinite(error).all(axis=1)))
@@ -207,12 +240,12 @@ def judge(result: SimulationResult, error: np.ndarray, V: np.ndarray, kinds: lis
         which = "V (Eq. 25)" if not np.isfinite(V[k]) else "the task error"
         causes.append((float(t[k]), f"{which} is not finite at t = {t[k]:.4g} s ({V[k]:.3g}); a reference far "
                                     "beyond the arm, or an overflow in the step"))
-    if c.V_bound is not None and V0 > 0:
-        k = _first(V > c.V_bound * max(V0, floor))
+    if c.V_bound is not None and run.V0 > 0:
+        k = _first(V > c.V_bound * max(run.V0, run.floor))
         if k is not None:
             causes.append((float(t[k]), f"V = {V[k]:.3g} exceeds simulation.pass.V_bound = {c.V_bound:g} "
-                                        f"times V(0) = {V0:.3g}"))
-    position = [i for i in range(m) if kinds[i] == "position"]
+                                        f"times V(0) = {run.V0:.3g}"))
+    position = [i for i in range(result.robot.m) if run.kinds[i] == "position"]
     if c.max_task_error is not None and position:
         big = np.abs(error[:, position]) > c.max_task_error
         k = _first(big.any(axis=1))
@@ -220,112 +253,119 @@ def judge(result: SimulationResult, error: np.ndarray, V: np.ndarray, kinds: lis
             i = position[int(np.argmax(big[k]))]
             causes.append((float(t[k]), f"|e_{i + 1}| = {abs(error[k, i]):.3g} m exceeds "
                                         f"simulation.pass.max_task_error = {c.max_task_error:g} m"))
-    diverged = min(causes) if causes else None
-    record("diverged", diverged is None,
-           {"max_abs_qd": float(np.abs(result.qd).max()), "V_max_over_V0": float(V.max() / V0) if V0 > 0 else None},
-           {"max_joint_speed": c.max_joint_speed, "V_bound": c.V_bound, "max_task_error": c.max_task_error},
-           diverged[0] if diverged else None, diverged[1] if diverged else "finite, within the bounds")
+    return min(causes) if causes else None
 
-    # 2. unstable: Eq. (29) says V does not increase; V may exceed V(0), and V(t_s) after the settle
-    #    time t_s, by the fraction V_growth only (plus 1e-9 V(0) and V_ROUND_OFF_PER_ROW·n of round-off)
+
+def _diverged(run: _Run, diverged: tuple[float, str] | None) -> dict:
+    """1. diverged: no cause of `_divergence`."""
+    c, V0 = run.criteria, run.V0
+    return _check(diverged is None,
+                  {"max_abs_qd": float(np.abs(run.result.qd).max()),
+                   "V_max_over_V0": float(run.V.max() / V0) if V0 > 0 else None},
+                  {"max_joint_speed": c.max_joint_speed, "V_bound": c.V_bound, "max_task_error": c.max_task_error},
+                  diverged[0] if diverged else None, diverged[1] if diverged else "finite, within the bounds")
+
+
+def _unstable(run: _Run) -> dict:
+    """2. unstable: Eq. (29) says V does not increase; V may exceed V(0), and V(t_s) after the settle
+    time t_s, by the fraction V_growth only (plus 1e-9 V(0) and V_ROUND_OFF_PER_ROW·n of round-off)."""
+    c, t, V, V0 = run.criteria, run.result.t, run.V, run.V0
     if c.V_growth is None:
-        record("unstable", True, None, None, None, "not checked (simulation.pass.V_growth: null)")
-    else:
-        settle = min(result.spec.settle_time, float(t[-1]))
-        found = None
-        for start in (0, int(np.searchsorted(t, settle - 1e-12))):
-            ref = float(V[start])
-            allowed = ref * (1 + c.V_growth) + 1e-9 * V0 + floor
-            k = _first(V[start:] > allowed)
-            if k is not None and found is None:
-                k += start
-                top = start + int(np.argmax(V[start:]))
-                found = (float(t[k]), f"V (Eq. 25) rose from {ref:.4g} at t = {t[start]:g} s past (1 + "
-                                      f"simulation.pass.V_growth = {c.V_growth:g}) times that at t = {t[k]:.4g} s, "
-                                      f"up to {V[top]:.4g} at t = {t[top]:.4g} s")
-        growth = float((V[t >= settle].max() - V[t >= settle][0]) / V[t >= settle][0]) if V[t >= settle][0] > 0 \
-            else 0.0
-        record("unstable", found is None, {"V_max_over_V0": float(V.max() / V0) if V0 > 0 else None,
-                                           "growth_after_settle": growth}, c.V_growth,
-               found[0] if found else None, found[1] if found else "V within the tolerance")
+        return _check(True, None, None, None, "not checked (simulation.pass.V_growth: null)")
+    settle = min(run.result.spec.settle_time, float(t[-1]))
+    found = None
+    for start in (0, int(np.searchsorted(t, settle - 1e-12))):
+        ref = float(V[start])
+        allowed = ref * (1 + c.V_growth) + 1e-9 * V0 + run.floor
+        k = _first(V[start:] > allowed)
+        if k is not None and found is None:
+            k += start
+            top = start + int(np.argmax(V[start:]))
+            found = (float(t[k]), f"V (Eq. 25) rose from {ref:.4g} at t = {t[start]:g} s past (1 + "
+                                  f"simulation.pass.V_growth = {c.V_growth:g}) times that at t = {t[k]:.4g} s, "
+                                  f"up to {V[top]:.4g} at t = {t[top]:.4g} s")
+    after = V[t >= settle]
+    growth = float((after.max() - after[0]) / after[0]) if after[0] > 0 else 0.0
+    return _check(found is None, {"V_max_over_V0": float(V.max() / V0) if V0 > 0 else None,
+                                  "growth_after_settle": growth}, c.V_growth,
+                  found[0] if found else None, found[1] if found else "V within the tolerance")
 
-    # 3. saturated: the fraction of controller periods in which any joint was clipped
+
+def _saturated(run: _Run) -> dict:
+    """3. saturated: the fraction of controller periods in which any joint was clipped."""
+    c, t, result = run.criteria, run.result.t, run.result
     steps = max(len(result.saturated), 1)
     clipped = result.saturated != 0
     fraction = float(clipped.sum() / steps)
     if c.saturated_fraction is None:
-        record("saturated", True, fraction, None, None, "not checked (simulation.pass.saturated_fraction: null)")
-    else:
-        k = _first(clipped)
-        bad = fraction > c.saturated_fraction
-        record("saturated", not bad, fraction, c.saturated_fraction, float(t[k]) if bad and k is not None else None,
-               f"τ clipped in {clipped.sum()} of {len(result.saturated)} controller periods "
-               f"({100 * fraction:.3g} %, {clipped.sum() * result.dt:g} s of {t[-1]:g} s; first at t = "
-               f"{t[k]:g} s), more than simulation.pass.saturated_fraction = {c.saturated_fraction:g}"
-               if bad else f"clipped {100 * fraction:.3g} % of the time")
+        return _check(True, fraction, None, None, "not checked (simulation.pass.saturated_fraction: null)")
+    k = _first(clipped)
+    bad = fraction > c.saturated_fraction
+    return _check(not bad, fraction, c.saturated_fraction, float(t[k]) if bad and k is not None else None,
+                  f"τ clipped in {clipped.sum()} of {len(result.saturated)} controller periods "
+                  f"({100 * fraction:.3g} %, {clipped.sum() * result.dt:g} s of {t[-1]:g} s; first at t = "
+                  f"{t[k]:g} s), more than simulation.pass.saturated_fraction = {c.saturated_fraction:g}"
+                  if bad else f"clipped {100 * fraction:.3g} % of the time")
 
-    # 4. joint_limits: every joint with `limits` stays within them at every sample
-    limited = [(i, j.limits) for i, j in enumerate(robot.joints) if j.limits is not None]
+
+def _joint_limits(run: _Run) -> dict:
+    """4. joint_limits: every joint with `limits` stays within them at every sample."""
+    c, t, result = run.criteria, run.result.t, run.result
+    limited = [(i, j.limits) for i, j in enumerate(result.robot.joints) if j.limits is not None]
     if not c.joint_limits or not limited:
-        record("joint_limits", True, None, None, None,
-               "not checked (simulation.pass.joint_limits: false)" if not c.joint_limits else "no joint has limits")
-    else:
-        cols = [i for i, _ in limited]
-        lo = np.array([lim[0] for _, lim in limited])
-        hi = np.array([lim[1] for _, lim in limited])
-        q = result.q[:, cols]
-        beyond = np.maximum(lo - q, q - hi)
-        outside = beyond > JOINT_LIMIT_SLACK
-        k = _first(outside.any(axis=1))
-        worst = float(beyond.max())
-        if k is None:
-            record("joint_limits", True, worst, 0.0, None, "every joint within its limits")
-        else:
-            a = int(np.argmax(outside[k]))
-            i, kw = cols[a], int(np.argmax(beyond.max(axis=1)))
-            record("joint_limits", False, worst, 0.0, float(t[k]),
-                   f"q{i + 1} = {result.q[k, i]:.4g} at t = {t[k]:.4g} s is outside its limits "
-                   f"[{lo[a]:g}, {hi[a]:g}] (at most {worst:.3g} beyond, at t = {t[kw]:.4g} s)")
+        return _check(True, None, None, None, "not checked (simulation.pass.joint_limits: false)"
+                      if not c.joint_limits else "no joint has limits")
+    cols = [i for i, _ in limited]
+    lo = np.array([lim[0] for _, lim in limited])
+    hi = np.array([lim[1] for _, lim in limited])
+    q = result.q[:, cols]
+    beyond = np.maximum(lo - q, q - hi)
+    outside = beyond > JOINT_LIMIT_SLACK
+    k = _first(outside.any(axis=1))
+    worst = float(beyond.max())
+    if k is None:
+        return _check(True, worst, 0.0, None, "every joint within its limits")
+    a = int(np.argmax(outside[k]))
+    i, kw = cols[a], int(np.argmax(beyond.max(axis=1)))
+    return _check(False, worst, 0.0, float(t[k]),
+                  f"q{i + 1} = {result.q[k, i]:.4g} at t = {t[k]:.4g} s is outside its limits "
+                  f"[{lo[a]:g}, {hi[a]:g}] (at most {worst:.3g} beyond, at t = {t[kw]:.4g} s)")
 
-    # 5. not_converged: |e_i| at the last sample within the tolerance of the row (per kind or per row)
-    final = error[-1, :m]
+
+def _not_converged(run: _Run) -> dict:
+    """5. not_converged: |e_i| at the last sample within the tolerance of the row (per kind or per row)."""
+    c, t, kinds, m = run.criteria, run.result.t, run.kinds, run.result.robot.m
+    final = run.error[-1, :m]
     if c.final_task_error is None:
-        record("not_converged", True, float(np.linalg.norm(final)), None, None,
-               "not checked (simulation.pass.final_task_error: null)")
-    else:
-        tolerance = [c.final_task_error[i] if isinstance(c.final_task_error, tuple)
-                     else c.final_task_error["angle" if kinds[i] != "position" else "position"] for i in range(m)]
-        over = [i for i in range(m) if tolerance[i] is not None and not abs(final[i]) <= tolerance[i]]
-        labels = row_labels(robot)
-        detail = "every task row within its tolerance at the end"
-        if over:
-            i = over[0]
-            unit = UNITS[kinds[i]]
-            detail = (f"final task error |e({labels[i]})| = {abs(final[i]):.3g} {unit} at t = {t[-1]:g} s (the end) "
-                      f"exceeds simulation.pass.final_task_error {tolerance[i]:g} {unit}"
-                      + (f" ({len(over)} of {m} rows over)" if len(over) > 1 else ""))
-        record("not_converged", not over, [abs(float(v)) for v in final], tolerance,
-               float(t[-1]) if over else None, detail)
+        return _check(True, float(np.linalg.norm(final)), None, None,
+                      "not checked (simulation.pass.final_task_error: null)")
+    tolerance = [c.final_task_error[i] if isinstance(c.final_task_error, tuple)
+                 else c.final_task_error["angle" if kinds[i] != "position" else "position"] for i in range(m)]
+    over = [i for i in range(m) if tolerance[i] is not None and not abs(final[i]) <= tolerance[i]]
+    labels = row_labels(run.result.robot)
+    detail = "every task row within its tolerance at the end"
+    if over:
+        i = over[0]
+        unit = UNITS[kinds[i]]
+        detail = (f"final task error |e({labels[i]})| = {abs(final[i]):.3g} {unit} at t = {t[-1]:g} s (the end) "
+                  f"exceeds simulation.pass.final_task_error {tolerance[i]:g} {unit}"
+                  + (f" ({len(over)} of {m} rows over)" if len(over) > 1 else ""))
+    return _check(not over, [abs(float(v)) for v in final], tolerance, float(t[-1]) if over else None, detail)
 
-    # 6. step_error: every call of the generated step returned OK
-    statuses = result.status
+
+def _step_error(run: _Run) -> dict:
+    """6. step_error: every call of the generated step returned OK."""
+    t, statuses = run.result.t, run.result.status
     k = _first(statuses != 0)
-    if not c.steps_ok:
-        record("step_error", True, None, None, None, "not checked (simulation.pass.steps_ok: false)")
-    elif k is None:
-        record("step_error", True, 0, 0, None, "every step returned OK")
-    else:
-        code = int(statuses[k])
-        name = STATUS_NAMES[code] if 0 <= code < len(STATUS_NAMES) else str(code)
-        record("step_error", False, int((statuses != 0).sum()), 0, float(t[k]),
-               f"the step returned {name} at t = {t[k]:.4g} s ({int((statuses != 0).sum())} of {len(statuses)} "
-               f"steps not OK; simulation.pass.steps_ok)")
-
-    failed = [name for name in VERDICTS if not checks[name]["passed"]]
-    first = failed[0] if failed else None
-    return Verdict(verdict=first or CONVERGED, detail=checks[first]["detail"] if first else "every criterion holds",
-                   at=checks[first]["at"] if first else None, failed=failed, criteria=checks,
-                   diverged_at=diverged[0] if diverged else None, diverged_reason=diverged[1] if diverged else None)
+    if not run.criteria.steps_ok:
+        return _check(True, None, None, None, "not checked (simulation.pass.steps_ok: false)")
+    if k is None:
+        return _check(True, 0, 0, None, "every step returned OK")
+    code = int(statuses[k])
+    name = STATUS_NAMES[code] if 0 <= code < len(STATUS_NAMES) else str(code)
+    return _check(False, int((statuses != 0).sum()), 0, float(t[k]),
+                  f"the step returned {name} at t = {t[k]:.4g} s ({int((statuses != 0).sum())} of {len(statuses)} "
+                  f"steps not OK; simulation.pass.steps_ok)")
 
 
 def _rows(values: list[float], kinds: list[str]) -> list[str]:
