@@ -322,17 +322,25 @@ def test_ref_joint_pos_slide_degrees_and_euler_mean_what_mujoco_says(tmp_path: P
     assert chain.efforts == ["50.0", "7.0", None] and chain.locked == ["locked"]
     assert [row.get("offset") for row in chain.joints] == [repr(-np.pi / 6), "-0.1", None]
     assert robot.joints[0].limits == pytest.approx((-np.pi / 2, 2 * np.pi / 3), abs=1e-15)
+    for g, theirs in matched_against_mujoco(robot, chain, tree, samples=20, seed=7):
+        assert relative(g, theirs["G"]) <= 1e-9
+
+
+def matched_against_mujoco(robot, chain, tree, samples: int, seed: int) -> list:  # noqa: ANN001
+    """M and the bias forces of ``robot`` against MuJoCo's on the same file at random states (asserted
+    within 1e-9), with G and MuJoCo's values at each, for the caller's own checks of G."""
     derivation = Derivation(robot)
     mass, gravity, coriolis = (derivation.function(k) for k in ("M", "G", "Vm"))
     reference = MujocoReference(tree, chain.joint_names)
-    rng = np.random.default_rng(7)
-    for _ in range(20):
-        q, qd = rng.uniform(-1, 1, 3), rng.normal(size=3)
+    rng, out = np.random.default_rng(seed), []
+    for _ in range(samples):
+        q, qd = rng.uniform(-1, 1, robot.n), rng.normal(size=robot.n)
         theirs = reference.at(q, qd)
         g = gravity(q, qd).ravel()
         assert relative(mass(q, qd), theirs["M"]) <= 1e-9
         assert relative(coriolis(q, qd) @ qd + g, theirs["bias"]) <= 1e-9
-        assert relative(g, theirs["G"]) <= 1e-9
+        out.append((g, theirs))
+    return out
 
 
 DISABLED = """<mujoco model="flags">
@@ -354,16 +362,7 @@ def test_disabled_gravity_damping_and_frictionloss_are_left_out(tmp_path: Path):
     chain, tree = read_mjcf_chain(tmp_path / "arm.xml", "base", "b")
     robot = RobotParser("arm.yaml").robot(yaml.safe_load(chain_yaml(chain, "arm.xml", "base", "b", 1e-9)))
     assert all(link.viscous is None and link.coulomb is None for link in robot.links)
-    derivation = Derivation(robot)
-    mass, gravity, coriolis = (derivation.function(k) for k in ("M", "G", "Vm"))
-    reference = MujocoReference(tree, chain.joint_names)
-    rng = np.random.default_rng(5)
-    for _ in range(10):
-        q, qd = rng.uniform(-1, 1, 2), rng.normal(size=2)
-        theirs = reference.at(q, qd)
-        g = gravity(q, qd).ravel()
-        assert relative(mass(q, qd), theirs["M"]) <= 1e-9
-        assert relative(coriolis(q, qd) @ qd + g, theirs["bias"]) <= 1e-9
+    for g, theirs in matched_against_mujoco(robot, chain, tree, samples=10, seed=5):
         assert np.abs(g).max() <= 1e-12 and np.abs(theirs["G"]).max() <= 1e-12
 
 
