@@ -15,6 +15,22 @@ def printable(text: str) -> str:
     return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in text)
 
 
+def number(text: str) -> float:
+    """A real number written in text from a file or the command line: ASCII, no ``_``, else `ValueError`
+    (Python's float alone reads full-width digits, ``１２``, as 12 and ``1_0`` as 10, which no rig or
+    engineer means).  NaN and infinity spellings are numbers here: the caller's range test decides."""
+    if not text.isascii() or "_" in text:
+        raise ValueError(f"not a number: {text!r}")
+    return float(text)
+
+
+def whole_number(text: str) -> int:
+    """`number`'s rule for an integer (``int`` alone reads ``１２`` and ``1_0`` too)."""
+    if not text.isascii() or "_" in text:
+        raise ValueError(f"not a whole number: {text!r}")
+    return int(text)
+
+
 MAX_LISTED = 16  # alternatives named in one error line (the 15 top-level keys fit)
 
 

@@ -31,6 +31,26 @@ def test_check_samples_out_of_range(samples: str, capsys: pytest.CaptureFixture[
     assert one_line(err) and err.startswith("error: --samples:")
 
 
+@pytest.mark.parametrize(("argv", "option"), [
+    (["check", str(PLANAR3), "--samples", "1_0"], "--samples"),
+    (["check", str(PLANAR3), "--samples", "\uff11\uff12"], "--samples"),
+    (["tune", str(PLANAR3), "--bandwidth", "\u0661"], "--bandwidth"),
+    (["simulate", str(PLANAR3), "--duration", "1_0"], "--duration"),
+    (["simulate", str(PLANAR3), "--torque-limit", "1_0"], "--torque-limit"),
+])
+def test_option_numbers_are_plain_ascii(argv: list[str], option: str, capsys: pytest.CaptureFixture[str]):
+    """Class: a value Python's int and float read and nobody means (int("１２") is 12, float("1_0") 10):
+    the option is refused, exit 2, nothing run; the same value in ASCII digits is a number."""
+    assert int("\uff11\uff12") == 12 and float("1_0") == 10.0  # what the refusal protects against
+    try:
+        status = main(argv)
+    except SystemExit as exc:  # argparse's refusal of the option's type
+        status = exc.code
+    assert status == 2
+    err = capsys.readouterr().err
+    assert option in err and "Traceback" not in err
+
+
 def test_singular_start_fails_check_and_simulate(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
     """Class: a start where the controller cannot take a regular step passes as a warning."""
     path = robot_variant(tmp_path, "planar3.yaml", {'q0: [0, "pi/2", "pi/3"]': "q0: [0, 0, 0]"})

@@ -2,7 +2,7 @@
 `symgen identify ROBOT.yaml LOG.csv`: every command's options, each bound to its function (the first
 line is `symgen --help`'s description).
 
-May import: simulation (simulate's options) and its own package (the commands).
+May import: errors (the option values' number rule), simulation (simulate's options) and its own package (the commands).
 """
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Callable
 
+from ..errors import number, whole_number
 from .check import MAX_SAMPLES, cmd_check, cmd_params
 from .common import STRICT_HELP, add_progress_options
 from .generate import cmd_generate
@@ -28,7 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("robot", help="robot description (YAML)")
     check.add_argument("--json", action="store_true", help="print the report as JSON")
     check.add_argument("--strict", action="store_true", help=STRICT_HELP)
-    check.add_argument("--samples", type=int, default=1000,
+    check.add_argument("--samples", type=whole_number, default=1000,
                        help=f"random configurations for the J̄ rank check (1 to {MAX_SAMPLES}, default 1000)")
     add_progress_options(check)
     check.set_defaults(func=cmd_check)
@@ -58,7 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
     imp.add_argument("--tip", help="the link (body) the chain ends at (default: the only leaf below --base)")
     imp.add_argument("-o", "--output", help="robot file to write (default: stdout); never the input itself")
     imp.add_argument("--force", action="store_true", help="replace an existing -o file")
-    imp.add_argument("--snap-tolerance", type=float, default=None,
+    imp.add_argument("--snap-tolerance", type=number, default=None,
                      help="URDF only: snap angles within this many rad of a multiple of pi/12 (default: only "
                           "literals printed as one, 1.5708, or within 1e-9 of one; 0: none)")
     imp.add_argument("--strict", action="store_true", help=STRICT_HELP)
@@ -67,7 +68,7 @@ def build_parser() -> argparse.ArgumentParser:
     imp.set_defaults(func=cmd_import)
     tune = sub.add_parser("tune", help="propose alpha, Kr and Gamma for the controller's rate (docs/gains.md)")
     tune.add_argument("robot", help="robot description (YAML)")
-    tune.add_argument("--bandwidth", type=float, metavar="HZ",
+    tune.add_argument("--bandwidth", type=number, metavar="HZ",
                       help="target task bandwidth alpha/(2 pi) in Hz (default 1, at most 1/200 of the rate)")
     tune.add_argument("-o", "--output", help="write a new robot file with the proposed gains (never the input)")
     tune.add_argument("--force", action="store_true", help="replace an existing -o file")
@@ -77,11 +78,11 @@ def build_parser() -> argparse.ArgumentParser:
     excite.add_argument("robot", help="robot description (YAML)")
     excite.add_argument("-o", "--output", required=True, help="trajectory CSV to write (TRAJ.json and TRAJ.png beside)")
     excite.add_argument("--force", action="store_true", help="replace existing output files")
-    excite.add_argument("--duration", type=float, help="seconds, a whole number of periods (default: one period)")
-    excite.add_argument("--period", type=float, help="period of the Fourier series in s (default 10)")
-    excite.add_argument("--harmonics", type=int, default=5, help="harmonics per joint (2 to 20, default 5)")
-    excite.add_argument("--seed", type=int, default=0, help="seed of the random starts (default 0)")
-    excite.add_argument("--iterations", type=int, default=40,
+    excite.add_argument("--duration", type=number, help="seconds, a whole number of periods (default: one period)")
+    excite.add_argument("--period", type=number, help="period of the Fourier series in s (default 10)")
+    excite.add_argument("--harmonics", type=whole_number, default=5, help="harmonics per joint (2 to 20, default 5)")
+    excite.add_argument("--seed", type=whole_number, default=0, help="seed of the random starts (default 0)")
+    excite.add_argument("--iterations", type=whole_number, default=40,
                         help="optimiser (L-BFGS) iterations (default 40; 0: the best random start)")
     excite.add_argument("--no-plots", action="store_true", help="no TRAJ.png")
     add_progress_options(excite)

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import printable
+from ..errors import number, printable
 
 MIN_SAMPLES = 200
 UNIFORM_TOLERANCE = 0.01  # largest |Δt − median Δt| / median Δt
@@ -142,8 +142,8 @@ class _Table:
     def add(self, row: list[str], columns: dict[str, int]) -> None:
         for name, k in columns.items():
             cell = row[k] if k < len(row) else ""
-            try:  # ASCII and no "_": Python's float would read １２ as 12 and 1_0 as 10
-                value = float(cell) if cell.isascii() and "_" not in cell else float("?")
+            try:
+                value = number(cell)
             except ValueError:
                 value = math.nan
                 self.text.setdefault(name, (self.rows, cell.strip()))

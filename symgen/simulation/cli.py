@@ -25,7 +25,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..errors import RobotFileError, printable
+from ..errors import RobotFileError, number, printable
 
 if TYPE_CHECKING:
     from ..description import Robot
@@ -38,7 +38,7 @@ def _torque_limit_argument(text: str | None, n: int) -> list[float] | None:
     if text is None:
         return None
     try:
-        values = [math.inf if v.strip().lower() in ("none", "inf") else float(v) for v in text.split(",")]
+        values = [math.inf if v.strip().lower() in ("none", "inf") else number(v) for v in text.split(",")]
     except ValueError:
         raise ValueError("expected a number, or comma-separated numbers (none: unlimited)") from None
     if any(not v > 0 for v in values):
@@ -206,7 +206,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     sim = sub.add_parser("simulate",
                          help="run the generated controller in closed loop against a Pinocchio (or MuJoCo) plant")
     sim.add_argument("robot", help="robot description (YAML) with a simulation: section")
-    sim.add_argument("--duration", type=float,
+    sim.add_argument("--duration", type=number,
                      help="simulated seconds (default: simulation.duration); at least dt, and the whole time "
                           "series must fit in memory (refused before the run otherwise)")
     # -o/--output as every other command that writes; --out, its first name, still works
