@@ -44,6 +44,14 @@ def refuse_output(output: Path, inputs: list[Path], force: bool) -> None:
         raise OutputFileError(f"-o {shown}: exists; not replaced (--force replaces it)")
 
 
+def new_file_mode() -> int:
+    """The mode a file the user asked for gets: what `open` would give it (0666 less the umask), not the
+    0600 of the temporary file it is written through (`tempfile.mkstemp`)."""
+    umask = os.umask(0)  # read by setting it: the one portable way; put back at once
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
 def write_atomically(output: Path, text: str, check: Callable[[Path], None] | None = None,
                      option: str = "-o") -> None:
     """``text`` to ``output`` by a temporary file beside it, ``check(temporary)`` (which may raise), then
@@ -53,6 +61,7 @@ def write_atomically(output: Path, text: str, check: Callable[[Path], None] | No
     except OSError as exc:
         raise HostEnvironmentError(f"{option} {printable(str(output))}: {exc.strerror or exc}") from None
     try:
+        os.fchmod(handle, new_file_mode())
         with os.fdopen(handle, "w", encoding="utf-8", newline="") as file:
             file.write(text)
         if check is not None:

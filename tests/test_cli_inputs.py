@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import stat
 from pathlib import Path
 
 import pytest
@@ -158,6 +160,24 @@ def test_import_never_overwrites_its_input_or_a_file(tmp_path: Path, two_link_ur
     assert main([*base, "-o", str(mine), "--force"]) == 0
     assert symgen.load_robot(mine).n == 2
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".symgen-")]  # no temporary file left
+
+
+@pytest.mark.parametrize("umask", [0o022, 0o077])
+def test_written_files_get_the_mode_open_would_give(tmp_path: Path, two_link_urdf: Path, umask: int):
+    """`import -o` and `tune -o` write through a temporary file, which mkstemp makes 0600: the robot files
+    were unreadable to the group and others whatever the umask; now 0666 less the umask, as `open` and
+    `generate`'s files (compared with a file Python's open creates under the same umask)."""
+    old = os.umask(umask)
+    try:
+        (tmp_path / "plain.txt").write_text("x")
+        expected = stat.S_IMODE((tmp_path / "plain.txt").stat().st_mode)
+        assert main(["import", str(two_link_urdf), "--base", "base", "-o", str(tmp_path / "arm.yaml")]) == 0
+        assert main(["tune", str(PLANAR3), "-o", str(tmp_path / "tuned.yaml")]) == 0
+    finally:
+        os.umask(old)
+    assert expected == 0o666 & ~umask
+    for name in ("arm.yaml", "tuned.yaml"):
+        assert stat.S_IMODE((tmp_path / name).stat().st_mode) == expected, name
 
 
 def test_import_into_a_missing_folder_is_an_environment_error(tmp_path: Path, two_link_urdf: Path,

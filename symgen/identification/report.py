@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import HostEnvironmentError, printable
+from ..outfile import new_file_mode
 
 
 def rms_error_per_joint(measured: np.ndarray, predicted: np.ndarray) -> np.ndarray:
@@ -36,6 +37,7 @@ def save_figure(path: Path, draw: Callable[[Any], None]) -> bool:
     except ImportError:
         return False
     handle, temporary = tempfile.mkstemp(prefix=".symgen-", suffix=".png", dir=path.parent)
+    os.fchmod(handle, new_file_mode())
     os.close(handle)
     try:
         draw(plt)
