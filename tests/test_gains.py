@@ -272,3 +272,20 @@ def test_regressor_evaluator_is_the_lagrangian_regressor_in_the_base_columns():
     for k in range(6):
         theirs = derivation.lagrangian_standard(q[k], qd[k], qr_d[k], qr_dd[k])[:, kept]
         assert np.abs(ours[k] - theirs).max() <= 1e-12 * np.abs(theirs).max()
+
+
+def test_a_printed_spectral_radius_is_on_its_side_of_one():
+    """A loop holds only at ρ < 1: a ρ that four digits round to 1 printed as "1" on a passing line, and
+    as "1 > 1" on a failing one (an eigenvalue 1 − ε rounded up); the text now says which side of 1."""
+    from symgen.gains.margins import radius_text
+
+    for radius in (24.92, 1.0 + 2**-52, 1.0, 1.0 - 2**-53, 0.9999996, 0.99995, 0.9731, 0.0, math.inf):
+        text = radius_text(radius)
+        if radius > 1:
+            assert text.endswith(" > 1") and float(text[:-4]) >= 1, text
+        elif radius == 1:
+            assert text == "1 ≥ 1"
+        elif text.startswith("1 − "):
+            assert 0 < float(text[4:]) and f"{radius:.4g}" == "1", text  # only where four digits say 1
+        else:
+            assert float(text) == float(f"{radius:.4g}") < 1, text

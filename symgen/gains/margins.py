@@ -67,14 +67,25 @@ class Margin:
             return f"{name} = {given}: holds at every factor up to {UNBOUNDED:g}×"
         estimate = "φ̂(0)" if self.worst_estimate == "phi0" else "φ̂ = φ"
         where = "q = [" + ", ".join(f"{v:.3g}" for v in self.worst_q) + f"] ({estimate})"
+        unstable = f"{name} = {given} is unstable at dt = {dt:g} s: spectral radius {radius_text(self.radius)}"
         if self.factor == 0:
-            return (f"{name} = {given} is unstable at dt = {dt:g} s: spectral radius {self.radius:.4g} > 1 at {where}, "
+            return (f"{unstable} at {where}, "
                     f"and no factor down to {HOPELESS:g}× holds with the other gains as they are")
         if self.factor < 1:
-            return (f"{name} = {given} is unstable at dt = {dt:g} s: spectral radius {self.radius:.4g} > 1 at {where}; "
+            return (f"{unstable} at {where}; "
                     f"it holds up to {self.factor:.3g}× its value, {name} ≤ {_short(self.largest)}")
         return (f"{name} = {given} holds up to {self.factor:.3g}× its value ({20 * math.log10(self.factor):.1f} dB "
-                f"gain margin), {name} ≤ {_short(self.largest)}; worst at {where}, spectral radius {self.radius:.4g}")
+                f"gain margin), {name} ≤ {_short(self.largest)}; worst at {where}, spectral radius "
+                f"{radius_text(self.radius)}")
+
+
+def radius_text(radius: float) -> str:
+    """ρ for a line, with its side of 1: "24.92 > 1", "1 ≥ 1" (the loop holds only below 1, and an eigenvalue
+    1 − ε rounds to 1), "0.9731", or "1 − 3e-06" where four digits would print a stable ρ as 1."""
+    if radius >= 1.0:
+        return f"{radius:.4g} {'>' if radius > 1.0 else '≥'} 1"
+    shown = f"{radius:.4g}"
+    return shown if float(shown) < 1.0 else f"1 − {1.0 - radius:.2g}"
 
 
 def _short(values: tuple[float, ...]) -> str:
