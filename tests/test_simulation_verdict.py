@@ -232,6 +232,19 @@ def test_step_error_is_last_in_the_order(good_run: tuple):
     assert judged["verdict"] == "converged"
 
 
+def test_a_singular_jbar_mid_run_is_named(good_run: tuple):
+    """V needs q̇_r = J̄⁻¹(...) (Eq. 16): at a sample where J̄ is exactly singular (planar3 stretched out,
+    q = 0: the ee_x row of J̄ is zero, and NumPy's solve refuses it) V is not defined; the run is diverged
+    with the singularity named, not with "a reference far beyond the arm, or an overflow"."""
+    result, summary, _ = good_run
+    assert summary["verdict"] == "converged"
+    q = result.q.copy()
+    q[200] = 0.0
+    judged, _ = summarize(dataclasses.replace(result, q=q))
+    assert judged["verdict"] == "diverged" and judged["criteria"]["diverged"]["at"] == pytest.approx(result.t[200])
+    assert judged["verdict_detail"].startswith(f"J̄ is singular at t = {result.t[200]:.4g} s")
+
+
 def test_pass_overrides_change_the_verdict(good_run: tuple):
     result, summary, series = good_run
     final = np.abs(series["error"][-1, :2])

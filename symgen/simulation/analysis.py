@@ -59,6 +59,7 @@ class Lyapunov:
     e: np.ndarray
     r: np.ndarray
     V: np.ndarray
+    singular: np.ndarray  # per sample: J̄ exactly singular there, so r and V are not defined (NaN)
 
 
 def lyapunov(result: SimulationResult) -> Lyapunov:
@@ -69,6 +70,7 @@ def lyapunov(result: SimulationResult) -> Lyapunov:
     gamma_inv = np.where(adapted, 1.0 / np.where(adapted, result.Gamma, 1.0), 0.0)
     samples = len(result.t)
     e, r, V = np.empty((samples, n)), np.empty((samples, n)), np.empty(samples)
+    singular = np.zeros(samples, dtype=bool)
     phi_true = result.phi_true
     for k in range(samples):
         x, jbar, _ = ctrl.kinematics(result.q[k], result.qd[k])
@@ -76,11 +78,11 @@ def lyapunov(result: SimulationResult) -> Lyapunov:
         try:
             r[k] = np.linalg.solve(jbar, result.xbar_d_dot[k] + result.alpha * e[k]) - result.qd[k]
         except np.linalg.LinAlgError:  # J̄ exactly singular at this sample: r (Eq. 16), hence V, undefined
-            r[k] = np.nan
+            r[k], singular[k] = np.nan, True
         tilde = phi_true - result.phi[k]  # Eq. (22)
         M = plant.mass_matrix(result.q[k])
         V[k] = 0.5 * e[k] @ e[k] + 0.5 * r[k] @ M @ r[k] + 0.5 * tilde @ (gamma_inv * tilde)
-    return Lyapunov(e=e, r=r, V=V)
+    return Lyapunov(e=e, r=r, V=V, singular=singular)
 
 
 def _stats(values: np.ndarray, mask: np.ndarray) -> dict[str, list[float]]:
@@ -111,7 +113,7 @@ def _summarize(result: SimulationResult) -> tuple[dict, dict[str, np.ndarray]]:
     names = result.names
     statuses = {str(s): int((result.status == s).sum()) for s in np.unique(result.status)}
     kinds, labels = row_kinds(robot), row_labels(robot)
-    verdict = judge(result, error, ly.V, kinds)
+    verdict = judge(result, error, ly.V, kinds, ly.singular)
     summary = {
         "robot": robot.name, "source": robot.path, "controller": result.controller,
         "generated_from": str(result.source),
@@ -184,10 +186,12 @@ def _first(flags: np.ndarray) -> int | None:
     return int(hits[0]) if len(hits) else None
 
 
-def judge(result: SimulationResult, error: np.ndarray, V: np.ndarray, kinds: list[str]) -> Verdict:
+def judge(result: SimulationResult, error: np.ndarray, V: np.ndarray, kinds: list[str],
+          singular: np.ndarray | None = None) -> Verdict:
     """The criteria of `simulation.pass` on a run, in the order of VERDICTS (error: x̄_d − x̄ from the plant,
-    wrapped; V: Eq. 25 with the true M and φ; kinds: the row kinds of x̄)."""
-    run = _Run(result, error, V, kinds)
+    wrapped; V: Eq. 25 with the true M and φ; kinds: the row kinds of x̄; singular: the samples where J̄ is
+    exactly singular, `Lyapunov.singular`)."""
+    run = _Run(result, error, V, kinds, np.zeros(len(V), dtype=bool) if singular is None else singular)
     diverged = _divergence(run)
     checks = {"diverged": _diverged(run, diverged), "unstable": _unstable(run), "saturated": _saturated(run),
               "joint_limits": _joint_limits(run), "not_converged": _not_converged(run),
@@ -207,6 +211,7 @@ class _Run:
     error: np.ndarray
     V: np.ndarray
     kinds: list[str]
+    singular: np.ndarray
 
     @property
     def criteria(self) -> PassCriteria:
@@ -236,7 +241,10 @@ def _divergence(run: _Run) -> tuple[float, str] | None:
     # V of Eq. (25) and the error must stay numbers: an inf or NaN compares false against every bound
     # below, so without this a run with V = inf at every sample passed every criterion
     k = _first(~(np.isfinite(V) & np.isfinite(error).all(axis=1)))
-    if k is not None:
+    if k is not None and run.singular[k] and np.isfinite(error[k]).all():
+        causes.append((float(t[k]), f"J̄ is singular at t = {t[k]:.4g} s: q̇_r (Eq. 16), hence V (Eq. 25), "
+                                    "is not defined there"))
+    elif k is not None:
         which = "V (Eq. 25)" if not np.isfinite(V[k]) else "the task error"
         causes.append((float(t[k]), f"{which} is not finite at t = {t[k]:.4g} s ({V[k]:.3g}); a reference far "
                                     "beyond the arm, or an overflow in the step"))
