@@ -62,11 +62,14 @@ ROWS = (
     ("Ybar", "regressor Ȳ (no counterpart)", "<name>_Ybar", ""),
     ("kinematics", "x̄, J̄, J̄̇ (shared by both steps)", "<name>_kinematics", ""),
 )
-# the performance targets: generated / Pinocchio per flag set (M at -O3 -march=native: 0.3), and the 7-DOF step in ns
+# the performance targets: generated / Pinocchio per flag set, on the medians (M: 0.20 at -O2, issue 27;
+# 0.3 at -O3 -march=native), and the 7-DOF step in ns
 TARGETS = {"-O2": 0.25, "-O3 -march=native": 0.35}
-M_TARGET_NATIVE = 0.3
+M_TARGETS = {"-O2": 0.20, "-O3 -march=native": 0.3}
 STEP_NS_TARGETS = {"-O2": 850.0, "-O3 -march=native": 700.0}
-# the 7-DOF step (all of it) against Pinocchio's rnea, timed interleaved (row step_rnea)
+# the 7-DOF step (all of it) against Pinocchio's rnea, timed interleaved (row step_rnea), read on the ratio of
+# the fastest batches: the method of issue 27's own figures ("fastest batch"), and the one a slow phase of a
+# shared host moves least (docs/performance.md, "How the step's target is read"); the medians are printed beside
 STEP_RNEA_TARGETS = {"-O2": 0.60}
 # rows that time a composition of several generated functions in the driver, not one generated function:
 # reported beside `<name>_tau` (why a one-function inverse dynamics pays), outside the per-function targets
@@ -330,34 +333,51 @@ def markdown_tables(result: dict) -> dict[str, str]:
             "pinocchio_callgrind": callgrind_table(result)}
 
 
-def target_misses(flags: str, arms: dict) -> list[str]:
-    """Generated functions over the issue's targets for this flag set (none known for other flag sets);
-    the composite rows are left out (`COMPOSITES`)."""
+def function_misses(flags: str, arms: dict) -> list[str]:
+    """Generated functions over the issue's ratio targets for this flag set, on the medians (none known for
+    other flag sets); the composite rows and the step against `rnea` are left out (`COMPOSITES`)."""
     misses = []
     for arm, res in arms.items():
         for label, row in res["ns_per_call"].items():
             if label in COMPOSITES or label == "step_rnea":
                 continue
-            limit = TARGETS.get(flags)
-            if label == "M" and flags == "-O3 -march=native":
-                limit = M_TARGET_NATIVE
+            limit = M_TARGETS.get(flags) if label == "M" else TARGETS.get(flags)
             if limit is not None and "ratio" in row and row["ratio"] > limit:
                 misses.append(f"{arm} {label}: {row['ratio']:.2f}x > {limit} ({row['generated_ns']:.0f} vs "
                               f"{row['pinocchio_ns']:.0f} ns; ratio of the minima {row['min_ratio']:.2f})")
+    return misses
+
+
+def step_time_misses(flags: str, arms: dict) -> list[str]:
+    """7-DOF steps over their ns target (an earlier issue's, on the median)."""
+    misses = []
+    for arm, res in arms.items():
         step = res["ns_per_call"].get("step")
         if res["n"] == 7 and step and flags in STEP_NS_TARGETS and step["generated_ns"] > STEP_NS_TARGETS[flags]:
             misses.append(f"{arm} step: {step['generated_ns']:.0f} ns > {STEP_NS_TARGETS[flags]:.0f} ns "
                           f"(fastest batch {step['generated_min_ns']:.0f} ns)")
+    return misses
+
+
+def step_rnea_misses(flags: str, arms: dict) -> list[str]:
+    """7-DOF steps over their target against one `rnea`, by the fastest batches (`STEP_RNEA_TARGETS`)."""
+    misses = []
+    for arm, res in arms.items():
         versus = res["ns_per_call"].get("step_rnea")
-        if res["n"] == 7 and versus and flags in STEP_RNEA_TARGETS and versus["ratio"] > STEP_RNEA_TARGETS[flags]:
+        if res["n"] == 7 and versus and flags in STEP_RNEA_TARGETS and versus["min_ratio"] > STEP_RNEA_TARGETS[flags]:
             counts = res.get("callgrind_per_call", {})
             counted = (f"; instructions {counts['gen_step']['Ir']:.0f} vs {counts['pin_rnea']['Ir']:.0f}"
-                     if {"gen_step", "pin_rnea"} <= counts.keys() else "")
-            misses.append(f"{arm} step / rnea: {versus['ratio']:.2f}x > {STEP_RNEA_TARGETS[flags]} "
-                          f"({versus['generated_ns']:.0f} vs {versus['pinocchio_ns']:.0f} ns; ratio of the minima "
-                          f"{versus['min_ratio']:.2f}, median of the paired ratios {versus['paired_ratio']:.2f}"
-                          f"{counted})")
+                       if {"gen_step", "pin_rnea"} <= counts.keys() else "")
+            misses.append(f"{arm} step / rnea (fastest batches): {versus['min_ratio']:.2f}x > "
+                          f"{STEP_RNEA_TARGETS[flags]} ({versus['generated_min_ns']:.0f} vs "
+                          f"{versus['pinocchio_min_ns']:.0f} ns; medians {versus['ratio']:.2f}, median of the paired "
+                          f"ratios {versus['paired_ratio']:.2f}{counted})")
     return misses
+
+
+def target_misses(flags: str, arms: dict) -> list[str]:
+    """Every target this flag set has, missed in this run."""
+    return function_misses(flags, arms) + step_time_misses(flags, arms) + step_rnea_misses(flags, arms)
 
 
 def ns_per_instruction(res: dict) -> dict[str, tuple[float, float]]:
@@ -421,8 +441,9 @@ def main() -> int:
     for flags in flag_sets:
         misses = target_misses(flags, result["runs"][flags])
         result["misses_at_" + flag_tag(flags)] = misses
-        print(f"\ntargets at {flags} (ratio <= {TARGETS.get(flags, '-')}, M <= {M_TARGET_NATIVE} at -O3 native, "
-              f"7-DOF step <= {STEP_NS_TARGETS.get(flags, '-')} ns and <= {STEP_RNEA_TARGETS.get(flags, '-')} x rnea): "
+        print(f"\ntargets at {flags} (ratio <= {TARGETS.get(flags, '-')}, M <= {M_TARGETS.get(flags, '-')}, "
+              f"7-DOF step <= {STEP_NS_TARGETS.get(flags, '-')} ns and <= {STEP_RNEA_TARGETS.get(flags, '-')} x rnea "
+              f"by the fastest batches): "
               f"{len(misses)} misses")
         for miss in misses:
             print("  " + miss)

@@ -38,6 +38,7 @@ SOURCES = {
     "identification": "identification.json",
     "figaroh_compare": ("figaroh.json", "identification.json"),  # FIGAROH's runs beside symgen's own
     "published_arms": "published_arms.json",
+    "step_series": "step_series.json",
 }
 MARKER = re.compile(r"<!-- table: (?P<name>[a-z0-9_]+) -->(?P<body>.*?)<!-- end table -->", re.S)
 
