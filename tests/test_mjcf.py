@@ -202,6 +202,25 @@ def test_bad_mjcf(path: Path, tmp_path: Path, capsys):  # noqa: ANN001
     assert not out.exists()
 
 
+@pytest.mark.parametrize("option", ["--base", "--tip"])
+def test_an_unknown_body_lists_some_bodies_in_one_short_line(option: str, tmp_path: Path, capsys):  # noqa: ANN001
+    """A model of 3000 bodies and a --base or --tip that names none: one line of at most 16 names, in
+    MJCF's word for them (--base listed all 3000, 40 KB; --tip said 'bodys'); nothing written."""
+    bodies = "".join(f'<body name="b{i}" pos="{i} 1 0"><geom type="sphere" size="0.1" mass="1"/></body>'
+                     for i in range(3000))
+    arm = ('<body name="l1"><joint name="j1" type="hinge" axis="0 0 1"/>'
+           '<geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.02" mass="1"/></body>')
+    (tmp_path / "many.xml").write_text(f"<mujoco><worldbody>{arm}{bodies}</worldbody></mujoco>")
+    names = ["--base", "nowhere", "--tip", "l1"] if option == "--base" else ["--base", "world", "--tip", "nowhere"]
+    out = tmp_path / "robot.yaml"
+    assert main(["import", str(tmp_path / "many.xml"), *names, "-o", str(out)]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and len(lines[0]) < 400, (len(lines), len(lines[0]))
+    assert f"no body 'nowhere' ({option}); bodies: world, l1, b0," in lines[0]
+    assert lines[0].endswith("… (2986 more)")
+    assert not out.exists()
+
+
 def test_include_of_a_fifo_or_a_symlink_out_is_refused(tmp_path: Path):
     """A FIFO (an open would block) and a symbolic link out of the folder are refused, not opened."""
     os.mkfifo(tmp_path / "pipe.xml")

@@ -32,8 +32,7 @@ def read_mjcf_chain(path: str | Path, base: str, tip: str | None = None,
     compiled tree (its MuJoCo model: the reference the import is checked against); ``asset_dirs``:
     folders outside the model's own from which its meshes may be read (`--asset-dir`)."""
     tree = MjcfTree(Path(path), tuple(Path(d) for d in asset_dirs))
-    if base not in tree.links:
-        raise MjcfError(f"{path}: no body '{base}' (--base); bodies: {', '.join(tree.links)}")
+    tree.require_link(base, "base")
     if tip is not None:
         tree.check_chain(base, tip)
     elif not tree.candidate_tips(base):

@@ -113,7 +113,7 @@ class MjcfTree(Tree):
     """The bodies and joints of one compiled MJCF model (module docstring)."""
 
     error = MjcfError
-    kind_of_link = "body"
+    kind_of_link, kinds_of_link = "body", "bodies"
 
     def __init__(self, path: Path, asset_dirs: tuple[Path, ...] = ()) -> None:
         files = read_model_files(path, asset_dirs)

@@ -157,9 +157,8 @@ def chain_from_tree(reader: Tree, base: str, tip: str | None, snap_tolerance: fl
 
 def _only_tip(reader: Tree, base: str) -> str:
     """The tip when none is given: the only link (body) below ``base`` that ends a chain of moving joints."""
-    where, kind = str(reader.path), reader.kind_of_link
-    if base not in reader.links:
-        raise reader.fail(f"{where}: no {kind} '{base}' (--base); {kind}s: {listing(reader.links)}")
+    where = str(reader.path)
+    reader.require_link(base, "base")
     tips = reader.candidate_tips(base)
     if not tips:
         raise reader.fail(f"{where}: no moving joint below '{base}'")
@@ -245,7 +244,7 @@ class _Merge:
         verdict = _check_body(data, f"{where}: {kind} '{link}'", reader.inertia_scale, reader.error)
         own = reader.links[link]
         if verdict and (bodies > 1 or own is None or own.accepted is None):  # else said above
-            self.accepted.append(f"chain {kind} '{link}' (with the {kind}s merged into it): {verdict}")
+            self.accepted.append(f"chain {kind} '{link}' (with the {reader.kinds_of_link} merged into it): {verdict}")
         if joint.damping is not None:
             data["viscous"] = joint.damping
         if joint.friction is not None:  # Coulomb friction F_c sgn(q̇) (the drive train's `coulomb`)

@@ -114,12 +114,16 @@ class Tree:
                 self._child_joints.setdefault(joint.parent, []).append(joint)
         return self._child_joints.get(link, [])
 
+    def require_link(self, name: str, option: str) -> None:
+        """``name`` (given as --``option``) is a link (body) of the file; else the error lists some of them."""
+        if name not in self.links:
+            raise self.fail(f"{self.path}: no {self.kind_of_link} '{name}' (--{option}); "
+                            f"{self.kinds_of_link}: {listing(self.links)}")
+
     def chain_path(self, base: str, tip: str) -> list[_Joint]:
         """Joints from base down to tip."""
-        for name, kind in ((base, "base"), (tip, "tip")):
-            if name not in self.links:
-                raise self.fail(f"{self.path}: no {self.kind_of_link} '{name}' (--{kind}); "
-                                f"{self.kind_of_link}s: {listing(self.links)}")
+        self.require_link(base, "base")
+        self.require_link(tip, "tip")
         joints, link = [], tip
         while link != base:
             if link not in self.parent_joint:
@@ -140,7 +144,7 @@ class Tree:
             stack += [(j.child, moved or j.type in MOVING) for j in below]
         return sorted(tips)
 
-    kind_of_link = "link"
+    kind_of_link, kinds_of_link = "link", "links"  # the file's word for a link, and its plural
 
 
 class _Reader(Tree):
