@@ -20,6 +20,7 @@ import hashlib
 import io
 import json
 import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -116,6 +117,25 @@ def _short(label: str, width: int = 24) -> str:
 
 def plot(result: SimulationResult, summary: dict, series: dict[str, np.ndarray]) -> dict[str, bytes]:
     """The figures of the paper (Figs. 3–7, 9–14) plus the Lyapunov function: file name -> PNG bytes."""
+    robot, m, n = result.robot, result.robot.m, result.robot.n
+    figures = _Figures(_pyplot(), f"{robot.name}: {result.controller} controller, {summary.get('verdict', '?')}")
+    rows = _Rows(row_labels(robot), row_kinds(robot))  # each row by its expression, in its own unit
+    _plot_task_errors(figures, result, series, rows)  # Figs. 3, 9
+    _plot_desired_and_actual(figures, result, series, rows, range(m), "task_path.png",  # Figs. 4, 10
+                             "desired and actual task trajectories")
+    if m == 2:  # the path in the plane
+        _plot_task_plane(figures, result, series, rows)
+    _plot_torques(figures, result)  # Figs. 5, 11
+    if n > m:  # Figs. 6, 12
+        _plot_desired_and_actual(figures, result, series, rows, range(m, n), "subtasks.png", "subtask functions")
+    _plot_joints(figures, result)  # Fig. 13
+    _plot_parameters(figures, result, summary)  # Figs. 7, 14
+    _plot_lyapunov(figures, result, series)  # Eq. (25)
+    return figures.files
+
+
+def _pyplot() -> Any:
+    """matplotlib.pyplot on the Agg backend (no display); matplotlib is an optional dependency."""
     try:
         import matplotlib
     except ImportError:
@@ -123,90 +143,119 @@ def plot(result: SimulationResult, summary: dict, series: dict[str, np.ndarray])
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    robot, m, n = result.robot, result.robot.m, result.robot.n
-    t, tk = result.t, result.t[:-1]
-    title = f"{robot.name}: {result.controller} controller, {summary.get('verdict', '?')}"
-    files: dict[str, bytes] = {}
+    return plt
 
-    def figure(rows: int, height: float = 1.8):  # noqa: ANN202
-        fig, axes = plt.subplots(rows, 1, sharex=True, figsize=(6.4, 0.6 + height * rows), squeeze=False)
+
+class _Figures:
+    """The PNGs of a run as they are drawn: each figure titled with the run, saved as bytes and closed."""
+
+    def __init__(self, plt: Any, title: str) -> None:
+        self.plt, self.title = plt, title
+        self.files: dict[str, bytes] = {}
+
+    def stacked(self, rows: int, height: float = 1.8) -> tuple[Any, Any]:
+        """A figure of ``rows`` panels over a shared time axis, and the panels."""
+        fig, axes = self.plt.subplots(rows, 1, sharex=True, figsize=(6.4, 0.6 + height * rows), squeeze=False)
         for ax in axes[:, 0]:
             ax.grid(True, alpha=0.4)
         axes[-1, 0].set_xlabel("time [s]")
         return fig, axes[:, 0]
 
-    def save(fig: Any, name: str, heading: str) -> None:
-        fig.suptitle(f"{title}: {heading}", fontsize=10)
+    def save(self, fig: Any, name: str, heading: str) -> None:
+        """``fig`` as the PNG file ``name``, headed by the run's title and ``heading``."""
+        fig.suptitle(f"{self.title}: {heading}", fontsize=10)
         fig.tight_layout()
         png = io.BytesIO()
         fig.savefig(png, format="png", dpi=90)
-        plt.close(fig)
-        files[name] = png.getvalue()
+        self.plt.close(fig)
+        self.files[name] = png.getvalue()
 
-    labels, kinds = row_labels(robot), row_kinds(robot)  # each row by its expression, in its own unit
-    fig, axes = figure(m)  # Figs. 3, 9
-    for i, ax in enumerate(axes):
-        scale, unit = SCALE[kinds[i]]
-        ax.plot(t, _shown(scale * series["error"][:, i]), lw=1)
-        ax.set_ylabel(f"e({_short(labels[i])}) [{unit}]")
-    save(fig, "task_errors.png", "operational space tracking errors e(t)")
 
-    fig, axes = figure(m)  # Figs. 4, 10
+@dataclass(frozen=True)
+class _Rows:
+    """The rows of x̄ as the axes name them: each row's expression and its kind (position, angle, ...)."""
+
+    labels: list[str]
+    kinds: list[str]
+
+    def axis_label(self, i: int) -> str:
+        return f"{_short(self.labels[i])} [{UNITS[self.kinds[i]]}]"
+
+
+def _plot_task_errors(figures: _Figures, result: SimulationResult, series: dict[str, np.ndarray], rows: _Rows) -> None:
+    """task_errors.png: e(t) of each task row, in mm or mrad."""
+    fig, axes = figures.stacked(result.robot.m)
     for i, ax in enumerate(axes):
-        ax.plot(t, _shown(result.xbar_d[:, i]), "--", lw=1.2, label="desired")
-        ax.plot(t, _shown(series["xbar"][:, i]), lw=1, label="actual")
-        ax.set_ylabel(f"{_short(labels[i])} [{UNITS[kinds[i]]}]")
+        scale, unit = SCALE[rows.kinds[i]]
+        ax.plot(result.t, _shown(scale * series["error"][:, i]), lw=1)
+        ax.set_ylabel(f"e({_short(rows.labels[i])}) [{unit}]")
+    figures.save(fig, "task_errors.png", "operational space tracking errors e(t)")
+
+
+def _plot_desired_and_actual(figures: _Figures, result: SimulationResult, series: dict[str, np.ndarray],
+                             rows: _Rows, which: range, name: str, heading: str) -> None:
+    """The rows ``which`` of x̄_d(t) (dashed) and of x̄(t) from the plant: the task's or the subtasks'."""
+    fig, axes = figures.stacked(len(which))
+    for i, ax in zip(which, axes, strict=True):
+        ax.plot(result.t, _shown(result.xbar_d[:, i]), "--", lw=1.2, label="desired")
+        ax.plot(result.t, _shown(series["xbar"][:, i]), lw=1, label="actual")
+        ax.set_ylabel(rows.axis_label(i))
     axes[0].legend(loc="best", fontsize=8)
-    save(fig, "task_path.png", "desired and actual task trajectories")
-    if m == 2:  # the path in the plane
-        fig, ax = plt.subplots(figsize=(5, 5))
-        ax.plot(_shown(result.xbar_d[:, 0]), _shown(result.xbar_d[:, 1]), "--", label="desired")
-        ax.plot(_shown(series["xbar"][:, 0]), _shown(series["xbar"][:, 1]), lw=1, label="actual")
-        ax.plot(*_shown(series["xbar"][0, :2]), "o", label="start")
-        ax.set_xlabel(f"{_short(labels[0])} [{UNITS[kinds[0]]}]")
-        ax.set_ylabel(f"{_short(labels[1])} [{UNITS[kinds[1]]}]")
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.grid(True, alpha=0.4)
-        ax.legend(fontsize=8)
-        save(fig, "task_plane.png", "path in the plane")
+    figures.save(fig, name, heading)
 
-    fig, axes = figure(n)  # Figs. 5, 11
+
+def _plot_task_plane(figures: _Figures, result: SimulationResult, series: dict[str, np.ndarray], rows: _Rows) -> None:
+    """task_plane.png: a two-row task's desired and actual path in its plane."""
+    fig, ax = figures.plt.subplots(figsize=(5, 5))
+    ax.plot(_shown(result.xbar_d[:, 0]), _shown(result.xbar_d[:, 1]), "--", label="desired")
+    ax.plot(_shown(series["xbar"][:, 0]), _shown(series["xbar"][:, 1]), lw=1, label="actual")
+    ax.plot(*_shown(series["xbar"][0, :2]), "o", label="start")
+    ax.set_xlabel(rows.axis_label(0))
+    ax.set_ylabel(rows.axis_label(1))
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.4)
+    ax.legend(fontsize=8)
+    figures.save(fig, "task_plane.png", "path in the plane")
+
+
+def _plot_torques(figures: _Figures, result: SimulationResult) -> None:
+    """torques.png: τ on each controller period, with the torque limits where there are any."""
+    fig, axes = figures.stacked(result.robot.n)
     for i, ax in enumerate(axes):
-        ax.plot(tk, _shown(result.tau[:, i]), lw=1)
+        ax.plot(result.t[:-1], _shown(result.tau[:, i]), lw=1)
         if np.isfinite(result.torque_limit[i]):
             for sign in (1, -1):
                 ax.axhline(float(_shown(sign * result.torque_limit[i])), color="r", lw=0.8, ls=":")
         ax.set_ylabel(f"tau_{i + 1} [N m]")
-    save(fig, "torques.png", "control input torques")
+    figures.save(fig, "torques.png", "control input torques")
 
-    if n > m:  # Figs. 6, 12
-        fig, axes = figure(n - m)
-        for j, ax in enumerate(axes):
-            ax.plot(t, _shown(result.xbar_d[:, m + j]), "--", lw=1.2, label="desired")
-            ax.plot(t, _shown(series["xbar"][:, m + j]), lw=1, label="actual")
-            ax.set_ylabel(f"{_short(labels[m + j])} [{UNITS[kinds[m + j]]}]")
-        axes[0].legend(loc="best", fontsize=8)
-        save(fig, "subtasks.png", "subtask functions")
 
-    fig, axes = figure(n)  # Fig. 13
+def _plot_joints(figures: _Figures, result: SimulationResult) -> None:
+    """joints.png: q(t)."""
+    fig, axes = figures.stacked(result.robot.n)
     for i, ax in enumerate(axes):
-        ax.plot(t, _shown(result.q[:, i]), lw=1)
+        ax.plot(result.t, _shown(result.q[:, i]), lw=1)
         ax.set_ylabel(f"q{i + 1} [rad]")
-    save(fig, "joints.png", "joint positions")
+    figures.save(fig, "joints.png", "joint positions")
 
-    fig, axes = figure(1, 3.6)  # Figs. 7, 14
+
+def _plot_parameters(figures: _Figures, result: SimulationResult, summary: dict) -> None:
+    """parameters.png: φ̂(t) of the adapted parameters."""
+    fig, axes = figures.stacked(1, 3.6)
     for j, name in enumerate(result.names):
         if name in summary["adapted"]:
-            axes[0].plot(t, _shown(result.phi[:, j]), lw=1, label=name)
+            axes[0].plot(result.t, _shown(result.phi[:, j]), lw=1, label=name)
     axes[0].set_ylabel("phi-hat")
     if summary["adapted"]:  # no estimate adapted (adapt: false, all known): no legend, and no UserWarning line
         axes[0].legend(loc="best", fontsize=7, ncol=2)
     else:
         axes[0].text(0.5, 0.5, "no parameter adapted", ha="center", va="center", transform=axes[0].transAxes)
-    save(fig, "parameters.png", "parameter estimates")
+    figures.save(fig, "parameters.png", "parameter estimates")
 
-    fig, axes = figure(1, 3.0)  # Eq. (25)
-    axes[0].semilogy(t, _shown(np.maximum(series["V"], 1e-300)), lw=1)
+
+def _plot_lyapunov(figures: _Figures, result: SimulationResult, series: dict[str, np.ndarray]) -> None:
+    """lyapunov.png: V(t) of Eq. (25), on a log scale."""
+    fig, axes = figures.stacked(1, 3.0)
+    axes[0].semilogy(result.t, _shown(np.maximum(series["V"], 1e-300)), lw=1)
     axes[0].set_ylabel("V (Eq. 25)")
-    save(fig, "lyapunov.png", "Lyapunov function V")
-    return files
+    figures.save(fig, "lyapunov.png", "Lyapunov function V")
