@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -29,8 +30,9 @@ from ..errors import RobotFileError, number, printable
 
 if TYPE_CHECKING:
     from ..description import Robot
+    from .loop import SimulationResult
 
-# The closed loop's modules (and the description's, SymPy's) are imported by `cmd_simulate`, not here:
+# The closed loop's modules (and the description's, SymPy's) are imported by `cmd_simulate` and its steps, not here:
 # symgen.cli registers this command at every start, `symgen --help` included.
 
 def _torque_limit_argument(text: str | None, n: int) -> list[float] | None:
@@ -48,15 +50,47 @@ def _torque_limit_argument(text: str | None, n: int) -> list[float] | None:
     return values * n if len(values) == 1 else values
 
 
+@dataclass(frozen=True)
+class _Request:
+    """What the checked options ask for: the robot file, the duration, the plant file and the folders."""
+
+    robot: Robot
+    duration: float
+    torque_limit: list[float] | None
+    plant_robot: Robot | None
+    out: Path
+    generated: Path | None
+
+
+class _RefusedError(Exception):
+    """An option or the run refused: ``error: <message>`` on stderr, and exit ``status``."""
+
+    def __init__(self, message: str, status: int = 2) -> None:
+        super().__init__(message)
+        self.status = status
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from ..codegen.cache import GeneratedFolderError
+    """`symgen simulate`: the options checked before anything runs, the closed loop, its files, then the
+    verdict's exit status (0 only for "converged")."""
+    from .analysis import summarize
+
+    try:
+        request = _checked_request(args)  # every option refused here, before anything is generated
+        _print_heading(args, request)
+        result = _closed_loop(args, request)
+        summary, series = summarize(result)
+        written = _written(result, summary, series, request.out, args.no_plots)
+    except _RefusedError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return exc.status
+    _print_results(summary, written, request.out)
+    return _verdict_status(summary, request.out)
+
+
+def _checked_request(args: argparse.Namespace) -> _Request:
+    """The robot file and every option checked, in this order; a bad one refused before the run."""
     from ..description import load_robot
-    from ..description.sections import DEFAULT_DT
-    from ..output import OutputFolderError
-    from .analysis import CONVERGED, print_summary, summarize
-    from .loop import P_BOUND_PER_JOINT, DivergenceError, DurationError, duration_problem, simulate
-    from .plots import check_out_folder, write_outputs
-    from .reuse import checked_folder
     from .spec import simulation_spec
 
     robot = load_robot(args.robot)
@@ -64,72 +98,132 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     try:
         torque_limit = _torque_limit_argument(args.torque_limit, robot.n)
     except ValueError as exc:
-        print(f"error: --torque-limit: {exc}", file=sys.stderr)
-        return 2
-    duration = args.duration if args.duration is not None else spec.duration
+        raise _RefusedError(f"--torque-limit: {exc}") from None
+    duration = _checked_duration(args, robot, spec.duration)
+    plant_robot = _checked_plant_file(args, robot)
+    out = _checked_out(args, robot)
+    generated = _checked_generated(args, robot)
+    return _Request(robot=robot, duration=duration, torque_limit=torque_limit, plant_robot=plant_robot, out=out,
+                    generated=generated)
+
+
+def _checked_duration(args: argparse.Namespace, robot: Robot, default: float) -> float:
+    """--duration (else ``default``, the file's simulation.duration), checked at the robot file's dt."""
+    from ..description.sections import DEFAULT_DT
+    from .loop import P_BOUND_PER_JOINT, duration_problem
+
+    duration = args.duration if args.duration is not None else default
     dt = robot.controller.dt if robot.controller is not None else DEFAULT_DT
     problem = duration_problem(duration, dt, robot.n, P_BOUND_PER_JOINT * robot.n)
     if problem is not None:
-        if args.duration is None:
-            raise RobotFileError(robot.path, "simulation.duration", problem)
-        print(f"error: --duration: {problem}", file=sys.stderr)
-        return 2
-    plant_robot = None
-    if args.plant_file is not None:
-        plant_robot = load_robot(args.plant_file)  # a bad file: one line naming it, exit 2
-        problem = _plant_file_problem(robot, plant_robot)
-        if problem is not None:
-            print(f"error: --plant-file: {problem}", file=sys.stderr)
-            return 2
+        raise _duration_refused(args, robot, problem)
+    return duration
+
+
+def _duration_refused(args: argparse.Namespace, robot: Robot, problem: str) -> Exception:
+    """The error of a duration that cannot be simulated: the robot file's key, or the option that set it."""
+    if args.duration is None:
+        return RobotFileError(robot.path, "simulation.duration", problem)
+    return _RefusedError(f"--duration: {problem}")
+
+
+def _checked_plant_file(args: argparse.Namespace, robot: Robot) -> Robot | None:
+    """--plant-file's robot file (None: the plant is built from ``robot``), the same chain as ``robot``."""
+    from ..description import load_robot
+
+    if args.plant_file is None:
+        return None
+    plant_robot = load_robot(args.plant_file)  # a bad file: one line naming it, exit 2
+    problem = _plant_file_problem(robot, plant_robot)
+    if problem is not None:
+        raise _RefusedError(f"--plant-file: {problem}")
+    return plant_robot
+
+
+def _checked_out(args: argparse.Namespace, robot: Robot) -> Path:
+    """The output folder, checked before the run: a folder symgen must not touch, or cannot write."""
+    from ..output import OutputFolderError
+    from .plots import check_out_folder
+
     # --out "" (an unset variable, say) is the current folder, checked as any other, never the default
     out = Path(args.out) if args.out is not None else Path("simulation") / robot.name
     try:
-        check_out_folder(out)  # before the run: a folder symgen must not touch, or cannot write
+        check_out_folder(out)
     except OutputFolderError as exc:
-        print(f"error: --out: {exc}", file=sys.stderr)
-        return 2
-    generated = None
-    if args.generated is not None:
-        generated = Path(args.generated)
-        problem = _generated_problem(robot, generated, args.controller)
-        if problem is not None:
-            print(f"error: --generated: {printable(str(generated))}: {problem}", file=sys.stderr)
-            return 2
-        try:
-            checked_folder(generated, robot.name)  # owner, mode, every file's SHA-256 (the .py included)
-        except GeneratedFolderError as exc:
-            print(f"error: --generated: {exc}", file=sys.stderr)
-            return 2
+        raise _RefusedError(f"--out: {exc}") from None
+    return out
+
+
+def _checked_generated(args: argparse.Namespace, robot: Robot) -> Path | None:
+    """--generated's folder (None: the per-user cache), this arm's and passing the trust checks."""
+    from ..codegen.cache import GeneratedFolderError
+    from .reuse import checked_folder
+
+    if args.generated is None:
+        return None
+    generated = Path(args.generated)
+    problem = _generated_problem(robot, generated, args.controller)
+    if problem is not None:
+        raise _RefusedError(f"--generated: {printable(str(generated))}: {problem}")
+    try:
+        checked_folder(generated, robot.name)  # owner, mode, every file's SHA-256 (the .py included)
+    except GeneratedFolderError as exc:
+        raise _RefusedError(f"--generated: {exc}") from None
+    return generated
+
+
+def _print_heading(args: argparse.Namespace, request: _Request) -> None:
+    """The run's first line on stdout, and a note when --generated holds another controller than the file's."""
+    robot, generated, plant_robot = request.robot, request.generated, request.plant_robot
     plant_from = "" if plant_robot is None else f" from {printable(plant_robot.path)}"
-    print(f"symgen simulate {printable(robot.path)}  ({robot.name}: {duration:g} s, {args.controller} controller, "
-          f"{args.plant} plant{plant_from})")
+    print(f"symgen simulate {printable(robot.path)}  ({robot.name}: {request.duration:g} s, {args.controller} "
+          f"controller, {args.plant} plant{plant_from})")
     if generated is not None and _stale(robot, generated):
         print(f"  note: {printable(str(generated))}/ was generated from other controller content than "
               f"{printable(robot.path)} (controller_sha256 differs); simulating the code in it as it is", flush=True)
+
+
+def _closed_loop(args: argparse.Namespace, request: _Request) -> SimulationResult:
+    """The closed loop run (progress on stderr when it is a terminal, notes on stdout)."""
+    from ..codegen.cache import GeneratedFolderError
+    from .loop import DivergenceError, DurationError, simulate
+
     tty = sys.stderr if sys.stderr.isatty() else None
     try:
-        result = simulate(robot, duration=duration, controller=args.controller, torque_limit=torque_limit,
-                          progress=tty, log=sys.stdout, generated=generated, plant=args.plant,
-                          plant_robot=plant_robot)
+        return simulate(request.robot, duration=request.duration, controller=args.controller,
+                        torque_limit=request.torque_limit, progress=tty, log=sys.stdout, generated=request.generated,
+                        plant=args.plant, plant_robot=request.plant_robot)
     except DurationError as exc:  # at the period of a --generated folder made with another controller.dt
-        if args.duration is None:
-            raise RobotFileError(robot.path, "simulation.duration", exc.problem) from None
-        print(f"error: --duration: {exc.problem}", file=sys.stderr)
-        return 2
+        raise _duration_refused(args, request.robot, exc.problem) from None
     except DivergenceError as exc:
-        print(f"error: {exc}; verdict diverged (nothing written)", file=sys.stderr)
-        return 1
+        raise _RefusedError(f"{exc}; verdict diverged (nothing written)", status=1) from None
     except GeneratedFolderError as exc:  # a folder that fails the trust checks (changed since the check above)
-        print(f"error: {'--generated: ' if generated is not None else ''}{exc}", file=sys.stderr)
-        return 2
-    summary, series = summarize(result)
+        raise _RefusedError(f"{'--generated: ' if request.generated is not None else ''}{exc}") from None
+
+
+def _written(result: SimulationResult, summary: dict, series: dict, out: Path, no_plots: bool) -> list[Path]:
+    """The run's files written into ``out``: their paths."""
+    from ..output import OutputFolderError
+    from .plots import write_outputs
+
     try:
-        written = write_outputs(result, summary, series, out, plots=not args.no_plots)
+        return write_outputs(result, summary, series, out, plots=not no_plots)
     except OutputFolderError as exc:  # changed during the run
-        print(f"error: --out: {exc}", file=sys.stderr)
-        return 2
+        raise _RefusedError(f"--out: {exc}") from None
+
+
+def _print_results(summary: dict, written: list[Path], out: Path) -> None:
+    """The summary and the files written, on stdout."""
+    from .analysis import print_summary
+
     print_summary(summary)
     print(f"  wrote {', '.join(p.name for p in written)} to {printable(str(out))}/")  # one line (issue 26, item 29)
+
+
+def _verdict_status(summary: dict, out: Path) -> int:
+    """The exit status of the verdict: 0 for "converged", else 1 after one line on stderr saying what failed."""
+    from .analysis import CONVERGED
+
     if summary["verdict"] == CONVERGED:
         return 0
     where = printable(str(out))
@@ -161,7 +255,7 @@ def _plant_file_problem(robot: Robot, plant_robot: Robot) -> str | None:
 def _generated_problem(robot: Robot, folder: Path, controller: str) -> str | None:
     """Why ``folder`` cannot serve as this arm's generated controller (None: it can): not a folder of
     `symgen generate -o` for this name, n and m, or without the files the chosen controller needs.
-    (The trust checks, every file's SHA-256 included, follow in `cmd_simulate`: `.reuse.checked_folder`.)"""
+    (The trust checks, every file's SHA-256 included, follow in `_checked_generated`: `.reuse.checked_folder`.)"""
     import json
 
     meta_path = folder / f"{robot.name}.json"
