@@ -200,55 +200,19 @@ def simulate(robot: Robot, duration: float | None = None, controller: str = "c",
     `simulation.pass.max_joint_speed` (``diverged_at``, ``diverged_reason``); a desired trajectory
     that is not finite at a sample time is a `RobotFileError` before anything is generated.
     """
-    spec = simulation_spec(robot)
-    duration = spec.duration if duration is None else float(duration)
-    if not (math.isfinite(duration) and duration > 0):
-        raise DurationError(f"expected a positive finite number of seconds, got {duration!r}")
-    plant_kind = plant
-    if plant_robot is not None:
-        difference = kinematic_difference(robot, plant_robot)
-        if difference is not None:
-            raise RobotFileError(plant_robot.path, *difference)
-    plant = make_plant(robot if plant_robot is None else plant_robot, plant_kind)
-    if spec.held:  # no simulation.task: hold x̄(q0), from the plant's tool frame
-        spec = spec.hold(task_values(robot, plant, spec.q0[None, :])[0], robot.m)
-    period = float(dt) if dt is not None else robot.controller.dt if robot.controller is not None else DEFAULT_DT
-    problem = duration_problem(duration, period, robot.n, P_BOUND_PER_JOINT * robot.n)
-    if problem is not None:
-        raise DurationError(problem)
-    desired = desired_samples(robot, spec, np.arange(int(round(duration / period)) + 1) * period)  # bad input first
-    expected = None if generated is not None else checked_generated_folder(robot, folder, log)
-    source = Path(generated) if generated is not None else expected.path
-    module, meta = open_controller(controller, source, robot.name, optimisation, expected)  # every file checked
-    if (meta.get("n"), meta.get("m")) != (robot.n, robot.m):  # checked before, on another read of the folder
-        raise GeneratedFolderError(f"{printable(str(source))}: generated for n = {meta.get('n')}, m = "
-                                   f"{meta.get('m')}, not for {robot.name} (n = {robot.n}, m = {robot.m})")
+    inputs = _checked_inputs(robot, duration, dt, plant, plant_robot)  # bad input first, before any code
+    spec, duration = inputs.spec, inputs.duration
+    source, module, meta = _opened_controller(robot, controller, folder, generated, optimisation, log)
     n, p = robot.n, int(meta["p"])
-    plant_phi, residual = (None, None) if plant_robot is None else plant_parameters(module, plant_robot, p)
-    if residual is not None and residual > 1e-9 and log is not None:
-        print(f"  note: the plant of {printable(plant_robot.path)} is not in {printable(robot.path)}'s model class "
-              f"(relative residual {residual:.2g} of its torque through Y); phi_true and V use its least-squares "
-              "fit", file=log)
+    plant_phi, residual = _plant_phi(module, robot, plant_robot, p, log)
     state = module.init()
     limit = _configure(state, n, phi0, dt, gains, torque_limit)
-    if module.check(state) != module.OK:
-        raise ValueError(f"the controller configuration is refused by {robot.name}_check (BAD_CONFIG): "
-                         "dt > 0, gains >= 0 and finite, tau_max >= 0 (see the README's state table)")
-    if float(state.dt) != period:  # a generated folder made with another controller.dt
-        period = float(state.dt)
-        problem = duration_problem(duration, period, n, p)  # before sampling the reference at that period
-        if problem is not None:
-            raise DurationError(f"{problem} (the period of the generated code)")
-        desired = desired_samples(robot, spec, np.arange(int(round(duration / period)) + 1) * period)
-    dt = period
-    problem = duration_problem(duration, dt, n, p)
-    if problem is not None:
-        raise DurationError(problem)
-    steps = int(round(duration / dt))
-    t = np.arange(steps + 1) * dt
+    _refuse_bad_configuration(robot, module, state)
+    period, desired = _at_generated_period(robot, spec, duration, inputs.period, float(state.dt), p, inputs.desired)
+    t = _sample_times(duration, period)
     xd, xd_dot, xd_ddot = desired
     _refuse_singular_start(robot, module, state, spec, (xd[0], xd_dot[0], xd_ddot[0]))
-    run = _run(module, state, plant, spec, limit, (xd, xd_dot, xd_ddot), p, progress,
+    run = _run(module, state, inputs.plant, spec, limit, (xd, xd_dot, xd_ddot), p, progress,
                tuple(j.type for j in robot.joints))
     k = run.k
     if run.diverged_at is not None and k == 0:
@@ -258,10 +222,107 @@ def simulate(robot: Robot, duration: float | None = None, controller: str = "c",
         qd=run.qd[:k + 1], phi=run.phi[:k + 1], tau=run.tau[:k], status=run.status[:k],
         saturated=run.saturated[:k], xbar_d=xd[:k + 1], xbar_d_dot=xd_dot[:k + 1],
         alpha=field_value(state, "alpha"), Gamma=field_value(state, "Gamma"), adapt=bool(int(state.adapt)),
-        torque_limit=limit, wall_time=run.wall, dt=dt, module=module, plant=plant, source=source,
+        torque_limit=limit, wall_time=run.wall, dt=period, module=module, plant=inputs.plant, source=source,
         diverged_at=run.diverged_at, diverged_reason=run.diverged_reason,
         plant_robot=plant_robot, plant_phi=plant_phi, plant_phi_residual=residual,
     )
+
+
+@dataclass(frozen=True)
+class _Inputs:
+    """A run's inputs, checked before any code is generated: the spec (held rows resolved), the duration,
+    the plant, the controller period asked for, and the reference sampled at it."""
+
+    spec: SimulationSpec
+    duration: float
+    plant: Any  # a Plant or a MujocoPlant (the same interface)
+    period: float
+    desired: tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def _checked_inputs(robot: Robot, duration: float | None, dt: float | None, plant: str,
+                    plant_robot: Robot | None) -> _Inputs:
+    """The duration (`DurationError`), the plant file's chain and the reference (a `RobotFileError` where it
+    is not finite), checked in this order at the period asked for (``dt``, else controller.dt)."""
+    spec = simulation_spec(robot)
+    duration = spec.duration if duration is None else float(duration)
+    if not (math.isfinite(duration) and duration > 0):
+        raise DurationError(f"expected a positive finite number of seconds, got {duration!r}")
+    simulated = _plant(robot, plant_robot, plant)
+    if spec.held:  # no simulation.task: hold x̄(q0), from the plant's tool frame
+        spec = spec.hold(task_values(robot, simulated, spec.q0[None, :])[0], robot.m)
+    period = float(dt) if dt is not None else robot.controller.dt if robot.controller is not None else DEFAULT_DT
+    problem = duration_problem(duration, period, robot.n, P_BOUND_PER_JOINT * robot.n)
+    if problem is not None:
+        raise DurationError(problem)
+    desired = desired_samples(robot, spec, _sample_times(duration, period))
+    return _Inputs(spec=spec, duration=duration, plant=simulated, period=period, desired=desired)
+
+
+def _sample_times(duration: float, period: float) -> np.ndarray:
+    """The controller instants t_k = k·period, k = 0..N, N = round(duration / period)."""
+    return np.arange(int(round(duration / period)) + 1) * period
+
+
+def _plant(robot: Robot, plant_robot: Robot | None, kind: str) -> Any:
+    """The simulated arm ("pinocchio" or "mujoco"), built from ``plant_robot`` when given (the same chain as
+    ``robot``, else a `RobotFileError` naming its key), else from ``robot``."""
+    if plant_robot is not None:
+        difference = kinematic_difference(robot, plant_robot)
+        if difference is not None:
+            raise RobotFileError(plant_robot.path, *difference)
+    return make_plant(robot if plant_robot is None else plant_robot, kind)
+
+
+def _opened_controller(robot: Robot, controller: str, folder: str | Path | None, generated: str | Path | None,
+                       optimisation: str, log: Any) -> tuple[Path, Any, dict]:
+    """The folder of the generated code, the controller loaded from it (every file checked first, see
+    :mod:`.reuse`) and its <name>.json, which must be this arm's n and m."""
+    expected = None if generated is not None else checked_generated_folder(robot, folder, log)
+    source = Path(generated) if generated is not None else expected.path
+    module, meta = open_controller(controller, source, robot.name, optimisation, expected)  # every file checked
+    if (meta.get("n"), meta.get("m")) != (robot.n, robot.m):  # checked before, on another read of the folder
+        raise GeneratedFolderError(f"{printable(str(source))}: generated for n = {meta.get('n')}, m = "
+                                   f"{meta.get('m')}, not for {robot.name} (n = {robot.n}, m = {robot.m})")
+    return source, module, meta
+
+
+def _plant_phi(module: Any, robot: Robot, plant_robot: Robot | None, p: int,
+               log: Any) -> tuple[np.ndarray | None, float | None]:
+    """The plant file's base parameters and the fit's residual (`plant_parameters`; None, None without a
+    plant file), with a note on ``log`` when that plant is not in the controller's model class."""
+    if plant_robot is None:
+        return None, None
+    plant_phi, residual = plant_parameters(module, plant_robot, p)
+    if residual > 1e-9 and log is not None:
+        print(f"  note: the plant of {printable(plant_robot.path)} is not in {printable(robot.path)}'s model class "
+              f"(relative residual {residual:.2g} of its torque through Y); phi_true and V use its least-squares "
+              "fit", file=log)
+    return plant_phi, residual
+
+
+def _refuse_bad_configuration(robot: Robot, module: Any, state: Any) -> None:
+    """A configured state the generated <name>_check refuses (BAD_CONFIG) is a ValueError before the run."""
+    if module.check(state) != module.OK:
+        raise ValueError(f"the controller configuration is refused by {robot.name}_check (BAD_CONFIG): "
+                         "dt > 0, gains >= 0 and finite, tau_max >= 0 (see the README's state table)")
+
+
+def _at_generated_period(robot: Robot, spec: SimulationSpec, duration: float, period: float, state_dt: float,
+                         p: int, desired: tuple[np.ndarray, np.ndarray, np.ndarray]
+                         ) -> tuple[float, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """The period the loop runs at, the generated code's (``state_dt``), and the reference at it: resampled
+    when a generated folder was made with another controller.dt; the duration checked there with its p."""
+    if state_dt != period:  # a generated folder made with another controller.dt
+        period = state_dt
+        problem = duration_problem(duration, period, robot.n, p)  # before sampling the reference at that period
+        if problem is not None:
+            raise DurationError(f"{problem} (the period of the generated code)")
+        desired = desired_samples(robot, spec, _sample_times(duration, period))
+    problem = duration_problem(duration, period, robot.n, p)
+    if problem is not None:
+        raise DurationError(problem)
+    return period, desired
 
 
 def plant_parameters(module: Any, plant_robot: Robot, p: int, seed: int = 0) -> tuple[np.ndarray, float]:
