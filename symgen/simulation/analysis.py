@@ -101,17 +101,13 @@ def summarize(result: SimulationResult) -> tuple[dict, dict[str, np.ndarray]]:
 
 
 def _summarize(result: SimulationResult) -> tuple[dict, dict[str, np.ndarray]]:
+    """`summarize`'s work: the run's series from the plant, the verdict, then summary.json's entries in order."""
     robot, m = result.robot, result.robot.m
     xbar = task_values(robot, result.plant, result.q)  # independent of the generated kinematics
     ly = lyapunov(result)
     error = wrapped(robot, result.xbar_d - xbar)
     settle = min(result.spec.settle_time, result.t[-1])
     mask = result.t >= settle
-    dV = np.diff(ly.V)
-    worst = int(np.argmax(dV)) if len(dV) else 0
-    sat_time = [float(((result.saturated >> i) & 1).sum() * result.dt) for i in range(robot.n)]
-    names = result.names
-    statuses = {str(s): int((result.status == s).sum()) for s in np.unique(result.status)}
     kinds, labels = row_kinds(robot), row_labels(robot)
     verdict = judge(result, error, ly.V, kinds, ly.singular)
     summary = {
@@ -119,6 +115,26 @@ def _summarize(result: SimulationResult) -> tuple[dict, dict[str, np.ndarray]]:
         "generated_from": str(result.source),
         "verdict": verdict.verdict, "verdict_detail": verdict.detail,
         "final_task_error": float(np.linalg.norm(error[-1, :m])),
+        **_run_settings(result, settle),
+        "task_error": {**_error_rows(labels[:m], kinds[:m], error[:, :m], mask),
+                       "max_norm_after_settle": float(np.linalg.norm(error[mask, :m], axis=1).max())},
+        "subtask_error": _error_rows(labels[m:], kinds[m:], error[:, m:], mask),
+        "torque": _torque_summary(result),
+        **_estimates(result),
+        "lyapunov": _lyapunov_summary(result.t, ly.V, mask),
+        "kinematics_agreement": float(np.abs(wrapped(robot, xbar - (result.xbar_d - ly.e))).max()),
+        "status_counts": {str(s): int((result.status == s).sum()) for s in np.unique(result.status)},
+        "wall_time": result.wall_time, "real_time_factor": float(result.t[-1] / result.wall_time),
+        "diverged_at": verdict.diverged_at, "diverged_reason": verdict.diverged_reason,
+        "criteria": verdict.criteria, "failed": verdict.failed, "pass": _settings(result.spec.criteria),
+    }
+    return summary, {"xbar": xbar, "error": error, "e": ly.e, "r": ly.r, "V": ly.V}
+
+
+def _run_settings(result: SimulationResult, settle: float) -> dict:
+    """How the run was made: its length and periods, the plant and its integrator, the reference, q(0)."""
+    robot = result.robot
+    return {
         "duration": float(result.t[-1]), "dt": result.dt, "plant_step": result.dt / result.spec.substeps,
         "plant": result.plant.name,
         "plant_file": None if result.plant_robot is None else result.plant_robot.path,
@@ -133,34 +149,44 @@ def _summarize(result: SimulationResult) -> tuple[dict, dict[str, np.ndarray]]:
         "reference": "simulation.task" if robot.simulation is not None and robot.simulation.task is not None
                      else "x̄(q0) held (no simulation.task)",
         "q0": result.q[0].tolist(),
-        "task_error": {"names": labels[:m], "kinds": kinds[:m], "units": [UNITS[k] for k in kinds[:m]],
-                       **_stats(error[:, :m], mask),
-                       "max_norm_after_settle": float(np.linalg.norm(error[mask, :m], axis=1).max())},
-        "subtask_error": {"names": labels[m:], "kinds": kinds[m:], "units": [UNITS[k] for k in kinds[m:]],
-                          **_stats(error[:, m:], mask)},
-        "torque": {"peak_abs": np.abs(result.tau).max(axis=0).tolist(),
-                   "limit": [None if not np.isfinite(v) else float(v) for v in result.torque_limit],
-                   "time_saturated": sat_time,
-                   "time_any_saturated": float((result.saturated != 0).sum() * result.dt)},
-        "phi_hat_final": dict(zip(names, result.phi[-1].tolist(), strict=True)),
-        "phi_hat_initial": dict(zip(names, result.phi[0].tolist(), strict=True)),
-        "phi_true": dict(zip(names, result.phi_true.tolist(), strict=True)),
-        "adapted": [name for name, g in zip(names, result.Gamma, strict=True) if g > 0 and result.adapt],
-        "lyapunov": {
-            "V0": float(ly.V[0]), "V_final": float(ly.V[-1]), "V_max": float(ly.V.max()),
-            "V_at_settle": float(ly.V[mask][0]), "V_max_after_settle": float(ly.V[mask].max()),
-            "max_increase": float(max(dV.max(), 0.0)) if len(dV) else 0.0,
-            "max_increase_relative_to_V0": float(max(dV.max(), 0.0) / ly.V[0]) if len(dV) and ly.V[0] else 0.0,
-            "max_increase_at": float(result.t[worst + 1]) if len(dV) and dV.max() > 0 else None,
-            "increasing_samples": int((dV > 0).sum()),
-        },
-        "kinematics_agreement": float(np.abs(wrapped(robot, xbar - (result.xbar_d - ly.e))).max()),
-        "status_counts": statuses,
-        "wall_time": result.wall_time, "real_time_factor": float(result.t[-1] / result.wall_time),
-        "diverged_at": verdict.diverged_at, "diverged_reason": verdict.diverged_reason,
-        "criteria": verdict.criteria, "failed": verdict.failed, "pass": _settings(result.spec.criteria),
     }
-    return summary, {"xbar": xbar, "error": error, "e": ly.e, "r": ly.r, "V": ly.V}
+
+
+def _error_rows(labels: list[str], kinds: list[str], error: np.ndarray, mask: np.ndarray) -> dict:
+    """The task's or the subtasks' rows of x̄_d − x̄: each row's expression, kind and unit, and the statistics."""
+    return {"names": labels, "kinds": kinds, "units": [UNITS[k] for k in kinds], **_stats(error, mask)}
+
+
+def _torque_summary(result: SimulationResult) -> dict:
+    """The peak |τ| per joint, the limits in force (None: unlimited) and the time each joint was clipped."""
+    return {"peak_abs": np.abs(result.tau).max(axis=0).tolist(),
+            "limit": [None if not np.isfinite(v) else float(v) for v in result.torque_limit],
+            "time_saturated": [float(((result.saturated >> i) & 1).sum() * result.dt) for i in range(result.robot.n)],
+            "time_any_saturated": float((result.saturated != 0).sum() * result.dt)}
+
+
+def _estimates(result: SimulationResult) -> dict:
+    """φ̂ at the end and at the start, the true φ, and the names of the adapted parameters (Γ_i > 0, adapt on)."""
+    names = result.names
+    return {"phi_hat_final": dict(zip(names, result.phi[-1].tolist(), strict=True)),
+            "phi_hat_initial": dict(zip(names, result.phi[0].tolist(), strict=True)),
+            "phi_true": dict(zip(names, result.phi_true.tolist(), strict=True)),
+            "adapted": [name for name, g in zip(names, result.Gamma, strict=True) if g > 0 and result.adapt]}
+
+
+def _lyapunov_summary(t: np.ndarray, V: np.ndarray, mask: np.ndarray) -> dict:
+    """V of Eq. (25) along the run: at the start, the end, the settle time, and its largest increase
+    between samples (Eq. 29 says there is none for the continuous-time loop)."""
+    dV = np.diff(V)
+    worst = int(np.argmax(dV)) if len(dV) else 0
+    return {
+        "V0": float(V[0]), "V_final": float(V[-1]), "V_max": float(V.max()),
+        "V_at_settle": float(V[mask][0]), "V_max_after_settle": float(V[mask].max()),
+        "max_increase": float(max(dV.max(), 0.0)) if len(dV) else 0.0,
+        "max_increase_relative_to_V0": float(max(dV.max(), 0.0) / V[0]) if len(dV) and V[0] else 0.0,
+        "max_increase_at": float(t[worst + 1]) if len(dV) and dV.max() > 0 else None,
+        "increasing_samples": int((dV > 0).sum()),
+    }
 
 
 @dataclass(frozen=True)
