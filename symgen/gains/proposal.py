@@ -84,58 +84,99 @@ def propose(derivation: Derivation, bandwidth_hz: float | None = None, samples: 
        γ ≤ 1/(4 λ_max((K_r M⁻¹ K_r)⁻¹ Y Yᵀ)) at every pose, with Y = Ȳ(q, 0, 0, α·1) (gravity and
        inertia at an acceleration of α per joint).
     5. The sampling: each gain is scaled down until it holds up to TUNE_FACTOR× (gain margin ≥ 12 dB)."""
-    robot, settings = derivation.robot, derivation.controller
-    rate = 1.0 / settings.dt
-    notes = []
+    settings = derivation.controller
+    f_b, bandwidth_notes = _task_bandwidth(bandwidth_hz, 1.0 / settings.dt)
+    configurations = _well_conditioned_sample(derivation, samples, seed)
+    ev = RegressorEvaluator(derivation)
+    models = pose_models(derivation, configurations, None, ev)  # φ̂(0) and φ̂ = φ, as `check` reads them
+    alpha = 2 * math.pi * f_b  # step 1
+    kr = _velocity_gains(models, alpha, settings.dt)  # step 2
+    alpha, kr, torque_notes = _within_torque_limits(models, alpha, kr, settings.torque_limit)  # step 3
+    gamma = _finite_adaptation_gain(ev, models, alpha, kr, settings)  # step 4
+    first = replace(settings, alpha=np.full(derivation.robot.n, alpha), Kr=kr, Gamma=_gamma_vector(settings, gamma),
+                    adapt=True)
+    proposal_settings, margin_notes = _scaled_to_margin(first, LinearMap.build(models, settings.dt))  # step 5
+    report = margins(derivation, proposal_settings, samples=samples, seed=seed, configurations=configurations)
+    return _proposal(derivation, ev, proposal_settings, report, bandwidth_notes + torque_notes + margin_notes)
+
+
+def _task_bandwidth(bandwidth_hz: float | None, rate: float) -> tuple[float, list[str]]:
+    """The bandwidth f_b asked for (DEFAULT_BANDWIDTH_HZ when None), at most BANDWIDTH_PER_RATE of the
+    controller's ``rate``; a note when it was lowered."""
     requested = DEFAULT_BANDWIDTH_HZ if bandwidth_hz is None else float(bandwidth_hz)
     if not (math.isfinite(requested) and requested > 0):
         raise ValueError(f"--bandwidth: expected a positive frequency in Hz, got {bandwidth_hz!r}")
     f_b = min(requested, BANDWIDTH_PER_RATE * rate)
     if f_b < requested:
-        notes.append(f"bandwidth {requested:g} Hz lowered to {f_b:g} Hz (1/200 of the {rate:g} Hz rate)")
-    configurations = usable_poses(derivation, sample_configurations(robot, samples, seed))
+        return f_b, [f"bandwidth {requested:g} Hz lowered to {f_b:g} Hz (1/200 of the {rate:g} Hz rate)"]
+    return f_b, []
+
+
+def _well_conditioned_sample(derivation: Derivation, samples: int, seed: int) -> np.ndarray:
+    """The sample's configurations with a well-conditioned J̄, the poses every step reads."""
+    configurations = usable_poses(derivation, sample_configurations(derivation.robot, samples, seed))
     if not len(configurations):
         raise ProposalError("no configuration of the sample has a well-conditioned J̄ (Skeel's cond ≤ 1e3): "
                             "a subtask may repeat the task, or the task be degenerate (`symgen check` fails it too)")
-    ev = RegressorEvaluator(derivation)
-    models = pose_models(derivation, configurations, None, ev)  # φ̂(0) and φ̂ = φ, as `check` reads them
-    alpha = 2 * math.pi * f_b
+    return configurations
+
+
+def _velocity_gains(models: PoseModels, alpha: float, dt: float) -> np.ndarray:
+    """Step 2 of `propose`: K_r,i = max(2α·max M_ii, VELOCITY_POLE·min M_ii/dt) over the sample."""
     heaviest = np.max(np.diagonal(models.M, axis1=1, axis2=2), axis=0)
     lightest = np.min(np.diagonal(models.M, axis1=1, axis2=2), axis=0)
     with np.errstate(all="ignore"):  # an absurd dt (5e-324 s) overflows K_r: refused after step 4
-        kr = np.maximum(2 * alpha * heaviest, VELOCITY_POLE * lightest / settings.dt)  # step 2
+        return np.maximum(2 * alpha * heaviest, VELOCITY_POLE * lightest / dt)
+
+
+def _within_torque_limits(models: PoseModels, alpha: float, kr: np.ndarray,
+                          torque_limit: np.ndarray) -> tuple[float, np.ndarray, list[str]]:
+    """Step 3 of `propose`: α and K_r scaled down together until the feedback torque of a STEP_ERROR
+    step stays below TORQUE_SHARE of each finite torque limit; what was done, as notes."""
     # step 3: the feedback torque of a unit-size task step, per joint, worst over the sample and rows
-    limit = np.asarray(settings.torque_limit, float)
-    if np.isfinite(limit).any():
-        inverse = np.linalg.inv(models.Jbar)
-        # |J̄⁻¹ e| and |J̄ᵀ e| per joint for a step along the worst task row, at the median pose of the
-        # sample (the largest would be set by the few poses near a singularity)
-        per_alpha_kr = np.median(np.abs(inverse).max(axis=2), axis=0) * STEP_ERROR
-        transpose = np.median(np.abs(models.Jbar).max(axis=1), axis=0) * STEP_ERROR
-        budget = TORQUE_SHARE * limit
-        scale = 1.0
-        for i in np.flatnonzero(np.isfinite(limit)):
-            room = budget[i] - transpose[i]
-            if room <= 0:
-                notes.append(f"joint {i + 1}: J̄ᵀe alone of a {STEP_ERROR:g} step exceeds half its torque limit")
-                continue
-            need = kr[i] * alpha * per_alpha_kr[i]
-            if need > room:
-                scale = min(scale, math.sqrt(room / need))
-        if scale < 1:
-            alpha, kr = alpha * scale, kr * scale
-            notes.append(f"α and K_r scaled by {scale:.3g} for the torque limits")
+    limit = np.asarray(torque_limit, float)
+    if not np.isfinite(limit).any():
+        return alpha, kr, []
+    inverse = np.linalg.inv(models.Jbar)
+    # |J̄⁻¹ e| and |J̄ᵀ e| per joint for a step along the worst task row, at the median pose of the
+    # sample (the largest would be set by the few poses near a singularity)
+    per_alpha_kr = np.median(np.abs(inverse).max(axis=2), axis=0) * STEP_ERROR
+    transpose = np.median(np.abs(models.Jbar).max(axis=1), axis=0) * STEP_ERROR
+    budget = TORQUE_SHARE * limit
+    scale, notes = 1.0, []
+    for i in np.flatnonzero(np.isfinite(limit)):
+        room = budget[i] - transpose[i]
+        if room <= 0:
+            notes.append(f"joint {i + 1}: J̄ᵀe alone of a {STEP_ERROR:g} step exceeds half its torque limit")
+            continue
+        need = kr[i] * alpha * per_alpha_kr[i]
+        if need > room:
+            scale = min(scale, math.sqrt(room / need))
+    if scale < 1:
+        alpha, kr = alpha * scale, kr * scale
+        notes.append(f"α and K_r scaled by {scale:.3g} for the torque limits")
+    return alpha, kr, notes
+
+
+def _finite_adaptation_gain(ev: RegressorEvaluator, models: PoseModels, alpha: float, kr: np.ndarray,
+                            settings: ControllerSettings) -> float:
+    """Step 4 of `propose`, γ; a dt at which α, K_r or γ leaves the range of a float is refused
+    (a ProposalError naming controller.dt)."""
     with np.errstate(all="ignore"):  # an absurd dt overflows K_r M⁻¹ K_r: refused below, not a traceback
-        gamma = _adaptation_gain(ev, models, alpha, kr, derivation.controller)
+        gamma = _adaptation_gain(ev, models, alpha, kr, settings)
     if not all(math.isfinite(v) for v in (alpha, gamma, *kr)):
         raise ProposalError(f"{settings.dt:g} s is a controller period the proposal cannot compute with: "
                             f"α = {alpha:.3g}, K_r from {float(np.min(kr)):.3g} to {float(np.max(kr)):.3g}, "
                             "and K_r M⁻¹ K_r (step 4) leaves the range of a float", key="controller.dt")
-    proposal_settings = replace(settings, alpha=np.full(robot.n, alpha), Kr=kr, Gamma=_gamma_vector(settings, gamma),
-                                adapt=True)
-    linear = LinearMap.build(models, settings.dt)
+    return gamma
+
+
+def _scaled_to_margin(settings: ControllerSettings, linear: LinearMap) -> tuple[ControllerSettings, list[str]]:
+    """Step 5 of `propose`: each gain scaled down until it holds up to TUNE_FACTOR× on the linear map;
+    a note per gain no scaling of it alone holds."""
+    notes = []
     for _ in range(6):  # step 5; the gains interact a little, so a few rounds
-        gains = settings_gains(proposal_settings)
+        gains = settings_gains(settings)
         changed = False
         for gain in GAINS:
             factor, _ = largest_factor(linear, gains, gain)
@@ -144,18 +185,24 @@ def propose(derivation: Derivation, bandwidth_hz: float | None = None, samples: 
             elif factor < TUNE_FACTOR and math.isfinite(factor):
                 gains[gain] = gains[gain] * factor / TUNE_FACTOR
                 changed = True
-        proposal_settings = replace(proposal_settings, alpha=gains["alpha"], Kr=gains["Kr"], Gamma=gains["Gamma"])
+        settings = replace(settings, alpha=gains["alpha"], Kr=gains["Kr"], Gamma=gains["Gamma"])
         if not changed:
             break
-    report = margins(derivation, proposal_settings, samples=samples, seed=seed, configurations=configurations)
+    return settings, notes
+
+
+def _proposal(derivation: Derivation, ev: RegressorEvaluator, settings: ControllerSettings, report: MarginReport,
+              notes: list[str]) -> Proposal:
+    """The proposed ``settings`` as a Proposal: Γ one value when every estimated parameter has the same
+    (non-zero) one, else all p values."""
     estimated = [i for i, name in enumerate(ev.names) if name not in derivation.parameterization.known]
-    chosen = proposal_settings.Gamma[estimated]
+    chosen = settings.Gamma[estimated]
     gamma_value: float | tuple[float, ...] = (float(chosen.max()) if len(set(chosen.tolist())) <= 1 and chosen.any()
-                                              else tuple(float(v) for v in proposal_settings.Gamma))
-    achieved = float(proposal_settings.alpha[0]) / (2 * math.pi)
-    return Proposal(alpha=float(proposal_settings.alpha[0]), Kr=tuple(float(v) for v in proposal_settings.Kr),
+                                              else tuple(float(v) for v in settings.Gamma))
+    achieved = float(settings.alpha[0]) / (2 * math.pi)
+    return Proposal(alpha=float(settings.alpha[0]), Kr=tuple(float(v) for v in settings.Kr),
                     Gamma=gamma_value, bandwidth_hz=achieved, report=report, notes=notes,
-                    gamma_vector=np.array(proposal_settings.Gamma))
+                    gamma_vector=np.array(settings.Gamma))
 
 
 def _gamma_vector(settings: ControllerSettings, gamma: float) -> np.ndarray:
