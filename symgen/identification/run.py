@@ -11,6 +11,8 @@ May import: description, errors, the modules of its own package.
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
@@ -86,61 +88,107 @@ def filtered_regressor(model: IdentificationModel, samples: filtering.Filtered) 
 
 
 def identify(robot: Robot, logs: list[str], validate: list[str], method: str, stages: Any) -> Identification:
+    """symgen identify's steps in order: the logs read and checked, the prior's regressor, the filtered
+    samples stacked, identifiability, OLS and WLS, (``physical``) the LMI estimate, the validation logs,
+    the identified file's text and the report; a log that cannot be identified from is a BadLogError."""
     fitted, checks = read_logs(logs, robot.n), read_logs(validate, robot.n)  # bad input before any work
     seconds = {}
-    begin = time.perf_counter()
-    with stages("regressor (generated C, cached)"):
+    with _timed(seconds, "regressor"), stages("regressor (generated C, cached)"):
         model = identification_model(robot)
-    seconds["regressor"] = time.perf_counter() - begin
-    begin = time.perf_counter()
-    with stages(f"filter and stack {sum(len(log.t) for log in fitted)} samples"):
+    with _timed(seconds, "filter_and_stack"), stages(f"filter and stack {sum(len(log.t) for log in fitted)} samples"):
         stacked = stack(model, fitted)
-    seconds["filter_and_stack"] = time.perf_counter() - begin
+    _check_identifiable(stacked, model, logs)
+    with _timed(seconds, "least_squares"), stages("least squares (OLS, WLS)"):
+        ols = estimation.ordinary(stacked.W, stacked.b, model.n)
+        wls = estimation.weighted(stacked.W, stacked.b, model.n)
+    consistent = _physical_estimate(model, stacked, ols, wls, logs, stages, seconds) if method == "physical" else None
+    estimates = {"ols": ols.phi, "wls": wls.phi, **({"physical": consistent.phi} if consistent is not None else {})}
+    phi, bounds = _written_estimate(estimates, method, ols, wls, logs)
+    residual = _residuals(stacked, model, estimates)
+    validation, validation_plots = _validation(model, checks, estimates, phi)
+    plots = [_fitted_plot(stacked, model, logs[0], phi), *validation_plots]
+    text = _identified_text(robot, model, phi, bounds, consistent, logs, method)
+    result = Identification(model, method, ols, wls, phi, bounds, consistent, residual, validation, text, {}, plots,
+                            _links_valid(model, consistent))
+    result.report = _report(result, stacked, seconds)
+    return result
+
+
+@contextmanager
+def _timed(seconds: dict[str, float], key: str) -> Iterator[None]:
+    """``seconds[key]``: the wall time of the block (not recorded when it raises)."""
+    begin = time.perf_counter()
+    yield
+    seconds[key] = time.perf_counter() - begin
+
+
+def _named(logs: list[str]) -> str:
+    """The logs as a BadLogError names them."""
+    return ", ".join(printable(p) for p in logs)
+
+
+def _check_identifiable(stacked: Stacked, model: IdentificationModel, logs: list[str]) -> None:
+    """The base parameters identifiable from the stacked samples of ``logs``, else a BadLogError."""
     try:
         estimation.check_identifiable(stacked.W, model.names)
     except estimation.IdentifiabilityError as exc:
-        raise BadLogError(f"{', '.join(printable(p) for p in logs)}: {exc}") from None
-    begin = time.perf_counter()
-    with stages("least squares (OLS, WLS)"):
-        ols = estimation.ordinary(stacked.W, stacked.b, model.n)
-        wls = estimation.weighted(stacked.W, stacked.b, model.n)
-    seconds["least_squares"] = time.perf_counter() - begin
-    consistent = None
-    estimates = {"ols": ols.phi, "wls": wls.phi}
-    if method == "physical":
-        begin = time.perf_counter()
+        raise BadLogError(f"{_named(logs)}: {exc}") from None
+
+
+def _physical_estimate(model: IdentificationModel, stacked: Stacked, ols: estimation.Estimate,
+                       wls: estimation.Estimate, logs: list[str], stages: Any,
+                       seconds: dict[str, float]) -> physical.PhysicalEstimate:
+    """The LMI estimate, weighted as WLS; a least-squares estimate that is not finite is refused first."""
+    with _timed(seconds, "physical"):
         if not all(np.isfinite(v).all() for v in (ols.phi, wls.phi, wls.joint_sigma)):  # cvxpy's input
-            raise BadLogError(f"{', '.join(printable(p) for p in logs)}: the least-squares estimate is not finite "
+            raise BadLogError(f"{_named(logs)}: the least-squares estimate is not finite "
                               "(torques and positions in SI units?)")
         with stages("physically consistent estimate (LMIs, cvxpy)"):
-            consistent = physical.solve(model, stacked.W, stacked.b, estimation.row_weights(wls, len(stacked.b)))
-        seconds["physical"] = time.perf_counter() - begin
-        estimates["physical"] = consistent.phi
+            return physical.solve(model, stacked.W, stacked.b, estimation.row_weights(wls, len(stacked.b)))
+
+
+def _written_estimate(estimates: dict[str, np.ndarray], method: str, ols: estimation.Estimate,
+                      wls: estimation.Estimate, logs: list[str]) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+    """The method's estimate and its confidence bounds (σ of WLS, or of OLS for ``ols``), all finite."""
     phi = estimates[method]
     sigma = wls.sigma if method != "ols" else ols.sigma
     bounds = estimation.confidence_bounds(phi, sigma)
     if not all(np.isfinite(v).all() for v in (*estimates.values(), ols.sigma, wls.sigma, *bounds)):
-        raise BadLogError(f"{', '.join(printable(p) for p in logs)}: the estimate is not finite (torques and "
-                          "positions in SI units?)")
-    residual = _residuals(stacked, model, estimates)
+        raise BadLogError(f"{_named(logs)}: the estimate is not finite (torques and positions in SI units?)")
+    return phi, bounds
+
+
+def _validation(model: IdentificationModel, checks: list[Log], estimates: dict[str, np.ndarray],
+                phi: np.ndarray) -> tuple[dict[str, dict[str, np.ndarray]], list[tuple]]:
+    """Per validation log, each estimate's relative RMS error per joint, and its torque plot's data."""
     validation, plots = {}, []
     for log in checks:
         samples = filtering.condition_log(log)
         Y, tau = filtered_regressor(model, samples)
         validation[log.path] = predicted_errors(Y, tau, estimates)
         plots.append((log.path, samples.t[samples.keep], tau, Y @ phi))
+    return validation, plots
+
+
+def _fitted_plot(stacked: Stacked, model: IdentificationModel, path: str, phi: np.ndarray) -> tuple:
+    """The torque plot's data of the first fitted log (``path``): its kept samples, measured and predicted."""
     first = stacked.samples[0]
     count = first.kept
-    plots.insert(0, (logs[0], first.t[first.keep], stacked.b[:count * model.n].reshape(count, model.n),
-                     (stacked.W[:count * model.n] @ phi).reshape(count, model.n)))
+    return (path, first.t[first.keep], stacked.b[:count * model.n].reshape(count, model.n),
+            (stacked.W[:count * model.n] @ phi).reshape(count, model.n))
+
+
+def _identified_text(robot: Robot, model: IdentificationModel, phi: np.ndarray, bounds: tuple[np.ndarray, np.ndarray],
+                     consistent: physical.PhysicalEstimate | None, logs: list[str], method: str) -> str:
+    """The identified robot file: the prior's with the estimate, under a header naming the logs."""
     data = robot_file.identified_data(robot, model, phi, bounds, consistent.phi_std if consistent else None)
-    text = robot_file.identified_text(data, robot_file.header_lines(Path(robot.path), logs, method))
-    valid = consistent is None or all(physical.link_is_valid(consistent.phi_std[s:s + 10])
-                                      for s, _ in link_slices(model))
-    result = Identification(model, method, ols, wls, phi, bounds, consistent, residual, validation, text, {}, plots,
-                            valid)
-    result.report = _report(result, stacked, seconds)
-    return result
+    return robot_file.identified_text(data, robot_file.header_lines(Path(robot.path), logs, method))
+
+
+def _links_valid(model: IdentificationModel, consistent: physical.PhysicalEstimate | None) -> bool:
+    """Every link's ten parameters of the LMI estimate a physical inertia (True without one)."""
+    return consistent is None or all(physical.link_is_valid(consistent.phi_std[s:s + 10])
+                                     for s, _ in link_slices(model))
 
 
 def _residuals(stacked: Stacked, model: IdentificationModel, estimates: dict[str, np.ndarray]) -> dict:
