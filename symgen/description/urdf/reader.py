@@ -253,61 +253,83 @@ class _Reader(Tree):
                 inertial.accepted = f"{inertial.where}: {verdict}"
 
     def _joint(self, element) -> _Joint:  # noqa: ANN001
+        """One <joint>, each of its parts checked as read; its degree warnings recorded once it is read."""
         name = self._name(element, "joint")
         where = f"joint '{name}'"
+        jtype = self._joint_type(element, where)
+        parent, child = (self._joint_link(element, tag, where) for tag in ("parent", "child"))
+        xyz, rpy = self._origin(element, where)
+        axis = self._axis(element, where, jtype)
+        limit, dynamics = element.find("limit"), element.find("dynamics")
+        limits, limit_suspects = self._limits(limit, where, jtype)
+        damping = self._non_negative(dynamics, "damping", where)
+        friction = self._non_negative(dynamics, "friction", where)
+        effort = self._given_bound(limit, "effort", where)
+        velocity = self._given_bound(limit, "velocity", where)
+        suspects = [f"{self.path}: {where} origin rpy[{k}]: {text}" for k, v in enumerate(rpy)
+                    if (text := degrees_suspect(float(v), "angle"))] + limit_suspects
+        if suspects:
+            self.degree_warnings[name] = suspects
+        return _Joint(name, jtype, parent, child, xyz, rpy, axis, limits, damping,
+                      element.find("mimic") is not None, friction, effort, velocity=velocity)
+
+    def _joint_type(self, element, where: str) -> str:  # noqa: ANN001
         jtype = element.get("type")
         if jtype not in KNOWN_TYPES:
             raise UrdfError(f"{self.path}: {where}: joint type {jtype!r} is not supported "
                             f"(expected one of {', '.join(KNOWN_TYPES)})")
-        links = []
-        for tag in ("parent", "child"):
-            item = element.find(tag)
-            link = item.get("link") if item is not None else None
-            if link is None or link not in self.links:
-                raise UrdfError(f"{self.path}: {where}: <{tag}> names no link of the file ({link!r})")
-            links.append(link)
-        xyz, rpy = self._origin(element, where)
-        suspects = [f"{self.path}: {where} origin rpy[{k}]: {text}" for k, v in enumerate(rpy)
-                    if (text := degrees_suspect(float(v), "angle"))]
+        return jtype
+
+    def _joint_link(self, element, tag: str, where: str) -> str:  # noqa: ANN001
+        """The link the joint's <parent> or <child> (``tag``) names, one of the file's."""
+        item = element.find(tag)
+        link = item.get("link") if item is not None else None
+        if link is None or link not in self.links:
+            raise UrdfError(f"{self.path}: {where}: <{tag}> names no link of the file ({link!r})")
+        return link
+
+    def _axis(self, element, where: str, jtype: str) -> list[str]:  # noqa: ANN001
+        """<axis xyz> (default 1 0 0); a moving joint's a direction, not (almost) zero."""
         axis_element = element.find("axis")
         axis = self._numbers(axis_element.get("xyz") if axis_element is not None else None, f"{where} axis", 3,
                              "1 0 0")
         if jtype != "fixed" and math.hypot(*(float(v) for v in axis)) < MIN_AXIS_NORM:
             raise UrdfError(f"{self.path}: {where} axis: {' '.join(axis)} is no direction (length below "
                             f"{MIN_AXIS_NORM:g})")
-        limits, limit = None, element.find("limit")
-        if limit is not None and jtype in ("revolute", "prismatic") and limit.get("lower") is not None \
-                and limit.get("upper") is not None:
-            lower = self._numbers(limit.get("lower"), f"{where} limit lower", 1, "")[0]
-            upper = self._numbers(limit.get("upper"), f"{where} limit upper", 1, "")[0]
-            if float(lower) > float(upper):
-                raise UrdfError(f"{self.path}: {where}: limit lower {lower} above upper {upper}")
-            if float(lower) < float(upper):  # lower = upper (often both 0): no limits given, as urdfdom reads it
-                limits = (lower, upper)
-            if jtype == "revolute":
-                suspects += [f"{self.path}: {where} limit {side}: {text}" for side, v in (("lower", lower),
-                             ("upper", upper)) if (text := degrees_suspect(float(v), "limit"))]
-        dynamics = element.find("dynamics")
-        damping = friction = effort = None
-        if dynamics is not None and dynamics.get("damping") is not None:
-            damping = self._numbers(dynamics.get("damping"), f"{where} dynamics damping", 1, "")[0]
-            if float(damping) < 0:
-                raise UrdfError(f"{self.path}: {where}: negative damping {damping}")
-        if dynamics is not None and dynamics.get("friction") is not None:
-            friction = self._numbers(dynamics.get("friction"), f"{where} dynamics friction", 1, "")[0]
-            if float(friction) < 0:
-                raise UrdfError(f"{self.path}: {where}: negative friction {friction}")
-        if limit is not None and limit.get("effort") is not None:
-            effort = self._numbers(limit.get("effort"), f"{where} limit effort", 1, "")[0]
-            effort = effort if float(effort) > 0 else None  # effort 0 (common) means "not given"
-        velocity = None
-        if limit is not None and limit.get("velocity") is not None:
-            velocity = self._numbers(limit.get("velocity"), f"{where} limit velocity", 1, "")[0]
-            velocity = velocity if float(velocity) > 0 else None  # velocity 0, as effort 0: not given
-        if suspects:
-            self.degree_warnings[name] = suspects
-        return _Joint(name, jtype, links[0], links[1], xyz, rpy, axis, limits, damping,
-                      element.find("mimic") is not None, friction, effort, velocity=velocity)
+        return axis
+
+    def _limits(self, limit, where: str, jtype: str) -> tuple[tuple[str, str] | None, list[str]]:  # noqa: ANN001
+        """A revolute or prismatic joint's <limit lower upper> (None: not given); a revolute range that
+        looks like degrees, as warnings."""
+        if limit is None or jtype not in ("revolute", "prismatic") or limit.get("lower") is None \
+                or limit.get("upper") is None:
+            return None, []
+        lower = self._numbers(limit.get("lower"), f"{where} limit lower", 1, "")[0]
+        upper = self._numbers(limit.get("upper"), f"{where} limit upper", 1, "")[0]
+        if float(lower) > float(upper):
+            raise UrdfError(f"{self.path}: {where}: limit lower {lower} above upper {upper}")
+        # lower = upper (often both 0): no limits given, as urdfdom reads it
+        limits = (lower, upper) if float(lower) < float(upper) else None
+        if jtype != "revolute":
+            return limits, []
+        return limits, [f"{self.path}: {where} limit {side}: {text}" for side, v in (("lower", lower),
+                        ("upper", upper)) if (text := degrees_suspect(float(v), "limit"))]
+
+    def _non_negative(self, dynamics, key: str, where: str) -> str | None:  # noqa: ANN001
+        """<dynamics damping> or <dynamics friction> (``key``), at least 0; None when not given."""
+        if dynamics is None or dynamics.get(key) is None:
+            return None
+        value = self._numbers(dynamics.get(key), f"{where} dynamics {key}", 1, "")[0]
+        if float(value) < 0:
+            raise UrdfError(f"{self.path}: {where}: negative {key} {value}")
+        return value
+
+    def _given_bound(self, limit, key: str, where: str) -> str | None:  # noqa: ANN001
+        """<limit effort> or <limit velocity> (``key``); None when not given."""
+        if limit is None or limit.get(key) is None:
+            return None
+        value = self._numbers(limit.get(key), f"{where} limit {key}", 1, "")[0]
+        return value if float(value) > 0 else None  # effort 0 (common), as velocity 0, means "not given"
 
 
 # 2π as a file prints it, rounded to 3 or more decimals, can lie above 2π: 6.2832 (+1.5e-5, the most),
