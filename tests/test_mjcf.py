@@ -221,6 +221,36 @@ def test_an_unknown_body_lists_some_bodies_in_one_short_line(option: str, tmp_pa
     assert not out.exists()
 
 
+ARM_BODY = ('<body name="l1"><joint name="j1" type="hinge" axis="0 0 1"/>'
+            '<geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.02" mass="1"/></body>')
+
+
+def test_geoms_on_the_world_body_are_bounded_where_mujoco_is_quadratic(tmp_path: Path, capsys):  # noqa: ANN001
+    """10000 geoms on the world body (copies of <replicate>s counted) import; 10001, even from an included
+    file, are one line, exit 2, nothing written (800000 ran MuJoCo's compile past 10 minutes); 20000 geoms
+    inside a body, where MuJoCo is linear, import."""
+    def world(copies: int, per_copy: int) -> str:
+        geoms = '<geom size="0.01"/>' * per_copy
+        return f'<replicate count="{copies}" offset="0.01 0 0">{geoms}</replicate>'
+
+    cases = {"at_bound.xml": (f"<mujoco><worldbody>{ARM_BODY}{world(100, 100)}</worldbody></mujoco>", 0),
+             "in_body.xml": (f'<mujoco><worldbody>{ARM_BODY}<body name="s">{world(200, 100)}</body>'
+                             "</worldbody></mujoco>", 0),
+             "over.xml": (f"<mujoco><worldbody>{ARM_BODY}<frame>{world(100, 100)}<geom size='1'/></frame>"
+                          "</worldbody></mujoco>", 2),
+             "included.xml": (f'<mujoco><worldbody>{ARM_BODY}<include file="walls.xml"/></worldbody></mujoco>', 2)}
+    (tmp_path / "walls.xml").write_text(f"<mujoco>{world(1, 10001)}</mujoco>")
+    for name, (text, status) in cases.items():
+        (tmp_path / name).write_text(text)
+        out = tmp_path / f"{name}.yaml"
+        assert main(["import", str(tmp_path / name), "--base", "world", "--tip", "l1", "-o", str(out)]) == status, name
+        err = capsys.readouterr().err
+        assert out.exists() == (status == 0), name
+        if status:
+            assert err.strip() == (f"error: {tmp_path / name}: <worldbody>: more than 10000 geoms on the world body "
+                                   "(refused: MuJoCo's compile time grows with their square)"), err
+
+
 def test_include_of_a_fifo_or_a_symlink_out_is_refused(tmp_path: Path):
     """A FIFO (an open would block) and a symbolic link out of the folder are refused, not opened."""
     os.mkfifo(tmp_path / "pipe.xml")

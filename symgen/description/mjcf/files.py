@@ -49,6 +49,10 @@ MAX_FILES = 1000  # includes and assets together
 MAX_INCLUDE_DEPTH = 16
 MAX_COPIES = 1000  # copies <replicate> may make, nested counts multiplied, summed (an arm has tens)
 MAX_REPLICATE_WORK = 100_000  # <replicate> expansions x elements of the expanded model (~2 s in MuJoCo)
+# geoms on the world body (in <frame>s and <replicate>s too): MuJoCo's compile time grows with their square
+# beside any other body's geom (measured with MuJoCo 4.2: 10000 in 0.26 s, 20000 in 1.0 s, 40000 in 3.9 s;
+# 800000, 13.6 MB of XML, ran past 10 minutes); the same geoms inside a body compile in linear time
+MAX_WORLD_GEOMS = 10_000
 MAX_TEXELS = 16 << 20  # builtin textures' width x height, summed (48 MB of RGB)
 MAX_HFIELD_SAMPLES = 16 << 20  # file-less height fields' nrow x ncol, summed (64 MB of floats)
 MAX_BUILTIN_VERTICES = 10_000  # one builtin mesh (<mesh builtin params>): a cone of 3000 edges took 1.6 s
@@ -264,20 +268,26 @@ def _own_geoms(body):  # noqa: ANN001, ANN202 - Elements
 
 
 def _check_copies(root, path: Path) -> None:  # noqa: ANN001
-    """<replicate>s bounded before MuJoCo expands them.  MuJoCo's expansion is slow beyond linear
-    (measured with MuJoCo 4.2: one <replicate count> of 1000 compiles in 0.5 s, 3000 in 6 s, 6000 in 40 s;
-    1000 <replicate>s of one copy each beside 1000 bodies in 12 s), so both are bounded: the copies made
-    (counts of nested <replicate>s multiplied, summed over every <replicate>) at `MAX_COPIES`, and the
-    expansions times the elements of the expanded model at `MAX_REPLICATE_WORK`."""
-    totals = {"copies": 0, "expansions": 0, "elements": 0}
+    """<replicate>s bounded before MuJoCo expands them, and the world body's geoms with their copies.
+    MuJoCo's expansion is slow beyond linear (measured with MuJoCo 4.2: one <replicate count> of 1000
+    compiles in 0.5 s, 3000 in 6 s, 6000 in 40 s; 1000 <replicate>s of one copy each beside 1000 bodies in
+    12 s), so both are bounded: the copies made (counts of nested <replicate>s multiplied, summed over every
+    <replicate>) at `MAX_COPIES`, and the expansions times the elements of the expanded model at
+    `MAX_REPLICATE_WORK`. The world body's geoms: `MAX_WORLD_GEOMS`."""
+    totals = {"copies": 0, "expansions": 0, "elements": 0, "world_geoms": 0}
 
-    def walk(element, factor: int) -> None:  # noqa: ANN001
+    def walk(element, factor: int, on_world: bool) -> None:  # noqa: ANN001
         for child in element:
             if not isinstance(child.tag, str):
                 continue
             totals["elements"] += factor
+            if on_world and child.tag == "geom":
+                totals["world_geoms"] += factor
+                if totals["world_geoms"] > MAX_WORLD_GEOMS:
+                    raise MjcfError(f"{path}: <worldbody>: more than {MAX_WORLD_GEOMS} geoms on the world body "
+                                    "(refused: MuJoCo's compile time grows with their square)")
             if child.tag != "replicate":
-                walk(child, factor)
+                walk(child, factor, (on_world or child.tag == "worldbody") and child.tag != "body")
                 continue
             text = child.get("count", "1").strip()
             if not re.fullmatch(r"[0-9]{1,9}", text):  # str.isdigit() is true of '²', which int() refuses
@@ -286,9 +296,9 @@ def _check_copies(root, path: Path) -> None:  # noqa: ANN001
             totals["expansions"] += factor
             if totals["copies"] > MAX_COPIES:
                 raise MjcfError(f"{path}: <replicate> count='{text}': more than {MAX_COPIES} copies (refused)")
-            walk(child, factor * int(text))
+            walk(child, factor * int(text), on_world)
 
-    walk(root, 1)
+    walk(root, 1, False)
     if totals["expansions"] * totals["elements"] > MAX_REPLICATE_WORK:
         raise MjcfError(f"{path}: <replicate>: {totals['expansions']} expansions of a model of {totals['elements']} "
                         f"elements: more than {MAX_REPLICATE_WORK:g} element copies for MuJoCo to make (refused)")
