@@ -164,7 +164,6 @@ def _print_excitation(args: argparse.Namespace, robot: Robot, model: Identificat
 def cmd_identify(args: argparse.Namespace) -> int:
     """Base parameters from logs (OLS, WLS, physically consistent); a new robot file and a report."""
     import time
-    from pathlib import Path
 
     from ..api import robot_from_text
     from ..description import load_robot
