@@ -17,9 +17,13 @@ libnewlib-arm-none-eabi) or qemu-system-arm is missing; .ci/run installs them.
 from __future__ import annotations
 
 import importlib.util
+import os
+import re
 import shutil
 import subprocess
 import sys
+import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -64,16 +68,33 @@ pytestmark = pytest.mark.skipif(bool(MISSING), reason=MISSING or "-")
 _BUILT: dict[str, Path] = {}
 
 
+# a path make takes as one target: make splits at spaces and reads ':', '#', '%', '$', '=' and wildcards
+MAKE_SAFE_PATH = re.compile(r"[A-Za-z0-9_./+-]+")
+
+
 @pytest.fixture(scope="session")
-def firmware_root(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return tmp_path_factory.mktemp("firmware")
+def firmware_root(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
+    """The builds' folder: a temporary one, or where its path is not one make can take (a TMPDIR with a
+    space), a fresh folder under the example's build/ (given to make relative to it), removed afterwards."""
+    root = tmp_path_factory.mktemp("firmware")
+    if MAKE_SAFE_PATH.fullmatch(str(root)):
+        yield root
+        return
+    made = not (FIRMWARE / "build").exists()
+    (FIRMWARE / "build").mkdir(exist_ok=True)
+    root = Path(tempfile.mkdtemp(prefix="pytest-", dir=FIRMWARE / "build"))
+    try:
+        yield root
+    finally:
+        shutil.rmtree(FIRMWARE / "build" if made else root, ignore_errors=True)
 
 
 def built(arm: str, root: Path) -> Path:
     """Both variants of one arm built and run under QEMU (once per session); the build folder."""
     if arm not in _BUILT:
-        goals = [f"{root}/{arm}-{variant}/out" for variant in VARIANTS]
-        command = ["make", "--no-print-directory", "-j2", "-C", str(FIRMWARE), f"BUILD={root}",
+        where = os.path.relpath(root, FIRMWARE) if root.is_relative_to(FIRMWARE) else str(root)
+        goals = [f"{where}/{arm}-{variant}/out" for variant in VARIANTS]
+        command = ["make", "--no-print-directory", "-j2", "-C", str(FIRMWARE), f"BUILD={where}",
                    f"PYTHON={sys.executable}", *goals]
         result = subprocess.run(command, capture_output=True, text=True, check=False, timeout=900)
         assert result.returncode == 0, f"{' '.join(command)} failed:\n{result.stdout[-4000:]}\n{result.stderr[-4000:]}"
@@ -138,3 +159,15 @@ def test_each_build_uses_its_fpu(arm: str, firmware_root: Path) -> None:
     # the M7: double on the FPU (no libgcc soft float), float in single precision as on the M4F
     assert "vmul.f64" in disassembly["m7double"] and "__aeabi_d" not in disassembly["m7double"]
     assert "vmul.f32" in disassembly["m7float"] and ".f64" not in disassembly["m7float"]
+
+
+def test_a_build_folder_with_a_space_is_one_line_from_make(tmp_path: Path) -> None:
+    """make splits BUILD='a b' into two targets (it said "mixed implicit and normal rules" and "No rule to
+    make target"): the Makefile says what is wrong, in one line, and builds nothing."""
+    build = tmp_path / "with space"
+    result = subprocess.run(["make", "--no-print-directory", "-C", str(FIRMWARE), f"BUILD={build}", "all"],
+                            capture_output=True, text=True, check=False, timeout=60)
+    assert result.returncode == 2
+    assert result.stderr.strip().count("\n") == 0, result.stderr
+    assert f"BUILD='{build}': make splits a path at its spaces" in result.stderr
+    assert not build.exists()

@@ -20,6 +20,9 @@ VARIANTS ?= float double m7double m7float
 CONFIGS := $(foreach arm,$(ARMS),$(foreach variant,$(VARIANTS),$(arm)-$(variant)))
 
 BUILD ?= build
+ifneq ($(words $(BUILD)),1)
+$(error BUILD='$(BUILD)': make splits a path at its spaces; choose a folder whose path has none)
+endif
 export PYTHON BUILD
 
 .PHONY: all run check clean FORCE
